@@ -1,0 +1,254 @@
+//! Vehicle and ground descriptions in TOML: the schema, its validation and
+//! the built-in library (the files under `vehicles/` and `grounds/`,
+//! embedded in the binary so that `--vehicle leopard1` works anywhere).
+//!
+//! Keys carry their SI unit in their name; unknown keys are refused. The raw
+//! serde structs below are the schema; [`load_vehicle`] and [`load_ground`]
+//! turn them into checked model objects, so every error names the file.
+
+use std::path::Path;
+
+use serde::Deserialize;
+
+use crate::model::{Axles, Ground, Profile, ProfileShape, QuarterCar, Vehicle, VehicleKind};
+use crate::{Error, Result};
+
+/// Built-in vehicles: (name, TOML text).
+pub const BUILTIN_VEHICLES: &[(&str, &str)] = &[
+    ("leopard1", include_str!("../../vehicles/leopard1.toml")),
+    ("fuchs", include_str!("../../vehicles/fuchs.toml")),
+];
+
+/// Built-in grounds: (name, TOML text).
+pub const BUILTIN_GROUNDS: &[(&str, &str)] = &[("sand", include_str!("../../grounds/sand.toml"))];
+
+/// `vehicles/NAME.toml` as written in the repository.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VehicleFile {
+    /// Display name.
+    pub name: String,
+    /// "tracked" or "wheeled".
+    pub kind: String,
+    /// Total mass, kg.
+    pub mass_kg: f64,
+    /// Forward speed V, m/s.
+    pub speed_m_s: f64,
+    /// E_12, E_23, …, m.
+    pub axle_spacings_m: Vec<f64>,
+    /// One wheel station.
+    pub wheel: WheelFile,
+    /// Track links or tread.
+    pub profile: ProfileFile,
+}
+
+/// `[wheel]` table.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WheelFile {
+    /// M_w, kg.
+    pub mass_kg: f64,
+    /// K_s, N/m.
+    pub suspension_stiffness_n_m: f64,
+    /// K_t, N/m.
+    pub tyre_stiffness_n_m: f64,
+    /// B_s, N s/m.
+    pub suspension_damping_n_s_m: f64,
+}
+
+/// `[profile]` table.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProfileFile {
+    /// "half-sine".
+    pub shape: String,
+    /// a, m.
+    pub pitch_m: f64,
+    /// z_max, m.
+    pub height_m: f64,
+}
+
+/// `grounds/NAME.toml`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GroundFile {
+    /// Display name.
+    pub name: String,
+    /// ρ, kg/m³.
+    pub density_kg_m3: f64,
+    /// μ, Pa.
+    pub shear_modulus_pa: f64,
+    /// σ.
+    pub poisson_ratio: f64,
+    /// γ.
+    pub loss_factor: f64,
+}
+
+/// A ground with its display name.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NamedGround {
+    /// Display name.
+    pub name: String,
+    /// The half space.
+    pub ground: Ground,
+}
+
+/// Where a description came from: its display origin and a short stem for
+/// file names (`leopard1`, or the file stem of a user's file).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Source {
+    /// For messages: `vehicles/leopard1.toml (built-in)` or the user's path.
+    pub origin: String,
+    /// For output file names.
+    pub stem: String,
+    /// The TOML text.
+    pub text: String,
+}
+
+/// Find a built-in by name or read a file by path.
+pub fn resolve(what: &'static str, name_or_path: &str, builtins: &[(&str, &str)]) -> Result<Source> {
+    let dir = if what == "vehicle" { "vehicles" } else { "grounds" };
+    if let Some((name, text)) = builtins.iter().find(|(n, _)| *n == name_or_path) {
+        return Ok(Source {
+            origin: format!("{dir}/{name}.toml (built-in)"),
+            stem: name.to_string(),
+            text: text.to_string(),
+        });
+    }
+    let path = Path::new(name_or_path);
+    let looks_like_path = name_or_path.ends_with(".toml") || name_or_path.contains(std::path::MAIN_SEPARATOR);
+    if path.is_file() || looks_like_path {
+        let bytes = std::fs::read(path).map_err(|source| Error::Read { path: path.to_path_buf(), source })?;
+        let text = String::from_utf8(bytes).map_err(|e| Error::Toml {
+            origin: name_or_path.to_string(),
+            message: format!("not UTF-8 text (invalid byte at offset {}): is this a TOML file?", e.utf8_error().valid_up_to()),
+        })?;
+        let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| what.to_string());
+        return Ok(Source { origin: name_or_path.to_string(), stem, text });
+    }
+    Err(Error::Unknown {
+        what,
+        name: name_or_path.to_string(),
+        known: builtins.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", "),
+    })
+}
+
+/// Parse TOML text into a schema struct, with errors as `origin:line:col: message`
+/// followed by the offending line and a caret.
+pub fn parse_toml<T: serde::de::DeserializeOwned>(origin: &str, text: &str) -> Result<T> {
+    toml::from_str(text).map_err(|e| {
+        let message = e.message().trim().to_string();
+        match e.span() {
+            Some(span) => {
+                let start = span.start.min(text.len());
+                let line_no = text[..start].matches('\n').count() + 1;
+                let line_start = text[..start].rfind('\n').map_or(0, |i| i + 1);
+                let line = text[line_start..].lines().next().unwrap_or("");
+                let col = text[line_start..start].chars().count() + 1;
+                let width = text[start..span.end.min(text.len())].chars().take_while(|&c| c != '\n').count().max(1);
+                Error::Toml {
+                    origin: format!("{origin}:{line_no}:{col}"),
+                    message: format!(
+                        "{message}\n  {line_no:>4} | {line}\n       | {}{}",
+                        " ".repeat(col - 1),
+                        "^".repeat(width)
+                    ),
+                }
+            }
+            None => Error::Toml { origin: origin.to_string(), message },
+        }
+    })
+}
+
+/// Load a vehicle: built-in name or path to a TOML file.
+pub fn load_vehicle(name_or_path: &str) -> Result<(Vehicle, Source)> {
+    let src = resolve("vehicle", name_or_path, BUILTIN_VEHICLES)?;
+    let vehicle = vehicle_from_str(&src.origin, &src.text)?;
+    Ok((vehicle, src))
+}
+
+/// Load a ground: built-in name or path to a TOML file.
+pub fn load_ground(name_or_path: &str) -> Result<(NamedGround, Source)> {
+    let src = resolve("ground", name_or_path, BUILTIN_GROUNDS)?;
+    let ground = ground_from_str(&src.origin, &src.text)?;
+    Ok((ground, src))
+}
+
+/// Parse and check a vehicle description.
+pub fn vehicle_from_str(origin: &str, text: &str) -> Result<Vehicle> {
+    let f: VehicleFile = parse_toml(origin, text)?;
+    let at = |e: Error| e.with_origin(origin);
+    let kind = VehicleKind::parse(&f.kind).ok_or_else(|| {
+        Error::invalid(origin, "kind", format!("{:?}", f.kind), format!("must be one of {}", VehicleKind::NAMES.join(", ")))
+    })?;
+    let shape = ProfileShape::parse(&f.profile.shape).ok_or_else(|| {
+        Error::invalid(
+            origin,
+            "profile.shape",
+            format!("{:?}", f.profile.shape),
+            format!("must be one of {}", ProfileShape::NAMES.join(", ")),
+        )
+    })?;
+    let w = &f.wheel;
+    let wheel = QuarterCar::new(w.mass_kg, w.suspension_stiffness_n_m, w.tyre_stiffness_n_m, w.suspension_damping_n_s_m)
+        .map_err(at)?;
+    let profile = Profile::new(shape, f.profile.pitch_m, f.profile.height_m).map_err(at)?;
+    let axles = Axles::from_spacings(&f.axle_spacings_m).map_err(at)?;
+    Vehicle::new(f.name, kind, f.mass_kg, f.speed_m_s, axles, wheel, profile).map_err(at)
+}
+
+/// Parse and check a ground description.
+pub fn ground_from_str(origin: &str, text: &str) -> Result<NamedGround> {
+    let f: GroundFile = parse_toml(origin, text)?;
+    let ground = Ground::new(f.density_kg_m3, f.shear_modulus_pa, f.poisson_ratio, f.loss_factor)
+        .map_err(|e| e.with_origin(origin))?;
+    Ok(NamedGround { name: f.name, ground })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Table 1 of the paper, as carried by the built-in files.
+    #[test]
+    fn builtins_carry_table1_and_table2() {
+        let (l, _) = load_vehicle("leopard1").unwrap();
+        assert_eq!(l.axles.count(), 7);
+        assert_eq!((l.wheel.wheel_mass_kg, l.wheel.suspension_stiffness_n_m), (317.0, 4.45e5));
+        assert_eq!((l.wheel.tyre_stiffness_n_m, l.wheel.suspension_damping_n_s_m), (2.5e6, 1.25e4));
+        assert_eq!((l.speed_m_s, l.profile.pitch_m, l.profile.height_m), (3.9, 0.169, 0.01));
+        let (f, _) = load_vehicle("fuchs").unwrap();
+        assert_eq!(f.axles.positions_m(), &[0.0, 1.75, 3.8]);
+        assert_eq!((f.wheel.wheel_mass_kg, f.wheel.suspension_stiffness_n_m), (315.0, 4.40e5));
+        assert_eq!((f.wheel.tyre_stiffness_n_m, f.profile.pitch_m, f.profile.height_m), (1.25e6, 0.025, 0.001));
+        let (s, _) = load_ground("sand").unwrap();
+        assert_eq!(s.ground, Ground::new(1800.0, 4.0e7, 0.25, 0.05).unwrap());
+    }
+
+    #[test]
+    fn unknown_key_is_refused_with_location() {
+        let text = BUILTIN_GROUNDS[0].1.replace("loss_factor", "los_factor");
+        let e = ground_from_str("g.toml", &text).unwrap_err().to_string();
+        assert!(e.starts_with("g.toml:") && e.contains("los_factor") && e.contains('^'), "{e}");
+    }
+
+    #[test]
+    fn wrong_type_and_bad_values_name_the_key() {
+        let text = BUILTIN_GROUNDS[0].1.replace("0.25", "\"a quarter\"");
+        let e = ground_from_str("g.toml", &text).unwrap_err().to_string();
+        assert!(e.starts_with("g.toml:5:17:") && e.contains("expected f64"), "{e}");
+        let text = BUILTIN_VEHICLES[0].1.replace("mass_kg = 317.0", "mass_kg = -317.0");
+        let e = vehicle_from_str("v.toml", &text).unwrap_err().to_string();
+        assert_eq!(e, "v.toml: wheel.mass_kg = -317 is not allowed: must be a finite number > 0");
+        let text = BUILTIN_VEHICLES[0].1.replace("\"tracked\"", "\"hovercraft\"");
+        let e = vehicle_from_str("v.toml", &text).unwrap_err().to_string();
+        assert!(e.contains("kind = \"hovercraft\"") && e.contains("tracked, wheeled"), "{e}");
+    }
+
+    #[test]
+    fn unknown_builtin() {
+        let e = load_vehicle("tiger").unwrap_err();
+        assert!(e.is_input());
+        assert_eq!(e.to_string(), "unknown vehicle 'tiger': not a built-in (leopard1, fuchs) and no file of that name exists");
+    }
+}

@@ -1,0 +1,105 @@
+//! The library's error type. Every message names the file or flag, the key,
+//! the value and what is allowed, so that the user knows what to fix.
+
+use std::path::PathBuf;
+
+/// Result with seisig's [`Error`].
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// Everything that can go wrong in seisig.
+///
+/// [`Error::is_input`] separates the user's mistakes (bad files, bad flags:
+/// exit code 2) from failures of the machine (I/O, plotting: exit code 1).
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A quantity outside its physical range, from a file or a flag.
+    #[error("{origin}: {key} = {value} is not allowed: {allowed}")]
+    Invalid {
+        /// File path or `command line`.
+        origin: String,
+        /// TOML key (dotted) or flag name.
+        key: String,
+        /// The offending value as the user wrote it.
+        value: String,
+        /// What is allowed.
+        allowed: String,
+    },
+    /// A TOML file that does not parse or does not match the schema.
+    #[error("{origin}: {message}")]
+    Toml {
+        /// File path or built-in name.
+        origin: String,
+        /// The toml crate's message (line, column, snippet with a caret).
+        message: String,
+    },
+    /// A vehicle or ground name that is neither a built-in nor a file.
+    #[error("unknown {what} '{name}': not a built-in ({known}) and no file of that name exists")]
+    Unknown {
+        /// "vehicle" or "ground".
+        what: &'static str,
+        /// What the user asked for.
+        name: String,
+        /// The built-in names.
+        known: String,
+    },
+    /// A combination of options that cannot work (grid too large, …).
+    #[error("{0}")]
+    Usage(String),
+    /// Reading an input file failed.
+    #[error("cannot read {path}: {source}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// Writing an output failed.
+    #[error("cannot write {path}: {message}")]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        message: String,
+    },
+}
+
+impl Error {
+    /// True for errors caused by the user's input (exit code 2).
+    pub fn is_input(&self) -> bool {
+        matches!(
+            self,
+            Error::Invalid { .. } | Error::Toml { .. } | Error::Unknown { .. } | Error::Usage(_) | Error::Read { .. }
+        )
+    }
+
+    /// Shorthand for [`Error::Invalid`].
+    pub fn invalid(
+        origin: impl Into<String>,
+        key: impl Into<String>,
+        value: impl std::fmt::Display,
+        allowed: impl Into<String>,
+    ) -> Self {
+        Error::Invalid {
+            origin: origin.into(),
+            key: key.into(),
+            value: value.to_string(),
+            allowed: allowed.into(),
+        }
+    }
+}
+
+impl Error {
+    /// Replace the origin of an [`Error::Invalid`] (a model constructor does
+    /// not know which file or flag its numbers came from; the caller does).
+    pub fn with_origin(self, new_origin: &str) -> Self {
+        match self {
+            Error::Invalid { key, value, allowed, .. } => Error::Invalid {
+                origin: new_origin.to_string(),
+                key,
+                value,
+                allowed,
+            },
+            other => other,
+        }
+    }
+}

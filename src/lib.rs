@@ -1,0 +1,41 @@
+//! # seisig: seismic signatures of heavy vehicles
+//!
+//! seisig computes the spectrum of vertical ground vibration that a tracked
+//! or wheeled vehicle produces at a sensor a distance ρ away, following
+//! *"Calculation of ground vibration spectra from heavy military vehicles"*
+//! (the paper; equation numbers below are its own). The pipeline is
+//!
+//! ```text
+//! vehicle ─ track input z_r(t)            Eq 1   (model::track_input)
+//!         ─ Fourier integral z_r(ω)       Eq 2   (model::track_input, FFT)
+//!         ─ quarter car Z(ω), F_t(ω)      Eq 6-7 (model::quarter_car)
+//!         ─ all axles F_z^mw(ω)           Eq 10  (model::axles)
+//! ground  ─ Rayleigh wave v_z(ω) at ρ     Eq 11  (model::rayleigh, model::ground)
+//! ```
+//!
+//! chained by [`model::pipeline`].
+//!
+//! ## Conventions (stated once, used everywhere)
+//!
+//! * **Units**: SI throughout. A Fourier transform of a quantity in unit U
+//!   has unit U/Hz (= U·s): z_r(ω) in m/Hz, forces in N/Hz, v_z in (m/s)/Hz.
+//! * **Fourier transform**: X(ω) = ∫_{−T/2}^{T/2} x(t) e^{−iωt} dt (Eq 2),
+//!   over the observation window T centred on t = 0, not normalised, two-sided
+//!   in definition; seisig reports the values at ω = 2π k Δf, k = 0 … f_max/Δf.
+//!   Time derivatives become multiplication by iω, a delay τ becomes e^{−iωτ}.
+//! * **Discretisation**: x is sampled at f_s on the window, integrated with
+//!   the trapezoidal rule and zero-padded to N = f_s/Δf points, so that
+//!   X(ω_k) ≈ (1/f_s) · DFT_k · e^{iω_k T/2}. The exact closed form of the
+//!   half-sine transform is kept beside the FFT as the test oracle.
+//! * **Magnitudes**: outputs report |X|; phases are kept internally.
+//!
+//! The binary `seisig` is a thin layer over this library: see [`cli`].
+
+pub mod cli;
+pub mod config;
+pub mod error;
+pub mod model;
+pub mod output;
+
+pub use error::{Error, Result};
+pub mod peaks;

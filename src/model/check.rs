@@ -1,0 +1,92 @@
+//! Physical validation in one place. Every checked constructor of the model
+//! calls [`require`], so an invalid physical object cannot exist and every
+//! refusal reads the same way: `key = value is not allowed: must be …`.
+
+use crate::{Error, Result};
+
+/// The range a quantity must lie in.
+#[derive(Debug, Clone, Copy)]
+pub enum Bound {
+    /// Finite and > 0.
+    Positive,
+    /// Finite and >= 0.
+    NonNegative,
+    /// Finite and lo < x < hi.
+    Open(f64, f64),
+    /// Finite and lo <= x < hi.
+    ClosedOpen(f64, f64),
+}
+
+impl Bound {
+    fn admits(self, x: f64) -> bool {
+        x.is_finite()
+            && match self {
+                Bound::Positive => x > 0.0,
+                Bound::NonNegative => x >= 0.0,
+                Bound::Open(lo, hi) => x > lo && x < hi,
+                Bound::ClosedOpen(lo, hi) => x >= lo && x < hi,
+            }
+    }
+
+    fn describe(self) -> String {
+        match self {
+            Bound::Positive => "must be a finite number > 0".into(),
+            Bound::NonNegative => "must be a finite number >= 0".into(),
+            Bound::Open(lo, hi) => format!("must be > {lo} and < {hi}"),
+            Bound::ClosedOpen(lo, hi) => format!("must be >= {lo} and < {hi}"),
+        }
+    }
+}
+
+/// Origin used by model constructors; callers replace it with the file or
+/// flag the value came from ([`Error::with_origin`]).
+pub const MODEL: &str = "model";
+
+/// Return `x` if it lies in `bound`, otherwise an [`Error::Invalid`] naming `key`.
+pub fn require(key: &str, x: f64, bound: Bound) -> Result<f64> {
+    if bound.admits(x) {
+        Ok(x)
+    } else {
+        Err(Error::invalid(MODEL, key, fmt_value(x), bound.describe()))
+    }
+}
+
+/// A value as the user would have written it (`-0` kept, NaN spelled out).
+pub fn fmt_value(x: f64) -> String {
+    if x.is_nan() {
+        "NaN".into()
+    } else if x == 0.0 && x.is_sign_negative() {
+        "-0".into()
+    } else {
+        format!("{x}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bounds_refuse_nan_infinity_and_edges() {
+        assert!(require("k", f64::NAN, Bound::NonNegative).is_err());
+        assert!(require("k", f64::INFINITY, Bound::Positive).is_err());
+        assert!(require("k", 0.0, Bound::Positive).is_err());
+        assert!(require("k", -0.0, Bound::Positive).is_err());
+        assert_eq!(require("k", 0.0, Bound::NonNegative).unwrap(), 0.0);
+        assert!(require("k", 0.5, Bound::Open(-1.0, 0.5)).is_err());
+        assert!(require("k", -1.0, Bound::Open(-1.0, 0.5)).is_err());
+        assert_eq!(require("k", 0.0, Bound::ClosedOpen(0.0, 1.0)).unwrap(), 0.0);
+        assert!(require("k", 1.0, Bound::ClosedOpen(0.0, 1.0)).is_err());
+    }
+
+    #[test]
+    fn message_names_key_value_and_range() {
+        let e = require("poisson_ratio", 0.5, Bound::Open(-1.0, 0.5))
+            .unwrap_err()
+            .with_origin("grounds/clay.toml");
+        assert_eq!(
+            e.to_string(),
+            "grounds/clay.toml: poisson_ratio = 0.5 is not allowed: must be > -1 and < 0.5"
+        );
+    }
+}

@@ -1,0 +1,266 @@
+//! The whole model for one case: vehicle and ground in, the spectra of
+//! every stage out (Eqs 1, 2, 6, 7, 10, 11 in that order).
+
+use std::f64::consts::TAU;
+
+use num_complex::Complex64;
+
+use super::check::{fmt_value, require, Bound};
+use super::ground::{Ground, RayleighSpeed, WaveSpeeds};
+use super::rayleigh::RayleighGreen;
+use super::track_input::{auto_sample_rate, FftTransform, SamplingPlan, TrackInput};
+use super::vehicle::Vehicle;
+use crate::{Error, Result};
+
+/// Largest number of output bins (f_max/Δf + 1) accepted.
+pub const MAX_BINS: usize = 10_000_000;
+
+/// The observation window and frequency grid.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Grid {
+    /// Observation window T, s (paper: 0.5).
+    pub window_s: f64,
+    /// Bin spacing Δf, Hz (paper: 0.1).
+    pub df_hz: f64,
+    /// Highest frequency reported, Hz (paper: 200).
+    pub fmax_hz: f64,
+    /// Sample rate of the FFT path; None = [`auto_sample_rate`].
+    pub sample_rate_hz: Option<f64>,
+}
+
+impl Default for Grid {
+    fn default() -> Self {
+        Grid { window_s: 0.5, df_hz: 0.1, fmax_hz: 200.0, sample_rate_hz: None }
+    }
+}
+
+impl Grid {
+    /// Number of bins 0, Δf, …, f_max (f_max included when it is on the grid).
+    pub fn n_bins(&self) -> usize {
+        (self.fmax_hz / self.df_hz * (1.0 + 1e-12)).floor() as usize + 1
+    }
+
+    /// Check the grid on its own (each flag named as on the command line).
+    pub fn validate(&self) -> Result<()> {
+        let flag = |key: &str, x: f64| require(key, x, Bound::Positive).map_err(|e| e.with_origin("command line"));
+        flag("--window", self.window_s)?;
+        flag("--df", self.df_hz)?;
+        flag("--fmax", self.fmax_hz)?;
+        if let Some(fs) = self.sample_rate_hz {
+            flag("--sample-rate", fs)?;
+            if fs <= 2.0 * self.fmax_hz {
+                return Err(Error::invalid(
+                    "command line",
+                    "--sample-rate",
+                    fmt_value(fs),
+                    format!("must exceed 2 x --fmax = {} Hz (Nyquist)", 2.0 * self.fmax_hz),
+                ));
+            }
+        }
+        let bins = self.fmax_hz / self.df_hz;
+        if !(bins < MAX_BINS as f64) {
+            return Err(Error::Usage(format!(
+                "--fmax {} Hz / --df {} Hz asks for {bins:.3e} bins, more than the limit of {MAX_BINS}: raise --df or lower --fmax",
+                self.fmax_hz, self.df_hz
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// How Eq 2 is evaluated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Transform {
+    /// Trapezoidal rule summed by one FFT (the paper's method).
+    #[default]
+    Fft,
+    /// The closed form of the half-sine pulses (exact; cost ∝ bins × pulses).
+    Exact,
+}
+
+/// One case: a vehicle on a ground, a sensor at a distance.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// The vehicle (its speed included).
+    pub vehicle: Vehicle,
+    /// The ground (its loss factor included).
+    pub ground: Ground,
+    /// Source-to-sensor distance ρ, m.
+    pub range_m: f64,
+    /// Which c_R.
+    pub rayleigh: RayleighSpeed,
+    /// Window and bins.
+    pub grid: Grid,
+    /// FFT or closed form for Eq 2.
+    pub transform: Transform,
+}
+
+/// Quantities derived from a scenario, for summaries and peak labels.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Derived {
+    /// f_tr = V/a, Hz.
+    pub track_hz: f64,
+    /// f_wb = V/E_12, Hz (None for one axle).
+    pub wheelbase_hz: Option<f64>,
+    /// Wheel-hop frequency ω_0/2π, Hz.
+    pub wheel_hop_hz: f64,
+    /// Tyre frequency ω_t/2π, Hz.
+    pub tyre_hz: f64,
+    /// c_l, c_t, c_R, m/s.
+    pub speeds: WaveSpeeds,
+    /// Number of axles N.
+    pub axles: usize,
+}
+
+/// The spectra of every stage on the grid 0, Δf, …, f_max (complex; the
+/// outputs report magnitudes).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Spectrum {
+    /// Bin frequencies, Hz.
+    pub frequency_hz: Vec<f64>,
+    /// z_r(ω), m/Hz (Eq 2).
+    pub track_input: Vec<Complex64>,
+    /// F_t(ω), one axle, N/Hz (Eq 7).
+    pub force_axle: Vec<Complex64>,
+    /// F_z^mw(ω), all axles, N/Hz (Eq 10).
+    pub force_vehicle: Vec<Complex64>,
+    /// v_z(ω) at ρ, (m/s)/Hz (Eq 11).
+    pub velocity: Vec<Complex64>,
+    /// The FFT sampling used (None for the closed form).
+    pub sampling: Option<SamplingPlan>,
+    /// Derived quantities.
+    pub derived: Derived,
+    /// Notes for the user (e.g. a sample rate below the automatic one).
+    pub notes: Vec<String>,
+}
+
+impl Scenario {
+    /// Check everything that depends on more than one part, before any work.
+    pub fn validate(&self) -> Result<()> {
+        self.grid.validate()?;
+        require("--range", self.range_m, Bound::Positive).map_err(|e| e.with_origin("command line"))?;
+        let period = 1.0 / self.vehicle.track_hz();
+        if self.grid.window_s < period {
+            return Err(Error::invalid(
+                "command line",
+                "--window",
+                fmt_value(self.grid.window_s),
+                format!(
+                    "must hold at least one pulse: >= a/V = {period:.4} s for {} at {} m/s",
+                    self.vehicle.name, self.vehicle.speed_m_s
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Derived quantities.
+    pub fn derived(&self) -> Derived {
+        Derived {
+            track_hz: self.vehicle.track_hz(),
+            wheelbase_hz: self.vehicle.wheelbase_hz(),
+            wheel_hop_hz: self.vehicle.wheel.wheel_hop_hz(),
+            tyre_hz: self.vehicle.wheel.tyre_hz(),
+            speeds: self.ground.wave_speeds(self.rayleigh),
+            axles: self.vehicle.axles.count(),
+        }
+    }
+
+    /// The FFT sampling this scenario uses, and any note about it.
+    pub fn sampling_plan(&self) -> Result<(SamplingPlan, Option<String>)> {
+        let auto = auto_sample_rate(self.vehicle.track_hz(), self.grid.fmax_hz);
+        let (rate, note) = match self.grid.sample_rate_hz {
+            None => (auto, None),
+            Some(fs) if fs < auto => (
+                fs,
+                Some(format!(
+                    "note: --sample-rate {fs} Hz is below the automatic {auto:.0} Hz; \
+                     the FFT may differ from the exact transform by more than 0.1%"
+                )),
+            ),
+            Some(fs) => (fs, None),
+        };
+        Ok((SamplingPlan::new(self.grid.window_s, self.grid.df_hz, rate)?, note))
+    }
+
+    /// Run the model.
+    pub fn compute(&self) -> Result<Spectrum> {
+        self.validate()?;
+        let n_bins = self.grid.n_bins();
+        let track = TrackInput::new(&self.vehicle.profile, self.vehicle.speed_m_s, self.grid.window_s);
+        let mut notes = Vec::new();
+        let (track_input, sampling) = match self.transform {
+            Transform::Fft => {
+                let (plan, note) = self.sampling_plan()?;
+                notes.extend(note);
+                (FftTransform::new(plan).transform(&track, n_bins), Some(plan))
+            }
+            Transform::Exact => (
+                (0..n_bins).map(|k| track.transform_exact(TAU * k as f64 * self.grid.df_hz)).collect(),
+                None,
+            ),
+        };
+        let mut spectrum = self.stages_from_input(track_input);
+        spectrum.sampling = sampling;
+        spectrum.notes = notes;
+        spectrum.check_finite()?;
+        Ok(spectrum)
+    }
+
+    /// Eqs 7, 10 and 11 applied to a given z_r on the grid.
+    fn stages_from_input(&self, track_input: Vec<Complex64>) -> Spectrum {
+        let green = RayleighGreen::new(&self.ground, self.rayleigh);
+        let v = self.vehicle.speed_m_s;
+        let n = track_input.len();
+        let mut out = Spectrum {
+            frequency_hz: Vec::with_capacity(n),
+            track_input: Vec::new(),
+            force_axle: Vec::with_capacity(n),
+            force_vehicle: Vec::with_capacity(n),
+            velocity: Vec::with_capacity(n),
+            sampling: None,
+            derived: self.derived(),
+            notes: Vec::new(),
+        };
+        for (k, z) in track_input.iter().enumerate() {
+            let f = k as f64 * self.grid.df_hz;
+            let omega = TAU * f;
+            let f_t = self.vehicle.wheel.axle_force_per_input(omega) * z;
+            let f_z = f_t * self.vehicle.axles.phase_sum(omega, v);
+            out.frequency_hz.push(f);
+            out.force_axle.push(f_t);
+            out.force_vehicle.push(f_z);
+            out.velocity.push(green.velocity_per_force(omega, self.range_m) * f_z);
+        }
+        out.track_input = track_input;
+        out
+    }
+}
+
+impl Spectrum {
+    /// Refuse to hand on a non-finite number (a bug, or an input so extreme
+    /// that f64 overflows).
+    pub fn check_finite(&self) -> Result<()> {
+        let columns = [
+            ("track_input", &self.track_input),
+            ("force_axle", &self.force_axle),
+            ("force_vehicle", &self.force_vehicle),
+            ("velocity", &self.velocity),
+        ];
+        for (name, col) in columns {
+            if let Some(k) = col.iter().position(|x| !(x.re.is_finite() && x.im.is_finite())) {
+                return Err(Error::Usage(format!(
+                    "the {name} spectrum is not finite at {} Hz: the inputs overflow double precision; check their magnitudes",
+                    self.frequency_hz[k]
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// |·| of a column.
+    pub fn magnitudes(col: &[Complex64]) -> Vec<f64> {
+        col.iter().map(|x| x.norm()).collect()
+    }
+}

@@ -1,0 +1,148 @@
+//! The Rayleigh-wave Green's function of a homogeneous half space (Eq 11):
+//! vertical surface velocity at distance ρ per unit vertical point force.
+//!
+//! ```text
+//! v_z(ω) = (2π/(k_R ρ))^{1/2} · (−iω) k_R k_t² ν_l / (2π μ F′(k_R)) · F_z(ω)
+//!          · e^{−γ k_R ρ} · e^{i k_R ρ − i3π/4}                            (Eq 11)
+//! F(k)  = (2k² − k_t²)² − 4k² ν_l ν_t,   ν_{l,t} = (k² − k_{l,t}²)^{1/2}
+//! F′(k) = 8k(2k² − k_t²) − 8k ν_l ν_t − 4k³ (ν_t/ν_l + ν_l/ν_t)
+//! ```
+//!
+//! with k_R = ω/c_R, k_{l,t} = ω/c_{l,t}. Every wavenumber is ω times a
+//! slowness s = 1/c, so the whole prefactor is ω^{3/2} times a constant of
+//! the ground: it is evaluated in that form, which is exact, cheap, and
+//! finite at ω = 0 where v_z(0) = 0 (no 0/0 is ever formed).
+//!
+//! The loss factor γ enters only through k_R → k_R(1 + iγ) in the
+//! propagation phase e^{ik_Rρ}, which gives the factor e^{−γ k_R ρ}.
+//! This is the far-field Rayleigh pole of Lamb's problem: it does not hold
+//! for layered ground or for k_R ρ ≲ 1.
+
+use std::f64::consts::PI;
+
+use num_complex::Complex64;
+
+use super::ground::{Ground, RayleighSpeed, WaveSpeeds};
+
+/// Eq 11 for one ground, precomputed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RayleighGreen {
+    speeds: WaveSpeeds,
+    loss_factor: f64,
+    /// (2π/s_R)^{1/2} · s_R s_t² ν̂_l / (2π μ F̂′): v_z/F_z = C ω^{3/2} ρ^{−1/2} (−i) …
+    constant: f64,
+}
+
+impl RayleighGreen {
+    /// Eq 11 for `ground`, with c_R chosen by `mode`.
+    pub fn new(ground: &Ground, mode: RayleighSpeed) -> Self {
+        let speeds = ground.wave_speeds(mode);
+        let (s_r, s_l, s_t) = (1.0 / speeds.c_r, 1.0 / speeds.c_l, 1.0 / speeds.c_t);
+        let nu_l = (s_r * s_r - s_l * s_l).sqrt();
+        let nu_t = (s_r * s_r - s_t * s_t).sqrt();
+        let f_prime = determinant_derivative(s_r, s_l, s_t);
+        let constant = (2.0 * PI / s_r).sqrt() * s_r * s_t * s_t * nu_l
+            / (2.0 * PI * ground.shear_modulus_pa * f_prime);
+        debug_assert!(nu_t.is_finite() && constant.is_finite());
+        RayleighGreen { speeds, loss_factor: ground.loss_factor, constant }
+    }
+
+    /// The wave speeds used.
+    pub fn speeds(&self) -> WaveSpeeds {
+        self.speeds
+    }
+
+    /// Rayleigh wavenumber k_R = ω/c_R, rad/m.
+    pub fn k_r(&self, omega: f64) -> f64 {
+        omega / self.speeds.c_r
+    }
+
+    /// v_z/F_z at angular frequency ω and distance ρ, (m/s)/N (Eq 11).
+    pub fn velocity_per_force(&self, omega: f64, range_m: f64) -> Complex64 {
+        let k_r = self.k_r(omega);
+        let magnitude = self.constant * omega.abs().powf(1.5) / range_m.sqrt()
+            * (-self.loss_factor * k_r * range_m).exp();
+        // (−i) e^{i k_R ρ − i3π/4}
+        Complex64::from_polar(magnitude, k_r * range_m - 0.75 * PI - 0.5 * PI)
+    }
+}
+
+/// F′(k) of the Rayleigh determinant at k, for any k > k_t > k_l
+/// (in wavenumbers, or in slownesses: it is homogeneous of degree 3).
+pub fn determinant_derivative(k: f64, k_l: f64, k_t: f64) -> f64 {
+    let nu_l = (k * k - k_l * k_l).sqrt();
+    let nu_t = (k * k - k_t * k_t).sqrt();
+    8.0 * k * (2.0 * k * k - k_t * k_t) - 8.0 * k * nu_l * nu_t - 4.0 * k.powi(3) * (nu_t / nu_l + nu_l / nu_t)
+}
+
+/// The Rayleigh determinant F(k) = (2k² − k_t²)² − 4k² ν_l ν_t.
+pub fn determinant(k: f64, k_l: f64, k_t: f64) -> f64 {
+    let nu_l = (k * k - k_l * k_l).sqrt();
+    let nu_t = (k * k - k_t * k_t).sqrt();
+    (2.0 * k * k - k_t * k_t).powi(2) - 4.0 * k * k * nu_l * nu_t
+}
+
+/// Eq 11 term by term in wavenumbers, exactly as printed: the slow oracle
+/// for [`RayleighGreen::velocity_per_force`] (undefined at ω = 0).
+pub fn eq11_as_printed(ground: &Ground, mode: RayleighSpeed, omega: f64, range_m: f64) -> Complex64 {
+    let s = ground.wave_speeds(mode);
+    let (k_r, k_l, k_t) = (omega / s.c_r, omega / s.c_l, omega / s.c_t);
+    let nu_l = (k_r * k_r - k_l * k_l).sqrt();
+    let f_prime = determinant_derivative(k_r, k_l, k_t);
+    let i = Complex64::i();
+    (2.0 * PI / (k_r * range_m)).sqrt() * (-i * omega) * k_r * k_t * k_t * nu_l
+        / (2.0 * PI * ground.shear_modulus_pa * f_prime)
+        * (-ground.loss_factor * k_r * range_m).exp()
+        * (i * (k_r * range_m - 0.75 * PI)).exp()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::TAU;
+
+    fn sand() -> Ground {
+        Ground::new(1800.0, 4.0e7, 0.25, 0.05).unwrap()
+    }
+
+    #[test]
+    fn fast_form_equals_eq11_as_printed() {
+        for mode in [RayleighSpeed::Exact, RayleighSpeed::Paper] {
+            let g = RayleighGreen::new(&sand(), mode);
+            for f in [0.1, 1.0, 23.1, 156.0, 200.0] {
+                for rho in [1.0, 11.8, 100.0] {
+                    let fast = g.velocity_per_force(TAU * f, rho);
+                    let slow = eq11_as_printed(&sand(), mode, TAU * f, rho);
+                    assert!((fast - slow).norm() <= 1e-12 * slow.norm(), "{f} Hz {rho} m");
+                }
+            }
+        }
+    }
+
+    /// The exact c_R is a zero of F(k) (it is the Rayleigh pole), and F′
+    /// agrees with a central difference of F.
+    #[test]
+    fn exact_speed_is_pole_and_derivative_is_right() {
+        let s = sand().wave_speeds(RayleighSpeed::Exact);
+        let (k, kl, kt) = (1.0 / s.c_r, 1.0 / s.c_l, 1.0 / s.c_t);
+        assert!(determinant(k, kl, kt).abs() < 1e-12 * k.powi(4));
+        let h = 1e-6 * k;
+        let numeric = (determinant(k + h, kl, kt) - determinant(k - h, kl, kt)) / (2.0 * h);
+        assert!((numeric - determinant_derivative(k, kl, kt)).abs() < 1e-6 * numeric.abs());
+    }
+
+    /// |v_z| ∝ ω^{3/2} without loss, ∝ ρ^{−1/2} e^{−γ k_R ρ}, and 0 at ω = 0.
+    #[test]
+    fn scaling_laws_and_zero_frequency() {
+        let lossless = RayleighGreen::new(&sand().with_loss_factor(0.0).unwrap(), RayleighSpeed::Paper);
+        let a = lossless.velocity_per_force(TAU * 10.0, 11.8).norm();
+        let b = lossless.velocity_per_force(TAU * 40.0, 11.8).norm();
+        assert!((b / a - 8.0).abs() < 1e-12);
+        let g = RayleighGreen::new(&sand(), RayleighSpeed::Paper);
+        let w = TAU * 23.1;
+        let ratio = g.velocity_per_force(w, 30.0).norm() / g.velocity_per_force(w, 11.8).norm();
+        let expect = (11.8f64 / 30.0).sqrt() * (-0.05 * g.k_r(w) * (30.0 - 11.8)).exp();
+        assert!((ratio - expect).abs() < 1e-12 * expect);
+        assert_eq!(g.velocity_per_force(0.0, 11.8).norm(), 0.0);
+    }
+}

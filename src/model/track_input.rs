@@ -1,0 +1,360 @@
+//! Track or tyre-tread input: the half-sine profile under each wheel (Eq 1)
+//! and its Fourier integral over the observation window T (Eq 2).
+//!
+//! A wheel rolling at speed V over links (or tread blocks) of pitch a sees
+//! the elevation
+//!
+//! ```text
+//! z_r(t) = z_max · max(sin(2π f_tr t), 0),   f_tr = V/a,   −T/2 ≤ t ≤ T/2   (Eq 1)
+//! ```
+//!
+//! a half-wave rectified sine, and
+//!
+//! ```text
+//! z_r(ω) = ∫_{−T/2}^{T/2} z_r(t) e^{−iωt} dt                               (Eq 2)
+//! ```
+//!
+//! Two evaluations of Eq 2 live here: [`FftTransform`], the fast path (the
+//! trapezoidal rule on a uniform grid, zero-padded and summed by one real
+//! FFT), and [`TrackInput::transform_exact`], the exact closed form, kept as
+//! the slow oracle that the fast path is tested against.
+
+use std::f64::consts::PI;
+use std::sync::Arc;
+
+use num_complex::Complex64;
+use realfft::{RealFftPlanner, RealToComplex};
+
+use super::check::{require, Bound};
+use crate::{Error, Result};
+
+/// The shape of the irregularity under a wheel. Only the paper's half-sine
+/// pulses exist so far; the enum keeps the TOML `shape` key open for more.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ProfileShape {
+    /// Half-wave rectified sine, one pulse per pitch (Eq 1).
+    HalfSine,
+}
+
+impl ProfileShape {
+    /// The spellings accepted in TOML files.
+    pub const NAMES: &'static [&'static str] = &["half-sine"];
+
+    /// Parse a TOML spelling.
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "half-sine" => Some(ProfileShape::HalfSine),
+            _ => None,
+        }
+    }
+}
+
+/// Track links or tyre tread: pitch a and pulse height z_max (Table 1).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Profile {
+    /// Pulse shape.
+    pub shape: ProfileShape,
+    /// Track / tread pitch a, m.
+    pub pitch_m: f64,
+    /// Magnitude of the discontinuity z_r,max, m.
+    pub height_m: f64,
+}
+
+impl Profile {
+    /// Checked constructor: pitch > 0, height >= 0.
+    pub fn new(shape: ProfileShape, pitch_m: f64, height_m: f64) -> Result<Self> {
+        Ok(Profile {
+            shape,
+            pitch_m: require("profile.pitch_m", pitch_m, Bound::Positive)?,
+            height_m: require("profile.height_m", height_m, Bound::NonNegative)?,
+        })
+    }
+}
+
+/// The input seen by one wheel at one speed over one window (Eq 1).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackInput {
+    /// Pulse (track / tread) frequency f_tr = V/a, Hz.
+    pub f_tr: f64,
+    /// Pulse height z_max, m.
+    pub z_max: f64,
+    /// Observation window T, s (centred on t = 0).
+    pub window_s: f64,
+}
+
+impl TrackInput {
+    /// The input of `profile` at `speed_m_s` over a window of `window_s`.
+    pub fn new(profile: &Profile, speed_m_s: f64, window_s: f64) -> Self {
+        TrackInput {
+            f_tr: speed_m_s / profile.pitch_m,
+            z_max: profile.height_m,
+            window_s,
+        }
+    }
+
+    /// z_r(t), Eq 1; zero outside the window.
+    pub fn displacement(&self, t: f64) -> f64 {
+        if t.abs() > 0.5 * self.window_s {
+            return 0.0;
+        }
+        self.z_max * (2.0 * PI * self.f_tr * t).sin().max(0.0)
+    }
+
+    /// Eq 2 in closed form: the sum over every positive half cycle
+    /// [k/f_tr, k/f_tr + 1/(2 f_tr)], clipped to the window, of
+    /// ∫ z_max sin(Ωt) e^{−iωt} dt = (z_max/2i)[I(Ω−ω) − I(−Ω−ω)],
+    /// I(β) = ∫_a^b e^{iβt} dt = (b−a) e^{iβ(a+b)/2} sinc(β(b−a)/2), Ω = 2π f_tr.
+    ///
+    /// The sinc form is exact and stable at ω = Ω. Cost: one term per pulse
+    /// in the window; this is the slow oracle for [`FftTransform`].
+    pub fn transform_exact(&self, omega: f64) -> Complex64 {
+        let half = 0.5 * self.window_s;
+        let period = 1.0 / self.f_tr;
+        let big_omega = 2.0 * PI * self.f_tr;
+        let first = (-half * self.f_tr).floor() as i64 - 1;
+        let last = (half * self.f_tr).ceil() as i64 + 1;
+        let mut sum = Complex64::new(0.0, 0.0);
+        for k in first..=last {
+            let a = (k as f64 * period).max(-half);
+            let b = ((k as f64 + 0.5) * period).min(half);
+            if b <= a {
+                continue;
+            }
+            sum += exp_integral(big_omega - omega, a, b) - exp_integral(-big_omega - omega, a, b);
+        }
+        // 1/(2i) = −i/2
+        sum * Complex64::new(0.0, -0.5 * self.z_max)
+    }
+}
+
+/// ∫_a^b e^{iβt} dt, stable for β → 0.
+fn exp_integral(beta: f64, a: f64, b: f64) -> Complex64 {
+    let len = b - a;
+    let x = 0.5 * beta * len;
+    let sinc = if x.abs() < 1e-8 { 1.0 - x * x / 6.0 } else { x.sin() / x };
+    Complex64::from_polar(len * sinc, 0.5 * beta * (a + b))
+}
+
+/// Samples of the window per pulse period in the automatic sample rate.
+pub const SAMPLES_PER_PULSE: f64 = 64.0;
+/// Samples per period of the highest frequency wanted in the automatic rate.
+pub const SAMPLES_PER_FMAX: f64 = 16.0;
+/// Lowest automatic sample rate, Hz.
+pub const MIN_SAMPLE_RATE_HZ: f64 = 2000.0;
+/// Largest FFT that seisig will plan (2^26 points, about 0.5 GiB of work
+/// space); beyond it the grid is refused with a message naming the options.
+pub const MAX_FFT_LEN: usize = 1 << 26;
+
+/// The automatic sample rate: max(64 f_tr, 16 f_max, 2 kHz).
+///
+/// The trapezoidal rule on the kinked half-sine converges as 1/f_s², and the
+/// aliased harmonics of the pulse train fall as (f_tr/f_s)²; 64 samples per
+/// pulse keeps the transform within 0.1% of its maximum of the closed form
+/// (tested for both built-in vehicles) and 16 per period of f_max keeps the
+/// highest bins resolved. [`SamplingPlan::new`] then rounds it up so that
+/// f_s/Δf is an FFT-friendly integer.
+pub fn auto_sample_rate(f_tr: f64, fmax: f64) -> f64 {
+    (SAMPLES_PER_PULSE * f_tr)
+        .max(SAMPLES_PER_FMAX * fmax)
+        .max(MIN_SAMPLE_RATE_HZ)
+}
+
+/// How the window is sampled and padded for the FFT.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SamplingPlan {
+    /// Sample rate f_s = N Δf, Hz.
+    pub sample_rate_hz: f64,
+    /// FFT length N = f_s/Δf.
+    pub fft_len: usize,
+    /// Samples on the window: t_j = −T/2 + j/f_s, j = 0 … n_samples−1.
+    pub n_samples: usize,
+    /// T/2 − t_last ∈ [0, 1/f_s): the part of the window after the last sample.
+    pub tail_s: f64,
+    /// Bin spacing Δf, Hz.
+    pub df_hz: f64,
+}
+
+impl SamplingPlan {
+    /// Plan the sampling of a window `window_s` for bins spaced `df_hz`, at
+    /// no less than `min_rate_hz`. The rate is raised to the next N Δf with
+    /// N a product of 2, 3 and 5 (fast FFT sizes).
+    pub fn new(window_s: f64, df_hz: f64, min_rate_hz: f64) -> Result<Self> {
+        let n_min = (min_rate_hz / df_hz).ceil();
+        if !(n_min.is_finite() && n_min <= MAX_FFT_LEN as f64) {
+            return Err(Error::Usage(format!(
+                "the FFT would need {n_min:.3e} points (sample rate {min_rate_hz} Hz / --df {df_hz} Hz), \
+                 more than the limit of {MAX_FFT_LEN}: raise --df or lower --sample-rate"
+            )));
+        }
+        let fft_len = next_smooth(n_min as usize);
+        let sample_rate_hz = fft_len as f64 * df_hz;
+        let h = 1.0 / sample_rate_hz;
+        // Number of whole steps in the window, tolerant of rounding when T f_s
+        // is an integer in exact arithmetic.
+        let steps = (window_s * sample_rate_hz * (1.0 + 1e-12)).floor() as usize;
+        let tail_s = (window_s - steps as f64 * h).max(0.0);
+        let n_samples = steps + 1;
+        if n_samples + 1 > fft_len {
+            return Err(Error::Usage(format!(
+                "--window {window_s} s is not shorter than the record 1/--df = {} s: \
+                 the zero-padded FFT would wrap around; lower --window or --df",
+                1.0 / df_hz
+            )));
+        }
+        Ok(SamplingPlan { sample_rate_hz, fft_len, n_samples, tail_s: if tail_s < 1e-9 * h { 0.0 } else { tail_s }, df_hz })
+    }
+}
+
+/// The smallest integer >= n whose only prime factors are 2, 3 and 5.
+pub fn next_smooth(n: usize) -> usize {
+    let mut m = n.max(1);
+    loop {
+        let mut r = m;
+        for p in [2, 3, 5] {
+            while r % p == 0 {
+                r /= p;
+            }
+        }
+        if r == 1 {
+            return m;
+        }
+        m += 1;
+    }
+}
+
+/// The fast path for Eq 2: trapezoidal rule on t_j = −T/2 + j/f_s, summed by
+/// one real FFT of the zero-padded samples, so that
+/// z_r(ω_k) ≈ (1/f_s) · DFT_k · e^{iω_k T/2} (+ the exact-length tail
+/// [t_last, T/2] when T f_s is not an integer).
+///
+/// Plan once, transform many times: the FFT plan and buffers are reused.
+pub struct FftTransform {
+    plan: SamplingPlan,
+    fft: Arc<dyn RealToComplex<f64>>,
+    input: Vec<f64>,
+    output: Vec<Complex64>,
+    scratch: Vec<Complex64>,
+}
+
+impl FftTransform {
+    /// Plan the FFT for `plan`.
+    pub fn new(plan: SamplingPlan) -> Self {
+        let fft = RealFftPlanner::<f64>::new().plan_fft_forward(plan.fft_len);
+        let input = fft.make_input_vec();
+        let output = fft.make_output_vec();
+        let scratch = fft.make_scratch_vec();
+        FftTransform { plan, fft, input, output, scratch }
+    }
+
+    /// The sampling this transform was planned for.
+    pub fn plan(&self) -> &SamplingPlan {
+        &self.plan
+    }
+
+    /// z_r(ω_k) for k = 0 … n_bins−1, ω_k = 2π k Δf. `n_bins` must not
+    /// exceed N/2 + 1 (the pipeline guarantees f_max < f_s/2).
+    pub fn transform(&mut self, track: &TrackInput, n_bins: usize) -> Vec<Complex64> {
+        let p = self.plan;
+        let h = 1.0 / p.sample_rate_hz;
+        let half = 0.5 * track.window_s;
+        let last = p.n_samples - 1;
+        self.input.iter_mut().for_each(|x| *x = 0.0);
+        for (j, x) in self.input[..p.n_samples].iter_mut().enumerate() {
+            *x = track.displacement(-half + j as f64 * h);
+        }
+        // Trapezoidal end weights.
+        self.input[0] *= 0.5;
+        self.input[last] *= 0.5;
+        // A transform of the fixed length N planned for these buffers cannot fail.
+        self.fft
+            .process_with_scratch(&mut self.input, &mut self.output, &mut self.scratch)
+            .expect("buffer lengths come from the plan itself");
+        let t_last = -half + last as f64 * h;
+        let z_last = track.displacement(t_last);
+        let z_end = track.displacement(half);
+        (0..n_bins)
+            .map(|k| {
+                let omega = 2.0 * PI * k as f64 * p.df_hz;
+                let mut x = self.output[k] * h * Complex64::from_polar(1.0, omega * half);
+                if p.tail_s > 0.0 {
+                    // Trapezoid over the last, shorter step [t_last, T/2].
+                    x += 0.5
+                        * p.tail_s
+                        * (z_last * Complex64::from_polar(1.0, -omega * t_last)
+                            + z_end * Complex64::from_polar(1.0, -omega * half));
+                }
+                x
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn leopard() -> TrackInput {
+        let p = Profile::new(ProfileShape::HalfSine, 0.169, 0.01).unwrap();
+        TrackInput::new(&p, 3.9, 0.5)
+    }
+
+    /// Closed form at ω = 0: the area under the pulses, computed by hand for
+    /// a window holding whole pulses only (f_tr = 10 Hz, T = 0.5 s: pulses
+    /// on [−0.25, −0.2], … five of them, each of area 2 z_max/Ω).
+    #[test]
+    fn exact_dc_is_pulse_area() {
+        let t = TrackInput { f_tr: 10.0, z_max: 0.01, window_s: 0.5 };
+        let area = 5.0 * 2.0 * 0.01 / (2.0 * PI * 10.0);
+        let x = t.transform_exact(0.0);
+        assert!((x.re - area).abs() < 1e-15 && x.im.abs() < 1e-15, "{x}");
+    }
+
+    /// Closed form against brute-force quadrature (Simpson, 200k intervals).
+    #[test]
+    fn exact_matches_quadrature() {
+        let t = leopard();
+        for f in [0.0, 5.3, t.f_tr, 46.15, 150.0] {
+            let omega = 2.0 * PI * f;
+            let n = 200_000;
+            let h = t.window_s / n as f64;
+            let mut s = Complex64::new(0.0, 0.0);
+            for j in 0..=n {
+                let tt = -0.5 * t.window_s + j as f64 * h;
+                let w = if j == 0 || j == n { 1.0 } else if j % 2 == 1 { 4.0 } else { 2.0 };
+                s += w * t.displacement(tt) * Complex64::from_polar(1.0, -omega * tt);
+            }
+            s *= h / 3.0;
+            let x = t.transform_exact(omega);
+            assert!((x - s).norm() < 1e-9, "f = {f}: exact {x}, quadrature {s}");
+        }
+    }
+
+    #[test]
+    fn smooth_sizes() {
+        assert_eq!(next_smooth(1), 1);
+        assert_eq!(next_smooth(7), 8);
+        assert_eq!(next_smooth(20001), 20250);
+        assert_eq!(next_smooth(1024), 1024);
+    }
+
+    #[test]
+    fn plan_refuses_huge_and_wrapping_grids() {
+        assert!(SamplingPlan::new(0.5, 1e-9, 2000.0).is_err());
+        assert!(SamplingPlan::new(20.0, 0.1, 2000.0).is_err());
+    }
+
+    /// The FFT path with a tail (T f_s not an integer) agrees with the closed form.
+    #[test]
+    fn fft_with_tail_matches_exact() {
+        let t = TrackInput { f_tr: 23.0769, z_max: 0.01, window_s: 0.4987 };
+        let plan = SamplingPlan::new(t.window_s, 0.1, auto_sample_rate(t.f_tr, 200.0)).unwrap();
+        assert!(plan.tail_s > 0.0);
+        let mut fft = FftTransform::new(plan);
+        let got = fft.transform(&t, 2001);
+        let max = got.iter().map(|x| x.norm()).fold(0.0, f64::max);
+        for (k, x) in got.iter().enumerate() {
+            let exact = t.transform_exact(2.0 * PI * k as f64 * 0.1);
+            assert!((x - exact).norm() < 1e-3 * max, "bin {k}: {x} vs {exact}");
+        }
+    }
+}

@@ -1,0 +1,90 @@
+//! A vehicle as the model sees it (Table 1): its wheel stations, axles,
+//! track or tread profile and speed.
+
+use super::axles::Axles;
+use super::check::{require, Bound};
+use super::quarter_car::QuarterCar;
+use super::track_input::Profile;
+use crate::Result;
+
+/// Tracked (links under road wheels) or wheeled (tyre tread).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum VehicleKind {
+    /// Road wheels on a track of links.
+    Tracked,
+    /// Tyres with tread blocks.
+    Wheeled,
+}
+
+impl VehicleKind {
+    /// The spellings accepted in TOML files.
+    pub const NAMES: &'static [&'static str] = &["tracked", "wheeled"];
+
+    /// Parse a TOML spelling.
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "tracked" => Some(VehicleKind::Tracked),
+            "wheeled" => Some(VehicleKind::Wheeled),
+            _ => None,
+        }
+    }
+}
+
+/// One vehicle (Table 1).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Vehicle {
+    /// Display name.
+    pub name: String,
+    /// Tracked or wheeled.
+    pub kind: VehicleKind,
+    /// Total mass M_v, kg (descriptive: the 'body still' model does not use it).
+    pub mass_kg: f64,
+    /// Forward speed V, m/s.
+    pub speed_m_s: f64,
+    /// Axle positions.
+    pub axles: Axles,
+    /// One wheel station (the same at every axle).
+    pub wheel: QuarterCar,
+    /// Track links or tyre tread.
+    pub profile: Profile,
+}
+
+impl Vehicle {
+    /// Checked constructor: mass and speed > 0 (the parts are checked by their own).
+    pub fn new(
+        name: String,
+        kind: VehicleKind,
+        mass_kg: f64,
+        speed_m_s: f64,
+        axles: Axles,
+        wheel: QuarterCar,
+        profile: Profile,
+    ) -> Result<Self> {
+        Ok(Vehicle {
+            name,
+            kind,
+            mass_kg: require("mass_kg", mass_kg, Bound::Positive)?,
+            speed_m_s: require("speed_m_s", speed_m_s, Bound::Positive)?,
+            axles,
+            wheel,
+            profile,
+        })
+    }
+
+    /// The same vehicle at another speed (checked).
+    pub fn with_speed(mut self, speed_m_s: f64) -> Result<Self> {
+        self.speed_m_s = require("speed_m_s", speed_m_s, Bound::Positive)?;
+        Ok(self)
+    }
+
+    /// Track / tread frequency f_tr = V/a, Hz.
+    pub fn track_hz(&self) -> f64 {
+        self.speed_m_s / self.profile.pitch_m
+    }
+
+    /// Wheelbase frequency f_wb = V/E_12, Hz (None for one axle).
+    pub fn wheelbase_hz(&self) -> Option<f64> {
+        self.axles.first_spacing_m().map(|e| self.speed_m_s / e)
+    }
+}
