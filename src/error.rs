@@ -103,3 +103,13 @@ impl Error {
         }
     }
 }
+
+impl Error {
+    /// Replace the key of an [`Error::Invalid`] (a flag overriding a file key).
+    pub fn renamed(self, new_key: &str) -> Self {
+        match self {
+            Error::Invalid { origin, value, allowed, .. } => Error::Invalid { origin, key: new_key.to_string(), value, allowed },
+            other => other,
+        }
+    }
+}

@@ -1,1 +1,18 @@
-fn main(){}
+//! The `seisig` binary: parse, run, map errors to exit codes
+//! (0 success, 2 usage or input error, 1 anything else).
+
+use std::process::ExitCode;
+
+use clap::Parser;
+use seisig::cli::{run, Cli, Outcome};
+
+fn main() -> ExitCode {
+    let cli = Cli::parse(); // clap exits with 2 on a usage error
+    match run(cli) {
+        Ok(Outcome::Done) | Ok(Outcome::BrokenPipe) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("seisig: error: {e}");
+            ExitCode::from(if e.is_input() { 2 } else { 1 })
+        }
+    }
+}

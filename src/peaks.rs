@@ -4,6 +4,8 @@
 
 use serde::Serialize;
 
+use crate::model::Vehicle;
+
 /// One peak of a magnitude spectrum.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Peak {
@@ -17,15 +19,29 @@ pub struct Peak {
     pub label: Option<String>,
 }
 
+/// Highest wheelbase harmonic used as an explanation: beyond it the
+/// harmonics are so dense (Fuchs: every 2.2 Hz) that a match means nothing.
+pub const MAX_WHEELBASE_ORDER: u32 = 20;
+
 /// The frequencies that explain peaks, and the tolerance of the match.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Explainers {
     /// f_tr = V/a, Hz.
     pub track_hz: f64,
     /// f_wb = V/E_12, Hz.
     pub wheelbase_hz: Option<f64>,
+    /// The harmonics m ≤ [`MAX_WHEELBASE_ORDER`] of f_wb at which the axles
+    /// add coherently (the multi-axle factor |Σ| of Eq 10 is at least 90% of
+    /// N): all of them for equal spacings, few for unequal ones. Only these
+    /// explain peaks.
+    pub wheelbase_orders: Vec<u32>,
     /// A peak within this distance of a harmonic is explained by it, Hz.
     pub tolerance_hz: f64,
+    /// Side lobes: an unexplained peak within this distance (10/T: the
+    /// rectangular window's side lobes, spaced 1/T, fall as 1/f and are near
+    /// 3% of the line ten lobes out) of an explained one at least 1/0.3
+    /// times stronger is labelled as its window side lobe, Hz.
+    pub side_lobe_hz: f64,
 }
 
 impl Explainers {
@@ -37,25 +53,45 @@ impl Explainers {
         (0.25 / window_s).max(2.0 * df_hz)
     }
 
-    /// The label of a peak at `f`: the nearest harmonic n f_tr or m f_wb
-    /// (n, m ≥ 1) within the tolerance; the track frequency wins a tie.
+    /// The explainers of a scenario up to `fmax_hz`.
+    pub fn for_vehicle(vehicle: &Vehicle, window_s: f64, df_hz: f64, fmax_hz: f64) -> Self {
+        let wheelbase_hz = vehicle.wheelbase_hz();
+        let n = vehicle.axles.count() as f64;
+        let wheelbase_orders = wheelbase_hz
+            .map(|fwb| {
+                (1..=((fmax_hz / fwb).floor() as u32).min(MAX_WHEELBASE_ORDER))
+                    .filter(|&m| {
+                        let omega = std::f64::consts::TAU * m as f64 * fwb;
+                        vehicle.axles.phase_sum(omega, vehicle.speed_m_s).norm() >= 0.9 * n
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
+        Explainers {
+            track_hz: vehicle.track_hz(),
+            wheelbase_hz,
+            wheelbase_orders,
+            tolerance_hz: Self::tolerance(window_s, df_hz),
+            side_lobe_hz: 10.0 / window_s,
+        }
+    }
+
+    /// What explains a peak at `f`: every harmonic n f_tr and coherent
+    /// m f_wb within the tolerance, track first ("1 x V/a, 4 x V/E12");
+    /// n = 0 is the mean of the pulse train. None if nothing does.
     pub fn label(&self, f: f64) -> Option<String> {
-        let nearest = |base: f64| -> Option<(u32, f64)> {
-            let n = (f / base).round();
-            (n >= 1.0).then(|| (n as u32, (f - n * base).abs()))
-        };
-        let mut best: Option<(f64, String)> = None;
-        if let Some((n, d)) = nearest(self.track_hz) {
-            if d <= self.tolerance_hz {
-                best = Some((d, format!("{n} x V/a")));
+        let mut parts = Vec::new();
+        let n = (f / self.track_hz).round();
+        if (f - n * self.track_hz).abs() <= self.tolerance_hz {
+            parts.push(if n == 0.0 { "mean of the pulses (0 x V/a)".to_string() } else { format!("{n} x V/a") });
+        }
+        if let Some(fwb) = self.wheelbase_hz {
+            let m = (f / fwb).round();
+            if m >= 1.0 && (f - m * fwb).abs() <= self.tolerance_hz && self.wheelbase_orders.contains(&(m as u32)) {
+                parts.push(format!("{m} x V/E12"));
             }
         }
-        if let Some((m, d)) = self.wheelbase_hz.and_then(nearest) {
-            if d <= self.tolerance_hz && best.as_ref().is_none_or(|(bd, _)| d < *bd) {
-                best = Some((d, format!("{m} x V/E12")));
-            }
-        }
-        best.map(|(_, s)| s)
+        (!parts.is_empty()).then(|| parts.join(", "))
     }
 }
 
@@ -115,13 +151,41 @@ fn base(y: &[f64], start: usize, dir: isize) -> f64 {
     }
 }
 
-/// [`find_peaks`], then label each peak.
+/// [`find_peaks`], then label each peak; an unexplained peak close to a
+/// stronger explained one is labelled as a side lobe of the window T.
 pub fn labelled_peaks(x: &[f64], y: &[f64], explain: &Explainers, min_prominence: f64, limit: usize) -> Vec<Peak> {
     let mut peaks = find_peaks(x, y, min_prominence, limit);
     for p in &mut peaks {
         p.label = explain.label(p.frequency_hz);
     }
+    // Strongest first, so every candidate parent has been labelled already.
+    for i in 0..peaks.len() {
+        if peaks[i].label.is_some() {
+            continue;
+        }
+        let f = peaks[i].frequency_hz;
+        let parent = peaks[..i]
+            .iter()
+            .filter(|q| {
+                q.label.is_some()
+                    && !is_side_lobe(q)
+                    && (q.frequency_hz - f).abs() <= explain.side_lobe_hz
+                    && peaks[i].amplitude <= 0.3 * q.amplitude
+            })
+            .min_by(|a, b| (a.frequency_hz - f).abs().total_cmp(&(b.frequency_hz - f).abs()));
+        if let Some(q) = parent {
+            peaks[i].label = Some(format!("{SIDE_LOBE} {:.1} Hz", q.frequency_hz));
+        }
+    }
     peaks
+}
+
+/// Prefix of a side-lobe label.
+pub const SIDE_LOBE: &str = "window side lobe of";
+
+/// True if the peak was labelled as a side lobe.
+pub fn is_side_lobe(p: &Peak) -> bool {
+    p.label.as_deref().is_some_and(|l| l.starts_with(SIDE_LOBE))
 }
 
 #[cfg(test)]
@@ -143,11 +207,37 @@ mod tests {
 
     #[test]
     fn labels() {
-        let e = Explainers { track_hz: 23.08, wheelbase_hz: Some(5.865), tolerance_hz: 0.5 };
-        assert_eq!(e.label(23.1).as_deref(), Some("1 x V/a"));
+        let (leopard, _) = crate::config::load_vehicle("leopard1").unwrap();
+        let e = Explainers::for_vehicle(&leopard, 0.5, 0.1, 200.0);
+        assert_eq!(e.tolerance_hz, 0.5);
+        assert_eq!(e.wheelbase_orders, (1..=20).collect::<Vec<_>>());
+        assert_eq!(e.label(23.0).as_deref(), Some("1 x V/a"));
+        assert_eq!(e.label(23.4).as_deref(), Some("1 x V/a, 4 x V/E12"));
         assert_eq!(e.label(46.0).as_deref(), Some("2 x V/a"));
         assert_eq!(e.label(11.8).as_deref(), Some("2 x V/E12"));
         assert_eq!(e.label(14.5), None);
-        assert_eq!(e.label(0.0), None);
+        assert_eq!(e.label(0.0).as_deref(), Some("mean of the pulses (0 x V/a)"));
+        // Fuchs: E13/E12 = 3.8/1.75 is far from an integer, so the axles of
+        // the APC add coherently at no wheelbase harmonic up to 200 Hz but
+        // the few where m E13/E12 comes within 5% of a whole number.
+        let (fuchs, _) = crate::config::load_vehicle("fuchs").unwrap();
+        let e = Explainers::for_vehicle(&fuchs, 0.5, 0.1, 200.0);
+        for m in &e.wheelbase_orders {
+            let x = *m as f64 * 3.8 / 1.75;
+            assert!((x - x.round()).abs() < 0.2, "m = {m}");
+        }
     }
+}
+
+/// Minimum prominence, as a share of the maximum, of a peak worth reporting.
+pub const REPORT_PROMINENCE: f64 = 0.02;
+
+/// The `n` strongest peaks worth reporting: prominence at least
+/// [`REPORT_PROMINENCE`] of the maximum, window side lobes left out.
+pub fn principal_peaks(x: &[f64], y: &[f64], explain: &Explainers, n: usize) -> Vec<Peak> {
+    labelled_peaks(x, y, explain, REPORT_PROMINENCE, 20 * n.max(1))
+        .into_iter()
+        .filter(|p| !is_side_lobe(p))
+        .take(n)
+        .collect()
 }

@@ -1,1 +1,8 @@
-//! Outputs.
+//! Outputs. Each serialiser is pure (data in, bytes out); [`atomic`] is the
+//! one place that decides where bytes go (a file, renamed into place when
+//! complete, or stdout for `-`).
+
+pub mod atomic;
+pub mod csv;
+pub mod plot;
+pub mod summary;

@@ -1,0 +1,119 @@
+//! Writing output files so that a reader never sees half of one: bytes go to
+//! a temporary file in the target's directory, which is renamed over the
+//! target only when complete. A failure leaves the previous file untouched
+//! and no temporary behind (the temporary is deleted when dropped).
+
+use std::io::Write;
+use std::path::Path;
+
+use crate::{Error, Result};
+
+/// Where an output goes.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Destination {
+    /// Standard output (`-`).
+    Stdout,
+    /// A file path.
+    File(std::path::PathBuf),
+}
+
+impl Destination {
+    /// `-` is stdout, anything else a path.
+    pub fn parse(s: &str) -> Self {
+        if s == "-" {
+            Destination::Stdout
+        } else {
+            Destination::File(s.into())
+        }
+    }
+}
+
+/// Write `bytes` to `path` atomically.
+pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
+    let err = |message: String| Error::Write { path: path.to_path_buf(), message };
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let mut tmp = tempfile::Builder::new()
+        .prefix(".seisig-")
+        .suffix(".tmp")
+        .tempfile_in(dir)
+        .map_err(|e| err(format!("cannot create a temporary file in {}: {e}", dir.display())))?;
+    tmp.write_all(bytes).map_err(|e| err(e.to_string()))?;
+    tmp.as_file().sync_all().map_err(|e| err(e.to_string()))?;
+    // Temporaries are created private (0600); give the result the previous
+    // file's permissions, or the usual rw-r--r-- for a new one.
+    let perms = match std::fs::metadata(path) {
+        Ok(m) => m.permissions(),
+        Err(_) => default_permissions(),
+    };
+    std::fs::set_permissions(tmp.path(), perms).map_err(|e| err(e.to_string()))?;
+    tmp.persist(path).map_err(|e| err(e.error.to_string()))?;
+    Ok(())
+}
+
+#[cfg(unix)]
+fn default_permissions() -> std::fs::Permissions {
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::Permissions::from_mode(0o644)
+}
+
+#[cfg(not(unix))]
+fn default_permissions() -> std::fs::Permissions {
+    // A fresh file's permissions on this platform.
+    tempfile::tempfile().and_then(|f| f.metadata()).map(|m| m.permissions()).unwrap_or_else(|_| unreachable!())
+}
+
+/// Write `bytes` to a destination. A closed stdout (`| head`) is reported
+/// as [`std::io::ErrorKind::BrokenPipe`] in the error message's source so
+/// the binary can exit quietly.
+pub fn write(dest: &Destination, bytes: &[u8]) -> std::result::Result<(), WriteError> {
+    match dest {
+        Destination::File(p) => write_file(p, bytes).map_err(WriteError::Other),
+        Destination::Stdout => {
+            let mut out = std::io::stdout().lock();
+            out.write_all(bytes).and_then(|_| out.flush()).map_err(|e| {
+                if e.kind() == std::io::ErrorKind::BrokenPipe {
+                    WriteError::BrokenPipe
+                } else {
+                    WriteError::Other(Error::Write { path: "<stdout>".into(), message: e.to_string() })
+                }
+            })
+        }
+    }
+}
+
+/// Failure of [`write`].
+#[derive(Debug, thiserror::Error)]
+pub enum WriteError {
+    /// The reader of stdout went away: not an error for a CLI.
+    #[error("broken pipe")]
+    BrokenPipe,
+    /// Anything else.
+    #[error(transparent)]
+    Other(#[from] Error),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn replaces_whole_file_and_leaves_no_temporary() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("out.csv");
+        write_file(&p, b"old").unwrap();
+        write_file(&p, b"new contents").unwrap();
+        assert_eq!(std::fs::read(&p).unwrap(), b"new contents");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+
+    #[test]
+    fn failure_keeps_previous_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("missing-dir").join("out.csv");
+        assert!(write_file(&p, b"x").is_err());
+        assert!(!p.exists());
+    }
+}

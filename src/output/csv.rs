@@ -1,0 +1,53 @@
+//! The spectrum as CSV: one header row, one row per bin 0 … f_max, the
+//! magnitudes of every stage, shortest round-trip (full precision) floats.
+
+use serde::Serialize;
+
+use crate::model::Spectrum;
+use crate::Result;
+
+/// The header, fixed: a user's scripts depend on it.
+pub const HEADER: [&str; 5] = [
+    "frequency_hz",
+    "track_input_m_per_hz",
+    "force_axle_n_per_hz",
+    "force_vehicle_n_per_hz",
+    "velocity_m_s_per_hz",
+];
+
+/// One row: frequency and |z_r|, |F_t|, |F_z^mw|, |v_z|.
+#[derive(Debug, Serialize)]
+pub struct Row {
+    /// Hz.
+    pub frequency_hz: f64,
+    /// |z_r(ω)|, m/Hz.
+    pub track_input_m_per_hz: f64,
+    /// |F_t(ω)|, N/Hz.
+    pub force_axle_n_per_hz: f64,
+    /// |F_z^mw(ω)|, N/Hz.
+    pub force_vehicle_n_per_hz: f64,
+    /// |v_z(ω)|, (m/s)/Hz.
+    pub velocity_m_s_per_hz: f64,
+}
+
+/// The rows of a spectrum.
+pub fn rows(s: &Spectrum) -> impl Iterator<Item = Row> + '_ {
+    (0..s.frequency_hz.len()).map(move |k| Row {
+        frequency_hz: s.frequency_hz[k],
+        track_input_m_per_hz: s.track_input[k].norm(),
+        force_axle_n_per_hz: s.force_axle[k].norm(),
+        force_vehicle_n_per_hz: s.force_vehicle[k].norm(),
+        velocity_m_s_per_hz: s.velocity[k].norm(),
+    })
+}
+
+/// Serialise a spectrum to CSV bytes.
+pub fn to_bytes(s: &Spectrum) -> Result<Vec<u8>> {
+    s.check_finite()?;
+    let mut w = ::csv::Writer::from_writer(Vec::with_capacity(s.frequency_hz.len() * 90));
+    for row in rows(s) {
+        // Serialising plain f64 fields into a Vec cannot fail.
+        w.serialize(row).expect("in-memory CSV of numbers");
+    }
+    Ok(w.into_inner().expect("in-memory writer flushes"))
+}

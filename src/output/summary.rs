@@ -1,0 +1,102 @@
+//! The summary of a run: derived quantities and the strongest peaks, as
+//! text for people or as JSON for scripts (`--json`).
+
+use serde::Serialize;
+
+use crate::model::pipeline::{Derived, Grid, Transform};
+use crate::model::RayleighSpeed;
+use crate::peaks::Peak;
+
+/// Everything the summary reports.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    /// seisig version.
+    pub seisig_version: &'static str,
+    /// Vehicle display name and where it came from.
+    pub vehicle: String,
+    /// Vehicle origin (built-in or path).
+    pub vehicle_source: String,
+    /// Ground display name.
+    pub ground: String,
+    /// Ground origin.
+    pub ground_source: String,
+    /// V, m/s.
+    pub speed_m_s: f64,
+    /// ρ, m.
+    pub range_m: f64,
+    /// γ.
+    pub loss_factor: f64,
+    /// Which c_R.
+    pub rayleigh: RayleighSpeed,
+    /// Eq 2 method.
+    pub transform: Transform,
+    /// Window and bins.
+    pub grid: Grid,
+    /// FFT sample rate actually used, Hz.
+    pub sample_rate_hz: Option<f64>,
+    /// FFT length.
+    pub fft_len: Option<usize>,
+    /// Number of bins.
+    pub bins: usize,
+    /// Derived quantities.
+    pub derived: Derived,
+    /// Strongest explained peaks of |v_z|, strongest first.
+    pub velocity_peaks: Vec<Peak>,
+    /// Files written (`-` for stdout).
+    pub outputs: Vec<String>,
+}
+
+/// The human summary.
+pub fn human(r: &Report) -> String {
+    let d = &r.derived;
+    let mut s = String::new();
+    let mut line = |l: String| {
+        s.push_str(&l);
+        s.push('\n');
+    };
+    line(format!("seisig {}: {} on {}", r.seisig_version, r.vehicle, r.ground));
+    line(format!(
+        "  speed V = {} m/s, range = {} m, loss factor = {}, window T = {} s, df = {} Hz, 0-{} Hz ({} bins)",
+        r.speed_m_s, r.range_m, r.loss_factor, r.grid.window_s, r.grid.df_hz, r.grid.fmax_hz, r.bins
+    ));
+    if let (Some(fs), Some(n)) = (r.sample_rate_hz, r.fft_len) {
+        line(format!("  transform: FFT, sample rate {fs} Hz, N = {n}"));
+    } else {
+        line("  transform: exact closed form".to_string());
+    }
+    line(String::new());
+    line("derived quantities".into());
+    line(format!("  track/tread frequency V/a   {:>9.3} Hz", d.track_hz));
+    match d.wheelbase_hz {
+        Some(f) => line(format!("  wheelbase frequency V/E12   {f:>9.3} Hz   ({} axles)", d.axles)),
+        None => line("  wheelbase frequency V/E12         -      (1 axle)".into()),
+    }
+    line(format!("  wheel-hop frequency         {:>9.3} Hz", d.wheel_hop_hz));
+    line(format!("  tyre frequency              {:>9.3} Hz", d.tyre_hz));
+    line(format!("  c_l                         {:>9.2} m/s", d.speeds.c_l));
+    line(format!("  c_t                         {:>9.2} m/s", d.speeds.c_t));
+    let mode = match r.rayleigh {
+        RayleighSpeed::Exact => "exact root",
+        RayleighSpeed::Paper => "paper, 0.92 c_t",
+    };
+    line(format!("  c_R                         {:>9.2} m/s   ({mode})", d.speeds.c_r));
+    line(String::new());
+    line("strongest peaks of |v_z|".into());
+    line(format!("  {:>10}  {:>13}  explained by", "f (Hz)", "(m/s)/Hz"));
+    for p in &r.velocity_peaks {
+        line(format!("  {:>10.1}  {:>13.4e}  {}", p.frequency_hz, p.amplitude, p.label.as_deref().unwrap_or("none")));
+    }
+    if !r.outputs.is_empty() {
+        line(String::new());
+        line(format!("wrote {}", r.outputs.join(", ")));
+    }
+    s
+}
+
+/// The JSON summary (pretty-printed, one trailing newline).
+pub fn json(r: &Report) -> String {
+    // A struct of numbers, strings and options always serialises.
+    let mut s = serde_json::to_string_pretty(r).expect("report serialises");
+    s.push('\n');
+    s
+}
