@@ -68,7 +68,11 @@ impl Error {
     pub fn is_input(&self) -> bool {
         matches!(
             self,
-            Error::Invalid { .. } | Error::Toml { .. } | Error::Unknown { .. } | Error::Usage(_) | Error::Read { .. }
+            Error::Invalid { .. }
+                | Error::Toml { .. }
+                | Error::Unknown { .. }
+                | Error::Usage(_)
+                | Error::Read { .. }
         )
     }
 
@@ -93,7 +97,12 @@ impl Error {
     /// not know which file or flag its numbers came from; the caller does).
     pub fn with_origin(self, new_origin: &str) -> Self {
         match self {
-            Error::Invalid { key, value, allowed, .. } => Error::Invalid {
+            Error::Invalid {
+                key,
+                value,
+                allowed,
+                ..
+            } => Error::Invalid {
                 origin: new_origin.to_string(),
                 key,
                 value,
@@ -108,7 +117,17 @@ impl Error {
     /// Replace the key of an [`Error::Invalid`] (a flag overriding a file key).
     pub fn renamed(self, new_key: &str) -> Self {
         match self {
-            Error::Invalid { origin, value, allowed, .. } => Error::Invalid { origin, key: new_key.to_string(), value, allowed },
+            Error::Invalid {
+                origin,
+                value,
+                allowed,
+                ..
+            } => Error::Invalid {
+                origin,
+                key: new_key.to_string(),
+                value,
+                allowed,
+            },
             other => other,
         }
     }

@@ -83,11 +83,18 @@ impl Explainers {
         let mut parts = Vec::new();
         let n = (f / self.track_hz).round();
         if (f - n * self.track_hz).abs() <= self.tolerance_hz {
-            parts.push(if n == 0.0 { "mean of the pulses (0 x V/a)".to_string() } else { format!("{n} x V/a") });
+            parts.push(if n == 0.0 {
+                "mean of the pulses (0 x V/a)".to_string()
+            } else {
+                format!("{n} x V/a")
+            });
         }
         if let Some(fwb) = self.wheelbase_hz {
             let m = (f / fwb).round();
-            if m >= 1.0 && (f - m * fwb).abs() <= self.tolerance_hz && self.wheelbase_orders.contains(&(m as u32)) {
+            if m >= 1.0
+                && (f - m * fwb).abs() <= self.tolerance_hz
+                && self.wheelbase_orders.contains(&(m as u32))
+            {
                 parts.push(format!("{m} x V/E12"));
             }
         }
@@ -119,7 +126,12 @@ pub fn find_peaks(x: &[f64], y: &[f64], min_prominence: f64, limit: usize) -> Ve
         if left_lower && right_lower && y[i] > 0.0 {
             let prominence = y[i] - base(y, i, -1).max(base(y, j, 1));
             if prominence >= min_prominence * max {
-                peaks.push(Peak { frequency_hz: x[i], amplitude: y[i], prominence, label: None });
+                peaks.push(Peak {
+                    frequency_hz: x[i],
+                    amplitude: y[i],
+                    prominence,
+                    label: None,
+                });
             }
         }
         i = j + 1;
@@ -153,7 +165,13 @@ fn base(y: &[f64], start: usize, dir: isize) -> f64 {
 
 /// [`find_peaks`], then label each peak; an unexplained peak close to a
 /// stronger explained one is labelled as a side lobe of the window T.
-pub fn labelled_peaks(x: &[f64], y: &[f64], explain: &Explainers, min_prominence: f64, limit: usize) -> Vec<Peak> {
+pub fn labelled_peaks(
+    x: &[f64],
+    y: &[f64],
+    explain: &Explainers,
+    min_prominence: f64,
+    limit: usize,
+) -> Vec<Peak> {
     let mut peaks = find_peaks(x, y, min_prominence, limit);
     for p in &mut peaks {
         p.label = explain.label(p.frequency_hz);
@@ -172,7 +190,11 @@ pub fn labelled_peaks(x: &[f64], y: &[f64], explain: &Explainers, min_prominence
                     && (q.frequency_hz - f).abs() <= explain.side_lobe_hz
                     && peaks[i].amplitude <= 0.3 * q.amplitude
             })
-            .min_by(|a, b| (a.frequency_hz - f).abs().total_cmp(&(b.frequency_hz - f).abs()));
+            .min_by(|a, b| {
+                (a.frequency_hz - f)
+                    .abs()
+                    .total_cmp(&(b.frequency_hz - f).abs())
+            });
         if let Some(q) = parent {
             peaks[i].label = Some(format!("{SIDE_LOBE} {:.1} Hz", q.frequency_hz));
         }
@@ -186,6 +208,19 @@ pub const SIDE_LOBE: &str = "window side lobe of";
 /// True if the peak was labelled as a side lobe.
 pub fn is_side_lobe(p: &Peak) -> bool {
     p.label.as_deref().is_some_and(|l| l.starts_with(SIDE_LOBE))
+}
+
+/// Minimum prominence, as a share of the maximum, of a peak worth reporting.
+pub const REPORT_PROMINENCE: f64 = 0.02;
+
+/// The `n` strongest peaks worth reporting: prominence at least
+/// [`REPORT_PROMINENCE`] of the maximum, window side lobes left out.
+pub fn principal_peaks(x: &[f64], y: &[f64], explain: &Explainers, n: usize) -> Vec<Peak> {
+    labelled_peaks(x, y, explain, REPORT_PROMINENCE, 20 * n.max(1))
+        .into_iter()
+        .filter(|p| !is_side_lobe(p))
+        .take(n)
+        .collect()
 }
 
 #[cfg(test)]
@@ -211,15 +246,18 @@ mod tests {
         let e = Explainers::for_vehicle(&leopard, 0.5, 0.1, 200.0);
         assert_eq!(e.tolerance_hz, 0.5);
         assert_eq!(e.wheelbase_orders, (1..=20).collect::<Vec<_>>());
-        assert_eq!(e.label(23.0).as_deref(), Some("1 x V/a"));
+        assert_eq!(e.label(22.9).as_deref(), Some("1 x V/a"));
         assert_eq!(e.label(23.4).as_deref(), Some("1 x V/a, 4 x V/E12"));
         assert_eq!(e.label(46.0).as_deref(), Some("2 x V/a"));
         assert_eq!(e.label(11.8).as_deref(), Some("2 x V/E12"));
         assert_eq!(e.label(14.5), None);
-        assert_eq!(e.label(0.0).as_deref(), Some("mean of the pulses (0 x V/a)"));
-        // Fuchs: E13/E12 = 3.8/1.75 is far from an integer, so the axles of
-        // the APC add coherently at no wheelbase harmonic up to 200 Hz but
-        // the few where m E13/E12 comes within 5% of a whole number.
+        assert_eq!(
+            e.label(0.0).as_deref(),
+            Some("mean of the pulses (0 x V/a)")
+        );
+        // Fuchs: E13/E12 = 3.8/1.75 = 2.17 is not an integer, so at the m-th
+        // wheelbase harmonic the third axle is in phase only where m E13/E12
+        // is close to a whole number; only those orders may explain a peak.
         let (fuchs, _) = crate::config::load_vehicle("fuchs").unwrap();
         let e = Explainers::for_vehicle(&fuchs, 0.5, 0.1, 200.0);
         for m in &e.wheelbase_orders {
@@ -227,17 +265,4 @@ mod tests {
             assert!((x - x.round()).abs() < 0.2, "m = {m}");
         }
     }
-}
-
-/// Minimum prominence, as a share of the maximum, of a peak worth reporting.
-pub const REPORT_PROMINENCE: f64 = 0.02;
-
-/// The `n` strongest peaks worth reporting: prominence at least
-/// [`REPORT_PROMINENCE`] of the maximum, window side lobes left out.
-pub fn principal_peaks(x: &[f64], y: &[f64], explain: &Explainers, n: usize) -> Vec<Peak> {
-    labelled_peaks(x, y, explain, REPORT_PROMINENCE, 20 * n.max(1))
-        .into_iter()
-        .filter(|p| !is_side_lobe(p))
-        .take(n)
-        .collect()
 }

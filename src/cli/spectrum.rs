@@ -10,9 +10,9 @@ use crate::config::{load_ground, load_vehicle, Source};
 use crate::model::pipeline::{Grid, Transform};
 use crate::model::{RayleighSpeed, Scenario, Spectrum};
 use crate::output::atomic::{self, Destination, WriteError};
+use crate::output::csv;
 use crate::output::plot::{self, Annotation, Curve, LinePlot};
 use crate::output::summary::{self, Report};
-use crate::output::csv;
 use crate::peaks::{principal_peaks, Explainers};
 use crate::{Error, Result};
 
@@ -41,7 +41,9 @@ impl From<RayleighArg> for RayleighSpeed {
 
 /// Options of `seisig spectrum`.
 #[derive(Debug, Args)]
-#[command(after_help = "Example:\n  seisig spectrum --vehicle leopard1 --range 11.8\n  seisig spectrum --vehicle fuchs --csv - | head")]
+#[command(
+    after_help = "Example:\n  seisig spectrum --vehicle leopard1 --range 11.8\n  seisig spectrum --vehicle fuchs --csv - | head"
+)]
 pub struct SpectrumArgs {
     /// Built-in vehicle (leopard1, fuchs) or path to a vehicle TOML file.
     #[arg(long, value_name = "NAME|PATH")]
@@ -50,7 +52,12 @@ pub struct SpectrumArgs {
     #[arg(long, value_name = "NAME|PATH", default_value = "sand")]
     pub ground: String,
     /// Source-to-sensor distance ρ, m.
-    #[arg(long, value_name = "M", default_value_t = 11.8, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        value_name = "M",
+        default_value_t = 11.8,
+        allow_negative_numbers = true
+    )]
     pub range: f64,
     /// Vehicle speed V, m/s (overrides the vehicle file).
     #[arg(long, value_name = "M_S", allow_negative_numbers = true)]
@@ -59,13 +66,28 @@ pub struct SpectrumArgs {
     #[arg(long, value_name = "G", allow_negative_numbers = true)]
     pub loss_factor: Option<f64>,
     /// Observation window T, s.
-    #[arg(long, value_name = "S", default_value_t = 0.5, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        value_name = "S",
+        default_value_t = 0.5,
+        allow_negative_numbers = true
+    )]
     pub window: f64,
     /// Frequency resolution Δf, Hz.
-    #[arg(long, value_name = "HZ", default_value_t = 0.1, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        value_name = "HZ",
+        default_value_t = 0.1,
+        allow_negative_numbers = true
+    )]
     pub df: f64,
     /// Highest frequency, Hz.
-    #[arg(long, value_name = "HZ", default_value_t = 200.0, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        value_name = "HZ",
+        default_value_t = 200.0,
+        allow_negative_numbers = true
+    )]
     pub fmax: f64,
     /// FFT sample rate, Hz [default: max(64 V/a, 16 fmax, 2000), rounded up to a fast FFT size].
     #[arg(long, value_name = "HZ", allow_negative_numbers = true)]
@@ -96,17 +118,26 @@ pub fn scenario(args: &SpectrumArgs) -> Result<(Scenario, Source, Source, String
     let (named, gsrc) = load_ground(&args.ground)?;
     let mut ground = named.ground;
     if let Some(v) = args.speed {
-        vehicle = vehicle.with_speed(v).map_err(|e| e.with_origin("command line").renamed("--speed"))?;
+        vehicle = vehicle
+            .with_speed(v)
+            .map_err(|e| e.with_origin("command line").renamed("--speed"))?;
     }
     if let Some(g) = args.loss_factor {
-        ground = ground.with_loss_factor(g).map_err(|e| e.with_origin("command line").renamed("--loss-factor"))?;
+        ground = ground
+            .with_loss_factor(g)
+            .map_err(|e| e.with_origin("command line").renamed("--loss-factor"))?;
     }
     let sc = Scenario {
         vehicle,
         ground,
         range_m: args.range,
         rayleigh: args.rayleigh.into(),
-        grid: Grid { window_s: args.window, df_hz: args.df, fmax_hz: args.fmax, sample_rate_hz: args.sample_rate },
+        grid: Grid {
+            window_s: args.window,
+            df_hz: args.df,
+            fmax_hz: args.fmax,
+            sample_rate_hz: args.sample_rate,
+        },
         transform: Transform::Fft,
     };
     sc.validate()?;
@@ -114,7 +145,12 @@ pub fn scenario(args: &SpectrumArgs) -> Result<(Scenario, Source, Source, String
 }
 
 /// The velocity plot of a spectrum.
-pub fn velocity_plot(sc: &Scenario, ground_name: &str, s: &Spectrum, peaks: &[crate::peaks::Peak]) -> LinePlot {
+pub fn velocity_plot(
+    sc: &Scenario,
+    ground_name: &str,
+    s: &Spectrum,
+    peaks: &[crate::peaks::Peak],
+) -> LinePlot {
     let v = Spectrum::magnitudes(&s.velocity);
     LinePlot {
         title: format!("Ground vibration velocity spectrum: {}", sc.vehicle.name),
@@ -126,7 +162,12 @@ pub fn velocity_plot(sc: &Scenario, ground_name: &str, s: &Spectrum, peaks: &[cr
         y_label: "Vertical velocity |v_z|".into(),
         y_unit: "(m/s)/Hz".into(),
         x_range: (0.0, sc.grid.fmax_hz),
-        curves: vec![Curve { label: None, x: s.frequency_hz.clone(), y: v, dashed: false }],
+        curves: vec![Curve {
+            label: None,
+            x: s.frequency_hz.clone(),
+            y: v,
+            dashed: false,
+        }],
         annotations: peaks
             .iter()
             .filter(|p| p.label.is_some())
@@ -134,7 +175,11 @@ pub fn velocity_plot(sc: &Scenario, ground_name: &str, s: &Spectrum, peaks: &[cr
             .map(|p| Annotation {
                 x: p.frequency_hz,
                 y: p.amplitude,
-                text: format!("{:.1} Hz: {}", p.frequency_hz, p.label.as_deref().unwrap_or("")),
+                text: format!(
+                    "{:.1} Hz: {}",
+                    p.frequency_hz,
+                    p.label.as_deref().unwrap_or("")
+                ),
             })
             .collect(),
         size: plot::SIZE,
@@ -152,13 +197,18 @@ fn same_file(a: &Path, b: &Path) -> bool {
 pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
     let csv_dest = args.csv.as_deref().map(Destination::parse);
     if args.json && csv_dest == Some(Destination::Stdout) {
-        return Err(Error::Usage("--json and --csv - would both write to stdout: give --csv a file path".into()));
+        return Err(Error::Usage(
+            "--json and --csv - would both write to stdout: give --csv a file path".into(),
+        ));
     }
     let (sc, vsrc, gsrc, ground_name) = scenario(args)?;
     let (csv_dest, png_dest) = match (csv_dest, &args.png) {
         (None, None) => {
             let stem = default_stem(&vsrc, &gsrc, sc.range_m);
-            (Some(Destination::File(format!("{stem}.csv").into())), Some(PathBuf::from(format!("{stem}.png"))))
+            (
+                Some(Destination::File(format!("{stem}.csv").into())),
+                Some(PathBuf::from(format!("{stem}.png"))),
+            )
         }
         (c, p) => (c, p.clone()),
     };
@@ -173,7 +223,11 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
         .collect();
     for out in &outputs {
         if let Some(inp) = inputs.iter().find(|i| same_file(i, out)) {
-            return Err(Error::Usage(format!("output {} is the input file {}: refusing to overwrite it", out.display(), inp.display())));
+            return Err(Error::Usage(format!(
+                "output {} is the input file {}: refusing to overwrite it",
+                out.display(),
+                inp.display()
+            )));
         }
     }
 
@@ -181,14 +235,25 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
     for note in &spectrum.notes {
         eprintln!("seisig: {note}");
     }
-    let explain = Explainers::for_vehicle(&sc.vehicle, sc.grid.window_s, sc.grid.df_hz, sc.grid.fmax_hz);
+    let explain = Explainers::for_vehicle(
+        &sc.vehicle,
+        sc.grid.window_s,
+        sc.grid.df_hz,
+        sc.grid.fmax_hz,
+    );
     let vel = Spectrum::magnitudes(&spectrum.velocity);
     let peaks = principal_peaks(&spectrum.frequency_hz, &vel, &explain, SUMMARY_PEAKS);
 
     // Render everything before writing anything: a failed plot must not
     // leave a new CSV beside an old PNG.
-    let csv_bytes = csv_dest.as_ref().map(|_| csv::to_bytes(&spectrum)).transpose()?;
-    let png_bytes = png_dest.as_ref().map(|_| plot::render_png(&velocity_plot(&sc, &ground_name, &spectrum, &peaks))).transpose()?;
+    let csv_bytes = csv_dest
+        .as_ref()
+        .map(|_| csv::to_bytes(&spectrum))
+        .transpose()?;
+    let png_bytes = png_dest
+        .as_ref()
+        .map(|_| plot::render_png(&velocity_plot(&sc, &ground_name, &spectrum, &peaks)))
+        .transpose()?;
 
     let mut written = Vec::new();
     if let (Some(dest), Some(bytes)) = (&csv_dest, &csv_bytes) {
@@ -226,7 +291,11 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
         velocity_peaks: peaks,
         outputs: written,
     };
-    let text = if args.json { summary::json(&report) } else { summary::human(&report) };
+    let text = if args.json {
+        summary::json(&report)
+    } else {
+        summary::human(&report)
+    };
     if csv_dest == Some(Destination::Stdout) {
         eprint!("{text}");
         Ok(Outcome::Done)

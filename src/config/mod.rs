@@ -106,8 +106,16 @@ pub struct Source {
 }
 
 /// Find a built-in by name or read a file by path.
-pub fn resolve(what: &'static str, name_or_path: &str, builtins: &[(&str, &str)]) -> Result<Source> {
-    let dir = if what == "vehicle" { "vehicles" } else { "grounds" };
+pub fn resolve(
+    what: &'static str,
+    name_or_path: &str,
+    builtins: &[(&str, &str)],
+) -> Result<Source> {
+    let dir = if what == "vehicle" {
+        "vehicles"
+    } else {
+        "grounds"
+    };
     if let Some((name, text)) = builtins.iter().find(|(n, _)| *n == name_or_path) {
         return Ok(Source {
             origin: format!("{dir}/{name}.toml (built-in)"),
@@ -116,20 +124,38 @@ pub fn resolve(what: &'static str, name_or_path: &str, builtins: &[(&str, &str)]
         });
     }
     let path = Path::new(name_or_path);
-    let looks_like_path = name_or_path.ends_with(".toml") || name_or_path.contains(std::path::MAIN_SEPARATOR);
+    let looks_like_path =
+        name_or_path.ends_with(".toml") || name_or_path.contains(std::path::MAIN_SEPARATOR);
     if path.is_file() || looks_like_path {
-        let bytes = std::fs::read(path).map_err(|source| Error::Read { path: path.to_path_buf(), source })?;
+        let bytes = std::fs::read(path).map_err(|source| Error::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
         let text = String::from_utf8(bytes).map_err(|e| Error::Toml {
             origin: name_or_path.to_string(),
-            message: format!("not UTF-8 text (invalid byte at offset {}): is this a TOML file?", e.utf8_error().valid_up_to()),
+            message: format!(
+                "not UTF-8 text (invalid byte at offset {}): is this a TOML file?",
+                e.utf8_error().valid_up_to()
+            ),
         })?;
-        let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| what.to_string());
-        return Ok(Source { origin: name_or_path.to_string(), stem, text });
+        let stem = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| what.to_string());
+        return Ok(Source {
+            origin: name_or_path.to_string(),
+            stem,
+            text,
+        });
     }
     Err(Error::Unknown {
         what,
         name: name_or_path.to_string(),
-        known: builtins.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", "),
+        known: builtins
+            .iter()
+            .map(|(n, _)| *n)
+            .collect::<Vec<_>>()
+            .join(", "),
     })
 }
 
@@ -145,7 +171,11 @@ pub fn parse_toml<T: serde::de::DeserializeOwned>(origin: &str, text: &str) -> R
                 let line_start = text[..start].rfind('\n').map_or(0, |i| i + 1);
                 let line = text[line_start..].lines().next().unwrap_or("");
                 let col = text[line_start..start].chars().count() + 1;
-                let width = text[start..span.end.min(text.len())].chars().take_while(|&c| c != '\n').count().max(1);
+                let width = text[start..span.end.min(text.len())]
+                    .chars()
+                    .take_while(|&c| c != '\n')
+                    .count()
+                    .max(1);
                 Error::Toml {
                     origin: format!("{origin}:{line_no}:{col}"),
                     message: format!(
@@ -155,7 +185,10 @@ pub fn parse_toml<T: serde::de::DeserializeOwned>(origin: &str, text: &str) -> R
                     ),
                 }
             }
-            None => Error::Toml { origin: origin.to_string(), message },
+            None => Error::Toml {
+                origin: origin.to_string(),
+                message,
+            },
         }
     })
 }
@@ -179,7 +212,12 @@ pub fn vehicle_from_str(origin: &str, text: &str) -> Result<Vehicle> {
     let f: VehicleFile = parse_toml(origin, text)?;
     let at = |e: Error| e.with_origin(origin);
     let kind = VehicleKind::parse(&f.kind).ok_or_else(|| {
-        Error::invalid(origin, "kind", format!("{:?}", f.kind), format!("must be one of {}", VehicleKind::NAMES.join(", ")))
+        Error::invalid(
+            origin,
+            "kind",
+            format!("{:?}", f.kind),
+            format!("must be one of {}", VehicleKind::NAMES.join(", ")),
+        )
     })?;
     let shape = ProfileShape::parse(&f.profile.shape).ok_or_else(|| {
         Error::invalid(
@@ -190,8 +228,13 @@ pub fn vehicle_from_str(origin: &str, text: &str) -> Result<Vehicle> {
         )
     })?;
     let w = &f.wheel;
-    let wheel = QuarterCar::new(w.mass_kg, w.suspension_stiffness_n_m, w.tyre_stiffness_n_m, w.suspension_damping_n_s_m)
-        .map_err(at)?;
+    let wheel = QuarterCar::new(
+        w.mass_kg,
+        w.suspension_stiffness_n_m,
+        w.tyre_stiffness_n_m,
+        w.suspension_damping_n_s_m,
+    )
+    .map_err(at)?;
     let profile = Profile::new(shape, f.profile.pitch_m, f.profile.height_m).map_err(at)?;
     let axles = Axles::from_spacings(&f.axle_spacings_m).map_err(at)?;
     Vehicle::new(f.name, kind, f.mass_kg, f.speed_m_s, axles, wheel, profile).map_err(at)
@@ -200,9 +243,17 @@ pub fn vehicle_from_str(origin: &str, text: &str) -> Result<Vehicle> {
 /// Parse and check a ground description.
 pub fn ground_from_str(origin: &str, text: &str) -> Result<NamedGround> {
     let f: GroundFile = parse_toml(origin, text)?;
-    let ground = Ground::new(f.density_kg_m3, f.shear_modulus_pa, f.poisson_ratio, f.loss_factor)
-        .map_err(|e| e.with_origin(origin))?;
-    Ok(NamedGround { name: f.name, ground })
+    let ground = Ground::new(
+        f.density_kg_m3,
+        f.shear_modulus_pa,
+        f.poisson_ratio,
+        f.loss_factor,
+    )
+    .map_err(|e| e.with_origin(origin))?;
+    Ok(NamedGround {
+        name: f.name,
+        ground,
+    })
 }
 
 #[cfg(test)]
@@ -214,13 +265,32 @@ mod tests {
     fn builtins_carry_table1_and_table2() {
         let (l, _) = load_vehicle("leopard1").unwrap();
         assert_eq!(l.axles.count(), 7);
-        assert_eq!((l.wheel.wheel_mass_kg, l.wheel.suspension_stiffness_n_m), (317.0, 4.45e5));
-        assert_eq!((l.wheel.tyre_stiffness_n_m, l.wheel.suspension_damping_n_s_m), (2.5e6, 1.25e4));
-        assert_eq!((l.speed_m_s, l.profile.pitch_m, l.profile.height_m), (3.9, 0.169, 0.01));
+        assert_eq!(
+            (l.wheel.wheel_mass_kg, l.wheel.suspension_stiffness_n_m),
+            (317.0, 4.45e5)
+        );
+        assert_eq!(
+            (l.wheel.tyre_stiffness_n_m, l.wheel.suspension_damping_n_s_m),
+            (2.5e6, 1.25e4)
+        );
+        assert_eq!(
+            (l.speed_m_s, l.profile.pitch_m, l.profile.height_m),
+            (3.9, 0.169, 0.01)
+        );
         let (f, _) = load_vehicle("fuchs").unwrap();
         assert_eq!(f.axles.positions_m(), &[0.0, 1.75, 3.8]);
-        assert_eq!((f.wheel.wheel_mass_kg, f.wheel.suspension_stiffness_n_m), (315.0, 4.40e5));
-        assert_eq!((f.wheel.tyre_stiffness_n_m, f.profile.pitch_m, f.profile.height_m), (1.25e6, 0.025, 0.001));
+        assert_eq!(
+            (f.wheel.wheel_mass_kg, f.wheel.suspension_stiffness_n_m),
+            (315.0, 4.40e5)
+        );
+        assert_eq!(
+            (
+                f.wheel.tyre_stiffness_n_m,
+                f.profile.pitch_m,
+                f.profile.height_m
+            ),
+            (1.25e6, 0.025, 0.001)
+        );
         let (s, _) = load_ground("sand").unwrap();
         assert_eq!(s.ground, Ground::new(1800.0, 4.0e7, 0.25, 0.05).unwrap());
     }
@@ -229,20 +299,36 @@ mod tests {
     fn unknown_key_is_refused_with_location() {
         let text = BUILTIN_GROUNDS[0].1.replace("loss_factor", "los_factor");
         let e = ground_from_str("g.toml", &text).unwrap_err().to_string();
-        assert!(e.starts_with("g.toml:") && e.contains("los_factor") && e.contains('^'), "{e}");
+        assert!(
+            e.starts_with("g.toml:") && e.contains("los_factor") && e.contains('^'),
+            "{e}"
+        );
     }
 
     #[test]
     fn wrong_type_and_bad_values_name_the_key() {
         let text = BUILTIN_GROUNDS[0].1.replace("0.25", "\"a quarter\"");
         let e = ground_from_str("g.toml", &text).unwrap_err().to_string();
-        assert!(e.starts_with("g.toml:5:17:") && e.contains("expected f64"), "{e}");
-        let text = BUILTIN_VEHICLES[0].1.replace("mass_kg = 317.0", "mass_kg = -317.0");
+        assert!(
+            e.starts_with("g.toml:5:17:") && e.contains("expected f64"),
+            "{e}"
+        );
+        let text = BUILTIN_VEHICLES[0]
+            .1
+            .replace("mass_kg = 317.0", "mass_kg = -317.0");
         let e = vehicle_from_str("v.toml", &text).unwrap_err().to_string();
-        assert_eq!(e, "v.toml: wheel.mass_kg = -317 is not allowed: must be a finite number > 0");
-        let text = BUILTIN_VEHICLES[0].1.replace("\"tracked\"", "\"hovercraft\"");
+        assert_eq!(
+            e,
+            "v.toml: wheel.mass_kg = -317 is not allowed: must be a finite number > 0"
+        );
+        let text = BUILTIN_VEHICLES[0]
+            .1
+            .replace("\"tracked\"", "\"hovercraft\"");
         let e = vehicle_from_str("v.toml", &text).unwrap_err().to_string();
-        assert!(e.contains("kind = \"hovercraft\"") && e.contains("tracked, wheeled"), "{e}");
+        assert!(
+            e.contains("kind = \"hovercraft\"") && e.contains("tracked, wheeled"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -35,7 +35,12 @@ impl Axles {
             positions_m.push(e);
         }
         if !e.is_finite() {
-            return Err(Error::invalid(super::check::MODEL, "axle_spacings_m", "(sum)", "the total length must be finite"));
+            return Err(Error::invalid(
+                super::check::MODEL,
+                "axle_spacings_m",
+                "(sum)",
+                "the total length must be finite",
+            ));
         }
         Ok(Axles { positions_m })
     }

@@ -58,7 +58,12 @@ pub struct WaveSpeeds {
 
 impl Ground {
     /// Checked constructor: density and μ > 0, −1 < σ < 1/2, 0 ≤ γ < 1.
-    pub fn new(density_kg_m3: f64, shear_modulus_pa: f64, poisson_ratio: f64, loss_factor: f64) -> Result<Self> {
+    pub fn new(
+        density_kg_m3: f64,
+        shear_modulus_pa: f64,
+        poisson_ratio: f64,
+        loss_factor: f64,
+    ) -> Result<Self> {
         Ok(Ground {
             density_kg_m3: require("density_kg_m3", density_kg_m3, Bound::Positive)?,
             shear_modulus_pa: require("shear_modulus_pa", shear_modulus_pa, Bound::Positive)?,
@@ -69,7 +74,12 @@ impl Ground {
 
     /// The same ground with another loss factor (checked).
     pub fn with_loss_factor(self, loss_factor: f64) -> Result<Self> {
-        Ground::new(self.density_kg_m3, self.shear_modulus_pa, self.poisson_ratio, loss_factor)
+        Ground::new(
+            self.density_kg_m3,
+            self.shear_modulus_pa,
+            self.poisson_ratio,
+            loss_factor,
+        )
     }
 
     /// Lamé's first parameter λ = 2μσ/(1 − 2σ), Pa.
@@ -94,7 +104,11 @@ impl Ground {
             RayleighSpeed::Exact => rayleigh_ratio(self.poisson_ratio),
             RayleighSpeed::Paper => PAPER_RAYLEIGH_RATIO,
         };
-        WaveSpeeds { c_l: self.longitudinal_speed(), c_t, c_r: ratio * c_t }
+        WaveSpeeds {
+            c_l: self.longitudinal_speed(),
+            c_t,
+            c_r: ratio * c_t,
+        }
     }
 }
 

@@ -30,7 +30,12 @@ pub struct Grid {
 
 impl Default for Grid {
     fn default() -> Self {
-        Grid { window_s: 0.5, df_hz: 0.1, fmax_hz: 200.0, sample_rate_hz: None }
+        Grid {
+            window_s: 0.5,
+            df_hz: 0.1,
+            fmax_hz: 200.0,
+            sample_rate_hz: None,
+        }
     }
 }
 
@@ -42,7 +47,9 @@ impl Grid {
 
     /// Check the grid on its own (each flag named as on the command line).
     pub fn validate(&self) -> Result<()> {
-        let flag = |key: &str, x: f64| require(key, x, Bound::Positive).map_err(|e| e.with_origin("command line"));
+        let flag = |key: &str, x: f64| {
+            require(key, x, Bound::Positive).map_err(|e| e.with_origin("command line"))
+        };
         flag("--window", self.window_s)?;
         flag("--df", self.df_hz)?;
         flag("--fmax", self.fmax_hz)?;
@@ -53,12 +60,15 @@ impl Grid {
                     "command line",
                     "--sample-rate",
                     fmt_value(fs),
-                    format!("must exceed 2 x --fmax = {} Hz (Nyquist)", 2.0 * self.fmax_hz),
+                    format!(
+                        "must exceed 2 x --fmax = {} Hz (Nyquist)",
+                        2.0 * self.fmax_hz
+                    ),
                 ));
             }
         }
         let bins = self.fmax_hz / self.df_hz;
-        if !(bins < MAX_BINS as f64) {
+        if bins.is_nan() || bins >= MAX_BINS as f64 {
             return Err(Error::Usage(format!(
                 "--fmax {} Hz / --df {} Hz asks for {bins:.3e} bins, more than the limit of {MAX_BINS}: raise --df or lower --fmax",
                 self.fmax_hz, self.df_hz
@@ -139,7 +149,8 @@ impl Scenario {
     /// Check everything that depends on more than one part, before any work.
     pub fn validate(&self) -> Result<()> {
         self.grid.validate()?;
-        require("--range", self.range_m, Bound::Positive).map_err(|e| e.with_origin("command line"))?;
+        require("--range", self.range_m, Bound::Positive)
+            .map_err(|e| e.with_origin("command line"))?;
         let period = 1.0 / self.vehicle.track_hz();
         if self.grid.window_s < period {
             return Err(Error::invalid(
@@ -181,23 +192,35 @@ impl Scenario {
             ),
             Some(fs) => (fs, None),
         };
-        Ok((SamplingPlan::new(self.grid.window_s, self.grid.df_hz, rate)?, note))
+        Ok((
+            SamplingPlan::new(self.grid.window_s, self.grid.df_hz, rate)?,
+            note,
+        ))
     }
 
     /// Run the model.
     pub fn compute(&self) -> Result<Spectrum> {
         self.validate()?;
         let n_bins = self.grid.n_bins();
-        let track = TrackInput::new(&self.vehicle.profile, self.vehicle.speed_m_s, self.grid.window_s);
+        let track = TrackInput::new(
+            &self.vehicle.profile,
+            self.vehicle.speed_m_s,
+            self.grid.window_s,
+        );
         let mut notes = Vec::new();
         let (track_input, sampling) = match self.transform {
             Transform::Fft => {
                 let (plan, note) = self.sampling_plan()?;
                 notes.extend(note);
-                (FftTransform::new(plan).transform(&track, n_bins), Some(plan))
+                (
+                    FftTransform::new(plan).transform(&track, n_bins),
+                    Some(plan),
+                )
             }
             Transform::Exact => (
-                (0..n_bins).map(|k| track.transform_exact(TAU * k as f64 * self.grid.df_hz)).collect(),
+                (0..n_bins)
+                    .map(|k| track.transform_exact(TAU * k as f64 * self.grid.df_hz))
+                    .collect(),
                 None,
             ),
         };
@@ -231,7 +254,8 @@ impl Scenario {
             out.frequency_hz.push(f);
             out.force_axle.push(f_t);
             out.force_vehicle.push(f_z);
-            out.velocity.push(green.velocity_per_force(omega, self.range_m) * f_z);
+            out.velocity
+                .push(green.velocity_per_force(omega, self.range_m) * f_z);
         }
         out.track_input = track_input;
         out
@@ -249,7 +273,10 @@ impl Spectrum {
             ("velocity", &self.velocity),
         ];
         for (name, col) in columns {
-            if let Some(k) = col.iter().position(|x| !(x.re.is_finite() && x.im.is_finite())) {
+            if let Some(k) = col
+                .iter()
+                .position(|x| !(x.re.is_finite() && x.im.is_finite()))
+            {
                 return Err(Error::Usage(format!(
                     "the {name} spectrum is not finite at {} Hz: the inputs overflow double precision; check their magnitudes",
                     self.frequency_hz[k]

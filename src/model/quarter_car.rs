@@ -36,9 +36,17 @@ impl QuarterCar {
     pub fn new(wheel_mass_kg: f64, k_s: f64, k_t: f64, b_s: f64) -> Result<Self> {
         Ok(QuarterCar {
             wheel_mass_kg: require("wheel.mass_kg", wheel_mass_kg, Bound::Positive)?,
-            suspension_stiffness_n_m: require("wheel.suspension_stiffness_n_m", k_s, Bound::Positive)?,
+            suspension_stiffness_n_m: require(
+                "wheel.suspension_stiffness_n_m",
+                k_s,
+                Bound::Positive,
+            )?,
             tyre_stiffness_n_m: require("wheel.tyre_stiffness_n_m", k_t, Bound::Positive)?,
-            suspension_damping_n_s_m: require("wheel.suspension_damping_n_s_m", b_s, Bound::NonNegative)?,
+            suspension_damping_n_s_m: require(
+                "wheel.suspension_damping_n_s_m",
+                b_s,
+                Bound::NonNegative,
+            )?,
         })
     }
 

@@ -44,7 +44,11 @@ impl RayleighGreen {
         let constant = (2.0 * PI / s_r).sqrt() * s_r * s_t * s_t * nu_l
             / (2.0 * PI * ground.shear_modulus_pa * f_prime);
         debug_assert!(nu_t.is_finite() && constant.is_finite());
-        RayleighGreen { speeds, loss_factor: ground.loss_factor, constant }
+        RayleighGreen {
+            speeds,
+            loss_factor: ground.loss_factor,
+            constant,
+        }
     }
 
     /// The wave speeds used.
@@ -72,7 +76,9 @@ impl RayleighGreen {
 pub fn determinant_derivative(k: f64, k_l: f64, k_t: f64) -> f64 {
     let nu_l = (k * k - k_l * k_l).sqrt();
     let nu_t = (k * k - k_t * k_t).sqrt();
-    8.0 * k * (2.0 * k * k - k_t * k_t) - 8.0 * k * nu_l * nu_t - 4.0 * k.powi(3) * (nu_t / nu_l + nu_l / nu_t)
+    8.0 * k * (2.0 * k * k - k_t * k_t)
+        - 8.0 * k * nu_l * nu_t
+        - 4.0 * k.powi(3) * (nu_t / nu_l + nu_l / nu_t)
 }
 
 /// The Rayleigh determinant F(k) = (2k² − k_t²)² − 4k² ν_l ν_t.
@@ -84,7 +90,12 @@ pub fn determinant(k: f64, k_l: f64, k_t: f64) -> f64 {
 
 /// Eq 11 term by term in wavenumbers, exactly as printed: the slow oracle
 /// for [`RayleighGreen::velocity_per_force`] (undefined at ω = 0).
-pub fn eq11_as_printed(ground: &Ground, mode: RayleighSpeed, omega: f64, range_m: f64) -> Complex64 {
+pub fn eq11_as_printed(
+    ground: &Ground,
+    mode: RayleighSpeed,
+    omega: f64,
+    range_m: f64,
+) -> Complex64 {
     let s = ground.wave_speeds(mode);
     let (k_r, k_l, k_t) = (omega / s.c_r, omega / s.c_l, omega / s.c_t);
     let nu_l = (k_r * k_r - k_l * k_l).sqrt();
@@ -113,7 +124,10 @@ mod tests {
                 for rho in [1.0, 11.8, 100.0] {
                     let fast = g.velocity_per_force(TAU * f, rho);
                     let slow = eq11_as_printed(&sand(), mode, TAU * f, rho);
-                    assert!((fast - slow).norm() <= 1e-12 * slow.norm(), "{f} Hz {rho} m");
+                    assert!(
+                        (fast - slow).norm() <= 1e-12 * slow.norm(),
+                        "{f} Hz {rho} m"
+                    );
                 }
             }
         }
@@ -134,7 +148,8 @@ mod tests {
     /// |v_z| ∝ ω^{3/2} without loss, ∝ ρ^{−1/2} e^{−γ k_R ρ}, and 0 at ω = 0.
     #[test]
     fn scaling_laws_and_zero_frequency() {
-        let lossless = RayleighGreen::new(&sand().with_loss_factor(0.0).unwrap(), RayleighSpeed::Paper);
+        let lossless =
+            RayleighGreen::new(&sand().with_loss_factor(0.0).unwrap(), RayleighSpeed::Paper);
         let a = lossless.velocity_per_force(TAU * 10.0, 11.8).norm();
         let b = lossless.velocity_per_force(TAU * 40.0, 11.8).norm();
         assert!((b / a - 8.0).abs() < 1e-12);

@@ -131,7 +131,11 @@ impl TrackInput {
 fn exp_integral(beta: f64, a: f64, b: f64) -> Complex64 {
     let len = b - a;
     let x = 0.5 * beta * len;
-    let sinc = if x.abs() < 1e-8 { 1.0 - x * x / 6.0 } else { x.sin() / x };
+    let sinc = if x.abs() < 1e-8 {
+        1.0 - x * x / 6.0
+    } else {
+        x.sin() / x
+    };
     Complex64::from_polar(len * sinc, 0.5 * beta * (a + b))
 }
 
@@ -201,7 +205,13 @@ impl SamplingPlan {
                 1.0 / df_hz
             )));
         }
-        Ok(SamplingPlan { sample_rate_hz, fft_len, n_samples, tail_s: if tail_s < 1e-9 * h { 0.0 } else { tail_s }, df_hz })
+        Ok(SamplingPlan {
+            sample_rate_hz,
+            fft_len,
+            n_samples,
+            tail_s: if tail_s < 1e-9 * h { 0.0 } else { tail_s },
+            df_hz,
+        })
     }
 }
 
@@ -243,7 +253,13 @@ impl FftTransform {
         let input = fft.make_input_vec();
         let output = fft.make_output_vec();
         let scratch = fft.make_scratch_vec();
-        FftTransform { plan, fft, input, output, scratch }
+        FftTransform {
+            plan,
+            fft,
+            input,
+            output,
+            scratch,
+        }
     }
 
     /// The sampling this transform was planned for.
@@ -303,7 +319,11 @@ mod tests {
     /// on [−0.25, −0.2], … five of them, each of area 2 z_max/Ω).
     #[test]
     fn exact_dc_is_pulse_area() {
-        let t = TrackInput { f_tr: 10.0, z_max: 0.01, window_s: 0.5 };
+        let t = TrackInput {
+            f_tr: 10.0,
+            z_max: 0.01,
+            window_s: 0.5,
+        };
         let area = 5.0 * 2.0 * 0.01 / (2.0 * PI * 10.0);
         let x = t.transform_exact(0.0);
         assert!((x.re - area).abs() < 1e-15 && x.im.abs() < 1e-15, "{x}");
@@ -320,7 +340,13 @@ mod tests {
             let mut s = Complex64::new(0.0, 0.0);
             for j in 0..=n {
                 let tt = -0.5 * t.window_s + j as f64 * h;
-                let w = if j == 0 || j == n { 1.0 } else if j % 2 == 1 { 4.0 } else { 2.0 };
+                let w = if j == 0 || j == n {
+                    1.0
+                } else if j % 2 == 1 {
+                    4.0
+                } else {
+                    2.0
+                };
                 s += w * t.displacement(tt) * Complex64::from_polar(1.0, -omega * tt);
             }
             s *= h / 3.0;
@@ -346,7 +372,11 @@ mod tests {
     /// The FFT path with a tail (T f_s not an integer) agrees with the closed form.
     #[test]
     fn fft_with_tail_matches_exact() {
-        let t = TrackInput { f_tr: 23.0769, z_max: 0.01, window_s: 0.4987 };
+        let t = TrackInput {
+            f_tr: 23.0769,
+            z_max: 0.01,
+            window_s: 0.4987,
+        };
         let plan = SamplingPlan::new(t.window_s, 0.1, auto_sample_rate(t.f_tr, 200.0)).unwrap();
         assert!(plan.tail_s > 0.0);
         let mut fft = FftTransform::new(plan);

@@ -28,9 +28,29 @@ impl Destination {
     }
 }
 
-/// Write `bytes` to `path` atomically.
+/// Write `bytes` to `path` atomically. A path that exists and is not a
+/// regular file (`/dev/null`, a FIFO, `/dev/stdout`) is written in place:
+/// renaming over it would replace the device.
 pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
-    let err = |message: String| Error::Write { path: path.to_path_buf(), message };
+    let err = |message: String| Error::Write {
+        path: path.to_path_buf(),
+        message,
+    };
+    // Through a symlink, replace the file it points to, not the link.
+    let resolved = std::fs::canonicalize(path).ok();
+    let path = resolved.as_deref().unwrap_or(path);
+    if let Ok(meta) = std::fs::metadata(path) {
+        if meta.is_dir() {
+            return Err(err("it is a directory".into()));
+        }
+        if !meta.is_file() {
+            let mut f = std::fs::OpenOptions::new()
+                .write(true)
+                .open(path)
+                .map_err(|e| err(e.to_string()))?;
+            return f.write_all(bytes).map_err(|e| err(e.to_string()));
+        }
+    }
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
@@ -39,7 +59,12 @@ pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
         .prefix(".seisig-")
         .suffix(".tmp")
         .tempfile_in(dir)
-        .map_err(|e| err(format!("cannot create a temporary file in {}: {e}", dir.display())))?;
+        .map_err(|e| {
+            err(format!(
+                "cannot create a temporary file in {}: {e}",
+                dir.display()
+            ))
+        })?;
     tmp.write_all(bytes).map_err(|e| err(e.to_string()))?;
     tmp.as_file().sync_all().map_err(|e| err(e.to_string()))?;
     // Temporaries are created private (0600); give the result the previous
@@ -62,7 +87,10 @@ fn default_permissions() -> std::fs::Permissions {
 #[cfg(not(unix))]
 fn default_permissions() -> std::fs::Permissions {
     // A fresh file's permissions on this platform.
-    tempfile::tempfile().and_then(|f| f.metadata()).map(|m| m.permissions()).unwrap_or_else(|_| unreachable!())
+    tempfile::tempfile()
+        .and_then(|f| f.metadata())
+        .map(|m| m.permissions())
+        .unwrap_or_else(|_| unreachable!())
 }
 
 /// Write `bytes` to a destination. A closed stdout (`| head`) is reported
@@ -77,7 +105,10 @@ pub fn write(dest: &Destination, bytes: &[u8]) -> std::result::Result<(), WriteE
                 if e.kind() == std::io::ErrorKind::BrokenPipe {
                     WriteError::BrokenPipe
                 } else {
-                    WriteError::Other(Error::Write { path: "<stdout>".into(), message: e.to_string() })
+                    WriteError::Other(Error::Write {
+                        path: "<stdout>".into(),
+                        message: e.to_string(),
+                    })
                 }
             })
         }
@@ -107,6 +138,17 @@ mod tests {
         write_file(&p, b"new contents").unwrap();
         assert_eq!(std::fs::read(&p).unwrap(), b"new contents");
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+
+    #[test]
+    #[cfg(unix)]
+    fn devices_are_written_in_place_not_replaced() {
+        use std::os::unix::fs::FileTypeExt;
+        write_file(Path::new("/dev/null"), b"discarded").unwrap();
+        assert!(std::fs::metadata("/dev/null")
+            .unwrap()
+            .file_type()
+            .is_char_device());
     }
 
     #[test]

@@ -22,7 +22,8 @@ fn register() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         // The font is a valid TrueType file compiled into the binary.
-        register_font(FAMILY, FontStyle::Normal, FONT).unwrap_or_else(|_| unreachable!("embedded font parses"));
+        register_font(FAMILY, FontStyle::Normal, FONT)
+            .unwrap_or_else(|_| unreachable!("embedded font parses"));
     });
 }
 
@@ -78,7 +79,11 @@ pub const SIZE: (u32, u32) = (1200, 800);
 
 /// The power of ten that brings `max` into [1, 10), and its label (10⁻³).
 fn decade(max: f64) -> (f64, String) {
-    let e = if max > 0.0 && max.is_finite() { max.log10().floor() as i32 } else { 0 };
+    let e = if max > 0.0 && max.is_finite() {
+        max.log10().floor() as i32
+    } else {
+        0
+    };
     let sup: String = e
         .to_string()
         .chars()
@@ -96,11 +101,21 @@ fn decade(max: f64) -> (f64, String) {
             _ => '⁹',
         })
         .collect();
-    (10f64.powi(e), if e == 0 { String::new() } else { format!("10{sup} ") })
+    (
+        10f64.powi(e),
+        if e == 0 {
+            String::new()
+        } else {
+            format!("10{sup} ")
+        },
+    )
 }
 
 fn plot_err<E: std::fmt::Debug>(e: E) -> Error {
-    Error::Write { path: "<plot>".into(), message: format!("plotting failed: {e:?}") }
+    Error::Write {
+        path: "<plot>".into(),
+        message: format!("plotting failed: {e:?}"),
+    }
 }
 
 /// Render to PNG bytes.
@@ -122,18 +137,33 @@ pub fn render_png(plot: &LinePlot) -> Result<Vec<u8>> {
 
 use image::ImageEncoder;
 
-const PALETTE: [RGBColor; 4] = [RGBColor(0, 90, 170), RGBColor(200, 60, 20), RGBColor(30, 130, 60), RGBColor(120, 60, 160)];
+const PALETTE: [RGBColor; 4] = [
+    RGBColor(0, 90, 170),
+    RGBColor(200, 60, 20),
+    RGBColor(30, 130, 60),
+    RGBColor(120, 60, 160),
+];
 
 fn draw<DB: DrawingBackend>(plot: &LinePlot, root: &DrawingArea<DB, Shift>) -> Result<()> {
     root.fill(&WHITE).map_err(plot_err)?;
     let (w, _) = plot.size;
-    let title_style = TextStyle::from((FAMILY, 30).into_font()).pos(Pos::new(HPos::Center, VPos::Top));
-    let sub_style = TextStyle::from((FAMILY, 21).into_font()).pos(Pos::new(HPos::Center, VPos::Top)).color(&RGBColor(60, 60, 60));
-    root.draw_text(&plot.title, &title_style, (w as i32 / 2, 14)).map_err(plot_err)?;
-    root.draw_text(&plot.subtitle, &sub_style, (w as i32 / 2, 54)).map_err(plot_err)?;
+    let title_style =
+        TextStyle::from((FAMILY, 30).into_font()).pos(Pos::new(HPos::Center, VPos::Top));
+    let sub_style = TextStyle::from((FAMILY, 21).into_font())
+        .pos(Pos::new(HPos::Center, VPos::Top))
+        .color(&RGBColor(60, 60, 60));
+    root.draw_text(&plot.title, &title_style, (w as i32 / 2, 14))
+        .map_err(plot_err)?;
+    root.draw_text(&plot.subtitle, &sub_style, (w as i32 / 2, 54))
+        .map_err(plot_err)?;
     let (_, body) = root.split_vertically(88);
 
-    let ymax = plot.curves.iter().flat_map(|c| c.y.iter()).cloned().fold(0.0, f64::max);
+    let ymax = plot
+        .curves
+        .iter()
+        .flat_map(|c| c.y.iter())
+        .cloned()
+        .fold(0.0, f64::max);
     let (scale, prefix) = decade(ymax);
     let top = if ymax > 0.0 { ymax / scale * 1.18 } else { 1.0 };
     let mut chart = ChartBuilder::on(&body)
@@ -164,12 +194,18 @@ fn draw<DB: DrawingBackend>(plot: &LinePlot, root: &DrawingArea<DB, Shift>) -> R
         let pts = c.x.iter().zip(&c.y).map(|(&x, &y)| (x, y / scale));
         let style = color.stroke_width(2);
         let series = if c.dashed {
-            chart.draw_series(DashedLineSeries::new(pts, 10, 6, style)).map_err(plot_err)?
+            chart
+                .draw_series(DashedLineSeries::new(pts, 10, 6, style))
+                .map_err(plot_err)?
         } else {
-            chart.draw_series(LineSeries::new(pts, style)).map_err(plot_err)?
+            chart
+                .draw_series(LineSeries::new(pts, style))
+                .map_err(plot_err)?
         };
         if let Some(label) = &c.label {
-            series.label(label.as_str()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 30, y)], color.stroke_width(3)));
+            series.label(label.as_str()).legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 30, y)], color.stroke_width(3))
+            });
         }
     }
     if plot.curves.iter().any(|c| c.label.is_some()) {
@@ -212,9 +248,13 @@ fn draw<DB: DrawingBackend>(plot: &LinePlot, root: &DrawingArea<DB, Shift>) -> R
         let (px, py) = chart.backend_coord(&(a.x, a.y / scale));
         let text_w = (a.text.chars().count() as f64 * font as f64 * 0.56) as i32;
         let free = |x0: i32, y0: i32| {
-            let clear_of_labels = !taken.iter().any(|&(l, t, r, b)| x0 < r && x0 + text_w > l && y0 < b && y0 + height > t);
+            let clear_of_labels = !taken
+                .iter()
+                .any(|&(l, t, r, b)| x0 < r && x0 + text_w > l && y0 < b && y0 + height > t);
             let cols = (x0 - PAD).max(area.0.start)..(x0 + text_w + PAD).min(area.0.end);
-            let clear_of_curves = cols.into_iter().all(|c| y0 + height + PAD < skyline[c as usize]);
+            let clear_of_curves = cols
+                .into_iter()
+                .all(|c| y0 + height + PAD < skyline[c as usize]);
             clear_of_labels && clear_of_curves && x0 >= area.0.start && x0 + text_w <= area.0.end
         };
         let mut placed = None;
@@ -232,12 +272,21 @@ fn draw<DB: DrawingBackend>(plot: &LinePlot, root: &DrawingArea<DB, Shift>) -> R
         taken.push((x0, y0, x0 + text_w, y0 + height));
         if y0 + height + 8 < py {
             let anchor_x = if x0 > px { x0 } else { x0 + text_w };
-            root.draw(&PathElement::new(vec![(px, py - 6), (anchor_x, y0 + height)], RGBColor(170, 90, 90).stroke_width(1)))
-                .map_err(plot_err)?;
+            root.draw(&PathElement::new(
+                vec![(px, py - 6), (anchor_x, y0 + height)],
+                RGBColor(170, 90, 90).stroke_width(1),
+            ))
+            .map_err(plot_err)?;
         }
-        root.draw(&Circle::new((px, py), 5, RGBColor(200, 30, 30).stroke_width(2))).map_err(plot_err)?;
+        root.draw(&Circle::new(
+            (px, py),
+            5,
+            RGBColor(200, 30, 30).stroke_width(2),
+        ))
+        .map_err(plot_err)?;
         let style = TextStyle::from((FAMILY, font).into_font()).color(&RGBColor(140, 20, 20));
-        root.draw_text(&a.text, &style, (x0, y0)).map_err(plot_err)?;
+        root.draw_text(&a.text, &style, (x0, y0))
+            .map_err(plot_err)?;
     }
     Ok(())
 }

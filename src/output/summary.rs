@@ -54,7 +54,10 @@ pub fn human(r: &Report) -> String {
         s.push_str(&l);
         s.push('\n');
     };
-    line(format!("seisig {}: {} on {}", r.seisig_version, r.vehicle, r.ground));
+    line(format!(
+        "seisig {}: {} on {}",
+        r.seisig_version, r.vehicle, r.ground
+    ));
     line(format!(
         "  speed V = {} m/s, range = {} m, loss factor = {}, window T = {} s, df = {} Hz, 0-{} Hz ({} bins)",
         r.speed_m_s, r.range_m, r.loss_factor, r.grid.window_s, r.grid.df_hz, r.grid.fmax_hz, r.bins
@@ -66,25 +69,54 @@ pub fn human(r: &Report) -> String {
     }
     line(String::new());
     line("derived quantities".into());
-    line(format!("  track/tread frequency V/a   {:>9.3} Hz", d.track_hz));
+    line(format!(
+        "  track/tread frequency V/a   {:>9.3} Hz",
+        d.track_hz
+    ));
     match d.wheelbase_hz {
-        Some(f) => line(format!("  wheelbase frequency V/E12   {f:>9.3} Hz   ({} axles)", d.axles)),
+        Some(f) => line(format!(
+            "  wheelbase frequency V/E12   {f:>9.3} Hz   ({} axles)",
+            d.axles
+        )),
         None => line("  wheelbase frequency V/E12         -      (1 axle)".into()),
     }
-    line(format!("  wheel-hop frequency         {:>9.3} Hz", d.wheel_hop_hz));
-    line(format!("  tyre frequency              {:>9.3} Hz", d.tyre_hz));
-    line(format!("  c_l                         {:>9.2} m/s", d.speeds.c_l));
-    line(format!("  c_t                         {:>9.2} m/s", d.speeds.c_t));
+    line(format!(
+        "  wheel-hop frequency         {:>9.3} Hz",
+        d.wheel_hop_hz
+    ));
+    line(format!(
+        "  tyre frequency              {:>9.3} Hz",
+        d.tyre_hz
+    ));
+    line(format!(
+        "  c_l                         {:>9.2} m/s",
+        d.speeds.c_l
+    ));
+    line(format!(
+        "  c_t                         {:>9.2} m/s",
+        d.speeds.c_t
+    ));
     let mode = match r.rayleigh {
         RayleighSpeed::Exact => "exact root",
         RayleighSpeed::Paper => "paper, 0.92 c_t",
     };
-    line(format!("  c_R                         {:>9.2} m/s   ({mode})", d.speeds.c_r));
+    line(format!(
+        "  c_R                         {:>9.2} m/s   ({mode})",
+        d.speeds.c_r
+    ));
     line(String::new());
     line("strongest peaks of |v_z|".into());
-    line(format!("  {:>10}  {:>13}  explained by", "f (Hz)", "(m/s)/Hz"));
+    line(format!(
+        "  {:>10}  {:>13}  explained by",
+        "f (Hz)", "(m/s)/Hz"
+    ));
     for p in &r.velocity_peaks {
-        line(format!("  {:>10.1}  {:>13.4e}  {}", p.frequency_hz, p.amplitude, p.label.as_deref().unwrap_or("none")));
+        line(format!(
+            "  {:>10.1}  {:>13.4e}  {}",
+            p.frequency_hz,
+            p.amplitude,
+            p.label.as_deref().unwrap_or("none")
+        ));
     }
     if !r.outputs.is_empty() {
         line(String::new());

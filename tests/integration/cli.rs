@@ -1,0 +1,210 @@
+//! The binary, driven end to end in a fresh temporary directory.
+
+use std::io::Read;
+use std::process::{Command, Stdio};
+
+use assert_cmd::cargo::CommandCargoExt;
+use predicates::prelude::*;
+
+const HEADER: &str =
+    "frequency_hz,track_input_m_per_hz,force_axle_n_per_hz,force_vehicle_n_per_hz,velocity_m_s_per_hz";
+
+fn seisig(dir: &std::path::Path) -> assert_cmd::Command {
+    let mut c = assert_cmd::Command::cargo_bin("seisig").unwrap();
+    c.current_dir(dir);
+    c
+}
+
+#[test]
+fn spectrum_writes_csv_and_png() {
+    let dir = tempfile::tempdir().unwrap();
+    seisig(dir.path())
+        .args([
+            "spectrum",
+            "--vehicle",
+            "leopard1",
+            "--range",
+            "11.8",
+            "--csv",
+            "l.csv",
+            "--png",
+            "l.png",
+        ])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("23.077 Hz").and(predicate::str::contains("1 x V/a")));
+    let csv = std::fs::read_to_string(dir.path().join("l.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some(HEADER));
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 2001);
+    assert_eq!(rows[0][0], 0.0);
+    assert_eq!(rows[2000][0], 200.0);
+    assert_eq!(rows[0][4], 0.0, "v_z(0) = 0");
+    assert!(rows.iter().flatten().all(|x| x.is_finite() && *x >= 0.0));
+    let img = image::open(dir.path().join("l.png")).unwrap();
+    assert_eq!((img.width(), img.height()), (1200, 800));
+    // Not blank: a fair share of pixels is not the white background.
+    let rgb = img.to_rgb8();
+    let inked = rgb.pixels().filter(|p| p.0 != [255, 255, 255]).count();
+    assert!(inked > 20_000, "{inked} non-white pixels");
+}
+
+#[test]
+fn default_output_names() {
+    let dir = tempfile::tempdir().unwrap();
+    seisig(dir.path())
+        .args(["spectrum", "--vehicle", "fuchs"])
+        .assert()
+        .success();
+    for f in ["fuchs_sand_11.8m.csv", "fuchs_sand_11.8m.png"] {
+        assert!(dir.path().join(f).is_file(), "{f} missing");
+    }
+}
+
+#[test]
+fn csv_to_stdout_is_data_only() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = seisig(dir.path())
+        .args(["spectrum", "--vehicle", "leopard1", "--csv", "-"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.starts_with(HEADER));
+    assert_eq!(text.lines().count(), 2002);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("derived quantities"));
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        0,
+        "nothing else written"
+    );
+}
+
+#[test]
+fn json_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = seisig(dir.path())
+        .args([
+            "spectrum",
+            "--vehicle",
+            "leopard1",
+            "--json",
+            "--csv",
+            "x.csv",
+            "--rayleigh",
+            "paper",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!((v["derived"]["track_hz"].as_f64().unwrap() - 3.9 / 0.169).abs() < 1e-12);
+    assert!((v["derived"]["speeds"]["c_r"].as_f64().unwrap() - 137.2).abs() < 0.1);
+    assert_eq!(v["bins"], 2001);
+    let top = &v["velocity_peaks"][0];
+    assert!((top["frequency_hz"].as_f64().unwrap() - 23.1).abs() <= 0.5);
+    assert_eq!(v["outputs"][0], "x.csv");
+}
+
+#[test]
+fn user_vehicle_file_equals_builtin() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = include_str!("../../vehicles/leopard1.toml");
+    std::fs::write(dir.path().join("mine.toml"), text).unwrap();
+    seisig(dir.path())
+        .args(["spectrum", "--vehicle", "mine.toml", "--csv", "a.csv"])
+        .assert()
+        .success();
+    seisig(dir.path())
+        .args(["spectrum", "--vehicle", "leopard1", "--csv", "b.csv"])
+        .assert()
+        .success();
+    assert_eq!(
+        std::fs::read(dir.path().join("a.csv")).unwrap(),
+        std::fs::read(dir.path().join("b.csv")).unwrap()
+    );
+}
+
+#[test]
+fn unknown_vehicle_exits_2() {
+    let dir = tempfile::tempdir().unwrap();
+    seisig(dir.path())
+        .args(["spectrum", "--vehicle", "tiger"])
+        .assert()
+        .code(2)
+        .stderr(
+            predicate::str::contains("unknown vehicle 'tiger'")
+                .and(predicate::str::contains("leopard1, fuchs")),
+        );
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+}
+
+#[test]
+fn bad_inputs_exit_2_with_message_and_write_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let sand = include_str!("../../grounds/sand.toml");
+    std::fs::write(dir.path().join("clay.toml"), sand.replace("0.25", "0.5")).unwrap();
+    std::fs::write(
+        dir.path().join("typo.toml"),
+        sand.replace("density_kg_m3", "densty_kg_m3"),
+    )
+    .unwrap();
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &["--ground", "clay.toml"],
+            "clay.toml: poisson_ratio = 0.5 is not allowed: must be > -1 and < 0.5",
+        ),
+        (&["--ground", "typo.toml"], "unknown field `densty_kg_m3`"),
+        (&["--ground", "missing.toml"], "cannot read missing.toml"),
+        (&["--range", "-1"], "--range = -1 is not allowed"),
+        (&["--range", "0"], "--range = 0 is not allowed"),
+        (&["--speed", "NaN"], "--speed = NaN is not allowed"),
+        (
+            &["--loss-factor", "1.5"],
+            "--loss-factor = 1.5 is not allowed: must be >= 0 and < 1",
+        ),
+        (&["--df", "1e-9"], "raise --df"),
+        (
+            &["--window", "0.01"],
+            "--window = 0.01 is not allowed: must hold at least one pulse",
+        ),
+        (&["--window", "20"], "lower --window or --df"),
+        (&["--sample-rate", "300"], "must exceed 2 x --fmax"),
+        (&["--json", "--csv", "-"], "would both write to stdout"),
+    ];
+    for (extra, fragment) in cases {
+        let mut args = vec!["spectrum", "--vehicle", "leopard1"];
+        args.extend_from_slice(extra);
+        let out = seisig(dir.path()).args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(fragment), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert!(out.stdout.is_empty(), "{args:?}");
+    }
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names.len(), 2, "only the input files: {names:?}");
+}
+
+#[test]
+fn closed_pipe_is_a_quiet_exit() {
+    let mut child = Command::cargo_bin("seisig")
+        .unwrap()
+        .args(["spectrum", "--vehicle", "fuchs", "--csv", "-"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = [0u8; 64];
+    child.stdout.take().unwrap().read_exact(&mut first).unwrap(); // then dropped: pipe closed
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success(), "{:?}", out.status);
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("error"));
+    assert!(first.starts_with(b"frequency_hz,"));
+}

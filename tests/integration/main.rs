@@ -1,0 +1,7 @@
+//! Integration tests: the paper's statements, physical properties of the
+//! model, and the `seisig` binary driven end to end.
+
+mod cli;
+mod paper;
+mod properties;
+mod reference;

@@ -1,0 +1,170 @@
+//! What the paper states about its figures (Section 2.2 and 3.2), and the
+//! FFT path against the closed form of Eq 2 (PHYSICS.md).
+
+use std::f64::consts::TAU;
+
+use seisig::model::track_input::TrackInput;
+
+use crate::reference::*;
+
+/// Eq 2 by FFT agrees with the closed form to 0.1% of the spectrum's
+/// maximum at every bin 0-200 Hz, for both built-in vehicles, with the
+/// automatic sample rate.
+#[test]
+fn fft_matches_closed_form_for_builtin_vehicles() {
+    for name in ["leopard1", "fuchs"] {
+        let sc = paper_case(name);
+        let s = sc.compute().unwrap();
+        let track = TrackInput::new(&sc.vehicle.profile, sc.vehicle.speed_m_s, sc.grid.window_s);
+        let exact: Vec<_> = s
+            .frequency_hz
+            .iter()
+            .map(|f| track.transform_exact(TAU * f))
+            .collect();
+        let max = mag(&exact).into_iter().fold(0.0, f64::max);
+        for (k, (fft, ex)) in s.track_input.iter().zip(&exact).enumerate() {
+            let err = (fft - ex).norm();
+            assert!(
+                err <= FFT_REL_TOL * max,
+                "{name}: bin {k} ({} Hz): |error| {err:e} vs max {max:e}",
+                s.frequency_hz[k]
+            );
+        }
+    }
+}
+
+/// Too coarse a sample rate fails that bar: the check has teeth.
+#[test]
+fn coarse_sampling_is_detectably_wrong() {
+    let mut sc = paper_case("fuchs");
+    sc.grid.sample_rate_hz = Some(1000.0);
+    let s = sc.compute().unwrap();
+    assert!(
+        !s.notes.is_empty(),
+        "a rate below the automatic one is noted"
+    );
+    let track = TrackInput::new(&sc.vehicle.profile, sc.vehicle.speed_m_s, sc.grid.window_s);
+    let worst = s
+        .frequency_hz
+        .iter()
+        .zip(&s.track_input)
+        .map(|(f, x)| (x - track.transform_exact(TAU * f)).norm())
+        .fold(0.0, f64::max);
+    let max = mag(&s.track_input).into_iter().fold(0.0, f64::max);
+    assert!(worst > FFT_REL_TOL * max);
+}
+
+/// Fig 3: the single-axle force of Leopard 1 peaks at f_tr = 23.1 Hz,
+/// stronger than any other peak (Section 2.2).
+#[test]
+fn leopard_single_axle_force_peaks_at_track_frequency() {
+    let sc = paper_case("leopard1");
+    let s = sc.compute().unwrap();
+    let f_t = mag(&s.force_axle);
+    let (k, max) = argmax(&f_t);
+    assert!(
+        (s.frequency_hz[k] - LEOPARD_TRACK_HZ).abs() <= PEAK_TOL_HZ,
+        "peak at {} Hz",
+        s.frequency_hz[k]
+    );
+    let peaks = peaks_of(&sc, &s, &s.force_axle, 10);
+    assert_eq!(peaks[0].amplitude, max);
+    // The next one (the second harmonic) is well below it.
+    assert!(peaks[1].amplitude < 0.5 * max, "{peaks:?}");
+    assert!(peaks[0].label.as_deref().unwrap().starts_with("1 x V/a"));
+    // Harmonics of V/a are present: 2 f_tr is among the reported peaks.
+    assert!(peaks
+        .iter()
+        .any(|p| (p.frequency_hz - 2.0 * LEOPARD_TRACK_HZ).abs() <= PEAK_TOL_HZ));
+}
+
+/// Fig 4: the multi-axle force spectrum adds peaks at harmonics of
+/// f_wb = V/E12 = 5.9 Hz. Every reported peak above 5% of the maximum is a
+/// harmonic of 5.9 Hz or of 23.1 Hz (or the mean at 0 Hz), and at least
+/// four distinct wheelbase harmonics appear.
+#[test]
+fn leopard_multi_axle_peaks_at_wheelbase_harmonics() {
+    let sc = paper_case("leopard1");
+    let s = sc.compute().unwrap();
+    let f_wb = sc.vehicle.wheelbase_hz().unwrap();
+    assert!((f_wb - LEOPARD_WHEELBASE_HZ).abs() < 0.05);
+    let peaks = peaks_of(&sc, &s, &s.force_vehicle, 12);
+    let max = peaks[0].amplitude;
+    let mut orders = Vec::new();
+    for p in peaks
+        .iter()
+        .filter(|p| p.amplitude > 0.05 * max && p.frequency_hz > 1.0)
+    {
+        let m = (p.frequency_hz / f_wb).round();
+        let n = (p.frequency_hz / sc.vehicle.track_hz()).round();
+        let on_wb = (p.frequency_hz - m * f_wb).abs() <= PEAK_TOL_HZ;
+        let on_tr = (p.frequency_hz - n * sc.vehicle.track_hz()).abs() <= PEAK_TOL_HZ;
+        assert!(on_wb || on_tr, "unexplained multi-axle peak {p:?}");
+        if on_wb {
+            orders.push(m as u32);
+        }
+    }
+    orders.sort();
+    orders.dedup();
+    assert!(orders.len() >= 4, "wheelbase harmonics seen: {orders:?}");
+    // The strongest multi-axle peak is where the track line and the 4th
+    // wheelbase harmonic (23.46 Hz) coincide.
+    assert!((peaks[0].frequency_hz - LEOPARD_TRACK_HZ).abs() <= PEAK_TOL_HZ);
+}
+
+/// Figs 5 and 7: the Fuchs force and velocity spectra peak at 156 Hz, and
+/// that is the only major velocity peak in 0-200 Hz: every other local
+/// maximum outside its main lobe (±2/T) is below 15% of it.
+#[test]
+fn fuchs_single_major_peak_at_tread_frequency() {
+    let sc = paper_case("fuchs");
+    let s = sc.compute().unwrap();
+    for col in [&s.force_axle, &s.force_vehicle, &s.velocity] {
+        let (k, _) = argmax(&mag(col));
+        assert!(
+            (s.frequency_hz[k] - FUCHS_TREAD_HZ).abs() <= PEAK_TOL_HZ,
+            "peak at {} Hz",
+            s.frequency_hz[k]
+        );
+    }
+    let v = mag(&s.velocity);
+    let (_, vmax) = argmax(&v);
+    let lobe = 2.0 / sc.grid.window_s;
+    let all = seisig::peaks::find_peaks(&s.frequency_hz, &v, 0.0, usize::MAX);
+    for p in all
+        .iter()
+        .filter(|p| (p.frequency_hz - FUCHS_TREAD_HZ).abs() > lobe)
+    {
+        assert!(p.amplitude < 0.15 * vmax, "second major peak {p:?}");
+    }
+}
+
+/// Section 2.2: Fuchs forces are "substantially smaller than for the tank,
+/// approximately 10%" (PHYSICS.md: an order of magnitude, not a bar). The
+/// model gives about 3% for one axle and 1.5% for the whole vehicle.
+#[test]
+fn fuchs_forces_far_below_the_tanks() {
+    let l = paper_case("leopard1").compute().unwrap();
+    let f = paper_case("fuchs").compute().unwrap();
+    let ratio = |a: &[num_complex::Complex64], b: &[num_complex::Complex64]| {
+        argmax(&mag(a)).1 / argmax(&mag(b)).1
+    };
+    let single = ratio(&f.force_axle, &l.force_axle);
+    let multi = ratio(&f.force_vehicle, &l.force_vehicle);
+    assert!(single > 0.01 && single < 0.1, "single-axle ratio {single}");
+    assert!(multi > 0.005 && multi < 0.1, "multi-axle ratio {multi}");
+    assert!(ratio(&f.velocity, &l.velocity) < 0.1);
+}
+
+/// Section 3.2 / Fig 6: the velocity spectrum at 11.8 m repeats the force
+/// spectrum's main features: its strongest peak is the track-frequency one.
+#[test]
+fn leopard_velocity_repeats_force_peaks() {
+    let sc = paper_case("leopard1");
+    let s = sc.compute().unwrap();
+    let v = peaks_of(&sc, &s, &s.velocity, 8);
+    assert!((v[0].frequency_hz - LEOPARD_TRACK_HZ).abs() <= PEAK_TOL_HZ);
+    assert!(v
+        .iter()
+        .any(|p| (p.frequency_hz - 2.0 * LEOPARD_TRACK_HZ).abs() <= PEAK_TOL_HZ));
+}

@@ -1,0 +1,63 @@
+//! Reference values and tolerances, each with its source, in one place.
+
+use seisig::config::{load_ground, load_vehicle};
+use seisig::model::pipeline::Transform;
+use seisig::model::{Grid, RayleighSpeed, Scenario, Spectrum};
+use seisig::peaks::{principal_peaks, Explainers, Peak};
+
+/// Paper, Section 2.2: f_tr = V/a = 23.1 Hz for Leopard 1 at 3.9 m/s.
+pub const LEOPARD_TRACK_HZ: f64 = 23.1;
+/// Paper, Section 2.2: f_wb = V/E12 = 5.9 Hz.
+pub const LEOPARD_WHEELBASE_HZ: f64 = 5.9;
+/// Paper, Section 2.2 and Fig 5/7: the Fuchs tread peak at 156 Hz.
+pub const FUCHS_TREAD_HZ: f64 = 156.0;
+/// Issue 2: peaks within 0.5 Hz of the paper's stated frequencies.
+pub const PEAK_TOL_HZ: f64 = 0.5;
+/// Issue 2 / PHYSICS.md: FFT within 0.1% of the spectrum's maximum of the closed form.
+pub const FFT_REL_TOL: f64 = 1e-3;
+/// Paper, Section 3.2: the distance of Figs 6-9, m.
+pub const PAPER_RANGE_M: f64 = 11.8;
+
+/// The paper's case for a built-in vehicle on sand (Table 1, Table 2,
+/// T = 0.5 s, Δf = 0.1 Hz, 0-200 Hz, c_R = 0.92 c_t).
+pub fn paper_case(vehicle: &str) -> Scenario {
+    let (vehicle, _) = load_vehicle(vehicle).unwrap();
+    let (ground, _) = load_ground("sand").unwrap();
+    Scenario {
+        vehicle,
+        ground: ground.ground,
+        range_m: PAPER_RANGE_M,
+        rayleigh: RayleighSpeed::Paper,
+        grid: Grid::default(),
+        transform: Transform::Fft,
+    }
+}
+
+/// Magnitudes of a column.
+pub fn mag(col: &[num_complex::Complex64]) -> Vec<f64> {
+    Spectrum::magnitudes(col)
+}
+
+/// The reported (non-side-lobe) peaks of a magnitude column.
+pub fn peaks_of(
+    sc: &Scenario,
+    s: &Spectrum,
+    col: &[num_complex::Complex64],
+    n: usize,
+) -> Vec<Peak> {
+    let ex = Explainers::for_vehicle(
+        &sc.vehicle,
+        sc.grid.window_s,
+        sc.grid.df_hz,
+        sc.grid.fmax_hz,
+    );
+    principal_peaks(&s.frequency_hz, &mag(col), &ex, n)
+}
+
+/// Index and value of the largest element.
+pub fn argmax(y: &[f64]) -> (usize, f64) {
+    y.iter()
+        .cloned()
+        .enumerate()
+        .fold((0, f64::MIN), |a, (i, v)| if v > a.1 { (i, v) } else { a })
+}
