@@ -168,3 +168,26 @@ fn leopard_velocity_repeats_force_peaks() {
         .iter()
         .any(|p| (p.frequency_hz - 2.0 * LEOPARD_TRACK_HZ).abs() <= PEAK_TOL_HZ));
 }
+
+/// "Fine enough for any sensible vehicle": the automatic sample rate keeps
+/// the FFT within 0.1% of the closed form for pulse rates from 2 to 400 Hz
+/// (a = 1 cm to 1 m at walking pace to motorway speed) and windows from
+/// 0.2 s to 2 s, including pulse rates above fmax.
+#[test]
+fn automatic_sample_rate_meets_closed_form_for_sensible_vehicles() {
+    use seisig::model::track_input::{auto_sample_rate, FftTransform, SamplingPlan};
+    for f_tr in [2.0, 7.3, 23.08, 61.0, 156.0, 250.0, 400.0] {
+        for window_s in [0.2, 0.5, 1.37, 2.0] {
+            if window_s * f_tr < 1.0 {
+                continue; // refused: less than one pulse in the window
+            }
+            let track = TrackInput { f_tr, z_max: 0.01, window_s };
+            let plan = SamplingPlan::new(window_s, 0.1, auto_sample_rate(f_tr, 200.0)).unwrap();
+            let got = FftTransform::new(plan).transform(&track, 2001);
+            let exact: Vec<_> = (0..2001).map(|k| track.transform_exact(TAU * 0.1 * k as f64)).collect();
+            let max = mag(&exact).into_iter().fold(0.0, f64::max);
+            let worst = got.iter().zip(&exact).map(|(a, b)| (a - b).norm()).fold(0.0, f64::max);
+            assert!(worst <= FFT_REL_TOL * max, "f_tr {f_tr} Hz, T {window_s} s: {:.2e}", worst / max);
+        }
+    }
+}
