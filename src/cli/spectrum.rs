@@ -1,5 +1,5 @@
-//! `seisig spectrum`: one vehicle, one ground, one distance; CSV, PNG and
-//! a summary of derived quantities and peaks.
+//! `seisig spectrum`: one or more vehicles, one ground, one distance; CSV,
+//! a PNG or SVG plot, and a summary of derived quantities and peaks.
 
 use std::path::{Path, PathBuf};
 
@@ -11,14 +11,15 @@ use crate::model::pipeline::{Grid, Transform};
 use crate::model::{RayleighSpeed, Scenario, Spectrum};
 use crate::output::atomic::{self, Destination, WriteError};
 use crate::output::csv;
-use crate::output::plot::{self, Annotation, Curve, LinePlot};
+use crate::output::plot;
+use crate::output::spectrum_plot::{spectrum_figure, Case, PlotKind, Style};
 use crate::output::summary::{self, Report};
 use crate::peaks::{principal_peaks, Explainers};
 use crate::{Error, Result};
 
 /// Number of peaks in the summary.
 pub const SUMMARY_PEAKS: usize = 8;
-/// Number of peaks annotated on the plot.
+/// Number of peaks annotated on the plot (per vehicle).
 pub const PLOT_PEAKS: usize = 5;
 
 /// `--rayleigh`.
@@ -39,26 +40,36 @@ impl From<RayleighArg> for RayleighSpeed {
     }
 }
 
-/// Options of `seisig spectrum`.
-#[derive(Debug, Args)]
-#[command(
-    after_help = "Example:\n  seisig spectrum --vehicle leopard1 --range 11.8\n  seisig spectrum --vehicle fuchs --csv - | head"
-)]
-pub struct SpectrumArgs {
-    /// Built-in vehicle (leopard1, fuchs) or path to a vehicle TOML file.
-    #[arg(long, value_name = "NAME|PATH")]
-    pub vehicle: String,
+/// `--plot`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PlotArg {
+    /// Ground vibration velocity |v_z| (Eq 11).
+    Velocity,
+    /// Single-axle and whole-vehicle ground force (Eqs 7, 10).
+    Force,
+    /// Track / tread input |z_r| (Eq 2).
+    Input,
+    /// One panel per stage, sharing the frequency axis.
+    All,
+}
+
+impl From<PlotArg> for PlotKind {
+    fn from(a: PlotArg) -> Self {
+        match a {
+            PlotArg::Velocity => PlotKind::Velocity,
+            PlotArg::Force => PlotKind::Force,
+            PlotArg::Input => PlotKind::Input,
+            PlotArg::All => PlotKind::All,
+        }
+    }
+}
+
+/// Options shared by every command that computes spectra.
+#[derive(Debug, Clone, Args)]
+pub struct ModelArgs {
     /// Built-in ground (sand) or path to a ground TOML file.
     #[arg(long, value_name = "NAME|PATH", default_value = "sand")]
     pub ground: String,
-    /// Source-to-sensor distance ρ, m.
-    #[arg(
-        long,
-        value_name = "M",
-        default_value_t = 11.8,
-        allow_negative_numbers = true
-    )]
-    pub range: f64,
     /// Vehicle speed V, m/s (overrides the vehicle file).
     #[arg(long, value_name = "M_S", allow_negative_numbers = true)]
     pub speed: Option<f64>,
@@ -66,28 +77,13 @@ pub struct SpectrumArgs {
     #[arg(long, value_name = "G", allow_negative_numbers = true)]
     pub loss_factor: Option<f64>,
     /// Observation window T, s.
-    #[arg(
-        long,
-        value_name = "S",
-        default_value_t = 0.5,
-        allow_negative_numbers = true
-    )]
+    #[arg(long, value_name = "S", default_value_t = 0.5, allow_negative_numbers = true)]
     pub window: f64,
     /// Frequency resolution Δf, Hz.
-    #[arg(
-        long,
-        value_name = "HZ",
-        default_value_t = 0.1,
-        allow_negative_numbers = true
-    )]
+    #[arg(long, value_name = "HZ", default_value_t = 0.1, allow_negative_numbers = true)]
     pub df: f64,
     /// Highest frequency, Hz.
-    #[arg(
-        long,
-        value_name = "HZ",
-        default_value_t = 200.0,
-        allow_negative_numbers = true
-    )]
+    #[arg(long, value_name = "HZ", default_value_t = 200.0, allow_negative_numbers = true)]
     pub fmax: f64,
     /// FFT sample rate, Hz [default: max(64 V/a, 16 fmax, 2000), rounded up to a fast FFT size].
     #[arg(long, value_name = "HZ", allow_negative_numbers = true)]
@@ -95,95 +91,97 @@ pub struct SpectrumArgs {
     /// Rayleigh wave speed: exact root of the Rayleigh equation, or the paper's 0.92 c_t.
     #[arg(long, value_enum, default_value_t = RayleighArg::Exact)]
     pub rayleigh: RayleighArg,
+}
+
+/// Options of `seisig spectrum`.
+#[derive(Debug, Args)]
+#[command(after_help = "Examples:
+  seisig spectrum --vehicle leopard1 --range 11.8
+  seisig spectrum --vehicle leopard1 --vehicle fuchs --db --png compare.png --csv compare.csv
+  seisig spectrum --vehicle fuchs --csv - | head")]
+pub struct SpectrumArgs {
+    /// Built-in vehicle (leopard1, fuchs) or path to a vehicle TOML file; repeat to compare vehicles.
+    #[arg(long, value_name = "NAME|PATH", required = true)]
+    pub vehicle: Vec<String>,
+    /// Source-to-sensor distance ρ, m.
+    #[arg(long, value_name = "M", default_value_t = 11.8, allow_negative_numbers = true)]
+    pub range: f64,
+    /// Model and grid options.
+    #[command(flatten)]
+    pub model: ModelArgs,
     /// Write the spectra as CSV to PATH (`-` for stdout).
     #[arg(long, value_name = "PATH")]
     pub csv: Option<String>,
-    /// Write the velocity spectrum plot as PNG to PATH.
+    /// Write the plot to PATH: SVG if it ends in .svg, PNG otherwise.
     #[arg(long, value_name = "PATH")]
     pub png: Option<PathBuf>,
+    /// What to plot.
+    #[arg(long, value_enum, default_value_t = PlotArg::Velocity)]
+    pub plot: PlotArg,
+    /// Plot in dB: 20 log10(|x| / 1 unit).
+    #[arg(long)]
+    pub db: bool,
+    /// Logarithmic frequency axis.
+    #[arg(long)]
+    pub log_freq: bool,
     /// Print a machine-readable JSON summary on stdout instead of the text one.
     #[arg(long)]
     pub json: bool,
 }
 
-/// The default output stem: `<vehicle>_<ground>_<range>m` (vehicle and
-/// ground by built-in name or file stem), in the current directory.
-pub fn default_stem(vehicle: &Source, ground: &Source, range_m: f64) -> String {
-    format!("{}_{}_{}m", vehicle.stem, ground.stem, range_m)
+/// One vehicle's case: its scenario, where it came from, its spectra.
+#[derive(Debug, Clone)]
+pub struct Computed {
+    /// The scenario.
+    pub scenario: Scenario,
+    /// The vehicle file.
+    pub source: Source,
+    /// The spectra.
+    pub spectrum: Spectrum,
 }
 
-/// Build the scenario from the options.
-pub fn scenario(args: &SpectrumArgs) -> Result<(Scenario, Source, Source, String)> {
-    let (mut vehicle, vsrc) = load_vehicle(&args.vehicle)?;
-    let (named, gsrc) = load_ground(&args.ground)?;
+/// Build the scenario of one vehicle from the options.
+pub fn scenario(vehicle: &str, range_m: f64, m: &ModelArgs) -> Result<(Scenario, Source, Source, String)> {
+    let (mut vehicle, vsrc) = load_vehicle(vehicle)?;
+    let (named, gsrc) = load_ground(&m.ground)?;
     let mut ground = named.ground;
-    if let Some(v) = args.speed {
-        vehicle = vehicle
-            .with_speed(v)
-            .map_err(|e| e.with_origin("command line").renamed("--speed"))?;
+    let flag = |e: Error, name: &str| e.with_origin("command line").renamed(name);
+    if let Some(v) = m.speed {
+        vehicle = vehicle.with_speed(v).map_err(|e| flag(e, "--speed"))?;
     }
-    if let Some(g) = args.loss_factor {
-        ground = ground
-            .with_loss_factor(g)
-            .map_err(|e| e.with_origin("command line").renamed("--loss-factor"))?;
+    if let Some(g) = m.loss_factor {
+        ground = ground.with_loss_factor(g).map_err(|e| flag(e, "--loss-factor"))?;
     }
     let sc = Scenario {
         vehicle,
         ground,
-        range_m: args.range,
-        rayleigh: args.rayleigh.into(),
-        grid: Grid {
-            window_s: args.window,
-            df_hz: args.df,
-            fmax_hz: args.fmax,
-            sample_rate_hz: args.sample_rate,
-        },
+        range_m,
+        rayleigh: m.rayleigh.into(),
+        grid: Grid { window_s: m.window, df_hz: m.df, fmax_hz: m.fmax, sample_rate_hz: m.sample_rate },
         transform: Transform::Fft,
     };
     sc.validate()?;
     Ok((sc, vsrc, gsrc, named.name))
 }
 
-/// The velocity plot of a spectrum.
-pub fn velocity_plot(
-    sc: &Scenario,
-    ground_name: &str,
-    s: &Spectrum,
-    peaks: &[crate::peaks::Peak],
-) -> LinePlot {
-    let v = Spectrum::magnitudes(&s.velocity);
-    LinePlot {
-        title: format!("Ground vibration velocity spectrum: {}", sc.vehicle.name),
-        subtitle: format!(
-            "{ground_name}   V = {} m/s   ρ = {} m   γ = {}   T = {} s",
-            sc.vehicle.speed_m_s, sc.range_m, sc.ground.loss_factor, sc.grid.window_s
-        ),
-        x_label: "Frequency f (Hz)".into(),
-        y_label: "Vertical velocity |v_z|".into(),
-        y_unit: "(m/s)/Hz".into(),
-        x_range: (0.0, sc.grid.fmax_hz),
-        curves: vec![Curve {
-            label: None,
-            x: s.frequency_hz.clone(),
-            y: v,
-            dashed: false,
-        }],
-        annotations: peaks
-            .iter()
-            .filter(|p| p.label.is_some())
-            .take(PLOT_PEAKS)
-            .map(|p| Annotation {
-                x: p.frequency_hz,
-                y: p.amplitude,
-                text: format!(
-                    "{:.1} Hz: {}",
-                    p.frequency_hz,
-                    p.label.as_deref().unwrap_or("")
-                ),
-            })
-            .collect(),
-        size: plot::SIZE,
+/// Unique CSV group stems: the vehicle stems, with `_2`, `_3` … on repeats.
+pub fn unique_stems(sources: &[&Source]) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    for s in sources {
+        let mut stem = s.stem.clone();
+        let mut n = 1;
+        while out.contains(&stem) {
+            n += 1;
+            stem = format!("{}_{n}", s.stem);
+        }
+        out.push(stem);
     }
+    out
+}
+
+/// The default output stem: `<vehicle>[+<vehicle>…]_<ground>_<range>m`.
+pub fn default_stem(stems: &[String], ground: &Source, range_m: f64) -> String {
+    format!("{}_{}_{}m", stems.join("+"), ground.stem, range_m)
 }
 
 fn same_file(a: &Path, b: &Path) -> bool {
@@ -193,74 +191,98 @@ fn same_file(a: &Path, b: &Path) -> bool {
     }
 }
 
+/// Refuse outputs that would overwrite an input file.
+pub fn refuse_overwriting_inputs(inputs: &[&str], outputs: &[&Path]) -> Result<()> {
+    for out in outputs {
+        if let Some(inp) = inputs.iter().find(|i| same_file(Path::new(i), out)) {
+            return Err(Error::Usage(format!(
+                "output {} is the input file {inp}: refusing to overwrite it",
+                out.display()
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Write prepared bytes; a closed stdout is reported as `Ok(false)`.
+pub fn emit(dest: &Destination, bytes: &[u8]) -> Result<bool> {
+    match atomic::write(dest, bytes) {
+        Ok(()) => Ok(true),
+        Err(WriteError::BrokenPipe) => Ok(false),
+        Err(WriteError::Other(e)) => Err(e),
+    }
+}
+
 /// Run `seisig spectrum`.
 pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
     let csv_dest = args.csv.as_deref().map(Destination::parse);
     if args.json && csv_dest == Some(Destination::Stdout) {
-        return Err(Error::Usage(
-            "--json and --csv - would both write to stdout: give --csv a file path".into(),
-        ));
+        return Err(Error::Usage("--json and --csv - would both write to stdout: give --csv a file path".into()));
     }
-    let (sc, vsrc, gsrc, ground_name) = scenario(args)?;
+    let mut cases = Vec::new();
+    let mut ground = None;
+    for v in &args.vehicle {
+        let (sc, vsrc, gsrc, gname) = scenario(v, args.range, &args.model)?;
+        ground = Some((gsrc, gname));
+        cases.push((sc, vsrc));
+    }
+    // clap guarantees at least one --vehicle.
+    let (gsrc, ground_name) = ground.expect("at least one vehicle");
+    let stems = unique_stems(&cases.iter().map(|(_, s)| s).collect::<Vec<_>>());
     let (csv_dest, png_dest) = match (csv_dest, &args.png) {
         (None, None) => {
-            let stem = default_stem(&vsrc, &gsrc, sc.range_m);
-            (
-                Some(Destination::File(format!("{stem}.csv").into())),
-                Some(PathBuf::from(format!("{stem}.png"))),
-            )
+            let stem = default_stem(&stems, &gsrc, args.range);
+            (Some(Destination::File(format!("{stem}.csv").into())), Some(PathBuf::from(format!("{stem}.png"))))
         }
         (c, p) => (c, p.clone()),
     };
-    let inputs = [Path::new(&args.vehicle), Path::new(&args.ground)];
-    let outputs: Vec<&Path> = csv_dest
-        .iter()
-        .filter_map(|d| match d {
-            Destination::File(p) => Some(p.as_path()),
-            Destination::Stdout => None,
-        })
-        .chain(png_dest.as_deref())
-        .collect();
-    for out in &outputs {
-        if let Some(inp) = inputs.iter().find(|i| same_file(i, out)) {
-            return Err(Error::Usage(format!(
-                "output {} is the input file {}: refusing to overwrite it",
-                out.display(),
-                inp.display()
-            )));
-        }
+    let mut inputs: Vec<&str> = args.vehicle.iter().map(String::as_str).collect();
+    inputs.push(&args.model.ground);
+    let outputs: Vec<&Path> = match &csv_dest {
+        Some(Destination::File(p)) => vec![p.as_path()],
+        _ => vec![],
     }
+    .into_iter()
+    .chain(png_dest.as_deref())
+    .collect();
+    refuse_overwriting_inputs(&inputs, &outputs)?;
 
-    let spectrum = sc.compute()?;
-    for note in &spectrum.notes {
-        eprintln!("seisig: {note}");
+    let mut computed = Vec::new();
+    for (scenario, source) in cases {
+        let spectrum = scenario.compute()?;
+        for note in &spectrum.notes {
+            eprintln!("seisig: {}: {note}", scenario.vehicle.name);
+        }
+        computed.push(Computed { scenario, source, spectrum });
     }
-    let explain = Explainers::for_vehicle(
-        &sc.vehicle,
-        sc.grid.window_s,
-        sc.grid.df_hz,
-        sc.grid.fmax_hz,
-    );
-    let vel = Spectrum::magnitudes(&spectrum.velocity);
-    let peaks = principal_peaks(&spectrum.frequency_hz, &vel, &explain, SUMMARY_PEAKS);
 
     // Render everything before writing anything: a failed plot must not
     // leave a new CSV beside an old PNG.
-    let csv_bytes = csv_dest
-        .as_ref()
-        .map(|_| csv::to_bytes(&spectrum))
-        .transpose()?;
+    let csv_bytes = match &csv_dest {
+        None => None,
+        Some(_) if computed.len() == 1 => Some(csv::to_bytes(&computed[0].spectrum)?),
+        Some(_) => {
+            let groups: Vec<_> = stems.iter().cloned().zip(computed.iter().map(|c| &c.spectrum)).collect();
+            Some(csv::grouped_to_bytes(&groups)?)
+        }
+    };
+    let plot_cases: Vec<Case> =
+        computed.iter().map(|c| Case { scenario: &c.scenario, spectrum: &c.spectrum }).collect();
+    let style = Style {
+        kind: args.plot.into(),
+        db: args.db,
+        log_freq: args.log_freq,
+        annotate: if computed.len() == 1 { PLOT_PEAKS } else { 2 },
+    };
     let png_bytes = png_dest
         .as_ref()
-        .map(|_| plot::render_png(&velocity_plot(&sc, &ground_name, &spectrum, &peaks)))
+        .map(|p| plot::render_for(p, &spectrum_figure(&plot_cases, &ground_name, style)))
         .transpose()?;
 
     let mut written = Vec::new();
     if let (Some(dest), Some(bytes)) = (&csv_dest, &csv_bytes) {
-        match atomic::write(dest, bytes) {
-            Ok(()) => {}
-            Err(WriteError::BrokenPipe) => return Ok(Outcome::BrokenPipe),
-            Err(WriteError::Other(e)) => return Err(e),
+        if !emit(dest, bytes)? {
+            return Ok(Outcome::BrokenPipe);
         }
         written.push(match dest {
             Destination::Stdout => "-".to_string(),
@@ -272,11 +294,37 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
         written.push(path.display().to_string());
     }
 
-    let report = Report {
+    let reports: Vec<Report> =
+        computed.iter().map(|c| report(c, &gsrc, &ground_name, written.clone())).collect();
+    let text = if args.json {
+        match reports.as_slice() {
+            [one] => summary::json(one),
+            many => summary::json_list(many),
+        }
+    } else {
+        reports.iter().map(summary::human).collect::<Vec<_>>().join("\n")
+    };
+    if csv_dest == Some(Destination::Stdout) {
+        eprint!("{text}");
+        Ok(Outcome::Done)
+    } else if emit(&Destination::Stdout, text.as_bytes())? {
+        Ok(Outcome::Done)
+    } else {
+        Ok(Outcome::BrokenPipe)
+    }
+}
+
+/// The summary of one computed case.
+pub fn report(c: &Computed, gsrc: &Source, ground_name: &str, outputs: Vec<String>) -> Report {
+    let sc = &c.scenario;
+    let s = &c.spectrum;
+    let explain = Explainers::for_vehicle(&sc.vehicle, sc.grid.window_s, sc.grid.df_hz, sc.grid.fmax_hz);
+    let vel = Spectrum::magnitudes(&s.velocity);
+    Report {
         seisig_version: env!("CARGO_PKG_VERSION"),
         vehicle: sc.vehicle.name.clone(),
-        vehicle_source: vsrc.origin.clone(),
-        ground: ground_name.clone(),
+        vehicle_source: c.source.origin.clone(),
+        ground: ground_name.to_string(),
         ground_source: gsrc.origin.clone(),
         speed_m_s: sc.vehicle.speed_m_s,
         range_m: sc.range_m,
@@ -284,26 +332,11 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
         rayleigh: sc.rayleigh,
         transform: sc.transform,
         grid: sc.grid,
-        sample_rate_hz: spectrum.sampling.map(|p| p.sample_rate_hz),
-        fft_len: spectrum.sampling.map(|p| p.fft_len),
-        bins: spectrum.frequency_hz.len(),
-        derived: spectrum.derived,
-        velocity_peaks: peaks,
-        outputs: written,
-    };
-    let text = if args.json {
-        summary::json(&report)
-    } else {
-        summary::human(&report)
-    };
-    if csv_dest == Some(Destination::Stdout) {
-        eprint!("{text}");
-        Ok(Outcome::Done)
-    } else {
-        match atomic::write(&Destination::Stdout, text.as_bytes()) {
-            Ok(()) => Ok(Outcome::Done),
-            Err(WriteError::BrokenPipe) => Ok(Outcome::BrokenPipe),
-            Err(WriteError::Other(e)) => Err(e),
-        }
+        sample_rate_hz: s.sampling.map(|p| p.sample_rate_hz),
+        fft_len: s.sampling.map(|p| p.fft_len),
+        bins: s.frequency_hz.len(),
+        derived: s.derived,
+        velocity_peaks: principal_peaks(&s.frequency_hz, &vel, &explain, SUMMARY_PEAKS),
+        outputs,
     }
 }

@@ -51,3 +51,45 @@ pub fn to_bytes(s: &Spectrum) -> Result<Vec<u8>> {
     }
     Ok(w.into_inner().expect("in-memory writer flushes"))
 }
+
+/// Column names of one vehicle's group when several vehicles share a file:
+/// `<stem>_<column>` for every column but `frequency_hz`
+/// (e.g. `leopard1_velocity_m_s_per_hz`).
+pub fn group_header(stem: &str) -> Vec<String> {
+    HEADER[1..].iter().map(|c| format!("{stem}_{c}")).collect()
+}
+
+/// Several spectra on one grid as CSV: `frequency_hz`, then one column
+/// group per (stem, spectrum) in the order given. Stems must be unique.
+pub fn grouped_to_bytes(groups: &[(String, &Spectrum)]) -> Result<Vec<u8>> {
+    let Some((_, first)) = groups.first() else { return Ok(Vec::new()) };
+    for (_, s) in groups {
+        s.check_finite()?;
+        assert_eq!(s.frequency_hz, first.frequency_hz, "spectra of one file share a grid");
+    }
+    let mut w = ::csv::Writer::from_writer(Vec::new());
+    let mut header = vec!["frequency_hz".to_string()];
+    groups.iter().for_each(|(stem, _)| header.extend(group_header(stem)));
+    // Writing strings and numbers into a Vec cannot fail.
+    w.write_record(&header).expect("in-memory CSV");
+    let rows: Vec<Vec<Row>> = groups.iter().map(|(_, s)| rows(s).collect()).collect();
+    let mut record = Vec::with_capacity(header.len());
+    for k in 0..first.frequency_hz.len() {
+        record.clear();
+        record.push(ryu_like(first.frequency_hz[k]));
+        for r in &rows {
+            let r = &r[k];
+            for v in [r.track_input_m_per_hz, r.force_axle_n_per_hz, r.force_vehicle_n_per_hz, r.velocity_m_s_per_hz] {
+                record.push(ryu_like(v));
+            }
+        }
+        w.write_record(&record).expect("in-memory CSV");
+    }
+    Ok(w.into_inner().expect("in-memory writer flushes"))
+}
+
+/// A float with the shortest representation that parses back to the same
+/// bits (as the serialiser of [`to_bytes`] writes it).
+fn ryu_like(x: f64) -> String {
+    format!("{x:?}")
+}

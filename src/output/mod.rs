@@ -5,4 +5,5 @@
 pub mod atomic;
 pub mod csv;
 pub mod plot;
+pub mod spectrum_plot;
 pub mod summary;

@@ -1,11 +1,16 @@
-//! Line plots of spectra, rendered to PNG bytes with plotters. Text comes
+//! Spectrum plots, rendered to PNG or SVG bytes with plotters. Text comes
 //! from DejaVu Sans embedded in the binary (no system fonts are assumed).
 //!
-//! [`LinePlot`] is the data of a plot (titles, axis titles with units,
-//! curves, annotated peaks); [`render_png`] is a pure function of it.
+//! A [`Figure`] is the data of a plot (titles, one or more [`Panel`]s that
+//! share the frequency axis, curves, peak labels, marker lines);
+//! [`render_png`] and [`render_svg`] are pure functions of it.
 
+use std::ops::Range;
 use std::sync::Once;
 
+use image::ImageEncoder;
+use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -34,7 +39,7 @@ pub struct Curve {
     pub label: Option<String>,
     /// Abscissae.
     pub x: Vec<f64>,
-    /// Ordinates, in the unit of the y axis before scaling.
+    /// Ordinates in the panel's unit (linear, before any dB conversion).
     pub y: Vec<f64>,
     /// Drawn dashed.
     pub dashed: bool,
@@ -45,47 +50,78 @@ pub struct Curve {
 pub struct Annotation {
     /// Abscissa.
     pub x: f64,
-    /// Ordinate (unscaled).
+    /// Ordinate (linear, in the panel's unit).
     pub y: f64,
     /// Text.
     pub text: String,
 }
 
-/// A plot: everything that is drawn.
+/// A vertical marker line with a short label at its top (e.g. "2 f_tr").
 #[derive(Debug, Clone, PartialEq)]
-pub struct LinePlot {
+pub struct Marker {
+    /// Abscissa.
+    pub x: f64,
+    /// Label.
+    pub text: String,
+}
+
+/// How the y axis is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum YScale {
+    /// Linear from 0, values scaled by a power of ten shown in the title.
+    #[default]
+    Linear,
+    /// 20 log10(y / 1 unit), the reference in the axis title.
+    Decibel,
+    /// 10 log10(y / 1 unit²) for power-like quantities (|v|²).
+    DecibelPower,
+}
+
+/// One panel: a y axis and what is drawn against it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Panel {
+    /// y quantity, e.g. "Vertical velocity |v_z|".
+    pub y_label: String,
+    /// y unit, e.g. "(m/s)/Hz".
+    pub y_unit: String,
+    /// Linear or dB.
+    pub y_scale: YScale,
+    /// Curves.
+    pub curves: Vec<Curve>,
+    /// Peak labels.
+    pub annotations: Vec<Annotation>,
+    /// Vertical marker lines.
+    pub markers: Vec<Marker>,
+}
+
+/// A figure: a title block over panels sharing the x axis.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Figure {
     /// First title line (what is plotted).
     pub title: String,
     /// Second title line (vehicle, ground, speed, range …).
     pub subtitle: String,
     /// x axis title with unit.
     pub x_label: String,
-    /// y axis quantity (the unit goes in `y_unit`, after the power of ten).
-    pub y_label: String,
-    /// y unit, e.g. "(m/s)/Hz".
-    pub y_unit: String,
     /// x range.
     pub x_range: (f64, f64),
-    /// Curves.
-    pub curves: Vec<Curve>,
-    /// Peak labels.
-    pub annotations: Vec<Annotation>,
+    /// Logarithmic frequency axis.
+    pub log_x: bool,
+    /// Panels, top to bottom.
+    pub panels: Vec<Panel>,
     /// Pixel size.
     pub size: (u32, u32),
 }
 
 /// Default size: readable at journal-column print size.
 pub const SIZE: (u32, u32) = (1200, 800);
+/// Height added per extra panel.
+pub const PANEL_HEIGHT: u32 = 330;
+/// Span of a dB axis below its maximum (values below are drawn at the floor).
+pub const DB_SPAN: f64 = 80.0;
 
-/// The power of ten that brings `max` into [1, 10), and its label (10⁻³).
-fn decade(max: f64) -> (f64, String) {
-    let e = if max > 0.0 && max.is_finite() {
-        max.log10().floor() as i32
-    } else {
-        0
-    };
-    let sup: String = e
-        .to_string()
+fn superscript(e: i32) -> String {
+    e.to_string()
         .chars()
         .map(|c| match c {
             '-' => '⁻',
@@ -100,32 +136,27 @@ fn decade(max: f64) -> (f64, String) {
             '8' => '⁸',
             _ => '⁹',
         })
-        .collect();
-    (
-        10f64.powi(e),
-        if e == 0 {
-            String::new()
-        } else {
-            format!("10{sup} ")
-        },
-    )
+        .collect()
+}
+
+/// The power of ten that brings `max` into [1, 10), and its label (10⁻³).
+fn decade(max: f64) -> (f64, String) {
+    let e = if max > 0.0 && max.is_finite() { max.log10().floor() as i32 } else { 0 };
+    (10f64.powi(e), if e == 0 { String::new() } else { format!("10{} ", superscript(e)) })
 }
 
 fn plot_err<E: std::fmt::Debug>(e: E) -> Error {
-    Error::Write {
-        path: "<plot>".into(),
-        message: format!("plotting failed: {e:?}"),
-    }
+    Error::Write { path: "<plot>".into(), message: format!("plotting failed: {e:?}") }
 }
 
 /// Render to PNG bytes.
-pub fn render_png(plot: &LinePlot) -> Result<Vec<u8>> {
+pub fn render_png(fig: &Figure) -> Result<Vec<u8>> {
     register();
-    let (w, h) = plot.size;
+    let (w, h) = fig.size;
     let mut buf = vec![255u8; (w * h * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        draw(plot, &root)?;
+        draw(fig, &root)?;
         root.present().map_err(plot_err)?;
     }
     let mut png = Vec::new();
@@ -135,103 +166,253 @@ pub fn render_png(plot: &LinePlot) -> Result<Vec<u8>> {
     Ok(png)
 }
 
-use image::ImageEncoder;
+/// Render to SVG text (the font is named `sans-serif`; viewers substitute theirs).
+pub fn render_svg(fig: &Figure) -> Result<Vec<u8>> {
+    register();
+    let mut s = String::new();
+    {
+        let root = SVGBackend::with_string(&mut s, fig.size).into_drawing_area();
+        draw(fig, &root)?;
+        root.present().map_err(plot_err)?;
+    }
+    Ok(s.into_bytes())
+}
 
-const PALETTE: [RGBColor; 4] = [
-    RGBColor(0, 90, 170),
-    RGBColor(200, 60, 20),
-    RGBColor(30, 130, 60),
-    RGBColor(120, 60, 160),
+/// Render by the extension of `path`: `.svg` gives SVG, anything else PNG.
+pub fn render_for(path: &std::path::Path, fig: &Figure) -> Result<Vec<u8>> {
+    match path.extension().and_then(|e| e.to_str()) {
+        Some(e) if e.eq_ignore_ascii_case("svg") => render_svg(fig),
+        _ => render_png(fig),
+    }
+}
+
+/// Colours of successive curves (colour-blind safe: Okabe-Ito).
+pub const PALETTE: [RGBColor; 5] = [
+    RGBColor(0, 114, 178),
+    RGBColor(213, 94, 0),
+    RGBColor(0, 158, 115),
+    RGBColor(204, 121, 167),
+    RGBColor(86, 180, 233),
 ];
 
-fn draw<DB: DrawingBackend>(plot: &LinePlot, root: &DrawingArea<DB, Shift>) -> Result<()> {
-    root.fill(&WHITE).map_err(plot_err)?;
-    let (w, _) = plot.size;
-    let title_style =
-        TextStyle::from((FAMILY, 30).into_font()).pos(Pos::new(HPos::Center, VPos::Top));
-    let sub_style = TextStyle::from((FAMILY, 21).into_font())
-        .pos(Pos::new(HPos::Center, VPos::Top))
-        .color(&RGBColor(60, 60, 60));
-    root.draw_text(&plot.title, &title_style, (w as i32 / 2, 14))
-        .map_err(plot_err)?;
-    root.draw_text(&plot.subtitle, &sub_style, (w as i32 / 2, 54))
-        .map_err(plot_err)?;
-    let (_, body) = root.split_vertically(88);
+const TITLE_BLOCK: u32 = 88;
 
-    let ymax = plot
-        .curves
-        .iter()
-        .flat_map(|c| c.y.iter())
-        .cloned()
-        .fold(0.0, f64::max);
-    let (scale, prefix) = decade(ymax);
-    let top = if ymax > 0.0 { ymax / scale * 1.18 } else { 1.0 };
-    let mut chart = ChartBuilder::on(&body)
+fn draw<DB: DrawingBackend>(fig: &Figure, root: &DrawingArea<DB, Shift>) -> Result<()> {
+    root.fill(&WHITE).map_err(plot_err)?;
+    let (w, _) = fig.size;
+    let centred = Pos::new(HPos::Center, VPos::Top);
+    let title_style = TextStyle::from((FAMILY, 30).into_font()).pos(centred);
+    let sub_style =
+        TextStyle::from((FAMILY, 21).into_font()).pos(centred).color(&RGBColor(60, 60, 60));
+    root.draw_text(&fig.title, &title_style, (w as i32 / 2, 14)).map_err(plot_err)?;
+    root.draw_text(&fig.subtitle, &sub_style, (w as i32 / 2, 54)).map_err(plot_err)?;
+    let (_, body) = root.split_vertically(TITLE_BLOCK);
+    let n = fig.panels.len().max(1);
+    let areas = body.split_evenly((n, 1));
+    for (i, (panel, area)) in fig.panels.iter().zip(areas.iter()).enumerate() {
+        let last = i + 1 == n;
+        if fig.log_x {
+            let lo = first_positive_x(fig).max(fig.x_range.1 * 1e-4);
+            draw_panel(fig, panel, area, root, (lo..fig.x_range.1).log_scale(), last)?;
+        } else {
+            draw_panel(fig, panel, area, root, fig.x_range.0..fig.x_range.1, last)?;
+        }
+    }
+    Ok(())
+}
+
+/// The lowest positive abscissa of any curve (the left end of a log axis).
+fn first_positive_x(fig: &Figure) -> f64 {
+    let xs = fig.panels.iter().flat_map(|p| p.curves.iter()).flat_map(|c| c.x.iter());
+    xs.cloned().filter(|&x| x > 0.0 && x >= fig.x_range.0).fold(fig.x_range.1, f64::min)
+}
+
+/// A tick label without trailing zeros: 20, 0.5, 1e-3 stays readable.
+fn tick(v: f64) -> String {
+    let s = format!("{v:.6}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" { "0".into() } else { s.to_string() }
+}
+
+/// The y values of a panel as drawn, and the y axis title.
+fn y_transform(panel: &Panel) -> (Box<dyn Fn(f64) -> Option<f64>>, Range<f64>, String) {
+    let all = panel.curves.iter().flat_map(|c| c.y.iter().cloned());
+    let ymax = all.filter(|y| y.is_finite()).fold(0.0, f64::max);
+    match panel.y_scale {
+        YScale::Linear => {
+            let (scale, prefix) = decade(ymax);
+            let top = if ymax > 0.0 { ymax / scale * 1.18 } else { 1.0 };
+            let title = format!("{} ({prefix}{})", panel.y_label, panel.y_unit);
+            (Box::new(move |y| Some(y / scale)), 0.0..top, title)
+        }
+        YScale::Decibel | YScale::DecibelPower => {
+            let k = if panel.y_scale == YScale::Decibel { 20.0 } else { 10.0 };
+            let top = if ymax > 0.0 { (k * ymax.log10() / 10.0).ceil() * 10.0 + 10.0 } else { 0.0 };
+            let floor = top - DB_SPAN - 10.0;
+            let title = format!("{} (dB re 1 {})", panel.y_label, panel.y_unit);
+            let f = move |y: f64| (y > 0.0).then(|| (k * y.log10()).max(floor));
+            (Box::new(f), floor..top, title)
+        }
+    }
+}
+
+fn draw_panel<DB, X>(
+    fig: &Figure,
+    panel: &Panel,
+    area: &DrawingArea<DB, Shift>,
+    root: &DrawingArea<DB, Shift>,
+    x_spec: X,
+    last: bool,
+) -> Result<()>
+where
+    DB: DrawingBackend,
+    X: AsRangedCoord<Value = f64>,
+    X::CoordDescType: ValueFormatter<f64>,
+{
+    let (ty, y_range, y_title) = y_transform(panel);
+    let mut chart = ChartBuilder::on(area)
         .margin_left(20)
         .margin_right(40)
-        .margin_bottom(16)
-        .x_label_area_size(70)
-        .y_label_area_size(100)
-        .build_cartesian_2d(plot.x_range.0..plot.x_range.1, 0.0..top)
+        .margin_bottom(if last { 16 } else { 6 })
+        .margin_top(6)
+        .x_label_area_size(if last { 70 } else { 36 })
+        .y_label_area_size(110)
+        .build_cartesian_2d(x_spec, y_range.clone())
         .map_err(plot_err)?;
-    chart
-        .configure_mesh()
-        .x_desc(&plot.x_label)
-        .y_desc(format!("{} ({prefix}{})", plot.y_label, plot.y_unit))
+    let linear = panel.y_scale == YScale::Linear;
+    let y_fmt = move |v: &f64| if linear { format!("{v:.1}") } else { format!("{v:.0}") };
+    let mut mesh = chart.configure_mesh();
+    mesh.y_desc(y_title)
         .label_style((FAMILY, 20))
-        .axis_desc_style((FAMILY, 23))
+        .axis_desc_style((FAMILY, 22))
         .x_labels(11)
-        .y_labels(8)
-        .x_label_formatter(&|v| format!("{v:.0}"))
-        .y_label_formatter(&|v| format!("{v:.1}"))
-        .light_line_style(RGBColor(235, 235, 235))
-        .bold_line_style(RGBColor(205, 205, 205))
-        .draw()
-        .map_err(plot_err)?;
+        .x_label_formatter(&|v| tick(*v))
+        .y_labels(if fig.panels.len() > 1 { 5 } else { 8 })
+        .y_label_formatter(&y_fmt)
+        .light_line_style(RGBColor(238, 238, 238))
+        .bold_line_style(RGBColor(205, 205, 205));
+    if last {
+        mesh.x_desc(&fig.x_label);
+    }
+    mesh.draw().map_err(plot_err)?;
 
-    for (i, c) in plot.curves.iter().enumerate() {
+    // Marker lines behind the curves.
+    for m in &panel.markers {
+        let top = y_range.end;
+        chart
+            .draw_series(DashedLineSeries::new(
+                [(m.x, y_range.start), (m.x, top)],
+                6,
+                5,
+                RGBColor(150, 150, 150).stroke_width(1),
+            ))
+            .map_err(plot_err)?;
+        let (px, py) = chart.backend_coord(&(m.x, top));
+        let style = TextStyle::from((FAMILY, 17).into_font())
+            .pos(Pos::new(HPos::Center, VPos::Top))
+            .color(&RGBColor(90, 90, 90));
+        root.draw_text(&m.text, &style, (px, py + 4)).map_err(plot_err)?;
+    }
+
+    for (i, c) in panel.curves.iter().enumerate() {
         let color = PALETTE[i % PALETTE.len()];
-        let pts = c.x.iter().zip(&c.y).map(|(&x, &y)| (x, y / scale));
+        let pts: Vec<(f64, f64)> =
+            c.x.iter().zip(&c.y).filter_map(|(&x, &y)| ty(y).map(|v| (x, v))).collect();
         let style = color.stroke_width(2);
         let series = if c.dashed {
-            chart
-                .draw_series(DashedLineSeries::new(pts, 10, 6, style))
-                .map_err(plot_err)?
+            chart.draw_series(DashedLineSeries::new(pts, 10, 6, style)).map_err(plot_err)?
         } else {
-            chart
-                .draw_series(LineSeries::new(pts, style))
-                .map_err(plot_err)?
+            chart.draw_series(LineSeries::new(pts, style)).map_err(plot_err)?
         };
         if let Some(label) = &c.label {
+            let dashed = c.dashed;
             series.label(label.as_str()).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 30, y)], color.stroke_width(3))
+                let seg = if dashed { 12 } else { 30 };
+                PathElement::new(vec![(x, y), (x + seg, y)], color.stroke_width(3))
             });
         }
     }
-    if plot.curves.iter().any(|c| c.label.is_some()) {
-        chart
-            .configure_series_labels()
-            .label_font((FAMILY, 20))
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(plot_err)?;
-    }
+    let legend_box = legend(&chart, panel, root)?;
+    annotate(&chart, panel, root, &ty, legend_box)
+}
 
-    // Peak labels: tried right then left of their marker, moved up until
-    // they overlap neither an earlier label nor a curve, kept inside the
-    // plotting area; a label moved away from its peak gets a leader line.
+/// Pixel box (left, top, right, bottom).
+type PixelBox = (i32, i32, i32, i32);
+
+/// Width in pixels of `text` at `size` (DejaVu Sans averages 0.56 em).
+fn text_width(text: &str, size: i32) -> i32 {
+    (text.chars().count() as f64 * size as f64 * 0.56) as i32
+}
+
+/// The legend, in the upper right corner of the plotting area, on white;
+/// returns its box so that peak labels keep clear of it.
+fn legend<DB, XC>(
+    chart: &ChartContext<DB, Cartesian2d<XC, RangedCoordf64>>,
+    panel: &Panel,
+    root: &DrawingArea<DB, Shift>,
+) -> Result<Option<PixelBox>>
+where
+    DB: DrawingBackend,
+    XC: Ranged<ValueType = f64>,
+{
+    let entries: Vec<(usize, &Curve)> =
+        panel.curves.iter().enumerate().filter(|(_, c)| c.label.is_some()).collect();
+    if entries.is_empty() {
+        return Ok(None);
+    }
+    let (font, line, sample) = (19, 28, 40);
+    let area = chart.plotting_area().get_pixel_range();
+    let width = entries.iter().map(|(_, c)| text_width(c.label.as_deref().unwrap_or(""), font)).max().unwrap_or(0)
+        + sample
+        + 30;
+    let height = entries.len() as i32 * line + 12;
+    let (right, top) = (area.0.end - 10, area.1.start + 10);
+    let b = (right - width, top, right, top + height);
+    root.draw(&Rectangle::new([(b.0, b.1), (b.2, b.3)], WHITE.filled())).map_err(plot_err)?;
+    root.draw(&Rectangle::new([(b.0, b.1), (b.2, b.3)], RGBColor(120, 120, 120))).map_err(plot_err)?;
+    for (row, (i, c)) in entries.iter().enumerate() {
+        let color = PALETTE[i % PALETTE.len()];
+        let y = top + 6 + row as i32 * line + line / 2;
+        let x = b.0 + 10;
+        if c.dashed {
+            for k in 0..3 {
+                let x0 = x + k * 15;
+                root.draw(&PathElement::new(vec![(x0, y), (x0 + 9, y)], color.stroke_width(3))).map_err(plot_err)?;
+            }
+        } else {
+            root.draw(&PathElement::new(vec![(x, y), (x + sample, y)], color.stroke_width(3))).map_err(plot_err)?;
+        }
+        let style = TextStyle::from((FAMILY, font).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
+        root.draw_text(c.label.as_deref().unwrap_or(""), &style, (x + sample + 10, y)).map_err(plot_err)?;
+    }
+    Ok(Some(b))
+}
+
+/// Peak labels: tried right then left of their marker, moved up until they
+/// overlap neither an earlier label, the legend nor a curve, kept inside the
+/// plotting area; failing that, clear of labels only; failing that, left
+/// out (never drawn over another label). A label moved away from its peak
+/// gets a leader line.
+fn annotate<DB, XC>(
+    chart: &ChartContext<DB, Cartesian2d<XC, RangedCoordf64>>,
+    panel: &Panel,
+    root: &DrawingArea<DB, Shift>,
+    ty: &dyn Fn(f64) -> Option<f64>,
+    legend_box: Option<PixelBox>,
+) -> Result<()>
+where
+    DB: DrawingBackend,
+    XC: Ranged<ValueType = f64>,
+{
+    const PAD: i32 = 6;
     let area = chart.plotting_area().get_pixel_range();
     let mut skyline = vec![i32::MAX; (area.0.end.max(0) + 1) as usize];
-    for c in &plot.curves {
+    for c in &panel.curves {
         let mut prev: Option<(i32, i32)> = None;
         for (&x, &y) in c.x.iter().zip(&c.y) {
-            let (px, py) = chart.backend_coord(&(x, y / scale));
-            let (lo, hi) = match prev {
-                Some((qx, _)) => (qx.min(px), qx.max(px)),
-                None => (px, px),
-            };
+            let Some(v) = ty(y) else { continue };
+            let (px, py) = chart.backend_coord(&(x, v));
+            let (lo, hi) = prev.map_or((px, px), |(qx, _)| (qx.min(px), qx.max(px)));
             let top = prev.map_or(py, |(_, qy)| qy.min(py));
             for col in lo.max(0)..=hi.min(area.0.end) {
                 let cell = &mut skyline[col as usize];
@@ -242,51 +423,45 @@ fn draw<DB: DrawingBackend>(plot: &LinePlot, root: &DrawingArea<DB, Shift>) -> R
     }
     let font = 18;
     let height = font + 4;
-    const PAD: i32 = 6;
-    let mut taken: Vec<(i32, i32, i32, i32)> = Vec::new();
-    for a in &plot.annotations {
-        let (px, py) = chart.backend_coord(&(a.x, a.y / scale));
-        let text_w = (a.text.chars().count() as f64 * font as f64 * 0.56) as i32;
-        let free = |x0: i32, y0: i32| {
+    let mut taken: Vec<PixelBox> = legend_box.into_iter().collect();
+    for a in &panel.annotations {
+        let Some(v) = ty(a.y) else { continue };
+        let (px, py) = chart.backend_coord(&(a.x, v));
+        let text_w = text_width(&a.text, font);
+        let free = |x0: i32, y0: i32, mind_curves: bool| {
             let clear_of_labels = !taken
                 .iter()
-                .any(|&(l, t, r, b)| x0 < r && x0 + text_w > l && y0 < b && y0 + height > t);
+                .any(|&(l, t, r, b)| x0 < r + PAD && x0 + text_w + PAD > l && y0 < b + PAD && y0 + height + PAD > t);
             let cols = (x0 - PAD).max(area.0.start)..(x0 + text_w + PAD).min(area.0.end);
-            let clear_of_curves = cols
-                .into_iter()
-                .all(|c| y0 + height + PAD < skyline[c as usize]);
+            let clear_of_curves =
+                !mind_curves || cols.into_iter().all(|c| y0 + height + PAD < skyline[c as usize]);
             clear_of_labels && clear_of_curves && x0 >= area.0.start && x0 + text_w <= area.0.end
         };
-        let mut placed = None;
-        let mut y0 = py - height - 4;
-        while placed.is_none() && y0 >= area.1.start {
-            for x0 in [px + 8, px - 8 - text_w] {
-                if free(x0, y0) {
-                    placed = Some((x0, y0));
-                    break;
+        let search = |mind_curves: bool| {
+            let mut y0 = py - height - 4;
+            while y0 >= area.1.start {
+                if let Some(x0) = [px + 8, px - 8 - text_w].into_iter().find(|&x0| free(x0, y0, mind_curves)) {
+                    return Some((x0, y0));
                 }
+                y0 -= 4;
             }
-            y0 -= 4;
-        }
-        let (x0, y0) = placed.unwrap_or((px + 8, area.1.start));
+            None
+        };
+        let Some((x0, y0)) = search(true).or_else(|| search(false)) else { continue };
         taken.push((x0, y0, x0 + text_w, y0 + height));
         if y0 + height + 8 < py {
             let anchor_x = if x0 > px { x0 } else { x0 + text_w };
-            root.draw(&PathElement::new(
+            let leader = PathElement::new(
                 vec![(px, py - 6), (anchor_x, y0 + height)],
                 RGBColor(170, 90, 90).stroke_width(1),
-            ))
-            .map_err(plot_err)?;
+            );
+            root.draw(&leader).map_err(plot_err)?;
         }
-        root.draw(&Circle::new(
-            (px, py),
-            5,
-            RGBColor(200, 30, 30).stroke_width(2),
-        ))
-        .map_err(plot_err)?;
+        root.draw(&Circle::new((px, py), 5, RGBColor(200, 30, 30).stroke_width(2))).map_err(plot_err)?;
+        let backing = Rectangle::new([(x0 - 3, y0 - 1), (x0 + text_w + 3, y0 + height)], WHITE.mix(0.8).filled());
+        root.draw(&backing).map_err(plot_err)?;
         let style = TextStyle::from((FAMILY, font).into_font()).color(&RGBColor(140, 20, 20));
-        root.draw_text(&a.text, &style, (x0, y0))
-            .map_err(plot_err)?;
+        root.draw_text(&a.text, &style, (x0, y0)).map_err(plot_err)?;
     }
     Ok(())
 }

@@ -132,3 +132,11 @@ pub fn json(r: &Report) -> String {
     s.push('\n');
     s
 }
+
+/// Several summaries as one JSON array (several `--vehicle`s).
+pub fn json_list(r: &[Report]) -> String {
+    // As for `json`: plain data always serialises.
+    let mut s = serde_json::to_string_pretty(r).expect("reports serialise");
+    s.push('\n');
+    s
+}

@@ -1,0 +1,231 @@
+//! Figures of spectra: which columns of which cases go in which panel,
+//! their axis titles and units, and the peak labels. Pure: spectra in,
+//! [`Figure`] out (rendered by [`super::plot`]).
+
+use super::plot::{Annotation, Curve, Figure, Marker, Panel, YScale, PANEL_HEIGHT, SIZE};
+use crate::model::{Scenario, Spectrum};
+use crate::peaks::{principal_peaks, Explainers};
+
+/// A quantity of the pipeline that can be plotted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Column {
+    /// |z_r|, Eq 2.
+    TrackInput,
+    /// |F_t|, one axle, Eq 7.
+    ForceAxle,
+    /// |F_z^mw|, all axles, Eq 10.
+    ForceVehicle,
+    /// |v_z|, Eq 11.
+    Velocity,
+    /// |v_z|², the form of the measured spectra (Fig 8).
+    VelocitySquared,
+}
+
+impl Column {
+    /// Magnitudes on the grid.
+    pub fn values(self, s: &Spectrum) -> Vec<f64> {
+        let m = |c: &[num_complex::Complex64]| Spectrum::magnitudes(c);
+        match self {
+            Column::TrackInput => m(&s.track_input),
+            Column::ForceAxle => m(&s.force_axle),
+            Column::ForceVehicle => m(&s.force_vehicle),
+            Column::Velocity => m(&s.velocity),
+            Column::VelocitySquared => s.velocity.iter().map(|v| v.norm_sqr()).collect(),
+        }
+    }
+
+    /// Axis title (quantity).
+    pub fn quantity(self) -> &'static str {
+        match self {
+            Column::TrackInput => "Track input |z_r|",
+            Column::ForceAxle | Column::ForceVehicle => "Ground force |F|",
+            Column::Velocity => "Vertical velocity |v_z|",
+            Column::VelocitySquared => "Squared velocity |v_z|²",
+        }
+    }
+
+    /// Unit.
+    pub fn unit(self) -> &'static str {
+        match self {
+            Column::TrackInput => "m/Hz",
+            Column::ForceAxle | Column::ForceVehicle => "N/Hz",
+            Column::Velocity => "(m/s)/Hz",
+            Column::VelocitySquared => "(m/s)²/Hz²",
+        }
+    }
+
+    /// Legend name when several columns share a panel.
+    pub fn legend(self, axles: usize) -> String {
+        match self {
+            Column::TrackInput => "track input".into(),
+            Column::ForceAxle => "single axle F_t (Eq 7)".into(),
+            Column::ForceVehicle => format!("all {axles} axles F_z (Eq 10)"),
+            Column::Velocity => "velocity".into(),
+            Column::VelocitySquared => "squared velocity".into(),
+        }
+    }
+}
+
+/// One computed case to plot.
+#[derive(Debug, Clone, Copy)]
+pub struct Case<'a> {
+    /// Its scenario.
+    pub scenario: &'a Scenario,
+    /// Its spectra.
+    pub spectrum: &'a Spectrum,
+}
+
+impl Case<'_> {
+    fn explainers(&self) -> Explainers {
+        let g = &self.scenario.grid;
+        Explainers::for_vehicle(&self.scenario.vehicle, g.window_s, g.df_hz, g.fmax_hz)
+    }
+}
+
+/// A panel of `columns` for every case; the last column of each case gets
+/// its `annotate` strongest explained peaks labelled.
+pub fn panel(columns: &[Column], cases: &[Case], y_scale: YScale, annotate: usize) -> Panel {
+    let mut curves = Vec::new();
+    let mut annotations = Vec::new();
+    let many_cases = cases.len() > 1;
+    for case in cases {
+        for (j, &col) in columns.iter().enumerate() {
+            let y = col.values(case.spectrum);
+            let axles = case.scenario.vehicle.axles.count();
+            let label = match (many_cases, columns.len() > 1) {
+                (false, false) => None,
+                (false, true) => Some(col.legend(axles)),
+                (true, false) => Some(case.scenario.vehicle.name.clone()),
+                (true, true) => Some(format!("{}: {}", case.scenario.vehicle.name, col.legend(axles))),
+            };
+            if j + 1 == columns.len() && annotate > 0 {
+                let peaks = principal_peaks(&case.spectrum.frequency_hz, &y, &case.explainers(), 4 * annotate);
+                annotations.extend(peaks.into_iter().filter(|p| p.label.is_some()).take(annotate).map(|p| {
+                    Annotation {
+                        x: p.frequency_hz,
+                        y: p.amplitude,
+                        text: format!("{:.1} Hz: {}", p.frequency_hz, p.label.unwrap_or_default()),
+                    }
+                }));
+            }
+            curves.push(Curve { label, x: case.spectrum.frequency_hz.clone(), y, dashed: false });
+        }
+    }
+    let last = columns.last().copied().unwrap_or(Column::Velocity);
+    let quantity = if columns.len() > 1 && columns.iter().all(|c| c.unit() == last.unit()) {
+        last.quantity()
+    } else if columns.len() > 1 {
+        "Magnitude"
+    } else {
+        last.quantity()
+    };
+    let y_scale = match (y_scale, last) {
+        (YScale::Decibel, Column::VelocitySquared) => YScale::DecibelPower,
+        (s, _) => s,
+    };
+    Panel { y_label: quantity.into(), y_unit: last.unit().into(), y_scale, curves, annotations, markers: Vec::new() }
+}
+
+/// Vertical markers at n × V/a, n = 1 … while below fmax (Fig 8's circles).
+pub fn track_harmonic_markers(sc: &Scenario) -> Vec<Marker> {
+    let f = sc.vehicle.track_hz();
+    (1..)
+        .map(|n| (n, n as f64 * f))
+        .take_while(|&(_, x)| x <= sc.grid.fmax_hz)
+        .map(|(n, x)| Marker { x, text: if n == 1 { "f_tr".into() } else { format!("{n} f_tr") } })
+        .collect()
+}
+
+/// The subtitle: vehicle(s), ground, speed, range, loss factor, window.
+/// `with_ground` is false for force and input spectra, which do not depend
+/// on the ground or the range.
+pub fn subtitle(cases: &[Case], ground_name: &str, with_ground: bool) -> String {
+    let Some(first) = cases.first() else { return String::new() };
+    let sc = first.scenario;
+    let same_speed = cases.iter().all(|c| c.scenario.vehicle.speed_m_s == sc.vehicle.speed_m_s);
+    let mut parts = Vec::new();
+    if cases.len() == 1 {
+        parts.push(sc.vehicle.name.clone());
+    }
+    if same_speed {
+        parts.push(format!("V = {} m/s", sc.vehicle.speed_m_s));
+    }
+    if with_ground {
+        parts.push(ground_name.to_string());
+        parts.push(format!("ρ = {} m", sc.range_m));
+        parts.push(format!("γ = {}", sc.ground.loss_factor));
+    } else {
+        parts.push("force at the ground contact".into());
+    }
+    parts.push(format!("T = {} s", sc.grid.window_s));
+    parts.join("   ")
+}
+
+/// What `seisig spectrum --plot` draws.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PlotKind {
+    /// |v_z|.
+    Velocity,
+    /// |F_t| and |F_z^mw|.
+    Force,
+    /// |z_r|.
+    Input,
+    /// A panel per stage.
+    All,
+}
+
+/// Options that shape a spectrum figure.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Style {
+    /// Which stages.
+    pub kind: PlotKind,
+    /// dB re 1 unit instead of linear.
+    pub db: bool,
+    /// Logarithmic frequency axis.
+    pub log_freq: bool,
+    /// Peaks labelled per curve group.
+    pub annotate: usize,
+}
+
+/// The figure of `seisig spectrum`.
+pub fn spectrum_figure(cases: &[Case], ground_name: &str, style: Style) -> Figure {
+    let y = if style.db { YScale::Decibel } else { YScale::Linear };
+    let name = match cases {
+        [one] => format!(": {}", one.scenario.vehicle.name),
+        _ => String::new(),
+    };
+    let a = style.annotate;
+    let (title, panels, with_ground) = match style.kind {
+        PlotKind::Velocity => {
+            (format!("Ground vibration velocity spectrum{name}"), vec![panel(&[Column::Velocity], cases, y, a)], true)
+        }
+        PlotKind::Force => (
+            format!("Ground force spectrum{name}"),
+            vec![panel(&[Column::ForceAxle, Column::ForceVehicle], cases, y, a)],
+            false,
+        ),
+        PlotKind::Input => {
+            (format!("Track input spectrum{name}"), vec![panel(&[Column::TrackInput], cases, y, a)], false)
+        }
+        PlotKind::All => (
+            format!("Seismic signature stage by stage{name}"),
+            vec![
+                panel(&[Column::TrackInput], cases, y, 0),
+                panel(&[Column::ForceAxle, Column::ForceVehicle], cases, y, 0),
+                panel(&[Column::Velocity], cases, y, a),
+            ],
+            true,
+        ),
+    };
+    let fmax = cases.first().map_or(200.0, |c| c.scenario.grid.fmax_hz);
+    let extra = (panels.len() as u32).saturating_sub(1) * PANEL_HEIGHT;
+    Figure {
+        title,
+        subtitle: subtitle(cases, ground_name, with_ground),
+        x_label: "Frequency f (Hz)".into(),
+        x_range: (0.0, fmax),
+        log_x: style.log_freq,
+        panels,
+        size: (SIZE.0, SIZE.1 + extra),
+    }
+}
