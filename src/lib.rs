@@ -34,6 +34,7 @@
 pub mod cli;
 pub mod config;
 pub mod error;
+pub mod figures;
 pub mod model;
 pub mod output;
 

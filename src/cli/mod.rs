@@ -2,14 +2,23 @@
 //! binary (`src/main.rs`) only parses, calls [`run`] and maps errors to
 //! exit codes.
 
+pub mod figures;
+pub mod library;
 pub mod spectrum;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 
 /// Seismic signatures of heavy vehicles: ground vibration spectra from the
 /// quarter-car model and the Rayleigh-wave Green's function.
 #[derive(Debug, Parser)]
-#[command(name = "seisig", version, about, long_about = None, propagate_version = true)]
+#[command(
+    name = "seisig",
+    version,
+    about,
+    long_about = None,
+    propagate_version = true,
+    after_help = "Example:\n  seisig spectrum --vehicle leopard1 --range 11.8"
+)]
 pub struct Cli {
     /// What to do.
     #[command(subcommand)]
@@ -19,10 +28,25 @@ pub struct Cli {
 /// Subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Compute the ground vibration spectrum of a vehicle at a distance.
-    ///
-    /// Example: seisig spectrum --vehicle leopard1 --range 11.8
+    /// Compute the ground vibration spectrum of one or more vehicles at a distance.
     Spectrum(spectrum::SpectrumArgs),
+    /// Regenerate the paper's Figs 3-9 (PNG and CSV).
+    Figures(figures::FiguresArgs),
+    /// List the built-in vehicles.
+    #[command(after_help = "Example:\n  seisig vehicles")]
+    Vehicles,
+    /// List the built-in grounds.
+    #[command(after_help = "Example:\n  seisig grounds")]
+    Grounds,
+    /// Print the quantities derived from a vehicle and a ground.
+    Describe(library::DescribeArgs),
+    /// Print shell completions generated from this command line.
+    #[command(after_help = "Example:\n  seisig completions bash > ~/.local/share/bash-completion/completions/seisig")]
+    Completions {
+        /// Shell.
+        #[arg(value_enum)]
+        shell: clap_complete::Shell,
+    },
 }
 
 /// Outcome of a command that did not fail.
@@ -38,5 +62,14 @@ pub enum Outcome {
 pub fn run(cli: Cli) -> crate::Result<Outcome> {
     match cli.command {
         Command::Spectrum(args) => spectrum::run(&args),
+        Command::Figures(args) => figures::run(&args),
+        Command::Vehicles => library::print(&library::vehicles_text()?),
+        Command::Grounds => library::print(&library::grounds_text()?),
+        Command::Describe(args) => library::print(&library::describe_text(&args)?),
+        Command::Completions { shell } => {
+            let mut buf = Vec::new();
+            clap_complete::generate(shell, &mut Cli::command(), "seisig", &mut buf);
+            library::print(&String::from_utf8_lossy(&buf))
+        }
     }
 }

@@ -63,33 +63,37 @@ pub fn group_header(stem: &str) -> Vec<String> {
 /// group per (stem, spectrum) in the order given. Stems must be unique.
 pub fn grouped_to_bytes(groups: &[(String, &Spectrum)]) -> Result<Vec<u8>> {
     let Some((_, first)) = groups.first() else { return Ok(Vec::new()) };
-    for (_, s) in groups {
+    let mut columns = Vec::new();
+    for (stem, s) in groups {
         s.check_finite()?;
         assert_eq!(s.frequency_hz, first.frequency_hz, "spectra of one file share a grid");
+        let rows: Vec<Row> = rows(s).collect();
+        let names = group_header(stem);
+        columns.push((names[0].clone(), rows.iter().map(|r| r.track_input_m_per_hz).collect()));
+        columns.push((names[1].clone(), rows.iter().map(|r| r.force_axle_n_per_hz).collect()));
+        columns.push((names[2].clone(), rows.iter().map(|r| r.force_vehicle_n_per_hz).collect()));
+        columns.push((names[3].clone(), rows.iter().map(|r| r.velocity_m_s_per_hz).collect()));
+    }
+    columns_to_bytes(&first.frequency_hz, &columns)
+}
+
+/// `frequency_hz` and named columns of equal length as CSV, floats in the
+/// shortest form that parses back to the same bits (as [`to_bytes`]).
+pub fn columns_to_bytes(frequency_hz: &[f64], columns: &[(String, Vec<f64>)]) -> Result<Vec<u8>> {
+    if let Some((name, _)) = columns.iter().find(|(_, c)| c.iter().any(|x| !x.is_finite())) {
+        return Err(crate::Error::Usage(format!("column {name} is not finite: refusing to write it")));
     }
     let mut w = ::csv::Writer::from_writer(Vec::new());
     let mut header = vec!["frequency_hz".to_string()];
-    groups.iter().for_each(|(stem, _)| header.extend(group_header(stem)));
-    // Writing strings and numbers into a Vec cannot fail.
+    header.extend(columns.iter().map(|(n, _)| n.clone()));
+    // Writing strings into a Vec cannot fail.
     w.write_record(&header).expect("in-memory CSV");
-    let rows: Vec<Vec<Row>> = groups.iter().map(|(_, s)| rows(s).collect()).collect();
     let mut record = Vec::with_capacity(header.len());
-    for k in 0..first.frequency_hz.len() {
+    for (k, f) in frequency_hz.iter().enumerate() {
         record.clear();
-        record.push(ryu_like(first.frequency_hz[k]));
-        for r in &rows {
-            let r = &r[k];
-            for v in [r.track_input_m_per_hz, r.force_axle_n_per_hz, r.force_vehicle_n_per_hz, r.velocity_m_s_per_hz] {
-                record.push(ryu_like(v));
-            }
-        }
+        record.push(format!("{f:?}"));
+        record.extend(columns.iter().map(|(_, c)| format!("{:?}", c[k])));
         w.write_record(&record).expect("in-memory CSV");
     }
     Ok(w.into_inner().expect("in-memory writer flushes"))
-}
-
-/// A float with the shortest representation that parses back to the same
-/// bits (as the serialiser of [`to_bytes`] writes it).
-fn ryu_like(x: f64) -> String {
-    format!("{x:?}")
 }

@@ -298,20 +298,19 @@ where
 
     // Marker lines behind the curves.
     for m in &panel.markers {
-        let top = y_range.end;
-        chart
-            .draw_series(DashedLineSeries::new(
-                [(m.x, y_range.start), (m.x, top)],
-                6,
-                5,
-                RGBColor(150, 150, 150).stroke_width(1),
-            ))
-            .map_err(plot_err)?;
-        let (px, py) = chart.backend_coord(&(m.x, top));
+        let (px, top) = chart.backend_coord(&(m.x, y_range.end));
+        let (_, bottom) = chart.backend_coord(&(m.x, y_range.start));
+        let label_h = 24;
+        let mut y = top + label_h;
+        while y < bottom {
+            let end = (y + 6).min(bottom);
+            root.draw(&PathElement::new(vec![(px, y), (px, end)], RGBColor(150, 150, 150))).map_err(plot_err)?;
+            y += 11;
+        }
         let style = TextStyle::from((FAMILY, 17).into_font())
             .pos(Pos::new(HPos::Center, VPos::Top))
             .color(&RGBColor(90, 90, 90));
-        root.draw_text(&m.text, &style, (px, py + 4)).map_err(plot_err)?;
+        root.draw_text(&m.text, &style, (px, top + 4)).map_err(plot_err)?;
     }
 
     for (i, c) in panel.curves.iter().enumerate() {
@@ -339,9 +338,13 @@ where
 /// Pixel box (left, top, right, bottom).
 type PixelBox = (i32, i32, i32, i32);
 
-/// Width in pixels of `text` at `size` (DejaVu Sans averages 0.56 em).
-fn text_width(text: &str, size: i32) -> i32 {
-    (text.chars().count() as f64 * size as f64 * 0.56) as i32
+/// Width in pixels of `text` at `size`, from the embedded font's metrics
+/// (a generous 0.6 em per character if the backend cannot say).
+fn text_width<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, text: &str, size: i32) -> i32 {
+    let style = TextStyle::from((FAMILY, size).into_font());
+    root.estimate_text_size(text, &style)
+        .map(|(w, _)| w as i32)
+        .unwrap_or((text.chars().count() as f64 * size as f64 * 0.6) as i32)
 }
 
 /// The legend, in the upper right corner of the plotting area, on white;
@@ -362,7 +365,7 @@ where
     }
     let (font, line, sample) = (19, 28, 40);
     let area = chart.plotting_area().get_pixel_range();
-    let width = entries.iter().map(|(_, c)| text_width(c.label.as_deref().unwrap_or(""), font)).max().unwrap_or(0)
+    let width = entries.iter().map(|(_, c)| text_width(root, c.label.as_deref().unwrap_or(""), font)).max().unwrap_or(0)
         + sample
         + 30;
     let height = entries.len() as i32 * line + 12;
@@ -427,7 +430,7 @@ where
     for a in &panel.annotations {
         let Some(v) = ty(a.y) else { continue };
         let (px, py) = chart.backend_coord(&(a.x, v));
-        let text_w = text_width(&a.text, font);
+        let text_w = text_width(root, &a.text, font);
         let free = |x0: i32, y0: i32, mind_curves: bool| {
             let clear_of_labels = !taken
                 .iter()

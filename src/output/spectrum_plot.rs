@@ -38,7 +38,8 @@ impl Column {
     pub fn quantity(self) -> &'static str {
         match self {
             Column::TrackInput => "Track input |z_r|",
-            Column::ForceAxle | Column::ForceVehicle => "Ground force |F|",
+            Column::ForceAxle => "Axle force |F_t|",
+            Column::ForceVehicle => "Vehicle force |F_z|",
             Column::Velocity => "Vertical velocity |v_z|",
             Column::VelocitySquared => "Squared velocity |v_z|²",
         }
@@ -82,6 +83,9 @@ impl Case<'_> {
     }
 }
 
+/// Peaks below this share of a curve's maximum are not labelled on plots.
+pub const ANNOTATE_SHARE: f64 = 0.1;
+
 /// A panel of `columns` for every case; the last column of each case gets
 /// its `annotate` strongest explained peaks labelled.
 pub fn panel(columns: &[Column], cases: &[Case], y_scale: YScale, annotate: usize) -> Panel {
@@ -99,8 +103,15 @@ pub fn panel(columns: &[Column], cases: &[Case], y_scale: YScale, annotate: usiz
                 (true, true) => Some(format!("{}: {}", case.scenario.vehicle.name, col.legend(axles))),
             };
             if j + 1 == columns.len() && annotate > 0 {
-                let peaks = principal_peaks(&case.spectrum.frequency_hz, &y, &case.explainers(), 4 * annotate);
-                annotations.extend(peaks.into_iter().filter(|p| p.label.is_some()).take(annotate).map(|p| {
+                let mut explain = case.explainers();
+                if matches!(col, Column::TrackInput | Column::ForceAxle) {
+                    // One wheel: the wheelbase plays no part.
+                    explain.wheelbase_orders.clear();
+                }
+                let peaks = principal_peaks(&case.spectrum.frequency_hz, &y, &explain, 4 * annotate);
+                let floor = ANNOTATE_SHARE * peaks.first().map_or(0.0, |p| p.amplitude);
+                let dominant = peaks.into_iter().filter(|p| p.label.is_some() && p.amplitude >= floor);
+                annotations.extend(dominant.take(annotate).map(|p| {
                     Annotation {
                         x: p.frequency_hz,
                         y: p.amplitude,
@@ -112,12 +123,10 @@ pub fn panel(columns: &[Column], cases: &[Case], y_scale: YScale, annotate: usiz
         }
     }
     let last = columns.last().copied().unwrap_or(Column::Velocity);
-    let quantity = if columns.len() > 1 && columns.iter().all(|c| c.unit() == last.unit()) {
-        last.quantity()
-    } else if columns.len() > 1 {
-        "Magnitude"
-    } else {
-        last.quantity()
+    let quantity = match columns {
+        [one] => one.quantity(),
+        _ if columns.iter().all(|c| c.unit() == "N/Hz") => "Ground force |F|",
+        _ => "Magnitude",
     };
     let y_scale = match (y_scale, last) {
         (YScale::Decibel, Column::VelocitySquared) => YScale::DecibelPower,
@@ -143,10 +152,8 @@ pub fn subtitle(cases: &[Case], ground_name: &str, with_ground: bool) -> String 
     let Some(first) = cases.first() else { return String::new() };
     let sc = first.scenario;
     let same_speed = cases.iter().all(|c| c.scenario.vehicle.speed_m_s == sc.vehicle.speed_m_s);
+    // The vehicle is named in the title (one case) or the legend (several).
     let mut parts = Vec::new();
-    if cases.len() == 1 {
-        parts.push(sc.vehicle.name.clone());
-    }
     if same_speed {
         parts.push(format!("V = {} m/s", sc.vehicle.speed_m_s));
     }

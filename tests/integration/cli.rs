@@ -208,3 +208,77 @@ fn closed_pipe_is_a_quiet_exit() {
     assert!(!String::from_utf8_lossy(&out.stderr).contains("error"));
     assert!(first.starts_with(b"frequency_hz,"));
 }
+
+#[test]
+fn figures_command_writes_every_figure() {
+    let dir = tempfile::tempdir().unwrap();
+    seisig(dir.path()).args(["figures", "--out", "out"]).assert().success();
+    for n in 3..=9 {
+        for ext in ["png", "csv"] {
+            assert!(dir.path().join(format!("out/fig{n}.{ext}")).is_file(), "fig{n}.{ext}");
+        }
+    }
+}
+
+#[test]
+fn several_vehicles_get_column_groups_equal_to_single_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    seisig(dir.path())
+        .args(["spectrum", "--vehicle", "leopard1", "--vehicle", "fuchs", "--csv", "both.csv", "--png", "both.svg"])
+        .assert()
+        .success();
+    seisig(dir.path()).args(["spectrum", "--vehicle", "fuchs", "--csv", "f.csv"]).assert().success();
+    let both = std::fs::read_to_string(dir.path().join("both.csv")).unwrap();
+    let single = std::fs::read_to_string(dir.path().join("f.csv")).unwrap();
+    let header: Vec<&str> = both.lines().next().unwrap().split(',').collect();
+    assert_eq!(header.len(), 9);
+    assert_eq!(header[1], "leopard1_track_input_m_per_hz");
+    assert_eq!(header[8], "fuchs_velocity_m_s_per_hz");
+    for (b, s) in both.lines().skip(1).zip(single.lines().skip(1)) {
+        let b: Vec<f64> = b.split(',').map(|x| x.parse().unwrap()).collect();
+        let s: Vec<f64> = s.split(',').map(|x| x.parse().unwrap()).collect();
+        assert_eq!(&b[5..], &s[1..]);
+        assert_eq!(b[0], s[0]);
+    }
+    let svg = std::fs::read_to_string(dir.path().join("both.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("Transportpanzer Fuchs APC"));
+}
+
+#[test]
+fn plot_options_render() {
+    let dir = tempfile::tempdir().unwrap();
+    for (extra, name) in [
+        (&["--plot", "all", "--db"][..], "all.png"),
+        (&["--plot", "force", "--log-freq"][..], "force.png"),
+        (&["--plot", "input"][..], "input.png"),
+    ] {
+        let mut args = vec!["spectrum", "--vehicle", "leopard1", "--png", name];
+        args.extend_from_slice(extra);
+        seisig(dir.path()).args(&args).assert().success();
+        let img = image::open(dir.path().join(name)).unwrap();
+        assert_eq!(img.width(), 1200);
+    }
+    let all = image::open(dir.path().join("all.png")).unwrap();
+    assert!(all.height() > 1200, "three panels are taller");
+}
+
+#[test]
+fn discoverability_commands() {
+    let dir = tempfile::tempdir().unwrap();
+    seisig(dir.path()).arg("vehicles").assert().success().stdout(predicate::str::contains("leopard1").and(predicate::str::contains("156.00")));
+    seisig(dir.path()).arg("grounds").assert().success().stdout(predicate::str::contains("sand"));
+    seisig(dir.path())
+        .args(["describe", "--vehicle", "leopard1"])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("23.077 Hz").and(predicate::str::contains("Rayleigh wavelength at V/a")));
+    for cmd in ["spectrum", "figures", "vehicles", "grounds", "describe", "completions"] {
+        seisig(dir.path()).args([cmd, "--help"]).assert().success().stdout(predicate::str::contains("Example"));
+    }
+    let out = seisig(dir.path()).args(["completions", "bash"]).output().unwrap();
+    assert!(out.status.success());
+    let script = dir.path().join("seisig.bash");
+    std::fs::write(&script, &out.stdout).unwrap();
+    let check = Command::new("bash").arg("-n").arg(&script).status().unwrap();
+    assert!(check.success(), "bash -n rejects the completion script");
+}

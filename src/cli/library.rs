@@ -1,0 +1,128 @@
+//! `seisig vehicles`, `seisig grounds` and `seisig describe`: what is built
+//! in, and the quantities derived from a vehicle and a ground.
+
+use clap::Args;
+
+use super::Outcome;
+use crate::config::{load_ground, load_vehicle, BUILTIN_GROUNDS, BUILTIN_VEHICLES};
+use crate::model::RayleighSpeed;
+use crate::Result;
+
+/// Text of `seisig vehicles`.
+pub fn vehicles_text() -> Result<String> {
+    let mut s = format!(
+        "{:<10} {:<28} {:>8} {:>6} {:>8} {:>7} {:>8} {:>9}\n",
+        "name", "vehicle", "kind", "axles", "V (m/s)", "a (m)", "V/a (Hz)", "mass (kg)"
+    );
+    for (name, _) in BUILTIN_VEHICLES {
+        let (v, _) = load_vehicle(name)?;
+        let kind = format!("{:?}", v.kind).to_lowercase();
+        s.push_str(&format!(
+            "{:<10} {:<28} {:>8} {:>6} {:>8} {:>7} {:>8.2} {:>9}\n",
+            name,
+            v.name,
+            kind,
+            v.axles.count(),
+            v.speed_m_s,
+            v.profile.pitch_m,
+            v.track_hz(),
+            v.mass_kg
+        ));
+    }
+    s.push_str("\nUse a name with --vehicle, or give a path to your own TOML file (see README).\n");
+    Ok(s)
+}
+
+/// Text of `seisig grounds`.
+pub fn grounds_text() -> Result<String> {
+    let mut s = format!(
+        "{:<8} {:<42} {:>8} {:>9} {:>6} {:>6} {:>8} {:>8}\n",
+        "name", "ground", "ρ kg/m³", "μ (Pa)", "σ", "γ", "c_t m/s", "c_R m/s"
+    );
+    for (name, _) in BUILTIN_GROUNDS {
+        let (g, _) = load_ground(name)?;
+        let w = g.ground.wave_speeds(RayleighSpeed::Exact);
+        s.push_str(&format!(
+            "{:<8} {:<42} {:>8} {:>9.3e} {:>6} {:>6} {:>8.1} {:>8.1}\n",
+            name,
+            g.name,
+            g.ground.density_kg_m3,
+            g.ground.shear_modulus_pa,
+            g.ground.poisson_ratio,
+            g.ground.loss_factor,
+            w.c_t,
+            w.c_r
+        ));
+    }
+    s.push_str("\nUse a name with --ground, or give a path to your own TOML file (see README).\n");
+    Ok(s)
+}
+
+/// Options of `seisig describe`.
+#[derive(Debug, Args)]
+#[command(after_help = "Example:\n  seisig describe --vehicle leopard1 --ground sand")]
+pub struct DescribeArgs {
+    /// Built-in vehicle or path to a vehicle TOML file.
+    #[arg(long, value_name = "NAME|PATH")]
+    pub vehicle: String,
+    /// Built-in ground or path to a ground TOML file.
+    #[arg(long, value_name = "NAME|PATH", default_value = "sand")]
+    pub ground: String,
+    /// Vehicle speed V, m/s (overrides the vehicle file).
+    #[arg(long, value_name = "M_S", allow_negative_numbers = true)]
+    pub speed: Option<f64>,
+}
+
+/// Text of `seisig describe`.
+pub fn describe_text(args: &DescribeArgs) -> Result<String> {
+    let (mut v, vsrc) = load_vehicle(&args.vehicle)?;
+    if let Some(speed) = args.speed {
+        v = v.with_speed(speed).map_err(|e| e.with_origin("command line").renamed("--speed"))?;
+    }
+    let (g, gsrc) = load_ground(&args.ground)?;
+    let exact = g.ground.wave_speeds(RayleighSpeed::Exact);
+    let paper = g.ground.wave_speeds(RayleighSpeed::Paper);
+    let f_tr = v.track_hz();
+    let q = &v.wheel;
+    let mut s = String::new();
+    let mut line = |l: String| {
+        s.push_str(&l);
+        s.push('\n');
+    };
+    line(format!("{}   [{}]", v.name, vsrc.origin));
+    line(format!("  kind                          {:?}", v.kind).to_lowercase());
+    line(format!("  speed V                       {:>10.3} m/s", v.speed_m_s));
+    line(format!("  pitch a                       {:>10.4} m", v.profile.pitch_m));
+    line(format!("  pulse height z_max            {:>10.4} m", v.profile.height_m));
+    let pos: Vec<String> = v.axles.positions_m().iter().map(|e| format!("{e}")).collect();
+    line(format!("  axles N                       {:>10}     at E_1n = {} m", v.axles.count(), pos.join(", ")));
+    line(format!("  track/tread frequency V/a     {f_tr:>10.3} Hz"));
+    match v.wheelbase_hz() {
+        Some(f) => line(format!("  wheelbase frequency V/E12     {f:>10.3} Hz")),
+        None => line("  wheelbase frequency V/E12              -     (one axle)".into()),
+    }
+    line(format!("  wheel-hop frequency           {:>10.3} Hz   ((K_t + K_s)/M_w)^1/2 / 2π", q.wheel_hop_hz()));
+    line(format!("  tyre frequency                {:>10.3} Hz   (K_t/M_w)^1/2 / 2π", q.tyre_hz()));
+    line(format!("  damping α = B_s/2M_w          {:>10.3} 1/s", q.alpha()));
+    line(String::new());
+    line(format!("{}   [{}]", g.name, gsrc.origin));
+    line(format!("  c_l                           {:>10.2} m/s", exact.c_l));
+    line(format!("  c_t                           {:>10.2} m/s", exact.c_t));
+    line(format!("  c_R (exact root)              {:>10.2} m/s   ({:.4} c_t)", exact.c_r, exact.c_r / exact.c_t));
+    line(format!("  c_R (paper, 0.92 c_t)         {:>10.2} m/s", paper.c_r));
+    line(format!("  loss factor γ                 {:>10.3}", g.ground.loss_factor));
+    line(String::new());
+    line("together".into());
+    line(format!("  Rayleigh wavelength at V/a    {:>10.3} m     (c_R / f_tr, exact c_R)", exact.c_r / f_tr));
+    let decay = 1.0 / (g.ground.loss_factor * std::f64::consts::TAU * f_tr / exact.c_r);
+    if decay.is_finite() {
+        line(format!("  1/e distance of loss at V/a   {decay:>10.2} m     (1 / (γ k_R))"));
+    }
+    Ok(s)
+}
+
+/// Print a text on stdout (a closed pipe is a quiet stop).
+pub fn print(text: &str) -> Result<Outcome> {
+    use crate::output::atomic::Destination;
+    Ok(if super::spectrum::emit(&Destination::Stdout, text.as_bytes())? { Outcome::Done } else { Outcome::BrokenPipe })
+}
