@@ -35,9 +35,7 @@ pub fn run(args: &FiguresArgs) -> Result<Outcome> {
         files.push((path, bytes));
         files.push((args.out.join(format!("fig{}.csv", f.number)), f.csv.clone()));
     }
-    for (path, bytes) in &files {
-        atomic::write_file(path, bytes)?;
-    }
+    atomic::write_all(&files)?;
     for f in &figures {
         println!("fig{}.{ext}  fig{}.csv  {}", f.number, f.number, f.caption);
     }

@@ -280,19 +280,23 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
         .transpose()?;
 
     let mut written = Vec::new();
-    if let (Some(dest), Some(bytes)) = (&csv_dest, &csv_bytes) {
-        if !emit(dest, bytes)? {
-            return Ok(Outcome::BrokenPipe);
+    let mut files = Vec::new();
+    if let (Some(dest), Some(bytes)) = (&csv_dest, csv_bytes) {
+        match dest {
+            Destination::Stdout => {
+                if !emit(dest, &bytes)? {
+                    return Ok(Outcome::BrokenPipe);
+                }
+                written.push("-".to_string());
+            }
+            Destination::File(p) => files.push((p.clone(), bytes)),
         }
-        written.push(match dest {
-            Destination::Stdout => "-".to_string(),
-            Destination::File(p) => p.display().to_string(),
-        });
     }
-    if let (Some(path), Some(bytes)) = (&png_dest, &png_bytes) {
-        atomic::write_file(path, bytes)?;
-        written.push(path.display().to_string());
+    if let (Some(path), Some(bytes)) = (&png_dest, png_bytes) {
+        files.push((path.clone(), bytes));
     }
+    atomic::write_all(&files)?;
+    written.extend(files.iter().map(|(p, _)| p.display().to_string()));
 
     let reports: Vec<Report> =
         computed.iter().map(|c| report(c, &gsrc, &ground_name, written.clone())).collect();

@@ -166,20 +166,28 @@ pub fn parse_toml<T: serde::de::DeserializeOwned>(origin: &str, text: &str) -> R
         let message = e.message().trim().to_string();
         match e.span() {
             Some(span) => {
-                let start = span.start.min(text.len());
-                let line_no = text[..start].matches('\n').count() + 1;
-                let line_start = text[..start].rfind('\n').map_or(0, |i| i + 1);
+                // Spans come from the parser; clamp them and slice only on
+                // character boundaries, whatever the text holds.
+                let mut start = span.start.min(text.len());
+                while !text.is_char_boundary(start) {
+                    start -= 1;
+                }
+                let before = &text[..start];
+                let line_no = before.matches('\n').count() + 1;
+                let line_start = before.rfind('\n').map_or(0, |i| i + 1);
                 let line = text[line_start..].lines().next().unwrap_or("");
                 let col = text[line_start..start].chars().count() + 1;
-                let width = text[start..span.end.min(text.len())]
+                let width = text[start..]
                     .chars()
+                    .take(span.end.saturating_sub(span.start))
                     .take_while(|&c| c != '\n')
                     .count()
                     .max(1);
+                let shown: String = line.chars().map(|c| if c.is_control() { '?' } else { c }).collect();
                 Error::Toml {
                     origin: format!("{origin}:{line_no}:{col}"),
                     message: format!(
-                        "{message}\n  {line_no:>4} | {line}\n       | {}{}",
+                        "{message}\n  {line_no:>4} | {shown}\n       | {}{}",
                         " ".repeat(col - 1),
                         "^".repeat(width)
                     ),

@@ -16,6 +16,10 @@ use num_complex::Complex64;
 use super::check::{require, Bound};
 use crate::{Error, Result};
 
+/// Most axles accepted (a long train has a few hundred); the phase sum of
+/// Eq 10 costs one complex exponential per axle and bin.
+pub const MAX_AXLES: usize = 10_000;
+
 /// Axle positions along the vehicle, measured from the first axle.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Axles {
@@ -27,6 +31,14 @@ impl Axles {
     /// Checked constructor from the spacings E_12, E_23, … (each > 0).
     /// An empty list is a single axle.
     pub fn from_spacings(spacings_m: &[f64]) -> Result<Self> {
+        if spacings_m.len() >= MAX_AXLES {
+            return Err(Error::invalid(
+                super::check::MODEL,
+                "axle_spacings_m",
+                format!("[{} spacings]", spacings_m.len()),
+                format!("at most {} spacings ({MAX_AXLES} axles)", MAX_AXLES - 1),
+            ));
+        }
         let mut positions_m = Vec::with_capacity(spacings_m.len() + 1);
         positions_m.push(0.0);
         let mut e = 0.0;

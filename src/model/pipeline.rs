@@ -12,6 +12,10 @@ use super::track_input::{auto_sample_rate, FftTransform, SamplingPlan, TrackInpu
 use super::vehicle::Vehicle;
 use crate::{Error, Result};
 
+/// A user's sample rate below this many samples per pulse period is raised
+/// to it (with a note): below it the pulse shape itself is not resolved.
+pub const MIN_SAMPLES_PER_PULSE: f64 = 8.0;
+
 /// Largest number of output bins (f_max/Δf + 1) accepted.
 pub const MAX_BINS: usize = 10_000_000;
 
@@ -180,9 +184,17 @@ impl Scenario {
 
     /// The FFT sampling this scenario uses, and any note about it.
     pub fn sampling_plan(&self) -> Result<(SamplingPlan, Option<String>)> {
-        let auto = auto_sample_rate(self.vehicle.track_hz(), self.grid.fmax_hz);
+        let f_tr = self.vehicle.track_hz();
+        let auto = auto_sample_rate(f_tr, self.grid.fmax_hz);
+        let floor = MIN_SAMPLES_PER_PULSE * f_tr;
         let (rate, note) = match self.grid.sample_rate_hz {
             None => (auto, None),
+            Some(fs) if fs < floor => (
+                floor,
+                Some(format!(
+                    "note: --sample-rate {fs} Hz gives fewer than {MIN_SAMPLES_PER_PULSE} samples per pulse                      at V/a = {f_tr:.2} Hz; raised to {floor:.0} Hz (the automatic rate is {auto:.0} Hz)"
+                )),
+            ),
             Some(fs) if fs < auto => (
                 fs,
                 Some(format!(

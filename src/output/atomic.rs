@@ -4,7 +4,7 @@
 //! and no temporary behind (the temporary is deleted when dropped).
 
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use crate::{Error, Result};
 
@@ -32,50 +32,75 @@ impl Destination {
 /// regular file (`/dev/null`, a FIFO, `/dev/stdout`) is written in place:
 /// renaming over it would replace the device.
 pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
-    let err = |message: String| Error::Write {
-        path: path.to_path_buf(),
-        message,
-    };
+    write_all(&[(path.to_path_buf(), bytes.to_vec())])
+}
+
+/// Where one file of [`write_all`] stands before the renames.
+enum Staged {
+    /// A complete temporary beside its target.
+    Temp(tempfile::NamedTempFile, PathBuf),
+    /// A device or pipe, written in place.
+    Special(PathBuf, Vec<u8>),
+}
+
+/// Write several files as one transaction, as far as a file system allows:
+/// every file is first written completely to a temporary beside its target;
+/// only when all of them are, are they renamed into place. A failure before
+/// that point (an unwritable directory, a full disk) changes no target and
+/// leaves no temporary.
+pub fn write_all(files: &[(PathBuf, Vec<u8>)]) -> Result<()> {
+    let mut staged = Vec::with_capacity(files.len());
+    for (path, bytes) in files {
+        staged.push(stage(path, bytes)?);
+    }
+    for s in staged {
+        match s {
+            Staged::Temp(tmp, path) => {
+                tmp.persist(&path).map_err(|e| Error::Write { path, message: e.error.to_string() })?;
+            }
+            Staged::Special(path, bytes) => {
+                let mut f = std::fs::OpenOptions::new()
+                    .write(true)
+                    .open(&path)
+                    .map_err(|e| Error::Write { path: path.clone(), message: e.to_string() })?;
+                f.write_all(&bytes).map_err(|e| Error::Write { path, message: e.to_string() })?;
+            }
+        }
+    }
+    Ok(())
+}
+
+fn stage(target: &Path, bytes: &[u8]) -> Result<Staged> {
+    let err = |message: String| Error::Write { path: target.to_path_buf(), message };
     // Through a symlink, replace the file it points to, not the link.
-    let resolved = std::fs::canonicalize(path).ok();
-    let path = resolved.as_deref().unwrap_or(path);
-    if let Ok(meta) = std::fs::metadata(path) {
+    let path = std::fs::canonicalize(target).unwrap_or_else(|_| target.to_path_buf());
+    if let Ok(meta) = std::fs::metadata(&path) {
         if meta.is_dir() {
             return Err(err("it is a directory".into()));
         }
         if !meta.is_file() {
-            let mut f = std::fs::OpenOptions::new()
-                .write(true)
-                .open(path)
-                .map_err(|e| err(e.to_string()))?;
-            return f.write_all(bytes).map_err(|e| err(e.to_string()));
+            return Ok(Staged::Special(path, bytes.to_vec()));
         }
     }
     let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
     };
     let mut tmp = tempfile::Builder::new()
         .prefix(".seisig-")
         .suffix(".tmp")
-        .tempfile_in(dir)
-        .map_err(|e| {
-            err(format!(
-                "cannot create a temporary file in {}: {e}",
-                dir.display()
-            ))
-        })?;
+        .tempfile_in(&dir)
+        .map_err(|e| err(format!("cannot create a temporary file in {}: {e}", dir.display())))?;
     tmp.write_all(bytes).map_err(|e| err(e.to_string()))?;
     tmp.as_file().sync_all().map_err(|e| err(e.to_string()))?;
     // Temporaries are created private (0600); give the result the previous
     // file's permissions, or the usual rw-r--r-- for a new one.
-    let perms = match std::fs::metadata(path) {
+    let perms = match std::fs::metadata(&path) {
         Ok(m) => m.permissions(),
         Err(_) => default_permissions(),
     };
     std::fs::set_permissions(tmp.path(), perms).map_err(|e| err(e.to_string()))?;
-    tmp.persist(path).map_err(|e| err(e.error.to_string()))?;
-    Ok(())
+    Ok(Staged::Temp(tmp, path))
 }
 
 #[cfg(unix)]
@@ -149,6 +174,17 @@ mod tests {
             .unwrap()
             .file_type()
             .is_char_device());
+    }
+
+    #[test]
+    fn a_failing_file_leaves_every_target_unchanged() {
+        let dir = tempfile::tempdir().unwrap();
+        let good = dir.path().join("out.csv");
+        write_file(&good, b"old").unwrap();
+        let bad = dir.path().join("no-such-dir").join("out.png");
+        assert!(write_all(&[(good.clone(), b"new".to_vec()), (bad, b"png".to_vec())]).is_err());
+        assert_eq!(std::fs::read(&good).unwrap(), b"old");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "no temporary left");
     }
 
     #[test]
