@@ -55,14 +55,22 @@ fn single(
     column: Column,
     csv_name: &str,
 ) -> Result<PaperFigure> {
-    let case = Case { scenario: sc, spectrum: s };
+    let case = Case {
+        scenario: sc,
+        spectrum: s,
+    };
     let mut p = panel(&[column], &[case], YScale::Linear, ANNOTATE);
     if column == Column::VelocitySquared {
         p.markers = track_harmonic_markers(sc);
     }
     let with_ground = matches!(column, Column::Velocity | Column::VelocitySquared);
     let csv = columns_to_bytes(&s.frequency_hz, &[(csv_name.to_string(), column.values(s))])?;
-    Ok(PaperFigure { number, caption, figure: figure(title, subtitle(&[case], ground, with_ground), vec![p]), csv })
+    Ok(PaperFigure {
+        number,
+        caption,
+        figure: figure(title, subtitle(&[case], ground, with_ground), vec![p]),
+        csv,
+    })
 }
 
 fn figure(title: String, subtitle: String, panels: Vec<Panel>) -> Figure {
@@ -119,15 +127,26 @@ fn fig9(leo: &Scenario, ground: &str) -> Result<PaperFigure> {
         let s = sc.compute()?;
         let y = Column::Velocity.values(&s);
         columns.push((format!("velocity_m_s_per_hz_loss_{gamma}"), y.clone()));
-        curves.push(Curve { label: Some(format!("γ = {gamma}")), x: s.frequency_hz.clone(), y, dashed: i == 1 });
+        curves.push(Curve {
+            label: Some(format!("γ = {gamma}")),
+            x: s.frequency_hz.clone(),
+            y,
+            dashed: i == 1,
+        });
         first.get_or_insert((sc, s));
     }
     // The loop runs over two loss factors, so `first` is set.
     let (sc, s) = first.expect("two loss factors");
-    let case = Case { scenario: &sc, spectrum: &s };
+    let case = Case {
+        scenario: &sc,
+        spectrum: &s,
+    };
     let mut p = panel(&[Column::Velocity], &[case], YScale::Linear, ANNOTATE);
     p.curves = curves;
-    let sub = subtitle(&[case], ground, true).replace(&format!("γ = {}", FIG9_LOSS_FACTORS[0]), "γ = 0.05 and 0.15");
+    let sub = subtitle(&[case], ground, true).replace(
+        &format!("γ = {}", FIG9_LOSS_FACTORS[0]),
+        "γ = 0.05 and 0.15",
+    );
     Ok(PaperFigure {
         number: 9,
         caption: "Ground vibration velocity spectrum at 11.8 m, Leopard-1 MBT, loss factor 0.05 (solid) and 0.15 (dashed)",

@@ -23,8 +23,10 @@ pub struct FiguresArgs {
 
 /// Run `seisig figures`.
 pub fn run(args: &FiguresArgs) -> Result<Outcome> {
-    std::fs::create_dir_all(&args.out)
-        .map_err(|e| Error::Write { path: args.out.clone(), message: e.to_string() })?;
+    std::fs::create_dir_all(&args.out).map_err(|e| Error::Write {
+        path: args.out.clone(),
+        message: e.to_string(),
+    })?;
     let figures = paper_figures()?;
     // Render all before writing any, so a failure leaves the old set whole.
     let ext = if args.svg { "svg" } else { "png" };

@@ -77,7 +77,9 @@ pub struct DescribeArgs {
 pub fn describe_text(args: &DescribeArgs) -> Result<String> {
     let (mut v, vsrc) = load_vehicle(&args.vehicle)?;
     if let Some(speed) = args.speed {
-        v = v.with_speed(speed).map_err(|e| e.with_origin("command line").renamed("--speed"))?;
+        v = v
+            .with_speed(speed)
+            .map_err(|e| e.with_origin("command line").renamed("--speed"))?;
     }
     let (g, gsrc) = load_ground(&args.ground)?;
     let exact = g.ground.wave_speeds(RayleighSpeed::Exact);
@@ -91,32 +93,80 @@ pub fn describe_text(args: &DescribeArgs) -> Result<String> {
     };
     line(format!("{}   [{}]", v.name, vsrc.origin));
     line(format!("  kind                          {:?}", v.kind).to_lowercase());
-    line(format!("  speed V                       {:>10.3} m/s", v.speed_m_s));
-    line(format!("  pitch a                       {:>10.4} m", v.profile.pitch_m));
-    line(format!("  pulse height z_max            {:>10.4} m", v.profile.height_m));
-    let pos: Vec<String> = v.axles.positions_m().iter().map(|e| format!("{e}")).collect();
-    line(format!("  axles N                       {:>10}     at E_1n = {} m", v.axles.count(), pos.join(", ")));
+    line(format!(
+        "  speed V                       {:>10.3} m/s",
+        v.speed_m_s
+    ));
+    line(format!(
+        "  pitch a                       {:>10.4} m",
+        v.profile.pitch_m
+    ));
+    line(format!(
+        "  pulse height z_max            {:>10.4} m",
+        v.profile.height_m
+    ));
+    let pos: Vec<String> = v
+        .axles
+        .positions_m()
+        .iter()
+        .map(|e| format!("{e}"))
+        .collect();
+    line(format!(
+        "  axles N                       {:>10}     at E_1n = {} m",
+        v.axles.count(),
+        pos.join(", ")
+    ));
     line(format!("  track/tread frequency V/a     {f_tr:>10.3} Hz"));
     match v.wheelbase_hz() {
         Some(f) => line(format!("  wheelbase frequency V/E12     {f:>10.3} Hz")),
         None => line("  wheelbase frequency V/E12              -     (one axle)".into()),
     }
-    line(format!("  wheel-hop frequency           {:>10.3} Hz   ((K_t + K_s)/M_w)^1/2 / 2π", q.wheel_hop_hz()));
-    line(format!("  tyre frequency                {:>10.3} Hz   (K_t/M_w)^1/2 / 2π", q.tyre_hz()));
-    line(format!("  damping α = B_s/2M_w          {:>10.3} 1/s", q.alpha()));
+    line(format!(
+        "  wheel-hop frequency           {:>10.3} Hz   ((K_t + K_s)/M_w)^1/2 / 2π",
+        q.wheel_hop_hz()
+    ));
+    line(format!(
+        "  tyre frequency                {:>10.3} Hz   (K_t/M_w)^1/2 / 2π",
+        q.tyre_hz()
+    ));
+    line(format!(
+        "  damping α = B_s/2M_w          {:>10.3} 1/s",
+        q.alpha()
+    ));
     line(String::new());
     line(format!("{}   [{}]", g.name, gsrc.origin));
-    line(format!("  c_l                           {:>10.2} m/s", exact.c_l));
-    line(format!("  c_t                           {:>10.2} m/s", exact.c_t));
-    line(format!("  c_R (exact root)              {:>10.2} m/s   ({:.4} c_t)", exact.c_r, exact.c_r / exact.c_t));
-    line(format!("  c_R (paper, 0.92 c_t)         {:>10.2} m/s", paper.c_r));
-    line(format!("  loss factor γ                 {:>10.3}", g.ground.loss_factor));
+    line(format!(
+        "  c_l                           {:>10.2} m/s",
+        exact.c_l
+    ));
+    line(format!(
+        "  c_t                           {:>10.2} m/s",
+        exact.c_t
+    ));
+    line(format!(
+        "  c_R (exact root)              {:>10.2} m/s   ({:.4} c_t)",
+        exact.c_r,
+        exact.c_r / exact.c_t
+    ));
+    line(format!(
+        "  c_R (paper, 0.92 c_t)         {:>10.2} m/s",
+        paper.c_r
+    ));
+    line(format!(
+        "  loss factor γ                 {:>10.3}",
+        g.ground.loss_factor
+    ));
     line(String::new());
     line("together".into());
-    line(format!("  Rayleigh wavelength at V/a    {:>10.3} m     (c_R / f_tr, exact c_R)", exact.c_r / f_tr));
+    line(format!(
+        "  Rayleigh wavelength at V/a    {:>10.3} m     (c_R / f_tr, exact c_R)",
+        exact.c_r / f_tr
+    ));
     let decay = 1.0 / (g.ground.loss_factor * std::f64::consts::TAU * f_tr / exact.c_r);
     if decay.is_finite() {
-        line(format!("  1/e distance of loss at V/a   {decay:>10.2} m     (1 / (γ k_R))"));
+        line(format!(
+            "  1/e distance of loss at V/a   {decay:>10.2} m     (1 / (γ k_R))"
+        ));
     }
     Ok(s)
 }
@@ -124,5 +174,11 @@ pub fn describe_text(args: &DescribeArgs) -> Result<String> {
 /// Print a text on stdout (a closed pipe is a quiet stop).
 pub fn print(text: &str) -> Result<Outcome> {
     use crate::output::atomic::Destination;
-    Ok(if super::spectrum::emit(&Destination::Stdout, text.as_bytes())? { Outcome::Done } else { Outcome::BrokenPipe })
+    Ok(
+        if super::spectrum::emit(&Destination::Stdout, text.as_bytes())? {
+            Outcome::Done
+        } else {
+            Outcome::BrokenPipe
+        },
+    )
 }

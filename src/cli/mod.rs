@@ -41,7 +41,9 @@ pub enum Command {
     /// Print the quantities derived from a vehicle and a ground.
     Describe(library::DescribeArgs),
     /// Print shell completions generated from this command line.
-    #[command(after_help = "Example:\n  seisig completions bash > ~/.local/share/bash-completion/completions/seisig")]
+    #[command(
+        after_help = "Example:\n  seisig completions bash > ~/.local/share/bash-completion/completions/seisig"
+    )]
     Completions {
         /// Shell.
         #[arg(value_enum)]

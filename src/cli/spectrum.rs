@@ -77,13 +77,28 @@ pub struct ModelArgs {
     #[arg(long, value_name = "G", allow_negative_numbers = true)]
     pub loss_factor: Option<f64>,
     /// Observation window T, s.
-    #[arg(long, value_name = "S", default_value_t = 0.5, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        value_name = "S",
+        default_value_t = 0.5,
+        allow_negative_numbers = true
+    )]
     pub window: f64,
     /// Frequency resolution Δf, Hz.
-    #[arg(long, value_name = "HZ", default_value_t = 0.1, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        value_name = "HZ",
+        default_value_t = 0.1,
+        allow_negative_numbers = true
+    )]
     pub df: f64,
     /// Highest frequency, Hz.
-    #[arg(long, value_name = "HZ", default_value_t = 200.0, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        value_name = "HZ",
+        default_value_t = 200.0,
+        allow_negative_numbers = true
+    )]
     pub fmax: f64,
     /// FFT sample rate, Hz [default: max(64 V/a, 16 fmax, 2000), rounded up to a fast FFT size].
     #[arg(long, value_name = "HZ", allow_negative_numbers = true)]
@@ -104,7 +119,12 @@ pub struct SpectrumArgs {
     #[arg(long, value_name = "NAME|PATH", required = true)]
     pub vehicle: Vec<String>,
     /// Source-to-sensor distance ρ, m.
-    #[arg(long, value_name = "M", default_value_t = 11.8, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        value_name = "M",
+        default_value_t = 11.8,
+        allow_negative_numbers = true
+    )]
     pub range: f64,
     /// Model and grid options.
     #[command(flatten)]
@@ -141,7 +161,11 @@ pub struct Computed {
 }
 
 /// Build the scenario of one vehicle from the options.
-pub fn scenario(vehicle: &str, range_m: f64, m: &ModelArgs) -> Result<(Scenario, Source, Source, String)> {
+pub fn scenario(
+    vehicle: &str,
+    range_m: f64,
+    m: &ModelArgs,
+) -> Result<(Scenario, Source, Source, String)> {
     let (mut vehicle, vsrc) = load_vehicle(vehicle)?;
     let (named, gsrc) = load_ground(&m.ground)?;
     let mut ground = named.ground;
@@ -150,14 +174,21 @@ pub fn scenario(vehicle: &str, range_m: f64, m: &ModelArgs) -> Result<(Scenario,
         vehicle = vehicle.with_speed(v).map_err(|e| flag(e, "--speed"))?;
     }
     if let Some(g) = m.loss_factor {
-        ground = ground.with_loss_factor(g).map_err(|e| flag(e, "--loss-factor"))?;
+        ground = ground
+            .with_loss_factor(g)
+            .map_err(|e| flag(e, "--loss-factor"))?;
     }
     let sc = Scenario {
         vehicle,
         ground,
         range_m,
         rayleigh: m.rayleigh.into(),
-        grid: Grid { window_s: m.window, df_hz: m.df, fmax_hz: m.fmax, sample_rate_hz: m.sample_rate },
+        grid: Grid {
+            window_s: m.window,
+            df_hz: m.df,
+            fmax_hz: m.fmax,
+            sample_rate_hz: m.sample_rate,
+        },
         transform: Transform::Fft,
     };
     sc.validate()?;
@@ -217,7 +248,9 @@ pub fn emit(dest: &Destination, bytes: &[u8]) -> Result<bool> {
 pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
     let csv_dest = args.csv.as_deref().map(Destination::parse);
     if args.json && csv_dest == Some(Destination::Stdout) {
-        return Err(Error::Usage("--json and --csv - would both write to stdout: give --csv a file path".into()));
+        return Err(Error::Usage(
+            "--json and --csv - would both write to stdout: give --csv a file path".into(),
+        ));
     }
     let mut cases = Vec::new();
     let mut ground = None;
@@ -232,7 +265,10 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
     let (csv_dest, png_dest) = match (csv_dest, &args.png) {
         (None, None) => {
             let stem = default_stem(&stems, &gsrc, args.range);
-            (Some(Destination::File(format!("{stem}.csv").into())), Some(PathBuf::from(format!("{stem}.png"))))
+            (
+                Some(Destination::File(format!("{stem}.csv").into())),
+                Some(PathBuf::from(format!("{stem}.png"))),
+            )
         }
         (c, p) => (c, p.clone()),
     };
@@ -253,7 +289,11 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
         for note in &spectrum.notes {
             eprintln!("seisig: {}: {note}", scenario.vehicle.name);
         }
-        computed.push(Computed { scenario, source, spectrum });
+        computed.push(Computed {
+            scenario,
+            source,
+            spectrum,
+        });
     }
 
     // Render everything before writing anything: a failed plot must not
@@ -262,12 +302,21 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
         None => None,
         Some(_) if computed.len() == 1 => Some(csv::to_bytes(&computed[0].spectrum)?),
         Some(_) => {
-            let groups: Vec<_> = stems.iter().cloned().zip(computed.iter().map(|c| &c.spectrum)).collect();
+            let groups: Vec<_> = stems
+                .iter()
+                .cloned()
+                .zip(computed.iter().map(|c| &c.spectrum))
+                .collect();
             Some(csv::grouped_to_bytes(&groups)?)
         }
     };
-    let plot_cases: Vec<Case> =
-        computed.iter().map(|c| Case { scenario: &c.scenario, spectrum: &c.spectrum }).collect();
+    let plot_cases: Vec<Case> = computed
+        .iter()
+        .map(|c| Case {
+            scenario: &c.scenario,
+            spectrum: &c.spectrum,
+        })
+        .collect();
     let style = Style {
         kind: args.plot.into(),
         db: args.db,
@@ -298,15 +347,21 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
     atomic::write_all(&files)?;
     written.extend(files.iter().map(|(p, _)| p.display().to_string()));
 
-    let reports: Vec<Report> =
-        computed.iter().map(|c| report(c, &gsrc, &ground_name, written.clone())).collect();
+    let reports: Vec<Report> = computed
+        .iter()
+        .map(|c| report(c, &gsrc, &ground_name, written.clone()))
+        .collect();
     let text = if args.json {
         match reports.as_slice() {
             [one] => summary::json(one),
             many => summary::json_list(many),
         }
     } else {
-        reports.iter().map(summary::human).collect::<Vec<_>>().join("\n")
+        reports
+            .iter()
+            .map(summary::human)
+            .collect::<Vec<_>>()
+            .join("\n")
     };
     if csv_dest == Some(Destination::Stdout) {
         eprint!("{text}");
@@ -322,7 +377,12 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
 pub fn report(c: &Computed, gsrc: &Source, ground_name: &str, outputs: Vec<String>) -> Report {
     let sc = &c.scenario;
     let s = &c.spectrum;
-    let explain = Explainers::for_vehicle(&sc.vehicle, sc.grid.window_s, sc.grid.df_hz, sc.grid.fmax_hz);
+    let explain = Explainers::for_vehicle(
+        &sc.vehicle,
+        sc.grid.window_s,
+        sc.grid.df_hz,
+        sc.grid.fmax_hz,
+    );
     let vel = Spectrum::magnitudes(&s.velocity);
     Report {
         seisig_version: env!("CARGO_PKG_VERSION"),

@@ -183,7 +183,25 @@ pub fn parse_toml<T: serde::de::DeserializeOwned>(origin: &str, text: &str) -> R
                     .take_while(|&c| c != '\n')
                     .count()
                     .max(1);
-                let shown: String = line.chars().map(|c| if c.is_control() { '?' } else { c }).collect();
+                let shown: String = line
+                    .chars()
+                    .map(|c| if c.is_control() { '?' } else { c })
+                    .collect();
+                if message.starts_with("missing field") {
+                    // The span is the whole table: name where it starts, no caret.
+                    let table = if line_no == 1 {
+                        "the top level".to_string()
+                    } else {
+                        format!("the table on line {line_no}")
+                    };
+                    return Error::Toml {
+                        origin: origin.to_string(),
+                        message: format!(
+                            "{} in {table} (every key of the schema is required; see README)",
+                            message.replace("missing field", "missing key")
+                        ),
+                    };
+                }
                 Error::Toml {
                     origin: format!("{origin}:{line_no}:{col}"),
                     message: format!(

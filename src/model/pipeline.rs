@@ -8,7 +8,9 @@ use num_complex::Complex64;
 use super::check::{fmt_value, require, Bound};
 use super::ground::{Ground, RayleighSpeed, WaveSpeeds};
 use super::rayleigh::RayleighGreen;
-use super::track_input::{auto_sample_rate, FftTransform, SamplingPlan, TrackInput};
+use super::track_input::{
+    auto_sample_rate, FftTransform, SamplingPlan, TrackInput, SAMPLES_PER_PULSE,
+};
 use super::vehicle::Vehicle;
 use crate::{Error, Result};
 
@@ -204,10 +206,13 @@ impl Scenario {
             ),
             Some(fs) => (fs, None),
         };
-        Ok((
-            SamplingPlan::new(self.grid.window_s, self.grid.df_hz, rate)?,
-            note,
-        ))
+        let plan = SamplingPlan::new(self.grid.window_s, self.grid.df_hz, rate).map_err(|e| match e {
+            Error::Usage(m) if self.grid.sample_rate_hz.is_none() && rate == SAMPLES_PER_PULSE * f_tr => Error::Usage(
+                format!("{m} (the automatic rate is 64 x V/a, V/a = {f_tr:.4e} Hz: check --speed and profile.pitch_m)"),
+            ),
+            other => other,
+        })?;
+        Ok((plan, note))
     }
 
     /// Run the model.

@@ -56,14 +56,23 @@ pub fn write_all(files: &[(PathBuf, Vec<u8>)]) -> Result<()> {
     for s in staged {
         match s {
             Staged::Temp(tmp, path) => {
-                tmp.persist(&path).map_err(|e| Error::Write { path, message: e.error.to_string() })?;
+                tmp.persist(&path).map_err(|e| Error::Write {
+                    path,
+                    message: e.error.to_string(),
+                })?;
             }
             Staged::Special(path, bytes) => {
                 let mut f = std::fs::OpenOptions::new()
                     .write(true)
                     .open(&path)
-                    .map_err(|e| Error::Write { path: path.clone(), message: e.to_string() })?;
-                f.write_all(&bytes).map_err(|e| Error::Write { path, message: e.to_string() })?;
+                    .map_err(|e| Error::Write {
+                        path: path.clone(),
+                        message: e.to_string(),
+                    })?;
+                f.write_all(&bytes).map_err(|e| Error::Write {
+                    path,
+                    message: e.to_string(),
+                })?;
             }
         }
     }
@@ -71,7 +80,10 @@ pub fn write_all(files: &[(PathBuf, Vec<u8>)]) -> Result<()> {
 }
 
 fn stage(target: &Path, bytes: &[u8]) -> Result<Staged> {
-    let err = |message: String| Error::Write { path: target.to_path_buf(), message };
+    let err = |message: String| Error::Write {
+        path: target.to_path_buf(),
+        message,
+    };
     // Through a symlink, replace the file it points to, not the link.
     let path = std::fs::canonicalize(target).unwrap_or_else(|_| target.to_path_buf());
     if let Ok(meta) = std::fs::metadata(&path) {
@@ -90,7 +102,12 @@ fn stage(target: &Path, bytes: &[u8]) -> Result<Staged> {
         .prefix(".seisig-")
         .suffix(".tmp")
         .tempfile_in(&dir)
-        .map_err(|e| err(format!("cannot create a temporary file in {}: {e}", dir.display())))?;
+        .map_err(|e| {
+            err(format!(
+                "cannot create a temporary file in {}: {e}",
+                dir.display()
+            ))
+        })?;
     tmp.write_all(bytes).map_err(|e| err(e.to_string()))?;
     tmp.as_file().sync_all().map_err(|e| err(e.to_string()))?;
     // Temporaries are created private (0600); give the result the previous
@@ -184,7 +201,11 @@ mod tests {
         let bad = dir.path().join("no-such-dir").join("out.png");
         assert!(write_all(&[(good.clone(), b"new".to_vec()), (bad, b"png".to_vec())]).is_err());
         assert_eq!(std::fs::read(&good).unwrap(), b"old");
-        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "no temporary left");
+        assert_eq!(
+            std::fs::read_dir(dir.path()).unwrap().count(),
+            1,
+            "no temporary left"
+        );
     }
 
     #[test]

@@ -62,17 +62,34 @@ pub fn group_header(stem: &str) -> Vec<String> {
 /// Several spectra on one grid as CSV: `frequency_hz`, then one column
 /// group per (stem, spectrum) in the order given. Stems must be unique.
 pub fn grouped_to_bytes(groups: &[(String, &Spectrum)]) -> Result<Vec<u8>> {
-    let Some((_, first)) = groups.first() else { return Ok(Vec::new()) };
+    let Some((_, first)) = groups.first() else {
+        return Ok(Vec::new());
+    };
     let mut columns = Vec::new();
     for (stem, s) in groups {
         s.check_finite()?;
-        assert_eq!(s.frequency_hz, first.frequency_hz, "spectra of one file share a grid");
+        assert_eq!(
+            s.frequency_hz, first.frequency_hz,
+            "spectra of one file share a grid"
+        );
         let rows: Vec<Row> = rows(s).collect();
         let names = group_header(stem);
-        columns.push((names[0].clone(), rows.iter().map(|r| r.track_input_m_per_hz).collect()));
-        columns.push((names[1].clone(), rows.iter().map(|r| r.force_axle_n_per_hz).collect()));
-        columns.push((names[2].clone(), rows.iter().map(|r| r.force_vehicle_n_per_hz).collect()));
-        columns.push((names[3].clone(), rows.iter().map(|r| r.velocity_m_s_per_hz).collect()));
+        columns.push((
+            names[0].clone(),
+            rows.iter().map(|r| r.track_input_m_per_hz).collect(),
+        ));
+        columns.push((
+            names[1].clone(),
+            rows.iter().map(|r| r.force_axle_n_per_hz).collect(),
+        ));
+        columns.push((
+            names[2].clone(),
+            rows.iter().map(|r| r.force_vehicle_n_per_hz).collect(),
+        ));
+        columns.push((
+            names[3].clone(),
+            rows.iter().map(|r| r.velocity_m_s_per_hz).collect(),
+        ));
     }
     columns_to_bytes(&first.frequency_hz, &columns)
 }
@@ -80,8 +97,13 @@ pub fn grouped_to_bytes(groups: &[(String, &Spectrum)]) -> Result<Vec<u8>> {
 /// `frequency_hz` and named columns of equal length as CSV, floats in the
 /// shortest form that parses back to the same bits (as [`to_bytes`]).
 pub fn columns_to_bytes(frequency_hz: &[f64], columns: &[(String, Vec<f64>)]) -> Result<Vec<u8>> {
-    if let Some((name, _)) = columns.iter().find(|(_, c)| c.iter().any(|x| !x.is_finite())) {
-        return Err(crate::Error::Usage(format!("column {name} is not finite: refusing to write it")));
+    if let Some((name, _)) = columns
+        .iter()
+        .find(|(_, c)| c.iter().any(|x| !x.is_finite()))
+    {
+        return Err(crate::Error::Usage(format!(
+            "column {name} is not finite: refusing to write it"
+        )));
     }
     let mut w = ::csv::Writer::from_writer(Vec::new());
     let mut header = vec!["frequency_hz".to_string()];

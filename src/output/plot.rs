@@ -141,12 +141,26 @@ fn superscript(e: i32) -> String {
 
 /// The power of ten that brings `max` into [1, 10), and its label (10⁻³).
 fn decade(max: f64) -> (f64, String) {
-    let e = if max > 0.0 && max.is_finite() { max.log10().floor() as i32 } else { 0 };
-    (10f64.powi(e), if e == 0 { String::new() } else { format!("10{} ", superscript(e)) })
+    let e = if max > 0.0 && max.is_finite() {
+        max.log10().floor() as i32
+    } else {
+        0
+    };
+    (
+        10f64.powi(e),
+        if e == 0 {
+            String::new()
+        } else {
+            format!("10{} ", superscript(e))
+        },
+    )
 }
 
 fn plot_err<E: std::fmt::Debug>(e: E) -> Error {
-    Error::Write { path: "<plot>".into(), message: format!("plotting failed: {e:?}") }
+    Error::Write {
+        path: "<plot>".into(),
+        message: format!("plotting failed: {e:?}"),
+    }
 }
 
 /// Render to PNG bytes.
@@ -202,10 +216,13 @@ fn draw<DB: DrawingBackend>(fig: &Figure, root: &DrawingArea<DB, Shift>) -> Resu
     let (w, _) = fig.size;
     let centred = Pos::new(HPos::Center, VPos::Top);
     let title_style = TextStyle::from((FAMILY, 30).into_font()).pos(centred);
-    let sub_style =
-        TextStyle::from((FAMILY, 21).into_font()).pos(centred).color(&RGBColor(60, 60, 60));
-    root.draw_text(&fig.title, &title_style, (w as i32 / 2, 14)).map_err(plot_err)?;
-    root.draw_text(&fig.subtitle, &sub_style, (w as i32 / 2, 54)).map_err(plot_err)?;
+    let sub_style = TextStyle::from((FAMILY, 21).into_font())
+        .pos(centred)
+        .color(&RGBColor(60, 60, 60));
+    root.draw_text(&fig.title, &title_style, (w as i32 / 2, 14))
+        .map_err(plot_err)?;
+    root.draw_text(&fig.subtitle, &sub_style, (w as i32 / 2, 54))
+        .map_err(plot_err)?;
     let (_, body) = root.split_vertically(TITLE_BLOCK);
     let n = fig.panels.len().max(1);
     let areas = body.split_evenly((n, 1));
@@ -213,7 +230,14 @@ fn draw<DB: DrawingBackend>(fig: &Figure, root: &DrawingArea<DB, Shift>) -> Resu
         let last = i + 1 == n;
         if fig.log_x {
             let lo = first_positive_x(fig).max(fig.x_range.1 * 1e-4);
-            draw_panel(fig, panel, area, root, (lo..fig.x_range.1).log_scale(), last)?;
+            draw_panel(
+                fig,
+                panel,
+                area,
+                root,
+                (lo..fig.x_range.1).log_scale(),
+                last,
+            )?;
         } else {
             draw_panel(fig, panel, area, root, fig.x_range.0..fig.x_range.1, last)?;
         }
@@ -223,15 +247,25 @@ fn draw<DB: DrawingBackend>(fig: &Figure, root: &DrawingArea<DB, Shift>) -> Resu
 
 /// The lowest positive abscissa of any curve (the left end of a log axis).
 fn first_positive_x(fig: &Figure) -> f64 {
-    let xs = fig.panels.iter().flat_map(|p| p.curves.iter()).flat_map(|c| c.x.iter());
-    xs.cloned().filter(|&x| x > 0.0 && x >= fig.x_range.0).fold(fig.x_range.1, f64::min)
+    let xs = fig
+        .panels
+        .iter()
+        .flat_map(|p| p.curves.iter())
+        .flat_map(|c| c.x.iter());
+    xs.cloned()
+        .filter(|&x| x > 0.0 && x >= fig.x_range.0)
+        .fold(fig.x_range.1, f64::min)
 }
 
 /// A tick label without trailing zeros: 20, 0.5, 1e-3 stays readable.
 fn tick(v: f64) -> String {
     let s = format!("{v:.6}");
     let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" { "0".into() } else { s.to_string() }
+    if s == "-0" {
+        "0".into()
+    } else {
+        s.to_string()
+    }
 }
 
 /// The y values of a panel as drawn, and the y axis title.
@@ -246,8 +280,16 @@ fn y_transform(panel: &Panel) -> (Box<dyn Fn(f64) -> Option<f64>>, Range<f64>, S
             (Box::new(move |y| Some(y / scale)), 0.0..top, title)
         }
         YScale::Decibel | YScale::DecibelPower => {
-            let k = if panel.y_scale == YScale::Decibel { 20.0 } else { 10.0 };
-            let top = if ymax > 0.0 { (k * ymax.log10() / 10.0).ceil() * 10.0 + 10.0 } else { 0.0 };
+            let k = if panel.y_scale == YScale::Decibel {
+                20.0
+            } else {
+                10.0
+            };
+            let top = if ymax > 0.0 {
+                (k * ymax.log10() / 10.0).ceil() * 10.0 + 10.0
+            } else {
+                0.0
+            };
             let floor = top - DB_SPAN - 10.0;
             let title = format!("{} (dB re 1 {})", panel.y_label, panel.y_unit);
             let f = move |y: f64| (y > 0.0).then(|| (k * y.log10()).max(floor));
@@ -280,7 +322,13 @@ where
         .build_cartesian_2d(x_spec, y_range.clone())
         .map_err(plot_err)?;
     let linear = panel.y_scale == YScale::Linear;
-    let y_fmt = move |v: &f64| if linear { format!("{v:.1}") } else { format!("{v:.0}") };
+    let y_fmt = move |v: &f64| {
+        if linear {
+            format!("{v:.1}")
+        } else {
+            format!("{v:.0}")
+        }
+    };
     let mut mesh = chart.configure_mesh();
     mesh.y_desc(y_title)
         .label_style((FAMILY, 20))
@@ -304,24 +352,36 @@ where
         let mut y = top + label_h;
         while y < bottom {
             let end = (y + 6).min(bottom);
-            root.draw(&PathElement::new(vec![(px, y), (px, end)], RGBColor(150, 150, 150))).map_err(plot_err)?;
+            root.draw(&PathElement::new(
+                vec![(px, y), (px, end)],
+                RGBColor(150, 150, 150),
+            ))
+            .map_err(plot_err)?;
             y += 11;
         }
         let style = TextStyle::from((FAMILY, 17).into_font())
             .pos(Pos::new(HPos::Center, VPos::Top))
             .color(&RGBColor(90, 90, 90));
-        root.draw_text(&m.text, &style, (px, top + 4)).map_err(plot_err)?;
+        root.draw_text(&m.text, &style, (px, top + 4))
+            .map_err(plot_err)?;
     }
 
     for (i, c) in panel.curves.iter().enumerate() {
         let color = PALETTE[i % PALETTE.len()];
         let pts: Vec<(f64, f64)> =
-            c.x.iter().zip(&c.y).filter_map(|(&x, &y)| ty(y).map(|v| (x, v))).collect();
+            c.x.iter()
+                .zip(&c.y)
+                .filter_map(|(&x, &y)| ty(y).map(|v| (x, v)))
+                .collect();
         let style = color.stroke_width(2);
         let series = if c.dashed {
-            chart.draw_series(DashedLineSeries::new(pts, 10, 6, style)).map_err(plot_err)?
+            chart
+                .draw_series(DashedLineSeries::new(pts, 10, 6, style))
+                .map_err(plot_err)?
         } else {
-            chart.draw_series(LineSeries::new(pts, style)).map_err(plot_err)?
+            chart
+                .draw_series(LineSeries::new(pts, style))
+                .map_err(plot_err)?
         };
         if let Some(label) = &c.label {
             let dashed = c.dashed;
@@ -358,21 +418,34 @@ where
     DB: DrawingBackend,
     XC: Ranged<ValueType = f64>,
 {
-    let entries: Vec<(usize, &Curve)> =
-        panel.curves.iter().enumerate().filter(|(_, c)| c.label.is_some()).collect();
+    let entries: Vec<(usize, &Curve)> = panel
+        .curves
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| c.label.is_some())
+        .collect();
     if entries.is_empty() {
         return Ok(None);
     }
     let (font, line, sample) = (19, 28, 40);
     let area = chart.plotting_area().get_pixel_range();
-    let width = entries.iter().map(|(_, c)| text_width(root, c.label.as_deref().unwrap_or(""), font)).max().unwrap_or(0)
+    let width = entries
+        .iter()
+        .map(|(_, c)| text_width(root, c.label.as_deref().unwrap_or(""), font))
+        .max()
+        .unwrap_or(0)
         + sample
         + 30;
     let height = entries.len() as i32 * line + 12;
     let (right, top) = (area.0.end - 10, area.1.start + 10);
     let b = (right - width, top, right, top + height);
-    root.draw(&Rectangle::new([(b.0, b.1), (b.2, b.3)], WHITE.filled())).map_err(plot_err)?;
-    root.draw(&Rectangle::new([(b.0, b.1), (b.2, b.3)], RGBColor(120, 120, 120))).map_err(plot_err)?;
+    root.draw(&Rectangle::new([(b.0, b.1), (b.2, b.3)], WHITE.filled()))
+        .map_err(plot_err)?;
+    root.draw(&Rectangle::new(
+        [(b.0, b.1), (b.2, b.3)],
+        RGBColor(120, 120, 120),
+    ))
+    .map_err(plot_err)?;
     for (row, (i, c)) in entries.iter().enumerate() {
         let color = PALETTE[i % PALETTE.len()];
         let y = top + 6 + row as i32 * line + line / 2;
@@ -380,13 +453,27 @@ where
         if c.dashed {
             for k in 0..3 {
                 let x0 = x + k * 15;
-                root.draw(&PathElement::new(vec![(x0, y), (x0 + 9, y)], color.stroke_width(3))).map_err(plot_err)?;
+                root.draw(&PathElement::new(
+                    vec![(x0, y), (x0 + 9, y)],
+                    color.stroke_width(3),
+                ))
+                .map_err(plot_err)?;
             }
         } else {
-            root.draw(&PathElement::new(vec![(x, y), (x + sample, y)], color.stroke_width(3))).map_err(plot_err)?;
+            root.draw(&PathElement::new(
+                vec![(x, y), (x + sample, y)],
+                color.stroke_width(3),
+            ))
+            .map_err(plot_err)?;
         }
-        let style = TextStyle::from((FAMILY, font).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
-        root.draw_text(c.label.as_deref().unwrap_or(""), &style, (x + sample + 10, y)).map_err(plot_err)?;
+        let style =
+            TextStyle::from((FAMILY, font).into_font()).pos(Pos::new(HPos::Left, VPos::Center));
+        root.draw_text(
+            c.label.as_deref().unwrap_or(""),
+            &style,
+            (x + sample + 10, y),
+        )
+        .map_err(plot_err)?;
     }
     Ok(Some(b))
 }
@@ -432,25 +519,32 @@ where
         let (px, py) = chart.backend_coord(&(a.x, v));
         let text_w = text_width(root, &a.text, font);
         let free = |x0: i32, y0: i32, mind_curves: bool| {
-            let clear_of_labels = !taken
-                .iter()
-                .any(|&(l, t, r, b)| x0 < r + PAD && x0 + text_w + PAD > l && y0 < b + PAD && y0 + height + PAD > t);
+            let clear_of_labels = !taken.iter().any(|&(l, t, r, b)| {
+                x0 < r + PAD && x0 + text_w + PAD > l && y0 < b + PAD && y0 + height + PAD > t
+            });
             let cols = (x0 - PAD).max(area.0.start)..(x0 + text_w + PAD).min(area.0.end);
-            let clear_of_curves =
-                !mind_curves || cols.into_iter().all(|c| y0 + height + PAD < skyline[c as usize]);
+            let clear_of_curves = !mind_curves
+                || cols
+                    .into_iter()
+                    .all(|c| y0 + height + PAD < skyline[c as usize]);
             clear_of_labels && clear_of_curves && x0 >= area.0.start && x0 + text_w <= area.0.end
         };
         let search = |mind_curves: bool| {
             let mut y0 = py - height - 4;
             while y0 >= area.1.start {
-                if let Some(x0) = [px + 8, px - 8 - text_w].into_iter().find(|&x0| free(x0, y0, mind_curves)) {
+                if let Some(x0) = [px + 8, px - 8 - text_w]
+                    .into_iter()
+                    .find(|&x0| free(x0, y0, mind_curves))
+                {
                     return Some((x0, y0));
                 }
                 y0 -= 4;
             }
             None
         };
-        let Some((x0, y0)) = search(true).or_else(|| search(false)) else { continue };
+        let Some((x0, y0)) = search(true).or_else(|| search(false)) else {
+            continue;
+        };
         taken.push((x0, y0, x0 + text_w, y0 + height));
         if y0 + height + 8 < py {
             let anchor_x = if x0 > px { x0 } else { x0 + text_w };
@@ -460,11 +554,20 @@ where
             );
             root.draw(&leader).map_err(plot_err)?;
         }
-        root.draw(&Circle::new((px, py), 5, RGBColor(200, 30, 30).stroke_width(2))).map_err(plot_err)?;
-        let backing = Rectangle::new([(x0 - 3, y0 - 1), (x0 + text_w + 3, y0 + height)], WHITE.mix(0.8).filled());
+        root.draw(&Circle::new(
+            (px, py),
+            5,
+            RGBColor(200, 30, 30).stroke_width(2),
+        ))
+        .map_err(plot_err)?;
+        let backing = Rectangle::new(
+            [(x0 - 3, y0 - 1), (x0 + text_w + 3, y0 + height)],
+            WHITE.mix(0.8).filled(),
+        );
         root.draw(&backing).map_err(plot_err)?;
         let style = TextStyle::from((FAMILY, font).into_font()).color(&RGBColor(140, 20, 20));
-        root.draw_text(&a.text, &style, (x0, y0)).map_err(plot_err)?;
+        root.draw_text(&a.text, &style, (x0, y0))
+            .map_err(plot_err)?;
     }
     Ok(())
 }

@@ -100,7 +100,11 @@ pub fn panel(columns: &[Column], cases: &[Case], y_scale: YScale, annotate: usiz
                 (false, false) => None,
                 (false, true) => Some(col.legend(axles)),
                 (true, false) => Some(case.scenario.vehicle.name.clone()),
-                (true, true) => Some(format!("{}: {}", case.scenario.vehicle.name, col.legend(axles))),
+                (true, true) => Some(format!(
+                    "{}: {}",
+                    case.scenario.vehicle.name,
+                    col.legend(axles)
+                )),
             };
             if j + 1 == columns.len() && annotate > 0 {
                 let mut explain = case.explainers();
@@ -108,18 +112,24 @@ pub fn panel(columns: &[Column], cases: &[Case], y_scale: YScale, annotate: usiz
                     // One wheel: the wheelbase plays no part.
                     explain.wheelbase_orders.clear();
                 }
-                let peaks = principal_peaks(&case.spectrum.frequency_hz, &y, &explain, 4 * annotate);
+                let peaks =
+                    principal_peaks(&case.spectrum.frequency_hz, &y, &explain, 4 * annotate);
                 let floor = ANNOTATE_SHARE * peaks.first().map_or(0.0, |p| p.amplitude);
-                let dominant = peaks.into_iter().filter(|p| p.label.is_some() && p.amplitude >= floor);
-                annotations.extend(dominant.take(annotate).map(|p| {
-                    Annotation {
-                        x: p.frequency_hz,
-                        y: p.amplitude,
-                        text: format!("{:.1} Hz: {}", p.frequency_hz, p.label.unwrap_or_default()),
-                    }
+                let dominant = peaks
+                    .into_iter()
+                    .filter(|p| p.label.is_some() && p.amplitude >= floor);
+                annotations.extend(dominant.take(annotate).map(|p| Annotation {
+                    x: p.frequency_hz,
+                    y: p.amplitude,
+                    text: format!("{:.1} Hz: {}", p.frequency_hz, p.label.unwrap_or_default()),
                 }));
             }
-            curves.push(Curve { label, x: case.spectrum.frequency_hz.clone(), y, dashed: false });
+            curves.push(Curve {
+                label,
+                x: case.spectrum.frequency_hz.clone(),
+                y,
+                dashed: false,
+            });
         }
     }
     let last = columns.last().copied().unwrap_or(Column::Velocity);
@@ -132,7 +142,14 @@ pub fn panel(columns: &[Column], cases: &[Case], y_scale: YScale, annotate: usiz
         (YScale::Decibel, Column::VelocitySquared) => YScale::DecibelPower,
         (s, _) => s,
     };
-    Panel { y_label: quantity.into(), y_unit: last.unit().into(), y_scale, curves, annotations, markers: Vec::new() }
+    Panel {
+        y_label: quantity.into(),
+        y_unit: last.unit().into(),
+        y_scale,
+        curves,
+        annotations,
+        markers: Vec::new(),
+    }
 }
 
 /// Vertical markers at n × V/a, n = 1 … while below fmax (Fig 8's circles).
@@ -141,7 +158,14 @@ pub fn track_harmonic_markers(sc: &Scenario) -> Vec<Marker> {
     (1..)
         .map(|n| (n, n as f64 * f))
         .take_while(|&(_, x)| x <= sc.grid.fmax_hz)
-        .map(|(n, x)| Marker { x, text: if n == 1 { "f_tr".into() } else { format!("{n} f_tr") } })
+        .map(|(n, x)| Marker {
+            x,
+            text: if n == 1 {
+                "f_tr".into()
+            } else {
+                format!("{n} f_tr")
+            },
+        })
         .collect()
 }
 
@@ -149,9 +173,13 @@ pub fn track_harmonic_markers(sc: &Scenario) -> Vec<Marker> {
 /// `with_ground` is false for force and input spectra, which do not depend
 /// on the ground or the range.
 pub fn subtitle(cases: &[Case], ground_name: &str, with_ground: bool) -> String {
-    let Some(first) = cases.first() else { return String::new() };
+    let Some(first) = cases.first() else {
+        return String::new();
+    };
     let sc = first.scenario;
-    let same_speed = cases.iter().all(|c| c.scenario.vehicle.speed_m_s == sc.vehicle.speed_m_s);
+    let same_speed = cases
+        .iter()
+        .all(|c| c.scenario.vehicle.speed_m_s == sc.vehicle.speed_m_s);
     // The vehicle is named in the title (one case) or the legend (several).
     let mut parts = Vec::new();
     if same_speed {
@@ -196,24 +224,37 @@ pub struct Style {
 
 /// The figure of `seisig spectrum`.
 pub fn spectrum_figure(cases: &[Case], ground_name: &str, style: Style) -> Figure {
-    let y = if style.db { YScale::Decibel } else { YScale::Linear };
+    let y = if style.db {
+        YScale::Decibel
+    } else {
+        YScale::Linear
+    };
     let name = match cases {
         [one] => format!(": {}", one.scenario.vehicle.name),
         _ => String::new(),
     };
     let a = style.annotate;
     let (title, panels, with_ground) = match style.kind {
-        PlotKind::Velocity => {
-            (format!("Ground vibration velocity spectrum{name}"), vec![panel(&[Column::Velocity], cases, y, a)], true)
-        }
+        PlotKind::Velocity => (
+            format!("Ground vibration velocity spectrum{name}"),
+            vec![panel(&[Column::Velocity], cases, y, a)],
+            true,
+        ),
         PlotKind::Force => (
             format!("Ground force spectrum{name}"),
-            vec![panel(&[Column::ForceAxle, Column::ForceVehicle], cases, y, a)],
+            vec![panel(
+                &[Column::ForceAxle, Column::ForceVehicle],
+                cases,
+                y,
+                a,
+            )],
             false,
         ),
-        PlotKind::Input => {
-            (format!("Track input spectrum{name}"), vec![panel(&[Column::TrackInput], cases, y, a)], false)
-        }
+        PlotKind::Input => (
+            format!("Track input spectrum{name}"),
+            vec![panel(&[Column::TrackInput], cases, y, a)],
+            false,
+        ),
         PlotKind::All => (
             format!("Seismic signature stage by stage{name}"),
             vec![

@@ -212,10 +212,16 @@ fn closed_pipe_is_a_quiet_exit() {
 #[test]
 fn figures_command_writes_every_figure() {
     let dir = tempfile::tempdir().unwrap();
-    seisig(dir.path()).args(["figures", "--out", "out"]).assert().success();
+    seisig(dir.path())
+        .args(["figures", "--out", "out"])
+        .assert()
+        .success();
     for n in 3..=9 {
         for ext in ["png", "csv"] {
-            assert!(dir.path().join(format!("out/fig{n}.{ext}")).is_file(), "fig{n}.{ext}");
+            assert!(
+                dir.path().join(format!("out/fig{n}.{ext}")).is_file(),
+                "fig{n}.{ext}"
+            );
         }
     }
 }
@@ -224,10 +230,23 @@ fn figures_command_writes_every_figure() {
 fn several_vehicles_get_column_groups_equal_to_single_runs() {
     let dir = tempfile::tempdir().unwrap();
     seisig(dir.path())
-        .args(["spectrum", "--vehicle", "leopard1", "--vehicle", "fuchs", "--csv", "both.csv", "--png", "both.svg"])
+        .args([
+            "spectrum",
+            "--vehicle",
+            "leopard1",
+            "--vehicle",
+            "fuchs",
+            "--csv",
+            "both.csv",
+            "--png",
+            "both.svg",
+        ])
         .assert()
         .success();
-    seisig(dir.path()).args(["spectrum", "--vehicle", "fuchs", "--csv", "f.csv"]).assert().success();
+    seisig(dir.path())
+        .args(["spectrum", "--vehicle", "fuchs", "--csv", "f.csv"])
+        .assert()
+        .success();
     let both = std::fs::read_to_string(dir.path().join("both.csv")).unwrap();
     let single = std::fs::read_to_string(dir.path().join("f.csv")).unwrap();
     let header: Vec<&str> = both.lines().next().unwrap().split(',').collect();
@@ -265,20 +284,137 @@ fn plot_options_render() {
 #[test]
 fn discoverability_commands() {
     let dir = tempfile::tempdir().unwrap();
-    seisig(dir.path()).arg("vehicles").assert().success().stdout(predicate::str::contains("leopard1").and(predicate::str::contains("156.00")));
-    seisig(dir.path()).arg("grounds").assert().success().stdout(predicate::str::contains("sand"));
+    seisig(dir.path())
+        .arg("vehicles")
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("leopard1").and(predicate::str::contains("156.00")));
+    seisig(dir.path())
+        .arg("grounds")
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("sand"));
     seisig(dir.path())
         .args(["describe", "--vehicle", "leopard1"])
         .assert()
         .success()
-        .stdout(predicate::str::contains("23.077 Hz").and(predicate::str::contains("Rayleigh wavelength at V/a")));
-    for cmd in ["spectrum", "figures", "vehicles", "grounds", "describe", "completions"] {
-        seisig(dir.path()).args([cmd, "--help"]).assert().success().stdout(predicate::str::contains("Example"));
+        .stdout(
+            predicate::str::contains("23.077 Hz")
+                .and(predicate::str::contains("Rayleigh wavelength at V/a")),
+        );
+    for cmd in [
+        "spectrum",
+        "figures",
+        "vehicles",
+        "grounds",
+        "describe",
+        "completions",
+    ] {
+        seisig(dir.path())
+            .args([cmd, "--help"])
+            .assert()
+            .success()
+            .stdout(predicate::str::contains("Example"));
     }
-    let out = seisig(dir.path()).args(["completions", "bash"]).output().unwrap();
+    let out = seisig(dir.path())
+        .args(["completions", "bash"])
+        .output()
+        .unwrap();
     assert!(out.status.success());
     let script = dir.path().join("seisig.bash");
     std::fs::write(&script, &out.stdout).unwrap();
-    let check = Command::new("bash").arg("-n").arg(&script).status().unwrap();
+    let check = Command::new("bash")
+        .arg("-n")
+        .arg(&script)
+        .status()
+        .unwrap();
     assert!(check.success(), "bash -n rejects the completion script");
+}
+
+#[test]
+fn output_equal_to_input_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = include_str!("../../vehicles/fuchs.toml");
+    std::fs::write(dir.path().join("apc.toml"), text).unwrap();
+    seisig(dir.path())
+        .args(["spectrum", "--vehicle", "apc.toml", "--csv", "./apc.toml"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains(
+            "is the input file apc.toml: refusing to overwrite it",
+        ));
+    assert_eq!(
+        std::fs::read_to_string(dir.path().join("apc.toml")).unwrap(),
+        text
+    );
+}
+
+/// A run whose plot cannot be written (its directory does not exist) fails
+/// with exit 1 and leaves the earlier CSV byte for byte, and no temporary.
+#[test]
+fn failed_write_keeps_earlier_outputs() {
+    let dir = tempfile::tempdir().unwrap();
+    seisig(dir.path())
+        .args(["spectrum", "--vehicle", "leopard1", "--csv", "s.csv"])
+        .assert()
+        .success();
+    let before = std::fs::read(dir.path().join("s.csv")).unwrap();
+    seisig(dir.path())
+        .args([
+            "spectrum",
+            "--vehicle",
+            "fuchs",
+            "--csv",
+            "s.csv",
+            "--png",
+            "missing/dir/s.png",
+        ])
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("cannot write missing/dir/s.png"));
+    assert_eq!(
+        std::fs::read(dir.path().join("s.csv")).unwrap(),
+        before,
+        "the earlier CSV changed"
+    );
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(
+        names,
+        vec![std::ffi::OsString::from("s.csv")],
+        "a temporary was left behind"
+    );
+}
+
+/// A run killed while it writes leaves either the old file or the new
+/// one, never a truncated one: kill `figures` repeatedly at random moments
+/// and check every CSV present parses completely.
+#[test]
+fn killed_run_leaves_no_truncated_file() {
+    let dir = tempfile::tempdir().unwrap();
+    seisig(dir.path())
+        .args(["figures", "--out", "f"])
+        .assert()
+        .success();
+    let good: Vec<Vec<u8>> = (3..=9)
+        .map(|n| std::fs::read(dir.path().join(format!("f/fig{n}.csv"))).unwrap())
+        .collect();
+    for delay_ms in [1u64, 5, 15, 30, 60, 120] {
+        let mut child = Command::cargo_bin("seisig")
+            .unwrap()
+            .current_dir(dir.path())
+            .args(["figures", "--out", "f"])
+            .stdout(Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(delay_ms));
+        let _ = child.kill();
+        let _ = child.wait();
+        for (n, bytes) in (3..=9).zip(&good) {
+            let now = std::fs::read(dir.path().join(format!("f/fig{n}.csv"))).unwrap();
+            assert_eq!(&now, bytes, "fig{n}.csv after a kill at {delay_ms} ms");
+        }
+    }
 }

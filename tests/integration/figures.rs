@@ -12,7 +12,9 @@ fn read_csv(bytes: &[u8]) -> (Vec<String>, Vec<Vec<f64>>) {
     let text = std::str::from_utf8(bytes).unwrap();
     let mut lines = text.lines();
     let header = lines.next().unwrap().split(',').map(String::from).collect();
-    let rows = lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
     (header, rows)
 }
 
@@ -29,7 +31,10 @@ fn peak_hz(rows: &[Vec<f64>], j: usize) -> f64 {
 #[test]
 fn paper_figure_data() {
     let figs = paper_figures().unwrap();
-    assert_eq!(figs.iter().map(|f| f.number).collect::<Vec<_>>(), vec![3, 4, 5, 6, 7, 8, 9]);
+    assert_eq!(
+        figs.iter().map(|f| f.number).collect::<Vec<_>>(),
+        vec![3, 4, 5, 6, 7, 8, 9]
+    );
     let data: Vec<_> = figs.iter().map(|f| read_csv(&f.csv)).collect();
     let expect_cols = [
         vec!["frequency_hz", "force_axle_n_per_hz"],
@@ -38,7 +43,11 @@ fn paper_figure_data() {
         vec!["frequency_hz", "velocity_m_s_per_hz"],
         vec!["frequency_hz", "velocity_m_s_per_hz"],
         vec!["frequency_hz", "velocity_squared_m2_s2_per_hz2"],
-        vec!["frequency_hz", "velocity_m_s_per_hz_loss_0.05", "velocity_m_s_per_hz_loss_0.15"],
+        vec![
+            "frequency_hz",
+            "velocity_m_s_per_hz_loss_0.05",
+            "velocity_m_s_per_hz_loss_0.15",
+        ],
     ];
     for ((h, rows), cols) in data.iter().zip(&expect_cols) {
         assert_eq!(h, cols);
@@ -51,13 +60,20 @@ fn paper_figure_data() {
     assert!(near(peak_hz(&data[3].1, 1), LEOPARD_TRACK_HZ), "Fig 6");
     assert!(near(peak_hz(&data[4].1, 1), FUCHS_TREAD_HZ), "Fig 7");
     for (v, v2) in column(&data[3].1, 1).iter().zip(column(&data[5].1, 1)) {
-        assert!((v * v - v2).abs() <= 1e-12 * v2.max(1e-300), "Fig 8 is Fig 6 squared");
+        assert!(
+            (v * v - v2).abs() <= 1e-12 * v2.max(1e-300),
+            "Fig 8 is Fig 6 squared"
+        );
     }
     let sc = paper_case("leopard1");
     let green = RayleighGreen::new(&sc.ground, sc.rayleigh);
     for r in data[6].1.iter().skip(1) {
         let expect = (-(0.15 - 0.05) * green.k_r(TAU * r[0]) * PAPER_RANGE_M).exp();
-        assert!((r[2] / r[1] / expect - 1.0).abs() < 1e-9, "Fig 9 at {} Hz", r[0]);
+        assert!(
+            (r[2] / r[1] / expect - 1.0).abs() < 1e-9,
+            "Fig 9 at {} Hz",
+            r[0]
+        );
     }
 }
 
@@ -72,7 +88,14 @@ fn paper_figure_pngs_are_pictures_with_text() {
         assert_eq!(img.dimensions(), (1200, 800), "fig {}", f.number);
         let inked = img.pixels().filter(|p| p.0 != [255, 255, 255]).count();
         assert!(inked > 40_000, "fig {}: {inked} non-white pixels", f.number);
-        let title_ink = (0..1200).flat_map(|x| (0..80).map(move |y| (x, y))).filter(|&(x, y)| img.get_pixel(x, y).0[0] < 128).count();
-        assert!(title_ink > 1_000, "fig {}: title block has {title_ink} dark pixels", f.number);
+        let title_ink = (0..1200)
+            .flat_map(|x| (0..80).map(move |y| (x, y)))
+            .filter(|&(x, y)| img.get_pixel(x, y).0[0] < 128)
+            .count();
+        assert!(
+            title_ink > 1_000,
+            "fig {}: title block has {title_ink} dark pixels",
+            f.number
+        );
     }
 }

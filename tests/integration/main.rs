@@ -1,8 +1,10 @@
 //! Integration tests: the paper's statements, physical properties of the
 //! model, and the `seisig` binary driven end to end.
 
+mod bad_inputs;
 mod cli;
 mod figures;
 mod paper;
 mod properties;
 mod reference;
+mod robustness;

@@ -181,13 +181,27 @@ fn automatic_sample_rate_meets_closed_form_for_sensible_vehicles() {
             if window_s * f_tr < 1.0 {
                 continue; // refused: less than one pulse in the window
             }
-            let track = TrackInput { f_tr, z_max: 0.01, window_s };
+            let track = TrackInput {
+                f_tr,
+                z_max: 0.01,
+                window_s,
+            };
             let plan = SamplingPlan::new(window_s, 0.1, auto_sample_rate(f_tr, 200.0)).unwrap();
             let got = FftTransform::new(plan).transform(&track, 2001);
-            let exact: Vec<_> = (0..2001).map(|k| track.transform_exact(TAU * 0.1 * k as f64)).collect();
+            let exact: Vec<_> = (0..2001)
+                .map(|k| track.transform_exact(TAU * 0.1 * k as f64))
+                .collect();
             let max = mag(&exact).into_iter().fold(0.0, f64::max);
-            let worst = got.iter().zip(&exact).map(|(a, b)| (a - b).norm()).fold(0.0, f64::max);
-            assert!(worst <= FFT_REL_TOL * max, "f_tr {f_tr} Hz, T {window_s} s: {:.2e}", worst / max);
+            let worst = got
+                .iter()
+                .zip(&exact)
+                .map(|(a, b)| (a - b).norm())
+                .fold(0.0, f64::max);
+            assert!(
+                worst <= FFT_REL_TOL * max,
+                "f_tr {f_tr} Hz, T {window_s} s: {:.2e}",
+                worst / max
+            );
         }
     }
 }
