@@ -9,27 +9,75 @@ fn main() {
     divan::main();
 }
 
-/// One Leopard 1 spectrum, 0-200 Hz at 0.1 Hz, T = 0.5 s, all stages.
+/// One spectrum, 0-200 Hz at 0.1 Hz, T = 0.5 s, all stages, Eq 2 by FFT.
 #[divan::bench(args = ["leopard1", "fuchs"])]
-fn spectrum_fft(vehicle: &str) -> usize {
+fn spectrum_fft(bencher: divan::Bencher, vehicle: &str) {
     let (sc, _) = paper_scenario(vehicle).unwrap();
-    divan::black_box(&sc).compute().unwrap().velocity.len()
+    bencher.bench(|| divan::black_box(&sc).compute().unwrap().velocity.len());
 }
 
-/// The same through the closed form of Eq 2.
+/// The same through the closed form of Eq 2 (geometric series).
 #[divan::bench(args = ["leopard1", "fuchs"])]
-fn spectrum_exact(vehicle: &str) -> usize {
+fn spectrum_exact(bencher: divan::Bencher, vehicle: &str) {
     let (mut sc, _) = paper_scenario(vehicle).unwrap();
     sc.transform = Transform::Exact;
-    divan::black_box(&sc).compute().unwrap().velocity.len()
+    bencher.bench(|| divan::black_box(&sc).compute().unwrap().velocity.len());
 }
 
-/// Eq 2 alone by FFT with a plan made once.
+/// Eq 2 alone by FFT with the plan made once.
 #[divan::bench(args = ["leopard1", "fuchs"])]
-fn track_input_fft_planned(bencher: divan::Bencher, vehicle: &str) {
+fn track_input_fft(bencher: divan::Bencher, vehicle: &str) {
     let (sc, _) = paper_scenario(vehicle).unwrap();
     let (plan, _) = sc.sampling_plan().unwrap();
     let mut fft = FftTransform::new(plan);
     let track = TrackInput::new(&sc.vehicle.profile, sc.vehicle.speed_m_s, sc.grid.window_s);
     bencher.bench_local(|| fft.transform(divan::black_box(&track), 2001).len());
+}
+
+/// Eq 2 alone in closed form.
+#[divan::bench(args = ["leopard1", "fuchs"])]
+fn track_input_exact(bencher: divan::Bencher, vehicle: &str) {
+    let (sc, _) = paper_scenario(vehicle).unwrap();
+    let track = TrackInput::new(&sc.vehicle.profile, sc.vehicle.speed_m_s, sc.grid.window_s);
+    bencher.bench(|| divan::black_box(&track).transform_grid(0.1, 2001).len());
+}
+
+/// Peak finding and labelling on one velocity spectrum (2001 bins).
+#[divan::bench]
+fn peaks_of_one_spectrum(bencher: divan::Bencher) {
+    let (sc, _) = paper_scenario("leopard1").unwrap();
+    let s = sc.compute().unwrap();
+    let v = seisig::model::Spectrum::magnitudes(&s.velocity);
+    let ex = seisig::peaks::Explainers::for_vehicle(&sc.vehicle, 0.5, 0.1, 200.0);
+    bencher.bench(|| {
+        seisig::peaks::principal_peaks(&s.frequency_hz, divan::black_box(&v), &ex, 5).len()
+    });
+}
+
+/// A 1,000-speed sweep of Leopard 1 (1 to 15 m/s), peaks only, on 2 threads.
+#[divan::bench(sample_count = 20)]
+fn sweep_1000_speeds_peaks_only(bencher: divan::Bencher) {
+    use rayon::prelude::*;
+    let (mut base, _) = paper_scenario("leopard1").unwrap();
+    base.transform = seisig::sweep::DEFAULT_TRANSFORM;
+    let speeds: Vec<f64> = (0..1000).map(|i| 1.0 + 14.0 * i as f64 / 999.0).collect();
+    let cases = seisig::sweep::cases(&speeds, &[11.8], &[0.05], seisig::sweep::Shard::ALL);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    bencher.bench(|| {
+        let fixed = base.fixed_stages();
+        pool.install(|| {
+            cases
+                .par_iter()
+                .map(|c| {
+                    seisig::sweep::run_case(&base, c, Some(&fixed), 5, false)
+                        .unwrap()
+                        .peaks
+                        .len()
+                })
+                .sum::<usize>()
+        })
+    });
 }

@@ -45,29 +45,87 @@ pub fn paper_scenario(vehicle: &str) -> Result<(Scenario, String)> {
     Ok((sc, ground.name))
 }
 
-fn single(
+/// One single-curve figure of the paper.
+struct Single {
     number: u8,
     caption: &'static str,
-    title: String,
-    sc: &Scenario,
-    s: &Spectrum,
-    ground: &str,
+    /// Title before ": <vehicle name>".
+    title: &'static str,
+    fuchs: bool,
     column: Column,
-    csv_name: &str,
-) -> Result<PaperFigure> {
+    csv_name: &'static str,
+}
+
+/// Figs 3-8, as the paper's captions describe them.
+const SINGLES: [Single; 6] = [
+    Single {
+        number: 3,
+        caption: "Single-axle ground force spectrum calculated for the Leopard-1 MBT",
+        title: "Fig 3. Single-axle ground force spectrum",
+        fuchs: false,
+        column: Column::ForceAxle,
+        csv_name: "force_axle_n_per_hz",
+    },
+    Single {
+        number: 4,
+        caption: "Multiple-axle ground force spectrum calculated for the Leopard-1 MBT",
+        title: "Fig 4. Multi-axle ground force spectrum",
+        fuchs: false,
+        column: Column::ForceVehicle,
+        csv_name: "force_vehicle_n_per_hz",
+    },
+    Single {
+        number: 5,
+        caption: "Multiple-axle ground force spectrum calculated for the Transportpanzer (Fuchs) APC",
+        title: "Fig 5. Multi-axle ground force spectrum",
+        fuchs: true,
+        column: Column::ForceVehicle,
+        csv_name: "force_vehicle_n_per_hz",
+    },
+    Single {
+        number: 6,
+        caption: "Ground vibration velocity spectrum at 11.8 m distance calculated for the Leopard-1 MBT",
+        title: "Fig 6. Ground vibration velocity spectrum at 11.8 m",
+        fuchs: false,
+        column: Column::Velocity,
+        csv_name: "velocity_m_s_per_hz",
+    },
+    Single {
+        number: 7,
+        caption: "Ground vibration velocity spectrum at 11.8 m distance calculated for the Transportpanzer (Fuchs) APC",
+        title: "Fig 7. Ground vibration velocity spectrum at 11.8 m",
+        fuchs: true,
+        column: Column::Velocity,
+        csv_name: "velocity_m_s_per_hz",
+    },
+    Single {
+        number: 8,
+        caption: "Squared ground vibration velocity at 11.8 m, Leopard-1 MBT, track-frequency harmonics marked",
+        title: "Fig 8. Squared velocity spectrum at 11.8 m",
+        fuchs: false,
+        column: Column::VelocitySquared,
+        csv_name: "velocity_squared_m2_s2_per_hz2",
+    },
+];
+
+fn single(spec: &Single, sc: &Scenario, s: &Spectrum, ground: &str) -> Result<PaperFigure> {
     let case = Case {
         scenario: sc,
         spectrum: s,
     };
-    let mut p = panel(&[column], &[case], YScale::Linear, ANNOTATE);
-    if column == Column::VelocitySquared {
+    let mut p = panel(&[spec.column], &[case], YScale::Linear, ANNOTATE);
+    if spec.column == Column::VelocitySquared {
         p.markers = track_harmonic_markers(sc);
     }
-    let with_ground = matches!(column, Column::Velocity | Column::VelocitySquared);
-    let csv = columns_to_bytes(&s.frequency_hz, &[(csv_name.to_string(), column.values(s))])?;
+    let with_ground = matches!(spec.column, Column::Velocity | Column::VelocitySquared);
+    let csv = columns_to_bytes(
+        &s.frequency_hz,
+        &[(spec.csv_name.to_string(), spec.column.values(s))],
+    )?;
+    let title = format!("{}: {}", spec.title, sc.vehicle.name);
     Ok(PaperFigure {
-        number,
-        caption,
+        number: spec.number,
+        caption: spec.caption,
         figure: figure(title, subtitle(&[case], ground, with_ground), vec![p]),
         csv,
     })
@@ -91,27 +149,13 @@ pub fn paper_figures() -> Result<Vec<PaperFigure>> {
     let (fuchs, _) = paper_scenario("fuchs")?;
     let l = leo.compute()?;
     let f = fuchs.compute()?;
-    let (ln, fnm) = (leo.vehicle.name.as_str(), fuchs.vehicle.name.as_str());
-    let mut out = vec![
-        single(3, "Single-axle ground force spectrum calculated for the Leopard-1 MBT",
-            format!("Fig 3. Single-axle ground force spectrum: {ln}"), &leo, &l, &ground, Column::ForceAxle,
-            "force_axle_n_per_hz")?,
-        single(4, "Multiple-axle ground force spectrum calculated for the Leopard-1 MBT",
-            format!("Fig 4. Multi-axle ground force spectrum: {ln}"), &leo, &l, &ground, Column::ForceVehicle,
-            "force_vehicle_n_per_hz")?,
-        single(5, "Multiple-axle ground force spectrum calculated for the Transportpanzer (Fuchs) APC",
-            format!("Fig 5. Multi-axle ground force spectrum: {fnm}"), &fuchs, &f, &ground, Column::ForceVehicle,
-            "force_vehicle_n_per_hz")?,
-        single(6, "Ground vibration velocity spectrum at 11.8 m distance calculated for the Leopard-1 MBT",
-            format!("Fig 6. Ground vibration velocity spectrum at {PAPER_RANGE_M} m: {ln}"), &leo, &l, &ground,
-            Column::Velocity, "velocity_m_s_per_hz")?,
-        single(7, "Ground vibration velocity spectrum at 11.8 m distance calculated for the Transportpanzer (Fuchs) APC",
-            format!("Fig 7. Ground vibration velocity spectrum at {PAPER_RANGE_M} m: {fnm}"), &fuchs, &f, &ground,
-            Column::Velocity, "velocity_m_s_per_hz")?,
-        single(8, "Squared ground vibration velocity at 11.8 m, Leopard-1 MBT, track-frequency harmonics marked",
-            format!("Fig 8. Squared velocity spectrum at {PAPER_RANGE_M} m: {ln}"), &leo, &l, &ground,
-            Column::VelocitySquared, "velocity_squared_m2_s2_per_hz2")?,
-    ];
+    let mut out = SINGLES
+        .iter()
+        .map(|spec| {
+            let (sc, s) = if spec.fuchs { (&fuchs, &f) } else { (&leo, &l) };
+            single(spec, sc, s, &ground)
+        })
+        .collect::<Result<Vec<_>>>()?;
     out.push(fig9(&leo, &ground)?);
     Ok(out)
 }

@@ -40,3 +40,4 @@ pub mod output;
 
 pub use error::{Error, Result};
 pub mod peaks;
+pub mod sweep;

@@ -123,7 +123,8 @@ pub fn find_peaks(x: &[f64], y: &[f64], min_prominence: f64, limit: usize) -> Ve
         }
         let left_lower = i == 0 || y[i - 1] < y[i];
         let right_lower = j + 1 == n || y[j + 1] < y[i];
-        if left_lower && right_lower && y[i] > 0.0 {
+        // Prominence never exceeds height: skip the walk for peaks too low to pass.
+        if left_lower && right_lower && y[i] > 0.0 && y[i] >= min_prominence * max {
             let prominence = y[i] - base(y, i, -1).max(base(y, j, 1));
             if prominence >= min_prominence * max {
                 peaks.push(Peak {

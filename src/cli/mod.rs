@@ -5,6 +5,7 @@
 pub mod figures;
 pub mod library;
 pub mod spectrum;
+pub mod sweep;
 
 use clap::{CommandFactory, Parser, Subcommand};
 
@@ -30,6 +31,8 @@ pub struct Cli {
 pub enum Command {
     /// Compute the ground vibration spectrum of one or more vehicles at a distance.
     Spectrum(spectrum::SpectrumArgs),
+    /// Sweep one vehicle over speeds, distances and loss factors (CSV, peaks, heat map).
+    Sweep(sweep::SweepArgs),
     /// Regenerate the paper's Figs 3-9 (PNG and CSV).
     Figures(figures::FiguresArgs),
     /// List the built-in vehicles.
@@ -64,6 +67,7 @@ pub enum Outcome {
 pub fn run(cli: Cli) -> crate::Result<Outcome> {
     match cli.command {
         Command::Spectrum(args) => spectrum::run(&args),
+        Command::Sweep(args) => sweep::run(&args),
         Command::Figures(args) => figures::run(&args),
         Command::Vehicles => library::print(&library::vehicles_text()?),
         Command::Grounds => library::print(&library::grounds_text()?),

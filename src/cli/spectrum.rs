@@ -64,18 +64,30 @@ impl From<PlotArg> for PlotKind {
     }
 }
 
+/// `--transform`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum TransformArg {
+    /// Trapezoidal rule summed by one FFT (the paper's method).
+    Fft,
+    /// The closed form of the half-sine pulses (exact, and faster at these grids).
+    Exact,
+}
+
+impl From<TransformArg> for Transform {
+    fn from(a: TransformArg) -> Self {
+        match a {
+            TransformArg::Fft => Transform::Fft,
+            TransformArg::Exact => Transform::Exact,
+        }
+    }
+}
+
 /// Options shared by every command that computes spectra.
 #[derive(Debug, Clone, Args)]
 pub struct ModelArgs {
     /// Built-in ground (sand) or path to a ground TOML file.
     #[arg(long, value_name = "NAME|PATH", default_value = "sand")]
     pub ground: String,
-    /// Vehicle speed V, m/s (overrides the vehicle file).
-    #[arg(long, value_name = "M_S", allow_negative_numbers = true)]
-    pub speed: Option<f64>,
-    /// Ground loss factor γ (overrides the ground file).
-    #[arg(long, value_name = "G", allow_negative_numbers = true)]
-    pub loss_factor: Option<f64>,
     /// Observation window T, s.
     #[arg(
         long,
@@ -126,6 +138,15 @@ pub struct SpectrumArgs {
         allow_negative_numbers = true
     )]
     pub range: f64,
+    /// Vehicle speed V, m/s (overrides the vehicle file).
+    #[arg(long, value_name = "M_S", allow_negative_numbers = true)]
+    pub speed: Option<f64>,
+    /// Ground loss factor γ (overrides the ground file).
+    #[arg(long, value_name = "G", allow_negative_numbers = true)]
+    pub loss_factor: Option<f64>,
+    /// How Eq 2 is evaluated: by FFT as in the paper, or in closed form.
+    #[arg(long, value_enum, default_value_t = TransformArg::Fft)]
+    pub transform: TransformArg,
     /// Model and grid options.
     #[command(flatten)]
     pub model: ModelArgs,
@@ -160,20 +181,33 @@ pub struct Computed {
     pub spectrum: Spectrum,
 }
 
+/// What a command sets on top of the files.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Overrides {
+    /// Distance ρ, m.
+    pub range_m: f64,
+    /// `--speed`.
+    pub speed_m_s: Option<f64>,
+    /// `--loss-factor`.
+    pub loss_factor: Option<f64>,
+    /// `--transform`.
+    pub transform: Transform,
+}
+
 /// Build the scenario of one vehicle from the options.
 pub fn scenario(
     vehicle: &str,
-    range_m: f64,
+    o: Overrides,
     m: &ModelArgs,
 ) -> Result<(Scenario, Source, Source, String)> {
     let (mut vehicle, vsrc) = load_vehicle(vehicle)?;
     let (named, gsrc) = load_ground(&m.ground)?;
     let mut ground = named.ground;
     let flag = |e: Error, name: &str| e.with_origin("command line").renamed(name);
-    if let Some(v) = m.speed {
+    if let Some(v) = o.speed_m_s {
         vehicle = vehicle.with_speed(v).map_err(|e| flag(e, "--speed"))?;
     }
-    if let Some(g) = m.loss_factor {
+    if let Some(g) = o.loss_factor {
         ground = ground
             .with_loss_factor(g)
             .map_err(|e| flag(e, "--loss-factor"))?;
@@ -181,7 +215,7 @@ pub fn scenario(
     let sc = Scenario {
         vehicle,
         ground,
-        range_m,
+        range_m: o.range_m,
         rayleigh: m.rayleigh.into(),
         grid: Grid {
             window_s: m.window,
@@ -189,7 +223,7 @@ pub fn scenario(
             fmax_hz: m.fmax,
             sample_rate_hz: m.sample_rate,
         },
-        transform: Transform::Fft,
+        transform: o.transform,
     };
     sc.validate()?;
     Ok((sc, vsrc, gsrc, named.name))
@@ -255,7 +289,13 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
     let mut cases = Vec::new();
     let mut ground = None;
     for v in &args.vehicle {
-        let (sc, vsrc, gsrc, gname) = scenario(v, args.range, &args.model)?;
+        let o = Overrides {
+            range_m: args.range,
+            speed_m_s: args.speed,
+            loss_factor: args.loss_factor,
+            transform: args.transform.into(),
+        };
+        let (sc, vsrc, gsrc, gname) = scenario(v, o, &args.model)?;
         ground = Some((gsrc, gname));
         cases.push((sc, vsrc));
     }

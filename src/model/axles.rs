@@ -14,6 +14,7 @@
 use num_complex::Complex64;
 
 use super::check::{require, Bound};
+use super::phasor;
 use crate::{Error, Result};
 
 /// Most axles accepted (a long train has a few hundred); the phase sum of
@@ -72,6 +73,16 @@ impl Axles {
         self.positions_m.get(1).copied()
     }
 
+    /// The multi-axle factor at ω_k = k Δω, k = 0 … n−1, by phasors (one
+    /// complex product per axle and bin); equal to [`Self::phase_sum`].
+    pub fn phase_sums(&self, d_omega: f64, speed_m_s: f64, n: usize) -> Vec<Complex64> {
+        let mut out = vec![Complex64::new(0.0, 0.0); n];
+        for &e in &self.positions_m {
+            phasor::accumulate(e / speed_m_s, d_omega, &mut out);
+        }
+        out
+    }
+
     /// Σ_n exp(iω E_1n/V), the multi-axle factor of Eq 10.
     pub fn phase_sum(&self, omega: f64, speed_m_s: f64) -> Complex64 {
         self.positions_m
@@ -105,6 +116,20 @@ mod tests {
         // Nulls at f = V/(N E) between the harmonics.
         let f = v / (7.0 * 0.665);
         assert!(ax.phase_sum(2.0 * PI * f, v).norm() < 1e-9);
+    }
+
+    #[test]
+    fn grid_form_equals_direct_sum() {
+        let ax = Axles::from_spacings(&[1.75, 2.05]).unwrap();
+        let dw = TAU * 0.1;
+        for (k, s) in ax.phase_sums(dw, 3.9, 2001).iter().enumerate() {
+            // Tolerance: an ulp of the largest angle ω E_13/V, per axle.
+            let angle = dw * k as f64 * 3.8 / 3.9;
+            assert!(
+                (s - ax.phase_sum(dw * k as f64, 3.9)).norm()
+                    < 3.0 * (1e-14 + 4.0 * f64::EPSILON * angle)
+            );
+        }
     }
 
     #[test]

@@ -3,6 +3,7 @@
 pub mod axles;
 pub mod check;
 pub mod ground;
+pub mod phasor;
 pub mod pipeline;
 pub mod quarter_car;
 pub mod rayleigh;

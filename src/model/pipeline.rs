@@ -112,6 +112,15 @@ pub struct Scenario {
     pub transform: Transform,
 }
 
+/// The speed-independent stages on a grid ([`Scenario::fixed_stages`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FixedStages {
+    /// 2K_t(Z(ω) − 1), N/m, per bin (Eq 7).
+    pub axle_force_per_input: Vec<Complex64>,
+    /// v_z/F_z at ρ, (m/s)/N, per bin (Eq 11).
+    pub green: Vec<Complex64>,
+}
+
 /// Quantities derived from a scenario, for summaries and peak labels.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Derived {
@@ -215,8 +224,34 @@ impl Scenario {
         Ok((plan, note))
     }
 
+    /// The stages that do not depend on the speed, on this scenario's grid:
+    /// the axle force per unit input 2K_t(Z − 1) (Eq 7) and the Green's
+    /// function v_z/F_z at ρ (Eq 11). A sweep over speed computes them once.
+    pub fn fixed_stages(&self) -> FixedStages {
+        let n = self.grid.n_bins();
+        let d_omega = TAU * self.grid.df_hz;
+        let wheel = &self.vehicle.wheel;
+        FixedStages {
+            axle_force_per_input: (0..n)
+                .map(|k| wheel.axle_force_per_input(d_omega * k as f64))
+                .collect(),
+            green: RayleighGreen::new(&self.ground, self.rayleigh).velocity_per_force_grid(
+                d_omega,
+                n,
+                self.range_m,
+            ),
+        }
+    }
+
     /// Run the model.
     pub fn compute(&self) -> Result<Spectrum> {
+        self.compute_with(&self.fixed_stages())
+    }
+
+    /// Run the model with the speed-independent stages given (they must be
+    /// this scenario's [`Self::fixed_stages`], or those of one that differs
+    /// only in speed).
+    pub fn compute_with(&self, fixed: &FixedStages) -> Result<Spectrum> {
         self.validate()?;
         let n_bins = self.grid.n_bins();
         let track = TrackInput::new(
@@ -230,18 +265,13 @@ impl Scenario {
                 let (plan, note) = self.sampling_plan()?;
                 notes.extend(note);
                 (
-                    FftTransform::new(plan).transform(&track, n_bins),
+                    with_fft(plan, |fft| fft.transform(&track, n_bins)),
                     Some(plan),
                 )
             }
-            Transform::Exact => (
-                (0..n_bins)
-                    .map(|k| track.transform_exact(TAU * k as f64 * self.grid.df_hz))
-                    .collect(),
-                None,
-            ),
+            Transform::Exact => (track.transform_grid(self.grid.df_hz, n_bins), None),
         };
-        let mut spectrum = self.stages_from_input(track_input);
+        let mut spectrum = self.stages_from_input(track_input, fixed);
         spectrum.sampling = sampling;
         spectrum.notes = notes;
         spectrum.check_finite()?;
@@ -249,34 +279,55 @@ impl Scenario {
     }
 
     /// Eqs 7, 10 and 11 applied to a given z_r on the grid.
-    fn stages_from_input(&self, track_input: Vec<Complex64>) -> Spectrum {
-        let green = RayleighGreen::new(&self.ground, self.rayleigh);
-        let v = self.vehicle.speed_m_s;
+    fn stages_from_input(&self, track_input: Vec<Complex64>, fixed: &FixedStages) -> Spectrum {
         let n = track_input.len();
-        let mut out = Spectrum {
-            frequency_hz: Vec::with_capacity(n),
-            track_input: Vec::new(),
-            force_axle: Vec::with_capacity(n),
-            force_vehicle: Vec::with_capacity(n),
-            velocity: Vec::with_capacity(n),
+        assert_eq!(fixed.green.len(), n, "fixed stages of another grid");
+        let d_omega = TAU * self.grid.df_hz;
+        let green = &fixed.green;
+        let axles = self
+            .vehicle
+            .axles
+            .phase_sums(d_omega, self.vehicle.speed_m_s, n);
+        let frequency_hz: Vec<f64> = (0..n).map(|k| k as f64 * self.grid.df_hz).collect();
+        let force_axle: Vec<Complex64> = track_input
+            .iter()
+            .zip(&fixed.axle_force_per_input)
+            .map(|(z, h)| h * z)
+            .collect();
+        let force_vehicle: Vec<Complex64> =
+            force_axle.iter().zip(&axles).map(|(f, a)| f * a).collect();
+        let velocity = force_vehicle
+            .iter()
+            .zip(green)
+            .map(|(f, g)| f * g)
+            .collect();
+        Spectrum {
+            frequency_hz,
+            track_input,
+            force_axle,
+            force_vehicle,
+            velocity,
             sampling: None,
             derived: self.derived(),
             notes: Vec::new(),
-        };
-        for (k, z) in track_input.iter().enumerate() {
-            let f = k as f64 * self.grid.df_hz;
-            let omega = TAU * f;
-            let f_t = self.vehicle.wheel.axle_force_per_input(omega) * z;
-            let f_z = f_t * self.vehicle.axles.phase_sum(omega, v);
-            out.frequency_hz.push(f);
-            out.force_axle.push(f_t);
-            out.force_vehicle.push(f_z);
-            out.velocity
-                .push(green.velocity_per_force(omega, self.range_m) * f_z);
         }
-        out.track_input = track_input;
-        out
     }
+}
+
+/// Run `f` with this thread's FFT for `plan`, made once per plan: the plan
+/// and its buffers (N = f_s/Δf points) cost more to make than to use.
+fn with_fft<T>(plan: SamplingPlan, f: impl FnOnce(&mut FftTransform) -> T) -> T {
+    thread_local! {
+        static CACHE: std::cell::RefCell<Option<FftTransform>> = const { std::cell::RefCell::new(None) };
+    }
+    CACHE.with(|cell| {
+        let mut slot = cell.borrow_mut();
+        if slot.as_ref().is_none_or(|t| *t.plan() != plan) {
+            *slot = Some(FftTransform::new(plan));
+        }
+        // Set just above when missing or stale.
+        f(slot.as_mut().expect("FFT cached"))
+    })
 }
 
 impl Spectrum {

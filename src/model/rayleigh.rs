@@ -23,6 +23,7 @@ use std::f64::consts::PI;
 use num_complex::Complex64;
 
 use super::ground::{Ground, RayleighSpeed, WaveSpeeds};
+use super::phasor::Phasors;
 
 /// Eq 11 for one ground, precomputed.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -68,6 +69,25 @@ impl RayleighGreen {
             * (-self.loss_factor * k_r * range_m).exp();
         // (−i) e^{i k_R ρ − i3π/4}
         Complex64::from_polar(magnitude, k_r * range_m - 0.75 * PI - 0.5 * PI)
+    }
+}
+
+impl RayleighGreen {
+    /// v_z/F_z at ω_k = k Δω, k = 0 … n−1, distance ρ: Eq 11 with the
+    /// propagation phase e^{ik_Rρ} advanced as a phasor; equal to
+    /// [`Self::velocity_per_force`] at every bin.
+    pub fn velocity_per_force_grid(&self, d_omega: f64, n: usize, range_m: f64) -> Vec<Complex64> {
+        let s_r = 1.0 / self.speeds.c_r;
+        let fixed = Complex64::from_polar(self.constant / range_m.sqrt(), -1.25 * PI);
+        Phasors::new(s_r * range_m, d_omega)
+            .take(n)
+            .enumerate()
+            .map(|(k, phase)| {
+                let omega = d_omega * k as f64;
+                let decay = (-self.loss_factor * omega * s_r * range_m).exp();
+                fixed * phase * (omega * omega.sqrt() * decay)
+            })
+            .collect()
     }
 }
 
@@ -130,6 +150,16 @@ mod tests {
                     );
                 }
             }
+        }
+    }
+
+    #[test]
+    fn grid_form_equals_pointwise() {
+        let g = RayleighGreen::new(&sand(), RayleighSpeed::Exact);
+        let dw = TAU * 0.1;
+        for (k, v) in g.velocity_per_force_grid(dw, 2001, 11.8).iter().enumerate() {
+            let p = g.velocity_per_force(dw * k as f64, 11.8);
+            assert!((v - p).norm() <= 1e-12 * p.norm().max(1e-300), "bin {k}");
         }
     }
 

@@ -25,6 +25,8 @@ use std::sync::Arc;
 use num_complex::Complex64;
 use realfft::{RealFftPlanner, RealToComplex};
 
+use super::phasor::Phasors;
+
 use super::check::{require, Bound};
 use crate::{Error, Result};
 
@@ -124,6 +126,132 @@ impl TrackInput {
         }
         // 1/(2i) = −i/2
         sum * Complex64::new(0.0, -0.5 * self.z_max)
+    }
+}
+
+impl TrackInput {
+    /// Eq 2 in closed form on the grid ω_k = 2π k Δf, k = 0 … n_bins−1,
+    /// fast: the pulses that lie wholly inside the window are identical
+    /// copies shifted by the period P = 1/f_tr, so their sum is one pulse's
+    /// transform J(ω) times a geometric series,
+    ///
+    /// ```text
+    /// Σ_{k=k_lo}^{k_hi} e^{−iωkP} = e^{−iωP(k_lo+k_hi)/2} · sin(nωP/2)/sin(ωP/2),
+    /// ```
+    ///
+    /// plus the (at most two) pulses clipped by the window edges. Every
+    /// factor is a unit phasor in ω_k, advanced by [`Phasors`] with one complex
+    /// product per bin. Equal to [`Self::transform_exact`] (tested to 1e-12
+    /// of the maximum); cost independent of the number of pulses.
+    pub fn transform_grid(&self, df_hz: f64, n_bins: usize) -> Vec<Complex64> {
+        let period = 1.0 / self.f_tr;
+        let half = 0.5 * self.window_s;
+        let k_lo = (-half / period).ceil() as i64;
+        let k_hi = ((half - 0.5 * period) / period).floor() as i64;
+        let n_full = k_hi - k_lo + 1;
+        let d_omega = 2.0 * PI * df_hz;
+        if n_full < 1 {
+            // Less than one whole pulse: the pulse-by-pulse sum is short.
+            return (0..n_bins)
+                .map(|k| self.transform_exact(d_omega * k as f64))
+                .collect();
+        }
+        let big_omega = 2.0 * PI * self.f_tr;
+        let mut segments = vec![Segment::new(0.0, 0.5 * period, big_omega, d_omega)];
+        let left = ((k_lo - 1) as f64 * period).max(-half)..((k_lo - 1) as f64 + 0.5) * period;
+        let right = ((k_hi + 1) as f64 * period)..(((k_hi + 1) as f64 + 0.5) * period).min(half);
+        for r in [left, right] {
+            if r.end > r.start {
+                segments.push(Segment::new(r.start, r.end, big_omega, d_omega));
+            }
+        }
+        let n = n_full as f64;
+        let mut shift = Phasors::new(-0.5 * period * (k_lo + k_hi) as f64, d_omega);
+        let mut half_step = Phasors::new(0.5 * period, d_omega);
+        let mut n_half_step = Phasors::new(0.5 * n * period, d_omega);
+        let mut out = Vec::with_capacity(n_bins);
+        for k in 0..n_bins {
+            let omega = d_omega * k as f64;
+            let (s1, sn) = (
+                half_step.next().unwrap_or_default().im,
+                n_half_step.next().unwrap_or_default().im,
+            );
+            let dirichlet = if s1.abs() > 1e-4 {
+                sn / s1
+            } else {
+                // Near a harmonic of f_tr: sin(nε)/sin(ε) with ε = ωP/2 − mπ.
+                let m = (omega * period / (2.0 * PI)).round();
+                let eps = 0.5 * omega * period - m * PI;
+                let sign = if (m as i64 * (n_full - 1)) % 2 == 0 {
+                    1.0
+                } else {
+                    -1.0
+                };
+                sign * if eps.abs() < 1e-300 {
+                    n
+                } else {
+                    (n * eps).sin() / eps.sin()
+                }
+            };
+            let mut z = segments[0].next(omega) * shift.next().unwrap_or_default() * dirichlet;
+            for seg in &mut segments[1..] {
+                z += seg.next(omega);
+            }
+            out.push(z * self.z_max);
+        }
+        out
+    }
+}
+
+/// ∫_a^b sin(Ωt) e^{−iωt} dt on the grid, one bin after another:
+/// (1/2i)[I(Ω−ω) − I(−Ω−ω)], I(β) = L e^{iβm} sinc(βL/2), m = (a+b)/2,
+/// L = b−a, with e^{−iωm} and e^{−iωL/2} advanced as phasors.
+struct Segment {
+    len: f64,
+    big_omega: f64,
+    /// e^{±iΩL/2} and e^{±iΩm}, for +Ω and −Ω.
+    const_half: [Complex64; 2],
+    const_mid: [Complex64; 2],
+    centre: Phasors,
+    half_len: Phasors,
+}
+
+impl Segment {
+    fn new(a: f64, b: f64, big_omega: f64, d_omega: f64) -> Self {
+        let (len, mid) = (b - a, 0.5 * (a + b));
+        let e = |x: f64| Complex64::from_polar(1.0, x);
+        Segment {
+            len,
+            big_omega,
+            const_half: [e(0.5 * big_omega * len), e(-0.5 * big_omega * len)],
+            const_mid: [e(big_omega * mid), e(-big_omega * mid)],
+            centre: Phasors::new(-mid, d_omega),
+            half_len: Phasors::new(-0.5 * len, d_omega),
+        }
+    }
+
+    fn next(&mut self, omega: f64) -> Complex64 {
+        let c = self.centre.next().unwrap_or_default();
+        let h = self.half_len.next().unwrap_or_default();
+        let mut total = Complex64::new(0.0, 0.0);
+        for (i, (sign, s)) in [(1.0, self.big_omega), (-1.0, -self.big_omega)]
+            .into_iter()
+            .enumerate()
+        {
+            // I(β) with β = s − ω.
+            let beta = s - omega;
+            let x = 0.5 * beta * self.len;
+            let sinc = if x.abs() < 1e-3 {
+                let x2 = x * x;
+                1.0 - x2 / 6.0 + x2 * x2 / 120.0
+            } else {
+                // sin(βL/2) = Im(e^{isL/2} e^{−iωL/2})
+                (self.const_half[i] * h).im / x
+            };
+            let phase = self.const_mid[i] * c;
+            total += sign * self.len * sinc * phase;
+        }
+        total * Complex64::new(0.0, -0.5)
     }
 }
 
@@ -249,7 +377,11 @@ pub struct FftTransform {
 impl FftTransform {
     /// Plan the FFT for `plan`.
     pub fn new(plan: SamplingPlan) -> Self {
-        let fft = RealFftPlanner::<f64>::new().plan_fft_forward(plan.fft_len);
+        thread_local! {
+            // Plans are cached by size: planning costs more than a transform.
+            static PLANNER: std::cell::RefCell<RealFftPlanner<f64>> = std::cell::RefCell::new(RealFftPlanner::new());
+        }
+        let fft = PLANNER.with(|p| p.borrow_mut().plan_fft_forward(plan.fft_len));
         let input = fft.make_input_vec();
         let output = fft.make_output_vec();
         let scratch = fft.make_scratch_vec();
@@ -352,6 +484,37 @@ mod tests {
             s *= h / 3.0;
             let x = t.transform_exact(omega);
             assert!((x - s).norm() < 1e-9, "f = {f}: exact {x}, quadrature {s}");
+        }
+    }
+
+    /// The geometric-series form equals the pulse-by-pulse closed form at
+    /// every bin, for windows that clip pulses at either end or not at all,
+    /// for pulse rates on and off the bin grid, and near every harmonic.
+    #[test]
+    fn fast_closed_form_equals_pulse_sum() {
+        for (f_tr, window_s) in [
+            (23.0769, 0.5),
+            (156.0, 0.5),
+            (10.0, 0.5),
+            (7.3, 1.37),
+            (2.0, 0.61),
+            (400.0, 0.2),
+            (1.01, 1.0),
+        ] {
+            let t = TrackInput {
+                f_tr,
+                z_max: 0.01,
+                window_s,
+            };
+            let fast = t.transform_grid(0.1, 2001);
+            let max = fast.iter().map(|x| x.norm()).fold(0.0, f64::max);
+            for (k, x) in fast.iter().enumerate() {
+                let slow = t.transform_exact(2.0 * PI * 0.1 * k as f64);
+                assert!(
+                    (x - slow).norm() <= 1e-12 * max,
+                    "f_tr {f_tr}, T {window_s}, bin {k}: {x} vs {slow}"
+                );
+            }
         }
     }
 

@@ -4,6 +4,7 @@
 
 pub mod atomic;
 pub mod csv;
+pub mod heatmap;
 pub mod plot;
 pub mod spectrum_plot;
 pub mod summary;

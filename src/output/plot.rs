@@ -23,7 +23,8 @@ static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 /// The family name plotters looks the embedded font up by.
 pub const FAMILY: &str = "sans-serif";
 
-fn register() {
+/// Register the embedded font with plotters (once per process).
+pub fn register_fonts() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         // The font is a valid TrueType file compiled into the binary.
@@ -165,7 +166,7 @@ fn plot_err<E: std::fmt::Debug>(e: E) -> Error {
 
 /// Render to PNG bytes.
 pub fn render_png(fig: &Figure) -> Result<Vec<u8>> {
-    register();
+    register_fonts();
     let (w, h) = fig.size;
     let mut buf = vec![255u8; (w * h * 3) as usize];
     {
@@ -182,7 +183,7 @@ pub fn render_png(fig: &Figure) -> Result<Vec<u8>> {
 
 /// Render to SVG text (the font is named `sans-serif`; viewers substitute theirs).
 pub fn render_svg(fig: &Figure) -> Result<Vec<u8>> {
-    register();
+    register_fonts();
     let mut s = String::new();
     {
         let root = SVGBackend::with_string(&mut s, fig.size).into_drawing_area();
@@ -258,7 +259,7 @@ fn first_positive_x(fig: &Figure) -> f64 {
 }
 
 /// A tick label without trailing zeros: 20, 0.5, 1e-3 stays readable.
-fn tick(v: f64) -> String {
+pub fn tick(v: f64) -> String {
     let s = format!("{v:.6}");
     let s = s.trim_end_matches('0').trim_end_matches('.');
     if s == "-0" {
@@ -269,7 +270,10 @@ fn tick(v: f64) -> String {
 }
 
 /// The y values of a panel as drawn, and the y axis title.
-fn y_transform(panel: &Panel) -> (Box<dyn Fn(f64) -> Option<f64>>, Range<f64>, String) {
+/// Maps a value to its drawn ordinate (None: not drawable, e.g. 0 in dB).
+type YMap = Box<dyn Fn(f64) -> Option<f64>>;
+
+fn y_transform(panel: &Panel) -> (YMap, Range<f64>, String) {
     let all = panel.curves.iter().flat_map(|c| c.y.iter().cloned());
     let ymax = all.filter(|y| y.is_finite()).fold(0.0, f64::max);
     match panel.y_scale {

@@ -8,3 +8,4 @@ mod paper;
 mod properties;
 mod reference;
 mod robustness;
+mod sweep;

@@ -1,0 +1,480 @@
+//! `seisig sweep`: one vehicle over a grid of speeds, distances and loss
+//! factors; cases in parallel, outputs streamed in case order.
+
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+
+use clap::{Args, ValueEnum};
+use rayon::prelude::*;
+
+use super::spectrum::{scenario, ModelArgs, Overrides, TransformArg};
+use super::Outcome;
+use crate::model::pipeline::FixedStages;
+use crate::model::Scenario;
+use crate::output::atomic;
+use crate::output::heatmap::{self, HeatMap, Overlay};
+use crate::sweep::{
+    self, cases, parse_values, run_case, Case, Shard, PEAKS_HEADER, SPECTRA_HEADER,
+};
+use crate::{Error, Result};
+
+/// `--spectra`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SpectraArg {
+    /// Write spectra.csv.
+    Csv,
+    /// Skip it (peaks, heat map and JSON only).
+    None,
+}
+
+/// Options of `seisig sweep`.
+#[derive(Debug, Args)]
+#[command(after_help = "Examples:
+  seisig sweep --vehicle leopard1 --speed 1:15:0.1 --out sweep-leopard
+  seisig sweep --vehicle fuchs --speed 2:8:0.5 --range 11.8,30,100 --loss-factor 0.05,0.1 --out fuchs
+  seisig sweep --vehicle leopard1 --speed 1:15:0.001 --shard 3/8 --out shard-3 --spectra none")]
+pub struct SweepArgs {
+    /// Built-in vehicle or path to a vehicle TOML file.
+    #[arg(long, value_name = "NAME|PATH")]
+    pub vehicle: String,
+    /// Speeds, m/s: START:STOP:STEP (STOP included when on the grid), a comma list, or one value.
+    #[arg(long, value_name = "LIST", allow_hyphen_values = true)]
+    pub speed: String,
+    /// Distances ρ, m (same forms).
+    #[arg(
+        long,
+        value_name = "LIST",
+        default_value = "11.8",
+        allow_hyphen_values = true
+    )]
+    pub range: String,
+    /// Loss factors γ (same forms) [default: the ground file's].
+    #[arg(long, value_name = "LIST", allow_hyphen_values = true)]
+    pub loss_factor: Option<String>,
+    /// Output directory (created if missing).
+    #[arg(long, value_name = "DIR", default_value = "sweep")]
+    pub out: PathBuf,
+    /// Strongest velocity peaks per case in peaks.csv.
+    #[arg(long, value_name = "N", default_value_t = 5)]
+    pub peaks: usize,
+    /// Write spectra.csv, or not.
+    #[arg(long, value_enum, default_value_t = SpectraArg::Csv)]
+    pub spectra: SpectraArg,
+    /// Worker threads [default: all cores].
+    #[arg(long, value_name = "N")]
+    pub jobs: Option<usize>,
+    /// Compute only the K-th of N interleaved slices of the cases (cases i with i mod N = K-1).
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// Refuse sweeps with more cases than this.
+    #[arg(long, value_name = "N", default_value_t = 1_000_000)]
+    pub max_cases: usize,
+    /// How Eq 2 is evaluated (closed form by default: exact, and faster than the FFT here).
+    #[arg(long, value_enum, default_value_t = TransformArg::Exact)]
+    pub transform: TransformArg,
+    /// Model and grid options.
+    #[command(flatten)]
+    pub model: ModelArgs,
+}
+
+/// Cases computed together before their rows are written.
+const BATCH: usize = 256;
+/// Most heat-map columns (bins are max-pooled down to it) and rows
+/// (speeds are thinned evenly down to it).
+const MAP_COLS: usize = 1200;
+const MAP_ROWS: usize = 2000;
+/// Track harmonics n V/a drawn over the heat maps.
+const MAP_HARMONICS: u32 = 6;
+
+/// The parsed and checked plan of a sweep.
+struct Plan {
+    base: Scenario,
+    vehicle_source: String,
+    ground_source: String,
+    ground_name: String,
+    speeds: Vec<f64>,
+    ranges: Vec<f64>,
+    losses: Vec<f64>,
+    shard: Shard,
+    cases: Vec<Case>,
+}
+
+fn plan(args: &SweepArgs) -> Result<Plan> {
+    let speeds = parse_values("--speed", &args.speed)?;
+    let ranges = parse_values("--range", &args.range)?;
+    let o = Overrides {
+        range_m: ranges[0],
+        speed_m_s: Some(speeds[0]),
+        loss_factor: None,
+        transform: args.transform.into(),
+    };
+    let (base, vsrc, gsrc, ground_name) = scenario(&args.vehicle, o, &args.model)?;
+    let losses = match &args.loss_factor {
+        Some(text) => parse_values("--loss-factor", text)?,
+        None => vec![base.ground.loss_factor],
+    };
+    let shard = args
+        .shard
+        .as_deref()
+        .map(Shard::parse)
+        .transpose()?
+        .unwrap_or(Shard::ALL);
+    let total = speeds.len() as f64 * ranges.len() as f64 * losses.len() as f64;
+    if total > args.max_cases as f64 {
+        return Err(Error::Usage(format!(
+            "the sweep has {total} cases, more than --max-cases {}: narrow --speed/--range/--loss-factor, \
+             split it with --shard K/N, or raise --max-cases",
+            args.max_cases
+        )));
+    }
+    if args.jobs == Some(0) {
+        return Err(Error::invalid(
+            "command line",
+            "--jobs",
+            0,
+            "must be at least 1",
+        ));
+    }
+    let cases = cases(&speeds, &ranges, &losses, shard);
+    // Check every case before computing any: one bad speed or loss factor
+    // must not stop a long run half-way.
+    for c in &cases {
+        sweep::scenario_for(&base, c)?.validate()?;
+    }
+    Ok(Plan {
+        base,
+        vehicle_source: vsrc.origin,
+        ground_source: gsrc.origin,
+        ground_name,
+        speeds,
+        ranges,
+        losses,
+        shard,
+        cases,
+    })
+}
+
+/// Free bytes on the file system holding `dir` (or its nearest existing ancestor).
+#[cfg(unix)]
+fn free_bytes(dir: &Path) -> Option<u64> {
+    use std::os::unix::ffi::OsStrExt;
+    let mut p = dir.to_path_buf();
+    while !p.exists() {
+        p = p.parent()?.to_path_buf();
+        if p.as_os_str().is_empty() {
+            p = PathBuf::from(".");
+        }
+    }
+    let c = std::ffi::CString::new(p.as_os_str().as_bytes()).ok()?;
+    let mut st: libc::statvfs = unsafe { std::mem::zeroed() };
+    // SAFETY: `c` is a valid NUL-terminated path and `st` a writable statvfs.
+    let rc = unsafe { libc::statvfs(c.as_ptr(), &mut st) };
+    (rc == 0).then(|| st.f_bavail as u64 * st.f_frsize as u64)
+}
+
+#[cfg(not(unix))]
+fn free_bytes(_dir: &Path) -> Option<u64> {
+    None
+}
+
+/// One heat map being filled: (range, loss) → pooled dB rows by speed.
+struct MapRows {
+    range_m: f64,
+    loss_factor: f64,
+    rows: Vec<(f64, Vec<f32>)>,
+}
+
+/// Max-pool |v_z| to at most MAP_COLS columns, in dB re 1 (m/s)/Hz.
+fn pooled_db(v: &[f64]) -> Vec<f32> {
+    let cols = v.len().clamp(1, MAP_COLS);
+    (0..cols)
+        .map(|c| {
+            let (a, b) = (
+                c * v.len() / cols,
+                ((c + 1) * v.len() / cols).max(c * v.len() / cols + 1),
+            );
+            let m = v[a..b.min(v.len())].iter().cloned().fold(0.0, f64::max);
+            if m > 0.0 {
+                (20.0 * m.log10()) as f32
+            } else {
+                f32::NEG_INFINITY
+            }
+        })
+        .collect()
+}
+
+/// Run `seisig sweep`.
+pub fn run(args: &SweepArgs) -> Result<Outcome> {
+    let p = plan(args)?;
+    let bins = p.base.grid.n_bins();
+    let keep_spectra = args.spectra == SpectraArg::Csv;
+    if keep_spectra {
+        let need = p.cases.len() as u64 * sweep::estimated_bytes_per_case(bins);
+        if let Some(free) = free_bytes(&args.out) {
+            if need > free {
+                return Err(Error::Usage(format!(
+                    "spectra.csv would need about {:.1} GB for {} cases and {} has {:.1} GB free: \
+                     use --spectra none, fewer cases, or --shard",
+                    need as f64 / 1e9,
+                    p.cases.len(),
+                    args.out.display(),
+                    free as f64 / 1e9
+                )));
+            }
+        }
+    }
+    std::fs::create_dir_all(&args.out).map_err(|e| Error::Write {
+        path: args.out.clone(),
+        message: e.to_string(),
+    })?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.jobs.unwrap_or(0))
+        .build()
+        .map_err(|e| Error::Usage(format!("--jobs: cannot start the threads: {e}")))?;
+
+    let stage = |name: &str| -> Result<(tempfile::NamedTempFile, PathBuf)> {
+        let path = args.out.join(name);
+        let tmp = tempfile::Builder::new()
+            .prefix(".seisig-")
+            .suffix(".tmp")
+            .tempfile_in(&args.out)
+            .map_err(|e| Error::Write {
+                path: path.clone(),
+                message: e.to_string(),
+            })?;
+        Ok((tmp, path))
+    };
+    let mut spectra = if keep_spectra {
+        Some((stage("spectra.csv")?, Vec::<u8>::new()))
+    } else {
+        None
+    };
+    let (peaks_tmp, peaks_path) = stage("peaks.csv")?;
+    let mut peaks_out = std::io::BufWriter::with_capacity(1 << 20, peaks_tmp);
+    let werr = |path: &Path, e: std::io::Error| Error::Write {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
+    peaks_out
+        .write_all(PEAKS_HEADER.as_bytes())
+        .map_err(|e| werr(&peaks_path, e))?;
+    if let Some(((tmp, path), _)) = &mut spectra {
+        tmp.write_all(SPECTRA_HEADER.as_bytes())
+            .map_err(|e| werr(path, e))?;
+    }
+
+    let bar = if std::io::stderr().is_terminal() {
+        let b = indicatif::ProgressBar::new(p.cases.len() as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:40}] {pos}/{len} cases, {eta} left",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        b
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+
+    let mut maps: Vec<MapRows> = Vec::new();
+    for &range_m in &p.ranges {
+        for &loss_factor in &p.losses {
+            maps.push(MapRows {
+                range_m,
+                loss_factor,
+                rows: Vec::new(),
+            });
+        }
+    }
+    let thin = p.speeds.len().div_ceil(MAP_ROWS).max(1);
+    // The speed-independent stages, once per (range, loss factor), in case order.
+    let combos = p.ranges.len() * p.losses.len();
+    let fixed: Vec<FixedStages> = (0..combos)
+        .map(|i| {
+            let c = Case {
+                index: i,
+                speed_m_s: p.speeds[0],
+                range_m: p.ranges[i / p.losses.len()],
+                loss_factor: p.losses[i % p.losses.len()],
+            };
+            sweep::scenario_for(&p.base, &c).map(|sc| sc.fixed_stages())
+        })
+        .collect::<Result<_>>()?;
+    let mut peaks_buf = Vec::new();
+    for batch in p.cases.chunks(BATCH) {
+        let outcomes: Vec<Result<sweep::Outcome>> = pool.install(|| {
+            batch
+                .par_iter()
+                .map(|c| {
+                    run_case(
+                        &p.base,
+                        c,
+                        Some(&fixed[c.index % combos]),
+                        args.peaks,
+                        keep_spectra,
+                    )
+                })
+                .collect()
+        });
+        for o in outcomes {
+            let o = o?;
+            peaks_buf.clear();
+            sweep::peak_rows(&o, &mut peaks_buf);
+            peaks_out
+                .write_all(&peaks_buf)
+                .map_err(|e| werr(&peaks_path, e))?;
+            if let Some(((tmp, path), buf)) = &mut spectra {
+                buf.clear();
+                sweep::spectra_rows(&o, buf);
+                tmp.write_all(buf).map_err(|e| werr(path, e))?;
+            }
+            let speed_index = o.case.index / (p.ranges.len() * p.losses.len());
+            if speed_index % thin == 0 {
+                let combo = o.case.index % (p.ranges.len() * p.losses.len());
+                maps[combo]
+                    .rows
+                    .push((o.case.speed_m_s, pooled_db(&o.velocity)));
+            }
+            bar.inc(1);
+        }
+    }
+    bar.finish_and_clear();
+
+    // Heat maps and JSON, rendered before anything is renamed into place.
+    let fmax = p.base.grid.n_bins().saturating_sub(1) as f64 * p.base.grid.df_hz;
+    let single = maps.len() == 1;
+    let mut files = Vec::new();
+    for m in &mut maps {
+        if m.rows.is_empty() {
+            continue;
+        }
+        m.rows.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let cols = m.rows[0].1.len();
+        let name = if single {
+            "sweep.png".to_string()
+        } else {
+            format!("sweep_r{}m_g{}.png", m.range_m, m.loss_factor)
+        };
+        let map = heat_map(&p, m, cols, fmax);
+        files.push((args.out.join(name), heatmap::render_png(&map)?));
+    }
+    let json = sweep_json(args, &p, &files);
+    files.push((args.out.join("sweep.json"), json.into_bytes()));
+
+    // Close the streams, then rename everything into place together.
+    let peaks_tmp = peaks_out
+        .into_inner()
+        .map_err(|e| werr(&peaks_path, e.into_error()))?;
+    let mut streams = vec![(peaks_tmp, peaks_path)];
+    if let Some((staged, _)) = spectra {
+        streams.push(staged);
+    }
+    for (tmp, path) in &streams {
+        tmp.as_file().sync_all().map_err(|e| werr(path, e))?;
+    }
+    atomic::write_all(&files)?;
+    let mut written: Vec<String> = files.iter().map(|(p, _)| p.display().to_string()).collect();
+    for (tmp, path) in streams {
+        set_readable(tmp.path());
+        tmp.persist(&path).map_err(|e| werr(&path, e.error))?;
+        written.push(path.display().to_string());
+    }
+    written.sort();
+    let text = format!(
+        "seisig sweep: {} cases of {} ({} speeds x {} ranges x {} loss factors{}), wrote {}\n",
+        p.cases.len(),
+        p.base.vehicle.name,
+        p.speeds.len(),
+        p.ranges.len(),
+        p.losses.len(),
+        if p.shard == Shard::ALL {
+            String::new()
+        } else {
+            format!(", shard {}/{}", p.shard.index, p.shard.count)
+        },
+        written.join(", ")
+    );
+    super::library::print(&text)
+}
+
+#[cfg(unix)]
+fn set_readable(path: &Path) {
+    use std::os::unix::fs::PermissionsExt;
+    // Best effort: a private temporary becomes rw-r--r-- like any output.
+    let _ = std::fs::set_permissions(path, std::fs::Permissions::from_mode(0o644));
+}
+
+#[cfg(not(unix))]
+fn set_readable(_path: &Path) {}
+
+fn heat_map(p: &Plan, m: &MapRows, cols: usize, fmax: f64) -> HeatMap {
+    let a = p.base.vehicle.profile.pitch_m;
+    let (vlo, vhi) = (m.rows[0].0, m.rows[m.rows.len() - 1].0);
+    let overlays = (1..=MAP_HARMONICS)
+        .map(|n| Overlay {
+            label: if n == 1 {
+                "V/a".into()
+            } else {
+                format!("{n} V/a")
+            },
+            points: (0..=50)
+                .map(|i| {
+                    let v = vlo + (vhi - vlo) * i as f64 / 50.0;
+                    (n as f64 * v / a, v)
+                })
+                .collect(),
+        })
+        .filter(|o| o.points.first().is_some_and(|&(f, _)| f < fmax))
+        .collect();
+    HeatMap {
+        title: format!(
+            "Ground vibration velocity against speed: {}",
+            p.base.vehicle.name
+        ),
+        subtitle: format!(
+            "{}   ρ = {} m   γ = {}   T = {} s   {} speeds",
+            p.ground_name,
+            m.range_m,
+            m.loss_factor,
+            p.base.grid.window_s,
+            m.rows.len()
+        ),
+        frequency_hz: (0..cols)
+            .map(|c| fmax * c as f64 / (cols.max(2) - 1) as f64)
+            .collect(),
+        speeds: m.rows.iter().map(|r| r.0).collect(),
+        level_db: m.rows.iter().flat_map(|r| r.1.iter().cloned()).collect(),
+        level_label: "|v_z| (dB re 1 (m/s)/Hz)".into(),
+        overlays,
+        size: (1200, 800),
+    }
+}
+
+fn sweep_json(args: &SweepArgs, p: &Plan, maps: &[(PathBuf, Vec<u8>)]) -> String {
+    let value = serde_json::json!({
+        "seisig_version": env!("CARGO_PKG_VERSION"),
+        "command_line": std::env::args().collect::<Vec<_>>(),
+        "vehicle": p.base.vehicle.name,
+        "vehicle_source": p.vehicle_source,
+        "ground": p.ground_name,
+        "ground_source": p.ground_source,
+        "speeds_m_s": p.speeds,
+        "ranges_m": p.ranges,
+        "loss_factors": p.losses,
+        "case_order": "speed-major: for each speed, each range, each loss factor",
+        "cases_in_sweep": p.speeds.len() * p.ranges.len() * p.losses.len(),
+        "cases_in_this_run": p.cases.len(),
+        "shard": p.shard,
+        "grid": p.base.grid,
+        "rayleigh": p.base.rayleigh,
+        "transform": p.base.transform,
+        "peaks_per_case": args.peaks,
+        "spectra": args.spectra,
+        "heat_maps": maps.iter().map(|(p, _)| p.file_name().map(|n| n.to_string_lossy().into_owned())).collect::<Vec<_>>(),
+    });
+    // Plain data always serialises.
+    let mut s = serde_json::to_string_pretty(&value).expect("sweep.json serialises");
+    s.push('\n');
+    s
+}

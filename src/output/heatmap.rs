@@ -1,0 +1,287 @@
+//! Heat maps of swept spectra: frequency across, speed up, level in dB as
+//! colour (viridis) with a colour bar, and overlay lines (the track
+//! harmonics f = n V/a). Rendered to PNG bytes with the embedded font.
+
+use image::ImageEncoder;
+use plotters::element::BitMapElement;
+use plotters::prelude::*;
+
+use super::plot::FAMILY;
+use crate::{Error, Result};
+
+/// A line drawn over the map, with a label at its upper end.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Overlay {
+    /// Label, e.g. "2 V/a".
+    pub label: String,
+    /// Points (frequency, speed).
+    pub points: Vec<(f64, f64)>,
+}
+
+/// A heat map.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HeatMap {
+    /// Title.
+    pub title: String,
+    /// Second title line.
+    pub subtitle: String,
+    /// Bin frequencies, Hz (uniform from 0).
+    pub frequency_hz: Vec<f64>,
+    /// Row speeds, m/s, ascending.
+    pub speeds: Vec<f64>,
+    /// Levels in dB, row-major (speeds × bins).
+    pub level_db: Vec<f32>,
+    /// Colour-bar title with unit.
+    pub level_label: String,
+    /// Lines over the map.
+    pub overlays: Vec<Overlay>,
+    /// Pixel size.
+    pub size: (u32, u32),
+}
+
+/// Levels shown below the maximum, dB.
+pub const SPAN_DB: f32 = 80.0;
+
+/// Viridis, 9 control points (matplotlib's map, sampled evenly).
+const VIRIDIS: [(f32, f32, f32); 9] = [
+    (68.0, 1.0, 84.0),
+    (71.0, 44.0, 122.0),
+    (59.0, 81.0, 139.0),
+    (44.0, 113.0, 142.0),
+    (33.0, 144.0, 141.0),
+    (39.0, 173.0, 129.0),
+    (92.0, 200.0, 99.0),
+    (170.0, 220.0, 50.0),
+    (253.0, 231.0, 37.0),
+];
+
+/// Colour of t ∈ [0, 1].
+pub fn viridis(t: f32) -> RGBColor {
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let x = t * (VIRIDIS.len() - 1) as f32;
+    let i = (x.floor() as usize).min(VIRIDIS.len() - 2);
+    let u = x - i as f32;
+    let (a, b) = (VIRIDIS[i], VIRIDIS[i + 1]);
+    let mix = |p: f32, q: f32| (p + (q - p) * u).round() as u8;
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+fn err<E: std::fmt::Debug>(e: E) -> Error {
+    Error::Write {
+        path: "<heat map>".into(),
+        message: format!("plotting failed: {e:?}"),
+    }
+}
+
+/// Render to PNG bytes.
+pub fn render_png(map: &HeatMap) -> Result<Vec<u8>> {
+    super::plot::register_fonts();
+    let (w, h) = map.size;
+    let mut buf = vec![255u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        draw(map, &root)?;
+        root.present().map_err(err)?;
+    }
+    let mut png = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut png)
+        .write_image(&buf, w, h, image::ColorType::Rgb8)
+        .map_err(err)?;
+    Ok(png)
+}
+
+fn draw(map: &HeatMap, root: &DrawingArea<BitMapBackend, plotters::coord::Shift>) -> Result<()> {
+    use plotters::style::text_anchor::{HPos, Pos, VPos};
+    let (w, _) = map.size;
+    let centred = Pos::new(HPos::Center, VPos::Top);
+    root.draw_text(
+        &map.title,
+        &TextStyle::from((FAMILY, 30).into_font()).pos(centred),
+        (w as i32 / 2, 14),
+    )
+    .map_err(err)?;
+    let sub = TextStyle::from((FAMILY, 21).into_font())
+        .pos(centred)
+        .color(&RGBColor(60, 60, 60));
+    root.draw_text(&map.subtitle, &sub, (w as i32 / 2, 54))
+        .map_err(err)?;
+    let (_, body) = root.split_vertically(88);
+    let (main, bar) = body.split_horizontally(w - 170);
+
+    let fmax = map.frequency_hz.last().copied().unwrap_or(1.0).max(1e-9);
+    let (vmin, vmax) = match (map.speeds.first(), map.speeds.last()) {
+        (Some(&a), Some(&b)) if b > a => (a, b),
+        (Some(&a), _) => (a * 0.95, a * 1.05 + 1e-9),
+        _ => (0.0, 1.0),
+    };
+    let top = map
+        .level_db
+        .iter()
+        .cloned()
+        .filter(|x| x.is_finite())
+        .fold(f32::MIN, f32::max);
+    let top = if top == f32::MIN {
+        0.0
+    } else {
+        (top / 10.0).ceil() * 10.0
+    };
+    let bottom = top - SPAN_DB;
+
+    let mut chart = ChartBuilder::on(&main)
+        .margin_left(20)
+        .margin_right(20)
+        .margin_bottom(16)
+        .x_label_area_size(70)
+        .y_label_area_size(100)
+        .build_cartesian_2d(0.0..fmax, vmin..vmax)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc("Frequency f (Hz)")
+        .y_desc("Vehicle speed V (m/s)")
+        .x_label_formatter(&|v| super::plot::tick(*v))
+        .y_label_formatter(&|v| super::plot::tick(*v))
+        .label_style((FAMILY, 20))
+        .axis_desc_style((FAMILY, 23))
+        .draw()
+        .map_err(err)?;
+
+    // The raster, one pixel at a time: nearest bin across, nearest speed up.
+    let (xr, yr) = chart.plotting_area().get_pixel_range();
+    let (pw, ph) = (
+        (xr.end - xr.start).max(1) as u32,
+        (yr.end - yr.start).max(1) as u32,
+    );
+    let n_bins = map.frequency_hz.len().max(1);
+    let df = fmax / (n_bins.max(2) - 1) as f64;
+    let mut raster = vec![0u8; (pw * ph * 3) as usize];
+    for py in 0..ph {
+        let v = vmax - (py as f64 + 0.5) / ph as f64 * (vmax - vmin);
+        let row = nearest(&map.speeds, v);
+        for px in 0..pw {
+            let f = (px as f64 + 0.5) / pw as f64 * fmax;
+            let bin = ((f / df).round() as usize).min(n_bins - 1);
+            let level = map
+                .level_db
+                .get(row * n_bins + bin)
+                .copied()
+                .unwrap_or(f32::NEG_INFINITY);
+            let c = viridis((level - bottom) / SPAN_DB);
+            let i = ((py * pw + px) * 3) as usize;
+            raster[i..i + 3].copy_from_slice(&[c.0, c.1, c.2]);
+        }
+    }
+    // The buffer is exactly pw × ph × 3 bytes, as the element requires.
+    let image = BitMapElement::with_owned_buffer((0.0, vmax), (pw, ph), raster)
+        .ok_or_else(|| err("raster size"))?;
+    chart.draw_series(std::iter::once(image)).map_err(err)?;
+
+    for o in &map.overlays {
+        let pts: Vec<(f64, f64)> = o
+            .points
+            .iter()
+            .cloned()
+            .filter(|&(f, _)| f <= fmax)
+            .collect();
+        if pts.len() < 2 {
+            continue;
+        }
+        chart
+            .draw_series(DashedLineSeries::new(
+                pts.clone(),
+                8,
+                6,
+                WHITE.mix(0.8).stroke_width(1),
+            ))
+            .map_err(err)?;
+        let (f, v) = pts[pts.len() - 1];
+        let (px, py) = chart.backend_coord(&(f, v));
+        let style = TextStyle::from((FAMILY, 18).into_font())
+            .color(&WHITE)
+            .pos(Pos::new(HPos::Right, VPos::Top));
+        root.draw_text(&o.label, &style, (px - 4, py + 4))
+            .map_err(err)?;
+    }
+
+    // Colour bar.
+    let mut cb = ChartBuilder::on(&bar)
+        .margin_top(6)
+        .margin_bottom(86)
+        .margin_right(80)
+        .y_label_area_size(0)
+        .right_y_label_area_size(60)
+        .build_cartesian_2d(0.0..1.0, bottom as f64..top as f64)
+        .map_err(err)?;
+    cb.configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .y_labels(9)
+        .y_label_formatter(&|v| super::plot::tick(*v))
+        .label_style((FAMILY, 18))
+        .draw()
+        .map_err(err)?;
+    let steps = 160;
+    cb.draw_series((0..steps).map(|i| {
+        let lo = bottom as f64 + i as f64 / steps as f64 * SPAN_DB as f64;
+        let hi = lo + SPAN_DB as f64 / steps as f64;
+        Rectangle::new(
+            [(0.0, lo), (1.0, hi)],
+            viridis(i as f32 / steps as f32).filled(),
+        )
+    }))
+    .map_err(err)?;
+    let (bx, by) = cb.plotting_area().get_pixel_range();
+    let label = TextStyle::from((FAMILY, 20).into_font())
+        .transform(FontTransform::Rotate270)
+        .pos(Pos::new(HPos::Center, VPos::Top));
+    root.draw_text(
+        &map.level_label,
+        &label,
+        (bx.end + 62, (by.start + by.end) / 2),
+    )
+    .map_err(err)?;
+    Ok(())
+}
+
+/// Index of the value in ascending `xs` nearest to `x`.
+fn nearest(xs: &[f64], x: f64) -> usize {
+    match xs.binary_search_by(|p| p.total_cmp(&x)) {
+        Ok(i) => i,
+        Err(0) => 0,
+        Err(i) if i >= xs.len() => xs.len().saturating_sub(1),
+        Err(i) => {
+            if x - xs[i - 1] <= xs[i] - x {
+                i - 1
+            } else {
+                i
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn colour_map_ends_and_nearest_rows() {
+        assert_eq!(viridis(0.0), RGBColor(68, 1, 84));
+        assert_eq!(viridis(1.0), RGBColor(253, 231, 37));
+        assert_eq!(viridis(f32::NAN), viridis(0.0));
+        let xs = [1.0, 2.0, 4.0];
+        assert_eq!(
+            [
+                nearest(&xs, 0.0),
+                nearest(&xs, 1.4),
+                nearest(&xs, 3.1),
+                nearest(&xs, 9.0)
+            ],
+            [0, 0, 2, 2]
+        );
+    }
+}
