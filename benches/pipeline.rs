@@ -81,3 +81,18 @@ fn sweep_1000_speeds_peaks_only(bencher: divan::Bencher) {
         })
     });
 }
+
+/// One case of that sweep on one thread (speed-independent stages given).
+#[divan::bench]
+fn sweep_one_case(bencher: divan::Bencher) {
+    let (mut base, _) = paper_scenario("leopard1").unwrap();
+    base.transform = seisig::sweep::DEFAULT_TRANSFORM;
+    let cases = seisig::sweep::cases(&[7.3], &[11.8], &[0.05], seisig::sweep::Shard::ALL);
+    let fixed = base.fixed_stages();
+    bencher.bench(|| {
+        seisig::sweep::run_case(&base, &cases[0], Some(&fixed), 5, false)
+            .unwrap()
+            .peaks
+            .len()
+    });
+}

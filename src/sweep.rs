@@ -5,7 +5,7 @@
 //! Case `i` (0-based) belongs to shard `i mod N + 1` of N, so shards
 //! interleave and each covers the whole speed range.
 
-use crate::model::pipeline::{FixedStages, Transform};
+use crate::model::pipeline::{magnitude, FixedStages, Transform};
 use crate::model::{Scenario, Spectrum};
 use crate::peaks::{principal_peaks, Explainers, Peak};
 use crate::{Error, Result};
@@ -185,7 +185,7 @@ pub fn run_case(
         Some(f) => sc.compute_with(f)?,
         None => sc.compute()?,
     };
-    let velocity: Vec<f64> = s.velocity.iter().map(|v| v.norm()).collect();
+    let velocity = Spectrum::magnitudes(&s.velocity);
     let ex = Explainers::for_vehicle(
         &sc.vehicle,
         sc.grid.window_s,
@@ -226,7 +226,7 @@ pub fn spectra_rows(o: &Outcome, out: &mut Vec<u8>) {
         push_f64(out, &mut buf, s.frequency_hz[k]);
         for col in [&s.track_input, &s.force_axle, &s.force_vehicle, &s.velocity] {
             out.push(b',');
-            push_f64(out, &mut buf, col[k].norm());
+            push_f64(out, &mut buf, magnitude(col[k]));
         }
         out.push(b'\n');
     }

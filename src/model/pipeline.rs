@@ -314,6 +314,19 @@ impl Scenario {
     }
 }
 
+/// |z|, as every output reports it: sqrt(re² + im²) where that cannot
+/// overflow or underflow (every value the model produces in practice; twice
+/// as fast as `hypot`), `hypot` otherwise. Both are within an ulp of |z|.
+#[inline]
+pub fn magnitude(z: Complex64) -> f64 {
+    let m = z.re.abs().max(z.im.abs());
+    if m > 1e-150 && m < 1e150 {
+        (z.re * z.re + z.im * z.im).sqrt()
+    } else {
+        z.norm()
+    }
+}
+
 /// Run `f` with this thread's FFT for `plan`, made once per plan: the plan
 /// and its buffers (N = f_s/Δf points) cost more to make than to use.
 fn with_fft<T>(plan: SamplingPlan, f: impl FnOnce(&mut FftTransform) -> T) -> T {
@@ -356,6 +369,6 @@ impl Spectrum {
 
     /// |·| of a column.
     pub fn magnitudes(col: &[Complex64]) -> Vec<f64> {
-        col.iter().map(|x| x.norm()).collect()
+        col.iter().map(|&x| magnitude(x)).collect()
     }
 }

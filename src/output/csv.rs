@@ -3,6 +3,7 @@
 
 use serde::Serialize;
 
+use crate::model::pipeline::magnitude;
 use crate::model::Spectrum;
 use crate::Result;
 
@@ -34,10 +35,10 @@ pub struct Row {
 pub fn rows(s: &Spectrum) -> impl Iterator<Item = Row> + '_ {
     (0..s.frequency_hz.len()).map(move |k| Row {
         frequency_hz: s.frequency_hz[k],
-        track_input_m_per_hz: s.track_input[k].norm(),
-        force_axle_n_per_hz: s.force_axle[k].norm(),
-        force_vehicle_n_per_hz: s.force_vehicle[k].norm(),
-        velocity_m_s_per_hz: s.velocity[k].norm(),
+        track_input_m_per_hz: magnitude(s.track_input[k]),
+        force_axle_n_per_hz: magnitude(s.force_axle[k]),
+        force_vehicle_n_per_hz: magnitude(s.force_vehicle[k]),
+        velocity_m_s_per_hz: magnitude(s.velocity[k]),
     })
 }
 
