@@ -27,7 +27,11 @@
 //!   the trapezoidal rule and zero-padded to N = f_s/Δf points, so that
 //!   X(ω_k) ≈ (1/f_s) · DFT_k · e^{iω_k T/2}. The exact closed form of the
 //!   half-sine transform is kept beside the FFT as the test oracle.
-//! * **Magnitudes**: outputs report |X|; phases are kept internally.
+//! * **Magnitudes**: outputs report |X|; phases are kept internally, all in
+//!   Eq 2's convention, so that they are causal: the paper's Eqs 10 and 11
+//!   are printed in the opposite one (e^{+iωE/V}, e^{+ik_Rρ}), and seisig
+//!   uses their complex conjugates (a delay E_1n/V per axle, a propagation
+//!   delay ρ/c_R). No magnitude changes.
 //!
 //! The binary `seisig` is a thin layer over this library: see [`cli`].
 

@@ -5,11 +5,14 @@
 //! F_z^mw(ω) = F_t(ω) · Σ_{n=1}^{N} exp(iω E_1n / V),   E_11 = 0           (Eq 10)
 //! ```
 //!
-//! E_1n is the running sum of the spacings E_12, E_23, … of Table 1. The
-//! sign of the exponent is the paper's; with the e^{−iωt} transform a wheel
-//! that meets the same link E_1n/V later would carry e^{−iωE_1n/V}. Only
-//! |Σ| is observable here (all axles act at one point), and it is the same
-//! for either sign.
+//! E_1n is the running sum of the spacings E_12, E_23, … of Table 1.
+//!
+//! **Sign.** Axle n meets each link E_1n/V after the first one: a delay,
+//! which under Eq 2's transform (kernel e^{−iωt}) is e^{−iωE_1n/V}. The
+//! paper prints e^{+iωE_1n/V}, the sign of the opposite convention (the one
+//! its Eq 11 also uses). seisig uses the delay, so that its phases and time
+//! signals are causal; |Σ| — all that the spectra report, all axles acting
+//! at one point — is the same for either sign.
 
 use num_complex::Complex64;
 
@@ -78,16 +81,16 @@ impl Axles {
     pub fn phase_sums(&self, d_omega: f64, speed_m_s: f64, n: usize) -> Vec<Complex64> {
         let mut out = vec![Complex64::new(0.0, 0.0); n];
         for &e in &self.positions_m {
-            phasor::accumulate(e / speed_m_s, d_omega, &mut out);
+            phasor::accumulate(-e / speed_m_s, d_omega, &mut out);
         }
         out
     }
 
-    /// Σ_n exp(iω E_1n/V), the multi-axle factor of Eq 10.
+    /// Σ_n exp(−iω E_1n/V), the multi-axle factor of Eq 10 (delay sign).
     pub fn phase_sum(&self, omega: f64, speed_m_s: f64) -> Complex64 {
         self.positions_m
             .iter()
-            .map(|&e| Complex64::from_polar(1.0, omega * e / speed_m_s))
+            .map(|&e| Complex64::from_polar(1.0, -omega * e / speed_m_s))
             .sum()
     }
 }

@@ -15,6 +15,14 @@
 //!
 //! The loss factor γ enters only through k_R → k_R(1 + iγ) in the
 //! propagation phase e^{ik_Rρ}, which gives the factor e^{−γ k_R ρ}.
+//!
+//! **Phase convention.** Eq 11 is written for harmonic time dependence
+//! e^{−iωt} ((−iω) is its time derivative, e^{ik_Rρ} its outgoing wave);
+//! Eq 2's transform has the kernel e^{−iωt}, i.e. time dependence e^{+iωt},
+//! under which the same physics reads as the complex conjugate:
+//! (+iω) … e^{−γ k_R ρ} e^{−ik_Rρ + i3π/4}. seisig uses the conjugate so
+//! that the propagation is a delay ρ/c_R and time signals are causal;
+//! |v_z| is unchanged. [`eq11_as_printed`] keeps the printed form.
 //! This is the far-field Rayleigh pole of Lamb's problem: it does not hold
 //! for layered ground or for k_R ρ ≲ 1.
 
@@ -62,13 +70,15 @@ impl RayleighGreen {
         omega / self.speeds.c_r
     }
 
-    /// v_z/F_z at angular frequency ω and distance ρ, (m/s)/N (Eq 11).
+    /// v_z/F_z at angular frequency ω and distance ρ, (m/s)/N (Eq 11, in
+    /// Eq 2's time convention: see the module notes).
     pub fn velocity_per_force(&self, omega: f64, range_m: f64) -> Complex64 {
         let k_r = self.k_r(omega);
         let magnitude = self.constant * omega.abs().powf(1.5) / range_m.sqrt()
             * (-self.loss_factor * k_r * range_m).exp();
         // (−i) e^{i k_R ρ − i3π/4}
-        Complex64::from_polar(magnitude, k_r * range_m - 0.75 * PI - 0.5 * PI)
+        // conj[(−i) e^{i k_R ρ − i3π/4}] = e^{−i k_R ρ + i5π/4}
+        Complex64::from_polar(magnitude, -k_r * range_m + 1.25 * PI)
     }
 }
 
@@ -78,8 +88,8 @@ impl RayleighGreen {
     /// [`Self::velocity_per_force`] at every bin.
     pub fn velocity_per_force_grid(&self, d_omega: f64, n: usize, range_m: f64) -> Vec<Complex64> {
         let s_r = 1.0 / self.speeds.c_r;
-        let fixed = Complex64::from_polar(self.constant / range_m.sqrt(), -1.25 * PI);
-        Phasors::new(s_r * range_m, d_omega)
+        let fixed = Complex64::from_polar(self.constant / range_m.sqrt(), 1.25 * PI);
+        Phasors::new(-s_r * range_m, d_omega)
             .take(n)
             .enumerate()
             .map(|(k, phase)| {
@@ -137,13 +147,14 @@ mod tests {
     }
 
     #[test]
-    fn fast_form_equals_eq11_as_printed() {
+    fn fast_form_equals_conjugate_of_eq11_as_printed() {
         for mode in [RayleighSpeed::Exact, RayleighSpeed::Paper] {
             let g = RayleighGreen::new(&sand(), mode);
             for f in [0.1, 1.0, 23.1, 156.0, 200.0] {
                 for rho in [1.0, 11.8, 100.0] {
                     let fast = g.velocity_per_force(TAU * f, rho);
-                    let slow = eq11_as_printed(&sand(), mode, TAU * f, rho);
+                    // The printed form in the other time convention: its conjugate.
+                    let slow = eq11_as_printed(&sand(), mode, TAU * f, rho).conj();
                     assert!(
                         (fast - slow).norm() <= 1e-12 * slow.norm(),
                         "{f} Hz {rho} m"
