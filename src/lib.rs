@@ -44,4 +44,5 @@ pub mod output;
 
 pub use error::{Error, Result};
 pub mod peaks;
+pub mod signal;
 pub mod sweep;

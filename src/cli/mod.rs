@@ -4,6 +4,7 @@
 
 pub mod figures;
 pub mod library;
+pub mod signal;
 pub mod spectrum;
 pub mod sweep;
 
@@ -33,6 +34,10 @@ pub enum Command {
     Spectrum(spectrum::SpectrumArgs),
     /// Sweep one vehicle over speeds, distances and loss factors (CSV, peaks, heat map).
     Sweep(sweep::SweepArgs),
+    /// Time signal at a geophone: stationary, or a pass-by (with --offset).
+    Signal(signal::SignalArgs),
+    /// Welch power spectral density of a signal file (CSV or WAV).
+    Analyse(signal::AnalyseArgs),
     /// Regenerate the paper's Figs 3-9 (PNG and CSV).
     Figures(figures::FiguresArgs),
     /// List the built-in vehicles.
@@ -69,6 +74,8 @@ pub fn run(cli: Cli) -> crate::Result<Outcome> {
         Command::Spectrum(args) => spectrum::run(&args),
         Command::Sweep(args) => sweep::run(&args),
         Command::Figures(args) => figures::run(&args),
+        Command::Signal(args) => signal::run(&args),
+        Command::Analyse(args) => signal::analyse(&args),
         Command::Vehicles => library::print(&library::vehicles_text()?),
         Command::Grounds => library::print(&library::grounds_text()?),
         Command::Describe(args) => library::print(&library::describe_text(&args)?),

@@ -168,6 +168,22 @@ pub struct SpectrumArgs {
     /// Print a machine-readable JSON summary on stdout instead of the text one.
     #[arg(long)]
     pub json: bool,
+    /// `fourier`: the paper's Fourier amplitude (rectangular window T); `welch`: the
+    /// one-sided Welch PSD of the stationary signal over T, as measured spectra are processed.
+    #[arg(long, value_enum, default_value_t = EstimatorArg::Fourier)]
+    pub estimator: EstimatorArg,
+    /// Welch options (with --estimator welch).
+    #[command(flatten)]
+    pub welch: super::signal::WelchArgs,
+}
+
+/// `--estimator`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum EstimatorArg {
+    /// Fourier amplitude over the window, as the paper (Eq 2 onwards).
+    Fourier,
+    /// Welch power spectral density of the time signal.
+    Welch,
 }
 
 /// One vehicle's case: its scenario, where it came from, its spectra.
@@ -285,6 +301,9 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
         return Err(Error::Usage(
             "--json and --csv - would both write to stdout: give --csv a file path".into(),
         ));
+    }
+    if args.estimator == EstimatorArg::Welch {
+        return welch(args);
     }
     let mut cases = Vec::new();
     let mut ground = None;
@@ -443,4 +462,53 @@ pub fn report(c: &Computed, gsrc: &Source, ground_name: &str, outputs: Vec<Strin
         velocity_peaks: principal_peaks(&s.frequency_hz, &vel, &explain, SUMMARY_PEAKS),
         outputs,
     }
+}
+
+/// `spectrum --estimator welch`: the stationary signal over the window T,
+/// at the FFT's automatic sample rate (or --sample-rate), and its Welch PSD.
+fn welch(args: &SpectrumArgs) -> Result<Outcome> {
+    use super::signal::{psd_figure, psd_files, psd_of, sidecar};
+    let [vehicle] = args.vehicle.as_slice() else {
+        return Err(Error::Usage("--estimator welch takes one --vehicle".into()));
+    };
+    let o = Overrides { range_m: args.range, speed_m_s: args.speed, loss_factor: args.loss_factor, transform: Transform::Exact };
+    let (sc, vsrc, gsrc, ground_name) = scenario(vehicle, o, &args.model)?;
+    let fs = args
+        .model
+        .sample_rate
+        .unwrap_or_else(|| crate::model::track_input::auto_sample_rate(sc.vehicle.track_hz(), sc.grid.fmax_hz));
+    let record = crate::signal::stationary(&sc, sc.grid.window_s, fs, None)?;
+    let psd = psd_of(&record, &args.welch)?;
+    let title = format!("{}   {ground_name}   V = {} m/s   ρ = {} m   T = {} s", sc.vehicle.name, sc.vehicle.speed_m_s, sc.range_m, sc.grid.window_s);
+    let (csv, side) = psd_files(&psd, &record, &args.welch, sc.grid.fmax_hz, &title);
+    let stem = default_stem(&unique_stems(&[&vsrc]), &gsrc, sc.range_m) + "_welch";
+    let (csv_dest, png_dest) = match (args.csv.as_deref().map(Destination::parse), &args.png) {
+        (None, None) => (Some(Destination::File(format!("{stem}.csv").into())), Some(PathBuf::from(format!("{stem}.png")))),
+        (c, p) => (c, p.clone()),
+    };
+    let mut files = Vec::new();
+    if let Some(Destination::File(p)) = &csv_dest {
+        files.push((p.clone(), csv.clone()));
+        files.push((sidecar(p), side));
+    }
+    if let Some(p) = &png_dest {
+        files.push((p.clone(), crate::output::plot::render_for(p, &psd_figure(&psd, &record, sc.grid.fmax_hz, &title))?));
+    }
+    let outputs: Vec<&Path> = files.iter().map(|(p, _)| p.as_path()).collect();
+    refuse_overwriting_inputs(&[vehicle.as_str(), args.model.ground.as_str()], &outputs)?;
+    atomic::write_all(&files)?;
+    let text = format!(
+        "seisig spectrum (Welch): {title}\n  {} samples at {fs} Hz, {} segments of {} samples, overlap {}, {:?} taper\n  wrote {}\n",
+        record.samples.len(),
+        psd.segments,
+        psd.segment_len,
+        args.welch.overlap,
+        args.welch.taper,
+        files.iter().map(|(p, _)| p.display().to_string()).collect::<Vec<_>>().join(", ")
+    );
+    if csv_dest == Some(Destination::Stdout) {
+        eprint!("{text}");
+        return Ok(if emit(&Destination::Stdout, &csv)? { Outcome::Done } else { Outcome::BrokenPipe });
+    }
+    Ok(if emit(&Destination::Stdout, text.as_bytes())? { Outcome::Done } else { Outcome::BrokenPipe })
 }

@@ -448,6 +448,8 @@ fn heat_map(p: &Plan, m: &MapRows, cols: usize, fmax: f64) -> HeatMap {
         level_label: "|v_z| (dB re 1 (m/s)/Hz)".into(),
         overlays,
         size: (1200, 800),
+        x_label: "Frequency f (Hz)".into(),
+        y_label: "Vehicle speed V (m/s)".into(),
     }
 }
 

@@ -60,6 +60,12 @@ impl RayleighGreen {
         }
     }
 
+    /// The distance-free factor of Eq 11: v_z/F_z = this · ω^{3/2} ρ^{−1/2}
+    /// e^{−γ k_R ρ} e^{−ik_Rρ} (Eq 2's convention).
+    pub fn distance_free_factor(&self) -> Complex64 {
+        Complex64::from_polar(self.constant, 1.25 * PI)
+    }
+
     /// The wave speeds used.
     pub fn speeds(&self) -> WaveSpeeds {
         self.speeds

@@ -37,6 +37,10 @@ pub struct HeatMap {
     pub overlays: Vec<Overlay>,
     /// Pixel size.
     pub size: (u32, u32),
+    /// Title of the axis across (the `frequency_hz` values).
+    pub x_label: String,
+    /// Title of the axis up (the `speeds` values).
+    pub y_label: String,
 }
 
 /// Levels shown below the maximum, dB.
@@ -112,7 +116,8 @@ fn draw(map: &HeatMap, root: &DrawingArea<BitMapBackend, plotters::coord::Shift>
     let (_, body) = root.split_vertically(88);
     let (main, bar) = body.split_horizontally(w - 170);
 
-    let fmax = map.frequency_hz.last().copied().unwrap_or(1.0).max(1e-9);
+    let x0 = map.frequency_hz.first().copied().unwrap_or(0.0);
+    let fmax = map.frequency_hz.last().copied().unwrap_or(1.0).max(x0 + 1e-9);
     let (vmin, vmax) = match (map.speeds.first(), map.speeds.last()) {
         (Some(&a), Some(&b)) if b > a => (a, b),
         (Some(&a), _) => (a * 0.95, a * 1.05 + 1e-9),
@@ -137,13 +142,13 @@ fn draw(map: &HeatMap, root: &DrawingArea<BitMapBackend, plotters::coord::Shift>
         .margin_bottom(16)
         .x_label_area_size(70)
         .y_label_area_size(100)
-        .build_cartesian_2d(0.0..fmax, vmin..vmax)
+        .build_cartesian_2d(x0..fmax, vmin..vmax)
         .map_err(err)?;
     chart
         .configure_mesh()
         .disable_mesh()
-        .x_desc("Frequency f (Hz)")
-        .y_desc("Vehicle speed V (m/s)")
+        .x_desc(&map.x_label)
+        .y_desc(&map.y_label)
         .x_label_formatter(&|v| super::plot::tick(*v))
         .y_label_formatter(&|v| super::plot::tick(*v))
         .label_style((FAMILY, 20))
@@ -158,13 +163,13 @@ fn draw(map: &HeatMap, root: &DrawingArea<BitMapBackend, plotters::coord::Shift>
         (yr.end - yr.start).max(1) as u32,
     );
     let n_bins = map.frequency_hz.len().max(1);
-    let df = fmax / (n_bins.max(2) - 1) as f64;
+    let df = (fmax - x0) / (n_bins.max(2) - 1) as f64;
     let mut raster = vec![0u8; (pw * ph * 3) as usize];
     for py in 0..ph {
         let v = vmax - (py as f64 + 0.5) / ph as f64 * (vmax - vmin);
         let row = nearest(&map.speeds, v);
         for px in 0..pw {
-            let f = (px as f64 + 0.5) / pw as f64 * fmax;
+            let f = (px as f64 + 0.5) / pw as f64 * (fmax - x0);
             let bin = ((f / df).round() as usize).min(n_bins - 1);
             let level = map
                 .level_db
@@ -177,7 +182,7 @@ fn draw(map: &HeatMap, root: &DrawingArea<BitMapBackend, plotters::coord::Shift>
         }
     }
     // The buffer is exactly pw × ph × 3 bytes, as the element requires.
-    let image = BitMapElement::with_owned_buffer((0.0, vmax), (pw, ph), raster)
+    let image = BitMapElement::with_owned_buffer((x0, vmax), (pw, ph), raster)
         .ok_or_else(|| err("raster size"))?;
     chart.draw_series(std::iter::once(image)).map_err(err)?;
 

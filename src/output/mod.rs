@@ -6,5 +6,6 @@ pub mod atomic;
 pub mod csv;
 pub mod heatmap;
 pub mod plot;
+pub mod sac;
 pub mod spectrum_plot;
 pub mod summary;

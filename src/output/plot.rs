@@ -72,6 +72,8 @@ pub enum YScale {
     /// Linear from 0, values scaled by a power of ten shown in the title.
     #[default]
     Linear,
+    /// Linear and symmetric about 0 (signals), scaled likewise.
+    Signed,
     /// 20 log10(y / 1 unit), the reference in the axis title.
     Decibel,
     /// 10 log10(y / 1 unit²) for power-like quantities (|v|²).
@@ -120,6 +122,8 @@ pub const SIZE: (u32, u32) = (1200, 800);
 pub const PANEL_HEIGHT: u32 = 330;
 /// Span of a dB axis below its maximum (values below are drawn at the floor).
 pub const DB_SPAN: f64 = 80.0;
+/// Curves with more points than this are drawn one pixel wide.
+pub const DENSE: usize = 1000;
 
 fn superscript(e: i32) -> String {
     e.to_string()
@@ -275,8 +279,14 @@ type YMap = Box<dyn Fn(f64) -> Option<f64>>;
 
 fn y_transform(panel: &Panel) -> (YMap, Range<f64>, String) {
     let all = panel.curves.iter().flat_map(|c| c.y.iter().cloned());
-    let ymax = all.filter(|y| y.is_finite()).fold(0.0, f64::max);
+    let ymax = all.filter(|y| y.is_finite()).fold(0.0, |m: f64, y| if panel.y_scale == YScale::Signed { m.max(y.abs()) } else { m.max(y) });
     match panel.y_scale {
+        YScale::Signed => {
+            let (scale, prefix) = decade(ymax);
+            let top = if ymax > 0.0 { ymax / scale * 1.1 } else { 1.0 };
+            let title = format!("{} ({prefix}{})", panel.y_label, panel.y_unit);
+            (Box::new(move |y| Some(y / scale)), -top..top, title)
+        }
         YScale::Linear => {
             let (scale, prefix) = decade(ymax);
             let top = if ymax > 0.0 { ymax / scale * 1.18 } else { 1.0 };
@@ -325,7 +335,7 @@ where
         .y_label_area_size(110)
         .build_cartesian_2d(x_spec, y_range.clone())
         .map_err(plot_err)?;
-    let linear = panel.y_scale == YScale::Linear;
+    let linear = matches!(panel.y_scale, YScale::Linear | YScale::Signed);
     let y_fmt = move |v: &f64| {
         if linear {
             format!("{v:.1}")
@@ -377,7 +387,9 @@ where
                 .zip(&c.y)
                 .filter_map(|(&x, &y)| ty(y).map(|v| (x, v)))
                 .collect();
-        let style = color.stroke_width(2);
+        // Thick polylines get miter spikes at sharp turns (peaks, min-max
+        // decimated signals): dense curves are drawn one pixel wide.
+        let style = color.stroke_width(if pts.len() > DENSE { 1 } else { 2 });
         let series = if c.dashed {
             chart
                 .draw_series(DashedLineSeries::new(pts, 10, 6, style))

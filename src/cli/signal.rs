@@ -1,0 +1,511 @@
+//! `seisig signal` (time signals: stationary or pass-by) and
+//! `seisig analyse` (Welch PSD of a recorded or computed signal).
+
+use std::path::{Path, PathBuf};
+
+use clap::{Args, ValueEnum};
+
+use super::spectrum::{scenario, ModelArgs, Overrides, TransformArg};
+use super::Outcome;
+use crate::output::atomic;
+use crate::output::heatmap::{self, HeatMap};
+use crate::output::plot::{self, Curve, Figure, Panel, YScale, SIZE};
+use crate::output::sac;
+use crate::signal::{self, Geophone, PassBy, Psd, Record, Taper, Unit};
+use crate::{Error, Result};
+
+/// Options of `seisig signal`.
+#[derive(Debug, Args)]
+#[command(after_help = "Examples:
+  seisig signal --vehicle leopard1 --range 11.8 --duration 10 --csv v.csv --png v.png
+  seisig signal --vehicle leopard1 --offset 20 --from -100 --to 100 --sac pass.sac --spectrogram pass-spec.png
+  seisig signal --vehicle fuchs --offset 10 --geophone 10,0.7,28.8 --noise 1e-12 --seed 7 --wav pass.wav")]
+pub struct SignalArgs {
+    /// Built-in vehicle or path to a vehicle TOML file.
+    #[arg(long, value_name = "NAME|PATH")]
+    pub vehicle: String,
+    /// Stationary mode: source-to-sensor distance ρ, m.
+    #[arg(long, value_name = "M", default_value_t = 11.8, allow_negative_numbers = true)]
+    pub range: f64,
+    /// Stationary mode: record length, s.
+    #[arg(long, value_name = "S", default_value_t = 10.0, allow_negative_numbers = true)]
+    pub duration: f64,
+    /// Stationary mode: the input runs over a centred window of this length, s [default: the whole record].
+    #[arg(long = "input-window", value_name = "S", allow_negative_numbers = true)]
+    pub input_window: Option<f64>,
+    /// Pass-by mode (chosen by giving it): closest distance of the path to the sensor, m.
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    pub offset: Option<f64>,
+    /// Pass-by: start of the drive along the path, m (0 = closest approach).
+    #[arg(long, value_name = "X", default_value_t = -100.0, allow_negative_numbers = true)]
+    pub from: f64,
+    /// Pass-by: end of the drive along the path, m.
+    #[arg(long, value_name = "X", default_value_t = 100.0, allow_negative_numbers = true)]
+    pub to: f64,
+    /// Vehicle speed V, m/s (overrides the vehicle file).
+    #[arg(long, value_name = "M_S", allow_negative_numbers = true)]
+    pub speed: Option<f64>,
+    /// Ground loss factor γ (overrides the ground file).
+    #[arg(long, value_name = "G", allow_negative_numbers = true)]
+    pub loss_factor: Option<f64>,
+    /// Built-in ground or path to a ground TOML file.
+    #[arg(long, value_name = "NAME|PATH", default_value = "sand")]
+    pub ground: String,
+    /// Sample rate of the signal, Hz.
+    #[arg(long, value_name = "HZ", default_value_t = 2000.0, allow_negative_numbers = true)]
+    pub sample_rate: f64,
+    /// Rayleigh wave speed.
+    #[arg(long, value_enum, default_value_t = super::spectrum::RayleighArg::Exact)]
+    pub rayleigh: super::spectrum::RayleighArg,
+    /// Geophone F0,DAMPING,SENSITIVITY (Hz, ratio, V per m/s): output in volts.
+    #[arg(long, value_name = "F0,D,S")]
+    pub geophone: Option<String>,
+    /// Additive white noise, one-sided PSD in (output unit)²/Hz.
+    #[arg(long, value_name = "PSD", allow_negative_numbers = true)]
+    pub noise: Option<f64>,
+    /// Seed of the noise.
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub seed: u64,
+    /// Write `time_s,velocity_m_s` (or `time_s,voltage_v`) CSV (`-` for stdout).
+    #[arg(long, value_name = "PATH")]
+    pub csv: Option<String>,
+    /// Write a 32-bit float WAV, scaled to a peak of 1; the scale factor goes to PATH.json.
+    #[arg(long, value_name = "PATH")]
+    pub wav: Option<PathBuf>,
+    /// Write a SAC file (ObsPy: obspy.read(PATH)).
+    #[arg(long, value_name = "PATH")]
+    pub sac: Option<PathBuf>,
+    /// Write a PNG of the waveform.
+    #[arg(long, value_name = "PATH")]
+    pub png: Option<PathBuf>,
+    /// Write a spectrogram PNG (time against frequency, dB colour).
+    #[arg(long, value_name = "PATH")]
+    pub spectrogram: Option<PathBuf>,
+}
+
+fn model_args(ground: &str, rayleigh: super::spectrum::RayleighArg) -> ModelArgs {
+    ModelArgs { ground: ground.into(), window: 0.5, df: 0.1, fmax: 200.0, sample_rate: None, rayleigh }
+}
+
+/// Compute the record `signal` describes.
+pub fn record(args: &SignalArgs) -> Result<(Record, String, String)> {
+    let o = Overrides { range_m: args.range, speed_m_s: args.speed, loss_factor: args.loss_factor, transform: TransformArg::Exact.into() };
+    let (sc, _, _, ground_name) = scenario(&args.vehicle, o, &model_args(&args.ground, args.rayleigh))?;
+    let (mut r, what) = match args.offset {
+        Some(offset) => {
+            let pass = PassBy::new(offset, args.from, args.to)?;
+            (signal::pass_by(&sc, &pass, args.sample_rate)?, format!("pass-by at {offset} m, x = {} to {} m", args.from, args.to))
+        }
+        None => (
+            signal::stationary(&sc, args.duration, args.sample_rate, args.input_window)?,
+            format!("stationary at ρ = {} m", args.range),
+        ),
+    };
+    if let Some(g) = &args.geophone {
+        r = Geophone::parse(g)?.apply(&r);
+    }
+    if let Some(level) = args.noise {
+        signal::add_noise(&mut r, level, args.seed)?;
+    }
+    if let Some(i) = r.samples.iter().position(|x| !x.is_finite()) {
+        return Err(Error::Usage(format!("the signal is not finite at sample {i}: check the inputs' magnitudes")));
+    }
+    let title = format!("{}, {what}, V = {} m/s, {}", sc.vehicle.name, sc.vehicle.speed_m_s, ground_name);
+    Ok((r, title, sc.vehicle.name.clone()))
+}
+
+/// CSV of a record.
+pub fn record_csv(r: &Record) -> Vec<u8> {
+    let mut out = format!("time_s,{}\n", r.unit.column()).into_bytes();
+    let mut b = ryu::Buffer::new();
+    for (j, x) in r.samples.iter().enumerate() {
+        out.extend_from_slice(b.format(r.time(j)).as_bytes());
+        out.push(b',');
+        out.extend_from_slice(b.format(*x).as_bytes());
+        out.push(b'\n');
+    }
+    out
+}
+
+/// WAV bytes (mono, 32-bit float, samples / scale) and the scale.
+pub fn record_wav(r: &Record) -> Result<(Vec<u8>, f64)> {
+    let peak = r.samples.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let scale = if peak > 0.0 { peak } else { 1.0 };
+    let rate = r.sample_rate_hz.round();
+    if !(1.0..=u32::MAX as f64).contains(&rate) || (rate - r.sample_rate_hz).abs() > 1e-9 * rate {
+        return Err(Error::Usage(format!("WAV needs a whole-number sample rate; --sample-rate is {}", r.sample_rate_hz)));
+    }
+    let spec = hound::WavSpec { channels: 1, sample_rate: rate as u32, bits_per_sample: 32, sample_format: hound::SampleFormat::Float };
+    let mut cursor = std::io::Cursor::new(Vec::new());
+    let werr = |e: hound::Error| Error::Write { path: "<wav>".into(), message: e.to_string() };
+    {
+        let mut w = hound::WavWriter::new(&mut cursor, spec).map_err(werr)?;
+        for x in &r.samples {
+            w.write_sample((x / scale) as f32).map_err(werr)?;
+        }
+        w.finalize().map_err(werr)?;
+    }
+    Ok((cursor.into_inner(), scale))
+}
+
+fn waveform_figure(r: &Record, title: &str) -> Figure {
+    let t: Vec<f64> = (0..r.samples.len()).map(|j| r.time(j)).collect();
+    let (t0, t1) = (t.first().copied().unwrap_or(0.0), t.last().copied().unwrap_or(1.0));
+    let q = match r.unit {
+        Unit::VelocityMS => "Vertical ground velocity v_z",
+        Unit::VoltageV => "Geophone output",
+    };
+    // A plotted line needs no more points than pixels: keep each column's min and max.
+    let (x, y) = decimate(&t, &r.samples, 4000);
+    Figure {
+        title: "Ground vibration signal".into(),
+        subtitle: title.into(),
+        x_label: "Time t (s)".into(),
+        x_range: (t0, t1),
+        log_x: false,
+        panels: vec![Panel {
+            y_label: q.into(),
+            y_unit: r.unit.symbol().into(),
+            y_scale: YScale::Signed,
+            curves: vec![Curve { label: None, x, y, dashed: false }],
+            annotations: vec![],
+            markers: vec![],
+        }],
+        size: SIZE,
+    }
+}
+
+/// Min-max decimation to at most 2 × `cols` points (keeps the envelope).
+fn decimate(t: &[f64], y: &[f64], cols: usize) -> (Vec<f64>, Vec<f64>) {
+    if y.len() <= 2 * cols {
+        return (t.to_vec(), y.to_vec());
+    }
+    let mut xs = Vec::with_capacity(2 * cols);
+    let mut ys = Vec::with_capacity(2 * cols);
+    for c in 0..cols {
+        let (a, b) = (c * y.len() / cols, (c + 1) * y.len() / cols);
+        let seg = &y[a..b];
+        let (lo, hi) = seg.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| (l.min(v), h.max(v)));
+        xs.extend_from_slice(&[t[a], t[b - 1]]);
+        ys.extend_from_slice(&[lo, hi]);
+    }
+    (xs, ys)
+}
+
+/// The spectrogram heat map of a record (segments of 0.5 s, 87.5% overlap).
+fn spectrogram_map(r: &Record, title: &str, fmax: f64) -> HeatMap {
+    let seg = ((0.5 * r.sample_rate_hz) as usize).max(16).min(r.samples.len());
+    let (times, freqs, levels) = signal::spectrogram(r, seg, (seg / 8).max(1));
+    let keep = freqs.iter().take_while(|&&f| f <= fmax).count().max(2);
+    let cols = freqs.len();
+    // Heat maps put their first axis across: here time across, frequency up.
+    let mut level_db = Vec::with_capacity(keep * times.len());
+    for k in 0..keep {
+        for i in 0..times.len() {
+            level_db.push(levels[i * cols + k]);
+        }
+    }
+    HeatMap {
+        title: "Spectrogram of the pass-by".into(),
+        subtitle: title.into(),
+        frequency_hz: times.clone(),
+        speeds: freqs[..keep].to_vec(),
+        level_db,
+        level_label: format!("PSD (dB re 1 {}/Hz)", r.unit.squared()),
+        overlays: vec![],
+        size: SIZE,
+        x_label: "Time t (s)".into(),
+        y_label: "Frequency f (Hz)".into(),
+    }
+}
+
+/// Run `seisig signal`.
+pub fn run(args: &SignalArgs) -> Result<Outcome> {
+    let (r, title, vehicle) = record(args)?;
+    let mut files: Vec<(PathBuf, Vec<u8>)> = Vec::new();
+    let mut stdout_csv = None;
+    if let Some(c) = &args.csv {
+        if c == "-" {
+            stdout_csv = Some(record_csv(&r));
+        } else {
+            files.push((c.into(), record_csv(&r)));
+        }
+    }
+    let mut scale = None;
+    if let Some(p) = &args.wav {
+        let (bytes, s) = record_wav(&r)?;
+        scale = Some(s);
+        files.push((p.clone(), bytes));
+        let side = serde_json::json!({
+            "file": p.file_name().map(|n| n.to_string_lossy().into_owned()),
+            "scale_factor": s,
+            "meaning": format!("physical value = sample x scale_factor, in {}", r.unit.symbol()),
+            "unit": r.unit,
+            "sample_rate_hz": r.sample_rate_hz,
+            "start_s": r.start_s,
+        });
+        let mut text = serde_json::to_string_pretty(&side).expect("plain JSON");
+        text.push('\n');
+        files.push((sidecar(p), text.into_bytes()));
+    }
+    if let Some(p) = &args.sac {
+        let t = sac::Trace {
+            delta_s: 1.0 / r.sample_rate_hz,
+            begin_s: r.start_s,
+            samples: &r.samples,
+            station: "SEISIG",
+            event: &vehicle,
+            component: "HHZ",
+            velocity: r.unit == Unit::VelocityMS,
+        };
+        files.push((p.clone(), sac::to_bytes(&t)));
+    }
+    if let Some(p) = &args.png {
+        files.push((p.clone(), plot::render_for(p, &waveform_figure(&r, &title))?));
+    }
+    if let Some(p) = &args.spectrogram {
+        files.push((p.clone(), heatmap::render_png(&spectrogram_map(&r, &title, 250.0))?));
+    }
+    atomic::write_all(&files)?;
+    let rms = r.mean_square().sqrt();
+    let mut text = format!(
+        "seisig signal: {title}\n  {} samples at {} Hz ({:.3} s from t = {:.3} s), rms {rms:.4e} {}\n",
+        r.samples.len(),
+        r.sample_rate_hz,
+        r.samples.len() as f64 / r.sample_rate_hz,
+        r.start_s,
+        r.unit.symbol()
+    );
+    if let Some(s) = scale {
+        text.push_str(&format!("  WAV scale factor: {s:.6e} {} per unit sample\n", r.unit.symbol()));
+    }
+    if !files.is_empty() {
+        text.push_str(&format!("  wrote {}\n", files.iter().map(|(p, _)| p.display().to_string()).collect::<Vec<_>>().join(", ")));
+    }
+    match stdout_csv {
+        Some(csv) => {
+            eprint!("{text}");
+            super::library::print(&String::from_utf8_lossy(&csv))
+        }
+        None => super::library::print(&text),
+    }
+}
+
+/// `PATH.json` beside `PATH`.
+pub fn sidecar(p: &Path) -> PathBuf {
+    let mut s = p.as_os_str().to_owned();
+    s.push(".json");
+    PathBuf::from(s)
+}
+
+/// `--taper`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum TaperArg {
+    /// Periodic Hann.
+    Hann,
+    /// None.
+    Rectangular,
+}
+
+impl From<TaperArg> for Taper {
+    fn from(a: TaperArg) -> Self {
+        match a {
+            TaperArg::Hann => Taper::Hann,
+            TaperArg::Rectangular => Taper::Rectangular,
+        }
+    }
+}
+
+/// Welch options shared by `spectrum --estimator welch` and `analyse`.
+#[derive(Debug, Clone, Args)]
+pub struct WelchArgs {
+    /// Taper (window function) of each segment.
+    #[arg(long, value_enum, default_value_t = TaperArg::Hann)]
+    pub taper: TaperArg,
+    /// Segment length, s [default: a quarter of the record].
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    pub segment: Option<f64>,
+    /// Overlap of neighbouring segments, as a fraction.
+    #[arg(long, value_name = "F", default_value_t = 0.5, allow_negative_numbers = true)]
+    pub overlap: f64,
+}
+
+/// The Welch PSD of a record with these options.
+pub fn psd_of(r: &Record, w: &WelchArgs) -> Result<Psd> {
+    let record_s = r.samples.len() as f64 / r.sample_rate_hz;
+    let seg_s = w.segment.unwrap_or(record_s / 4.0);
+    crate::model::check::require("--segment", seg_s, crate::model::check::Bound::Positive).map_err(|e| e.with_origin("command line"))?;
+    let seg = (seg_s * r.sample_rate_hz).round() as usize;
+    signal::welch(r, seg, w.overlap, w.taper.into(), true)
+}
+
+/// PSD as CSV (up to `fmax`) and its JSON sidecar.
+pub fn psd_files(psd: &Psd, r: &Record, w: &WelchArgs, fmax: f64, source: &str) -> (Vec<u8>, Vec<u8>) {
+    let u = r.unit.column();
+    let mut out = format!("frequency_hz,psd_{u}_squared_per_hz,psd_db_re_1_{u}_squared_per_hz\n").into_bytes();
+    let mut b = ryu::Buffer::new();
+    for (f, p) in psd.frequency_hz.iter().zip(&psd.psd).take_while(|(f, _)| **f <= fmax) {
+        out.extend_from_slice(b.format(*f).as_bytes());
+        out.push(b',');
+        out.extend_from_slice(b.format(*p).as_bytes());
+        out.push(b',');
+        // dB of an exact zero is −∞: written as the lowest finite level instead of a non-number.
+        let db = if *p > 0.0 { 10.0 * p.log10() } else { -999.0 };
+        out.extend_from_slice(b.format(db).as_bytes());
+        out.push(b'\n');
+    }
+    let side = serde_json::json!({
+        "source": source,
+        "estimator": "welch",
+        "scaling": "one-sided power spectral density (scipy.signal.welch scaling='density'); dB = 10 log10(PSD / 1 unit^2/Hz); -999 marks an exact zero",
+        "unit": format!("{}/Hz", r.unit.squared()),
+        "taper": Taper::from(w.taper),
+        "segment_samples": psd.segment_len,
+        "segment_s": psd.segment_len as f64 / r.sample_rate_hz,
+        "overlap": w.overlap,
+        "segments_averaged": psd.segments,
+        "detrend": "mean of each segment removed",
+        "sample_rate_hz": r.sample_rate_hz,
+        "record_s": r.samples.len() as f64 / r.sample_rate_hz,
+    });
+    let mut text = serde_json::to_string_pretty(&side).expect("plain JSON");
+    text.push('\n');
+    (out, text.into_bytes())
+}
+
+/// The PSD plot.
+pub fn psd_figure(psd: &Psd, r: &Record, fmax: f64, title: &str) -> Figure {
+    let keep = psd.frequency_hz.iter().take_while(|&&f| f <= fmax).count();
+    Figure {
+        title: "Power spectral density (Welch)".into(),
+        subtitle: title.into(),
+        x_label: "Frequency f (Hz)".into(),
+        x_range: (0.0, fmax.min(psd.frequency_hz.last().copied().unwrap_or(fmax))),
+        log_x: false,
+        panels: vec![Panel {
+            y_label: "PSD".into(),
+            y_unit: format!("{}/Hz", r.unit.squared()),
+            y_scale: YScale::DecibelPower,
+            curves: vec![Curve { label: None, x: psd.frequency_hz[..keep].to_vec(), y: psd.psd[..keep].to_vec(), dashed: false }],
+            annotations: vec![],
+            markers: vec![],
+        }],
+        size: SIZE,
+    }
+}
+
+/// Options of `seisig analyse`.
+#[derive(Debug, Args)]
+#[command(after_help = "Example:\n  seisig analyse pass.wav --segment 1 --overlap 0.5 --csv psd.csv --png psd.png")]
+pub struct AnalyseArgs {
+    /// A `time_s,<value>` CSV (as `seisig signal --csv` writes) or a WAV file (its PATH.json scale factor is applied if present).
+    pub file: PathBuf,
+    /// Welch options.
+    #[command(flatten)]
+    pub welch: WelchArgs,
+    /// Highest frequency written, Hz [default: Nyquist].
+    #[arg(long, value_name = "HZ")]
+    pub fmax: Option<f64>,
+    /// Write the PSD as CSV (`-` for stdout); a JSON sidecar PATH.json states the scaling.
+    #[arg(long, value_name = "PATH")]
+    pub csv: Option<String>,
+    /// Write a PNG of the PSD in dB.
+    #[arg(long, value_name = "PATH")]
+    pub png: Option<PathBuf>,
+}
+
+/// Read a record from CSV or WAV.
+pub fn read_record(path: &Path) -> Result<Record> {
+    let name = path.display().to_string();
+    let bad = |m: String| Error::Toml { origin: name.clone(), message: m };
+    let is_wav = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("wav"));
+    if is_wav {
+        let mut reader = hound::WavReader::open(path).map_err(|e| bad(format!("not a readable WAV file: {e}")))?;
+        let spec = reader.spec();
+        let samples: Vec<f64> = match spec.sample_format {
+            hound::SampleFormat::Float => reader.samples::<f32>().map(|s| s.map(f64::from)).collect::<std::result::Result<_, _>>(),
+            hound::SampleFormat::Int => {
+                let full = (1u64 << (spec.bits_per_sample - 1)) as f64;
+                reader.samples::<i32>().map(|s| s.map(|v| v as f64 / full)).collect::<std::result::Result<_, _>>()
+            }
+        }
+        .map_err(|e| bad(format!("WAV samples: {e}")))?;
+        let samples: Vec<f64> = samples.into_iter().step_by(spec.channels.max(1) as usize).collect();
+        let (scale, unit, start) = match std::fs::read_to_string(sidecar(path)).ok().and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok()) {
+            Some(v) => (
+                v["scale_factor"].as_f64().unwrap_or(1.0),
+                if v["unit"] == "voltage_v" { Unit::VoltageV } else { Unit::VelocityMS },
+                v["start_s"].as_f64().unwrap_or(0.0),
+            ),
+            None => (1.0, Unit::VelocityMS, 0.0),
+        };
+        return Ok(Record { sample_rate_hz: spec.sample_rate as f64, start_s: start, samples: samples.iter().map(|x| x * scale).collect(), unit });
+    }
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Read { path: path.to_path_buf(), source })?;
+    let mut lines = text.lines();
+    let header = lines.next().ok_or_else(|| bad("empty file".into()))?;
+    let unit = if header.trim() == "time_s,voltage_v" { Unit::VoltageV } else if header.trim() == "time_s,velocity_m_s" { Unit::VelocityMS } else {
+        return Err(bad(format!("header {header:?}: expected time_s,velocity_m_s or time_s,voltage_v")));
+    };
+    let mut t = Vec::new();
+    let mut y = Vec::new();
+    for (i, l) in lines.enumerate() {
+        let (a, b) = l.split_once(',').ok_or_else(|| bad(format!("line {}: expected two comma-separated numbers", i + 2)))?;
+        let p = |s: &str| s.trim().parse::<f64>().ok().filter(|v| v.is_finite());
+        match (p(a), p(b)) {
+            (Some(ta), Some(yb)) => {
+                t.push(ta);
+                y.push(yb);
+            }
+            _ => return Err(bad(format!("line {}: {l:?} is not two finite numbers", i + 2))),
+        }
+    }
+    if t.len() < 16 {
+        return Err(bad(format!("{} samples: at least 16 are needed", t.len())));
+    }
+    let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
+    if !(dt > 0.0) || t.windows(2).any(|w| ((w[1] - w[0]) - dt).abs() > 1e-6 * dt) {
+        return Err(bad("time_s is not evenly spaced and increasing".into()));
+    }
+    Ok(Record { sample_rate_hz: 1.0 / dt, start_s: t[0], samples: y, unit })
+}
+
+/// Run `seisig analyse`.
+pub fn analyse(args: &AnalyseArgs) -> Result<Outcome> {
+    let r = read_record(&args.file)?;
+    let psd = psd_of(&r, &args.welch)?;
+    let fmax = args.fmax.unwrap_or(r.sample_rate_hz / 2.0);
+    let source = args.file.display().to_string();
+    let (csv, side) = psd_files(&psd, &r, &args.welch, fmax, &source);
+    let mut files = Vec::new();
+    let mut to_stdout = false;
+    match args.csv.as_deref() {
+        Some("-") => to_stdout = true,
+        Some(p) => {
+            files.push((PathBuf::from(p), csv.clone()));
+            files.push((sidecar(Path::new(p)), side));
+        }
+        None => {}
+    }
+    if let Some(p) = &args.png {
+        files.push((p.clone(), plot::render_for(p, &psd_figure(&psd, &r, fmax, &source))?));
+    }
+    atomic::write_all(&files)?;
+    let integral: f64 = psd.psd.iter().sum::<f64>() * r.sample_rate_hz / psd.segment_len as f64;
+    let text = format!(
+        "seisig analyse: {source}: {} samples at {} Hz, {} segments of {} samples\n  mean square {:.4e} {u}, integral of the PSD {:.4e} {u}\n",
+        r.samples.len(),
+        r.sample_rate_hz,
+        psd.segments,
+        psd.segment_len,
+        r.mean_square(),
+        integral,
+        u = r.unit.squared()
+    );
+    if to_stdout {
+        eprint!("{text}");
+        super::library::print(&String::from_utf8_lossy(&csv))
+    } else {
+        super::library::print(&text)
+    }
+}

@@ -1,0 +1,101 @@
+//! SAC (Seismic Analysis Code) binary files, the format ObsPy, SAC and
+//! most seismology tools read directly: a 632-byte header (70 floats, 40
+//! integers, 192 bytes of text, little-endian) followed by the samples as
+//! 32-bit floats. Header version 6, evenly sampled time series.
+
+/// Undefined value of a float or integer header word.
+const UNDEF_F: f32 = -12345.0;
+const UNDEF_I: i32 = -12345;
+
+/// One trace to write.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trace<'a> {
+    /// Sample interval, s.
+    pub delta_s: f64,
+    /// Time of the first sample relative to the reference, s.
+    pub begin_s: f64,
+    /// Samples (physical units).
+    pub samples: &'a [f64],
+    /// Station name (8 characters at most).
+    pub station: &'a str,
+    /// Event name (16 characters at most).
+    pub event: &'a str,
+    /// Component (8 characters at most), e.g. "HHZ".
+    pub component: &'a str,
+    /// True for velocity (IDEP = IVEL), false for volts (IUNKN).
+    pub velocity: bool,
+}
+
+fn text(out: &mut [u8], s: &str) {
+    let b = s.as_bytes();
+    for (i, o) in out.iter_mut().enumerate() {
+        *o = *b.get(i).unwrap_or(&b' ');
+    }
+}
+
+/// Serialise a trace.
+pub fn to_bytes(t: &Trace) -> Vec<u8> {
+    let mut f = [UNDEF_F; 70];
+    let mut i = [UNDEF_I; 40];
+    let n = t.samples.len();
+    let (min, max, sum) = t.samples.iter().fold((f64::INFINITY, f64::NEG_INFINITY, 0.0), |(a, b, s), &x| (a.min(x), b.max(x), s + x));
+    f[0] = t.delta_s as f32; // DELTA
+    f[1] = min as f32; // DEPMIN
+    f[2] = max as f32; // DEPMAX
+    f[5] = t.begin_s as f32; // B
+    f[6] = (t.begin_s + t.delta_s * n.saturating_sub(1) as f64) as f32; // E
+    f[56] = (sum / n.max(1) as f64) as f32; // DEPMEN
+    // Reference time 1970-001 00:00:00.000 (the record's own clock).
+    i[0] = 1970; // NZYEAR
+    i[1] = 1; // NZJDAY
+    i[2] = 0;
+    i[3] = 0;
+    i[4] = 0;
+    i[5] = 0;
+    i[6] = 6; // NVHDR
+    i[9] = n as i32; // NPTS
+    i[15] = 1; // IFTYPE = ITIME
+    i[16] = if t.velocity { 7 } else { 5 }; // IDEP = IVEL or IUNKN
+    i[17] = 9; // IZTYPE = IB (reference = begin time)
+    i[35] = 1; // LEVEN
+    i[36] = 0; // LPSPOL
+    i[37] = 1; // LOVROK
+    i[38] = 0; // LCALDA
+    let mut out = Vec::with_capacity(632 + 4 * n);
+    f.iter().for_each(|x| out.extend_from_slice(&x.to_le_bytes()));
+    i.iter().for_each(|x| out.extend_from_slice(&x.to_le_bytes()));
+    let mut chars = [b' '; 192];
+    for k in 0..24 {
+        // Every text word undefined first.
+        let w = if k == 1 { 16 } else { 8 };
+        let off = if k == 0 { 0 } else if k == 1 { 8 } else { 24 + 8 * (k - 2) };
+        if off + w <= 192 {
+            text(&mut chars[off..off + w], "-12345");
+        }
+    }
+    text(&mut chars[0..8], t.station); // KSTNM
+    text(&mut chars[8..24], t.event); // KEVNM
+    text(&mut chars[160..168], t.component); // KCMPNM
+    out.extend_from_slice(&chars);
+    t.samples.iter().for_each(|x| out.extend_from_slice(&(*x as f32).to_le_bytes()));
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn layout() {
+        let s = [0.0, 1.0, -2.0];
+        let b = to_bytes(&Trace { delta_s: 0.5e-3, begin_s: 0.0, samples: &s, station: "SEIS", event: "leopard1", component: "HHZ", velocity: true });
+        assert_eq!(b.len(), 632 + 12);
+        let word = |k: usize| [b[4 * k], b[4 * k + 1], b[4 * k + 2], b[4 * k + 3]];
+        assert_eq!(f32::from_le_bytes(word(0)), 0.5e-3);
+        assert_eq!(i32::from_le_bytes(word(70 + 6)), 6);
+        assert_eq!(i32::from_le_bytes(word(70 + 9)), 3);
+        assert_eq!(&b[440..444], b"SEIS");
+        assert_eq!(&b[600..603], b"HHZ");
+        assert_eq!(f32::from_le_bytes([b[640], b[641], b[642], b[643]]), -2.0);
+    }
+}

@@ -1,0 +1,529 @@
+//! What a geophone records: time signals from the model, and the
+//! measurement-style spectra (Welch PSD) of such signals.
+//!
+//! * [`stationary`]: the paper's geometry, vehicle at a fixed distance. The
+//!   input runs over a window T (by default the whole record), and
+//!   v(t) is the inverse transform of Eq 11 × Eq 10 × Eq 7 × Eq 2 on the
+//!   record's DFT grid: the record is one period of a periodic signal, so
+//!   its DFT at bins k/D *is* the model's spectrum (the round trip is exact).
+//! * [`pass_by`]: the vehicle drives along a straight line past the sensor;
+//!   each axle radiates from its own position, the far-field Rayleigh
+//!   Green's function is evaluated at the instantaneous distance of each
+//!   emission, and the sound arrives ρ/c_R later (so the Doppler shift
+//!   appears by itself).
+//! * [`Geophone`]: the standard moving-coil response; [`add_noise`]: a
+//!   reproducible white noise floor.
+//! * [`welch`]: one-sided Welch power spectral density.
+//!
+//! Time convention as everywhere in seisig: X(ω) = ∫ x e^{−iωt} dt,
+//! x(t) = (1/2π) ∫ X e^{iωt} dω.
+
+use std::f64::consts::TAU;
+
+use num_complex::Complex64;
+use rand::SeedableRng;
+use rand_distr::{Distribution, Normal};
+use realfft::RealFftPlanner;
+
+use crate::model::check::{require, Bound};
+use crate::model::pipeline::Transform;
+use crate::model::track_input::{next_smooth, TrackInput};
+use crate::model::{Grid, RayleighGreen, Scenario};
+use crate::{Error, Result};
+
+/// Most samples in a record (2^27 ≈ 134 million, 1 GiB of f64).
+pub const MAX_SAMPLES: usize = 1 << 27;
+
+/// What the samples are.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Unit {
+    /// Vertical ground velocity, m/s.
+    VelocityMS,
+    /// Geophone output, V.
+    VoltageV,
+}
+
+impl Unit {
+    /// CSV column name.
+    pub fn column(self) -> &'static str {
+        match self {
+            Unit::VelocityMS => "velocity_m_s",
+            Unit::VoltageV => "voltage_v",
+        }
+    }
+
+    /// The squared unit, for power: (m/s)² or V².
+    pub fn squared(self) -> &'static str {
+        match self {
+            Unit::VelocityMS => "(m/s)²",
+            Unit::VoltageV => "V²",
+        }
+    }
+
+    /// Unit text for plots.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            Unit::VelocityMS => "m/s",
+            Unit::VoltageV => "V",
+        }
+    }
+}
+
+/// A uniformly sampled record.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Record {
+    /// Sample rate, Hz.
+    pub sample_rate_hz: f64,
+    /// Time of the first sample, s.
+    pub start_s: f64,
+    /// Samples.
+    pub samples: Vec<f64>,
+    /// Their unit.
+    pub unit: Unit,
+}
+
+impl Record {
+    /// Time of sample j.
+    pub fn time(&self, j: usize) -> f64 {
+        self.start_s + j as f64 / self.sample_rate_hz
+    }
+
+    /// Mean square.
+    pub fn mean_square(&self) -> f64 {
+        self.samples.iter().map(|x| x * x).sum::<f64>() / self.samples.len().max(1) as f64
+    }
+}
+
+fn check_rate_and_count(fs: f64, duration_s: f64) -> Result<usize> {
+    let at = |e: Error| e.with_origin("command line");
+    require("--sample-rate", fs, Bound::Positive).map_err(at)?;
+    require("--duration", duration_s, Bound::Positive).map_err(at)?;
+    let n = (duration_s * fs).round();
+    if !(n >= 16.0 && n <= MAX_SAMPLES as f64) {
+        return Err(Error::Usage(format!(
+            "--duration {duration_s} s at --sample-rate {fs} Hz is {n} samples: allowed 16 to {MAX_SAMPLES}"
+        )));
+    }
+    Ok(n as usize)
+}
+
+/// The stationary signal: `sc` (vehicle at `sc.range_m`) over a record of
+/// `duration_s` at `fs`, the input running over a centred window `window_s`
+/// (None: the whole record). Starts at t = −D/2.
+pub fn stationary(sc: &Scenario, duration_s: f64, fs: f64, window_s: Option<f64>) -> Result<Record> {
+    let n = check_rate_and_count(fs, duration_s)?;
+    let d = n as f64 / fs;
+    let df = 1.0 / d;
+    let window = window_s.unwrap_or(d);
+    if window > d * (1.0 + 1e-12) {
+        return Err(Error::invalid("command line", "--window", window, format!("must not exceed --duration = {d} s")));
+    }
+    let mut s = sc.clone();
+    s.transform = Transform::Exact;
+    s.grid = Grid { window_s: window.min(d), df_hz: df, fmax_hz: (n / 2) as f64 * df, sample_rate_hz: None };
+    let spectrum = s.compute()?;
+    let samples = inverse(&spectrum.velocity, n, d);
+    Ok(Record { sample_rate_hz: fs, start_s: -0.5 * d, samples, unit: Unit::VelocityMS })
+}
+
+/// v_j = Δf Σ_k V_k e^{iω_k t_j}, t_j = −D/2 + j/f_s, from the one-sided
+/// V_k (k = 0 … N/2): one inverse real FFT of V_k (−1)^k. The Nyquist bin
+/// (N even) is taken real, as a real signal requires.
+fn inverse(v: &[Complex64], n: usize, duration_s: f64) -> Vec<f64> {
+    let ifft = RealFftPlanner::<f64>::new().plan_fft_inverse(n);
+    let mut spec = ifft.make_input_vec();
+    for (k, x) in spec.iter_mut().enumerate() {
+        let vk = v.get(k).copied().unwrap_or_default();
+        *x = if k % 2 == 0 { vk } else { -vk };
+    }
+    spec[0].im = 0.0;
+    if n % 2 == 0 {
+        let last = spec.len() - 1;
+        spec[last].im = 0.0;
+    }
+    let mut out = ifft.make_output_vec();
+    // Buffers come from the plan: the lengths match.
+    ifft.process(&mut spec, &mut out).expect("plan-sized buffers");
+    let df = 1.0 / duration_s;
+    out.iter_mut().for_each(|x| *x *= df);
+    out
+}
+
+/// X(ω_k) = (1/f_s) Σ_j x_j e^{−iω_k t_j} at ω_k = 2π k f_s/N, k = 0 … N/2:
+/// the transform of a record (rectangular window), as Eq 2.
+pub fn transform(r: &Record) -> Vec<Complex64> {
+    let n = r.samples.len();
+    let fft = RealFftPlanner::<f64>::new().plan_fft_forward(n);
+    let mut input = r.samples.clone();
+    let mut out = fft.make_output_vec();
+    // Buffers come from the plan: the lengths match.
+    fft.process(&mut input, &mut out).expect("plan-sized buffers");
+    let df = r.sample_rate_hz / n as f64;
+    out.iter()
+        .enumerate()
+        .map(|(k, x)| x / r.sample_rate_hz * Complex64::from_polar(1.0, -TAU * k as f64 * df * r.start_s))
+        .collect()
+}
+
+/// A straight drive past the sensor.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct PassBy {
+    /// Closest distance of the path to the sensor, m.
+    pub offset_m: f64,
+    /// Start of the drive along the path (0 = closest approach), m.
+    pub from_m: f64,
+    /// End of the drive, m.
+    pub to_m: f64,
+}
+
+impl PassBy {
+    /// Checked constructor.
+    pub fn new(offset_m: f64, from_m: f64, to_m: f64) -> Result<Self> {
+        let at = |e: Error| e.with_origin("command line");
+        require("--offset", offset_m, Bound::Positive).map_err(at)?;
+        if !(from_m.is_finite() && to_m.is_finite() && to_m > from_m) {
+            return Err(Error::Usage(format!("--from {from_m} and --to {to_m}: need finite values with --to > --from")));
+        }
+        Ok(PassBy { offset_m, from_m, to_m })
+    }
+}
+
+/// Distances from the sensor at which the attenuation filter is
+/// precomputed per factor of this ratio (interpolated between, in log ρ).
+const RANGE_RATIO: f64 = 1.05;
+/// Time padded on both sides of the drive for the filters' tails, s.
+const PAD_S: f64 = 1.0;
+
+/// Cubic (Catmull-Rom) interpolation of `y` at fractional index `x`.
+fn cubic(y: &[f64], x: f64) -> f64 {
+    if !(x >= 1.0 && x < (y.len() - 2) as f64) {
+        return 0.0;
+    }
+    let i = x.floor() as usize;
+    let t = x - i as f64;
+    let (p0, p1, p2, p3) = (y[i - 1], y[i], y[i + 1], y[i + 2]);
+    p1 + 0.5 * t * (p2 - p0 + t * (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3 + t * (3.0 * (p1 - p2) + p3 - p0)))
+}
+
+/// The pass-by signal at sample rate `fs`. The record starts when the
+/// first axle is at `from_m` (t = 0) and ends when the sound of the last
+/// axle at `to_m` has arrived.
+///
+/// Method: the axle force f(τ) (Eqs 1, 2, 7 for a steady input over the
+/// drive) is filtered once by the distance-free part of Eq 11
+/// (C ω^{3/2} e^{i5π/4}) and by the loss e^{−γωρ/c_R} for a ladder of
+/// distances ρ_m (5% apart); axle n, at x_n(τ) = from + V(τ − E_1n/V),
+/// contributes ρ^{−1/2} × that signal (interpolated in log ρ and, cubically,
+/// in time) at its emission time τ, arriving at t = τ + ρ_n(τ)/c_R.
+pub fn pass_by(sc: &Scenario, pass: &PassBy, fs: f64) -> Result<Record> {
+    let v = sc.vehicle.speed_m_s;
+    let c_r = sc.ground.wave_speeds(sc.rayleigh).c_r;
+    let drive_s = (pass.to_m - pass.from_m) / v;
+    let delays: Vec<f64> = sc.vehicle.axles.positions_m().iter().map(|e| e / v).collect();
+    let last_delay = delays.last().copied().unwrap_or(0.0);
+    let dist = |x: f64| x.hypot(pass.offset_m);
+    let rho_max = dist(pass.from_m).max(dist(pass.to_m)).max(dist(pass.from_m - sc.vehicle.axles.positions_m().last().copied().unwrap_or(0.0)));
+    let out_s = drive_s + last_delay + rho_max / c_r;
+    check_rate_and_count(fs, out_s + 2.0 * PAD_S)?;
+    if fs <= 2.0 * sc.vehicle.track_hz() {
+        return Err(Error::invalid("command line", "--sample-rate", fs, format!("must exceed 2 V/a = {:.1} Hz", 2.0 * sc.vehicle.track_hz())));
+    }
+
+    // Emission grid τ_j = −PAD + j/fs covering the drive of every axle.
+    let n_emit = next_smooth(((drive_s + 2.0 * PAD_S) * fs).ceil() as usize + 4);
+    let d = n_emit as f64 / fs;
+    let tau0 = -PAD_S;
+    let track = TrackInput::new(&sc.vehicle.profile, v, drive_s);
+    // The pulse train on [0, drive], the window being centred on drive/2.
+    let z: Vec<f64> = (0..n_emit).map(|j| track.displacement(tau0 + j as f64 / fs - 0.5 * drive_s)).collect();
+    let planner_fft = RealFftPlanner::<f64>::new().plan_fft_forward(n_emit);
+    let mut zin = z.clone();
+    let mut zk = planner_fft.make_output_vec();
+    // Buffers come from the plan: the lengths match.
+    planner_fft.process(&mut zin, &mut zk).expect("plan-sized buffers");
+    let df = 1.0 / d;
+    let green = RayleighGreen::new(&sc.ground, sc.rayleigh);
+    let fixed = green.distance_free_factor();
+    let wheel = sc.vehicle.wheel;
+    // Force spectrum times the distance-free part of Eq 11, on the DFT grid.
+    let base: Vec<Complex64> = zk
+        .iter()
+        .enumerate()
+        .map(|(k, x)| {
+            let omega = TAU * k as f64 * df;
+            x * wheel.axle_force_per_input(omega) * fixed * omega.powf(1.5)
+        })
+        .collect();
+
+    // The ladder of distances and the loss-filtered signals.
+    let rho_min = pass.offset_m;
+    let steps = ((rho_max / rho_min).ln() / RANGE_RATIO.ln()).ceil() as usize + 1;
+    let ladder: Vec<f64> = (0..=steps).map(|m| rho_min * RANGE_RATIO.powi(m as i32)).collect();
+    let ifft = RealFftPlanner::<f64>::new().plan_fft_inverse(n_emit);
+    let filtered: Vec<Vec<f64>> = ladder
+        .iter()
+        .map(|&rho| {
+            let mut spec: Vec<Complex64> = base
+                .iter()
+                .enumerate()
+                .map(|(k, x)| x * (-sc.ground.loss_factor * TAU * k as f64 * df * rho / c_r).exp())
+                .collect();
+            spec[0].im = 0.0;
+            if n_emit % 2 == 0 {
+                let last = spec.len() - 1;
+                spec[last].im = 0.0;
+            }
+            let mut out = ifft.make_output_vec();
+            // Buffers come from the plan: the lengths match.
+            ifft.process(&mut spec, &mut out).expect("plan-sized buffers");
+            out.iter_mut().for_each(|x| *x /= n_emit as f64);
+            out
+        })
+        .collect();
+
+    // Receive: for each output time and axle, solve t = τ + ρ_n(τ)/c_R.
+    let n_out = (out_s * fs).ceil() as usize + 1;
+    let mut samples = vec![0.0; n_out];
+    let ln_ratio = RANGE_RATIO.ln();
+    for &delay in &delays {
+        let x_of = |tau: f64| pass.from_m + v * (tau - delay);
+        let mut tau = delay;
+        for (k, out) in samples.iter_mut().enumerate() {
+            let t = k as f64 / fs;
+            // Newton on g(τ) = τ + ρ(τ)/c_R − t; g′ = 1 + V x/(ρ c_R) > 0.
+            for _ in 0..3 {
+                let x = x_of(tau);
+                let rho = dist(x);
+                let g = tau + rho / c_r - t;
+                tau -= g / (1.0 + v * x / (rho * c_r));
+            }
+            let rho = dist(x_of(tau));
+            let pos = ((rho / rho_min).ln() / ln_ratio).clamp(0.0, (ladder.len() - 1) as f64);
+            let m = (pos.floor() as usize).min(ladder.len() - 2);
+            let w = pos - m as f64;
+            // Axle n's force is axle 1's delayed by E_1n/V.
+            let idx = (tau - delay - tau0) * fs;
+            let a = cubic(&filtered[m], idx);
+            let b = cubic(&filtered[m + 1], idx);
+            *out += ((1.0 - w) * a + w * b) / rho.sqrt();
+        }
+    }
+    Ok(Record { sample_rate_hz: fs, start_s: 0.0, samples, unit: Unit::VelocityMS })
+}
+
+/// A moving-coil geophone: natural frequency f_0, damping ratio ζ and
+/// sensitivity S (V per m/s). Voltage per velocity, in Eq 2's convention
+/// (s = iω): H(ω) = S (iω)² / ((iω)² + 2ζω_0 (iω) + ω_0²)
+/// = −S ω² / (ω_0² − ω² + 2iζω_0ω). At ω_0: S/(2ζ), phase +90°; far above: S.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Geophone {
+    /// Natural frequency, Hz.
+    pub natural_hz: f64,
+    /// Damping ratio.
+    pub damping: f64,
+    /// Sensitivity, V/(m/s).
+    pub sensitivity_v_per_m_s: f64,
+}
+
+impl Geophone {
+    /// Parse `F0,DAMPING,SENSITIVITY`.
+    pub fn parse(text: &str) -> Result<Self> {
+        let parts: Vec<&str> = text.split(',').collect();
+        let bad = || Error::Usage(format!("--geophone {text:?}: give F0,DAMPING,SENSITIVITY, e.g. 10,0.7,28.8"));
+        let [f0, z, s] = parts.as_slice() else { return Err(bad()) };
+        let num = |x: &str| x.trim().parse::<f64>().map_err(|_| bad());
+        let at = |e: Error| e.with_origin("--geophone");
+        Ok(Geophone {
+            natural_hz: require("F0", num(f0)?, Bound::Positive).map_err(at)?,
+            damping: require("DAMPING", num(z)?, Bound::Positive).map_err(at)?,
+            sensitivity_v_per_m_s: require("SENSITIVITY", num(s)?, Bound::Positive).map_err(at)?,
+        })
+    }
+
+    /// H(ω), V/(m/s).
+    pub fn response(&self, omega: f64) -> Complex64 {
+        let w0 = TAU * self.natural_hz;
+        -self.sensitivity_v_per_m_s * omega * omega
+            / Complex64::new(w0 * w0 - omega * omega, 2.0 * self.damping * w0 * omega)
+    }
+
+    /// Filter a velocity record into volts (circularly, over the record).
+    pub fn apply(&self, r: &Record) -> Record {
+        let n = r.samples.len();
+        let fft = RealFftPlanner::<f64>::new().plan_fft_forward(n);
+        let mut input = r.samples.clone();
+        let mut spec = fft.make_output_vec();
+        // Buffers come from the plan: the lengths match.
+        fft.process(&mut input, &mut spec).expect("plan-sized buffers");
+        let df = r.sample_rate_hz / n as f64;
+        for (k, x) in spec.iter_mut().enumerate() {
+            *x *= self.response(TAU * k as f64 * df);
+        }
+        spec[0].im = 0.0;
+        if n % 2 == 0 {
+            let last = spec.len() - 1;
+            spec[last].im = 0.0;
+        }
+        let ifft = RealFftPlanner::<f64>::new().plan_fft_inverse(n);
+        let mut out = ifft.make_output_vec();
+        ifft.process(&mut spec, &mut out).expect("plan-sized buffers");
+        out.iter_mut().for_each(|x| *x /= n as f64);
+        Record { samples: out, unit: Unit::VoltageV, ..r.clone() }
+    }
+}
+
+/// Add white Gaussian noise of one-sided PSD `level` (unit²/Hz: variance
+/// level·f_s/2), reproducibly from `seed` (ChaCha8).
+pub fn add_noise(r: &mut Record, level: f64, seed: u64) -> Result<()> {
+    require("--noise", level, Bound::NonNegative).map_err(|e| e.with_origin("command line"))?;
+    let sigma = (level * r.sample_rate_hz / 2.0).sqrt();
+    if sigma == 0.0 {
+        return Ok(());
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    // sigma is finite and > 0 here.
+    let normal = Normal::new(0.0, sigma).map_err(|e| Error::Usage(format!("--noise: {e}")))?;
+    r.samples.iter_mut().for_each(|x| *x += normal.sample(&mut rng));
+    Ok(())
+}
+
+/// The taper of a Welch segment.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Taper {
+    /// Periodic Hann (as scipy.signal.get_window("hann")).
+    Hann,
+    /// No taper.
+    Rectangular,
+}
+
+impl Taper {
+    /// The window of length n.
+    pub fn window(self, n: usize) -> Vec<f64> {
+        match self {
+            Taper::Hann => (0..n).map(|j| 0.5 - 0.5 * (TAU * j as f64 / n as f64).cos()).collect(),
+            Taper::Rectangular => vec![1.0; n],
+        }
+    }
+}
+
+/// A one-sided power spectral density.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Psd {
+    /// Frequencies, Hz (k f_s / segment).
+    pub frequency_hz: Vec<f64>,
+    /// PSD, unit²/Hz.
+    pub psd: Vec<f64>,
+    /// Segments averaged.
+    pub segments: usize,
+    /// Segment length, samples.
+    pub segment_len: usize,
+}
+
+/// Welch's method, as scipy.signal.welch(x, fs, window, nperseg, noverlap,
+/// detrend = "constant" if `detrend` else False, scaling = "density"):
+/// segments of `segment_len` samples, `overlap` (fraction) between
+/// neighbours, each tapered, periodogram |X|²/(f_s Σw²), doubled except at
+/// 0 and Nyquist, averaged.
+pub fn welch(r: &Record, segment_len: usize, overlap: f64, taper: Taper, detrend: bool) -> Result<Psd> {
+    let n = r.samples.len();
+    if segment_len < 8 || segment_len > n {
+        return Err(Error::Usage(format!(
+            "--segment: {segment_len} samples per segment; need 8 to {n} (the record length)"
+        )));
+    }
+    if !(0.0..0.95).contains(&overlap) {
+        return Err(Error::invalid("command line", "--overlap", overlap, "must be >= 0 and < 0.95"));
+    }
+    let step = ((segment_len as f64) * (1.0 - overlap)).round().max(1.0) as usize;
+    let w = taper.window(segment_len);
+    let s2: f64 = w.iter().map(|x| x * x).sum();
+    let fft = RealFftPlanner::<f64>::new().plan_fft_forward(segment_len);
+    let mut buf = fft.make_input_vec();
+    let mut spec = fft.make_output_vec();
+    let mut acc = vec![0.0; spec.len()];
+    let mut segments = 0;
+    let mut start = 0;
+    while start + segment_len <= n {
+        let seg = &r.samples[start..start + segment_len];
+        let mean = if detrend { seg.iter().sum::<f64>() / segment_len as f64 } else { 0.0 };
+        for ((b, x), wj) in buf.iter_mut().zip(seg).zip(&w) {
+            *b = (x - mean) * wj;
+        }
+        // Buffers come from the plan: the lengths match.
+        fft.process(&mut buf, &mut spec).expect("plan-sized buffers");
+        for (a, x) in acc.iter_mut().zip(&spec) {
+            *a += x.norm_sqr();
+        }
+        segments += 1;
+        start += step;
+    }
+    let fs = r.sample_rate_hz;
+    let last = acc.len() - 1;
+    let psd = acc
+        .iter()
+        .enumerate()
+        .map(|(k, a)| {
+            let one_sided = if k == 0 || (segment_len % 2 == 0 && k == last) { 1.0 } else { 2.0 };
+            one_sided * a / (segments as f64 * fs * s2)
+        })
+        .collect();
+    Ok(Psd {
+        frequency_hz: (0..acc.len()).map(|k| k as f64 * fs / segment_len as f64).collect(),
+        psd,
+        segments,
+        segment_len,
+    })
+}
+
+/// A spectrogram: Hann-tapered segments, |X|² scaled as a PSD, in dB.
+pub fn spectrogram(r: &Record, segment_len: usize, step: usize) -> (Vec<f64>, Vec<f64>, Vec<f32>) {
+    let n = r.samples.len();
+    let w = Taper::Hann.window(segment_len);
+    let s2: f64 = w.iter().map(|x| x * x).sum();
+    let fft = RealFftPlanner::<f64>::new().plan_fft_forward(segment_len);
+    let mut buf = fft.make_input_vec();
+    let mut spec = fft.make_output_vec();
+    let mut times = Vec::new();
+    let mut levels = Vec::new();
+    let mut start = 0;
+    while start + segment_len <= n {
+        for ((b, x), wj) in buf.iter_mut().zip(&r.samples[start..start + segment_len]).zip(&w) {
+            *b = x * wj;
+        }
+        // Buffers come from the plan: the lengths match.
+        fft.process(&mut buf, &mut spec).expect("plan-sized buffers");
+        times.push(r.time(start + segment_len / 2));
+        levels.push(spec.iter().map(|x| (10.0 * (2.0 * x.norm_sqr() / (r.sample_rate_hz * s2)).log10()) as f32).collect::<Vec<_>>());
+        start += step.max(1);
+    }
+    let freqs = (0..segment_len / 2 + 1).map(|k| k as f64 * r.sample_rate_hz / segment_len as f64).collect();
+    (times, freqs, levels.into_iter().flatten().collect())
+}
+
+/// The frequency of the largest |X| of a record's segment [a, b) s, with a
+/// Hann taper, zero-padded ×8 and refined by a parabola through the peak.
+pub fn dominant_frequency(r: &Record, a_s: f64, b_s: f64, fmin: f64, fmax: f64) -> f64 {
+    let i0 = (((a_s - r.start_s) * r.sample_rate_hz).round().max(0.0) as usize).min(r.samples.len());
+    let i1 = (((b_s - r.start_s) * r.sample_rate_hz).round().max(0.0) as usize).min(r.samples.len());
+    let seg = &r.samples[i0..i1];
+    let n = next_smooth(seg.len() * 8);
+    let w = Taper::Hann.window(seg.len());
+    let fft = RealFftPlanner::<f64>::new().plan_fft_forward(n);
+    let mut buf = fft.make_input_vec();
+    for ((b, x), wj) in buf.iter_mut().zip(seg).zip(&w) {
+        *b = x * wj;
+    }
+    let mut spec = fft.make_output_vec();
+    // Buffers come from the plan: the lengths match.
+    fft.process(&mut buf, &mut spec).expect("plan-sized buffers");
+    let df = r.sample_rate_hz / n as f64;
+    let (k0, k1) = ((fmin / df).ceil() as usize, ((fmax / df).floor() as usize).min(spec.len() - 2));
+    let mags: Vec<f64> = spec.iter().map(|x| x.norm()).collect();
+    let k = (k0.max(1)..=k1).max_by(|&i, &j| mags[i].total_cmp(&mags[j])).unwrap_or(1);
+    let (l, c, rr) = (mags[k - 1].ln(), mags[k].ln(), mags[k + 1].ln());
+    let shift = 0.5 * (l - rr) / (l - 2.0 * c + rr);
+    (k as f64 + if shift.is_finite() { shift } else { 0.0 }) * df
+}
+
