@@ -96,3 +96,17 @@ fn sweep_one_case(bencher: divan::Bencher) {
             .len()
     });
 }
+
+/// A 60 s pass-by of Leopard 1 (3.9 m/s, 20 m from the path, x = -117 to
+/// 117 m) at 2 kHz.
+#[divan::bench(sample_count = 10)]
+fn pass_by_60_s(bencher: divan::Bencher) {
+    let (sc, _) = paper_scenario("leopard1").unwrap();
+    let pass = seisig::signal::PassBy::new(20.0, -117.0, 117.0).unwrap();
+    bencher.bench(|| {
+        seisig::signal::pass_by(&sc, &pass, 2000.0)
+            .unwrap()
+            .samples
+            .len()
+    });
+}

@@ -111,20 +111,40 @@ fn check_rate_and_count(fs: f64, duration_s: f64) -> Result<usize> {
 /// The stationary signal: `sc` (vehicle at `sc.range_m`) over a record of
 /// `duration_s` at `fs`, the input running over a centred window `window_s`
 /// (None: the whole record). Starts at t = −D/2.
-pub fn stationary(sc: &Scenario, duration_s: f64, fs: f64, window_s: Option<f64>) -> Result<Record> {
+pub fn stationary(
+    sc: &Scenario,
+    duration_s: f64,
+    fs: f64,
+    window_s: Option<f64>,
+) -> Result<Record> {
     let n = check_rate_and_count(fs, duration_s)?;
     let d = n as f64 / fs;
     let df = 1.0 / d;
     let window = window_s.unwrap_or(d);
     if window > d * (1.0 + 1e-12) {
-        return Err(Error::invalid("command line", "--window", window, format!("must not exceed --duration = {d} s")));
+        return Err(Error::invalid(
+            "command line",
+            "--window",
+            window,
+            format!("must not exceed --duration = {d} s"),
+        ));
     }
     let mut s = sc.clone();
     s.transform = Transform::Exact;
-    s.grid = Grid { window_s: window.min(d), df_hz: df, fmax_hz: (n / 2) as f64 * df, sample_rate_hz: None };
+    s.grid = Grid {
+        window_s: window.min(d),
+        df_hz: df,
+        fmax_hz: (n / 2) as f64 * df,
+        sample_rate_hz: None,
+    };
     let spectrum = s.compute()?;
     let samples = inverse(&spectrum.velocity, n, d);
-    Ok(Record { sample_rate_hz: fs, start_s: -0.5 * d, samples, unit: Unit::VelocityMS })
+    Ok(Record {
+        sample_rate_hz: fs,
+        start_s: -0.5 * d,
+        samples,
+        unit: Unit::VelocityMS,
+    })
 }
 
 /// v_j = Δf Σ_k V_k e^{iω_k t_j}, t_j = −D/2 + j/f_s, from the one-sided
@@ -144,7 +164,8 @@ fn inverse(v: &[Complex64], n: usize, duration_s: f64) -> Vec<f64> {
     }
     let mut out = ifft.make_output_vec();
     // Buffers come from the plan: the lengths match.
-    ifft.process(&mut spec, &mut out).expect("plan-sized buffers");
+    ifft.process(&mut spec, &mut out)
+        .expect("plan-sized buffers");
     let df = 1.0 / duration_s;
     out.iter_mut().for_each(|x| *x *= df);
     out
@@ -158,11 +179,14 @@ pub fn transform(r: &Record) -> Vec<Complex64> {
     let mut input = r.samples.clone();
     let mut out = fft.make_output_vec();
     // Buffers come from the plan: the lengths match.
-    fft.process(&mut input, &mut out).expect("plan-sized buffers");
+    fft.process(&mut input, &mut out)
+        .expect("plan-sized buffers");
     let df = r.sample_rate_hz / n as f64;
     out.iter()
         .enumerate()
-        .map(|(k, x)| x / r.sample_rate_hz * Complex64::from_polar(1.0, -TAU * k as f64 * df * r.start_s))
+        .map(|(k, x)| {
+            x / r.sample_rate_hz * Complex64::from_polar(1.0, -TAU * k as f64 * df * r.start_s)
+        })
         .collect()
 }
 
@@ -183,9 +207,15 @@ impl PassBy {
         let at = |e: Error| e.with_origin("command line");
         require("--offset", offset_m, Bound::Positive).map_err(at)?;
         if !(from_m.is_finite() && to_m.is_finite() && to_m > from_m) {
-            return Err(Error::Usage(format!("--from {from_m} and --to {to_m}: need finite values with --to > --from")));
+            return Err(Error::Usage(format!(
+                "--from {from_m} and --to {to_m}: need finite values with --to > --from"
+            )));
         }
-        Ok(PassBy { offset_m, from_m, to_m })
+        Ok(PassBy {
+            offset_m,
+            from_m,
+            to_m,
+        })
     }
 }
 
@@ -203,7 +233,9 @@ fn cubic(y: &[f64], x: f64) -> f64 {
     let i = x.floor() as usize;
     let t = x - i as f64;
     let (p0, p1, p2, p3) = (y[i - 1], y[i], y[i + 1], y[i + 2]);
-    p1 + 0.5 * t * (p2 - p0 + t * (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3 + t * (3.0 * (p1 - p2) + p3 - p0)))
+    p1 + 0.5
+        * t
+        * (p2 - p0 + t * (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3 + t * (3.0 * (p1 - p2) + p3 - p0)))
 }
 
 /// The pass-by signal at sample rate `fs`. The record starts when the
@@ -220,14 +252,33 @@ pub fn pass_by(sc: &Scenario, pass: &PassBy, fs: f64) -> Result<Record> {
     let v = sc.vehicle.speed_m_s;
     let c_r = sc.ground.wave_speeds(sc.rayleigh).c_r;
     let drive_s = (pass.to_m - pass.from_m) / v;
-    let delays: Vec<f64> = sc.vehicle.axles.positions_m().iter().map(|e| e / v).collect();
+    let delays: Vec<f64> = sc
+        .vehicle
+        .axles
+        .positions_m()
+        .iter()
+        .map(|e| e / v)
+        .collect();
     let last_delay = delays.last().copied().unwrap_or(0.0);
     let dist = |x: f64| x.hypot(pass.offset_m);
-    let rho_max = dist(pass.from_m).max(dist(pass.to_m)).max(dist(pass.from_m - sc.vehicle.axles.positions_m().last().copied().unwrap_or(0.0)));
+    let rho_max = dist(pass.from_m).max(dist(pass.to_m)).max(dist(
+        pass.from_m
+            - sc.vehicle
+                .axles
+                .positions_m()
+                .last()
+                .copied()
+                .unwrap_or(0.0),
+    ));
     let out_s = drive_s + last_delay + rho_max / c_r;
     check_rate_and_count(fs, out_s + 2.0 * PAD_S)?;
     if fs <= 2.0 * sc.vehicle.track_hz() {
-        return Err(Error::invalid("command line", "--sample-rate", fs, format!("must exceed 2 V/a = {:.1} Hz", 2.0 * sc.vehicle.track_hz())));
+        return Err(Error::invalid(
+            "command line",
+            "--sample-rate",
+            fs,
+            format!("must exceed 2 V/a = {:.1} Hz", 2.0 * sc.vehicle.track_hz()),
+        ));
     }
 
     // Emission grid τ_j = −PAD + j/fs covering the drive of every axle.
@@ -236,12 +287,16 @@ pub fn pass_by(sc: &Scenario, pass: &PassBy, fs: f64) -> Result<Record> {
     let tau0 = -PAD_S;
     let track = TrackInput::new(&sc.vehicle.profile, v, drive_s);
     // The pulse train on [0, drive], the window being centred on drive/2.
-    let z: Vec<f64> = (0..n_emit).map(|j| track.displacement(tau0 + j as f64 / fs - 0.5 * drive_s)).collect();
+    let z: Vec<f64> = (0..n_emit)
+        .map(|j| track.displacement(tau0 + j as f64 / fs - 0.5 * drive_s))
+        .collect();
     let planner_fft = RealFftPlanner::<f64>::new().plan_fft_forward(n_emit);
     let mut zin = z.clone();
     let mut zk = planner_fft.make_output_vec();
     // Buffers come from the plan: the lengths match.
-    planner_fft.process(&mut zin, &mut zk).expect("plan-sized buffers");
+    planner_fft
+        .process(&mut zin, &mut zk)
+        .expect("plan-sized buffers");
     let df = 1.0 / d;
     let green = RayleighGreen::new(&sc.ground, sc.rayleigh);
     let fixed = green.distance_free_factor();
@@ -259,7 +314,9 @@ pub fn pass_by(sc: &Scenario, pass: &PassBy, fs: f64) -> Result<Record> {
     // The ladder of distances and the loss-filtered signals.
     let rho_min = pass.offset_m;
     let steps = ((rho_max / rho_min).ln() / RANGE_RATIO.ln()).ceil() as usize + 1;
-    let ladder: Vec<f64> = (0..=steps).map(|m| rho_min * RANGE_RATIO.powi(m as i32)).collect();
+    let ladder: Vec<f64> = (0..=steps)
+        .map(|m| rho_min * RANGE_RATIO.powi(m as i32))
+        .collect();
     let ifft = RealFftPlanner::<f64>::new().plan_fft_inverse(n_emit);
     let filtered: Vec<Vec<f64>> = ladder
         .iter()
@@ -276,7 +333,8 @@ pub fn pass_by(sc: &Scenario, pass: &PassBy, fs: f64) -> Result<Record> {
             }
             let mut out = ifft.make_output_vec();
             // Buffers come from the plan: the lengths match.
-            ifft.process(&mut spec, &mut out).expect("plan-sized buffers");
+            ifft.process(&mut spec, &mut out)
+                .expect("plan-sized buffers");
             out.iter_mut().for_each(|x| *x /= n_emit as f64);
             out
         })
@@ -309,7 +367,12 @@ pub fn pass_by(sc: &Scenario, pass: &PassBy, fs: f64) -> Result<Record> {
             *out += ((1.0 - w) * a + w * b) / rho.sqrt();
         }
     }
-    Ok(Record { sample_rate_hz: fs, start_s: 0.0, samples, unit: Unit::VelocityMS })
+    Ok(Record {
+        sample_rate_hz: fs,
+        start_s: 0.0,
+        samples,
+        unit: Unit::VelocityMS,
+    })
 }
 
 /// A moving-coil geophone: natural frequency f_0, damping ratio ζ and
@@ -330,8 +393,14 @@ impl Geophone {
     /// Parse `F0,DAMPING,SENSITIVITY`.
     pub fn parse(text: &str) -> Result<Self> {
         let parts: Vec<&str> = text.split(',').collect();
-        let bad = || Error::Usage(format!("--geophone {text:?}: give F0,DAMPING,SENSITIVITY, e.g. 10,0.7,28.8"));
-        let [f0, z, s] = parts.as_slice() else { return Err(bad()) };
+        let bad = || {
+            Error::Usage(format!(
+                "--geophone {text:?}: give F0,DAMPING,SENSITIVITY, e.g. 10,0.7,28.8"
+            ))
+        };
+        let [f0, z, s] = parts.as_slice() else {
+            return Err(bad());
+        };
         let num = |x: &str| x.trim().parse::<f64>().map_err(|_| bad());
         let at = |e: Error| e.with_origin("--geophone");
         Ok(Geophone {
@@ -355,7 +424,8 @@ impl Geophone {
         let mut input = r.samples.clone();
         let mut spec = fft.make_output_vec();
         // Buffers come from the plan: the lengths match.
-        fft.process(&mut input, &mut spec).expect("plan-sized buffers");
+        fft.process(&mut input, &mut spec)
+            .expect("plan-sized buffers");
         let df = r.sample_rate_hz / n as f64;
         for (k, x) in spec.iter_mut().enumerate() {
             *x *= self.response(TAU * k as f64 * df);
@@ -367,9 +437,14 @@ impl Geophone {
         }
         let ifft = RealFftPlanner::<f64>::new().plan_fft_inverse(n);
         let mut out = ifft.make_output_vec();
-        ifft.process(&mut spec, &mut out).expect("plan-sized buffers");
+        ifft.process(&mut spec, &mut out)
+            .expect("plan-sized buffers");
         out.iter_mut().for_each(|x| *x /= n as f64);
-        Record { samples: out, unit: Unit::VoltageV, ..r.clone() }
+        Record {
+            samples: out,
+            unit: Unit::VoltageV,
+            ..r.clone()
+        }
     }
 }
 
@@ -384,7 +459,9 @@ pub fn add_noise(r: &mut Record, level: f64, seed: u64) -> Result<()> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     // sigma is finite and > 0 here.
     let normal = Normal::new(0.0, sigma).map_err(|e| Error::Usage(format!("--noise: {e}")))?;
-    r.samples.iter_mut().for_each(|x| *x += normal.sample(&mut rng));
+    r.samples
+        .iter_mut()
+        .for_each(|x| *x += normal.sample(&mut rng));
     Ok(())
 }
 
@@ -402,7 +479,9 @@ impl Taper {
     /// The window of length n.
     pub fn window(self, n: usize) -> Vec<f64> {
         match self {
-            Taper::Hann => (0..n).map(|j| 0.5 - 0.5 * (TAU * j as f64 / n as f64).cos()).collect(),
+            Taper::Hann => (0..n)
+                .map(|j| 0.5 - 0.5 * (TAU * j as f64 / n as f64).cos())
+                .collect(),
             Taper::Rectangular => vec![1.0; n],
         }
     }
@@ -426,7 +505,13 @@ pub struct Psd {
 /// segments of `segment_len` samples, `overlap` (fraction) between
 /// neighbours, each tapered, periodogram |X|²/(f_s Σw²), doubled except at
 /// 0 and Nyquist, averaged.
-pub fn welch(r: &Record, segment_len: usize, overlap: f64, taper: Taper, detrend: bool) -> Result<Psd> {
+pub fn welch(
+    r: &Record,
+    segment_len: usize,
+    overlap: f64,
+    taper: Taper,
+    detrend: bool,
+) -> Result<Psd> {
     let n = r.samples.len();
     if segment_len < 8 || segment_len > n {
         return Err(Error::Usage(format!(
@@ -434,7 +519,12 @@ pub fn welch(r: &Record, segment_len: usize, overlap: f64, taper: Taper, detrend
         )));
     }
     if !(0.0..0.95).contains(&overlap) {
-        return Err(Error::invalid("command line", "--overlap", overlap, "must be >= 0 and < 0.95"));
+        return Err(Error::invalid(
+            "command line",
+            "--overlap",
+            overlap,
+            "must be >= 0 and < 0.95",
+        ));
     }
     let step = ((segment_len as f64) * (1.0 - overlap)).round().max(1.0) as usize;
     let w = taper.window(segment_len);
@@ -447,12 +537,17 @@ pub fn welch(r: &Record, segment_len: usize, overlap: f64, taper: Taper, detrend
     let mut start = 0;
     while start + segment_len <= n {
         let seg = &r.samples[start..start + segment_len];
-        let mean = if detrend { seg.iter().sum::<f64>() / segment_len as f64 } else { 0.0 };
+        let mean = if detrend {
+            seg.iter().sum::<f64>() / segment_len as f64
+        } else {
+            0.0
+        };
         for ((b, x), wj) in buf.iter_mut().zip(seg).zip(&w) {
             *b = (x - mean) * wj;
         }
         // Buffers come from the plan: the lengths match.
-        fft.process(&mut buf, &mut spec).expect("plan-sized buffers");
+        fft.process(&mut buf, &mut spec)
+            .expect("plan-sized buffers");
         for (a, x) in acc.iter_mut().zip(&spec) {
             *a += x.norm_sqr();
         }
@@ -465,12 +560,18 @@ pub fn welch(r: &Record, segment_len: usize, overlap: f64, taper: Taper, detrend
         .iter()
         .enumerate()
         .map(|(k, a)| {
-            let one_sided = if k == 0 || (segment_len % 2 == 0 && k == last) { 1.0 } else { 2.0 };
+            let one_sided = if k == 0 || (segment_len % 2 == 0 && k == last) {
+                1.0
+            } else {
+                2.0
+            };
             one_sided * a / (segments as f64 * fs * s2)
         })
         .collect();
     Ok(Psd {
-        frequency_hz: (0..acc.len()).map(|k| k as f64 * fs / segment_len as f64).collect(),
+        frequency_hz: (0..acc.len())
+            .map(|k| k as f64 * fs / segment_len as f64)
+            .collect(),
         psd,
         segments,
         segment_len,
@@ -489,24 +590,37 @@ pub fn spectrogram(r: &Record, segment_len: usize, step: usize) -> (Vec<f64>, Ve
     let mut levels = Vec::new();
     let mut start = 0;
     while start + segment_len <= n {
-        for ((b, x), wj) in buf.iter_mut().zip(&r.samples[start..start + segment_len]).zip(&w) {
+        for ((b, x), wj) in buf
+            .iter_mut()
+            .zip(&r.samples[start..start + segment_len])
+            .zip(&w)
+        {
             *b = x * wj;
         }
         // Buffers come from the plan: the lengths match.
-        fft.process(&mut buf, &mut spec).expect("plan-sized buffers");
+        fft.process(&mut buf, &mut spec)
+            .expect("plan-sized buffers");
         times.push(r.time(start + segment_len / 2));
-        levels.push(spec.iter().map(|x| (10.0 * (2.0 * x.norm_sqr() / (r.sample_rate_hz * s2)).log10()) as f32).collect::<Vec<_>>());
+        levels.push(
+            spec.iter()
+                .map(|x| (10.0 * (2.0 * x.norm_sqr() / (r.sample_rate_hz * s2)).log10()) as f32)
+                .collect::<Vec<_>>(),
+        );
         start += step.max(1);
     }
-    let freqs = (0..segment_len / 2 + 1).map(|k| k as f64 * r.sample_rate_hz / segment_len as f64).collect();
+    let freqs = (0..segment_len / 2 + 1)
+        .map(|k| k as f64 * r.sample_rate_hz / segment_len as f64)
+        .collect();
     (times, freqs, levels.into_iter().flatten().collect())
 }
 
 /// The frequency of the largest |X| of a record's segment [a, b) s, with a
 /// Hann taper, zero-padded ×8 and refined by a parabola through the peak.
 pub fn dominant_frequency(r: &Record, a_s: f64, b_s: f64, fmin: f64, fmax: f64) -> f64 {
-    let i0 = (((a_s - r.start_s) * r.sample_rate_hz).round().max(0.0) as usize).min(r.samples.len());
-    let i1 = (((b_s - r.start_s) * r.sample_rate_hz).round().max(0.0) as usize).min(r.samples.len());
+    let i0 =
+        (((a_s - r.start_s) * r.sample_rate_hz).round().max(0.0) as usize).min(r.samples.len());
+    let i1 =
+        (((b_s - r.start_s) * r.sample_rate_hz).round().max(0.0) as usize).min(r.samples.len());
     let seg = &r.samples[i0..i1];
     let n = next_smooth(seg.len() * 8);
     let w = Taper::Hann.window(seg.len());
@@ -517,13 +631,18 @@ pub fn dominant_frequency(r: &Record, a_s: f64, b_s: f64, fmin: f64, fmax: f64) 
     }
     let mut spec = fft.make_output_vec();
     // Buffers come from the plan: the lengths match.
-    fft.process(&mut buf, &mut spec).expect("plan-sized buffers");
+    fft.process(&mut buf, &mut spec)
+        .expect("plan-sized buffers");
     let df = r.sample_rate_hz / n as f64;
-    let (k0, k1) = ((fmin / df).ceil() as usize, ((fmax / df).floor() as usize).min(spec.len() - 2));
+    let (k0, k1) = (
+        (fmin / df).ceil() as usize,
+        ((fmax / df).floor() as usize).min(spec.len() - 2),
+    );
     let mags: Vec<f64> = spec.iter().map(|x| x.norm()).collect();
-    let k = (k0.max(1)..=k1).max_by(|&i, &j| mags[i].total_cmp(&mags[j])).unwrap_or(1);
+    let k = (k0.max(1)..=k1)
+        .max_by(|&i, &j| mags[i].total_cmp(&mags[j]))
+        .unwrap_or(1);
     let (l, c, rr) = (mags[k - 1].ln(), mags[k].ln(), mags[k + 1].ln());
     let shift = 0.5 * (l - rr) / (l - 2.0 * c + rr);
     (k as f64 + if shift.is_finite() { shift } else { 0.0 }) * df
 }
-

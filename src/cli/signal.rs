@@ -25,10 +25,20 @@ pub struct SignalArgs {
     #[arg(long, value_name = "NAME|PATH")]
     pub vehicle: String,
     /// Stationary mode: source-to-sensor distance ρ, m.
-    #[arg(long, value_name = "M", default_value_t = 11.8, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        value_name = "M",
+        default_value_t = 11.8,
+        allow_negative_numbers = true
+    )]
     pub range: f64,
     /// Stationary mode: record length, s.
-    #[arg(long, value_name = "S", default_value_t = 10.0, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        value_name = "S",
+        default_value_t = 10.0,
+        allow_negative_numbers = true
+    )]
     pub duration: f64,
     /// Stationary mode: the input runs over a centred window of this length, s [default: the whole record].
     #[arg(long = "input-window", value_name = "S", allow_negative_numbers = true)]
@@ -40,7 +50,12 @@ pub struct SignalArgs {
     #[arg(long, value_name = "X", default_value_t = -100.0, allow_negative_numbers = true)]
     pub from: f64,
     /// Pass-by: end of the drive along the path, m.
-    #[arg(long, value_name = "X", default_value_t = 100.0, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        value_name = "X",
+        default_value_t = 100.0,
+        allow_negative_numbers = true
+    )]
     pub to: f64,
     /// Vehicle speed V, m/s (overrides the vehicle file).
     #[arg(long, value_name = "M_S", allow_negative_numbers = true)]
@@ -52,7 +67,12 @@ pub struct SignalArgs {
     #[arg(long, value_name = "NAME|PATH", default_value = "sand")]
     pub ground: String,
     /// Sample rate of the signal, Hz.
-    #[arg(long, value_name = "HZ", default_value_t = 2000.0, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        value_name = "HZ",
+        default_value_t = 2000.0,
+        allow_negative_numbers = true
+    )]
     pub sample_rate: f64,
     /// Rayleigh wave speed.
     #[arg(long, value_enum, default_value_t = super::spectrum::RayleighArg::Exact)]
@@ -84,17 +104,33 @@ pub struct SignalArgs {
 }
 
 fn model_args(ground: &str, rayleigh: super::spectrum::RayleighArg) -> ModelArgs {
-    ModelArgs { ground: ground.into(), window: 0.5, df: 0.1, fmax: 200.0, sample_rate: None, rayleigh }
+    ModelArgs {
+        ground: ground.into(),
+        window: 0.5,
+        df: 0.1,
+        fmax: 200.0,
+        sample_rate: None,
+        rayleigh,
+    }
 }
 
 /// Compute the record `signal` describes.
 pub fn record(args: &SignalArgs) -> Result<(Record, String, String)> {
-    let o = Overrides { range_m: args.range, speed_m_s: args.speed, loss_factor: args.loss_factor, transform: TransformArg::Exact.into() };
-    let (sc, _, _, ground_name) = scenario(&args.vehicle, o, &model_args(&args.ground, args.rayleigh))?;
+    let o = Overrides {
+        range_m: args.range,
+        speed_m_s: args.speed,
+        loss_factor: args.loss_factor,
+        transform: TransformArg::Exact.into(),
+    };
+    let (sc, _, _, ground_name) =
+        scenario(&args.vehicle, o, &model_args(&args.ground, args.rayleigh))?;
     let (mut r, what) = match args.offset {
         Some(offset) => {
             let pass = PassBy::new(offset, args.from, args.to)?;
-            (signal::pass_by(&sc, &pass, args.sample_rate)?, format!("pass-by at {offset} m, x = {} to {} m", args.from, args.to))
+            (
+                signal::pass_by(&sc, &pass, args.sample_rate)?,
+                format!("pass-by at {offset} m, x = {} to {} m", args.from, args.to),
+            )
         }
         None => (
             signal::stationary(&sc, args.duration, args.sample_rate, args.input_window)?,
@@ -108,9 +144,14 @@ pub fn record(args: &SignalArgs) -> Result<(Record, String, String)> {
         signal::add_noise(&mut r, level, args.seed)?;
     }
     if let Some(i) = r.samples.iter().position(|x| !x.is_finite()) {
-        return Err(Error::Usage(format!("the signal is not finite at sample {i}: check the inputs' magnitudes")));
+        return Err(Error::Usage(format!(
+            "the signal is not finite at sample {i}: check the inputs' magnitudes"
+        )));
     }
-    let title = format!("{}, {what}, V = {} m/s, {}", sc.vehicle.name, sc.vehicle.speed_m_s, ground_name);
+    let title = format!(
+        "{}, {what}, V = {} m/s, {}",
+        sc.vehicle.name, sc.vehicle.speed_m_s, ground_name
+    );
     Ok((r, title, sc.vehicle.name.clone()))
 }
 
@@ -133,11 +174,22 @@ pub fn record_wav(r: &Record) -> Result<(Vec<u8>, f64)> {
     let scale = if peak > 0.0 { peak } else { 1.0 };
     let rate = r.sample_rate_hz.round();
     if !(1.0..=u32::MAX as f64).contains(&rate) || (rate - r.sample_rate_hz).abs() > 1e-9 * rate {
-        return Err(Error::Usage(format!("WAV needs a whole-number sample rate; --sample-rate is {}", r.sample_rate_hz)));
+        return Err(Error::Usage(format!(
+            "WAV needs a whole-number sample rate; --sample-rate is {}",
+            r.sample_rate_hz
+        )));
     }
-    let spec = hound::WavSpec { channels: 1, sample_rate: rate as u32, bits_per_sample: 32, sample_format: hound::SampleFormat::Float };
+    let spec = hound::WavSpec {
+        channels: 1,
+        sample_rate: rate as u32,
+        bits_per_sample: 32,
+        sample_format: hound::SampleFormat::Float,
+    };
     let mut cursor = std::io::Cursor::new(Vec::new());
-    let werr = |e: hound::Error| Error::Write { path: "<wav>".into(), message: e.to_string() };
+    let werr = |e: hound::Error| Error::Write {
+        path: "<wav>".into(),
+        message: e.to_string(),
+    };
     {
         let mut w = hound::WavWriter::new(&mut cursor, spec).map_err(werr)?;
         for x in &r.samples {
@@ -150,7 +202,10 @@ pub fn record_wav(r: &Record) -> Result<(Vec<u8>, f64)> {
 
 fn waveform_figure(r: &Record, title: &str) -> Figure {
     let t: Vec<f64> = (0..r.samples.len()).map(|j| r.time(j)).collect();
-    let (t0, t1) = (t.first().copied().unwrap_or(0.0), t.last().copied().unwrap_or(1.0));
+    let (t0, t1) = (
+        t.first().copied().unwrap_or(0.0),
+        t.last().copied().unwrap_or(1.0),
+    );
     let q = match r.unit {
         Unit::VelocityMS => "Vertical ground velocity v_z",
         Unit::VoltageV => "Geophone output",
@@ -167,7 +222,12 @@ fn waveform_figure(r: &Record, title: &str) -> Figure {
             y_label: q.into(),
             y_unit: r.unit.symbol().into(),
             y_scale: YScale::Signed,
-            curves: vec![Curve { label: None, x, y, dashed: false }],
+            curves: vec![Curve {
+                label: None,
+                x,
+                y,
+                dashed: false,
+            }],
             annotations: vec![],
             markers: vec![],
         }],
@@ -185,7 +245,11 @@ fn decimate(t: &[f64], y: &[f64], cols: usize) -> (Vec<f64>, Vec<f64>) {
     for c in 0..cols {
         let (a, b) = (c * y.len() / cols, (c + 1) * y.len() / cols);
         let seg = &y[a..b];
-        let (lo, hi) = seg.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| (l.min(v), h.max(v)));
+        let (lo, hi) = seg
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+                (l.min(v), h.max(v))
+            });
         xs.extend_from_slice(&[t[a], t[b - 1]]);
         ys.extend_from_slice(&[lo, hi]);
     }
@@ -194,7 +258,9 @@ fn decimate(t: &[f64], y: &[f64], cols: usize) -> (Vec<f64>, Vec<f64>) {
 
 /// The spectrogram heat map of a record (segments of 0.5 s, 87.5% overlap).
 fn spectrogram_map(r: &Record, title: &str, fmax: f64) -> HeatMap {
-    let seg = ((0.5 * r.sample_rate_hz) as usize).max(16).min(r.samples.len());
+    let seg = ((0.5 * r.sample_rate_hz) as usize)
+        .max(16)
+        .min(r.samples.len());
     let (times, freqs, levels) = signal::spectrogram(r, seg, (seg / 8).max(1));
     let keep = freqs.iter().take_while(|&&f| f <= fmax).count().max(2);
     let cols = freqs.len();
@@ -261,10 +327,16 @@ pub fn run(args: &SignalArgs) -> Result<Outcome> {
         files.push((p.clone(), sac::to_bytes(&t)));
     }
     if let Some(p) = &args.png {
-        files.push((p.clone(), plot::render_for(p, &waveform_figure(&r, &title))?));
+        files.push((
+            p.clone(),
+            plot::render_for(p, &waveform_figure(&r, &title))?,
+        ));
     }
     if let Some(p) = &args.spectrogram {
-        files.push((p.clone(), heatmap::render_png(&spectrogram_map(&r, &title, 250.0))?));
+        files.push((
+            p.clone(),
+            heatmap::render_png(&spectrogram_map(&r, &title, 250.0))?,
+        ));
     }
     atomic::write_all(&files)?;
     let rms = r.mean_square().sqrt();
@@ -277,10 +349,20 @@ pub fn run(args: &SignalArgs) -> Result<Outcome> {
         r.unit.symbol()
     );
     if let Some(s) = scale {
-        text.push_str(&format!("  WAV scale factor: {s:.6e} {} per unit sample\n", r.unit.symbol()));
+        text.push_str(&format!(
+            "  WAV scale factor: {s:.6e} {} per unit sample\n",
+            r.unit.symbol()
+        ));
     }
     if !files.is_empty() {
-        text.push_str(&format!("  wrote {}\n", files.iter().map(|(p, _)| p.display().to_string()).collect::<Vec<_>>().join(", ")));
+        text.push_str(&format!(
+            "  wrote {}\n",
+            files
+                .iter()
+                .map(|(p, _)| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
     }
     match stdout_csv {
         Some(csv) => {
@@ -326,7 +408,12 @@ pub struct WelchArgs {
     #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub segment: Option<f64>,
     /// Overlap of neighbouring segments, as a fraction.
-    #[arg(long, value_name = "F", default_value_t = 0.5, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        value_name = "F",
+        default_value_t = 0.5,
+        allow_negative_numbers = true
+    )]
     pub overlap: f64,
 }
 
@@ -334,17 +421,30 @@ pub struct WelchArgs {
 pub fn psd_of(r: &Record, w: &WelchArgs) -> Result<Psd> {
     let record_s = r.samples.len() as f64 / r.sample_rate_hz;
     let seg_s = w.segment.unwrap_or(record_s / 4.0);
-    crate::model::check::require("--segment", seg_s, crate::model::check::Bound::Positive).map_err(|e| e.with_origin("command line"))?;
+    crate::model::check::require("--segment", seg_s, crate::model::check::Bound::Positive)
+        .map_err(|e| e.with_origin("command line"))?;
     let seg = (seg_s * r.sample_rate_hz).round() as usize;
     signal::welch(r, seg, w.overlap, w.taper.into(), true)
 }
 
 /// PSD as CSV (up to `fmax`) and its JSON sidecar.
-pub fn psd_files(psd: &Psd, r: &Record, w: &WelchArgs, fmax: f64, source: &str) -> (Vec<u8>, Vec<u8>) {
+pub fn psd_files(
+    psd: &Psd,
+    r: &Record,
+    w: &WelchArgs,
+    fmax: f64,
+    source: &str,
+) -> (Vec<u8>, Vec<u8>) {
     let u = r.unit.column();
-    let mut out = format!("frequency_hz,psd_{u}_squared_per_hz,psd_db_re_1_{u}_squared_per_hz\n").into_bytes();
+    let mut out = format!("frequency_hz,psd_{u}_squared_per_hz,psd_db_re_1_{u}_squared_per_hz\n")
+        .into_bytes();
     let mut b = ryu::Buffer::new();
-    for (f, p) in psd.frequency_hz.iter().zip(&psd.psd).take_while(|(f, _)| **f <= fmax) {
+    for (f, p) in psd
+        .frequency_hz
+        .iter()
+        .zip(&psd.psd)
+        .take_while(|(f, _)| **f <= fmax)
+    {
         out.extend_from_slice(b.format(*f).as_bytes());
         out.push(b',');
         out.extend_from_slice(b.format(*p).as_bytes());
@@ -380,13 +480,21 @@ pub fn psd_figure(psd: &Psd, r: &Record, fmax: f64, title: &str) -> Figure {
         title: "Power spectral density (Welch)".into(),
         subtitle: title.into(),
         x_label: "Frequency f (Hz)".into(),
-        x_range: (0.0, fmax.min(psd.frequency_hz.last().copied().unwrap_or(fmax))),
+        x_range: (
+            0.0,
+            fmax.min(psd.frequency_hz.last().copied().unwrap_or(fmax)),
+        ),
         log_x: false,
         panels: vec![Panel {
             y_label: "PSD".into(),
             y_unit: format!("{}/Hz", r.unit.squared()),
             y_scale: YScale::DecibelPower,
-            curves: vec![Curve { label: None, x: psd.frequency_hz[..keep].to_vec(), y: psd.psd[..keep].to_vec(), dashed: false }],
+            curves: vec![Curve {
+                label: None,
+                x: psd.frequency_hz[..keep].to_vec(),
+                y: psd.psd[..keep].to_vec(),
+                dashed: false,
+            }],
             annotations: vec![],
             markers: vec![],
         }],
@@ -396,7 +504,9 @@ pub fn psd_figure(psd: &Psd, r: &Record, fmax: f64, title: &str) -> Figure {
 
 /// Options of `seisig analyse`.
 #[derive(Debug, Args)]
-#[command(after_help = "Example:\n  seisig analyse pass.wav --segment 1 --overlap 0.5 --csv psd.csv --png psd.png")]
+#[command(
+    after_help = "Example:\n  seisig analyse pass.wav --segment 1 --overlap 0.5 --csv psd.csv --png psd.png"
+)]
 pub struct AnalyseArgs {
     /// A `time_s,<value>` CSV (as `seisig signal --csv` writes) or a WAV file (its PATH.json scale factor is applied if present).
     pub file: PathBuf,
@@ -417,57 +527,108 @@ pub struct AnalyseArgs {
 /// Read a record from CSV or WAV.
 pub fn read_record(path: &Path) -> Result<Record> {
     let name = path.display().to_string();
-    let bad = |m: String| Error::Toml { origin: name.clone(), message: m };
-    let is_wav = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("wav"));
+    let bad = |m: String| Error::Toml {
+        origin: name.clone(),
+        message: m,
+    };
+    let is_wav = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("wav"));
     if is_wav {
-        let mut reader = hound::WavReader::open(path).map_err(|e| bad(format!("not a readable WAV file: {e}")))?;
+        let mut reader = hound::WavReader::open(path)
+            .map_err(|e| bad(format!("not a readable WAV file: {e}")))?;
         let spec = reader.spec();
         let samples: Vec<f64> = match spec.sample_format {
-            hound::SampleFormat::Float => reader.samples::<f32>().map(|s| s.map(f64::from)).collect::<std::result::Result<_, _>>(),
+            hound::SampleFormat::Float => reader
+                .samples::<f32>()
+                .map(|s| s.map(f64::from))
+                .collect::<std::result::Result<_, _>>(),
             hound::SampleFormat::Int => {
                 let full = (1u64 << (spec.bits_per_sample - 1)) as f64;
-                reader.samples::<i32>().map(|s| s.map(|v| v as f64 / full)).collect::<std::result::Result<_, _>>()
+                reader
+                    .samples::<i32>()
+                    .map(|s| s.map(|v| v as f64 / full))
+                    .collect::<std::result::Result<_, _>>()
             }
         }
         .map_err(|e| bad(format!("WAV samples: {e}")))?;
-        let samples: Vec<f64> = samples.into_iter().step_by(spec.channels.max(1) as usize).collect();
-        let (scale, unit, start) = match std::fs::read_to_string(sidecar(path)).ok().and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok()) {
+        let samples: Vec<f64> = samples
+            .into_iter()
+            .step_by(spec.channels.max(1) as usize)
+            .collect();
+        let (scale, unit, start) = match std::fs::read_to_string(sidecar(path))
+            .ok()
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        {
             Some(v) => (
                 v["scale_factor"].as_f64().unwrap_or(1.0),
-                if v["unit"] == "voltage_v" { Unit::VoltageV } else { Unit::VelocityMS },
+                if v["unit"] == "voltage_v" {
+                    Unit::VoltageV
+                } else {
+                    Unit::VelocityMS
+                },
                 v["start_s"].as_f64().unwrap_or(0.0),
             ),
             None => (1.0, Unit::VelocityMS, 0.0),
         };
-        return Ok(Record { sample_rate_hz: spec.sample_rate as f64, start_s: start, samples: samples.iter().map(|x| x * scale).collect(), unit });
+        return Ok(Record {
+            sample_rate_hz: spec.sample_rate as f64,
+            start_s: start,
+            samples: samples.iter().map(|x| x * scale).collect(),
+            unit,
+        });
     }
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Read { path: path.to_path_buf(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
     let mut lines = text.lines();
     let header = lines.next().ok_or_else(|| bad("empty file".into()))?;
-    let unit = if header.trim() == "time_s,voltage_v" { Unit::VoltageV } else if header.trim() == "time_s,velocity_m_s" { Unit::VelocityMS } else {
-        return Err(bad(format!("header {header:?}: expected time_s,velocity_m_s or time_s,voltage_v")));
+    let unit = if header.trim() == "time_s,voltage_v" {
+        Unit::VoltageV
+    } else if header.trim() == "time_s,velocity_m_s" {
+        Unit::VelocityMS
+    } else {
+        return Err(bad(format!(
+            "header {header:?}: expected time_s,velocity_m_s or time_s,voltage_v"
+        )));
     };
     let mut t = Vec::new();
     let mut y = Vec::new();
     for (i, l) in lines.enumerate() {
-        let (a, b) = l.split_once(',').ok_or_else(|| bad(format!("line {}: expected two comma-separated numbers", i + 2)))?;
+        let (a, b) = l.split_once(',').ok_or_else(|| {
+            bad(format!(
+                "line {}: expected two comma-separated numbers",
+                i + 2
+            ))
+        })?;
         let p = |s: &str| s.trim().parse::<f64>().ok().filter(|v| v.is_finite());
         match (p(a), p(b)) {
             (Some(ta), Some(yb)) => {
                 t.push(ta);
                 y.push(yb);
             }
-            _ => return Err(bad(format!("line {}: {l:?} is not two finite numbers", i + 2))),
+            _ => {
+                return Err(bad(format!(
+                    "line {}: {l:?} is not two finite numbers",
+                    i + 2
+                )))
+            }
         }
     }
     if t.len() < 16 {
         return Err(bad(format!("{} samples: at least 16 are needed", t.len())));
     }
     let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
-    if !(dt > 0.0) || t.windows(2).any(|w| ((w[1] - w[0]) - dt).abs() > 1e-6 * dt) {
+    if dt.is_nan() || dt <= 0.0 || t.windows(2).any(|w| ((w[1] - w[0]) - dt).abs() > 1e-6 * dt) {
         return Err(bad("time_s is not evenly spaced and increasing".into()));
     }
-    Ok(Record { sample_rate_hz: 1.0 / dt, start_s: t[0], samples: y, unit })
+    Ok(Record {
+        sample_rate_hz: 1.0 / dt,
+        start_s: t[0],
+        samples: y,
+        unit,
+    })
 }
 
 /// Run `seisig analyse`.
@@ -488,7 +649,10 @@ pub fn analyse(args: &AnalyseArgs) -> Result<Outcome> {
         None => {}
     }
     if let Some(p) = &args.png {
-        files.push((p.clone(), plot::render_for(p, &psd_figure(&psd, &r, fmax, &source))?));
+        files.push((
+            p.clone(),
+            plot::render_for(p, &psd_figure(&psd, &r, fmax, &source))?,
+        ));
     }
     atomic::write_all(&files)?;
     let integral: f64 = psd.psd.iter().sum::<f64>() * r.sample_rate_hz / psd.segment_len as f64;

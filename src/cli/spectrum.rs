@@ -471,19 +471,29 @@ fn welch(args: &SpectrumArgs) -> Result<Outcome> {
     let [vehicle] = args.vehicle.as_slice() else {
         return Err(Error::Usage("--estimator welch takes one --vehicle".into()));
     };
-    let o = Overrides { range_m: args.range, speed_m_s: args.speed, loss_factor: args.loss_factor, transform: Transform::Exact };
+    let o = Overrides {
+        range_m: args.range,
+        speed_m_s: args.speed,
+        loss_factor: args.loss_factor,
+        transform: Transform::Exact,
+    };
     let (sc, vsrc, gsrc, ground_name) = scenario(vehicle, o, &args.model)?;
-    let fs = args
-        .model
-        .sample_rate
-        .unwrap_or_else(|| crate::model::track_input::auto_sample_rate(sc.vehicle.track_hz(), sc.grid.fmax_hz));
+    let fs = args.model.sample_rate.unwrap_or_else(|| {
+        crate::model::track_input::auto_sample_rate(sc.vehicle.track_hz(), sc.grid.fmax_hz)
+    });
     let record = crate::signal::stationary(&sc, sc.grid.window_s, fs, None)?;
     let psd = psd_of(&record, &args.welch)?;
-    let title = format!("{}   {ground_name}   V = {} m/s   ρ = {} m   T = {} s", sc.vehicle.name, sc.vehicle.speed_m_s, sc.range_m, sc.grid.window_s);
+    let title = format!(
+        "{}   {ground_name}   V = {} m/s   ρ = {} m   T = {} s",
+        sc.vehicle.name, sc.vehicle.speed_m_s, sc.range_m, sc.grid.window_s
+    );
     let (csv, side) = psd_files(&psd, &record, &args.welch, sc.grid.fmax_hz, &title);
     let stem = default_stem(&unique_stems(&[&vsrc]), &gsrc, sc.range_m) + "_welch";
     let (csv_dest, png_dest) = match (args.csv.as_deref().map(Destination::parse), &args.png) {
-        (None, None) => (Some(Destination::File(format!("{stem}.csv").into())), Some(PathBuf::from(format!("{stem}.png")))),
+        (None, None) => (
+            Some(Destination::File(format!("{stem}.csv").into())),
+            Some(PathBuf::from(format!("{stem}.png"))),
+        ),
         (c, p) => (c, p.clone()),
     };
     let mut files = Vec::new();
@@ -492,7 +502,13 @@ fn welch(args: &SpectrumArgs) -> Result<Outcome> {
         files.push((sidecar(p), side));
     }
     if let Some(p) = &png_dest {
-        files.push((p.clone(), crate::output::plot::render_for(p, &psd_figure(&psd, &record, sc.grid.fmax_hz, &title))?));
+        files.push((
+            p.clone(),
+            crate::output::plot::render_for(
+                p,
+                &psd_figure(&psd, &record, sc.grid.fmax_hz, &title),
+            )?,
+        ));
     }
     let outputs: Vec<&Path> = files.iter().map(|(p, _)| p.as_path()).collect();
     refuse_overwriting_inputs(&[vehicle.as_str(), args.model.ground.as_str()], &outputs)?;
@@ -508,7 +524,15 @@ fn welch(args: &SpectrumArgs) -> Result<Outcome> {
     );
     if csv_dest == Some(Destination::Stdout) {
         eprint!("{text}");
-        return Ok(if emit(&Destination::Stdout, &csv)? { Outcome::Done } else { Outcome::BrokenPipe });
+        return Ok(if emit(&Destination::Stdout, &csv)? {
+            Outcome::Done
+        } else {
+            Outcome::BrokenPipe
+        });
     }
-    Ok(if emit(&Destination::Stdout, text.as_bytes())? { Outcome::Done } else { Outcome::BrokenPipe })
+    Ok(if emit(&Destination::Stdout, text.as_bytes())? {
+        Outcome::Done
+    } else {
+        Outcome::BrokenPipe
+    })
 }

@@ -117,7 +117,12 @@ fn draw(map: &HeatMap, root: &DrawingArea<BitMapBackend, plotters::coord::Shift>
     let (main, bar) = body.split_horizontally(w - 170);
 
     let x0 = map.frequency_hz.first().copied().unwrap_or(0.0);
-    let fmax = map.frequency_hz.last().copied().unwrap_or(1.0).max(x0 + 1e-9);
+    let fmax = map
+        .frequency_hz
+        .last()
+        .copied()
+        .unwrap_or(1.0)
+        .max(x0 + 1e-9);
     let (vmin, vmax) = match (map.speeds.first(), map.speeds.last()) {
         (Some(&a), Some(&b)) if b > a => (a, b),
         (Some(&a), _) => (a * 0.95, a * 1.05 + 1e-9),

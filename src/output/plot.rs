@@ -279,7 +279,13 @@ type YMap = Box<dyn Fn(f64) -> Option<f64>>;
 
 fn y_transform(panel: &Panel) -> (YMap, Range<f64>, String) {
     let all = panel.curves.iter().flat_map(|c| c.y.iter().cloned());
-    let ymax = all.filter(|y| y.is_finite()).fold(0.0, |m: f64, y| if panel.y_scale == YScale::Signed { m.max(y.abs()) } else { m.max(y) });
+    let ymax = all.filter(|y| y.is_finite()).fold(0.0, |m: f64, y| {
+        if panel.y_scale == YScale::Signed {
+            m.max(y.abs())
+        } else {
+            m.max(y)
+        }
+    });
     match panel.y_scale {
         YScale::Signed => {
             let (scale, prefix) = decade(ymax);

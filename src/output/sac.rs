@@ -38,14 +38,19 @@ pub fn to_bytes(t: &Trace) -> Vec<u8> {
     let mut f = [UNDEF_F; 70];
     let mut i = [UNDEF_I; 40];
     let n = t.samples.len();
-    let (min, max, sum) = t.samples.iter().fold((f64::INFINITY, f64::NEG_INFINITY, 0.0), |(a, b, s), &x| (a.min(x), b.max(x), s + x));
+    let (min, max, sum) = t
+        .samples
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY, 0.0), |(a, b, s), &x| {
+            (a.min(x), b.max(x), s + x)
+        });
     f[0] = t.delta_s as f32; // DELTA
     f[1] = min as f32; // DEPMIN
     f[2] = max as f32; // DEPMAX
     f[5] = t.begin_s as f32; // B
     f[6] = (t.begin_s + t.delta_s * n.saturating_sub(1) as f64) as f32; // E
     f[56] = (sum / n.max(1) as f64) as f32; // DEPMEN
-    // Reference time 1970-001 00:00:00.000 (the record's own clock).
+                                            // Reference time 1970-001 00:00:00.000 (the record's own clock).
     i[0] = 1970; // NZYEAR
     i[1] = 1; // NZJDAY
     i[2] = 0;
@@ -62,13 +67,21 @@ pub fn to_bytes(t: &Trace) -> Vec<u8> {
     i[37] = 1; // LOVROK
     i[38] = 0; // LCALDA
     let mut out = Vec::with_capacity(632 + 4 * n);
-    f.iter().for_each(|x| out.extend_from_slice(&x.to_le_bytes()));
-    i.iter().for_each(|x| out.extend_from_slice(&x.to_le_bytes()));
+    f.iter()
+        .for_each(|x| out.extend_from_slice(&x.to_le_bytes()));
+    i.iter()
+        .for_each(|x| out.extend_from_slice(&x.to_le_bytes()));
     let mut chars = [b' '; 192];
     for k in 0..24 {
         // Every text word undefined first.
         let w = if k == 1 { 16 } else { 8 };
-        let off = if k == 0 { 0 } else if k == 1 { 8 } else { 24 + 8 * (k - 2) };
+        let off = if k == 0 {
+            0
+        } else if k == 1 {
+            8
+        } else {
+            24 + 8 * (k - 2)
+        };
         if off + w <= 192 {
             text(&mut chars[off..off + w], "-12345");
         }
@@ -77,7 +90,9 @@ pub fn to_bytes(t: &Trace) -> Vec<u8> {
     text(&mut chars[8..24], t.event); // KEVNM
     text(&mut chars[160..168], t.component); // KCMPNM
     out.extend_from_slice(&chars);
-    t.samples.iter().for_each(|x| out.extend_from_slice(&(*x as f32).to_le_bytes()));
+    t.samples
+        .iter()
+        .for_each(|x| out.extend_from_slice(&(*x as f32).to_le_bytes()));
     out
 }
 
@@ -88,7 +103,15 @@ mod tests {
     #[test]
     fn layout() {
         let s = [0.0, 1.0, -2.0];
-        let b = to_bytes(&Trace { delta_s: 0.5e-3, begin_s: 0.0, samples: &s, station: "SEIS", event: "leopard1", component: "HHZ", velocity: true });
+        let b = to_bytes(&Trace {
+            delta_s: 0.5e-3,
+            begin_s: 0.0,
+            samples: &s,
+            station: "SEIS",
+            event: "leopard1",
+            component: "HHZ",
+            velocity: true,
+        });
         assert_eq!(b.len(), 632 + 12);
         let word = |k: usize| [b[4 * k], b[4 * k + 1], b[4 * k + 2], b[4 * k + 3]];
         assert_eq!(f32::from_le_bytes(word(0)), 0.5e-3);

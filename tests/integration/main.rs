@@ -8,4 +8,5 @@ mod paper;
 mod properties;
 mod reference;
 mod robustness;
+mod signals;
 mod sweep;

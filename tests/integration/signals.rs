@@ -1,0 +1,365 @@
+//! Time signals and measurement-style spectra: round trip to the model's
+//! spectrum, Parseval, Welch against scipy, pass-by Doppler and envelope,
+//! the geophone response.
+
+use std::f64::consts::{PI, TAU};
+use std::path::Path;
+
+use seisig::model::pipeline::Transform;
+use seisig::model::{Grid, RayleighGreen};
+use seisig::signal::{self, Geophone, PassBy, Record, Taper, Unit};
+
+use crate::reference::*;
+
+/// Stationary signal over a record D with the input over T = 0.5 s: its
+/// transform (rectangular window over the record) equals the model's
+/// spectrum (window T, Δf = 0.1 Hz) at all 2001 bins both share, to 1e-9 of
+/// the maximum. And with the input over the whole record (T = D), it equals
+/// the model with window D at every bin below Nyquist.
+#[test]
+fn stationary_signal_round_trips_to_the_spectrum() {
+    let mut sc = paper_case("leopard1");
+    sc.transform = Transform::Exact;
+    let core = sc.compute().unwrap();
+    let r = signal::stationary(&sc, 10.0, 2000.0, Some(0.5)).unwrap();
+    let x = signal::transform(&r);
+    let max = argmax(&mag(&core.velocity)).1;
+    assert_eq!(core.velocity.len(), 2001);
+    for (k, (a, b)) in x.iter().zip(&core.velocity).enumerate() {
+        assert!((a.norm() - b.norm()).abs() <= 1e-9 * max, "bin {k}");
+    }
+    let whole = signal::stationary(&sc, 4.0, 1000.0, None).unwrap();
+    let mut long = sc.clone();
+    long.grid = Grid {
+        window_s: 4.0,
+        df_hz: 0.25,
+        fmax_hz: 499.75,
+        sample_rate_hz: None,
+    };
+    let model = long.compute().unwrap();
+    let x = signal::transform(&whole);
+    let max = argmax(&mag(&model.velocity)).1;
+    for (k, (a, b)) in x.iter().zip(&model.velocity).enumerate() {
+        assert!((a - b).norm() <= 1e-9 * max, "bin {k}: phases agree too");
+    }
+}
+
+/// Parseval: with a rectangular taper, one segment and no detrending, the
+/// integral of the one-sided PSD is the mean square exactly (1e-12); with
+/// Hann segments (50% overlap) the stationary Leopard 1 signal keeps it to
+/// 2% (the taper and the segment edges cost a little).
+#[test]
+fn parseval() {
+    let sc = paper_case("leopard1");
+    let r = signal::stationary(&sc, 8.0, 2000.0, None).unwrap();
+    let n = r.samples.len();
+    let p = signal::welch(&r, n, 0.0, Taper::Rectangular, false).unwrap();
+    let integral: f64 = p.psd.iter().sum::<f64>() * r.sample_rate_hz / n as f64;
+    assert!(
+        (integral / r.mean_square() - 1.0).abs() < 1e-12,
+        "{integral} vs {}",
+        r.mean_square()
+    );
+    let h = signal::welch(&r, 2000, 0.5, Taper::Hann, true).unwrap();
+    let integral: f64 = h.psd.iter().sum::<f64>() * r.sample_rate_hz / 2000.0;
+    assert!(
+        (integral / r.mean_square() - 1.0).abs() < 0.02,
+        "{integral} vs {}",
+        r.mean_square()
+    );
+}
+
+/// The test signal of tools/reference/welch_scipy.py, bit for bit.
+fn lcg_signal() -> Record {
+    let (fs, n, f0, a, sigma) = (1000.0, 8192, 125.0, 2.0, 0.5);
+    let mut state: u64 = 12345;
+    let samples = (0..n)
+        .map(|j| {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let u = (state >> 11) as f64 / (1u64 << 53) as f64;
+            a * (2.0 * PI * f0 * j as f64 / fs).sin() + sigma * 12f64.sqrt() * (u - 0.5)
+        })
+        .collect();
+    Record {
+        sample_rate_hz: fs,
+        start_s: 0.0,
+        samples,
+        unit: Unit::VelocityMS,
+    }
+}
+
+/// Welch against scipy.signal.welch (tests/data/welch_scipy.md: scipy 1.17.1,
+/// Hann, 256-sample segments, 128 overlap, constant detrend, density) at
+/// every bin to 1e-9, and against the analytic values: the sinusoid's peak
+/// (A²/2)·(2 N_seg/3)/f_s = 0.3413 (periodic Hann: (Σw)²/Σw² = 2N/3) and
+/// the noise floor 2σ²/f_s = 5e-4.
+#[test]
+fn welch_matches_scipy_and_the_analytic_levels() {
+    let r = lcg_signal();
+    let p = signal::welch(&r, 256, 0.5, Taper::Hann, true).unwrap();
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/welch_scipy.csv"),
+    )
+    .unwrap();
+    let reference: Vec<(f64, f64)> = text
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let (a, b) = l.split_once(',').unwrap();
+            (a.parse().unwrap(), b.parse().unwrap())
+        })
+        .collect();
+    assert_eq!(reference.len(), p.psd.len());
+    for ((f, s), (fr, pr)) in reference.iter().zip(p.frequency_hz.iter().zip(&p.psd)) {
+        assert!((f - fr).abs() < 1e-12);
+        assert!(
+            (s - pr).abs() <= 1e-9 * s.abs().max(1e-12),
+            "{f} Hz: scipy {s}, seisig {pr}"
+        );
+    }
+    let peak = p.psd[32];
+    let expect = 2.0 * 2.0 / 2.0 * (2.0 * 256.0 / 3.0) / 1000.0;
+    assert!(
+        (peak / expect - 1.0).abs() < 0.05,
+        "peak {peak} vs {expect}"
+    );
+    let mut floor: Vec<f64> = p
+        .psd
+        .iter()
+        .enumerate()
+        .filter(|(k, _)| (*k as i64 - 32).abs() > 3 && *k > 0)
+        .map(|(_, v)| *v)
+        .collect();
+    floor.sort_by(f64::total_cmp);
+    let median = floor[floor.len() / 2];
+    assert!((median / 5e-4 - 1.0).abs() < 0.15, "noise floor {median}");
+}
+
+/// Pass-by of Leopard 1 at 10 m/s, 10 m from the path, γ = 0.01: the
+/// dominant line is V/a at the closest approach (to the 1 Hz resolution of
+/// a 1 s look), Doppler-shifted by 1/(1 ∓ V cosθ/c_R) while approaching and
+/// receding (to 0.3%), and the envelope peaks at the closest approach and
+/// falls with distance.
+#[test]
+fn pass_by_doppler_and_envelope() {
+    let mut sc = paper_case("leopard1");
+    sc.rayleigh = seisig::model::RayleighSpeed::Exact;
+    sc.vehicle = sc.vehicle.with_speed(10.0).unwrap();
+    sc.ground = sc.ground.with_loss_factor(0.01).unwrap();
+    let pass = PassBy::new(10.0, -100.0, 100.0).unwrap();
+    let r = signal::pass_by(&sc, &pass, 2000.0).unwrap();
+    let c_r = sc.ground.wave_speeds(sc.rayleigh).c_r;
+    let f_tr = 10.0 / 0.169;
+    let arrival = |x: f64| (x + 100.0) / 10.0 + x.hypot(10.0) / c_r;
+    let t_cpa = arrival(0.0);
+    let f_cpa = signal::dominant_frequency(&r, t_cpa - 0.5, t_cpa + 0.5, 40.0, 80.0);
+    assert!(
+        (f_cpa - f_tr).abs() <= 1.0,
+        "at closest approach {f_cpa} Hz, V/a = {f_tr}"
+    );
+    // Approaching: the front axle from x = -90 to -60 (cos θ ≈ 0.99).
+    let cos = |x: f64| x.abs() / x.hypot(10.0);
+    let f_app = signal::dominant_frequency(&r, arrival(-90.0), arrival(-60.0), 40.0, 80.0);
+    let expect_app = f_tr / (1.0 - 10.0 * cos(-75.0) / c_r);
+    assert!(
+        (f_app / expect_app - 1.0).abs() < 3e-3,
+        "approach {f_app} vs {expect_app}"
+    );
+    let f_rec = signal::dominant_frequency(&r, arrival(60.0), arrival(90.0), 40.0, 80.0);
+    let expect_rec = f_tr / (1.0 + 10.0 * cos(75.0) / c_r);
+    assert!(
+        (f_rec / expect_rec - 1.0).abs() < 3e-3,
+        "recede {f_rec} vs {expect_rec}"
+    );
+    assert!((f_app / f_rec - (1.0 + 10.0 / c_r) / (1.0 - 10.0 / c_r)).abs() < 0.01);
+    // Envelope: rms over 0.5 s windows.
+    let rms = |t: f64| {
+        let i = (t * 2000.0) as usize;
+        (r.samples[i - 500..i + 500]
+            .iter()
+            .map(|x| x * x)
+            .sum::<f64>()
+            / 1000.0)
+            .sqrt()
+    };
+    let at = |x: f64| rms(arrival(x));
+    assert!(at(0.0) > at(-20.0) && at(-20.0) > at(-40.0) && at(-40.0) > at(-80.0));
+    assert!(at(0.0) > at(20.0) && at(20.0) > at(40.0) && at(40.0) > at(80.0));
+    // Far from the path, the decay with distance follows the Green's function
+    // at the Doppler-shifted line (within 25%: the multi-axle pattern beats).
+    let g = RayleighGreen::new(&sc.ground, sc.rayleigh);
+    let predicted = g
+        .velocity_per_force(TAU * expect_app, (-80f64).hypot(10.0))
+        .norm()
+        / g.velocity_per_force(TAU * expect_app, (-40f64).hypot(10.0))
+            .norm();
+    let seen = at(-80.0) / at(-40.0);
+    assert!(
+        (seen / predicted - 1.0).abs() < 0.25,
+        "decay {seen} vs {predicted}"
+    );
+}
+
+/// Geophone: at F0 the gain is S/(2ζ) with phase +90°; far above it, S.
+#[test]
+fn geophone_response() {
+    let g = Geophone::parse("10,0.7,28.8").unwrap();
+    let h0 = g.response(TAU * 10.0);
+    assert!((h0.norm() - 28.8 / 1.4).abs() < 1e-9);
+    assert!((h0.arg() - PI / 2.0).abs() < 1e-12);
+    let hi = g.response(TAU * 1e4);
+    assert!((hi.norm() / 28.8 - 1.0).abs() < 1e-5 && hi.arg().abs() < 2e-3);
+    // On a record: a 10 Hz sine of 1 mm/s gives 28.8/1.4 mV/(mm/s).
+    let samples = (0..4000)
+        .map(|j| 1e-3 * (TAU * 10.0 * j as f64 / 1000.0).sin())
+        .collect();
+    let v = Record {
+        sample_rate_hz: 1000.0,
+        start_s: 0.0,
+        samples,
+        unit: Unit::VelocityMS,
+    };
+    let out = g.apply(&v);
+    assert_eq!(out.unit, Unit::VoltageV);
+    let peak = out.samples.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    assert!((peak / (1e-3 * 28.8 / 1.4) - 1.0).abs() < 1e-3, "{peak}");
+    // +90°: the output is a cosine where the input is a sine.
+    assert!((out.samples[0] - 1e-3 * 28.8 / 1.4).abs() < 1e-6);
+    assert!(Geophone::parse("10,0,28.8").is_err() && Geophone::parse("10,0.7").is_err());
+}
+
+#[test]
+fn noise_is_reproducible_and_at_its_level() {
+    let base = Record {
+        sample_rate_hz: 1000.0,
+        start_s: 0.0,
+        samples: vec![0.0; 100_000],
+        unit: Unit::VelocityMS,
+    };
+    let (mut a, mut b, mut c) = (base.clone(), base.clone(), base);
+    signal::add_noise(&mut a, 2e-6, 7).unwrap();
+    signal::add_noise(&mut b, 2e-6, 7).unwrap();
+    signal::add_noise(&mut c, 2e-6, 8).unwrap();
+    assert_eq!(a, b);
+    assert_ne!(a, c);
+    // One-sided PSD level L: variance L f_s / 2 = 1e-3.
+    assert!((a.mean_square() / 1e-3 - 1.0).abs() < 0.02);
+}
+
+fn seisig(dir: &Path) -> assert_cmd::Command {
+    let mut c = assert_cmd::Command::cargo_bin("seisig").unwrap();
+    c.current_dir(dir);
+    c
+}
+
+/// The binary: every output format, the WAV scale round trip through
+/// `analyse`, and bad options refused.
+#[test]
+fn signal_and_analyse_commands() {
+    use predicates::prelude::*;
+    let dir = tempfile::tempdir().unwrap();
+    seisig(dir.path())
+        .args([
+            "signal",
+            "--vehicle",
+            "fuchs",
+            "--offset",
+            "15",
+            "--from",
+            "-60",
+            "--to",
+            "60",
+            "--csv",
+            "p.csv",
+            "--wav",
+            "p.wav",
+            "--sac",
+            "p.sac",
+            "--png",
+            "p.png",
+            "--spectrogram",
+            "s.png",
+        ])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("WAV scale factor"));
+    for f in ["p.csv", "p.wav", "p.wav.json", "p.sac", "p.png", "s.png"] {
+        assert!(dir.path().join(f).is_file(), "{f}");
+    }
+    let sac = std::fs::read(dir.path().join("p.sac")).unwrap();
+    let npts = i32::from_le_bytes([sac[316], sac[317], sac[318], sac[319]]) as usize;
+    assert_eq!(sac.len(), 632 + 4 * npts);
+    for (input, out) in [("p.csv", "a.csv"), ("p.wav", "b.csv")] {
+        seisig(dir.path())
+            .args(["analyse", input, "--segment", "0.5", "--csv", out])
+            .assert()
+            .success();
+    }
+    let read = |f: &str| -> Vec<f64> {
+        std::fs::read_to_string(dir.path().join(f))
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
+            .collect()
+    };
+    let (a, b) = (read("a.csv"), read("b.csv"));
+    let max = a.iter().cloned().fold(0.0, f64::max);
+    for (x, y) in a.iter().zip(&b) {
+        assert!(
+            (x - y).abs() <= 1e-6 * max,
+            "WAV (float32, scaled) and CSV agree"
+        );
+    }
+    let side: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("a.csv.json")).unwrap())
+            .unwrap();
+    assert_eq!(side["taper"], "hann");
+    assert_eq!(side["segment_samples"], 1000);
+    for (extra, fragment) in [
+        (&["--duration", "0"][..], "--duration = 0 is not allowed"),
+        (&["--offset", "-5"][..], "--offset = -5 is not allowed"),
+        (
+            &["--offset", "5", "--from", "10", "--to", "5"][..],
+            "--to > --from",
+        ),
+        (&["--geophone", "10,x,1"][..], "F0,DAMPING,SENSITIVITY"),
+        (&["--noise", "-1"][..], "--noise = -1 is not allowed"),
+        (
+            &["--sample-rate", "0"][..],
+            "--sample-rate = 0 is not allowed",
+        ),
+    ] {
+        let mut args = vec!["signal", "--vehicle", "leopard1", "--csv", "never.csv"];
+        args.extend_from_slice(extra);
+        seisig(dir.path())
+            .args(&args)
+            .assert()
+            .code(2)
+            .stderr(predicate::str::contains(fragment));
+        assert!(!dir.path().join("never.csv").exists());
+    }
+    seisig(dir.path())
+        .args([
+            "spectrum",
+            "--vehicle",
+            "leopard1",
+            "--estimator",
+            "welch",
+            "--window",
+            "4",
+            "--segment",
+            "1",
+            "--csv",
+            "w.csv",
+        ])
+        .assert()
+        .success();
+    let w = std::fs::read_to_string(dir.path().join("w.csv")).unwrap();
+    assert!(w.starts_with(
+        "frequency_hz,psd_velocity_m_s_squared_per_hz,psd_db_re_1_velocity_m_s_squared_per_hz\n"
+    ));
+    assert!(dir.path().join("w.csv.json").is_file());
+}
