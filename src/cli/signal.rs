@@ -57,12 +57,9 @@ pub struct SignalArgs {
         allow_negative_numbers = true
     )]
     pub to: f64,
-    /// Vehicle speed V, m/s (overrides the vehicle file).
-    #[arg(long, value_name = "M_S", allow_negative_numbers = true)]
-    pub speed: Option<f64>,
-    /// Ground loss factor γ (overrides the ground file).
-    #[arg(long, value_name = "G", allow_negative_numbers = true)]
-    pub loss_factor: Option<f64>,
+    /// --speed and --loss-factor.
+    #[command(flatten)]
+    pub overrides: super::spectrum::OverrideArgs,
     /// Built-in ground or path to a ground TOML file.
     #[arg(long, value_name = "NAME|PATH", default_value = "sand")]
     pub ground: String,
@@ -118,8 +115,8 @@ fn model_args(ground: &str, rayleigh: super::spectrum::RayleighArg) -> ModelArgs
 pub fn record(args: &SignalArgs) -> Result<(Record, String, String)> {
     let o = Overrides {
         range_m: args.range,
-        speed_m_s: args.speed,
-        loss_factor: args.loss_factor,
+        speed_m_s: args.overrides.speed,
+        loss_factor: args.overrides.loss_factor,
         transform: TransformArg::Exact.into(),
     };
     let (sc, _, _, ground_name) =

@@ -82,6 +82,17 @@ impl From<TransformArg> for Transform {
     }
 }
 
+/// `--speed` and `--loss-factor`: the file values a command may override.
+#[derive(Debug, Clone, Args)]
+pub struct OverrideArgs {
+    /// Vehicle speed V, m/s (overrides the vehicle file).
+    #[arg(long, value_name = "M_S", allow_negative_numbers = true)]
+    pub speed: Option<f64>,
+    /// Ground loss factor γ (overrides the ground file).
+    #[arg(long, value_name = "G", allow_negative_numbers = true)]
+    pub loss_factor: Option<f64>,
+}
+
 /// Options shared by every command that computes spectra.
 #[derive(Debug, Clone, Args)]
 pub struct ModelArgs {
@@ -138,12 +149,9 @@ pub struct SpectrumArgs {
         allow_negative_numbers = true
     )]
     pub range: f64,
-    /// Vehicle speed V, m/s (overrides the vehicle file).
-    #[arg(long, value_name = "M_S", allow_negative_numbers = true)]
-    pub speed: Option<f64>,
-    /// Ground loss factor γ (overrides the ground file).
-    #[arg(long, value_name = "G", allow_negative_numbers = true)]
-    pub loss_factor: Option<f64>,
+    /// --speed and --loss-factor.
+    #[command(flatten)]
+    pub overrides: OverrideArgs,
     /// How Eq 2 is evaluated: by FFT as in the paper, or in closed form.
     #[arg(long, value_enum, default_value_t = TransformArg::Fft)]
     pub transform: TransformArg,
@@ -310,8 +318,8 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
     for v in &args.vehicle {
         let o = Overrides {
             range_m: args.range,
-            speed_m_s: args.speed,
-            loss_factor: args.loss_factor,
+            speed_m_s: args.overrides.speed,
+            loss_factor: args.overrides.loss_factor,
             transform: args.transform.into(),
         };
         let (sc, vsrc, gsrc, gname) = scenario(v, o, &args.model)?;
@@ -473,8 +481,8 @@ fn welch(args: &SpectrumArgs) -> Result<Outcome> {
     };
     let o = Overrides {
         range_m: args.range,
-        speed_m_s: args.speed,
-        loss_factor: args.loss_factor,
+        speed_m_s: args.overrides.speed,
+        loss_factor: args.overrides.loss_factor,
         transform: Transform::Exact,
     };
     let (sc, vsrc, gsrc, ground_name) = scenario(vehicle, o, &args.model)?;

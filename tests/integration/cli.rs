@@ -6,14 +6,10 @@ use std::process::{Command, Stdio};
 use assert_cmd::cargo::CommandCargoExt;
 use predicates::prelude::*;
 
+use crate::reference::seisig;
+
 const HEADER: &str =
     "frequency_hz,track_input_m_per_hz,force_axle_n_per_hz,force_vehicle_n_per_hz,velocity_m_s_per_hz";
-
-fn seisig(dir: &std::path::Path) -> assert_cmd::Command {
-    let mut c = assert_cmd::Command::cargo_bin("seisig").unwrap();
-    c.current_dir(dir);
-    c
-}
 
 #[test]
 fn spectrum_writes_csv_and_png() {

@@ -1,8 +1,6 @@
 //! Reference values and tolerances, each with its source, in one place.
 
-use seisig::config::{load_ground, load_vehicle};
-use seisig::model::pipeline::Transform;
-use seisig::model::{Grid, RayleighSpeed, Scenario, Spectrum};
+use seisig::model::{Scenario, Spectrum};
 use seisig::peaks::{principal_peaks, Explainers, Peak};
 
 /// Paper, Section 2.2: f_tr = V/a = 23.1 Hz for Leopard 1 at 3.9 m/s.
@@ -19,18 +17,17 @@ pub const FFT_REL_TOL: f64 = 1e-3;
 pub const PAPER_RANGE_M: f64 = 11.8;
 
 /// The paper's case for a built-in vehicle on sand (Table 1, Table 2,
-/// T = 0.5 s, Δf = 0.1 Hz, 0-200 Hz, c_R = 0.92 c_t).
+/// T = 0.5 s, Δf = 0.1 Hz, 0-200 Hz, c_R = 0.92 c_t): the library's own
+/// definition, which the figures use.
 pub fn paper_case(vehicle: &str) -> Scenario {
-    let (vehicle, _) = load_vehicle(vehicle).unwrap();
-    let (ground, _) = load_ground("sand").unwrap();
-    Scenario {
-        vehicle,
-        ground: ground.ground,
-        range_m: PAPER_RANGE_M,
-        rayleigh: RayleighSpeed::Paper,
-        grid: Grid::default(),
-        transform: Transform::Fft,
-    }
+    seisig::figures::paper_scenario(vehicle).unwrap().0
+}
+
+/// The binary, run in `dir`.
+pub fn seisig(dir: &std::path::Path) -> assert_cmd::Command {
+    let mut c = assert_cmd::Command::cargo_bin("seisig").unwrap();
+    c.current_dir(dir);
+    c
 }
 
 /// Magnitudes of a column.

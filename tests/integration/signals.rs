@@ -248,12 +248,6 @@ fn noise_is_reproducible_and_at_its_level() {
     assert!((a.mean_square() / 1e-3 - 1.0).abs() < 0.02);
 }
 
-fn seisig(dir: &Path) -> assert_cmd::Command {
-    let mut c = assert_cmd::Command::cargo_bin("seisig").unwrap();
-    c.current_dir(dir);
-    c
-}
-
 /// The binary: every output format, the WAV scale round trip through
 /// `analyse`, and bad options refused.
 #[test]

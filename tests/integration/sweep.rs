@@ -6,11 +6,7 @@ use std::path::Path;
 
 use predicates::prelude::*;
 
-fn seisig(dir: &Path) -> assert_cmd::Command {
-    let mut c = assert_cmd::Command::cargo_bin("seisig").unwrap();
-    c.current_dir(dir);
-    c
-}
+use crate::reference::seisig;
 
 fn read(path: &Path) -> String {
     std::fs::read_to_string(path).unwrap()
