@@ -113,6 +113,7 @@ pub fn find_peaks(x: &[f64], y: &[f64], min_prominence: f64, limit: usize) -> Ve
     if n == 0 || max <= 0.0 {
         return Vec::new();
     }
+    let (left, right) = bases(y);
     let mut peaks = Vec::new();
     let mut i = 0;
     while i < n {
@@ -125,7 +126,7 @@ pub fn find_peaks(x: &[f64], y: &[f64], min_prominence: f64, limit: usize) -> Ve
         let right_lower = j + 1 == n || y[j + 1] < y[i];
         // Prominence never exceeds height: skip the walk for peaks too low to pass.
         if left_lower && right_lower && y[i] > 0.0 && y[i] >= min_prominence * max {
-            let prominence = y[i] - base(y, i, -1).max(base(y, j, 1));
+            let prominence = y[i] - left[i].max(right[j]);
             if prominence >= min_prominence * max {
                 peaks.push(Peak {
                     frequency_hz: x[i],
@@ -142,8 +143,44 @@ pub fn find_peaks(x: &[f64], y: &[f64], min_prominence: f64, limit: usize) -> Ve
     peaks
 }
 
+/// For every index, [`base`] to the left and to the right, in O(n) with a
+/// monotonic stack: each entry holds an index and the minimum of y over the
+/// stretch since the previous (strictly higher) entry; a new point pops the
+/// entries not higher than itself and merges their minima.
+fn bases(y: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let pass = |order: &mut dyn Iterator<Item = usize>, edge: usize| {
+        let mut out = vec![0.0; y.len()];
+        let mut stack: Vec<(usize, f64)> = Vec::new();
+        for i in order {
+            let mut low = y[i];
+            while let Some(&(k, m)) = stack.last() {
+                if y[k] > y[i] {
+                    break;
+                }
+                low = low.min(m);
+                stack.pop();
+            }
+            // No higher point on this side: at the very edge the base is 0
+            // (the peak stands alone), otherwise the lowest point to the edge.
+            out[i] = if stack.is_empty() && i == edge {
+                0.0
+            } else {
+                low
+            };
+            stack.push((i, low));
+        }
+        out
+    };
+    let n = y.len();
+    let left = pass(&mut (0..n), 0);
+    let right = pass(&mut (0..n).rev(), n.saturating_sub(1));
+    (left, right)
+}
+
 /// Lowest value between `start` and the first higher point in `dir`
-/// (or the end of the data).
+/// (or the end of the data): the obvious walk, kept as the oracle of
+/// [`bases`].
+#[cfg(test)]
 fn base(y: &[f64], start: usize, dir: isize) -> f64 {
     let h = y[start];
     let mut low = h;
@@ -216,17 +253,57 @@ pub const REPORT_PROMINENCE: f64 = 0.02;
 
 /// The `n` strongest peaks worth reporting: prominence at least
 /// [`REPORT_PROMINENCE`] of the maximum, window side lobes left out.
+///
+/// The same as `labelled_peaks(…)` without its side lobes, cut to `n`, but
+/// stops as soon as it has `n` (the side-lobe test looks only at stronger
+/// peaks, all of which are already in hand).
 pub fn principal_peaks(x: &[f64], y: &[f64], explain: &Explainers, n: usize) -> Vec<Peak> {
-    labelled_peaks(x, y, explain, REPORT_PROMINENCE, 20 * n.max(1))
-        .into_iter()
-        .filter(|p| !is_side_lobe(p))
-        .take(n)
-        .collect()
+    let mut out: Vec<Peak> = Vec::with_capacity(n);
+    for mut p in find_peaks(x, y, REPORT_PROMINENCE, usize::MAX) {
+        if out.len() >= n {
+            break;
+        }
+        p.label = explain.label(p.frequency_hz);
+        if p.label.is_none() {
+            let f = p.frequency_hz;
+            let parent = out.iter().any(|q| {
+                q.label.is_some()
+                    && (q.frequency_hz - f).abs() <= explain.side_lobe_hz
+                    && p.amplitude <= 0.3 * q.amplitude
+            });
+            if parent {
+                continue;
+            }
+        }
+        out.push(p);
+    }
+    out
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The O(n) bases equal the walk at every index, on random data with
+    /// plateaus and on a real spectrum.
+    #[test]
+    fn stack_bases_equal_the_walk() {
+        let mut state = 1u64;
+        let mut rand = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 60) as f64 // 16 levels: many plateaus
+        };
+        for len in [1, 2, 3, 10, 200] {
+            let y: Vec<f64> = (0..len).map(|_| rand()).collect();
+            let (l, r) = bases(&y);
+            for i in 0..len {
+                assert_eq!(l[i], base(&y, i, -1), "left {i} of {y:?}");
+                assert_eq!(r[i], base(&y, i, 1), "right {i} of {y:?}");
+            }
+        }
+    }
 
     #[test]
     fn prominence_of_two_humps() {
@@ -239,6 +316,36 @@ mod tests {
         assert_eq!(p[1].frequency_hz, 6.0);
         assert!((p[1].prominence - 0.3).abs() < 1e-12);
         assert_eq!(find_peaks(&x, &y, 0.5, 10).len(), 1);
+    }
+
+    /// The early-stopping form gives what filtering the labelled list gives.
+    #[test]
+    fn principal_peaks_equal_filtered_labelled_peaks() {
+        for (name, speed) in [
+            ("leopard1", 3.9),
+            ("leopard1", 7.7),
+            ("fuchs", 3.9),
+            ("fuchs", 2.2),
+        ] {
+            let (mut sc, _) = crate::figures::paper_scenario(name).unwrap();
+            sc.vehicle = sc.vehicle.with_speed(speed).unwrap();
+            let s = sc.compute().unwrap();
+            let v = crate::model::Spectrum::magnitudes(&s.velocity);
+            let e = Explainers::for_vehicle(&sc.vehicle, 0.5, 0.1, 200.0);
+            for n in [1, 5, 8, 20] {
+                let slow: Vec<Peak> =
+                    labelled_peaks(&s.frequency_hz, &v, &e, REPORT_PROMINENCE, usize::MAX)
+                        .into_iter()
+                        .filter(|p| !is_side_lobe(p))
+                        .take(n)
+                        .collect();
+                assert_eq!(
+                    principal_peaks(&s.frequency_hz, &v, &e, n),
+                    slow,
+                    "{name} {speed} n = {n}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -49,6 +49,7 @@ pub fn accumulate(c: f64, d_omega: f64, out: &mut [Complex64]) {
 impl Iterator for Phasors {
     type Item = Complex64;
 
+    #[inline]
     fn next(&mut self) -> Option<Complex64> {
         let out = if self.k % ANCHOR == 0 {
             Complex64::from_polar(1.0, self.angle_step * self.k as f64)
