@@ -21,6 +21,7 @@ fn main() -> seisig::Result<()> {
             rayleigh: RayleighSpeed::Exact,
             grid: Grid::default(),
             transform: Transform::Fft,
+            green: seisig::model::pipeline::GreenFunction::Rayleigh,
         };
         let s = sc.compute()?;
         let ex = Explainers::for_vehicle(

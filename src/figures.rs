@@ -41,6 +41,7 @@ pub fn paper_scenario(vehicle: &str) -> Result<(Scenario, String)> {
         rayleigh: RayleighSpeed::Paper,
         grid: Grid::default(),
         transform: Transform::Fft,
+        green: crate::model::pipeline::GreenFunction::Rayleigh,
     };
     Ok((sc, ground.name))
 }

@@ -74,6 +74,10 @@ pub struct SignalArgs {
     /// Rayleigh wave speed.
     #[arg(long, value_enum, default_value_t = super::spectrum::RayleighArg::Exact)]
     pub rayleigh: super::spectrum::RayleighArg,
+    /// Green's function of the stationary signal: Eq 11 or the full wave field
+    /// (a pass-by always uses Eq 11 at the instantaneous distance).
+    #[arg(long, value_enum, default_value_t = super::spectrum::GreenArg::Rayleigh)]
+    pub green: super::spectrum::GreenArg,
     /// Geophone F0,DAMPING,SENSITIVITY (Hz, ratio, V per m/s): output in volts.
     #[arg(long, value_name = "F0,D,S")]
     pub geophone: Option<String>,
@@ -100,14 +104,15 @@ pub struct SignalArgs {
     pub spectrogram: Option<PathBuf>,
 }
 
-fn model_args(ground: &str, rayleigh: super::spectrum::RayleighArg) -> ModelArgs {
+fn model_args(args: &SignalArgs) -> ModelArgs {
     ModelArgs {
-        ground: ground.into(),
+        ground: args.ground.clone(),
         window: 0.5,
         df: 0.1,
         fmax: 200.0,
         sample_rate: None,
-        rayleigh,
+        rayleigh: args.rayleigh,
+        green: args.green,
     }
 }
 
@@ -119,9 +124,13 @@ pub fn record(args: &SignalArgs) -> Result<(Record, String, String)> {
         loss_factor: args.overrides.loss_factor,
         transform: TransformArg::Exact.into(),
     };
-    let (sc, _, _, ground_name) =
-        scenario(&args.vehicle, o, &model_args(&args.ground, args.rayleigh))?;
+    let (sc, _, _, ground_name) = scenario(&args.vehicle, o, &model_args(args))?;
     let (mut r, what) = match args.offset {
+        Some(_) if args.green == super::spectrum::GreenArg::Full => {
+            return Err(Error::Usage(
+                "--green full is for the stationary signal: a pass-by evaluates Eq 11 at each emission's distance; drop --offset or --green".into(),
+            ))
+        }
         Some(offset) => {
             let pass = PassBy::new(offset, args.from, args.to)?;
             (

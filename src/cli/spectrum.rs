@@ -7,7 +7,7 @@ use clap::{Args, ValueEnum};
 
 use super::Outcome;
 use crate::config::{load_ground, load_vehicle, Source};
-use crate::model::pipeline::{Grid, Transform};
+use crate::model::pipeline::{GreenFunction, Grid, Transform};
 use crate::model::{RayleighSpeed, Scenario, Spectrum};
 use crate::output::atomic::{self, Destination, WriteError};
 use crate::output::csv;
@@ -93,6 +93,24 @@ pub struct OverrideArgs {
     pub loss_factor: Option<f64>,
 }
 
+/// `--green`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum GreenArg {
+    /// Eq 11, the far-field Rayleigh wave (the paper's).
+    Rayleigh,
+    /// The full wave field of the half space (near field, P, S and Rayleigh waves).
+    Full,
+}
+
+impl From<GreenArg> for GreenFunction {
+    fn from(a: GreenArg) -> Self {
+        match a {
+            GreenArg::Rayleigh => GreenFunction::Rayleigh,
+            GreenArg::Full => GreenFunction::Full,
+        }
+    }
+}
+
 /// Options shared by every command that computes spectra.
 #[derive(Debug, Clone, Args)]
 pub struct ModelArgs {
@@ -129,6 +147,9 @@ pub struct ModelArgs {
     /// Rayleigh wave speed: exact root of the Rayleigh equation, or the paper's 0.92 c_t.
     #[arg(long, value_enum, default_value_t = RayleighArg::Exact)]
     pub rayleigh: RayleighArg,
+    /// Green's function: Eq 11 (the paper's far-field Rayleigh wave) or the full wave field.
+    #[arg(long, value_enum, default_value_t = GreenArg::Rayleigh)]
+    pub green: GreenArg,
 }
 
 /// Options of `seisig spectrum`.
@@ -180,6 +201,10 @@ pub struct SpectrumArgs {
     /// one-sided Welch PSD of the stationary signal over T, as measured spectra are processed.
     #[arg(long, value_enum, default_value_t = EstimatorArg::Fourier)]
     pub estimator: EstimatorArg,
+    /// Plot Eq 11 and the full wave field on one figure with their ratio below
+    /// (the CSV then has column groups `rayleigh_…` and `full_…`).
+    #[arg(long)]
+    pub compare_green: bool,
     /// Welch options (with --estimator welch).
     #[command(flatten)]
     pub welch: super::signal::WelchArgs,
@@ -248,6 +273,7 @@ pub fn scenario(
             sample_rate_hz: m.sample_rate,
         },
         transform: o.transform,
+        green: m.green.into(),
     };
     sc.validate()?;
     Ok((sc, vsrc, gsrc, named.name))
@@ -312,6 +338,9 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
     }
     if args.estimator == EstimatorArg::Welch {
         return welch(args);
+    }
+    if args.compare_green {
+        return compare_green(args);
     }
     let mut cases = Vec::new();
     let mut ground = None;
@@ -533,6 +562,86 @@ fn welch(args: &SpectrumArgs) -> Result<Outcome> {
     if csv_dest == Some(Destination::Stdout) {
         eprint!("{text}");
         return Ok(if emit(&Destination::Stdout, &csv)? {
+            Outcome::Done
+        } else {
+            Outcome::BrokenPipe
+        });
+    }
+    Ok(if emit(&Destination::Stdout, text.as_bytes())? {
+        Outcome::Done
+    } else {
+        Outcome::BrokenPipe
+    })
+}
+
+/// `spectrum --compare-green`.
+fn compare_green(args: &SpectrumArgs) -> Result<Outcome> {
+    use crate::output::spectrum_plot::compare_green_figure;
+    let [vehicle] = args.vehicle.as_slice() else {
+        return Err(Error::Usage("--compare-green takes one --vehicle".into()));
+    };
+    let o = Overrides {
+        range_m: args.range,
+        speed_m_s: args.overrides.speed,
+        loss_factor: args.overrides.loss_factor,
+        transform: args.transform.into(),
+    };
+    let (mut sc, vsrc, gsrc, ground_name) = scenario(vehicle, o, &args.model)?;
+    sc.green = GreenFunction::Rayleigh;
+    let ray = sc.compute()?;
+    let mut full_sc = sc.clone();
+    full_sc.green = GreenFunction::Full;
+    let full = full_sc.compute()?;
+    let stem = default_stem(&unique_stems(&[&vsrc]), &gsrc, sc.range_m) + "_green";
+    let (csv_dest, png_dest) = match (args.csv.as_deref().map(Destination::parse), &args.png) {
+        (None, None) => (
+            Some(Destination::File(format!("{stem}.csv").into())),
+            Some(PathBuf::from(format!("{stem}.png"))),
+        ),
+        (c, p) => (c, p.clone()),
+    };
+    let csv_bytes =
+        csv::grouped_to_bytes(&[("rayleigh".to_string(), &ray), ("full".to_string(), &full)])?;
+    let mut files = Vec::new();
+    if let Some(Destination::File(p)) = &csv_dest {
+        files.push((p.clone(), csv_bytes.clone()));
+    }
+    if let Some(p) = &png_dest {
+        let fig = compare_green_figure(
+            Case {
+                scenario: &sc,
+                spectrum: &ray,
+            },
+            Case {
+                scenario: &full_sc,
+                spectrum: &full,
+            },
+            &ground_name,
+        );
+        files.push((p.clone(), plot::render_for(p, &fig)?));
+    }
+    let outputs: Vec<&Path> = files.iter().map(|(p, _)| p.as_path()).collect();
+    refuse_overwriting_inputs(&[vehicle.as_str(), args.model.ground.as_str()], &outputs)?;
+    atomic::write_all(&files)?;
+    let mut text =
+        String::from("seisig spectrum --compare-green: |v_z| full / Eq 11\n  f (Hz)   ratio\n");
+    for f in [1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0] {
+        let k = (f / sc.grid.df_hz).round() as usize;
+        if let (Some(a), Some(b)) = (ray.velocity.get(k), full.velocity.get(k)) {
+            text.push_str(&format!("  {f:>6}   {:.3}\n", b.norm() / a.norm()));
+        }
+    }
+    text.push_str(&format!(
+        "  wrote {}\n",
+        files
+            .iter()
+            .map(|(p, _)| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    ));
+    if csv_dest == Some(Destination::Stdout) {
+        eprint!("{text}");
+        return Ok(if emit(&Destination::Stdout, &csv_bytes)? {
             Outcome::Done
         } else {
             Outcome::BrokenPipe

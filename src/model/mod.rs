@@ -3,6 +3,8 @@
 pub mod axles;
 pub mod check;
 pub mod ground;
+pub mod hankel;
+pub mod lamb;
 pub mod phasor;
 pub mod pipeline;
 pub mod quarter_car;

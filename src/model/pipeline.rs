@@ -95,6 +95,19 @@ pub enum Transform {
     Exact,
 }
 
+/// Which Green's function carries the force to the sensor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum GreenFunction {
+    /// Eq 11: the far-field Rayleigh wave (the paper's).
+    #[default]
+    Rayleigh,
+    /// The full wave field of the half space: near field, P, S and Rayleigh
+    /// waves ([`super::lamb`]); uses the exact Rayleigh root whatever
+    /// `rayleigh` says, and complex wave speeds c(1 + iγ) for the loss.
+    Full,
+}
+
 /// One case: a vehicle on a ground, a sensor at a distance.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scenario {
@@ -110,6 +123,8 @@ pub struct Scenario {
     pub grid: Grid,
     /// FFT or closed form for Eq 2.
     pub transform: Transform,
+    /// Eq 11 or the full wave field.
+    pub green: GreenFunction,
 }
 
 /// The speed-independent stages on a grid ([`Scenario::fixed_stages`]).
@@ -136,6 +151,8 @@ pub struct Derived {
     pub speeds: WaveSpeeds,
     /// Number of axles N.
     pub axles: usize,
+    /// The Green's function used.
+    pub green: GreenFunction,
 }
 
 /// The spectra of every stage on the grid 0, Δf, …, f_max (complex; the
@@ -190,6 +207,7 @@ impl Scenario {
             tyre_hz: self.vehicle.wheel.tyre_hz(),
             speeds: self.ground.wave_speeds(self.rayleigh),
             axles: self.vehicle.axles.count(),
+            green: self.green,
         }
     }
 
@@ -235,11 +253,19 @@ impl Scenario {
             axle_force_per_input: (0..n)
                 .map(|k| wheel.axle_force_per_input(d_omega * k as f64))
                 .collect(),
-            green: RayleighGreen::new(&self.ground, self.rayleigh).velocity_per_force_grid(
-                d_omega,
-                n,
-                self.range_m,
-            ),
+            green: match self.green {
+                GreenFunction::Rayleigh => RayleighGreen::new(&self.ground, self.rayleigh)
+                    .velocity_per_force_grid(d_omega, n, self.range_m),
+                GreenFunction::Full => {
+                    // About 0.3 ms a bin: spread over the cores (rayon keeps the order).
+                    use rayon::prelude::*;
+                    let lamb = super::lamb::LambGreen::new(&self.ground);
+                    (0..n)
+                        .into_par_iter()
+                        .map(|k| lamb.velocity_per_force(d_omega * k as f64, self.range_m))
+                        .collect()
+                }
+            },
         }
     }
 

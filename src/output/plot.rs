@@ -296,8 +296,16 @@ fn y_transform(panel: &Panel) -> (YMap, Range<f64>, String) {
         YScale::Linear => {
             let (scale, prefix) = decade(ymax);
             let top = if ymax > 0.0 { ymax / scale * 1.18 } else { 1.0 };
-            let title = format!("{} ({prefix}{})", panel.y_label, panel.y_unit);
-            (Box::new(move |y| Some(y / scale)), 0.0..top, title)
+            let title = if panel.y_unit.is_empty() && prefix.is_empty() {
+                panel.y_label.clone()
+            } else {
+                format!("{} ({prefix}{})", panel.y_label, panel.y_unit)
+            };
+            (
+                Box::new(move |y| y.is_finite().then_some(y / scale)),
+                0.0..top,
+                title,
+            )
         }
         YScale::Decibel | YScale::DecibelPower => {
             let k = if panel.y_scale == YScale::Decibel {

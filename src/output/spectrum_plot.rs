@@ -277,3 +277,66 @@ pub fn spectrum_figure(cases: &[Case], ground_name: &str, style: Style) -> Figur
         size: (SIZE.0, SIZE.1 + extra),
     }
 }
+
+/// `spectrum --compare-green`: |v_z| by Eq 11 and by the full wave field on
+/// one panel, their ratio on a second.
+pub fn compare_green_figure(rayleigh: Case, full: Case, ground_name: &str) -> Figure {
+    let f = &rayleigh.spectrum.frequency_hz;
+    let (vr, vf) = (
+        Column::Velocity.values(rayleigh.spectrum),
+        Column::Velocity.values(full.spectrum),
+    );
+    // From 1 Hz: below, Eq 11 (∝ ω^{3/2}) and the near field part ways
+    // without bound, and the ratio would squash the rest of the panel.
+    let ratio: Vec<f64> = f
+        .iter()
+        .zip(vr.iter().zip(&vf))
+        .map(|(&fk, (a, b))| {
+            if *a > 0.0 && fk >= 1.0 {
+                b / a
+            } else {
+                f64::NAN
+            }
+        })
+        .collect();
+    let mut top = panel(&[Column::Velocity], &[rayleigh], YScale::Linear, 0);
+    top.curves = vec![
+        Curve {
+            label: Some("Eq 11: far-field Rayleigh wave".into()),
+            x: f.clone(),
+            y: vr,
+            dashed: false,
+        },
+        Curve {
+            label: Some("full wave field".into()),
+            x: f.clone(),
+            y: vf,
+            dashed: false,
+        },
+    ];
+    let bottom = Panel {
+        y_label: "Ratio full / Eq 11".into(),
+        y_unit: String::new(),
+        y_scale: YScale::Linear,
+        curves: vec![Curve {
+            label: None,
+            x: f.clone(),
+            y: ratio,
+            dashed: false,
+        }],
+        annotations: vec![],
+        markers: vec![],
+    };
+    Figure {
+        title: format!(
+            "Eq 11 against the full wave field: {}",
+            rayleigh.scenario.vehicle.name
+        ),
+        subtitle: subtitle(&[rayleigh], ground_name, true),
+        x_label: "Frequency f (Hz)".into(),
+        x_range: (0.0, rayleigh.scenario.grid.fmax_hz),
+        log_x: false,
+        panels: vec![top, bottom],
+        size: (SIZE.0, SIZE.1 + PANEL_HEIGHT),
+    }
+}

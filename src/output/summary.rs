@@ -67,6 +67,10 @@ pub fn human(r: &Report) -> String {
     } else {
         line("  transform: exact closed form".to_string());
     }
+    line(match d.green {
+        crate::model::pipeline::GreenFunction::Rayleigh => "  Green's function: Eq 11 (far-field Rayleigh wave)".to_string(),
+        crate::model::pipeline::GreenFunction::Full => "  Green's function: full wave field of the half space (exact c_R, speeds c(1 + i loss))".to_string(),
+    });
     line(String::new());
     line("derived quantities".into());
     line(format!(

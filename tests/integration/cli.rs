@@ -414,3 +414,64 @@ fn killed_run_leaves_no_truncated_file() {
         }
     }
 }
+
+/// `--green full` and `--compare-green`: at the paper's 11.8 m on sand the
+/// full wave field puts Eq 11 37% low at 2 Hz and about 14% high at
+/// 15-20 Hz, as the issue reports from pygrt-kit and pyprop8 (issue 6).
+#[test]
+fn full_wave_green_function() {
+    let dir = tempfile::tempdir().unwrap();
+    seisig(dir.path())
+        .args([
+            "spectrum",
+            "--vehicle",
+            "leopard1",
+            "--compare-green",
+            "--csv",
+            "g.csv",
+            "--png",
+            "g.png",
+        ])
+        .assert()
+        .success();
+    let text = std::fs::read_to_string(dir.path().join("g.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(
+        (header[4], header[8]),
+        ("rayleigh_velocity_m_s_per_hz", "full_velocity_m_s_per_hz")
+    );
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    let ratio = |k: usize| rows[k][8] / rows[k][4];
+    assert!(
+        (1.0 / ratio(20) - 0.63).abs() < 0.01,
+        "2 Hz: Eq 11 / full = {}",
+        1.0 / ratio(20)
+    );
+    let high = (150..=200).map(|k| 1.0 / ratio(k)).fold(0.0, f64::max);
+    assert!(
+        (high - 1.14).abs() < 0.01,
+        "15-20 Hz: Eq 11 / full up to {high}"
+    );
+    let img = image::open(dir.path().join("g.png")).unwrap();
+    assert!(img.height() > 800, "two panels");
+    seisig(dir.path())
+        .args([
+            "signal",
+            "--vehicle",
+            "leopard1",
+            "--offset",
+            "10",
+            "--green",
+            "full",
+            "--csv",
+            "x.csv",
+        ])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains(
+            "--green full is for the stationary signal",
+        ));
+}

@@ -54,6 +54,7 @@ proptest! {
             rayleigh: if exact_c_r { RayleighSpeed::Exact } else { RayleighSpeed::Paper },
             grid: Grid { window_s: window_share * 0.9 / df, df_hz: df, fmax_hz: fmax, sample_rate_hz: None },
             transform: Transform::Fft,
+            green: seisig::model::pipeline::GreenFunction::Rayleigh,
         };
         match sc.compute() {
             Ok(s) => {

@@ -1,0 +1,264 @@
+//! The full-wave Green's function of a homogeneous half space (Lamb's
+//! problem): vertical surface velocity at distance r from a vertical
+//! harmonic point force on the surface, with the near field, the body
+//! waves and the Rayleigh wave — what Eq 11 keeps only the far-field
+//! Rayleigh part of.
+//!
+//! ```text
+//! u_z(r, ω) = F/(2πμ) ∫_0^∞ k_t² ν_l(k) / F(k) · J_0(kr) k dk,      v_z = iω u_z
+//! F(k) = (2k² − k_t²)² − 4k² ν_l ν_t,   ν_{l,t} = (k² − k_{l,t}²)^{1/2}
+//! ```
+//!
+//! (the static limit is Boussinesq's (1 − σ)F/(2πμr); the Rayleigh-pole
+//! residue in the far field is exactly Eq 11).
+//!
+//! **Loss**: every wave speed is complex, c(1 + iγ) (Eq 2's time
+//! convention, e^{+iωt}), so k = ω/(c(1 + iγ)) has a negative imaginary
+//! part and waves decay as e^{−γ k ρ/(1+γ²)}: to first order the
+//! e^{−γ k_R ρ} of Eq 11.
+//!
+//! **Method**: with J_0 = (H_0^(1) + H_0^(2))/2 and the integrand even in k,
+//! the integral is ½∫_{−∞}^{∞} … H_0^(2)(kr) k dk, closed in the lower half
+//! plane where H_0^(2) decays: minus 2πi times the Rayleigh-pole residue
+//! (the pole k_p = ω/(c_R(1 + iγ)), c_R the exact root), plus one integral
+//! along each branch cut, drawn vertically down from k_l and k_t, of the
+//! jump of the integrand between the cut's two sides. Along a cut
+//! k = k_b − is, H_0^(2)(kr) falls like e^{−sr}, so the integrals converge
+//! fast at every distance; they are summed by Gauss-Legendre panels in
+//! t = √s (which removes the √s at the branch point) on a geometric grid
+//! of s. Accuracy: 1e-6 relative against a brute-force real-axis
+//! integral, and within the tolerances stated in the tests against the
+//! static and far-field limits.
+
+use std::f64::consts::PI;
+
+use num_complex::Complex64;
+
+use super::ground::{rayleigh_ratio, Ground};
+use super::hankel::h0_2;
+
+/// Gauss-Legendre nodes and weights on [−1, 1], 16 points.
+const GL16: [(f64, f64); 8] = [
+    (0.095_012_509_837_637_44, 0.189_450_610_455_068_5),
+    (0.281_603_550_779_258_9, 0.182_603_415_044_923_6),
+    (0.458_016_777_657_227_4, 0.169_156_519_395_002_5),
+    (0.617_876_244_402_643_7, 0.149_595_988_816_576_7),
+    (0.755_404_408_355_003, 0.124_628_971_255_533_9),
+    (0.865_631_202_387_831_7, 0.095_158_511_682_492_78),
+    (0.944_575_023_073_232_6, 0.062_253_523_938_647_89),
+    (0.989_400_934_991_649_9, 0.027_152_459_411_754_1),
+];
+
+/// √z with its cut along −i·ℝ⁺ (straight down).
+fn sqrt_down(z: Complex64) -> Complex64 {
+    Complex64::from_polar(1.0, PI / 4.0) * (z * Complex64::new(0.0, -1.0)).sqrt()
+}
+
+/// √z with its cut along +i·ℝ⁺ (straight up).
+fn sqrt_up(z: Complex64) -> Complex64 {
+    Complex64::from_polar(1.0, -PI / 4.0) * (z * Complex64::new(0.0, 1.0)).sqrt()
+}
+
+/// ν_b(k) = (k² − k_b²)^{1/2} on the sheet of the deformed contour: cuts
+/// from k_b straight down and from −k_b straight up; Re ν > 0 on the real
+/// axis (the radiation condition for e^{+iωt}).
+fn nu(k: Complex64, k_b: Complex64) -> Complex64 {
+    sqrt_down(k - k_b) * sqrt_up(k + k_b)
+}
+
+/// The full-wave Green's function of one ground.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LambGreen {
+    /// Slownesses 1/(c(1 + iγ)) for P, S and the Rayleigh pole.
+    s_l: Complex64,
+    s_t: Complex64,
+    s_p: Complex64,
+    mu: f64,
+}
+
+impl LambGreen {
+    /// For `ground` (its loss factor gives the complex speeds).
+    pub fn new(ground: &Ground) -> Self {
+        let damp = Complex64::new(1.0, ground.loss_factor);
+        let c_t = ground.shear_speed();
+        let c_l = ground.longitudinal_speed();
+        let c_r = rayleigh_ratio(ground.poisson_ratio) * c_t;
+        LambGreen {
+            s_l: 1.0 / (c_l * damp),
+            s_t: 1.0 / (c_t * damp),
+            s_p: 1.0 / (c_r * damp),
+            mu: ground.shear_modulus_pa,
+        }
+    }
+
+    /// u_z/F at (ω, r), m/N (the integral, by poles and cuts).
+    pub fn displacement_per_force(&self, omega: f64, r: f64) -> Complex64 {
+        let (k_l, k_t, k_p) = (self.s_l * omega, self.s_t * omega, self.s_p * omega);
+        let kt2 = k_t * k_t;
+        let g = |k: Complex64, nl: Complex64, nt: Complex64| {
+            let a = 2.0 * k * k - kt2;
+            kt2 * nl / (a * a - 4.0 * k * k * nl * nt)
+        };
+        // Rayleigh pole: −2πi · ½ k_t² ν_l k H_0^(2)(kr) / F′(k).
+        let (nl, nt) = (nu(k_p, k_l), nu(k_p, k_t));
+        let a = 2.0 * k_p * k_p - kt2;
+        let f_prime =
+            8.0 * k_p * a - 8.0 * k_p * nl * nt - 4.0 * k_p * k_p * k_p * (nt / nl + nl / nt);
+        let pole = Complex64::new(0.0, -PI) * kt2 * nl * k_p * h0_2(k_p * r) / f_prime;
+        // Branch cuts from k_l and k_t: (−i) ∫_0^∞ [G(−ν_b) − G(ν_b)](k_b − is) ds,
+        // G = ½ g k H_0^(2)(kr), ν_b changing sign across its own cut.
+        let cut = |k_b: Complex64, is_l: bool| {
+            let jump = |s: f64| {
+                let k = k_b - Complex64::new(0.0, s);
+                // Right side of the cut: arg(k − k_b) just above −π/2.
+                let own = Complex64::from_polar(s.sqrt(), -PI / 4.0) * sqrt_up(k + k_b);
+                let other = nu(k, if is_l { k_t } else { k_l });
+                let (nl_r, nt_r) = if is_l { (own, other) } else { (other, own) };
+                let (nl_l, nt_l) = if is_l { (-own, other) } else { (other, -own) };
+                0.5 * k * h0_2(k * r) * (g(k, nl_l, nt_l) - g(k, nl_r, nt_r))
+            };
+            // Panels in t = √s over s ∈ [0, S], S where e^{−sr} < 1e-14,
+            // on a geometric grid from 1e-6 |k_b| (and 1e-6/r).
+            let s_max = 32.0 / r;
+            let mut edges = vec![0.0];
+            let mut s = (1e-6 * k_b.norm()).min(1e-6 / r).max(1e-300);
+            while s < s_max {
+                edges.push(s);
+                s *= 2.0;
+            }
+            edges.push(s_max);
+            let mut total = Complex64::new(0.0, 0.0);
+            for w in edges.windows(2) {
+                let (ta, tb) = (w[0].sqrt(), w[1].sqrt());
+                let (mid, half) = (0.5 * (ta + tb), 0.5 * (tb - ta));
+                for &(x, wt) in &GL16 {
+                    for t in [mid - half * x, mid + half * x] {
+                        total += jump(t * t) * (2.0 * t * wt * half);
+                    }
+                }
+            }
+            Complex64::new(0.0, -1.0) * total
+        };
+        let (cl, ct) = (cut(k_l, true), cut(k_t, false));
+        // The loops around the cuts enter with this sign (the deformed path
+        // runs up the left side of each cut and down its right side):
+        // checked against the brute-force real-axis integral below.
+        let integral = pole - cl - ct;
+        integral / (2.0 * PI * self.mu)
+    }
+
+    /// v_z/F at (ω, r), (m/s)/N: iω u_z/F, with the sign that makes its far
+    /// field Eq 11's ([`super::rayleigh::RayleighGreen`]). Zero at ω = 0.
+    pub fn velocity_per_force(&self, omega: f64, r: f64) -> Complex64 {
+        if omega == 0.0 {
+            return Complex64::new(0.0, 0.0);
+        }
+        -Complex64::new(0.0, omega) * self.displacement_per_force(omega, r)
+    }
+}
+
+/// The same integral by brute force along the real k axis, with the static
+/// term A/k subtracted (∫ A J_0(kr) dk = A/r added back): the slow oracle
+/// of [`LambGreen::displacement_per_force`], for lossy grounds (the pole
+/// must be off the axis) at moderate kr.
+pub fn displacement_by_real_axis(
+    ground: &Ground,
+    omega: f64,
+    r: f64,
+    points_per_unit_k: f64,
+    k_max_over_kt: f64,
+) -> Complex64 {
+    let lg = LambGreen::new(ground);
+    let (k_l, k_t) = (lg.s_l * omega, lg.s_t * omega);
+    let kt2 = k_t * k_t;
+    let a_static = kt2 / (2.0 * (k_l * k_l - kt2));
+    let k_max = k_max_over_kt * k_t.norm();
+    let n = (k_max * points_per_unit_k).ceil() as usize;
+    let h = k_max / n as f64;
+    let f = |x: f64| {
+        if x == 0.0 {
+            // lim (g − A/k)·k = −A, since g·k → 0.
+            return -a_static;
+        }
+        let k = Complex64::new(x, 0.0);
+        let (nl, nt) = ((k * k - k_l * k_l).sqrt(), (k * k - kt2).sqrt());
+        let a = 2.0 * k * k - kt2;
+        let g = kt2 * nl / (a * a - 4.0 * k * k * nl * nt);
+        (g - a_static / x) * h0_2(Complex64::new(x * r, 0.0)).re * x
+    };
+    // Simpson's rule.
+    let mut sum = f(0.0) + f(k_max);
+    for j in 1..n {
+        sum += f(j as f64 * h) * if j % 2 == 1 { 4.0 } else { 2.0 };
+    }
+    (sum * h / 3.0 + a_static / r) / (2.0 * PI * lg.mu)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{RayleighGreen, RayleighSpeed};
+    use std::f64::consts::TAU;
+
+    fn sand(loss: f64) -> Ground {
+        Ground::new(1800.0, 4.0e7, 0.25, loss).unwrap()
+    }
+
+    /// Poles and cuts against the brute-force real-axis integral (γ = 0.1,
+    /// so that the pole is well off the axis), several frequencies and
+    /// distances.
+    #[test]
+    fn contour_equals_real_axis_integral() {
+        let g = sand(0.1);
+        let lg = LambGreen::new(&g);
+        for (f, r) in [(2.0, 5.0), (20.0, 3.0), (20.0, 11.8), (60.0, 2.0)] {
+            let fast = lg.displacement_per_force(TAU * f, r);
+            let slow = displacement_by_real_axis(&g, TAU * f, r, 4000.0 / (TAU * f / 149.0), 400.0);
+            assert!(
+                (fast - slow).norm() < 1e-6 * slow.norm(),
+                "{f} Hz, {r} m: {fast} vs {slow}"
+            );
+        }
+    }
+
+    /// Static limit: Boussinesq's (1 − σ)F/(2πμr) at k r ≪ 1.
+    #[test]
+    fn static_limit_is_boussinesq() {
+        let g = sand(0.05);
+        let lg = LambGreen::new(&g);
+        for r in [1.0, 11.8, 100.0] {
+            let u = lg.displacement_per_force(TAU * 1e-3, r);
+            let b = (1.0 - 0.25) / (2.0 * PI * 4.0e7 * r);
+            assert!(
+                (u.norm() / b - 1.0).abs() < 1e-3,
+                "r = {r}: {} vs {b}",
+                u.norm()
+            );
+        }
+    }
+
+    /// Far field: the full wave tends to Eq 11 (exact c_R): within 2% once
+    /// k_R ρ > 60, in magnitude and phase, for a weakly lossy ground. (With
+    /// γ = 0.05 the P and S waves, attenuated less over the same distance
+    /// than the slower Rayleigh wave, beat with it by several per cent:
+    /// physics that Eq 11 leaves out.)
+    #[test]
+    fn far_field_is_eq11() {
+        for loss in [0.0, 0.001] {
+            let g = sand(loss);
+            let lg = LambGreen::new(&g);
+            let r11 = RayleighGreen::new(&g, RayleighSpeed::Exact);
+            for (f, r) in [(200.0, 11.8), (100.0, 30.0), (50.0, 100.0), (30.0, 100.0)] {
+                let k_r = r11.k_r(TAU * f);
+                assert!(k_r * r > 60.0);
+                let full = lg.velocity_per_force(TAU * f, r);
+                let eq11 = r11.velocity_per_force(TAU * f, r);
+                assert!(
+                    (full / eq11 - 1.0).norm() < 0.02,
+                    "γ {loss}, {f} Hz, {r} m: ratio {}",
+                    full / eq11
+                );
+            }
+        }
+    }
+}
