@@ -147,42 +147,66 @@ pub fn stationary(
     })
 }
 
-/// v_j = Δf Σ_k V_k e^{iω_k t_j}, t_j = −D/2 + j/f_s, from the one-sided
-/// V_k (k = 0 … N/2): one inverse real FFT of V_k (−1)^k. The Nyquist bin
-/// (N even) is taken real, as a real signal requires.
-fn inverse(v: &[Complex64], n: usize, duration_s: f64) -> Vec<f64> {
-    let ifft = RealFftPlanner::<f64>::new().plan_fft_inverse(n);
-    let mut spec = ifft.make_input_vec();
-    for (k, x) in spec.iter_mut().enumerate() {
-        let vk = v.get(k).copied().unwrap_or_default();
-        *x = if k % 2 == 0 { vk } else { -vk };
-    }
+thread_local! {
+    // Plans are cached by size and direction: planning costs more than a transform.
+    static PLANNER: std::cell::RefCell<RealFftPlanner<f64>> = std::cell::RefCell::new(RealFftPlanner::new());
+}
+
+/// The unnormalised DFT of real samples: X_k = Σ_j x_j e^{−2πijk/N}, k = 0 … N/2.
+pub fn real_dft(samples: &[f64]) -> Vec<Complex64> {
+    let fft = PLANNER.with(|p| p.borrow_mut().plan_fft_forward(samples.len()));
+    let mut input = samples.to_vec();
+    let mut out = fft.make_output_vec();
+    // Buffers come from the plan: the lengths match.
+    fft.process(&mut input, &mut out)
+        .expect("plan-sized buffers");
+    out
+}
+
+/// The inverse of [`real_dft`], normalised: x_j = (1/N) Σ_k X_k e^{2πijk/N}
+/// over the Hermitian spectrum whose half is given (length N/2 + 1). The
+/// imaginary parts at 0 and at Nyquist (N even), which a real signal cannot
+/// have, are dropped.
+pub fn real_idft(mut spec: Vec<Complex64>, n: usize) -> Vec<f64> {
+    let ifft = PLANNER.with(|p| p.borrow_mut().plan_fft_inverse(n));
+    spec.resize(n / 2 + 1, Complex64::new(0.0, 0.0));
     spec[0].im = 0.0;
     if n % 2 == 0 {
-        let last = spec.len() - 1;
-        spec[last].im = 0.0;
+        spec[n / 2].im = 0.0;
     }
     let mut out = ifft.make_output_vec();
     // Buffers come from the plan: the lengths match.
     ifft.process(&mut spec, &mut out)
         .expect("plan-sized buffers");
-    let df = 1.0 / duration_s;
-    out.iter_mut().for_each(|x| *x *= df);
+    out.iter_mut().for_each(|x| *x /= n as f64);
     out
+}
+
+/// v_j = Δf Σ_k V_k e^{iω_k t_j}, t_j = −D/2 + j/f_s, from the one-sided
+/// V_k (k = 0 … N/2): one inverse real FFT of V_k (−1)^k. The Nyquist bin
+/// (N even) is taken real, as a real signal requires.
+fn inverse(v: &[Complex64], n: usize, duration_s: f64) -> Vec<f64> {
+    let spec: Vec<Complex64> = (0..n / 2 + 1)
+        .map(|k| {
+            let vk = v.get(k).copied().unwrap_or_default();
+            if k % 2 == 0 {
+                vk
+            } else {
+                -vk
+            }
+        })
+        .collect();
+    // Δf Σ = (N/D)·(1/N) Σ.
+    let scale = n as f64 / duration_s;
+    real_idft(spec, n).into_iter().map(|x| x * scale).collect()
 }
 
 /// X(ω_k) = (1/f_s) Σ_j x_j e^{−iω_k t_j} at ω_k = 2π k f_s/N, k = 0 … N/2:
 /// the transform of a record (rectangular window), as Eq 2.
 pub fn transform(r: &Record) -> Vec<Complex64> {
-    let n = r.samples.len();
-    let fft = RealFftPlanner::<f64>::new().plan_fft_forward(n);
-    let mut input = r.samples.clone();
-    let mut out = fft.make_output_vec();
-    // Buffers come from the plan: the lengths match.
-    fft.process(&mut input, &mut out)
-        .expect("plan-sized buffers");
-    let df = r.sample_rate_hz / n as f64;
-    out.iter()
+    let df = r.sample_rate_hz / r.samples.len() as f64;
+    real_dft(&r.samples)
+        .iter()
         .enumerate()
         .map(|(k, x)| {
             x / r.sample_rate_hz * Complex64::from_polar(1.0, -TAU * k as f64 * df * r.start_s)
@@ -290,13 +314,7 @@ pub fn pass_by(sc: &Scenario, pass: &PassBy, fs: f64) -> Result<Record> {
     let z: Vec<f64> = (0..n_emit)
         .map(|j| track.displacement(tau0 + j as f64 / fs - 0.5 * drive_s))
         .collect();
-    let planner_fft = RealFftPlanner::<f64>::new().plan_fft_forward(n_emit);
-    let mut zin = z.clone();
-    let mut zk = planner_fft.make_output_vec();
-    // Buffers come from the plan: the lengths match.
-    planner_fft
-        .process(&mut zin, &mut zk)
-        .expect("plan-sized buffers");
+    let zk = real_dft(&z);
     let df = 1.0 / d;
     let green = RayleighGreen::new(&sc.ground, sc.rayleigh);
     let fixed = green.distance_free_factor();
@@ -317,26 +335,15 @@ pub fn pass_by(sc: &Scenario, pass: &PassBy, fs: f64) -> Result<Record> {
     let ladder: Vec<f64> = (0..=steps)
         .map(|m| rho_min * RANGE_RATIO.powi(m as i32))
         .collect();
-    let ifft = RealFftPlanner::<f64>::new().plan_fft_inverse(n_emit);
     let filtered: Vec<Vec<f64>> = ladder
         .iter()
         .map(|&rho| {
-            let mut spec: Vec<Complex64> = base
+            let spec: Vec<Complex64> = base
                 .iter()
                 .enumerate()
                 .map(|(k, x)| x * (-sc.ground.loss_factor * TAU * k as f64 * df * rho / c_r).exp())
                 .collect();
-            spec[0].im = 0.0;
-            if n_emit % 2 == 0 {
-                let last = spec.len() - 1;
-                spec[last].im = 0.0;
-            }
-            let mut out = ifft.make_output_vec();
-            // Buffers come from the plan: the lengths match.
-            ifft.process(&mut spec, &mut out)
-                .expect("plan-sized buffers");
-            out.iter_mut().for_each(|x| *x /= n_emit as f64);
-            out
+            real_idft(spec, n_emit)
         })
         .collect();
 
@@ -420,28 +427,14 @@ impl Geophone {
     /// Filter a velocity record into volts (circularly, over the record).
     pub fn apply(&self, r: &Record) -> Record {
         let n = r.samples.len();
-        let fft = RealFftPlanner::<f64>::new().plan_fft_forward(n);
-        let mut input = r.samples.clone();
-        let mut spec = fft.make_output_vec();
-        // Buffers come from the plan: the lengths match.
-        fft.process(&mut input, &mut spec)
-            .expect("plan-sized buffers");
         let df = r.sample_rate_hz / n as f64;
-        for (k, x) in spec.iter_mut().enumerate() {
-            *x *= self.response(TAU * k as f64 * df);
-        }
-        spec[0].im = 0.0;
-        if n % 2 == 0 {
-            let last = spec.len() - 1;
-            spec[last].im = 0.0;
-        }
-        let ifft = RealFftPlanner::<f64>::new().plan_fft_inverse(n);
-        let mut out = ifft.make_output_vec();
-        ifft.process(&mut spec, &mut out)
-            .expect("plan-sized buffers");
-        out.iter_mut().for_each(|x| *x /= n as f64);
+        let spec = real_dft(&r.samples)
+            .iter()
+            .enumerate()
+            .map(|(k, x)| x * self.response(TAU * k as f64 * df))
+            .collect();
         Record {
-            samples: out,
+            samples: real_idft(spec, n),
             unit: Unit::VoltageV,
             ..r.clone()
         }

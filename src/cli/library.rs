@@ -173,12 +173,5 @@ pub fn describe_text(args: &DescribeArgs) -> Result<String> {
 
 /// Print a text on stdout (a closed pipe is a quiet stop).
 pub fn print(text: &str) -> Result<Outcome> {
-    use crate::output::atomic::Destination;
-    Ok(
-        if super::spectrum::emit(&Destination::Stdout, text.as_bytes())? {
-            Outcome::Done
-        } else {
-            Outcome::BrokenPipe
-        },
-    )
+    super::finish(text, None)
 }

@@ -86,3 +86,22 @@ pub fn run(cli: Cli) -> crate::Result<Outcome> {
         }
     }
 }
+
+/// The end of every command: with data for stdout (`--csv -`), the data go
+/// to stdout and the summary to stderr; otherwise the summary goes to
+/// stdout. A closed stdout is a quiet stop, not an error.
+pub fn finish(summary: &str, stdout_data: Option<&[u8]>) -> crate::Result<Outcome> {
+    use crate::output::atomic::Destination;
+    let out = match stdout_data {
+        Some(data) => {
+            eprint!("{summary}");
+            data
+        }
+        None => summary.as_bytes(),
+    };
+    Ok(if spectrum::emit(&Destination::Stdout, out)? {
+        Outcome::Done
+    } else {
+        Outcome::BrokenPipe
+    })
+}

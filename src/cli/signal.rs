@@ -370,13 +370,7 @@ pub fn run(args: &SignalArgs) -> Result<Outcome> {
                 .join(", ")
         ));
     }
-    match stdout_csv {
-        Some(csv) => {
-            eprint!("{text}");
-            super::library::print(&String::from_utf8_lossy(&csv))
-        }
-        None => super::library::print(&text),
-    }
+    super::finish(&text, stdout_csv.as_deref())
 }
 
 /// `PATH.json` beside `PATH`.
@@ -672,10 +666,5 @@ pub fn analyse(args: &AnalyseArgs) -> Result<Outcome> {
         integral,
         u = r.unit.squared()
     );
-    if to_stdout {
-        eprint!("{text}");
-        super::library::print(&String::from_utf8_lossy(&csv))
-    } else {
-        super::library::print(&text)
-    }
+    super::finish(&text, to_stdout.then_some(csv.as_slice()))
 }

@@ -559,19 +559,8 @@ fn welch(args: &SpectrumArgs) -> Result<Outcome> {
         args.welch.taper,
         files.iter().map(|(p, _)| p.display().to_string()).collect::<Vec<_>>().join(", ")
     );
-    if csv_dest == Some(Destination::Stdout) {
-        eprint!("{text}");
-        return Ok(if emit(&Destination::Stdout, &csv)? {
-            Outcome::Done
-        } else {
-            Outcome::BrokenPipe
-        });
-    }
-    Ok(if emit(&Destination::Stdout, text.as_bytes())? {
-        Outcome::Done
-    } else {
-        Outcome::BrokenPipe
-    })
+    let to_stdout = csv_dest == Some(Destination::Stdout);
+    super::finish(&text, to_stdout.then_some(csv.as_slice()))
 }
 
 /// `spectrum --compare-green`.
@@ -639,17 +628,6 @@ fn compare_green(args: &SpectrumArgs) -> Result<Outcome> {
             .collect::<Vec<_>>()
             .join(", ")
     ));
-    if csv_dest == Some(Destination::Stdout) {
-        eprint!("{text}");
-        return Ok(if emit(&Destination::Stdout, &csv_bytes)? {
-            Outcome::Done
-        } else {
-            Outcome::BrokenPipe
-        });
-    }
-    Ok(if emit(&Destination::Stdout, text.as_bytes())? {
-        Outcome::Done
-    } else {
-        Outcome::BrokenPipe
-    })
+    let to_stdout = csv_dest == Some(Destination::Stdout);
+    super::finish(&text, to_stdout.then_some(csv_bytes.as_slice()))
 }
