@@ -82,6 +82,10 @@ pub struct GroundFile {
     pub poisson_ratio: f64,
     /// γ.
     pub loss_factor: f64,
+    /// Layers over the half space: part of the planned schema, refused
+    /// with a clear message until layered grounds are computed.
+    #[serde(default)]
+    pub layers: Option<Vec<toml::Value>>,
 }
 
 /// A ground with its display name.
@@ -269,6 +273,14 @@ pub fn vehicle_from_str(origin: &str, text: &str) -> Result<Vehicle> {
 /// Parse and check a ground description.
 pub fn ground_from_str(origin: &str, text: &str) -> Result<NamedGround> {
     let f: GroundFile = parse_toml(origin, text)?;
+    if let Some(layers) = &f.layers {
+        return Err(Error::invalid(
+            origin,
+            "layers",
+            format!("[{} layer(s)]", layers.len()),
+            "layered grounds are not supported yet: seisig computes a homogeneous half space; remove the [[layers]] tables",
+        ));
+    }
     let ground = Ground::new(
         f.density_kg_m3,
         f.shear_modulus_pa,
