@@ -295,7 +295,15 @@ pub fn pass_by(sc: &Scenario, pass: &PassBy, fs: f64) -> Result<Record> {
                 .unwrap_or(0.0),
     ));
     let out_s = drive_s + last_delay + rho_max / c_r;
-    check_rate_and_count(fs, out_s + 2.0 * PAD_S)?;
+    require("--sample-rate", fs, Bound::Positive).map_err(|e| e.with_origin("command line"))?;
+    let n = (out_s + 2.0 * PAD_S) * fs;
+    if n.is_nan() || n > MAX_SAMPLES as f64 {
+        return Err(Error::Usage(format!(
+            "the pass-by lasts {out_s:.1} s (--from {} to --to {} at {v} m/s, plus the travel time) and would need \
+             {n:.3e} samples at --sample-rate {fs} Hz, more than {MAX_SAMPLES}: shorten the drive or lower the rate",
+            pass.from_m, pass.to_m
+        )));
+    }
     if fs <= 2.0 * sc.vehicle.track_hz() {
         return Err(Error::invalid(
             "command line",
