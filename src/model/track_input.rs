@@ -157,7 +157,9 @@ impl TrackInput {
                 .collect();
         }
         let big_omega = 2.0 * PI * self.f_tr;
-        let mut segments = vec![Segment::new(0.0, 0.5 * period, big_omega, d_omega)];
+        // Edge pulses clipped by the window (the whole pulse J(ω) has a
+        // closed form of its own, below).
+        let mut segments = Vec::with_capacity(2);
         let left = ((k_lo - 1) as f64 * period).max(-half)..((k_lo - 1) as f64 + 0.5) * period;
         let right = ((k_hi + 1) as f64 * period)..(((k_hi + 1) as f64 + 0.5) * period).min(half);
         for r in [left, right] {
@@ -172,10 +174,18 @@ impl TrackInput {
         let mut out = Vec::with_capacity(n_bins);
         for k in 0..n_bins {
             let omega = d_omega * k as f64;
-            let (s1, sn) = (
-                half_step.next().unwrap_or_default().im,
-                n_half_step.next().unwrap_or_default().im,
-            );
+            let h = half_step.next().unwrap_or_default();
+            let (s1, sn) = (h.im, n_half_step.next().unwrap_or_default().im);
+            // One whole pulse: J(ω) = ∫_0^{P/2} sin(Ωt) e^{−iωt} dt
+            // = Ω (1 + e^{−iωP/2}) / (Ω² − ω²), 0/0 at ω = Ω: there, the
+            // sinc form.
+            let j = if (omega - big_omega).abs() > 1e-3 * big_omega {
+                big_omega * (1.0 + h.conj()) / (big_omega * big_omega - omega * omega)
+            } else {
+                (exp_integral(big_omega - omega, 0.0, 0.5 * period)
+                    - exp_integral(-big_omega - omega, 0.0, 0.5 * period))
+                    * Complex64::new(0.0, -0.5)
+            };
             let dirichlet = if s1.abs() > 1e-4 {
                 sn / s1
             } else {
@@ -193,8 +203,8 @@ impl TrackInput {
                     (n * eps).sin() / eps.sin()
                 }
             };
-            let mut z = segments[0].next(omega) * shift.next().unwrap_or_default() * dirichlet;
-            for seg in &mut segments[1..] {
+            let mut z = j * shift.next().unwrap_or_default() * dirichlet;
+            for seg in &mut segments {
                 z += seg.next(omega);
             }
             out.push(z * self.z_max);
