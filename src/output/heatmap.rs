@@ -2,7 +2,6 @@
 //! colour (viridis) with a colour bar, and overlay lines (the track
 //! harmonics f = n V/a). Rendered to PNG bytes with the embedded font.
 
-use image::ImageEncoder;
 use plotters::element::BitMapElement;
 use plotters::prelude::*;
 
@@ -83,19 +82,7 @@ fn err<E: std::fmt::Debug>(e: E) -> Error {
 
 /// Render to PNG bytes.
 pub fn render_png(map: &HeatMap) -> Result<Vec<u8>> {
-    super::plot::register_fonts();
-    let (w, h) = map.size;
-    let mut buf = vec![255u8; (w * h * 3) as usize];
-    {
-        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        draw(map, &root)?;
-        root.present().map_err(err)?;
-    }
-    let mut png = Vec::new();
-    image::codecs::png::PngEncoder::new(&mut png)
-        .write_image(&buf, w, h, image::ColorType::Rgb8)
-        .map_err(err)?;
-    Ok(png)
+    super::plot::bitmap_png(map.size, |root| draw(map, root))
 }
 
 fn draw(map: &HeatMap, root: &DrawingArea<BitMapBackend, plotters::coord::Shift>) -> Result<()> {

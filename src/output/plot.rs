@@ -170,12 +170,21 @@ fn plot_err<E: std::fmt::Debug>(e: E) -> Error {
 
 /// Render to PNG bytes.
 pub fn render_png(fig: &Figure) -> Result<Vec<u8>> {
+    bitmap_png(fig.size, |root| draw(fig, root))
+}
+
+/// Draw on a white RGB bitmap of `size` with the embedded font registered,
+/// and encode it as PNG: the one place where bitmaps become bytes.
+pub fn bitmap_png(
+    size: (u32, u32),
+    paint: impl FnOnce(&DrawingArea<BitMapBackend, Shift>) -> Result<()>,
+) -> Result<Vec<u8>> {
     register_fonts();
-    let (w, h) = fig.size;
+    let (w, h) = size;
     let mut buf = vec![255u8; (w * h * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        draw(fig, &root)?;
+        paint(&root)?;
         root.present().map_err(plot_err)?;
     }
     let mut png = Vec::new();
