@@ -156,6 +156,30 @@ pub fn describe_text(args: &DescribeArgs) -> Result<String> {
         "  loss factor γ                 {:>10.3}",
         g.ground.loss_factor
     ));
+    if !g.layers.is_empty() {
+        line("  (the speeds above are the half space's, below these layers:)".into());
+        for (i, l) in g.layers.iter().enumerate() {
+            line(format!(
+                "  layer {}: {:>6.2} m thick, c_t {:>7.2} m/s, c_l {:>7.2} m/s, density {} kg/m³, γ {}",
+                i + 1,
+                l.thickness_m,
+                l.material.shear_speed(),
+                l.material.longitudinal_speed(),
+                l.material.density_kg_m3,
+                l.material.loss_factor
+            ));
+        }
+        line("  fundamental Rayleigh mode (`seisig dispersion` writes the whole curve):".into());
+        let layered = g.layered();
+        for f in [1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0] {
+            if let Some(c) = layered.fundamental_phase_velocity(f) {
+                line(format!(
+                    "    {f:>6.1} Hz   c = {c:>7.2} m/s   wavelength {:>8.3} m",
+                    c / f
+                ));
+            }
+        }
+    }
     line(String::new());
     line("together".into());
     line(format!(

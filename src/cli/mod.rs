@@ -2,6 +2,7 @@
 //! binary (`src/main.rs`) only parses, calls [`run`] and maps errors to
 //! exit codes.
 
+pub mod dispersion;
 pub mod figures;
 pub mod library;
 pub mod signal;
@@ -46,6 +47,8 @@ pub enum Command {
     /// List the built-in grounds.
     #[command(after_help = "Example:\n  seisig grounds")]
     Grounds,
+    /// Rayleigh dispersion curve (fundamental mode) of a layered ground.
+    Dispersion(dispersion::DispersionArgs),
     /// Print the quantities derived from a vehicle and a ground.
     Describe(library::DescribeArgs),
     /// Print shell completions generated from this command line.
@@ -78,6 +81,7 @@ pub fn run(cli: Cli) -> crate::Result<Outcome> {
         Command::Analyse(args) => signal::analyse(&args),
         Command::Vehicles => library::print(&library::vehicles_text()?),
         Command::Grounds => library::print(&library::grounds_text()?),
+        Command::Dispersion(args) => dispersion::run(&args),
         Command::Describe(args) => library::print(&library::describe_text(&args)?),
         Command::Completions { shell } => {
             let mut buf = Vec::new();

@@ -251,6 +251,16 @@ pub fn scenario(
 ) -> Result<(Scenario, Source, Source, String)> {
     let (mut vehicle, vsrc) = load_vehicle(vehicle)?;
     let (named, gsrc) = load_ground(&m.ground)?;
+    if !named.layers.is_empty() {
+        return Err(Error::Usage(format!(
+            "{}: a layered ground ({} layer(s)): Eq 11 (--green rayleigh) is the Rayleigh wave of a homogeneous \
+             half space and --green full does not take layers yet; `seisig dispersion --ground {}` gives its \
+             Rayleigh dispersion curve",
+            gsrc.origin,
+            named.layers.len(),
+            m.ground
+        )));
+    }
     let mut ground = named.ground;
     let flag = |e: Error, name: &str| e.with_origin("command line").renamed(name);
     if let Some(v) = o.speed_m_s {

@@ -10,6 +10,7 @@ use std::path::Path;
 
 use serde::Deserialize;
 
+use crate::model::layered::{Layer, LayeredGround};
 use crate::model::{Axles, Ground, Profile, ProfileShape, QuarterCar, Vehicle, VehicleKind};
 use crate::{Error, Result};
 
@@ -82,10 +83,25 @@ pub struct GroundFile {
     pub poisson_ratio: f64,
     /// γ.
     pub loss_factor: f64,
-    /// Layers over the half space: part of the planned schema, refused
-    /// with a clear message until layered grounds are computed.
+    /// Layers over the half space, from the surface down (optional).
     #[serde(default)]
-    pub layers: Option<Vec<toml::Value>>,
+    pub layers: Vec<LayerFile>,
+}
+
+/// `[[layers]]` table: the half space's keys plus a thickness.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LayerFile {
+    /// Thickness, m.
+    pub thickness_m: f64,
+    /// ρ, kg/m³.
+    pub density_kg_m3: f64,
+    /// μ, Pa.
+    pub shear_modulus_pa: f64,
+    /// σ.
+    pub poisson_ratio: f64,
+    /// γ.
+    pub loss_factor: f64,
 }
 
 /// A ground with its display name.
@@ -93,8 +109,20 @@ pub struct GroundFile {
 pub struct NamedGround {
     /// Display name.
     pub name: String,
-    /// The half space.
+    /// The half space (below any layers).
     pub ground: Ground,
+    /// Layers over it, from the surface down (empty: a homogeneous half space).
+    pub layers: Vec<Layer>,
+}
+
+impl NamedGround {
+    /// The layered description (also for a homogeneous half space).
+    pub fn layered(&self) -> LayeredGround {
+        LayeredGround {
+            layers: self.layers.clone(),
+            half_space: self.ground,
+        }
+    }
 }
 
 /// Where a description came from: its display origin and a short stem for
@@ -273,14 +301,6 @@ pub fn vehicle_from_str(origin: &str, text: &str) -> Result<Vehicle> {
 /// Parse and check a ground description.
 pub fn ground_from_str(origin: &str, text: &str) -> Result<NamedGround> {
     let f: GroundFile = parse_toml(origin, text)?;
-    if let Some(layers) = &f.layers {
-        return Err(Error::invalid(
-            origin,
-            "layers",
-            format!("[{} layer(s)]", layers.len()),
-            "layered grounds are not supported yet: seisig computes a homogeneous half space; remove the [[layers]] tables",
-        ));
-    }
     let ground = Ground::new(
         f.density_kg_m3,
         f.shear_modulus_pa,
@@ -288,9 +308,35 @@ pub fn ground_from_str(origin: &str, text: &str) -> Result<NamedGround> {
         f.loss_factor,
     )
     .map_err(|e| e.with_origin(origin))?;
+    let mut layers = Vec::with_capacity(f.layers.len());
+    for (i, l) in f.layers.iter().enumerate() {
+        let at = |e: Error| match e.with_origin(origin) {
+            Error::Invalid {
+                origin,
+                key,
+                value,
+                allowed,
+            } => Error::Invalid {
+                origin,
+                key: format!("layers[{i}].{key}"),
+                value,
+                allowed,
+            },
+            other => other,
+        };
+        let material = Ground::new(
+            l.density_kg_m3,
+            l.shear_modulus_pa,
+            l.poisson_ratio,
+            l.loss_factor,
+        )
+        .map_err(at)?;
+        layers.push(Layer::new(l.thickness_m, material).map_err(at)?);
+    }
     Ok(NamedGround {
         name: f.name,
         ground,
+        layers,
     })
 }
 

@@ -5,6 +5,7 @@ pub mod check;
 pub mod ground;
 pub mod hankel;
 pub mod lamb;
+pub mod layered;
 pub mod phasor;
 pub mod pipeline;
 pub mod quarter_car;

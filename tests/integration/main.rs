@@ -4,6 +4,7 @@
 mod bad_inputs;
 mod cli;
 mod figures;
+mod layered;
 mod paper;
 mod properties;
 mod reference;

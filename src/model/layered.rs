@@ -1,0 +1,294 @@
+//! Layered ground: horizontal layers over a homogeneous half space, and
+//! the phase velocity of its fundamental Rayleigh mode (the dispersion
+//! curve that a layered site gives the signature's wavelengths).
+//!
+//! **Method**: for a trial phase velocity c at angular frequency ω
+//! (k = ω/c), the P-SV field in each layer is written with the potentials
+//! φ, Ψ (u_x = i(kφ + Ψ′), u_z = φ′ + kΨ, so that every quantity is real),
+//! on the basis C = cosh(νz), S = sinh(νz)/ν (cos κz and sin κz/κ where
+//! ν² = k² − ω²/c² < 0: the same analytic functions of ν², so nothing
+//! changes sign where a layer turns from evanescent to propagating), each
+//! scaled by e^{−νh} to stay below 1. In the half space only the decaying
+//! e^{−νz} solutions are kept. The free surface (σ_zz = σ_xz = 0) and
+//! continuity of (u_x, u_z, σ_zz, σ_xz) at every interface give a square
+//! real system whose determinant D(c) vanishes at the modes; its sign comes
+//! from an LU factorisation (no overflow), the fundamental mode is the
+//! first sign change of D when c rises from below the slowest shear speed,
+//! refined by bisection. Elastic (the loss factors do not move the modes
+//! to first order). Checked against disba (PyPI) in the tests.
+
+use super::check::{require, Bound};
+use super::ground::Ground;
+use crate::Result;
+
+/// One layer: a thickness of a homogeneous material.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Layer {
+    /// Thickness, m.
+    pub thickness_m: f64,
+    /// Its material (density, μ, σ, γ).
+    pub material: Ground,
+}
+
+impl Layer {
+    /// Checked constructor.
+    pub fn new(thickness_m: f64, material: Ground) -> Result<Self> {
+        Ok(Layer {
+            thickness_m: require("thickness_m", thickness_m, Bound::Positive)?,
+            material,
+        })
+    }
+}
+
+/// Layers (top first) over a half space.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LayeredGround {
+    /// The layers, from the surface down.
+    pub layers: Vec<Layer>,
+    /// The half space below them.
+    pub half_space: Ground,
+}
+
+/// Per-material constants of the P-SV system.
+struct Medium {
+    rho: f64,
+    mu: f64,
+    inv_cp2: f64,
+    inv_cs2: f64,
+}
+
+impl Medium {
+    fn of(g: &Ground) -> Self {
+        let (cp, cs) = (g.longitudinal_speed(), g.shear_speed());
+        Medium {
+            rho: g.density_kg_m3,
+            mu: g.shear_modulus_pa,
+            inv_cp2: 1.0 / (cp * cp),
+            inv_cs2: 1.0 / (cs * cs),
+        }
+    }
+}
+
+/// cosh(νz)·e^{−νh}, sinh(νz)/ν·e^{−νh} and their z-derivatives, for ν² of either sign.
+fn basis(nu2: f64, z: f64, h: f64) -> [(f64, f64); 2] {
+    if nu2 > 0.0 {
+        let nu = nu2.sqrt();
+        let scale = (-nu * h).exp();
+        let (c, s) = ((nu * z).cosh() * scale, (nu * z).sinh() / nu * scale);
+        [(c, nu2 * s), (s, c)]
+    } else if nu2 < 0.0 {
+        let kappa = (-nu2).sqrt();
+        let (c, s) = ((kappa * z).cos(), (kappa * z).sin() / kappa);
+        [(c, nu2 * s), (s, c)]
+    } else {
+        [(1.0, 0.0), (z, 1.0)]
+    }
+}
+
+/// The state (U, W, S/μ_ref, T/μ_ref) of a φ basis function (value f, slope f′).
+fn phi_state(m: &Medium, k: f64, omega: f64, f: f64, fp: f64, mu_ref: f64) -> [f64; 4] {
+    [
+        k * f,
+        fp,
+        (2.0 * m.mu * k * k - m.rho * omega * omega) * f / mu_ref,
+        2.0 * m.mu * k * fp / mu_ref,
+    ]
+}
+
+/// The same for a Ψ basis function.
+fn psi_state(m: &Medium, k: f64, omega: f64, g: f64, gp: f64, mu_ref: f64) -> [f64; 4] {
+    let ks2 = omega * omega * m.inv_cs2;
+    [
+        gp,
+        k * g,
+        2.0 * m.mu * k * gp / mu_ref,
+        m.mu * (2.0 * k * k - ks2) * g / mu_ref,
+    ]
+}
+
+impl LayeredGround {
+    /// The slowest shear speed of any layer or the half space, m/s.
+    pub fn min_shear_speed(&self) -> f64 {
+        self.layers
+            .iter()
+            .map(|l| l.material.shear_speed())
+            .fold(self.half_space.shear_speed(), f64::min)
+    }
+
+    /// Sign of the secular determinant D(c) at angular frequency ω (0 at a mode).
+    ///
+    /// Rows: 0-1 the free surface (S, T of layer 1 at z = 0); then four
+    /// per interface i: state(layer i, bottom) − state(below, top) = 0.
+    /// Columns: four per layer (φ C, φ S, Ψ C, Ψ S), two for the half space.
+    pub fn secular_sign(&self, omega: f64, c: f64) -> f64 {
+        let k = omega / c;
+        let n = 4 * self.layers.len() + 2;
+        let mut a = vec![0.0; n * n];
+        let mu_ref = self.half_space.shear_modulus_pa;
+        let interface_row = |i: usize| 2 + 4 * i;
+        for (l, layer) in self.layers.iter().enumerate() {
+            let m = Medium::of(&layer.material);
+            let h = layer.thickness_m;
+            let (np2, ns2) = (
+                k * k - omega * omega * m.inv_cp2,
+                k * k - omega * omega * m.inv_cs2,
+            );
+            let states = |z: f64| {
+                let (bp, bs) = (basis(np2, z, h), basis(ns2, z, h));
+                [
+                    phi_state(&m, k, omega, bp[0].0, bp[0].1, mu_ref),
+                    phi_state(&m, k, omega, bp[1].0, bp[1].1, mu_ref),
+                    psi_state(&m, k, omega, bs[0].0, bs[0].1, mu_ref),
+                    psi_state(&m, k, omega, bs[1].0, bs[1].1, mu_ref),
+                ]
+            };
+            let col = 4 * l;
+            for (j, st) in states(0.0).iter().enumerate() {
+                if l == 0 {
+                    a[col + j] = st[2];
+                    a[n + col + j] = st[3];
+                } else {
+                    let r = interface_row(l - 1);
+                    for (i, v) in st.iter().enumerate() {
+                        a[(r + i) * n + col + j] = -v;
+                    }
+                }
+            }
+            let r = interface_row(l);
+            for (j, st) in states(h).iter().enumerate() {
+                for (i, v) in st.iter().enumerate() {
+                    a[(r + i) * n + col + j] = *v;
+                }
+            }
+        }
+        // Half space: decaying e^{−νz} potentials (c below its shear speed).
+        let m = Medium::of(&self.half_space);
+        let (np2, ns2) = (
+            k * k - omega * omega * m.inv_cp2,
+            k * k - omega * omega * m.inv_cs2,
+        );
+        let (np, ns) = (np2.max(0.0).sqrt(), ns2.max(0.0).sqrt());
+        let col = 4 * self.layers.len();
+        let below = [
+            phi_state(&m, k, omega, 1.0, -np, mu_ref),
+            psi_state(&m, k, omega, 1.0, -ns, mu_ref),
+        ];
+        if self.layers.is_empty() {
+            for (j, st) in below.iter().enumerate() {
+                a[col + j] = st[2];
+                a[n + col + j] = st[3];
+            }
+        } else {
+            let r = interface_row(self.layers.len() - 1);
+            for (j, st) in below.iter().enumerate() {
+                for (i, v) in st.iter().enumerate() {
+                    a[(r + i) * n + col + j] = -v;
+                }
+            }
+        }
+        lu_sign(&mut a, n)
+    }
+
+    /// Phase velocity of the fundamental Rayleigh mode at `freq_hz`, m/s
+    /// (None if no root below the half space's shear speed).
+    pub fn fundamental_phase_velocity(&self, freq_hz: f64) -> Option<f64> {
+        let omega = std::f64::consts::TAU * freq_hz;
+        let (lo, hi) = (
+            0.5 * self.min_shear_speed(),
+            self.half_space.shear_speed() * (1.0 - 1e-9),
+        );
+        let steps = 2000;
+        let mut c0 = lo;
+        let mut s0 = self.secular_sign(omega, c0);
+        for i in 1..=steps {
+            let c1 = lo + (hi - lo) * i as f64 / steps as f64;
+            let s1 = self.secular_sign(omega, c1);
+            if s1 != s0 || s1 == 0.0 {
+                let (mut a, mut b) = (c0, c1);
+                for _ in 0..60 {
+                    let mid = 0.5 * (a + b);
+                    if self.secular_sign(omega, mid) == s0 {
+                        a = mid;
+                    } else {
+                        b = mid;
+                    }
+                }
+                return Some(0.5 * (a + b));
+            }
+            c0 = c1;
+            s0 = s1;
+        }
+        None
+    }
+}
+
+/// Sign of det(a) (n × n, row-major) by LU with partial pivoting.
+fn lu_sign(a: &mut [f64], n: usize) -> f64 {
+    let mut sign = 1.0;
+    for c in 0..n {
+        let p = (c..n)
+            .max_by(|&i, &j| a[i * n + c].abs().total_cmp(&a[j * n + c].abs()))
+            .unwrap_or(c);
+        if a[p * n + c] == 0.0 {
+            return 0.0;
+        }
+        if p != c {
+            for j in 0..n {
+                a.swap(c * n + j, p * n + j);
+            }
+            sign = -sign;
+        }
+        let piv = a[c * n + c];
+        if piv < 0.0 {
+            sign = -sign;
+        }
+        for i in c + 1..n {
+            let f = a[i * n + c] / piv;
+            if f != 0.0 {
+                for j in c..n {
+                    a[i * n + j] -= f * a[c * n + j];
+                }
+            }
+        }
+    }
+    sign
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::ground::rayleigh_ratio;
+
+    fn material(rho: f64, mu: f64, sigma: f64) -> Ground {
+        Ground::new(rho, mu, sigma, 0.05).unwrap()
+    }
+
+    /// No layers: the half space's own Rayleigh speed at every frequency.
+    #[test]
+    fn half_space_alone_is_its_rayleigh_speed() {
+        let g = LayeredGround {
+            layers: vec![],
+            half_space: material(1800.0, 4e7, 0.25),
+        };
+        let expect = rayleigh_ratio(0.25) * g.half_space.shear_speed();
+        for f in [1.0, 30.0, 200.0] {
+            let c = g.fundamental_phase_velocity(f).unwrap();
+            assert!((c / expect - 1.0).abs() < 1e-6, "{f} Hz: {c} vs {expect}");
+        }
+    }
+
+    /// A layer of the half space's own material changes nothing.
+    #[test]
+    fn layer_of_the_same_material_is_invisible() {
+        let sand = material(1800.0, 4e7, 0.25);
+        let g = LayeredGround {
+            layers: vec![Layer::new(3.0, sand).unwrap()],
+            half_space: sand,
+        };
+        let expect = rayleigh_ratio(0.25) * sand.shear_speed();
+        for f in [2.0, 20.0, 150.0] {
+            let c = g.fundamental_phase_velocity(f).unwrap();
+            assert!((c / expect - 1.0).abs() < 1e-6, "{f} Hz: {c} vs {expect}");
+        }
+    }
+}

@@ -1,0 +1,100 @@
+//! Layered grounds: the fundamental Rayleigh dispersion curve against
+//! disba (tests/data/dispersion_disba.md), and the commands.
+
+use std::path::Path;
+
+use predicates::prelude::*;
+use seisig::config::load_ground;
+
+use crate::reference::seisig;
+
+fn data(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name)
+        .display()
+        .to_string()
+}
+
+/// Within 0.5% of disba 0.7.0 at every stored frequency, both profiles.
+#[test]
+fn dispersion_matches_disba() {
+    let text = std::fs::read_to_string(data("dispersion_disba.csv")).unwrap();
+    let mut checked = 0;
+    for line in text.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let (g, _) = load_ground(&data(&format!("{}.toml", f[0]))).unwrap();
+        let (freq, want): (f64, f64) = (f[1].parse().unwrap(), f[2].parse().unwrap());
+        let got = g.layered().fundamental_phase_velocity(freq).unwrap();
+        assert!(
+            (got / want - 1.0).abs() < 5e-3,
+            "{} at {freq} Hz: {got} vs disba {want}",
+            f[0]
+        );
+        checked += 1;
+    }
+    assert_eq!(checked, 26);
+}
+
+#[test]
+fn dispersion_command_and_layered_refusals() {
+    let dir = tempfile::tempdir().unwrap();
+    let ground = data("three_layers.toml");
+    seisig(dir.path())
+        .args([
+            "dispersion",
+            "--ground",
+            &ground,
+            "--fmin",
+            "2",
+            "--fmax",
+            "50",
+            "--df",
+            "2",
+            "--csv",
+            "d.csv",
+            "--png",
+            "d.png",
+        ])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("2 layer(s)"));
+    let csv = std::fs::read_to_string(dir.path().join("d.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next(),
+        Some("frequency_hz,phase_velocity_m_s,wavelength_m")
+    );
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 25);
+    // Normal dispersion: the phase velocity falls with frequency.
+    assert!(rows.windows(2).all(|w| w[1][1] <= w[0][1] + 1e-9));
+    assert!(image::open(dir.path().join("d.png")).is_ok());
+    for cmd in [
+        &["spectrum", "--vehicle", "leopard1"][..],
+        &["sweep", "--vehicle", "leopard1", "--speed", "3,4"][..],
+    ] {
+        let mut args = cmd.to_vec();
+        args.extend_from_slice(&["--ground", &ground]);
+        seisig(dir.path())
+            .args(&args)
+            .assert()
+            .code(2)
+            .stderr(predicate::str::contains("seisig dispersion --ground"));
+    }
+    let bad = std::fs::read_to_string(&ground).unwrap().replacen(
+        "thickness_m = 1.5",
+        "thickness_m = -1.5",
+        1,
+    );
+    std::fs::write(dir.path().join("bad.toml"), bad).unwrap();
+    seisig(dir.path())
+        .args(["dispersion", "--ground", "bad.toml"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains(
+            "bad.toml: layers[0].thickness_m = -1.5 is not allowed",
+        ));
+}
