@@ -22,6 +22,7 @@ fn main() -> seisig::Result<()> {
             grid: Grid::default(),
             transform: Transform::Fft,
             green: seisig::model::pipeline::GreenFunction::Rayleigh,
+            layers: Vec::new(),
         };
         let s = sc.compute()?;
         let ex = Explainers::for_vehicle(

@@ -42,6 +42,7 @@ pub fn paper_scenario(vehicle: &str) -> Result<(Scenario, String)> {
         grid: Grid::default(),
         transform: Transform::Fft,
         green: crate::model::pipeline::GreenFunction::Rayleigh,
+        layers: Vec::new(),
     };
     Ok((sc, ground.name))
 }

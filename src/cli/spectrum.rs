@@ -251,11 +251,11 @@ pub fn scenario(
 ) -> Result<(Scenario, Source, Source, String)> {
     let (mut vehicle, vsrc) = load_vehicle(vehicle)?;
     let (named, gsrc) = load_ground(&m.ground)?;
-    if !named.layers.is_empty() {
+    if !named.layers.is_empty() && m.green == GreenArg::Rayleigh {
         return Err(Error::Usage(format!(
-            "{}: a layered ground ({} layer(s)): Eq 11 (--green rayleigh) is the Rayleigh wave of a homogeneous \
-             half space and --green full does not take layers yet; `seisig dispersion --ground {}` gives its \
-             Rayleigh dispersion curve",
+            "{}: a layered ground ({} layer(s)): Eq 11 (--green rayleigh, the default) is the Rayleigh wave of a \
+             homogeneous half space; use --green full for the layered wave field (`seisig dispersion --ground {}` \
+             gives its Rayleigh dispersion curve)",
             gsrc.origin,
             named.layers.len(),
             m.ground
@@ -284,6 +284,7 @@ pub fn scenario(
         },
         transform: o.transform,
         green: m.green.into(),
+        layers: named.layers.clone(),
     };
     sc.validate()?;
     Ok((sc, vsrc, gsrc, named.name))

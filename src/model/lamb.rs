@@ -13,9 +13,9 @@
 //! residue in the far field is exactly Eq 11).
 //!
 //! **Loss**: every wave speed is complex, c(1 + iγ) (Eq 2's time
-//! convention, e^{+iωt}), so k = ω/(c(1 + iγ)) has a negative imaginary
-//! part and waves decay as e^{−γ k ρ/(1+γ²)}: to first order the
-//! e^{−γ k_R ρ} of Eq 11.
+//! convention, e^{+iωt}), and with the density real so is every modulus,
+//! μ(1 + iγ)²; k = ω/(c(1 + iγ)) has a negative imaginary part and waves
+//! decay as e^{−γ k ρ/(1+γ²)}: to first order the e^{−γ k_R ρ} of Eq 11.
 //!
 //! **Method**: with J_0 = (H_0^(1) + H_0^(2))/2 and the integrand even in k,
 //! the integral is ½∫_{−∞}^{∞} … H_0^(2)(kr) k dk, closed in the lower half
@@ -73,7 +73,8 @@ pub struct LambGreen {
     s_l: Complex64,
     s_t: Complex64,
     s_p: Complex64,
-    mu: f64,
+    /// The complex shear modulus μ(1 + iγ)² that goes with the complex speeds.
+    mu: Complex64,
 }
 
 impl LambGreen {
@@ -87,7 +88,7 @@ impl LambGreen {
             s_l: 1.0 / (c_l * damp),
             s_t: 1.0 / (c_t * damp),
             s_p: 1.0 / (c_r * damp),
-            mu: ground.shear_modulus_pa,
+            mu: ground.shear_modulus_pa * damp * damp,
         }
     }
 
@@ -228,7 +229,8 @@ mod tests {
         let lg = LambGreen::new(&g);
         for r in [1.0, 11.8, 100.0] {
             let u = lg.displacement_per_force(TAU * 1e-3, r);
-            let b = (1.0 - 0.25) / (2.0 * PI * 4.0e7 * r);
+            // With the complex modulus μ(1 + iγ)² that the complex speeds imply.
+            let b = (1.0 - 0.25) / (2.0 * PI * 4.0e7 * (1.0 + 0.05f64.powi(2)) * r);
             assert!(
                 (u.norm() / b - 1.0).abs() < 1e-3,
                 "r = {r}: {} vs {b}",

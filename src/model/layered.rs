@@ -17,6 +17,8 @@
 //! refined by bisection. Elastic (the loss factors do not move the modes
 //! to first order). Checked against disba (PyPI) in the tests.
 
+use num_complex::Complex64;
+
 use super::check::{require, Bound};
 use super::ground::Ground;
 use crate::Result;
@@ -254,6 +256,231 @@ fn lu_sign(a: &mut [f64], n: usize) -> f64 {
     sign
 }
 
+/// Per-material constants with complex speeds c(1 + iγ) (moduli μ(1 + iγ)²).
+struct LossyMedium {
+    rho: f64,
+    mu: Complex64,
+    kp2_over_w2: Complex64,
+    ks2_over_w2: Complex64,
+}
+
+impl LossyMedium {
+    fn of(g: &Ground) -> Self {
+        let d = Complex64::new(1.0, g.loss_factor);
+        let (cp, cs) = (g.longitudinal_speed() * d, g.shear_speed() * d);
+        LossyMedium {
+            rho: g.density_kg_m3,
+            mu: g.shear_modulus_pa * d * d,
+            kp2_over_w2: 1.0 / (cp * cp),
+            ks2_over_w2: 1.0 / (cs * cs),
+        }
+    }
+}
+
+/// A well-conditioned basis of solutions of f″ = ν²f in a layer of
+/// thickness h, with slopes, for complex ν² (Re ν ≥ 0): cosh(νz) and
+/// sinh(νz)/ν where |νh| < 1 (distinct even as ν → 0), else e^{−νz} and
+/// e^{−ν(h−z)}, each at most 1 in size at both faces (distinct, and free of
+/// the huge and tiny numbers that make the cosh/sinh pair ill-conditioned
+/// for thick evanescent layers).
+fn lossy_basis(nu2: Complex64, z: f64, h: f64) -> [(Complex64, Complex64); 2] {
+    let nu = nu2.sqrt();
+    if (nu * h).norm() < 1.0 {
+        let c = (nu * z).cosh();
+        let s = if (nu * h).norm() < 1e-8 {
+            Complex64::new(z, 0.0)
+        } else {
+            (nu * z).sinh() / nu
+        };
+        [(c, nu2 * s), (s, c)]
+    } else {
+        let (down, up) = ((-nu * z).exp(), (-nu * (h - z)).exp());
+        [(down, -nu * down), (up, nu * up)]
+    }
+}
+
+impl LayeredGround {
+    /// The Hankel-transform kernel of the vertical surface displacement per
+    /// unit vertical point force: u_z(r) = ∫_0^∞ K(k) J_0(kr) k dk, m/N·m²
+    /// (the layer system with the surface load as its right-hand side;
+    /// complex speeds c(1 + iγ)).
+    pub fn surface_kernel(&self, omega: f64, k: f64) -> Complex64 {
+        let n = 4 * self.layers.len() + 2;
+        let mut a = vec![Complex64::new(0.0, 0.0); n * n];
+        let mut b = vec![Complex64::new(0.0, 0.0); n];
+        let mu_ref = self.half_space.shear_modulus_pa;
+        let w2 = omega * omega;
+        let phi = |m: &LossyMedium, f: Complex64, fp: Complex64| {
+            [
+                k * f,
+                fp,
+                (2.0 * m.mu * k * k - m.rho * w2) * f / mu_ref,
+                2.0 * m.mu * k * fp / mu_ref,
+            ]
+        };
+        let psi = |m: &LossyMedium, g: Complex64, gp: Complex64| {
+            [
+                gp,
+                k * g,
+                2.0 * m.mu * k * gp / mu_ref,
+                m.mu * (2.0 * k * k - m.ks2_over_w2 * w2) * g / mu_ref,
+            ]
+        };
+        let interface_row = |i: usize| 2 + 4 * i;
+        let mut top_w = Vec::new();
+        for (l, layer) in self.layers.iter().enumerate() {
+            let m = LossyMedium::of(&layer.material);
+            let h = layer.thickness_m;
+            let (np2, ns2) = (k * k - m.kp2_over_w2 * w2, k * k - m.ks2_over_w2 * w2);
+            let states = |z: f64| {
+                let (bp, bs) = (lossy_basis(np2, z, h), lossy_basis(ns2, z, h));
+                [
+                    phi(&m, bp[0].0, bp[0].1),
+                    phi(&m, bp[1].0, bp[1].1),
+                    psi(&m, bs[0].0, bs[0].1),
+                    psi(&m, bs[1].0, bs[1].1),
+                ]
+            };
+            let col = 4 * l;
+            for (j, st) in states(0.0).iter().enumerate() {
+                if l == 0 {
+                    a[col + j] = st[2];
+                    a[n + col + j] = st[3];
+                    top_w.push((col + j, st[1]));
+                } else {
+                    let r = interface_row(l - 1);
+                    for (i, v) in st.iter().enumerate() {
+                        a[(r + i) * n + col + j] = -v;
+                    }
+                }
+            }
+            let r = interface_row(l);
+            for (j, st) in states(h).iter().enumerate() {
+                for (i, v) in st.iter().enumerate() {
+                    a[(r + i) * n + col + j] = *v;
+                }
+            }
+        }
+        let m = LossyMedium::of(&self.half_space);
+        let (np, ns) = (
+            (k * k - m.kp2_over_w2 * w2).sqrt(),
+            (k * k - m.ks2_over_w2 * w2).sqrt(),
+        );
+        let col = 4 * self.layers.len();
+        let below = [
+            phi(&m, Complex64::new(1.0, 0.0), -np),
+            psi(&m, Complex64::new(1.0, 0.0), -ns),
+        ];
+        if self.layers.is_empty() {
+            for (j, st) in below.iter().enumerate() {
+                a[col + j] = st[2];
+                a[n + col + j] = st[3];
+                top_w.push((col + j, st[1]));
+            }
+        } else {
+            let r = interface_row(self.layers.len() - 1);
+            for (j, st) in below.iter().enumerate() {
+                for (i, v) in st.iter().enumerate() {
+                    a[(r + i) * n + col + j] = -v;
+                }
+            }
+        }
+        // Surface traction of a unit point force, Hankel-transformed (1/(2π)),
+        // with the sign convention of `lamb` (whose far field is Eq 11's).
+        b[0] = Complex64::new(1.0 / (2.0 * std::f64::consts::PI * mu_ref), 0.0);
+        let x = solve(&mut a, &mut b, n);
+        top_w.iter().map(|&(j, w)| w * x[j]).sum()
+    }
+
+    /// v_z/F at (ω, r), (m/s)/N: iω u_z/F with `lamb`'s sign (zero at ω = 0).
+    pub fn velocity_per_force(&self, omega: f64, r: f64) -> Complex64 {
+        if omega == 0.0 {
+            return Complex64::new(0.0, 0.0);
+        }
+        -Complex64::new(0.0, omega) * self.displacement_per_force(omega, r)
+    }
+
+    /// u_z/F at (ω, r), m/N, by integrating the kernel along the real k
+    /// axis (Simpson) with the top material's static asymptote a/k taken
+    /// out and added back exactly (∫ a J_0(kr) dk = a/r). Sampled finely
+    /// enough for J_0(kr) and for the modal poles (a quarter of their width
+    /// γk), up to 12 times the largest shear wavenumber.
+    pub fn displacement_per_force(&self, omega: f64, r: f64) -> Complex64 {
+        let top = self.layers.first().map_or(self.half_space, |l| l.material);
+        let m = LossyMedium::of(&top);
+        let (kp2, ks2) = (m.kp2_over_w2 * omega * omega, m.ks2_over_w2 * omega * omega);
+        // Large k: K → k_s²/(2(k_p² − k_s²))/(2πμ) · (1/k) in the top material.
+        let a_static = ks2 / (2.0 * (kp2 - ks2)) / (2.0 * std::f64::consts::PI * m.mu);
+        let k_s_max = omega / self.min_shear_speed();
+        let gamma = self
+            .layers
+            .iter()
+            .map(|l| l.material.loss_factor)
+            .fold(self.half_space.loss_factor, f64::min)
+            .max(1e-3);
+        let k_max = 12.0 * k_s_max;
+        let dk = (std::f64::consts::TAU / (12.0 * r))
+            .min(0.25 * gamma * omega / (self.half_space.shear_speed() * 1.2))
+            .min(k_max / 400.0);
+        let n = ((k_max / dk).ceil() as usize).div_ceil(2) * 2;
+        let h = k_max / n as f64;
+        let f = |j: usize| {
+            let k = j as f64 * h;
+            if k == 0.0 {
+                return -a_static;
+            }
+            (self.surface_kernel(omega, k) - a_static / k)
+                * super::hankel::h0_2(Complex64::new(k * r, 0.0)).re
+                * k
+        };
+        let mut sum = f(0) + f(n);
+        for j in 1..n {
+            sum += f(j) * if j % 2 == 1 { 4.0 } else { 2.0 };
+        }
+        sum * h / 3.0 + a_static / r
+    }
+}
+
+/// Solve a x = b (complex, n × n, row-major) by Gaussian elimination with
+/// partial pivoting; a singular system gives zeros.
+fn solve(a: &mut [Complex64], b: &mut [Complex64], n: usize) -> Vec<Complex64> {
+    for c in 0..n {
+        let p = (c..n)
+            .max_by(|&i, &j| a[i * n + c].norm().total_cmp(&a[j * n + c].norm()))
+            .unwrap_or(c);
+        if a[p * n + c].norm() == 0.0 {
+            return vec![Complex64::new(0.0, 0.0); n];
+        }
+        if p != c {
+            for j in 0..n {
+                a.swap(c * n + j, p * n + j);
+            }
+            b.swap(c, p);
+        }
+        let piv = a[c * n + c];
+        for i in c + 1..n {
+            let f = a[i * n + c] / piv;
+            if f.norm() != 0.0 {
+                for j in c..n {
+                    let v = a[c * n + j];
+                    a[i * n + j] -= f * v;
+                }
+                let v = b[c];
+                b[i] -= f * v;
+            }
+        }
+    }
+    let mut x = vec![Complex64::new(0.0, 0.0); n];
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for j in i + 1..n {
+            s -= a[i * n + j] * x[j];
+        }
+        x[i] = s / a[i * n + i];
+    }
+    x
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -275,6 +502,51 @@ mod tests {
             let c = g.fundamental_phase_velocity(f).unwrap();
             assert!((c / expect - 1.0).abs() < 1e-6, "{f} Hz: {c} vs {expect}");
         }
+    }
+
+    /// The layered Green's function, with no layer or with a layer of the
+    /// half space's own material, equals Lamb's (contour method) to 2e-3.
+    #[test]
+    fn layered_green_equals_lamb_for_a_homogeneous_ground() {
+        let sand = material(1800.0, 4e7, 0.25);
+        let lamb = crate::model::lamb::LambGreen::new(&sand);
+        for layers in [vec![], vec![Layer::new(3.0, sand).unwrap()]] {
+            let g = LayeredGround {
+                layers,
+                half_space: sand,
+            };
+            for (f, r) in [(2.0, 11.8), (20.0, 11.8), (50.0, 30.0), (10.0, 100.0)] {
+                let w = std::f64::consts::TAU * f;
+                let (a, b) = (g.velocity_per_force(w, r), lamb.velocity_per_force(w, r));
+                assert!(
+                    (a / b - 1.0).norm() < 2e-3,
+                    "{} layer(s), {f} Hz, {r} m: ratio {}",
+                    g.layers.len(),
+                    a / b
+                );
+            }
+        }
+    }
+
+    /// Far from the source the field of a layered site travels at the
+    /// fundamental mode's phase velocity: the phase falls by ω/c per metre
+    /// (soft 2 m layer over sand at 10 Hz, where only that mode exists).
+    #[test]
+    fn far_field_travels_at_the_fundamental_phase_velocity() {
+        let g = LayeredGround {
+            layers: vec![Layer::new(2.0, material(1700.0, 2e7, 0.3)).unwrap()],
+            half_space: material(1800.0, 4e7, 0.25),
+        };
+        let f = 10.0;
+        let w = std::f64::consts::TAU * f;
+        let c = g.fundamental_phase_velocity(f).unwrap();
+        let (r0, dr) = (100.0, 2.0);
+        let slope = -(g.velocity_per_force(w, r0 + dr) / g.velocity_per_force(w, r0)).arg() / dr;
+        assert!(
+            (slope / (w / c) - 1.0).abs() < 0.01,
+            "phase slope {slope} rad/m, ω/c = {}",
+            w / c
+        );
     }
 
     /// A layer of the half space's own material changes nothing.

@@ -125,6 +125,9 @@ pub struct Scenario {
     pub transform: Transform,
     /// Eq 11 or the full wave field.
     pub green: GreenFunction,
+    /// Layers over `ground`, from the surface down (only with
+    /// [`GreenFunction::Full`]; Eq 11 is for a homogeneous half space).
+    pub layers: Vec<super::layered::Layer>,
 }
 
 /// The speed-independent stages on a grid ([`Scenario::fixed_stages`]).
@@ -256,13 +259,24 @@ impl Scenario {
             green: match self.green {
                 GreenFunction::Rayleigh => RayleighGreen::new(&self.ground, self.rayleigh)
                     .velocity_per_force_grid(d_omega, n, self.range_m),
-                GreenFunction::Full => {
+                GreenFunction::Full if self.layers.is_empty() => {
                     // About 0.3 ms a bin: spread over the cores (rayon keeps the order).
                     use rayon::prelude::*;
                     let lamb = super::lamb::LambGreen::new(&self.ground);
                     (0..n)
                         .into_par_iter()
                         .map(|k| lamb.velocity_per_force(d_omega * k as f64, self.range_m))
+                        .collect()
+                }
+                GreenFunction::Full => {
+                    use rayon::prelude::*;
+                    let layered = super::layered::LayeredGround {
+                        layers: self.layers.clone(),
+                        half_space: self.ground,
+                    };
+                    (0..n)
+                        .into_par_iter()
+                        .map(|k| layered.velocity_per_force(d_omega * k as f64, self.range_m))
                         .collect()
                 }
             },

@@ -98,3 +98,57 @@ fn dispersion_command_and_layered_refusals() {
             "bad.toml: layers[0].thickness_m = -1.5 is not allowed",
         ));
 }
+
+/// `--green full` on a layered ground: the layered wave field (here on a
+/// coarse grid to keep the test quick), finite, and different from the
+/// half space's where the layer matters.
+#[test]
+fn layered_full_wave_spectrum() {
+    let dir = tempfile::tempdir().unwrap();
+    let layered = data("soft_layer.toml");
+    let common = [
+        "spectrum",
+        "--vehicle",
+        "leopard1",
+        "--green",
+        "full",
+        "--fmax",
+        "40",
+        "--df",
+        "1",
+        "--window",
+        "0.5",
+    ];
+    let mut a = common.to_vec();
+    a.extend_from_slice(&["--ground", &layered, "--csv", "layered.csv"]);
+    seisig(dir.path()).args(&a).assert().success();
+    let mut b = common.to_vec();
+    b.extend_from_slice(&["--csv", "sand.csv"]);
+    seisig(dir.path()).args(&b).assert().success();
+    let read = |f: &str| -> Vec<f64> {
+        std::fs::read_to_string(dir.path().join(f))
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(4).unwrap().parse().unwrap())
+            .collect()
+    };
+    let (l, s) = (read("layered.csv"), read("sand.csv"));
+    assert_eq!(l.len(), 41);
+    assert!(l.iter().all(|v| v.is_finite() && *v >= 0.0));
+    // At 1-2 Hz the 2 m layer is thin against the wavelength (~70 m): the
+    // half space dominates; at the track line (23 Hz, wavelength ~5 m) the
+    // soft layer changes the level.
+    assert!(
+        (l[2] / s[2] - 1.0).abs() < 0.1,
+        "2 Hz: {} vs {}",
+        l[2],
+        s[2]
+    );
+    assert!(
+        (l[23] / s[23] - 1.0).abs() > 0.2,
+        "23 Hz: {} vs {}",
+        l[23],
+        s[23]
+    );
+}

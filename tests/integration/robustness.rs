@@ -55,6 +55,7 @@ proptest! {
             grid: Grid { window_s: window_share * 0.9 / df, df_hz: df, fmax_hz: fmax, sample_rate_hz: None },
             transform: Transform::Fft,
             green: seisig::model::pipeline::GreenFunction::Rayleigh,
+            layers: Vec::new(),
         };
         match sc.compute() {
             Ok(s) => {
