@@ -400,12 +400,63 @@ impl LayeredGround {
         -Complex64::new(0.0, omega) * self.displacement_per_force(omega, r)
     }
 
+    /// u_z/F at (ω, r), m/N: the half space of the top material by Lamb's
+    /// contour method ([`super::lamb`]), plus the real-axis integral of what
+    /// the layering changes, K(k) − K_top(k). That difference dies away like
+    /// e^{−2k h_1} beyond the modal wavenumbers, so the integral stops at
+    /// max(2 ω/c_min, 18/h_1). Equal to [`Self::displacement_direct`]
+    /// (tested) and several times faster.
+    pub fn displacement_per_force(&self, omega: f64, r: f64) -> Complex64 {
+        let Some(first) = self.layers.first() else {
+            return super::lamb::LambGreen::new(&self.half_space).displacement_per_force(omega, r);
+        };
+        let k_max = (2.0 * omega / self.min_shear_speed()).max(18.0 / first.thickness_m);
+        let difference = self.real_axis_integral(omega, r, k_max, |k| {
+            self.surface_kernel(omega, k) - homogeneous_kernel(&first.material, omega, k)
+        });
+        super::lamb::LambGreen::new(&first.material).displacement_per_force(omega, r) + difference
+    }
+
+    /// Simpson's rule for ∫_0^{k_max} kernel(k) J_0(kr) k dk on steps fine
+    /// enough for J_0(kr) and for the modal poles (a quarter of their width γk).
+    fn real_axis_integral(
+        &self,
+        omega: f64,
+        r: f64,
+        k_max: f64,
+        kernel: impl Fn(f64) -> Complex64,
+    ) -> Complex64 {
+        let gamma = self
+            .layers
+            .iter()
+            .map(|l| l.material.loss_factor)
+            .fold(self.half_space.loss_factor, f64::min)
+            .max(1e-3);
+        let dk = (std::f64::consts::TAU / (12.0 * r))
+            .min(0.25 * gamma * omega / (self.half_space.shear_speed() * 1.2))
+            .min(k_max / 400.0);
+        let n = ((k_max / dk).ceil() as usize).div_ceil(2) * 2;
+        let h = k_max / n as f64;
+        let f = |j: usize| {
+            let k = j as f64 * h;
+            if k == 0.0 {
+                return Complex64::new(0.0, 0.0);
+            }
+            kernel(k) * super::hankel::h0_2(Complex64::new(k * r, 0.0)).re * k
+        };
+        let mut sum = f(0) + f(n);
+        for j in 1..n {
+            sum += f(j) * if j % 2 == 1 { 4.0 } else { 2.0 };
+        }
+        sum * h / 3.0
+    }
+
     /// u_z/F at (ω, r), m/N, by integrating the kernel along the real k
     /// axis (Simpson) with the top material's static asymptote a/k taken
-    /// out and added back exactly (∫ a J_0(kr) dk = a/r). Sampled finely
-    /// enough for J_0(kr) and for the modal poles (a quarter of their width
-    /// γk), up to 12 times the largest shear wavenumber.
-    pub fn displacement_per_force(&self, omega: f64, r: f64) -> Complex64 {
+    /// out and added back exactly (∫ a J_0(kr) dk = a/r), up to 12 times the
+    /// largest shear wavenumber: the slow, direct form, the oracle of
+    /// [`Self::displacement_per_force`].
+    pub fn displacement_direct(&self, omega: f64, r: f64) -> Complex64 {
         let top = self.layers.first().map_or(self.half_space, |l| l.material);
         let m = LossyMedium::of(&top);
         let (kp2, ks2) = (m.kp2_over_w2 * omega * omega, m.ks2_over_w2 * omega * omega);
@@ -418,7 +469,7 @@ impl LayeredGround {
             .map(|l| l.material.loss_factor)
             .fold(self.half_space.loss_factor, f64::min)
             .max(1e-3);
-        let k_max = 12.0 * k_s_max;
+        let k_max = (12.0 * k_s_max).max(60.0 / r);
         let dk = (std::f64::consts::TAU / (12.0 * r))
             .min(0.25 * gamma * omega / (self.half_space.shear_speed() * 1.2))
             .min(k_max / 400.0);
@@ -439,6 +490,18 @@ impl LayeredGround {
         }
         sum * h / 3.0 + a_static / r
     }
+}
+
+/// The kernel of a homogeneous half space in closed form, Lamb's integrand
+/// k_t² ν_l / (F(k) 2πμ′) with complex speeds and modulus: equal to
+/// `surface_kernel` with no layers (tested), at a fraction of its cost.
+fn homogeneous_kernel(g: &Ground, omega: f64, k: f64) -> Complex64 {
+    let m = LossyMedium::of(g);
+    let w2 = omega * omega;
+    let (kl2, kt2) = (m.kp2_over_w2 * w2, m.ks2_over_w2 * w2);
+    let (nl, nt) = ((k * k - kl2).sqrt(), (k * k - kt2).sqrt());
+    let a = 2.0 * k * k - kt2;
+    kt2 * nl / ((a * a - 4.0 * k * k * nl * nt) * (2.0 * std::f64::consts::PI * m.mu))
 }
 
 /// Solve a x = b (complex, n × n, row-major) by Gaussian elimination with
@@ -525,6 +588,39 @@ mod tests {
                     a / b
                 );
             }
+        }
+    }
+
+    #[test]
+    fn closed_form_kernel_equals_the_layer_system() {
+        let sand = material(1800.0, 4e7, 0.25);
+        let g = LayeredGround {
+            layers: vec![],
+            half_space: sand,
+        };
+        let w = std::f64::consts::TAU * 30.0;
+        for k in [0.01, 0.5, 1.3, 1.37, 2.0, 20.0] {
+            let (a, b) = (g.surface_kernel(w, k), homogeneous_kernel(&sand, w, k));
+            assert!((a - b).norm() < 1e-10 * b.norm(), "k = {k}: {a} vs {b}");
+        }
+    }
+
+    /// The fast form (Lamb for the top material + the layering's difference)
+    /// equals the direct real-axis integral for the soft layer over sand.
+    #[test]
+    fn difference_form_equals_direct_integral() {
+        let g = LayeredGround {
+            layers: vec![Layer::new(2.0, material(1700.0, 2e7, 0.3)).unwrap()],
+            half_space: material(1800.0, 4e7, 0.25),
+        };
+        for (f, r) in [(2.0, 11.8), (23.0, 11.8), (60.0, 30.0), (10.0, 100.0)] {
+            let w = std::f64::consts::TAU * f;
+            let (fast, slow) = (g.displacement_per_force(w, r), g.displacement_direct(w, r));
+            assert!(
+                (fast / slow - 1.0).norm() < 3e-3,
+                "{f} Hz, {r} m: ratio {}",
+                fast / slow
+            );
         }
     }
 
