@@ -137,14 +137,7 @@ pub fn run(args: &DispersionArgs) -> Result<Outcome> {
         text.push_str(&format!("  {f:>6.1}  {c:>8.2}  {:>10.3}\n", c / f));
     }
     if !files.is_empty() {
-        text.push_str(&format!(
-            "  wrote {}\n",
-            files
-                .iter()
-                .map(|(p, _)| p.display().to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        ));
+        text.push_str(&format!("  wrote {}\n", super::paths(&files)));
     }
     super::finish(
         &text,

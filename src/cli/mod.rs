@@ -109,3 +109,12 @@ pub fn finish(summary: &str, stdout_data: Option<&[u8]>) -> crate::Result<Outcom
         Outcome::BrokenPipe
     })
 }
+
+/// The paths of staged output files, comma-separated, for summaries.
+pub fn paths(files: &[(std::path::PathBuf, Vec<u8>)]) -> String {
+    files
+        .iter()
+        .map(|(p, _)| p.display().to_string())
+        .collect::<Vec<_>>()
+        .join(", ")
+}

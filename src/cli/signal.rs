@@ -361,14 +361,7 @@ pub fn run(args: &SignalArgs) -> Result<Outcome> {
         ));
     }
     if !files.is_empty() {
-        text.push_str(&format!(
-            "  wrote {}\n",
-            files
-                .iter()
-                .map(|(p, _)| p.display().to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        ));
+        text.push_str(&format!("  wrote {}\n", super::paths(&files)));
     }
     super::finish(&text, stdout_csv.as_deref())
 }

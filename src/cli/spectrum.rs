@@ -568,7 +568,7 @@ fn welch(args: &SpectrumArgs) -> Result<Outcome> {
         psd.segment_len,
         args.welch.overlap,
         args.welch.taper,
-        files.iter().map(|(p, _)| p.display().to_string()).collect::<Vec<_>>().join(", ")
+        super::paths(&files)
     );
     let to_stdout = csv_dest == Some(Destination::Stdout);
     super::finish(&text, to_stdout.then_some(csv.as_slice()))
@@ -631,14 +631,7 @@ fn compare_green(args: &SpectrumArgs) -> Result<Outcome> {
             text.push_str(&format!("  {f:>6}   {:.3}\n", b.norm() / a.norm()));
         }
     }
-    text.push_str(&format!(
-        "  wrote {}\n",
-        files
-            .iter()
-            .map(|(p, _)| p.display().to_string())
-            .collect::<Vec<_>>()
-            .join(", ")
-    ));
+    text.push_str(&format!("  wrote {}\n", super::paths(&files)));
     let to_stdout = csv_dest == Some(Destination::Stdout);
     super::finish(&text, to_stdout.then_some(csv_bytes.as_slice()))
 }
