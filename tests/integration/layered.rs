@@ -8,7 +8,7 @@ use seisig::config::load_ground;
 
 use crate::reference::seisig;
 
-fn data(name: &str) -> String {
+pub fn data(name: &str) -> String {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tests/data")
         .join(name)

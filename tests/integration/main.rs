@@ -4,6 +4,7 @@
 mod bad_inputs;
 mod cli;
 mod figures;
+mod full_wave;
 mod layered;
 mod paper;
 mod properties;

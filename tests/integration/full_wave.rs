@@ -1,0 +1,157 @@
+//! The full-wave Green's function (`--green full`) against an independent
+//! code: pygrt-kit 0.18.0 (generalised reflection-transmission coefficients
+//! and discrete wavenumber integration), whose values were written once by
+//! tools/reference/full_wave.py into tests/data/full_wave_pygrt.csv (the
+//! versions, settings and every command are in full_wave_pygrt.md).
+
+use std::collections::BTreeMap;
+use std::f64::consts::TAU;
+
+use num_complex::Complex64;
+use seisig::config::load_ground;
+use seisig::model::layered::LayeredGround;
+use seisig::model::{RayleighGreen, RayleighSpeed};
+
+use crate::layered::data;
+
+/// One stored point.
+struct Point {
+    case: String,
+    freq_hz: f64,
+    range_m: f64,
+    /// u_z/F, m/N.
+    u: Complex64,
+    /// |A − B|/|B| between pygrt-kit's two accuracy settings.
+    change: f64,
+}
+
+fn reference() -> Vec<Point> {
+    let text = std::fs::read_to_string(data("full_wave_pygrt.csv")).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "case,frequency_hz,range_m,re_u_m_per_n,im_u_m_per_n,abs_v_m_s_per_n,pygrt_change"
+    );
+    lines
+        .map(|line| {
+            let f: Vec<&str> = line.split(',').collect();
+            let num = |i: usize| f[i].parse::<f64>().unwrap();
+            Point {
+                case: f[0].to_string(),
+                freq_hz: num(1),
+                range_m: num(2),
+                u: Complex64::new(num(3), num(4)),
+                change: num(6),
+            }
+        })
+        .collect()
+}
+
+/// The ground of a stored case, as seisig reads it.
+fn ground(case: &str) -> LayeredGround {
+    let (file, loss) = match case {
+        "sand_g0.05" => ("sand".to_string(), Some(0.05)),
+        "sand_g0.001" => ("sand".to_string(), Some(0.001)),
+        other => (data(&format!("{other}.toml")), None),
+    };
+    let mut g = load_ground(&file).unwrap().0.layered();
+    if let Some(gamma) = loss {
+        g.half_space = g.half_space.with_loss_factor(gamma).unwrap();
+    }
+    g
+}
+
+/// Points where pygrt-kit's two settings agree to 0.2%: above its numerical
+/// floor. (Below it, at the far, lossy, high-frequency corner, its values
+/// scatter by orders of magnitude; they are not used.)
+const CONVERGED: f64 = 2e-3;
+
+/// |v_z/F| (and the complex u_z/F: phases agree too, both codes use
+/// e^{+iωt} with upward u_z for a downward force) within 2% of pygrt-kit at
+/// every converged point, for each case and range, 1–200 Hz.
+fn check_case(case: &str, min_points_per_range: usize) {
+    let g = ground(case);
+    let mut counts: BTreeMap<u64, usize> = BTreeMap::new();
+    let mut worst = (0.0_f64, 0.0, 0.0);
+    for p in reference().iter().filter(|p| p.case == case) {
+        if p.change > CONVERGED {
+            continue;
+        }
+        let omega = TAU * p.freq_hz;
+        let u = g.displacement_per_force(omega, p.range_m);
+        let v_ratio = g.velocity_per_force(omega, p.range_m).norm() / (omega * p.u.norm());
+        assert!(
+            (v_ratio - 1.0).abs() < 0.02,
+            "{case}, {} Hz, {} m: |v_z/F| is {v_ratio} x pygrt-kit's",
+            p.freq_hz,
+            p.range_m
+        );
+        let complex_error = (u - p.u).norm() / p.u.norm();
+        assert!(
+            complex_error < 0.02,
+            "{case}, {} Hz, {} m: u_z/F {u} vs pygrt-kit {} ({complex_error:.2e})",
+            p.freq_hz,
+            p.range_m,
+            p.u
+        );
+        if complex_error > worst.0 {
+            worst = (complex_error, p.freq_hz, p.range_m);
+        }
+        *counts.entry(p.range_m as u64).or_default() += 1;
+    }
+    eprintln!("{case}: worst {:.2e} at {} Hz, {} m; points {counts:?}", worst.0, worst.1, worst.2);
+    for range in [11, 30, 100] {
+        let n = counts.get(&range).copied().unwrap_or(0);
+        assert!(
+            n >= min_points_per_range,
+            "{case}: only {n} converged reference points at {range} m"
+        );
+    }
+}
+
+#[test]
+fn homogeneous_sand_lossy_matches_pygrt() {
+    check_case("sand_g0.05", 20);
+}
+
+#[test]
+fn homogeneous_sand_nearly_elastic_matches_pygrt() {
+    check_case("sand_g0.001", 35);
+}
+
+#[test]
+fn soft_layer_matches_pygrt() {
+    check_case("soft_layer", 20);
+}
+
+#[test]
+fn three_layers_matches_pygrt() {
+    check_case("three_layers", 20);
+}
+
+/// Eq 11 (its far-field Rayleigh wave) within 2% of pygrt-kit's full wave
+/// field once k_R ρ > 60, for the nearly elastic sand (γ = 0.001: with
+/// γ = 0.05 the two loss laws, e^{−γk_Rρ} and complex speeds'
+/// e^{−γk_Rρ/(1+γ²)}, drift apart by γ³k_Rρ).
+#[test]
+fn eq11_matches_pygrt_far_away() {
+    let g = ground("sand_g0.001").half_space;
+    let eq11 = RayleighGreen::new(&g, RayleighSpeed::Exact);
+    let mut checked = 0;
+    for p in reference().iter().filter(|p| p.case == "sand_g0.001") {
+        let omega = TAU * p.freq_hz;
+        if eq11.k_r(omega) * p.range_m <= 60.0 || p.change > CONVERGED {
+            continue;
+        }
+        let ratio = eq11.velocity_per_force(omega, p.range_m).norm() / (omega * p.u.norm());
+        assert!(
+            (ratio - 1.0).abs() < 0.02,
+            "{} Hz, {} m (k_R rho = {:.0}): Eq 11 is {ratio} x pygrt-kit",
+            p.freq_hz,
+            p.range_m,
+            eq11.k_r(omega) * p.range_m
+        );
+        checked += 1;
+    }
+    assert!(checked >= 30, "only {checked} points with k_R rho > 60");
+}
