@@ -21,12 +21,22 @@ pub const ASYMPTOTIC_FROM: f64 = 8.0;
 
 /// H_0^(2)(z).
 pub fn h0_2(z: Complex64) -> Complex64 {
-    if z.norm() >= ASYMPTOTIC_FROM {
+    if z.norm_sqr() >= ASYMPTOTIC_FROM * ASYMPTOTIC_FROM {
         asymptotic(z)
     } else {
         let (j0, y0) = series(z);
         j0 - Complex64::i() * y0
     }
+}
+
+/// J_0(z) = (H_0^(1)(z) + H_0^(2)(z))/2 with H_0^(1)(z) = conj H_0^(2)(z̄),
+/// for −π < arg z < π (the layered wave field integrates it just above the
+/// real axis).
+pub fn j0(z: Complex64) -> Complex64 {
+    if z.im == 0.0 {
+        return Complex64::new(h0_2(z).re, 0.0);
+    }
+    0.5 * (h0_2(z) + h0_2(z.conj()).conj())
 }
 
 /// J_0 and Y_0 by their power series.
@@ -75,6 +85,23 @@ fn asymptotic(z: Complex64) -> Complex64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// J_0 off the real axis equals its power series Σ (−z²/4)^m/(m!)²
+    /// (summed directly; |z| ≤ 14 loses at most e^14 · 1e-16 to cancellation).
+    #[test]
+    fn j0_matches_its_series_off_the_axis() {
+        for (x, y) in [(0.5, 0.3), (3.0, 1.0), (7.9, 1.5), (8.1, 1.5), (12.0, 2.0), (0.01, 0.01)] {
+            let z = Complex64::new(x, y);
+            let q = -z * z / 4.0;
+            let (mut term, mut sum) = (Complex64::new(1.0, 0.0), Complex64::new(1.0, 0.0));
+            for m in 1..80 {
+                term *= q / (m as f64 * m as f64);
+                sum += term;
+            }
+            let got = j0(z);
+            assert!((got - sum).norm() <= 1e-7 * sum.norm(), "J0({z}) = {got}, series {sum}");
+        }
+    }
 
     /// Values from scipy.special.hankel2(0, z) (scipy 1.17.1).
     #[test]

@@ -23,6 +23,10 @@ use super::check::{require, Bound};
 use super::ground::Ground;
 use crate::Result;
 
+/// The relative accuracy to which [`LayeredGround::velocity_per_force_grid`]
+/// interpolates between the bins it computes (measured as it goes).
+pub const GRID_TOLERANCE: f64 = 3e-3;
+
 /// One layer: a thickness of a homogeneous material.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Layer {
@@ -109,6 +113,14 @@ fn psi_state(m: &Medium, k: f64, omega: f64, g: f64, gp: f64, mu_ref: f64) -> [f
 }
 
 impl LayeredGround {
+    /// The fastest P-wave speed of any layer or the half space, m/s.
+    pub fn max_longitudinal_speed(&self) -> f64 {
+        self.layers
+            .iter()
+            .map(|l| l.material.longitudinal_speed())
+            .fold(self.half_space.longitudinal_speed(), f64::max)
+    }
+
     /// The slowest shear speed of any layer or the half space, m/s.
     pub fn min_shear_speed(&self) -> f64 {
         self.layers
@@ -283,19 +295,46 @@ impl LossyMedium {
 /// e^{−ν(h−z)}, each at most 1 in size at both faces (distinct, and free of
 /// the huge and tiny numbers that make the cosh/sinh pair ill-conditioned
 /// for thick evanescent layers).
-fn lossy_basis(nu2: Complex64, z: f64, h: f64) -> [(Complex64, Complex64); 2] {
-    let nu = nu2.sqrt();
-    if (nu * h).norm() < 1.0 {
-        let c = (nu * z).cosh();
-        let s = if (nu * h).norm() < 1e-8 {
-            Complex64::new(z, 0.0)
-        } else {
-            (nu * z).sinh() / nu
+fn lossy_basis(nu2: Complex64, h: f64) -> [[(Complex64, Complex64); 2]; 2] {
+    let nu = principal_sqrt(nu2);
+    let nh2 = (nu * h).norm_sqr();
+    if nh2 < 1.0 {
+        let at = |z: f64| {
+            let c = (nu * z).cosh();
+            let s = if nh2 < 1e-16 {
+                Complex64::new(z, 0.0)
+            } else {
+                (nu * z).sinh() / nu
+            };
+            [(c, nu2 * s), (s, c)]
         };
-        [(c, nu2 * s), (s, c)]
+        [at(0.0), at(h)]
     } else {
-        let (down, up) = ((-nu * z).exp(), (-nu * (h - z)).exp());
-        [(down, -nu * down), (up, nu * up)]
+        let decay = (-nu * h).exp();
+        let one = Complex64::new(1.0, 0.0);
+        // e^{−νz} and e^{−ν(h−z)} at z = 0 and z = h.
+        [
+            [(one, -nu), (decay, nu * decay)],
+            [(decay, -nu * decay), (one, nu)],
+        ]
+    }
+}
+
+/// The principal square root (cut along the negative real axis), without
+/// the hypot and atan2 of the polar form: the layer kernel takes several
+/// per wavenumber.
+fn principal_sqrt(z: Complex64) -> Complex64 {
+    let (x, y) = (z.re, z.im);
+    if x == 0.0 && y == 0.0 {
+        return Complex64::new(0.0, y);
+    }
+    let m = (x * x + y * y).sqrt();
+    if x >= 0.0 {
+        let t = ((m + x) * 0.5).sqrt();
+        Complex64::new(t, y / (2.0 * t))
+    } else {
+        let t = ((m - x) * 0.5).sqrt();
+        Complex64::new(y.abs() / (2.0 * t), t.copysign(y))
     }
 }
 
@@ -304,7 +343,7 @@ impl LayeredGround {
     /// unit vertical point force: u_z(r) = ∫_0^∞ K(k) J_0(kr) k dk, m/N·m²
     /// (the layer system with the surface load as its right-hand side;
     /// complex speeds c(1 + iγ)).
-    pub fn surface_kernel(&self, omega: f64, k: f64) -> Complex64 {
+    pub fn surface_kernel(&self, omega: f64, k: Complex64) -> Complex64 {
         let n = 4 * self.layers.len() + 2;
         let mut a = vec![Complex64::new(0.0, 0.0); n * n];
         let mut b = vec![Complex64::new(0.0, 0.0); n];
@@ -332,17 +371,18 @@ impl LayeredGround {
             let m = LossyMedium::of(&layer.material);
             let h = layer.thickness_m;
             let (np2, ns2) = (k * k - m.kp2_over_w2 * w2, k * k - m.ks2_over_w2 * w2);
-            let states = |z: f64| {
-                let (bp, bs) = (lossy_basis(np2, z, h), lossy_basis(ns2, z, h));
+            let (bp, bs) = (lossy_basis(np2, h), lossy_basis(ns2, h));
+            let states = |face: usize| {
+                let (p, s) = (bp[face], bs[face]);
                 [
-                    phi(&m, bp[0].0, bp[0].1),
-                    phi(&m, bp[1].0, bp[1].1),
-                    psi(&m, bs[0].0, bs[0].1),
-                    psi(&m, bs[1].0, bs[1].1),
+                    phi(&m, p[0].0, p[0].1),
+                    phi(&m, p[1].0, p[1].1),
+                    psi(&m, s[0].0, s[0].1),
+                    psi(&m, s[1].0, s[1].1),
                 ]
             };
             let col = 4 * l;
-            for (j, st) in states(0.0).iter().enumerate() {
+            for (j, st) in states(0).iter().enumerate() {
                 if l == 0 {
                     a[col + j] = st[2];
                     a[n + col + j] = st[3];
@@ -355,7 +395,7 @@ impl LayeredGround {
                 }
             }
             let r = interface_row(l);
-            for (j, st) in states(h).iter().enumerate() {
+            for (j, st) in states(1).iter().enumerate() {
                 for (i, v) in st.iter().enumerate() {
                     a[(r + i) * n + col + j] = *v;
                 }
@@ -363,8 +403,8 @@ impl LayeredGround {
         }
         let m = LossyMedium::of(&self.half_space);
         let (np, ns) = (
-            (k * k - m.kp2_over_w2 * w2).sqrt(),
-            (k * k - m.ks2_over_w2 * w2).sqrt(),
+            principal_sqrt(k * k - m.kp2_over_w2 * w2),
+            principal_sqrt(k * k - m.ks2_over_w2 * w2),
         );
         let col = 4 * self.layers.len();
         let below = [
@@ -392,6 +432,15 @@ impl LayeredGround {
         top_w.iter().map(|&(j, w)| w * x[j]).sum()
     }
 
+    /// v_z/F at ω_k = k Δω, k = 0 … n−1, distance r: [`Self::velocity_per_force`]
+    /// computed where [`super::adaptive::sample_smooth`] needs it (to
+    /// [`GRID_TOLERANCE`]) and interpolated between, on all cores.
+    pub fn velocity_per_force_grid(&self, d_omega: f64, n: usize, r: f64) -> Vec<Complex64> {
+        super::adaptive::sample_smooth(n, d_omega, GRID_TOLERANCE, |w| {
+            self.velocity_per_force(w, r)
+        })
+    }
+
     /// v_z/F at (ω, r), (m/s)/N: iω u_z/F with `lamb`'s sign (zero at ω = 0).
     pub fn velocity_per_force(&self, omega: f64, r: f64) -> Complex64 {
         if omega == 0.0 {
@@ -401,54 +450,57 @@ impl LayeredGround {
     }
 
     /// u_z/F at (ω, r), m/N: the half space of the top material by Lamb's
-    /// contour method ([`super::lamb`]), plus the real-axis integral of what
-    /// the layering changes, K(k) − K_top(k). That difference dies away like
+    /// contour method ([`super::lamb`]), plus the integral of what the
+    /// layering changes, K(k) − K_top(k), along a path just above the real
+    /// axis ([`Self::lifted_path_integral`]). That difference dies away like
     /// e^{−2k h_1} beyond the modal wavenumbers, so the integral stops at
-    /// max(2 ω/c_min, 18/h_1). Equal to [`Self::displacement_direct`]
+    /// max(2 ω/c_min, 10/h_1). Equal to [`Self::displacement_direct`]
     /// (tested) and several times faster.
     pub fn displacement_per_force(&self, omega: f64, r: f64) -> Complex64 {
         let Some(first) = self.layers.first() else {
             return super::lamb::LambGreen::new(&self.half_space).displacement_per_force(omega, r);
         };
-        let k_max = (2.0 * omega / self.min_shear_speed()).max(18.0 / first.thickness_m);
-        let difference = self.real_axis_integral(omega, r, k_max, |k| {
+        let k_max = (2.0 * omega / self.min_shear_speed()).max(10.0 / first.thickness_m);
+        let difference = self.lifted_path_integral(omega, r, k_max, |k| {
             self.surface_kernel(omega, k) - homogeneous_kernel(&first.material, omega, k)
         });
         super::lamb::LambGreen::new(&first.material).displacement_per_force(omega, r) + difference
     }
 
-    /// Simpson's rule for ∫_0^{k_max} kernel(k) J_0(kr) k dk on steps fine
-    /// enough for J_0(kr) and for the modal poles (a quarter of their width γk).
-    fn real_axis_integral(
+    /// ∫_0^{k_max} kernel(k) J_0(kr) k dk along a path lifted above the real
+    /// axis, k(t) = t + iδ(1 − e^{−t/δ}), δ = 1.5/r, by Simpson's rule in t.
+    /// The kernel's modal poles and branch points lie below the axis (losses
+    /// in the e^{+iωt} convention), so by Cauchy the lifted path gives the
+    /// same integral (the short closing segment at k_max, where the kernel
+    /// difference has died away, is neglected), and along it the integrand
+    /// stays at least δ from every singularity: steps of 0.4/r resolve it
+    /// whatever the loss factor, and its value varies smoothly with ω. J_0
+    /// grows only to e^{δr} = e^{1.5} along the path.
+    fn lifted_path_integral(
         &self,
         omega: f64,
         r: f64,
         k_max: f64,
-        kernel: impl Fn(f64) -> Complex64,
+        kernel: impl Fn(Complex64) -> Complex64,
     ) -> Complex64 {
-        let gamma = self
-            .layers
-            .iter()
-            .map(|l| l.material.loss_factor)
-            .fold(self.half_space.loss_factor, f64::min)
-            .max(1e-3);
-        let dk = (std::f64::consts::TAU / (12.0 * r))
-            .min(0.25 * gamma * omega / (self.half_space.shear_speed() * 1.2))
-            .min(k_max / 400.0);
-        let n = ((k_max / dk).ceil() as usize).div_ceil(2) * 2;
-        let h = k_max / n as f64;
-        let f = |j: usize| {
-            let k = j as f64 * h;
-            if k == 0.0 {
+        let delta = 1.5 / r;
+        let f = |t: f64| {
+            if t == 0.0 {
                 return Complex64::new(0.0, 0.0);
             }
-            kernel(k) * super::hankel::h0_2(Complex64::new(k * r, 0.0)).re * k
+            let rise = (-t / delta).exp();
+            let k = Complex64::new(t, delta * (1.0 - rise));
+            let dk_dt = Complex64::new(1.0, rise);
+            kernel(k) * super::hankel::j0(k * r) * k * dk_dt
         };
-        let mut sum = f(0) + f(n);
-        for j in 1..n {
-            sum += f(j) * if j % 2 == 1 { 4.0 } else { 2.0 };
-        }
-        sum * h / 3.0
+        // Near its start the path is only about t above the axis, so up to
+        // a few times the largest body-wave wavenumber (where the poles and
+        // branch points are) the steps also follow the smallest of those
+        // wavenumbers, ω/c_max.
+        let step = (0.4 / r).min(k_max / 400.0);
+        let k_small = omega / self.max_longitudinal_speed();
+        let t_near = (4.0 * omega / self.min_shear_speed() + delta).min(k_max);
+        simpson(f, 0.0, t_near, step.min(k_small / 8.0)) + simpson(f, t_near, k_max, step)
     }
 
     /// u_z/F at (ω, r), m/N, by integrating the kernel along the real k
@@ -480,7 +532,7 @@ impl LayeredGround {
             if k == 0.0 {
                 return -a_static;
             }
-            (self.surface_kernel(omega, k) - a_static / k)
+            (self.surface_kernel(omega, Complex64::new(k, 0.0)) - a_static / k)
                 * super::hankel::h0_2(Complex64::new(k * r, 0.0)).re
                 * k
         };
@@ -495,13 +547,27 @@ impl LayeredGround {
 /// The kernel of a homogeneous half space in closed form, Lamb's integrand
 /// k_t² ν_l / (F(k) 2πμ′) with complex speeds and modulus: equal to
 /// `surface_kernel` with no layers (tested), at a fraction of its cost.
-fn homogeneous_kernel(g: &Ground, omega: f64, k: f64) -> Complex64 {
+fn homogeneous_kernel(g: &Ground, omega: f64, k: Complex64) -> Complex64 {
     let m = LossyMedium::of(g);
     let w2 = omega * omega;
     let (kl2, kt2) = (m.kp2_over_w2 * w2, m.ks2_over_w2 * w2);
-    let (nl, nt) = ((k * k - kl2).sqrt(), (k * k - kt2).sqrt());
+    let (nl, nt) = (principal_sqrt(k * k - kl2), principal_sqrt(k * k - kt2));
     let a = 2.0 * k * k - kt2;
     kt2 * nl / ((a * a - 4.0 * k * k * nl * nt) * (2.0 * std::f64::consts::PI * m.mu))
+}
+
+/// Simpson's rule for ∫_a^b f(t) dt on an even number of steps of at most `step`.
+fn simpson(f: impl Fn(f64) -> Complex64, a: f64, b: f64, step: f64) -> Complex64 {
+    if b <= a {
+        return Complex64::new(0.0, 0.0);
+    }
+    let n = (((b - a) / step).ceil() as usize).max(2).div_ceil(2) * 2;
+    let h = (b - a) / n as f64;
+    let mut sum = f(a) + f(b);
+    for j in 1..n {
+        sum += f(a + j as f64 * h) * if j % 2 == 1 { 4.0 } else { 2.0 };
+    }
+    sum * h / 3.0
 }
 
 /// Solve a x = b (complex, n × n, row-major) by Gaussian elimination with
@@ -509,9 +575,9 @@ fn homogeneous_kernel(g: &Ground, omega: f64, k: f64) -> Complex64 {
 fn solve(a: &mut [Complex64], b: &mut [Complex64], n: usize) -> Vec<Complex64> {
     for c in 0..n {
         let p = (c..n)
-            .max_by(|&i, &j| a[i * n + c].norm().total_cmp(&a[j * n + c].norm()))
+            .max_by(|&i, &j| a[i * n + c].l1_norm().total_cmp(&a[j * n + c].l1_norm()))
             .unwrap_or(c);
-        if a[p * n + c].norm() == 0.0 {
+        if a[p * n + c].l1_norm() == 0.0 {
             return vec![Complex64::new(0.0, 0.0); n];
         }
         if p != c {
@@ -523,7 +589,7 @@ fn solve(a: &mut [Complex64], b: &mut [Complex64], n: usize) -> Vec<Complex64> {
         let piv = a[c * n + c];
         for i in c + 1..n {
             let f = a[i * n + c] / piv;
-            if f.norm() != 0.0 {
+            if f.l1_norm() != 0.0 {
                 for j in c..n {
                     let v = a[c * n + j];
                     a[i * n + j] -= f * v;
@@ -547,6 +613,18 @@ fn solve(a: &mut [Complex64], b: &mut [Complex64], n: usize) -> Vec<Complex64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The hand-written square root is num-complex's principal branch.
+    #[test]
+    fn principal_sqrt_is_the_principal_branch() {
+        for re in [-3.0, -1e-9, -0.0, 0.0, 2e-7, 5.0] {
+            for im in [-2.0, -1e-12, -0.0, 0.0, 1e-12, 4.0] {
+                let z = Complex64::new(re, im);
+                let (a, b) = (principal_sqrt(z), z.sqrt());
+                assert!((a - b).norm() <= 1e-15 * (1.0 + b.norm()), "{z}: {a} vs {b}");
+            }
+        }
+    }
     use crate::model::ground::rayleigh_ratio;
 
     fn material(rho: f64, mu: f64, sigma: f64) -> Ground {
@@ -600,7 +678,7 @@ mod tests {
         };
         let w = std::f64::consts::TAU * 30.0;
         for k in [0.01, 0.5, 1.3, 1.37, 2.0, 20.0] {
-            let (a, b) = (g.surface_kernel(w, k), homogeneous_kernel(&sand, w, k));
+            let (a, b) = (g.surface_kernel(w, k.into()), homogeneous_kernel(&sand, w, k.into()));
             assert!((a - b).norm() < 1e-10 * b.norm(), "k = {k}: {a} vs {b}");
         }
     }

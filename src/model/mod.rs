@@ -1,5 +1,6 @@
 //! The paper's model, one module per stage, chained by [`pipeline`].
 
+pub mod adaptive;
 pub mod axles;
 pub mod check;
 pub mod ground;

@@ -259,26 +259,11 @@ impl Scenario {
             green: match self.green {
                 GreenFunction::Rayleigh => RayleighGreen::new(&self.ground, self.rayleigh)
                     .velocity_per_force_grid(d_omega, n, self.range_m),
-                GreenFunction::Full if self.layers.is_empty() => {
-                    // About 0.3 ms a bin: spread over the cores (rayon keeps the order).
-                    use rayon::prelude::*;
-                    let lamb = super::lamb::LambGreen::new(&self.ground);
-                    (0..n)
-                        .into_par_iter()
-                        .map(|k| lamb.velocity_per_force(d_omega * k as f64, self.range_m))
-                        .collect()
+                GreenFunction::Full => super::layered::LayeredGround {
+                    layers: self.layers.clone(),
+                    half_space: self.ground,
                 }
-                GreenFunction::Full => {
-                    use rayon::prelude::*;
-                    let layered = super::layered::LayeredGround {
-                        layers: self.layers.clone(),
-                        half_space: self.ground,
-                    };
-                    (0..n)
-                        .into_par_iter()
-                        .map(|k| layered.velocity_per_force(d_omega * k as f64, self.range_m))
-                        .collect()
-                }
+                .velocity_per_force_grid(d_omega, n, self.range_m),
             },
         }
     }

@@ -155,3 +155,32 @@ fn eq11_matches_pygrt_far_away() {
     }
     assert!(checked >= 30, "only {checked} points with k_R rho > 60");
 }
+
+/// `velocity_per_force_grid` (computed where the adaptive sampler needs it,
+/// interpolated between) equals the wave field computed at every bin, to
+/// 10 x its tolerance, near and far, homogeneous and layered.
+#[test]
+fn adaptive_grid_equals_every_bin() {
+    use seisig::model::layered::GRID_TOLERANCE;
+    let d_omega = TAU * 0.1;
+    for (case, r, n) in [
+        ("sand_g0.05", 11.8, 2001),
+        ("sand_g0.001", 100.0, 1001),
+        ("three_layers", 11.8, 601),
+        ("soft_layer", 300.0, 401),
+    ] {
+        let g = ground(case);
+        let grid = g.velocity_per_force_grid(d_omega, n, r);
+        let exact: Vec<Complex64> = (0..n)
+            .map(|k| g.velocity_per_force(d_omega * k as f64, r))
+            .collect();
+        let max = exact.iter().map(|v| v.norm()).fold(0.0, f64::max);
+        for (k, (a, b)) in grid.iter().zip(&exact).enumerate() {
+            assert!(
+                (a - b).norm() <= 10.0 * GRID_TOLERANCE * b.norm().max(1e-8 * max),
+                "{case} at {r} m, {:.1} Hz: {a} interpolated, {b} computed",
+                0.1 * k as f64
+            );
+        }
+    }
+}
