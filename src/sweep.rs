@@ -118,6 +118,10 @@ pub struct Case {
     pub range_m: f64,
     /// γ.
     pub loss_factor: f64,
+    /// Whether γ replaces the loss factor of every layer of a layered
+    /// ground too (a swept `--loss-factor`), not only the half space's.
+    #[serde(skip)]
+    pub every_layer: bool,
 }
 
 /// The cases of a sweep (speed-major), restricted to one shard.
@@ -133,6 +137,7 @@ pub fn cases(speeds: &[f64], ranges: &[f64], losses: &[f64], shard: Shard) -> Ve
                         speed_m_s,
                         range_m,
                         loss_factor,
+                        every_layer: false,
                     });
                 }
                 index += 1;
@@ -154,6 +159,14 @@ pub fn scenario_for(base: &Scenario, case: &Case) -> Result<Scenario> {
         .ground
         .with_loss_factor(case.loss_factor)
         .map_err(|e| flag(e, "--loss-factor"))?;
+    if case.every_layer {
+        for layer in &mut sc.layers {
+            layer.material = layer
+                .material
+                .with_loss_factor(case.loss_factor)
+                .map_err(|e| flag(e, "--loss-factor"))?;
+        }
+    }
     sc.range_m = case.range_m;
     Ok(sc)
 }

@@ -88,7 +88,8 @@ pub struct OverrideArgs {
     /// Vehicle speed V, m/s (overrides the vehicle file).
     #[arg(long, value_name = "M_S", allow_negative_numbers = true)]
     pub speed: Option<f64>,
-    /// Ground loss factor γ (overrides the ground file).
+    /// Ground loss factor γ (overrides the ground file; in a layered ground,
+    /// that of every layer and of the half space).
     #[arg(long, value_name = "G", allow_negative_numbers = true)]
     pub loss_factor: Option<f64>,
 }
@@ -266,10 +267,17 @@ pub fn scenario(
     if let Some(v) = o.speed_m_s {
         vehicle = vehicle.with_speed(v).map_err(|e| flag(e, "--speed"))?;
     }
+    let mut layers = named.layers.clone();
     if let Some(g) = o.loss_factor {
         ground = ground
             .with_loss_factor(g)
             .map_err(|e| flag(e, "--loss-factor"))?;
+        for layer in &mut layers {
+            layer.material = layer
+                .material
+                .with_loss_factor(g)
+                .map_err(|e| flag(e, "--loss-factor"))?;
+        }
     }
     let sc = Scenario {
         vehicle,
@@ -284,7 +292,7 @@ pub fn scenario(
         },
         transform: o.transform,
         green: m.green.into(),
-        layers: named.layers.clone(),
+        layers,
     };
     sc.validate()?;
     Ok((sc, vsrc, gsrc, named.name))
@@ -500,6 +508,15 @@ pub fn report(c: &Computed, gsrc: &Source, ground_name: &str, outputs: Vec<Strin
         speed_m_s: sc.vehicle.speed_m_s,
         range_m: sc.range_m,
         loss_factor: sc.ground.loss_factor,
+        layers: sc
+            .layers
+            .iter()
+            .map(|l| crate::output::summary::LayerReport {
+                thickness_m: l.thickness_m,
+                shear_speed_m_s: l.material.shear_speed(),
+                loss_factor: l.material.loss_factor,
+            })
+            .collect(),
         rayleigh: sc.rayleigh,
         transform: sc.transform,
         grid: sc.grid,

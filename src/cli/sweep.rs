@@ -96,6 +96,8 @@ struct Plan {
     speeds: Vec<f64>,
     ranges: Vec<f64>,
     losses: Vec<f64>,
+    /// `--loss-factor` given: it replaces every layer's too.
+    losses_given: bool,
     shard: Shard,
     cases: Vec<Case>,
 }
@@ -136,7 +138,11 @@ fn plan(args: &SweepArgs) -> Result<Plan> {
             "must be at least 1",
         ));
     }
-    let cases = cases(&speeds, &ranges, &losses, shard);
+    let losses_given = args.loss_factor.is_some();
+    let mut cases = cases(&speeds, &ranges, &losses, shard);
+    for c in &mut cases {
+        c.every_layer = losses_given;
+    }
     // Check every case before computing any: one bad speed or loss factor
     // must not stop a long run half-way.
     for c in &cases {
@@ -150,6 +156,7 @@ fn plan(args: &SweepArgs) -> Result<Plan> {
         speeds,
         ranges,
         losses,
+        losses_given,
         shard,
         cases,
     })
@@ -297,6 +304,7 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
                 speed_m_s: p.speeds[0],
                 range_m: p.ranges[i / p.losses.len()],
                 loss_factor: p.losses[i % p.losses.len()],
+                every_layer: p.losses_given,
             };
             sweep::scenario_for(&p.base, &c).map(|sc| sc.fixed_stages())
         })

@@ -42,7 +42,10 @@ pub fn sample_smooth(
         return Vec::new();
     }
     let at = |k: usize| f(d_omega * k as f64);
-    let mut ends: Vec<usize> = (0..n).step_by(SEGMENT).chain(std::iter::once(n - 1)).collect();
+    let mut ends: Vec<usize> = (0..n)
+        .step_by(SEGMENT)
+        .chain(std::iter::once(n - 1))
+        .collect();
     ends.dedup();
     let at_ends: Vec<Complex64> = ends.par_iter().map(|&k| at(k)).collect();
     let scale = at_ends.iter().map(|v| v.norm()).fold(0.0, f64::max);
@@ -60,10 +63,24 @@ pub fn sample_smooth(
             // segment is interpolated as f·e^{iωτ}.
             let next = at(lo + 1);
             let ratio = next / v[0];
-            let tau = if ratio.is_finite() { -ratio.arg() / d_omega } else { 0.0 };
+            let tau = if ratio.is_finite() {
+                -ratio.arg() / d_omega
+            } else {
+                0.0
+            };
             let turn = |k: usize| Complex64::from_polar(1.0, d_omega * k as f64 * tau);
             let g = |k: usize| at(k) * turn(k);
-            refine(&g, lo, hi, v[0] * turn(lo), v[1] * turn(hi), None, tol, floor, &mut seg);
+            refine(
+                &g,
+                lo,
+                hi,
+                v[0] * turn(lo),
+                v[1] * turn(hi),
+                None,
+                tol,
+                floor,
+                &mut seg,
+            );
             for (k, value) in seg.iter_mut() {
                 *value /= turn(*k);
             }
@@ -84,7 +101,11 @@ pub fn sample_smooth(
 
 /// Quadratic through (0, a), (1/2, m), (1, b), at t ∈ [0, 1].
 fn quadratic(a: Complex64, m: Complex64, b: Complex64, t: f64) -> Complex64 {
-    let (l0, l1, l2) = (2.0 * (t - 0.5) * (t - 1.0), -4.0 * t * (t - 1.0), 2.0 * t * (t - 0.5));
+    let (l0, l1, l2) = (
+        2.0 * (t - 0.5) * (t - 1.0),
+        -4.0 * t * (t - 1.0),
+        2.0 * t * (t - 0.5),
+    );
     a * l0 + m * l1 + b * l2
 }
 
@@ -118,7 +139,10 @@ fn refine(
     let (q1, q3) = ((lo + mid) / 2, (mid + hi) / 2);
     let (g_q1, g_q3) = (g(q1), g(q3));
     let t = |k: usize| (k - lo) as f64 / (hi - lo) as f64;
-    let size = [g_lo, g_mid, g_hi, g_q1, g_q3].iter().map(|v| v.norm()).fold(floor, f64::max);
+    let size = [g_lo, g_mid, g_hi, g_q1, g_q3]
+        .iter()
+        .map(|v| v.norm())
+        .fold(floor, f64::max);
     let err = (quadratic(g_lo, g_mid, g_hi, t(q1)) - g_q1)
         .norm()
         .max((quadratic(g_lo, g_mid, g_hi, t(q3)) - g_q3).norm());
@@ -127,7 +151,10 @@ fn refine(
         out.push((q3, g_q3));
         // The quadratic through each half's three points. (A half's
         // quarter point need not fall on the half's exact middle bin.)
-        for (a, b, ga, gb, k_m, gm) in [(lo, mid, g_lo, g_mid, q1, g_q1), (mid, hi, g_mid, g_hi, q3, g_q3)] {
+        for (a, b, ga, gb, k_m, gm) in [
+            (lo, mid, g_lo, g_mid, q1, g_q1),
+            (mid, hi, g_mid, g_hi, q3, g_q3),
+        ] {
             for k in (a + 1..b).filter(|&k| k != k_m) {
                 out.push((k, lagrange3([(a, ga), (k_m, gm), (b, gb)], k)));
             }

@@ -90,7 +90,14 @@ mod tests {
     /// (summed directly; |z| ≤ 14 loses at most e^14 · 1e-16 to cancellation).
     #[test]
     fn j0_matches_its_series_off_the_axis() {
-        for (x, y) in [(0.5, 0.3), (3.0, 1.0), (7.9, 1.5), (8.1, 1.5), (12.0, 2.0), (0.01, 0.01)] {
+        for (x, y) in [
+            (0.5, 0.3),
+            (3.0, 1.0),
+            (7.9, 1.5),
+            (8.1, 1.5),
+            (12.0, 2.0),
+            (0.01, 0.01),
+        ] {
             let z = Complex64::new(x, y);
             let q = -z * z / 4.0;
             let (mut term, mut sum) = (Complex64::new(1.0, 0.0), Complex64::new(1.0, 0.0));
@@ -99,7 +106,10 @@ mod tests {
                 sum += term;
             }
             let got = j0(z);
-            assert!((got - sum).norm() <= 1e-7 * sum.norm(), "J0({z}) = {got}, series {sum}");
+            assert!(
+                (got - sum).norm() <= 1e-7 * sum.norm(),
+                "J0({z}) = {got}, series {sum}"
+            );
         }
     }
 

@@ -621,7 +621,10 @@ mod tests {
             for im in [-2.0, -1e-12, -0.0, 0.0, 1e-12, 4.0] {
                 let z = Complex64::new(re, im);
                 let (a, b) = (principal_sqrt(z), z.sqrt());
-                assert!((a - b).norm() <= 1e-15 * (1.0 + b.norm()), "{z}: {a} vs {b}");
+                assert!(
+                    (a - b).norm() <= 1e-15 * (1.0 + b.norm()),
+                    "{z}: {a} vs {b}"
+                );
             }
         }
     }
@@ -678,7 +681,10 @@ mod tests {
         };
         let w = std::f64::consts::TAU * 30.0;
         for k in [0.01, 0.5, 1.3, 1.37, 2.0, 20.0] {
-            let (a, b) = (g.surface_kernel(w, k.into()), homogeneous_kernel(&sand, w, k.into()));
+            let (a, b) = (
+                g.surface_kernel(w, k.into()),
+                homogeneous_kernel(&sand, w, k.into()),
+            );
             assert!((a - b).norm() < 1e-10 * b.norm(), "k = {k}: {a} vs {b}");
         }
     }

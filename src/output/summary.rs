@@ -24,8 +24,11 @@ pub struct Report {
     pub speed_m_s: f64,
     /// ρ, m.
     pub range_m: f64,
-    /// γ.
+    /// γ (of the half space).
     pub loss_factor: f64,
+    /// The layers over the half space, from the surface down (empty for a
+    /// homogeneous ground).
+    pub layers: Vec<LayerReport>,
     /// Which c_R.
     pub rayleigh: RayleighSpeed,
     /// Eq 2 method.
@@ -46,6 +49,17 @@ pub struct Report {
     pub outputs: Vec<String>,
 }
 
+/// One layer of a layered ground, as the summary reports it.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct LayerReport {
+    /// Thickness, m.
+    pub thickness_m: f64,
+    /// Shear speed c_t, m/s.
+    pub shear_speed_m_s: f64,
+    /// Loss factor γ.
+    pub loss_factor: f64,
+}
+
 /// The human summary.
 pub fn human(r: &Report) -> String {
     let d = &r.derived;
@@ -59,8 +73,12 @@ pub fn human(r: &Report) -> String {
         r.seisig_version, r.vehicle, r.ground
     ));
     line(format!(
-        "  speed V = {} m/s, range = {} m, loss factor = {}, window T = {} s, df = {} Hz, 0-{} Hz ({} bins)",
-        r.speed_m_s, r.range_m, r.loss_factor, r.grid.window_s, r.grid.df_hz, r.grid.fmax_hz, r.bins
+        "  speed V = {} m/s, range = {} m, loss factor = {}{}, window T = {} s, df = {} Hz, 0-{} Hz ({} bins)",
+        r.speed_m_s,
+        r.range_m,
+        r.loss_factor,
+        if r.layers.is_empty() { "" } else { " (half space)" },
+        r.grid.window_s, r.grid.df_hz, r.grid.fmax_hz, r.bins
     ));
     if let (Some(fs), Some(n)) = (r.sample_rate_hz, r.fft_len) {
         line(format!("  transform: FFT, sample rate {fs} Hz, N = {n}"));
@@ -69,8 +87,23 @@ pub fn human(r: &Report) -> String {
     }
     line(match d.green {
         crate::model::pipeline::GreenFunction::Rayleigh => "  Green's function: Eq 11 (far-field Rayleigh wave)".to_string(),
-        crate::model::pipeline::GreenFunction::Full => "  Green's function: full wave field of the half space (exact c_R, speeds c(1 + i loss))".to_string(),
+        crate::model::pipeline::GreenFunction::Full if r.layers.is_empty() => {
+            "  Green's function: full wave field of the half space (exact c_R, speeds c(1 + i loss))".to_string()
+        }
+        crate::model::pipeline::GreenFunction::Full => format!(
+            "  Green's function: full wave field of {} layer(s) over the half space (speeds c(1 + i loss))",
+            r.layers.len()
+        ),
     });
+    for (i, l) in r.layers.iter().enumerate() {
+        line(format!(
+            "    layer {}: {} m thick, c_t = {:.2} m/s, loss factor = {}",
+            i + 1,
+            l.thickness_m,
+            l.shear_speed_m_s,
+            l.loss_factor
+        ));
+    }
     line(String::new());
     line("derived quantities".into());
     line(format!(
@@ -92,12 +125,17 @@ pub fn human(r: &Report) -> String {
         "  tyre frequency              {:>9.3} Hz",
         d.tyre_hz
     ));
+    let half = if r.layers.is_empty() {
+        ""
+    } else {
+        " (half space)"
+    };
     line(format!(
-        "  c_l                         {:>9.2} m/s",
+        "  c_l                         {:>9.2} m/s{half}",
         d.speeds.c_l
     ));
     line(format!(
-        "  c_t                         {:>9.2} m/s",
+        "  c_t                         {:>9.2} m/s{half}",
         d.speeds.c_t
     ));
     let mode = match r.rayleigh {
@@ -105,8 +143,13 @@ pub fn human(r: &Report) -> String {
         RayleighSpeed::Paper => "paper, 0.92 c_t",
     };
     line(format!(
-        "  c_R                         {:>9.2} m/s   ({mode})",
-        d.speeds.c_r
+        "  c_R                         {:>9.2} m/s   ({mode}{})",
+        d.speeds.c_r,
+        if r.layers.is_empty() {
+            ""
+        } else {
+            ", half space"
+        }
     ));
     line(String::new());
     line("strongest peaks of |v_z|".into());

@@ -99,7 +99,10 @@ fn check_case(case: &str, min_points_per_range: usize) {
         }
         *counts.entry(p.range_m as u64).or_default() += 1;
     }
-    eprintln!("{case}: worst {:.2e} at {} Hz, {} m; points {counts:?}", worst.0, worst.1, worst.2);
+    eprintln!(
+        "{case}: worst {:.2e} at {} Hz, {} m; points {counts:?}",
+        worst.0, worst.1, worst.2
+    );
     for range in [11, 30, 100] {
         let n = counts.get(&range).copied().unwrap_or(0);
         assert!(

@@ -152,3 +152,112 @@ fn layered_full_wave_spectrum() {
         s[23]
     );
 }
+
+/// `--loss-factor` on a layered ground replaces the loss factor of every
+/// layer as well as the half space's (the summary lists them), in
+/// `spectrum` and in a `sweep` over loss factors; without it each layer
+/// keeps its own. Checked by the CSV too: the swept case equals the
+/// spectrum with the same override.
+#[test]
+fn loss_factor_override_reaches_every_layer() {
+    let dir = tempfile::tempdir().unwrap();
+    let ground = data("three_layers.toml");
+    let common = [
+        "--vehicle",
+        "leopard1",
+        "--ground",
+        &ground,
+        "--green",
+        "full",
+        "--fmax",
+        "30",
+        "--df",
+        "1",
+        "--window",
+        "0.5",
+        "--range",
+        "11.8",
+    ];
+    let json = |extra: &[&str]| -> serde_json::Value {
+        let mut a = vec!["spectrum"];
+        a.extend_from_slice(&common);
+        a.extend_from_slice(extra);
+        a.push("--json");
+        let out = seisig(dir.path()).args(&a).output().unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let losses = |v: &serde_json::Value| -> Vec<f64> {
+        v["layers"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|l| l["loss_factor"].as_f64().unwrap())
+            .collect()
+    };
+    let own = json(&["--csv", "own.csv"]);
+    assert_eq!(losses(&own), vec![0.06, 0.05]);
+    assert_eq!(own["loss_factor"].as_f64(), Some(0.04));
+    let over = json(&["--loss-factor", "0.02", "--csv", "over.csv"]);
+    assert_eq!(losses(&over), vec![0.02, 0.02]);
+    assert_eq!(over["loss_factor"].as_f64(), Some(0.02));
+
+    let mut a = vec!["sweep"];
+    a.extend_from_slice(&common[..common.len() - 2]);
+    a.extend_from_slice(&[
+        "--range",
+        "11.8",
+        "--speed",
+        "3.9",
+        "--loss-factor",
+        "0.02",
+        "--out",
+        "sw",
+        "--spectra",
+        "csv",
+        "--transform",
+        "fft",
+    ]);
+    let out = seisig(dir.path()).args(&a).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let column = |text: String, col: usize| -> Vec<f64> {
+        text.lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(col).unwrap().parse().unwrap())
+            .collect()
+    };
+    let swept = column(
+        std::fs::read_to_string(dir.path().join("sw/spectra.csv")).unwrap(),
+        7,
+    );
+    let single = column(
+        std::fs::read_to_string(dir.path().join("over.csv")).unwrap(),
+        4,
+    );
+    let own_v = column(
+        std::fs::read_to_string(dir.path().join("own.csv")).unwrap(),
+        4,
+    );
+    assert_eq!(swept.len(), single.len());
+    for (k, (a, b)) in swept.iter().zip(&single).enumerate() {
+        assert!(
+            (a - b).abs() <= 1e-9 * b.abs().max(1e-12),
+            "{k} Hz: sweep {a}, spectrum {b}"
+        );
+    }
+    // Less loss everywhere: more vibration at the track line.
+    assert!(
+        single[23] > 1.1 * own_v[23],
+        "{} vs {}",
+        single[23],
+        own_v[23]
+    );
+}
