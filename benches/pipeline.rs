@@ -110,3 +110,26 @@ fn pass_by_60_s(bencher: divan::Bencher) {
             .len()
     });
 }
+
+/// The full-wave Green's function v_z/F, 0-200 Hz at 0.1 Hz (2001 bins, as
+/// `spectrum --green full` computes it: adaptive sampling on all cores), for
+/// the sand half space and for the two layered test grounds, at the paper's
+/// 11.8 m and at 100 m.
+#[divan::bench(
+    args = ["sand@11.8", "sand@100", "soft_layer@11.8", "three_layers@11.8", "three_layers@100"],
+    sample_count = 5
+)]
+fn full_wave_green_2001_bins(bencher: divan::Bencher, case: &str) {
+    let (name, range) = case.split_once('@').unwrap();
+    let file = match name {
+        "sand" => "sand".to_string(),
+        other => format!("{}/tests/data/{other}.toml", env!("CARGO_MANIFEST_DIR")),
+    };
+    let ground = seisig::config::load_ground(&file).unwrap().0.layered();
+    let r: f64 = range.parse().unwrap();
+    bencher.bench(|| {
+        ground
+            .velocity_per_force_grid(std::f64::consts::TAU * 0.1, 2001, divan::black_box(r))
+            .len()
+    });
+}

@@ -99,7 +99,7 @@ pub struct OverrideArgs {
 pub enum GreenArg {
     /// Eq 11, the far-field Rayleigh wave (the paper's).
     Rayleigh,
-    /// The full wave field of the half space (near field, P, S and Rayleigh waves).
+    /// The full wave field of the half space or layered ground (near field, P, S, Rayleigh waves, layer modes).
     Full,
 }
 

@@ -29,14 +29,50 @@ pub fn h0_2(z: Complex64) -> Complex64 {
     }
 }
 
-/// J_0(z) = (H_0^(1)(z) + H_0^(2)(z))/2 with H_0^(1)(z) = conj H_0^(2)(z̄),
-/// for −π < arg z < π (the layered wave field integrates it just above the
-/// real axis).
+/// J_0(z) for −π < arg z < π (the layered wave field integrates it just
+/// above the real axis): its power series for |z| < 8, else
+/// (H_0^(1) + H_0^(2))/2 from Hankel's expansions of both, which share
+/// their terms up to sign: (2/(πz))^{1/2} (e^{iw} S_1 + e^{−iw} S_2)/2,
+/// w = z − π/4, S_2 = Σ (−i)^k a_k/z^k, S_1 = Σ i^k a_k/z^k.
 pub fn j0(z: Complex64) -> Complex64 {
-    if z.im == 0.0 {
-        return Complex64::new(h0_2(z).re, 0.0);
+    if z.norm_sqr() < ASYMPTOTIC_FROM * ASYMPTOTIC_FROM {
+        return j0_series(z);
     }
-    0.5 * (h0_2(z) + h0_2(z.conj()).conj())
+    let inv_z = 1.0 / z;
+    let (mut s1, mut s2) = (Complex64::new(1.0, 0.0), Complex64::new(1.0, 0.0));
+    let mut term = Complex64::new(1.0, 0.0);
+    let mut last = f64::INFINITY;
+    for k in 1..60 {
+        let odd = (2 * k - 1) as f64;
+        term *= Complex64::new(0.0, odd * odd / (8.0 * k as f64)) * inv_z;
+        let size = term.norm_sqr();
+        if size > last {
+            break;
+        }
+        s2 += term;
+        s1 += if k % 2 == 0 { term } else { -term };
+        last = size;
+        if size < 1e-34 {
+            break;
+        }
+    }
+    let e = (Complex64::new(0.0, 1.0) * (z - PI / 4.0)).exp();
+    super::principal_sqrt(2.0 / PI * inv_z) * (e * s1 + s2 / e) * 0.5
+}
+
+/// J_0 alone by its power series.
+fn j0_series(z: Complex64) -> Complex64 {
+    let q = -(z * z) / 4.0;
+    let mut term = Complex64::new(1.0, 0.0);
+    let mut sum = term;
+    for m in 1..80 {
+        term *= q / (m as f64 * m as f64);
+        sum += term;
+        if term.norm_sqr() < 1e-36 * sum.norm_sqr().max(1e-300) && m > 4 {
+            break;
+        }
+    }
+    sum
 }
 
 /// J_0 and Y_0 by their power series.
@@ -52,7 +88,7 @@ fn series(z: Complex64) -> (Complex64, Complex64) {
         j0 += term;
         // Y_0's series: (2/π) Σ (−1)^{m+1} H_m (z/2)^{2m}/(m!)² = −(2/π) Σ H_m q^m/(m!)².
         ysum -= harmonic * term;
-        if term.norm() < 1e-18 * j0.norm().max(1e-300) && m > 4 {
+        if term.norm_sqr() < 1e-36 * j0.norm_sqr().max(1e-300) && m > 4 {
             break;
         }
     }
@@ -62,24 +98,27 @@ fn series(z: Complex64) -> (Complex64, Complex64) {
 
 /// Hankel's expansion, to its smallest term.
 fn asymptotic(z: Complex64) -> Complex64 {
+    let inv_z = 1.0 / z;
     let mut sum = Complex64::new(1.0, 0.0);
     let mut term = Complex64::new(1.0, 0.0);
     let mut last = f64::INFINITY;
     for k in 1..60 {
         let odd = (2 * k - 1) as f64;
         // a_k/a_{k−1} = −(2k−1)²/(8k); times (−i)/z.
-        term *= Complex64::new(0.0, 1.0) * (odd * odd / (8.0 * k as f64)) / z;
-        let size = term.norm();
+        term *= Complex64::new(0.0, odd * odd / (8.0 * k as f64)) * inv_z;
+        let size = term.norm_sqr();
         if size > last {
             break;
         }
         sum += term;
         last = size;
-        if size < 1e-17 {
+        if size < 1e-34 {
             break;
         }
     }
-    (2.0 / (PI * z)).sqrt() * (Complex64::new(0.0, -1.0) * (z - PI / 4.0)).exp() * sum
+    super::principal_sqrt(2.0 / PI * inv_z)
+        * (Complex64::new(0.0, -1.0) * (z - PI / 4.0)).exp()
+        * sum
 }
 
 #[cfg(test)]

@@ -21,11 +21,12 @@ use num_complex::Complex64;
 
 use super::check::{require, Bound};
 use super::ground::Ground;
+use super::principal_sqrt;
 use crate::Result;
 
 /// The relative accuracy to which [`LayeredGround::velocity_per_force_grid`]
 /// interpolates between the bins it computes (measured as it goes).
-pub const GRID_TOLERANCE: f64 = 3e-3;
+pub const GRID_TOLERANCE: f64 = 1e-3;
 
 /// One layer: a thickness of a homogeneous material.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -320,21 +321,130 @@ fn lossy_basis(nu2: Complex64, h: f64) -> [[(Complex64, Complex64); 2]; 2] {
     }
 }
 
-/// The principal square root (cut along the negative real axis), without
-/// the hypot and atan2 of the polar form: the layer kernel takes several
-/// per wavenumber.
-fn principal_sqrt(z: Complex64) -> Complex64 {
-    let (x, y) = (z.re, z.im);
-    if x == 0.0 && y == 0.0 {
-        return Complex64::new(0.0, y);
+/// The layer system of the surface kernel at one frequency: the media with
+/// ω folded in, and the matrix and right-hand side, reused from one
+/// wavenumber to the next. Unknowns: four amplitudes per layer (P and S,
+/// each on the two-function basis of [`lossy_basis`]) and two in the half
+/// space (the decaying P and S); rows: the free surface (σ_zz, σ_xz), then
+/// continuity of (u_x, u_z, σ_zz, σ_xz) at each interface.
+struct SurfaceSystem {
+    layers: Vec<(LossyMedium, f64)>,
+    half_space: LossyMedium,
+    mu_ref: f64,
+    w2: f64,
+    n: usize,
+    a: Vec<Complex64>,
+    b: Vec<Complex64>,
+}
+
+impl SurfaceSystem {
+    fn new(g: &LayeredGround, omega: f64) -> Self {
+        let n = 4 * g.layers.len() + 2;
+        SurfaceSystem {
+            layers: g
+                .layers
+                .iter()
+                .map(|l| (LossyMedium::of(&l.material), l.thickness_m))
+                .collect(),
+            half_space: LossyMedium::of(&g.half_space),
+            mu_ref: g.half_space.shear_modulus_pa,
+            w2: omega * omega,
+            n,
+            a: vec![Complex64::new(0.0, 0.0); n * n],
+            b: vec![Complex64::new(0.0, 0.0); n],
+        }
     }
-    let m = (x * x + y * y).sqrt();
-    if x >= 0.0 {
-        let t = ((m + x) * 0.5).sqrt();
-        Complex64::new(t, y / (2.0 * t))
-    } else {
-        let t = ((m - x) * 0.5).sqrt();
-        Complex64::new(y.abs() / (2.0 * t), t.copysign(y))
+
+    /// The state (u_x, u_z, σ_zz/μ_ref, σ_xz/μ_ref) of a P (φ) basis
+    /// function with value f and slope f′, and of an S (Ψ) one.
+    fn states(
+        &self,
+        m: &LossyMedium,
+        k: Complex64,
+        p: [(Complex64, Complex64); 2],
+        s: [(Complex64, Complex64); 2],
+    ) -> [[Complex64; 4]; 4] {
+        let inv_mu = 1.0 / self.mu_ref;
+        let two_mu_k = 2.0 * m.mu * k * inv_mu;
+        let p_zz = (2.0 * m.mu * k * k - m.rho * self.w2) * inv_mu;
+        let s_xz = m.mu * (2.0 * k * k - m.ks2_over_w2 * self.w2) * inv_mu;
+        let phi = |(f, fp): (Complex64, Complex64)| [k * f, fp, p_zz * f, two_mu_k * fp];
+        let psi = |(g, gp): (Complex64, Complex64)| [gp, k * g, two_mu_k * gp, s_xz * g];
+        [phi(p[0]), phi(p[1]), psi(s[0]), psi(s[1])]
+    }
+
+    fn kernel(&mut self, k: Complex64) -> Complex64 {
+        let n = self.n;
+        self.a
+            .iter_mut()
+            .for_each(|v| *v = Complex64::new(0.0, 0.0));
+        self.b
+            .iter_mut()
+            .for_each(|v| *v = Complex64::new(0.0, 0.0));
+        let k2 = k * k;
+        let interface_row = |i: usize| 2 + 4 * i;
+        // u_z at the surface = Σ weight · amplitude over the top material's columns.
+        let mut top_w = [(0usize, Complex64::new(0.0, 0.0)); 4];
+        let mut n_top = 0;
+        for l in 0..self.layers.len() {
+            let (m, h) = &self.layers[l];
+            let (bp, bs) = (
+                lossy_basis(k2 - m.kp2_over_w2 * self.w2, *h),
+                lossy_basis(k2 - m.ks2_over_w2 * self.w2, *h),
+            );
+            let col = 4 * l;
+            let top = self.states(m, k, bp[0], bs[0]);
+            let bottom = self.states(m, k, bp[1], bs[1]);
+            for (j, st) in top.iter().enumerate() {
+                if l == 0 {
+                    self.a[col + j] = st[2];
+                    self.a[n + col + j] = st[3];
+                    top_w[n_top] = (col + j, st[1]);
+                    n_top += 1;
+                } else {
+                    let r = interface_row(l - 1);
+                    for (i, v) in st.iter().enumerate() {
+                        self.a[(r + i) * n + col + j] = -v;
+                    }
+                }
+            }
+            let r = interface_row(l);
+            for (j, st) in bottom.iter().enumerate() {
+                for (i, v) in st.iter().enumerate() {
+                    self.a[(r + i) * n + col + j] = *v;
+                }
+            }
+        }
+        let m = &self.half_space;
+        let (np, ns) = (
+            principal_sqrt(k2 - m.kp2_over_w2 * self.w2),
+            principal_sqrt(k2 - m.ks2_over_w2 * self.w2),
+        );
+        let one = Complex64::new(1.0, 0.0);
+        let zero = (Complex64::new(0.0, 0.0), Complex64::new(0.0, 0.0));
+        let st = self.states(m, k, [(one, -np), zero], [(one, -ns), zero]);
+        let below = [st[0], st[2]];
+        let col = 4 * self.layers.len();
+        if self.layers.is_empty() {
+            for (j, st) in below.iter().enumerate() {
+                self.a[col + j] = st[2];
+                self.a[n + col + j] = st[3];
+                top_w[n_top] = (col + j, st[1]);
+                n_top += 1;
+            }
+        } else {
+            let r = interface_row(self.layers.len() - 1);
+            for (j, st) in below.iter().enumerate() {
+                for (i, v) in st.iter().enumerate() {
+                    self.a[(r + i) * n + col + j] = -v;
+                }
+            }
+        }
+        // Surface traction of a unit point force, Hankel-transformed (1/(2π)),
+        // with the sign convention of `lamb` (whose far field is Eq 11's).
+        self.b[0] = Complex64::new(1.0 / (2.0 * std::f64::consts::PI * self.mu_ref), 0.0);
+        solve_in_place(&mut self.a, &mut self.b, n);
+        top_w[..n_top].iter().map(|&(j, w)| w * self.b[j]).sum()
     }
 }
 
@@ -342,94 +452,10 @@ impl LayeredGround {
     /// The Hankel-transform kernel of the vertical surface displacement per
     /// unit vertical point force: u_z(r) = ∫_0^∞ K(k) J_0(kr) k dk, m/N·m²
     /// (the layer system with the surface load as its right-hand side;
-    /// complex speeds c(1 + iγ)).
+    /// complex speeds c(1 + iγ)). One evaluation; the integrals reuse a
+    /// [`SurfaceSystem`] per frequency.
     pub fn surface_kernel(&self, omega: f64, k: Complex64) -> Complex64 {
-        let n = 4 * self.layers.len() + 2;
-        let mut a = vec![Complex64::new(0.0, 0.0); n * n];
-        let mut b = vec![Complex64::new(0.0, 0.0); n];
-        let mu_ref = self.half_space.shear_modulus_pa;
-        let w2 = omega * omega;
-        let phi = |m: &LossyMedium, f: Complex64, fp: Complex64| {
-            [
-                k * f,
-                fp,
-                (2.0 * m.mu * k * k - m.rho * w2) * f / mu_ref,
-                2.0 * m.mu * k * fp / mu_ref,
-            ]
-        };
-        let psi = |m: &LossyMedium, g: Complex64, gp: Complex64| {
-            [
-                gp,
-                k * g,
-                2.0 * m.mu * k * gp / mu_ref,
-                m.mu * (2.0 * k * k - m.ks2_over_w2 * w2) * g / mu_ref,
-            ]
-        };
-        let interface_row = |i: usize| 2 + 4 * i;
-        let mut top_w = Vec::new();
-        for (l, layer) in self.layers.iter().enumerate() {
-            let m = LossyMedium::of(&layer.material);
-            let h = layer.thickness_m;
-            let (np2, ns2) = (k * k - m.kp2_over_w2 * w2, k * k - m.ks2_over_w2 * w2);
-            let (bp, bs) = (lossy_basis(np2, h), lossy_basis(ns2, h));
-            let states = |face: usize| {
-                let (p, s) = (bp[face], bs[face]);
-                [
-                    phi(&m, p[0].0, p[0].1),
-                    phi(&m, p[1].0, p[1].1),
-                    psi(&m, s[0].0, s[0].1),
-                    psi(&m, s[1].0, s[1].1),
-                ]
-            };
-            let col = 4 * l;
-            for (j, st) in states(0).iter().enumerate() {
-                if l == 0 {
-                    a[col + j] = st[2];
-                    a[n + col + j] = st[3];
-                    top_w.push((col + j, st[1]));
-                } else {
-                    let r = interface_row(l - 1);
-                    for (i, v) in st.iter().enumerate() {
-                        a[(r + i) * n + col + j] = -v;
-                    }
-                }
-            }
-            let r = interface_row(l);
-            for (j, st) in states(1).iter().enumerate() {
-                for (i, v) in st.iter().enumerate() {
-                    a[(r + i) * n + col + j] = *v;
-                }
-            }
-        }
-        let m = LossyMedium::of(&self.half_space);
-        let (np, ns) = (
-            principal_sqrt(k * k - m.kp2_over_w2 * w2),
-            principal_sqrt(k * k - m.ks2_over_w2 * w2),
-        );
-        let col = 4 * self.layers.len();
-        let below = [
-            phi(&m, Complex64::new(1.0, 0.0), -np),
-            psi(&m, Complex64::new(1.0, 0.0), -ns),
-        ];
-        if self.layers.is_empty() {
-            for (j, st) in below.iter().enumerate() {
-                a[col + j] = st[2];
-                a[n + col + j] = st[3];
-                top_w.push((col + j, st[1]));
-            }
-        } else {
-            let r = interface_row(self.layers.len() - 1);
-            for (j, st) in below.iter().enumerate() {
-                for (i, v) in st.iter().enumerate() {
-                    a[(r + i) * n + col + j] = -v;
-                }
-            }
-        }
-        // Surface traction of a unit point force, Hankel-transformed (1/(2π)),
-        // with the sign convention of `lamb` (whose far field is Eq 11's).
-        b[0] = Complex64::new(1.0 / (2.0 * std::f64::consts::PI * mu_ref), 0.0);
-        let x = solve(&mut a, &mut b, n);
-        top_w.iter().map(|&(j, w)| w * x[j]).sum()
+        SurfaceSystem::new(self, omega).kernel(k)
     }
 
     /// v_z/F at ω_k = k Δω, k = 0 … n−1, distance r: [`Self::velocity_per_force`]
@@ -461,9 +487,10 @@ impl LayeredGround {
             return super::lamb::LambGreen::new(&self.half_space).displacement_per_force(omega, r);
         };
         let k_max = (2.0 * omega / self.min_shear_speed()).max(10.0 / first.thickness_m);
-        let difference = self.lifted_path_integral(omega, r, k_max, |k| {
-            self.surface_kernel(omega, k) - homogeneous_kernel(&first.material, omega, k)
-        });
+        let mut system = SurfaceSystem::new(self, omega);
+        let top = HomogeneousKernel::new(&first.material, omega);
+        let difference =
+            self.lifted_path_integral(omega, r, k_max, |k| system.kernel(k) - top.at(k));
         super::lamb::LambGreen::new(&first.material).displacement_per_force(omega, r) + difference
     }
 
@@ -481,10 +508,10 @@ impl LayeredGround {
         omega: f64,
         r: f64,
         k_max: f64,
-        kernel: impl Fn(Complex64) -> Complex64,
+        mut kernel: impl FnMut(Complex64) -> Complex64,
     ) -> Complex64 {
         let delta = 1.5 / r;
-        let f = |t: f64| {
+        let mut f = |t: f64| {
             if t == 0.0 {
                 return Complex64::new(0.0, 0.0);
             }
@@ -500,7 +527,7 @@ impl LayeredGround {
         let step = (0.4 / r).min(k_max / 400.0);
         let k_small = omega / self.max_longitudinal_speed();
         let t_near = (4.0 * omega / self.min_shear_speed() + delta).min(k_max);
-        simpson(f, 0.0, t_near, step.min(k_small / 8.0)) + simpson(f, t_near, k_max, step)
+        simpson(&mut f, 0.0, t_near, step.min(k_small / 8.0)) + simpson(&mut f, t_near, k_max, step)
     }
 
     /// u_z/F at (ω, r), m/N, by integrating the kernel along the real k
@@ -532,12 +559,13 @@ impl LayeredGround {
             .min(k_max / 400.0);
         let n = ((k_max / dk).ceil() as usize).div_ceil(2) * 2;
         let h = k_max / n as f64;
-        let f = |j: usize| {
+        let mut system = SurfaceSystem::new(self, omega);
+        let mut f = |j: usize| {
             let k = j as f64 * h;
             if k == 0.0 {
                 return -a_static;
             }
-            (self.surface_kernel(omega, Complex64::new(k, 0.0)) - a_static / k)
+            (system.kernel(Complex64::new(k, 0.0)) - a_static / k)
                 * super::hankel::h0_2(Complex64::new(k * r, 0.0)).re
                 * k
         };
@@ -552,17 +580,35 @@ impl LayeredGround {
 /// The kernel of a homogeneous half space in closed form, Lamb's integrand
 /// k_t² ν_l / (F(k) 2πμ′) with complex speeds and modulus: equal to
 /// `surface_kernel` with no layers (tested), at a fraction of its cost.
-fn homogeneous_kernel(g: &Ground, omega: f64, k: Complex64) -> Complex64 {
-    let m = LossyMedium::of(g);
-    let w2 = omega * omega;
-    let (kl2, kt2) = (m.kp2_over_w2 * w2, m.ks2_over_w2 * w2);
-    let (nl, nt) = (principal_sqrt(k * k - kl2), principal_sqrt(k * k - kt2));
-    let a = 2.0 * k * k - kt2;
-    kt2 * nl / ((a * a - 4.0 * k * k * nl * nt) * (2.0 * std::f64::consts::PI * m.mu))
+struct HomogeneousKernel {
+    kl2: Complex64,
+    kt2: Complex64,
+    two_pi_mu: Complex64,
+}
+
+impl HomogeneousKernel {
+    fn new(g: &Ground, omega: f64) -> Self {
+        let m = LossyMedium::of(g);
+        let w2 = omega * omega;
+        HomogeneousKernel {
+            kl2: m.kp2_over_w2 * w2,
+            kt2: m.ks2_over_w2 * w2,
+            two_pi_mu: 2.0 * std::f64::consts::PI * m.mu,
+        }
+    }
+
+    fn at(&self, k: Complex64) -> Complex64 {
+        let (nl, nt) = (
+            principal_sqrt(k * k - self.kl2),
+            principal_sqrt(k * k - self.kt2),
+        );
+        let a = 2.0 * k * k - self.kt2;
+        self.kt2 * nl / ((a * a - 4.0 * k * k * nl * nt) * self.two_pi_mu)
+    }
 }
 
 /// Simpson's rule for ∫_a^b f(t) dt on an even number of steps of at most `step`.
-fn simpson(f: impl Fn(f64) -> Complex64, a: f64, b: f64, step: f64) -> Complex64 {
+fn simpson(mut f: impl FnMut(f64) -> Complex64, a: f64, b: f64, step: f64) -> Complex64 {
     if b <= a {
         return Complex64::new(0.0, 0.0);
     }
@@ -576,43 +622,50 @@ fn simpson(f: impl Fn(f64) -> Complex64, a: f64, b: f64, step: f64) -> Complex64
 }
 
 /// Solve a x = b (complex, n × n, row-major) by Gaussian elimination with
-/// partial pivoting; a singular system gives zeros.
-fn solve(a: &mut [Complex64], b: &mut [Complex64], n: usize) -> Vec<Complex64> {
+/// partial pivoting, x replacing b; a singular system gives zeros. Rows
+/// are eliminated only as far as the pivot row has entries (the layer
+/// system is banded: each row touches two adjacent layers).
+fn solve_in_place(a: &mut [Complex64], b: &mut [Complex64], n: usize) {
+    let zero = Complex64::new(0.0, 0.0);
     for c in 0..n {
         let p = (c..n)
             .max_by(|&i, &j| a[i * n + c].l1_norm().total_cmp(&a[j * n + c].l1_norm()))
             .unwrap_or(c);
         if a[p * n + c].l1_norm() == 0.0 {
-            return vec![Complex64::new(0.0, 0.0); n];
+            b.iter_mut().for_each(|v| *v = zero);
+            return;
         }
         if p != c {
-            for j in 0..n {
+            for j in c..n {
                 a.swap(c * n + j, p * n + j);
             }
             b.swap(c, p);
         }
-        let piv = a[c * n + c];
+        let end = (c..n)
+            .rev()
+            .find(|&j| a[c * n + j] != zero)
+            .map_or(c + 1, |j| j + 1);
+        let inv_piv = 1.0 / a[c * n + c];
         for i in c + 1..n {
-            let f = a[i * n + c] / piv;
-            if f.l1_norm() != 0.0 {
-                for j in c..n {
-                    let v = a[c * n + j];
-                    a[i * n + j] -= f * v;
-                }
-                let v = b[c];
-                b[i] -= f * v;
+            if a[i * n + c] == zero {
+                continue;
             }
+            let f = a[i * n + c] * inv_piv;
+            for j in c..end {
+                let v = a[c * n + j];
+                a[i * n + j] -= f * v;
+            }
+            let v = b[c];
+            b[i] -= f * v;
         }
     }
-    let mut x = vec![Complex64::new(0.0, 0.0); n];
     for i in (0..n).rev() {
         let mut s = b[i];
         for j in i + 1..n {
-            s -= a[i * n + j] * x[j];
+            s -= a[i * n + j] * b[j];
         }
-        x[i] = s / a[i * n + i];
+        b[i] = s / a[i * n + i];
     }
-    x
 }
 
 #[cfg(test)]
@@ -688,7 +741,7 @@ mod tests {
         for k in [0.01, 0.5, 1.3, 1.37, 2.0, 20.0] {
             let (a, b) = (
                 g.surface_kernel(w, k.into()),
-                homogeneous_kernel(&sand, w, k.into()),
+                HomogeneousKernel::new(&sand, w).at(k.into()),
             );
             assert!((a - b).norm() < 1e-10 * b.norm(), "k = {k}: {a} vs {b}");
         }

@@ -21,3 +21,23 @@ pub use quarter_car::QuarterCar;
 pub use rayleigh::RayleighGreen;
 pub use track_input::{Profile, ProfileShape, TrackInput};
 pub use vehicle::{Vehicle, VehicleKind};
+
+use num_complex::Complex64;
+
+/// The principal square root (cut along the negative real axis), without
+/// the hypot and atan2 of the polar form: the layer kernel takes several
+/// per wavenumber.
+pub(crate) fn principal_sqrt(z: Complex64) -> Complex64 {
+    let (x, y) = (z.re, z.im);
+    if x == 0.0 && y == 0.0 {
+        return Complex64::new(0.0, y);
+    }
+    let m = (x * x + y * y).sqrt();
+    if x >= 0.0 {
+        let t = ((m + x) * 0.5).sqrt();
+        Complex64::new(t, y / (2.0 * t))
+    } else {
+        let t = ((m - x) * 0.5).sqrt();
+        Complex64::new(y.abs() / (2.0 * t), t.copysign(y))
+    }
+}

@@ -102,8 +102,9 @@ pub enum GreenFunction {
     /// Eq 11: the far-field Rayleigh wave (the paper's).
     #[default]
     Rayleigh,
-    /// The full wave field of the half space: near field, P, S and Rayleigh
-    /// waves ([`super::lamb`]); uses the exact Rayleigh root whatever
+    /// The full wave field of the half space or of the layered ground: near
+    /// field, P, S, Rayleigh waves and layer modes ([`super::lamb`],
+    /// [`super::layered`]); uses the exact Rayleigh root whatever
     /// `rayleigh` says, and complex wave speeds c(1 + iγ) for the loss.
     Full,
 }

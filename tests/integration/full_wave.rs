@@ -178,6 +178,12 @@ fn adaptive_grid_equals_every_bin() {
             .map(|k| g.velocity_per_force(d_omega * k as f64, r))
             .collect();
         let max = exact.iter().map(|v| v.norm()).fold(0.0, f64::max);
+        let worst = grid
+            .iter()
+            .zip(&exact)
+            .map(|(a, b)| (a - b).norm() / b.norm().max(1e-8 * max))
+            .fold(0.0, f64::max);
+        eprintln!("{case} at {r} m: worst interpolation error {worst:.2e}");
         for (k, (a, b)) in grid.iter().zip(&exact).enumerate() {
             assert!(
                 (a - b).norm() <= 10.0 * GRID_TOLERANCE * b.norm().max(1e-8 * max),
