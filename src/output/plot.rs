@@ -78,6 +78,9 @@ pub enum YScale {
     Decibel,
     /// 10 log10(y / 1 unit²) for power-like quantities (|v|²).
     DecibelPower,
+    /// A ratio of two like quantities drawn as 20 log10(y) dB, the axis
+    /// spanning the data and 0 dB (agreement).
+    RatioDecibel,
 }
 
 /// One panel: a y axis and what is drawn against it.
@@ -300,7 +303,11 @@ fn y_transform(panel: &Panel) -> (YMap, Range<f64>, String) {
             let (scale, prefix) = decade(ymax);
             let top = if ymax > 0.0 { ymax / scale * 1.1 } else { 1.0 };
             let title = format!("{} ({prefix}{})", panel.y_label, panel.y_unit);
-            (Box::new(move |y| Some(y / scale)), -top..top, title)
+            (
+                Box::new(move |y| y.is_finite().then_some(y / scale)),
+                -top..top,
+                title,
+            )
         }
         YScale::Linear => {
             let (scale, prefix) = decade(ymax);
@@ -315,6 +322,16 @@ fn y_transform(panel: &Panel) -> (YMap, Range<f64>, String) {
                 0.0..top,
                 title,
             )
+        }
+        YScale::RatioDecibel => {
+            let db = |y: f64| (y > 0.0 && y.is_finite()).then(|| 20.0 * y.log10());
+            let (lo, hi) = panel
+                .curves
+                .iter()
+                .flat_map(|c| c.y.iter().filter_map(|&y| db(y)))
+                .fold((0.0_f64, 0.0_f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
+            let range = ((lo / 5.0).floor() * 5.0 - 5.0)..((hi / 5.0).ceil() * 5.0 + 5.0);
+            (Box::new(db), range, format!("{} (dB)", panel.y_label))
         }
         YScale::Decibel | YScale::DecibelPower => {
             let k = if panel.y_scale == YScale::Decibel {

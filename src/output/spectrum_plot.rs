@@ -188,7 +188,21 @@ pub fn subtitle(cases: &[Case], ground_name: &str, with_ground: bool) -> String 
     if with_ground {
         parts.push(ground_name.to_string());
         parts.push(format!("ρ = {} m", sc.range_m));
-        parts.push(format!("γ = {}", sc.ground.loss_factor));
+        if sc.layers.is_empty() {
+            parts.push(format!("γ = {}", sc.ground.loss_factor));
+        } else {
+            let losses: Vec<String> = sc
+                .layers
+                .iter()
+                .map(|l| l.material.loss_factor.to_string())
+                .collect();
+            parts.push(format!(
+                "{} layers over the half space, γ = {} / {}",
+                sc.layers.len(),
+                losses.join(", "),
+                sc.ground.loss_factor
+            ));
+        }
     } else {
         parts.push("force at the ground contact".into());
     }
@@ -299,25 +313,48 @@ pub fn compare_green_figure(rayleigh: Case, full: Case, ground_name: &str) -> Fi
             }
         })
         .collect();
+    let layered = !full.scenario.layers.is_empty();
     let mut top = panel(&[Column::Velocity], &[rayleigh], YScale::Linear, 0);
     top.curves = vec![
         Curve {
-            label: Some("Eq 11: far-field Rayleigh wave".into()),
+            label: Some(if layered {
+                "Eq 11: far-field Rayleigh wave of the half space alone".into()
+            } else {
+                "Eq 11: far-field Rayleigh wave".into()
+            }),
             x: f.clone(),
             y: vr,
             dashed: false,
         },
         Curve {
-            label: Some("full wave field".into()),
+            label: Some(if layered {
+                "full wave field of the layered ground".into()
+            } else {
+                "full wave field".into()
+            }),
             x: f.clone(),
             y: vf,
             dashed: false,
         },
     ];
+    // A ratio spanning more than a factor of 10 (layered ground, or far and
+    // lossy) reads better in dB, 0 dB where the two agree.
+    let (lo, hi) = ratio
+        .iter()
+        .filter(|r| r.is_finite() && **r > 0.0)
+        .fold((f64::INFINITY, 0.0_f64), |(lo, hi), &r| {
+            (lo.min(r), hi.max(r))
+        });
+    let in_db = hi > 10.0 * lo;
+    let y_scale = if in_db {
+        YScale::RatioDecibel
+    } else {
+        YScale::Linear
+    };
     let bottom = Panel {
         y_label: "Ratio full / Eq 11".into(),
         y_unit: String::new(),
-        y_scale: YScale::Linear,
+        y_scale,
         curves: vec![Curve {
             label: None,
             x: f.clone(),

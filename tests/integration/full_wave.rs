@@ -161,7 +161,8 @@ fn eq11_matches_pygrt_far_away() {
 
 /// `velocity_per_force_grid` (computed where the adaptive sampler needs it,
 /// interpolated between) equals the wave field computed at every bin, to
-/// 10 x its tolerance, near and far, homogeneous and layered.
+/// its tolerance (what it measures is the error of a coarser quadratic than
+/// the one it fills with), near and far, homogeneous and layered.
 #[test]
 fn adaptive_grid_equals_every_bin() {
     use seisig::model::layered::GRID_TOLERANCE;
@@ -186,7 +187,7 @@ fn adaptive_grid_equals_every_bin() {
         eprintln!("{case} at {r} m: worst interpolation error {worst:.2e}");
         for (k, (a, b)) in grid.iter().zip(&exact).enumerate() {
             assert!(
-                (a - b).norm() <= 10.0 * GRID_TOLERANCE * b.norm().max(1e-8 * max),
+                (a - b).norm() <= GRID_TOLERANCE * b.norm().max(1e-8 * max),
                 "{case} at {r} m, {:.1} Hz: {a} interpolated, {b} computed",
                 0.1 * k as f64
             );

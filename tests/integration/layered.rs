@@ -261,3 +261,55 @@ fn loss_factor_override_reaches_every_layer() {
         own_v[23]
     );
 }
+
+/// `--compare-green` on a layered ground: Eq 11 of the half space alone
+/// against the layered wave field, both column groups in the CSV, and a
+/// decodable PNG (whose ratio panel is in dB: the soft layers make the
+/// ratio span more than a factor of 10 by 100 Hz).
+#[test]
+fn compare_green_on_layered_ground() {
+    let dir = tempfile::tempdir().unwrap();
+    let ground = data("three_layers.toml");
+    seisig(dir.path())
+        .args([
+            "spectrum",
+            "--vehicle",
+            "leopard1",
+            "--ground",
+            &ground,
+            "--green",
+            "full",
+            "--compare-green",
+            "--df",
+            "1",
+            "--window",
+            "0.5",
+            "--csv",
+            "c.csv",
+            "--png",
+            "c.png",
+        ])
+        .assert()
+        .success();
+    let text = std::fs::read_to_string(dir.path().join("c.csv")).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (eq11, full) = (
+        col("rayleigh_velocity_m_s_per_hz"),
+        col("full_velocity_m_s_per_hz"),
+    );
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let ratio = |f: usize| rows[f][full] / rows[f][eq11];
+    assert!(
+        ratio(100) < 0.3 && ratio(20) > 2.0,
+        "{} {}",
+        ratio(100),
+        ratio(20)
+    );
+    let img = image::open(dir.path().join("c.png")).unwrap();
+    assert!(img.width() >= 1000 && img.height() >= 1000);
+}
