@@ -19,7 +19,7 @@ use crate::{Error, Result};
     after_help = "Example:\n  seisig dispersion --ground my_site.toml --csv disp.csv --png disp.png"
 )]
 pub struct DispersionArgs {
-    /// Built-in ground or path to a ground TOML file (with [[layers]] for a layered site).
+    /// Built-in ground or path to a ground TOML file (with `[[layers]]` for a layered site).
     #[arg(long, value_name = "NAME|PATH", default_value = "sand")]
     pub ground: String,
     /// Lowest frequency, Hz.

@@ -16,6 +16,25 @@
 //! first sign change of D when c rises from below the slowest shear speed,
 //! refined by bisection. Elastic (the loss factors do not move the modes
 //! to first order). Checked against disba (PyPI) in the tests.
+//!
+//! **The wave field** ([`LayeredGround::displacement_per_force`]): the same
+//! layer system in complex arithmetic, with complex speeds c(1 + iγ) per
+//! layer, the free surface loaded by a unit point force (a global-matrix
+//! formulation, after Knopoff 1964, solved by banded Gaussian elimination
+//! with partial pivoting; each layer on cosh/sinh or, where it is thick
+//! against its decay length, on two one-sided exponentials, so that no
+//! entry grows), gives the kernel K(k) of u_z = ∫ K J_0(kr) k dk. The half
+//! space of the top material comes from Lamb's contour solution
+//! ([`super::lamb`]); only K − K_top is integrated, along a path lifted
+//! above the real axis (all poles and branch points lie below it), which
+//! keeps the integrand smooth whatever γ. Accuracy controls: path height
+//! 1.5/r and step 0.4/r (finer near the origin), integration limit
+//! max(2ω/c_min, 10/h_1), and the frequency-sampling tolerance of
+//! [`GRID_TOLERANCE`]. Checked against the direct real-axis integral
+//! ([`LayeredGround::displacement_direct`]) from 0.1 to 500 Hz and 1 to
+//! 500 m, and against pygrt-kit 0.18.0 (generalised reflection-transmission
+//! coefficients, Bouchon's discrete wavenumber method) within 2%
+//! (tests/integration/full_wave.rs; worst seen 6.4e-3).
 
 use num_complex::Complex64;
 
@@ -453,7 +472,7 @@ impl LayeredGround {
     /// unit vertical point force: u_z(r) = ∫_0^∞ K(k) J_0(kr) k dk, m/N·m²
     /// (the layer system with the surface load as its right-hand side;
     /// complex speeds c(1 + iγ)). One evaluation; the integrals reuse a
-    /// [`SurfaceSystem`] per frequency.
+    /// layer system (`SurfaceSystem`) per frequency.
     pub fn surface_kernel(&self, omega: f64, k: Complex64) -> Complex64 {
         SurfaceSystem::new(self, omega).kernel(k)
     }
@@ -478,7 +497,7 @@ impl LayeredGround {
     /// u_z/F at (ω, r), m/N: the half space of the top material by Lamb's
     /// contour method ([`super::lamb`]), plus the integral of what the
     /// layering changes, K(k) − K_top(k), along a path just above the real
-    /// axis ([`Self::lifted_path_integral`]). That difference dies away like
+    /// axis (`lifted_path_integral`). That difference dies away like
     /// e^{−2k h_1} beyond the modal wavenumbers, so the integral stops at
     /// max(2 ω/c_min, 10/h_1). Equal to [`Self::displacement_direct`]
     /// (tested) and several times faster.

@@ -157,7 +157,7 @@ pub fn write(dest: &Destination, bytes: &[u8]) -> std::result::Result<(), WriteE
     }
 }
 
-/// Failure of [`write`].
+/// Failure of [`write()`].
 #[derive(Debug, thiserror::Error)]
 pub enum WriteError {
     /// The reader of stdout went away: not an error for a CLI.
