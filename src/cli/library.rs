@@ -60,11 +60,14 @@ pub fn grounds_text() -> Result<String> {
 
 /// Options of `seisig describe`.
 #[derive(Debug, Args)]
-#[command(after_help = "Example:\n  seisig describe --vehicle leopard1 --ground sand")]
+#[command(
+    after_help = "Examples:\n  seisig describe --vehicle leopard1 --ground sand\n  seisig describe --ground tests/data/three_layers.toml   (a layered ground and its dispersion)"
+)]
 pub struct DescribeArgs {
-    /// Built-in vehicle or path to a vehicle TOML file.
+    /// Built-in vehicle or path to a vehicle TOML file (without it, only the
+    /// ground is described).
     #[arg(long, value_name = "NAME|PATH")]
-    pub vehicle: String,
+    pub vehicle: Option<String>,
     /// Built-in ground or path to a ground TOML file.
     #[arg(long, value_name = "NAME|PATH", default_value = "sand")]
     pub ground: String,
@@ -75,15 +78,61 @@ pub struct DescribeArgs {
 
 /// Text of `seisig describe`.
 pub fn describe_text(args: &DescribeArgs) -> Result<String> {
-    let (mut v, vsrc) = load_vehicle(&args.vehicle)?;
-    if let Some(speed) = args.speed {
-        v = v
-            .with_speed(speed)
-            .map_err(|e| e.with_origin("command line").renamed("--speed"))?;
-    }
+    let vehicle = match &args.vehicle {
+        Some(name) => {
+            let (mut v, vsrc) = load_vehicle(name)?;
+            if let Some(speed) = args.speed {
+                v = v
+                    .with_speed(speed)
+                    .map_err(|e| e.with_origin("command line").renamed("--speed"))?;
+            }
+            Some((v, vsrc))
+        }
+        None if args.speed.is_some() => {
+            return Err(crate::Error::Usage("--speed needs --vehicle".into()));
+        }
+        None => None,
+    };
     let (g, gsrc) = load_ground(&args.ground)?;
     let exact = g.ground.wave_speeds(RayleighSpeed::Exact);
-    let paper = g.ground.wave_speeds(RayleighSpeed::Paper);
+    let mut s = String::new();
+    if let Some((v, vsrc)) = &vehicle {
+        s.push_str(&describe_vehicle(v, &vsrc.origin));
+        s.push('\n');
+    }
+    s.push_str(&describe_ground(&g, &gsrc.origin));
+    let Some((v, _)) = &vehicle else {
+        return Ok(s);
+    };
+    let f_tr = v.track_hz();
+    let mut line = |l: String| {
+        s.push_str(&l);
+        s.push('\n');
+    };
+    line(String::new());
+    line("together".into());
+    if g.layers.is_empty() {
+        line(format!(
+            "  Rayleigh wavelength at V/a    {:>10.3} m     (c_R / f_tr, exact c_R)",
+            exact.c_r / f_tr
+        ));
+        let decay = 1.0 / (g.ground.loss_factor * std::f64::consts::TAU * f_tr / exact.c_r);
+        if decay.is_finite() {
+            line(format!(
+                "  1/e distance of loss at V/a   {decay:>10.2} m     (1 / (γ k_R))"
+            ));
+        }
+    } else if let Some(c) = g.layered().fundamental_phase_velocity(f_tr) {
+        line(format!(
+            "  Rayleigh wavelength at V/a    {:>10.3} m     (fundamental mode, c = {c:.2} m/s)",
+            c / f_tr
+        ));
+    }
+    Ok(s)
+}
+
+/// The vehicle part of `seisig describe`.
+fn describe_vehicle(v: &crate::model::Vehicle, origin: &str) -> String {
     let f_tr = v.track_hz();
     let q = &v.wheel;
     let mut s = String::new();
@@ -91,7 +140,7 @@ pub fn describe_text(args: &DescribeArgs) -> Result<String> {
         s.push_str(&l);
         s.push('\n');
     };
-    line(format!("{}   [{}]", v.name, vsrc.origin));
+    line(format!("{}   [{}]", v.name, origin));
     line(format!("  kind                          {:?}", v.kind).to_lowercase());
     line(format!(
         "  speed V                       {:>10.3} m/s",
@@ -133,8 +182,20 @@ pub fn describe_text(args: &DescribeArgs) -> Result<String> {
         "  damping α = B_s/2M_w          {:>10.3} 1/s",
         q.alpha()
     ));
-    line(String::new());
-    line(format!("{}   [{}]", g.name, gsrc.origin));
+    s
+}
+
+/// The ground part of `seisig describe`: speeds, layers and, for a layered
+/// ground, the fundamental Rayleigh mode.
+fn describe_ground(g: &crate::config::NamedGround, origin: &str) -> String {
+    let exact = g.ground.wave_speeds(RayleighSpeed::Exact);
+    let paper = g.ground.wave_speeds(RayleighSpeed::Paper);
+    let mut s = String::new();
+    let mut line = |l: String| {
+        s.push_str(&l);
+        s.push('\n');
+    };
+    line(format!("{}   [{}]", g.name, origin));
     line(format!(
         "  c_l                           {:>10.2} m/s",
         exact.c_l
@@ -180,19 +241,7 @@ pub fn describe_text(args: &DescribeArgs) -> Result<String> {
             }
         }
     }
-    line(String::new());
-    line("together".into());
-    line(format!(
-        "  Rayleigh wavelength at V/a    {:>10.3} m     (c_R / f_tr, exact c_R)",
-        exact.c_r / f_tr
-    ));
-    let decay = 1.0 / (g.ground.loss_factor * std::f64::consts::TAU * f_tr / exact.c_r);
-    if decay.is_finite() {
-        line(format!(
-            "  1/e distance of loss at V/a   {decay:>10.2} m     (1 / (γ k_R))"
-        ));
-    }
-    Ok(s)
+    s
 }
 
 /// Print a text on stdout (a closed pipe is a quiet stop).

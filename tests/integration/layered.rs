@@ -313,3 +313,35 @@ fn compare_green_on_layered_ground() {
     let img = image::open(dir.path().join("c.png")).unwrap();
     assert!(img.width() >= 1000 && img.height() >= 1000);
 }
+
+/// `seisig describe --ground G` alone describes a layered ground with its
+/// fundamental Rayleigh mode (the same numbers as the dispersion curve);
+/// `--speed` without `--vehicle` is refused.
+#[test]
+fn describe_ground_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let ground = data("three_layers.toml");
+    let out = seisig(dir.path())
+        .args(["describe", "--ground", &ground])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let want = load_ground(&ground)
+        .unwrap()
+        .0
+        .layered()
+        .fundamental_phase_velocity(20.0)
+        .unwrap();
+    assert!(text.contains("layer 2:"), "{text}");
+    assert!(
+        text.contains(&format!("20.0 Hz   c = {want:>7.2} m/s")),
+        "{text}"
+    );
+    assert!(!text.contains("together"), "{text}");
+    seisig(dir.path())
+        .args(["describe", "--ground", &ground, "--speed", "3"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("--speed needs --vehicle"));
+}
