@@ -400,6 +400,15 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
 
     let mut computed = Vec::new();
     for (scenario, source) in cases {
+        let evaluations = scenario.wave_field_evaluations();
+        let seconds = scenario.layered().seconds_for(evaluations);
+        if seconds > 30.0 {
+            eprintln!(
+                "seisig: note: the layered wave field at {} m up to {} Hz needs up to {evaluations:.1e} kernel \
+                 evaluations: it may take some {:.0} s",
+                scenario.range_m, scenario.grid.fmax_hz, seconds
+            );
+        }
         let spectrum = scenario.compute()?;
         for note in &spectrum.notes {
             eprintln!("seisig: {}: {note}", scenario.vehicle.name);

@@ -47,6 +47,10 @@ use crate::Result;
 /// interpolates between the bins it computes (measured as it goes).
 pub const GRID_TOLERANCE: f64 = 1e-3;
 
+/// The longest a layered wave field may be estimated to take
+/// ([`LayeredGround::seconds_for`]), s: one hour.
+pub const MAX_WAVE_FIELD_SECONDS: f64 = 3600.0;
+
 /// One layer: a thickness of a homogeneous material.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Layer {
@@ -475,6 +479,28 @@ impl LayeredGround {
     /// layer system (`SurfaceSystem`) per frequency.
     pub fn surface_kernel(&self, omega: f64, k: Complex64) -> Complex64 {
         SurfaceSystem::new(self, omega).kernel(k)
+    }
+
+    /// An upper bound on the kernel evaluations of
+    /// [`Self::velocity_per_force_grid`] for n bins up to `f_max_hz` at
+    /// distance r (every bin computed; the steps of `lifted_path_integral`):
+    /// what a layered wave field will cost, before it is computed.
+    pub fn kernel_evaluations(&self, f_max_hz: f64, n: usize, r: f64) -> f64 {
+        let Some(first) = self.layers.first() else {
+            return 0.0;
+        };
+        let omega = std::f64::consts::TAU * f_max_hz;
+        let k_max = (2.0 * omega / self.min_shear_speed()).max(10.0 / first.thickness_m);
+        let near = 32.0 * self.max_longitudinal_speed() / self.min_shear_speed();
+        n as f64 * (k_max * r / 0.4 + 400.0 + near)
+    }
+
+    /// A rough wall-clock estimate for that many kernel evaluations on this
+    /// machine's threads, s (measured: 2.5e-7 s per evaluation for two
+    /// layers on 2 cores; the cost grows with the layer count).
+    pub fn seconds_for(&self, evaluations: f64) -> f64 {
+        let threads = rayon::current_num_threads().max(1) as f64;
+        evaluations * 2.5e-7 * (self.layers.len() as f64 + 1.0) / 3.0 * 2.0 / threads
     }
 
     /// v_z/F at ω_k = k Δω, k = 0 … n−1, distance r: [`Self::velocity_per_force`]

@@ -199,7 +199,39 @@ impl Scenario {
                 ),
             ));
         }
+        let evaluations = self.wave_field_evaluations();
+        let seconds = self.layered().seconds_for(evaluations);
+        if seconds > super::layered::MAX_WAVE_FIELD_SECONDS {
+            return Err(Error::Usage(format!(
+                "--green full on this layered ground at --range {} m up to --fmax {} Hz (df {} Hz) needs up to \
+                 {evaluations:.1e} kernel evaluations, about {:.1} hours on {} threads, more than the limit of \
+                 one hour: lower --range or --fmax, or raise --df",
+                self.range_m,
+                self.grid.fmax_hz,
+                self.grid.df_hz,
+                seconds / 3600.0,
+                rayon::current_num_threads()
+            )));
+        }
         Ok(())
+    }
+
+    /// The ground as layers over the half space (none for a homogeneous one).
+    pub fn layered(&self) -> super::layered::LayeredGround {
+        super::layered::LayeredGround {
+            layers: self.layers.clone(),
+            half_space: self.ground,
+        }
+    }
+
+    /// Upper bound on the layered wave field's kernel evaluations (0 unless
+    /// `--green full` on a layered ground).
+    pub fn wave_field_evaluations(&self) -> f64 {
+        if self.green != GreenFunction::Full || self.layers.is_empty() {
+            return 0.0;
+        }
+        self.layered()
+            .kernel_evaluations(self.grid.fmax_hz, self.grid.n_bins(), self.range_m)
     }
 
     /// Derived quantities.
@@ -260,11 +292,10 @@ impl Scenario {
             green: match self.green {
                 GreenFunction::Rayleigh => RayleighGreen::new(&self.ground, self.rayleigh)
                     .velocity_per_force_grid(d_omega, n, self.range_m),
-                GreenFunction::Full => super::layered::LayeredGround {
-                    layers: self.layers.clone(),
-                    half_space: self.ground,
+                GreenFunction::Full => {
+                    self.layered()
+                        .velocity_per_force_grid(d_omega, n, self.range_m)
                 }
-                .velocity_per_force_grid(d_omega, n, self.range_m),
             },
         }
     }
