@@ -318,7 +318,8 @@ impl LossyMedium {
 /// sinh(νz)/ν where |νh| < 1 (distinct even as ν → 0), else e^{−νz} and
 /// e^{−ν(h−z)}, each at most 1 in size at both faces (distinct, and free of
 /// the huge and tiny numbers that make the cosh/sinh pair ill-conditioned
-/// for thick evanescent layers).
+/// for thick evanescent layers). Returned as (value, slope) of both
+/// functions at the top face z = 0 and at the bottom face z = h.
 fn lossy_basis(nu2: Complex64, h: f64) -> [[(Complex64, Complex64); 2]; 2] {
     let nu = principal_sqrt(nu2);
     let nh2 = (nu * h).norm_sqr();
