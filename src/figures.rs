@@ -178,6 +178,8 @@ fn fig9(leo: &Scenario, ground: &str) -> Result<PaperFigure> {
             x: s.frequency_hz.clone(),
             y,
             dashed: i == 1,
+            colour: None,
+            points: false,
         });
         first.get_or_insert((sc, s));
     }

@@ -118,6 +118,8 @@ pub fn run(args: &DispersionArgs) -> Result<Outcome> {
                     x: f.clone(),
                     y: c.clone(),
                     dashed: false,
+                    colour: None,
+                    points: false,
                 }],
                 annotations: vec![],
                 markers: vec![],

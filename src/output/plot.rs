@@ -44,6 +44,11 @@ pub struct Curve {
     pub y: Vec<f64>,
     /// Drawn dashed.
     pub dashed: bool,
+    /// Palette index (None: the curve's position in its panel), so that
+    /// related curves can share a colour.
+    pub colour: Option<usize>,
+    /// Drawn as dots at its points (reference values), not as a line.
+    pub points: bool,
 }
 
 /// A labelled point (a peak).
@@ -421,7 +426,7 @@ where
     }
 
     for (i, c) in panel.curves.iter().enumerate() {
-        let color = PALETTE[i % PALETTE.len()];
+        let color = PALETTE[c.colour.unwrap_or(i) % PALETTE.len()];
         let pts: Vec<(f64, f64)> =
             c.x.iter()
                 .zip(&c.y)
@@ -430,7 +435,11 @@ where
         // Thick polylines get miter spikes at sharp turns (peaks, min-max
         // decimated signals): dense curves are drawn one pixel wide.
         let style = color.stroke_width(if pts.len() > DENSE { 1 } else { 2 });
-        let series = if c.dashed {
+        let series = if c.points {
+            chart
+                .draw_series(pts.into_iter().map(|p| Circle::new(p, 5, color.filled())))
+                .map_err(plot_err)?
+        } else if c.dashed {
             chart
                 .draw_series(DashedLineSeries::new(pts, 10, 6, style))
                 .map_err(plot_err)?
@@ -503,10 +512,13 @@ where
     ))
     .map_err(plot_err)?;
     for (row, (i, c)) in entries.iter().enumerate() {
-        let color = PALETTE[i % PALETTE.len()];
+        let color = PALETTE[c.colour.unwrap_or(*i) % PALETTE.len()];
         let y = top + 6 + row as i32 * line + line / 2;
         let x = b.0 + 10;
-        if c.dashed {
+        if c.points {
+            root.draw(&Circle::new((x + sample / 2, y), 5, color.filled()))
+                .map_err(plot_err)?;
+        } else if c.dashed {
             for k in 0..3 {
                 let x0 = x + k * 15;
                 root.draw(&PathElement::new(

@@ -129,6 +129,8 @@ pub fn panel(columns: &[Column], cases: &[Case], y_scale: YScale, annotate: usiz
                 x: case.spectrum.frequency_hz.clone(),
                 y,
                 dashed: false,
+                colour: None,
+                points: false,
             });
         }
     }
@@ -325,6 +327,8 @@ pub fn compare_green_figure(rayleigh: Case, full: Case, ground_name: &str) -> Fi
             x: f.clone(),
             y: vr,
             dashed: false,
+            colour: None,
+            points: false,
         },
         Curve {
             label: Some(if layered {
@@ -335,6 +339,8 @@ pub fn compare_green_figure(rayleigh: Case, full: Case, ground_name: &str) -> Fi
             x: f.clone(),
             y: vf,
             dashed: false,
+            colour: None,
+            points: false,
         },
     ];
     // A ratio spanning more than a factor of 10 (layered ground, or far and
@@ -360,6 +366,8 @@ pub fn compare_green_figure(rayleigh: Case, full: Case, ground_name: &str) -> Fi
             x: f.clone(),
             y: ratio,
             dashed: false,
+            colour: None,
+            points: false,
         }],
         annotations: vec![],
         markers: vec![],
