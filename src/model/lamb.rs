@@ -19,16 +19,22 @@
 //!
 //! **Method**: with J_0 = (H_0^(1) + H_0^(2))/2 and the integrand even in k,
 //! the integral is ½∫_{−∞}^{∞} … H_0^(2)(kr) k dk, closed in the lower half
-//! plane where H_0^(2) decays: minus 2πi times the Rayleigh-pole residue
-//! (the pole k_p = ω/(c_R(1 + iγ)), c_R the exact root), plus one integral
-//! along each branch cut, drawn vertically down from k_l and k_t, of the
-//! jump of the integrand between the cut's two sides. Along a cut
+//! plane where H_0^(2) decays: minus 2πi times the residues of the zeros
+//! of F enclosed (the Rayleigh pole k_p = ω/(c_R(1 + iγ)), c_R the exact
+//! root, and, for Poisson ratios above about 0.32, a "leaky" zero that the
+//! vertical cuts leave on the contour's sheet), plus one integral along
+//! each branch cut, drawn vertically down from k_l and k_t, of the jump of
+//! the integrand between the cut's two sides. The zeros are the roots of
+//! the rationalised Rayleigh cubic (Durand-Kerner), each kept if F
+//! vanishes there on this sheet below the real axis. Along a cut
 //! k = k_b − is, H_0^(2)(kr) falls like e^{−sr}, so the integrals converge
 //! fast at every distance; they are summed by Gauss-Legendre panels in
 //! t = √s (which removes the √s at the branch point) on a geometric grid
-//! of s. Accuracy: 1e-6 relative against a brute-force real-axis
-//! integral, and within the tolerances stated in the tests against the
-//! static and far-field limits.
+//! of s, graded down to its distance around any zero of F (on either
+//! side's sheet) that lies close to a cut. Accuracy: 1e-6 relative against
+//! a brute-force real-axis integral for σ = 0.25, 5e-5 (the oracle's own
+//! limit) from σ = 0.2 to 0.499, and within the tolerances stated in the
+//! tests against the static and far-field limits and pygrt-kit.
 
 use std::f64::consts::PI;
 
@@ -75,6 +81,43 @@ pub struct LambGreen {
     s_p: Complex64,
     /// The complex shear modulus μ(1 + iγ)² that goes with the complex speeds.
     mu: Complex64,
+    /// Other zeros of the Rayleigh function on the contour's sheet in the
+    /// lower half plane (the "leaky" roots, which exist for Poisson ratios
+    /// above about 0.26), as multiples of k_t: their residues are part of
+    /// the closed contour as much as the Rayleigh pole's. At most four.
+    leaky: [Option<Complex64>; 4],
+    /// Every root ±1/√y of the Rayleigh cubic on any sheet, times s_t
+    /// (k/ω): where one comes close to a branch cut the cut's quadrature
+    /// is refined around it.
+    zeros: [Complex64; 6],
+}
+
+/// The roots y = (c/c_t)² of the Rayleigh cubic
+/// y³ − 8y² + (24 − 16q)y − 16(1 − q) = 0, q = (c_t/c_l)² (Durand-Kerner,
+/// then Newton).
+fn rayleigh_cubic_roots(q: f64) -> [Complex64; 3] {
+    let p = |y: Complex64| ((y - 8.0) * y + (24.0 - 16.0 * q)) * y - 16.0 * (1.0 - q);
+    let mut z = [
+        Complex64::new(0.4, 0.9),
+        Complex64::new(0.4, 0.9).powu(2),
+        Complex64::new(0.4, 0.9).powu(3),
+    ];
+    for _ in 0..500 {
+        let prev = z;
+        for i in 0..3 {
+            let mut d = Complex64::new(1.0, 0.0);
+            for j in 0..3 {
+                if j != i {
+                    d *= z[i] - z[j];
+                }
+            }
+            z[i] -= p(z[i]) / d;
+        }
+        if (0..3).all(|i| (z[i] - prev[i]).norm() < 1e-15 * (1.0 + z[i].norm())) {
+            break;
+        }
+    }
+    z
 }
 
 impl LambGreen {
@@ -84,11 +127,46 @@ impl LambGreen {
         let c_t = ground.shear_speed();
         let c_l = ground.longitudinal_speed();
         let c_r = rayleigh_ratio(ground.poisson_ratio) * c_t;
+        let (s_l, s_t) = (1.0 / (c_l * damp), 1.0 / (c_t * damp));
+        // Which roots of the rationalised equation are zeros of F on this
+        // sheet, below the axis (independent of ω: everything scales with it).
+        let (k_l, k_t) = (s_l, s_t);
+        let kt2 = k_t * k_t;
+        let f = |k: Complex64| {
+            let a = 2.0 * k * k - kt2;
+            let b = 4.0 * k * k * nu(k, k_l) * nu(k, k_t);
+            ((a * a - b).norm(), (a * a).norm() + b.norm())
+        };
+        let mut leaky = [None; 4];
+        let mut zeros = [Complex64::new(0.0, 0.0); 6];
+        let mut n = 0;
+        let y_r = (c_r / c_t).powi(2);
+        for (i, y) in rayleigh_cubic_roots((c_t / c_l).powi(2))
+            .into_iter()
+            .enumerate()
+        {
+            zeros[2 * i] = k_t / y.sqrt();
+            zeros[2 * i + 1] = -k_t / y.sqrt();
+            if (y - y_r).norm() < 1e-9 * y_r {
+                continue;
+            }
+            for sign in [1.0, -1.0] {
+                let zeta = sign / y.sqrt();
+                let k = zeta * k_t;
+                let (value, size) = f(k);
+                if k.im < 0.0 && value <= 1e-9 * size && n < 4 {
+                    leaky[n] = Some(zeta);
+                    n += 1;
+                }
+            }
+        }
         LambGreen {
-            s_l: 1.0 / (c_l * damp),
-            s_t: 1.0 / (c_t * damp),
+            s_l,
+            s_t,
             s_p: 1.0 / (c_r * damp),
             mu: ground.shear_modulus_pa * damp * damp,
+            leaky,
+            zeros,
         }
     }
 
@@ -100,12 +178,21 @@ impl LambGreen {
             let a = 2.0 * k * k - kt2;
             kt2 * nl / (a * a - 4.0 * k * k * nl * nt)
         };
-        // Rayleigh pole: −2πi · ½ k_t² ν_l k H_0^(2)(kr) / F′(k).
-        let (nl, nt) = (nu(k_p, k_l), nu(k_p, k_t));
-        let a = 2.0 * k_p * k_p - kt2;
-        let f_prime =
-            8.0 * k_p * a - 8.0 * k_p * nl * nt - 4.0 * k_p * k_p * k_p * (nt / nl + nl / nt);
-        let pole = Complex64::new(0.0, -PI) * kt2 * nl * k_p * h0_2(k_p * r) / f_prime;
+        // A pole: −2πi · ½ k_t² ν_l k H_0^(2)(kr) / F′(k). The Rayleigh pole,
+        // and the leaky roots where the contour's sheet has them.
+        let residue = |k: Complex64| {
+            let (nl, nt) = (nu(k, k_l), nu(k, k_t));
+            let a = 2.0 * k * k - kt2;
+            let f_prime = 8.0 * k * a - 8.0 * k * nl * nt - 4.0 * k * k * k * (nt / nl + nl / nt);
+            Complex64::new(0.0, -PI) * kt2 * nl * k * h0_2(k * r) / f_prime
+        };
+        let pole = residue(k_p)
+            + self
+                .leaky
+                .iter()
+                .flatten()
+                .map(|&zeta| residue(zeta * k_t))
+                .sum::<Complex64>();
         // Branch cuts from k_l and k_t: (−i) ∫_0^∞ [G(−ν_b) − G(ν_b)](k_b − is) ds,
         // G = ½ g k H_0^(2)(kr), ν_b changing sign across its own cut.
         let cut = |k_b: Complex64, is_l: bool| {
@@ -128,6 +215,25 @@ impl LambGreen {
                 s *= 2.0;
             }
             edges.push(s_max);
+            // A zero of F (on either side's sheet) a distance d from the cut
+            // at depth s0 makes the jump nearly singular there: panels
+            // graded geometrically down to width d around s0.
+            for z in self.zeros {
+                let k_c = z * omega;
+                let (s0, d) = (k_b.im - k_c.im, (k_c.re - k_b.re).abs());
+                if s0 <= 0.0 || s0 >= s_max || d >= 0.5 * s0 {
+                    continue;
+                }
+                let d = d.max(1e-12 * s0);
+                let mut w = d;
+                while w < 0.5 * s0 {
+                    edges.push(s0 - w);
+                    edges.push((s0 + w).min(s_max));
+                    w *= 2.0;
+                }
+            }
+            edges.sort_by(f64::total_cmp);
+            edges.dedup();
             let mut total = Complex64::new(0.0, 0.0);
             for w in edges.windows(2) {
                 let (ta, tb) = (w[0].sqrt(), w[1].sqrt());
@@ -218,6 +324,53 @@ mod tests {
             assert!(
                 (fast - slow).norm() < 1e-6 * slow.norm(),
                 "{f} Hz, {r} m: {fast} vs {slow}"
+            );
+        }
+    }
+
+    /// Above a Poisson ratio of about 0.31 the Rayleigh function has a
+    /// pair of leaky zeros; one crosses the P wave's cut onto the
+    /// contour's sheet near σ = 0.32–0.335 (where it passes the cut the
+    /// cut's quadrature must resolve it). Poles, leaky residues and cuts
+    /// against the real-axis integral from σ = 0.2 to 0.499, through the
+    /// crossing, for two loss factors. (Before the leaky residues were
+    /// added this was 33% out at σ = 0.45, 5 Hz, 11.8 m.)
+    #[test]
+    fn contour_equals_real_axis_integral_at_every_poisson_ratio() {
+        let sigmas = [
+            0.2, 0.26, 0.3, 0.317, 0.32, 0.325, 0.33, 0.335, 0.34, 0.4, 0.45, 0.49, 0.499,
+        ];
+        for sigma in sigmas {
+            for loss in [0.05, 0.2] {
+                let g = Ground::new(1600.0, 1.5e7, sigma, loss).unwrap();
+                let lg = LambGreen::new(&g);
+                for (f, r) in [(5.0, 11.8), (20.0, 1.0)] {
+                    let fast = lg.displacement_per_force(TAU * f, r);
+                    let slow = displacement_by_real_axis(&g, TAU * f, r, 1600.0, 80.0);
+                    assert!(
+                        (fast - slow).norm() < 5e-5 * slow.norm(),
+                        "σ {sigma}, γ {loss}, {f} Hz, {r} m: {fast} vs {slow}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// σ = 0.45 against pygrt-kit 0.18.0 (`grt greenfn`, the settings of
+    /// tools/reference/full_wave.py, Q = 10 ⇔ γ = 0.05): ρ = 1600 kg/m³,
+    /// μ = 1.5e7 Pa, 5 Hz.
+    #[test]
+    fn high_poisson_ratio_matches_pygrt() {
+        let g = Ground::new(1600.0, 1.5e7, 0.45, 0.05).unwrap();
+        let lg = LambGreen::new(&g);
+        for (r, reference) in [
+            (11.8, Complex64::new(1.581e-10, -5.442e-10)),
+            (1.0, Complex64::new(-5.016e-9, 2.795e-9)),
+        ] {
+            let u = lg.displacement_per_force(TAU * 5.0, r);
+            assert!(
+                (u - reference).norm() < 2e-3 * reference.norm(),
+                "{r} m: {u} vs pygrt-kit {reference}"
             );
         }
     }

@@ -578,10 +578,14 @@ impl LayeredGround {
 
     /// u_z/F at (ω, r), m/N, by integrating the kernel along the real k
     /// axis (Simpson) with the top material's static asymptote a/k taken
-    /// out and added back exactly (∫ a J_0(kr) dk = a/r), up to 12 times the
-    /// largest shear wavenumber (and at least 20/h_1 and 60/r), on steps that
-    /// resolve J_0(kr) and the modal poles: the slow, direct form, the oracle of
-    /// [`Self::displacement_per_force`].
+    /// out and added back exactly (∫ a J_0(kr) dk = a/r), up to 48 times the
+    /// largest shear wavenumber (and at least 20/h_1 and 60/r; at 12 times
+    /// the truncated tail was 0.8% of a nearly incompressible layer's field
+    /// at kr ≈ 140), on steps that resolve J_0(kr) and the modal poles: the
+    /// slow, direct form, the oracle of [`Self::displacement_per_force`].
+    /// Valid for loss factors of 1e-3 and more (the steps follow pole
+    /// widths γk no finer than that; a nearly elastic ground's poles sit
+    /// on the axis and this sum misses them).
     pub fn displacement_direct(&self, omega: f64, r: f64) -> Complex64 {
         let top = self.layers.first().map_or(self.half_space, |l| l.material);
         let m = LossyMedium::of(&top);
@@ -599,7 +603,7 @@ impl LayeredGround {
         // material's a/k until the first interface is many decay lengths
         // deep (k h_1 ≫ 1).
         let k_layers = self.layers.first().map_or(0.0, |l| 20.0 / l.thickness_m);
-        let k_max = (12.0 * k_s_max).max(60.0 / r).max(k_layers);
+        let k_max = (48.0 * k_s_max).max(60.0 / r).max(k_layers);
         let dk = (std::f64::consts::TAU / (12.0 * r))
             .min(0.25 * gamma * omega / (self.half_space.shear_speed() * 1.2))
             .min(k_max / 400.0);
@@ -795,29 +799,39 @@ mod tests {
 
     /// The fast form (Lamb for the top material + the layering's difference
     /// along the lifted path) equals the direct real-axis integral for the
-    /// soft layer over sand, near and far, from 0.1 to 500 Hz (where the
-    /// wave field is above the oracle's floor of about 1e-15 m/N).
+    /// soft layer over sand, and for a nearly incompressible 1.5 m layer
+    /// (σ = 0.48, whose Lamb part has a leaky zero on its sheet), near and
+    /// far, from 0.1 to 500 Hz (where the wave field is above the oracle's
+    /// floor of about 1e-15 m/N).
     #[test]
     fn difference_form_equals_direct_integral() {
-        let g = LayeredGround {
+        let soft = LayeredGround {
             layers: vec![Layer::new(2.0, material(1700.0, 2e7, 0.3)).unwrap()],
             half_space: material(1800.0, 4e7, 0.25),
         };
-        for (f, r) in [
-            (2.0, 11.8),
-            (23.0, 11.8),
-            (60.0, 30.0),
-            (10.0, 100.0),
-            (0.1, 500.0),
-            (0.5, 200.0),
-            (0.1, 1.0),
-            (500.0, 1.0),
-        ] {
+        let saturated = LayeredGround {
+            layers: vec![Layer::new(1.5, material(1900.0, 1.2e7, 0.48)).unwrap()],
+            half_space: material(2000.0, 8e7, 0.33),
+        };
+        for (g, f, r) in [soft, saturated].iter().flat_map(|g| {
+            [
+                (2.0, 11.8),
+                (23.0, 11.8),
+                (60.0, 30.0),
+                (10.0, 100.0),
+                (0.1, 500.0),
+                (0.5, 200.0),
+                (0.1, 1.0),
+                (500.0, 1.0),
+            ]
+            .map(|(f, r)| (g, f, r))
+        }) {
             let w = std::f64::consts::TAU * f;
             let (fast, slow) = (g.displacement_per_force(w, r), g.displacement_direct(w, r));
             assert!(
                 (fast / slow - 1.0).norm() < 3e-3,
-                "{f} Hz, {r} m: ratio {}",
+                "σ {}, {f} Hz, {r} m: ratio {}",
+                g.layers[0].material.poisson_ratio,
                 fast / slow
             );
         }

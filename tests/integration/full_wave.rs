@@ -194,3 +194,16 @@ fn adaptive_grid_equals_every_bin() {
         }
     }
 }
+
+/// Poisson ratio 0.45 (wet clay): the half space whose Rayleigh function
+/// has a leaky zero on the contour's sheet.
+#[test]
+fn high_poisson_half_space_matches_pygrt() {
+    check_case("wet_clay", 20);
+}
+
+/// A nearly incompressible (σ = 0.48) 1.5 m layer over stiffer ground.
+#[test]
+fn saturated_layer_matches_pygrt() {
+    check_case("saturated_layer", 20);
+}

@@ -97,6 +97,10 @@ CASES = [
     ("sand_g0.001", "grounds/sand.toml", 0.001),
     ("soft_layer", "tests/data/soft_layer.toml", None),
     ("three_layers", "tests/data/three_layers.toml", None),
+    # Poisson ratios near 1/2, where the Rayleigh function has leaky roots
+    # on the integration sheet (a homogeneous and a layered case).
+    ("wet_clay", "tests/data/wet_clay.toml", None),
+    ("saturated_layer", "tests/data/saturated_layer.toml", None),
 ]
 
 
@@ -162,8 +166,9 @@ pygrt-kit {pygrt.__version__} (`grt greenfn`, generalised reflection-transmissio
 coefficients, discrete wavenumber integration with DCM).
 
 Cases: homogeneous sand (grounds/sand.toml, Table 2) with loss factor 0.05
-and 0.001; tests/data/soft_layer.toml; tests/data/three_layers.toml.
-Ranges 11.8, 30, 100 m; {len(FREQS)} frequencies from 1 to 200 Hz (geometric).
+and 0.001; tests/data/soft_layer.toml; tests/data/three_layers.toml;
+tests/data/wet_clay.toml and tests/data/saturated_layer.toml (Poisson
+ratios 0.45 and 0.48). Ranges 11.8, 30, 100 m; {len(FREQS)} frequencies from 1 to 200 Hz (geometric).
 Loss: Qp = Qs = 1/(2 gamma) per layer.
 
 Columns: case, frequency_hz, range_m, re/im of u_z/F (m/N, setting B),
