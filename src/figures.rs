@@ -3,7 +3,7 @@
 //! Each figure comes with the data behind it as CSV.
 
 use crate::config::{load_ground, load_vehicle};
-use crate::model::pipeline::Transform;
+use crate::model::pipeline::{GreenFunction, Transform};
 use crate::model::{Grid, RayleighSpeed, Scenario, Spectrum};
 use crate::output::csv::columns_to_bytes;
 use crate::output::plot::{Curve, Figure, Panel, YScale, SIZE};
@@ -30,7 +30,8 @@ pub struct PaperFigure {
     pub csv: Vec<u8>,
 }
 
-/// The paper's case for a built-in vehicle on sand.
+/// The paper's case for a built-in vehicle on sand (with Eq 11, the
+/// paper's Green's function).
 pub fn paper_scenario(vehicle: &str) -> Result<(Scenario, String)> {
     let (vehicle, _) = load_vehicle(vehicle)?;
     let (ground, _) = load_ground("sand")?;
@@ -41,7 +42,7 @@ pub fn paper_scenario(vehicle: &str) -> Result<(Scenario, String)> {
         rayleigh: RayleighSpeed::Paper,
         grid: Grid::default(),
         transform: Transform::Fft,
-        green: crate::model::pipeline::GreenFunction::Rayleigh,
+        green: GreenFunction::Rayleigh,
         layers: Vec::new(),
     };
     Ok((sc, ground.name))
@@ -145,10 +146,13 @@ fn figure(title: String, subtitle: String, panels: Vec<Panel>) -> Figure {
     }
 }
 
-/// All of Figs 3-9.
-pub fn paper_figures() -> Result<Vec<PaperFigure>> {
-    let (leo, ground) = paper_scenario("leopard1")?;
-    let (fuchs, _) = paper_scenario("fuchs")?;
+/// All of Figs 3-9, with the ground vibration from `green` (the paper's
+/// is [`GreenFunction::Rayleigh`]).
+pub fn paper_figures(green: GreenFunction) -> Result<Vec<PaperFigure>> {
+    let (mut leo, ground) = paper_scenario("leopard1")?;
+    let (mut fuchs, _) = paper_scenario("fuchs")?;
+    leo.green = green;
+    fuchs.green = green;
     let l = leo.compute()?;
     let f = fuchs.compute()?;
     let mut out = SINGLES

@@ -11,7 +11,9 @@ use crate::{Error, Result};
 
 /// Options of `seisig figures`.
 #[derive(Debug, Args)]
-#[command(after_help = "Example:\n  seisig figures --out docs/figures")]
+#[command(
+    after_help = "Examples:\n  seisig figures --out docs/figures\n  seisig figures --green full --out figures_full"
+)]
 pub struct FiguresArgs {
     /// Directory to write figN.png and figN.csv into (created if missing).
     #[arg(long, value_name = "DIR", default_value = "figures")]
@@ -19,6 +21,11 @@ pub struct FiguresArgs {
     /// Write SVG instead of PNG.
     #[arg(long)]
     pub svg: bool,
+    /// Green's function of Figs 6-9: Eq 11 (the paper's) or the full wave
+    /// field of the sand half space (the paper's figures with what Eq 11
+    /// leaves out; Figs 3-5 are forces and do not change).
+    #[arg(long, value_enum, default_value = "rayleigh")]
+    pub green: super::spectrum::GreenArg,
 }
 
 /// Run `seisig figures`.
@@ -27,7 +34,7 @@ pub fn run(args: &FiguresArgs) -> Result<Outcome> {
         path: args.out.clone(),
         message: e.to_string(),
     })?;
-    let figures = paper_figures()?;
+    let figures = paper_figures(args.green.into())?;
     // Render all before writing any, so a failure leaves the old set whole.
     let ext = if args.svg { "svg" } else { "png" };
     let mut files = Vec::new();
@@ -38,8 +45,18 @@ pub fn run(args: &FiguresArgs) -> Result<Outcome> {
         files.push((args.out.join(format!("fig{}.csv", f.number)), f.csv.clone()));
     }
     atomic::write_all(&files)?;
+    let full = args.green == super::spectrum::GreenArg::Full;
     for f in &figures {
-        println!("fig{}.{ext}  fig{}.csv  {}", f.number, f.number, f.caption);
+        // Figs 3-5 are forces; from Fig 6 on the Green's function matters.
+        let note = if full && f.number >= 6 {
+            " (full wave field, not Eq 11)"
+        } else {
+            ""
+        };
+        println!(
+            "fig{}.{ext}  fig{}.csv  {}{note}",
+            f.number, f.number, f.caption
+        );
     }
     println!("wrote {} files to {}", files.len(), args.out.display());
     Ok(Outcome::Done)

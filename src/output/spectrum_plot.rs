@@ -205,6 +205,9 @@ pub fn subtitle(cases: &[Case], ground_name: &str, with_ground: bool) -> String 
                 sc.ground.loss_factor
             ));
         }
+        if sc.green == crate::model::pipeline::GreenFunction::Full {
+            parts.push("full wave field".into());
+        }
     } else {
         parts.push("force at the ground contact".into());
     }

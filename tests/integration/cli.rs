@@ -222,6 +222,36 @@ fn figures_command_writes_every_figure() {
     }
 }
 
+/// `figures --green full`: the forces' CSVs are the paper's, the
+/// velocities differ, and the listing says which figures changed.
+#[test]
+fn figures_with_the_full_wave_field() {
+    let dir = tempfile::tempdir().unwrap();
+    seisig(dir.path())
+        .args(["figures", "--out", "paper"])
+        .assert()
+        .success();
+    let out = seisig(dir.path())
+        .args(["figures", "--green", "full", "--out", "full"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    let read = |d: &str, n: u8| std::fs::read(dir.path().join(format!("{d}/fig{n}.csv"))).unwrap();
+    for n in 3..=9u8 {
+        let line = stdout
+            .lines()
+            .find(|l| l.starts_with(&format!("fig{n}.")))
+            .unwrap();
+        assert_eq!(
+            line.contains("(full wave field, not Eq 11)"),
+            n >= 6,
+            "{line}"
+        );
+        assert_eq!(read("paper", n) == read("full", n), n < 6, "fig{n}.csv");
+    }
+}
+
 #[test]
 fn several_vehicles_get_column_groups_equal_to_single_runs() {
     let dir = tempfile::tempdir().unwrap();

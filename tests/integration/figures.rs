@@ -4,6 +4,7 @@
 use std::f64::consts::TAU;
 
 use seisig::figures::paper_figures;
+use seisig::model::pipeline::GreenFunction;
 use seisig::model::RayleighGreen;
 
 use crate::reference::*;
@@ -30,7 +31,7 @@ fn peak_hz(rows: &[Vec<f64>], j: usize) -> f64 {
 /// Fig 9's two loss factors differ by e^{-Δγ k_R ρ}.
 #[test]
 fn paper_figure_data() {
-    let figs = paper_figures().unwrap();
+    let figs = paper_figures(GreenFunction::Rayleigh).unwrap();
     assert_eq!(
         figs.iter().map(|f| f.number).collect::<Vec<_>>(),
         vec![3, 4, 5, 6, 7, 8, 9]
@@ -77,12 +78,51 @@ fn paper_figure_data() {
     }
 }
 
+/// `figures --green full`: the forces (Figs 3-5) are the paper's; the
+/// velocity of Figs 6-7 is the force times the full wave field's |v_z/F|
+/// (Lamb's problem, `model::lamb`) instead of Eq 11's, bin by bin; the
+/// subtitle says which.
+#[test]
+fn paper_figures_with_the_full_wave_field() {
+    use seisig::model::lamb::LambGreen;
+    let paper = paper_figures(GreenFunction::Rayleigh).unwrap();
+    let full = paper_figures(GreenFunction::Full).unwrap();
+    for (p, f) in paper.iter().zip(&full).take(3) {
+        assert_eq!(
+            p.csv, f.csv,
+            "fig {}: a force, the same either way",
+            p.number
+        );
+    }
+    for (i, vehicle) in [(3, "leopard1"), (4, "fuchs")] {
+        let sc = paper_case(vehicle);
+        let eq11 = RayleighGreen::new(&sc.ground, sc.rayleigh);
+        let lamb = LambGreen::new(&sc.ground);
+        let (_, p_rows) = read_csv(&paper[i].csv);
+        let (_, f_rows) = read_csv(&full[i].csv);
+        for (pr, fr) in p_rows.iter().zip(&f_rows).skip(1).step_by(97) {
+            let w = TAU * pr[0];
+            let expect = lamb.velocity_per_force(w, PAPER_RANGE_M).norm()
+                / eq11.velocity_per_force(w, PAPER_RANGE_M).norm();
+            assert!(
+                (fr[1] / pr[1] / expect - 1.0).abs() < 2e-3,
+                "fig {} at {} Hz: full/Eq 11 {} vs {expect}",
+                full[i].number,
+                pr[0],
+                fr[1] / pr[1]
+            );
+        }
+        assert!(full[i].figure.subtitle.contains("full wave field"));
+        assert!(!paper[i].figure.subtitle.contains("full wave field"));
+    }
+}
+
 /// Each PNG decodes at 1200 x 800, is not blank, and has text in its title
 /// block: rendered from the embedded font (plotters' system-font `ttf`
 /// feature is off, so no font is ever looked up on the machine).
 #[test]
 fn paper_figure_pngs_are_pictures_with_text() {
-    for f in paper_figures().unwrap() {
+    for f in paper_figures(GreenFunction::Rayleigh).unwrap() {
         let png = seisig::output::plot::render_png(&f.figure).unwrap();
         let img = image::load_from_memory(&png).unwrap().to_rgb8();
         assert_eq!(img.dimensions(), (1200, 800), "fig {}", f.number);
