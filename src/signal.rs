@@ -26,10 +26,13 @@ use rand_distr::{Distribution, Normal};
 use realfft::RealFftPlanner;
 
 use crate::model::check::{require, Bound};
+use crate::model::lamb::LambGreen;
+use crate::model::pipeline::GreenFunction;
 use crate::model::pipeline::Transform;
 use crate::model::track_input::{next_smooth, TrackInput};
 use crate::model::{Grid, RayleighGreen, Scenario};
 use crate::{Error, Result};
+use rayon::prelude::*;
 
 /// Most samples in a record (2^27 ≈ 134 million, 1 GiB of f64).
 pub const MAX_SAMPLES: usize = 1 << 27;
@@ -249,17 +252,146 @@ const RANGE_RATIO: f64 = 1.05;
 /// Time padded on both sides of the drive for the filters' tails, s.
 const PAD_S: f64 = 1.0;
 
-/// Cubic (Catmull-Rom) interpolation of `y` at fractional index `x`.
+/// The Catmull-Rom cubic through p[1] (t = 0) and p[2] (t = 1).
+fn catmull_rom<T>(p: [T; 4], t: f64) -> T
+where
+    T: Copy
+        + std::ops::Add<Output = T>
+        + std::ops::Sub<Output = T>
+        + std::ops::Mul<f64, Output = T>,
+{
+    let [p0, p1, p2, p3] = p;
+    let a = p2 - p0;
+    let b = p0 * 2.0 - p1 * 5.0 + p2 * 4.0 - p3;
+    let c = (p1 - p2) * 3.0 + p3 - p0;
+    p1 + (a + (b + c * t) * t) * (0.5 * t)
+}
+
+/// Cubic (Catmull-Rom) interpolation of `y` at fractional index `x`
+/// (zero outside the samples).
 fn cubic(y: &[f64], x: f64) -> f64 {
     if !(x >= 1.0 && x < (y.len() - 2) as f64) {
         return 0.0;
     }
     let i = x.floor() as usize;
-    let t = x - i as f64;
-    let (p0, p1, p2, p3) = (y[i - 1], y[i], y[i + 1], y[i + 2]);
-    p1 + 0.5
-        * t
-        * (p2 - p0 + t * (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3 + t * (3.0 * (p1 - p2) + p3 - p0)))
+    catmull_rom([y[i - 1], y[i], y[i + 1], y[i + 2]], x - i as f64)
+}
+
+/// One arrival of the pass-by's Green's function: the waves that travel at
+/// `slowness` (s/m), given as their distance-reduced response
+/// √ρ · v_z/F · e^{iωsρ} at each distance of the ladder, on the emission
+/// grid. Reduced so, each varies slowly with ρ and can be interpolated
+/// between the ladder's distances.
+struct Arrival {
+    slowness: f64,
+    reduced: Vec<Vec<Complex64>>,
+}
+
+/// Most values the full-wave pass-by's filtered signals may hold (arrivals
+/// × distances × samples: 4 GiB of f64).
+const MAX_PASS_BY_VALUES: f64 = 5.0e8;
+
+/// The arrivals of `sc`'s Green's function at the `ladder` distances, on
+/// `n_bins` bins of `df` Hz. Eq 11 is one arrival, at 1/c_R, in closed
+/// form. The full wave field of the half space is four or more (the
+/// Rayleigh pole, any leaky zero, the P and S branch cuts:
+/// [`LambGreen::arrivals`]), each reduced by its own slowness, computed on
+/// a coarse frequency grid (the reduced responses are short in time:
+/// spacing 1/(4 ρ_max Δs), at most 2 Hz) and interpolated (Catmull-Rom)
+/// to the emission grid, except below twice that spacing, where each bin
+/// is computed.
+fn arrivals(sc: &Scenario, ladder: &[f64], n_bins: usize, df: f64) -> Result<Vec<Arrival>> {
+    let omega = |k: usize| TAU * k as f64 * df;
+    if sc.green == GreenFunction::Rayleigh {
+        let green = RayleighGreen::new(&sc.ground, sc.rayleigh);
+        let (fixed, c_r) = (green.distance_free_factor(), green.speeds().c_r);
+        let reduced = ladder
+            .iter()
+            .map(|&rho| {
+                (0..n_bins)
+                    .map(|k| {
+                        fixed
+                            * omega(k).powf(1.5)
+                            * (-sc.ground.loss_factor * omega(k) * rho / c_r).exp()
+                    })
+                    .collect()
+            })
+            .collect();
+        return Ok(vec![Arrival {
+            slowness: 1.0 / c_r,
+            reduced,
+        }]);
+    }
+    if !sc.layers.is_empty() {
+        return Err(Error::Usage(format!(
+            "a pass-by with --green full is for a homogeneous ground: on the {} layer(s) of this one the modes \
+             are dispersive and have no one travel time per part; drop --offset for the stationary signal",
+            sc.layers.len()
+        )));
+    }
+    let lamb = LambGreen::new(&sc.ground);
+    let slowness = lamb.arrival_slownesses();
+    let values = (slowness.len() * ladder.len() * n_bins) as f64 * 2.0;
+    if values > MAX_PASS_BY_VALUES {
+        return Err(Error::Usage(format!(
+            "the full-wave pass-by would hold {values:.2e} values ({} arrivals x {} distances x {} samples), \
+             more than {MAX_PASS_BY_VALUES:.0e}: shorten the drive, raise --offset or lower --sample-rate",
+            slowness.len(),
+            ladder.len(),
+            2 * n_bins
+        )));
+    }
+    let spread = slowness.iter().fold(0.0f64, |m, s| m.max(*s))
+        - slowness.iter().fold(f64::INFINITY, |m, s| m.min(*s));
+    let rho_max = ladder.last().copied().unwrap_or(1.0);
+    let df_c = (1.0 / (4.0 * rho_max * spread)).min(2.0);
+    let n_c = (n_bins as f64 * df / df_c).ceil() as usize + 3;
+    let reduce = |w: f64, rho: f64| -> Vec<Complex64> {
+        if w == 0.0 {
+            return vec![Complex64::new(0.0, 0.0); slowness.len()];
+        }
+        lamb.arrivals(w, rho)
+            .iter()
+            .zip(&slowness)
+            .map(|(u, s)| {
+                -Complex64::new(0.0, w) * u * Complex64::from_polar(rho.sqrt(), w * s * rho)
+            })
+            .collect()
+    };
+    // coarse[m * n_c + j][g]: arrival g at ladder distance m, ω = 2π j df_c.
+    let coarse: Vec<Vec<Complex64>> = (0..ladder.len() * n_c)
+        .into_par_iter()
+        .map(|i| reduce(TAU * (i % n_c) as f64 * df_c, ladder[i / n_c]))
+        .collect();
+    // Below 2 df_c the parts (not their sum) have the logarithms of the
+    // Hankel functions at small kρ: those bins are computed, not interpolated.
+    let k_low = ((2.0 * df_c / df).ceil() as usize).min(n_bins);
+    let low: Vec<Vec<Complex64>> = (0..ladder.len() * k_low)
+        .into_par_iter()
+        .map(|i| reduce(omega(i % k_low), ladder[i / k_low]))
+        .collect();
+    Ok(slowness
+        .iter()
+        .enumerate()
+        .map(|(g, &s)| Arrival {
+            slowness: s,
+            reduced: (0..ladder.len())
+                .map(|m| {
+                    let at = |j: usize| coarse[m * n_c + j][g];
+                    (0..n_bins)
+                        .map(|k| {
+                            if k < k_low {
+                                return low[m * k_low + k][g];
+                            }
+                            let x = k as f64 * df / df_c;
+                            let j = x.floor() as usize;
+                            catmull_rom([at(j - 1), at(j), at(j + 1), at(j + 2)], x - j as f64)
+                        })
+                        .collect()
+                })
+                .collect(),
+        })
+        .collect())
 }
 
 /// The pass-by signal at sample rate `fs`. The record starts when the
@@ -267,14 +399,17 @@ fn cubic(y: &[f64], x: f64) -> f64 {
 /// axle at `to_m` has arrived.
 ///
 /// Method: the axle force f(τ) (Eqs 1, 2, 7 for a steady input over the
-/// drive) is filtered once by the distance-free part of Eq 11
-/// (C ω^{3/2} e^{i5π/4}) and by the loss e^{−γωρ/c_R} for a ladder of
-/// distances ρ_m (5% apart); axle n, at x_n(τ) = from + V(τ − E_1n/V),
-/// contributes ρ^{−1/2} × that signal (interpolated in log ρ and, cubically,
-/// in time) at its emission time τ, arriving at t = τ + ρ_n(τ)/c_R.
+/// drive) is filtered once per arrival of the Green's function and per
+/// distance ρ_m of a ladder (5% apart) by that arrival's reduced response
+/// ([`Arrival`]: for Eq 11 C ω^{3/2} e^{−γωρ/c_R}); axle n, at
+/// x_n(τ) = from + V(τ − E_1n/V), contributes ρ^{−1/2} × that signal
+/// (interpolated in log ρ and, cubically, in time) at its emission time τ,
+/// arriving at t = τ + s ρ_n(τ) with the arrival's slowness s — so each
+/// wave (Rayleigh, P, S) carries its own Doppler shift. The Green's
+/// function is that of a fixed source at the instantaneous distance (the
+/// vehicle is far slower than the waves).
 pub fn pass_by(sc: &Scenario, pass: &PassBy, fs: f64) -> Result<Record> {
     let v = sc.vehicle.speed_m_s;
-    let c_r = sc.ground.wave_speeds(sc.rayleigh).c_r;
     let drive_s = (pass.to_m - pass.from_m) / v;
     let delays: Vec<f64> = sc
         .vehicle
@@ -294,6 +429,16 @@ pub fn pass_by(sc: &Scenario, pass: &PassBy, fs: f64) -> Result<Record> {
                 .copied()
                 .unwrap_or(0.0),
     ));
+    // The latest arrival is the Rayleigh wave's (c_R < c_t < c_l; a leaky
+    // zero is faster); the full wave field uses the exact c_R.
+    let c_r = match sc.green {
+        GreenFunction::Rayleigh => sc.ground.wave_speeds(sc.rayleigh).c_r,
+        GreenFunction::Full => {
+            sc.ground
+                .wave_speeds(crate::model::RayleighSpeed::Exact)
+                .c_r
+        }
+    };
     let out_s = drive_s + last_delay + rho_max / c_r;
     require("--sample-rate", fs, Bound::Positive).map_err(|e| e.with_origin("command line"))?;
     let n = (out_s + 2.0 * PAD_S) * fs;
@@ -324,62 +469,53 @@ pub fn pass_by(sc: &Scenario, pass: &PassBy, fs: f64) -> Result<Record> {
         .collect();
     let zk = real_dft(&z);
     let df = 1.0 / d;
-    let green = RayleighGreen::new(&sc.ground, sc.rayleigh);
-    let fixed = green.distance_free_factor();
     let wheel = sc.vehicle.wheel;
-    // Force spectrum times the distance-free part of Eq 11, on the DFT grid.
-    let base: Vec<Complex64> = zk
+    // The axle force spectrum on the DFT grid.
+    let force: Vec<Complex64> = zk
         .iter()
         .enumerate()
-        .map(|(k, x)| {
-            let omega = TAU * k as f64 * df;
-            x * wheel.axle_force_per_input(omega) * fixed * omega.powf(1.5)
-        })
+        .map(|(k, x)| x * wheel.axle_force_per_input(TAU * k as f64 * df))
         .collect();
 
-    // The ladder of distances and the loss-filtered signals.
+    // The ladder of distances and, per arrival, the filtered signals.
     let rho_min = pass.offset_m;
     let steps = ((rho_max / rho_min).ln() / RANGE_RATIO.ln()).ceil() as usize + 1;
     let ladder: Vec<f64> = (0..=steps)
         .map(|m| rho_min * RANGE_RATIO.powi(m as i32))
         .collect();
-    let filtered: Vec<Vec<f64>> = ladder
-        .iter()
-        .map(|&rho| {
-            let spec: Vec<Complex64> = base
-                .iter()
-                .enumerate()
-                .map(|(k, x)| x * (-sc.ground.loss_factor * TAU * k as f64 * df * rho / c_r).exp())
-                .collect();
-            real_idft(spec, n_emit)
-        })
-        .collect();
-
-    // Receive: for each output time and axle, solve t = τ + ρ_n(τ)/c_R.
     let n_out = (out_s * fs).ceil() as usize + 1;
     let mut samples = vec![0.0; n_out];
     let ln_ratio = RANGE_RATIO.ln();
-    for &delay in &delays {
-        let x_of = |tau: f64| pass.from_m + v * (tau - delay);
-        let mut tau = delay;
-        for (k, out) in samples.iter_mut().enumerate() {
-            let t = k as f64 / fs;
-            // Newton on g(τ) = τ + ρ(τ)/c_R − t; g′ = 1 + V x/(ρ c_R) > 0.
-            for _ in 0..3 {
-                let x = x_of(tau);
-                let rho = dist(x);
-                let g = tau + rho / c_r - t;
-                tau -= g / (1.0 + v * x / (rho * c_r));
+    for arrival in arrivals(sc, &ladder, force.len(), df)? {
+        let s = arrival.slowness;
+        let filtered: Vec<Vec<f64>> = arrival
+            .reduced
+            .into_par_iter()
+            .map(|g| real_idft(force.iter().zip(&g).map(|(f, g)| f * g).collect(), n_emit))
+            .collect();
+        // Receive: for each output time and axle, solve t = τ + s ρ_n(τ).
+        for &delay in &delays {
+            let x_of = |tau: f64| pass.from_m + v * (tau - delay);
+            let mut tau = delay;
+            for (k, out) in samples.iter_mut().enumerate() {
+                let t = k as f64 / fs;
+                // Newton on g(τ) = τ + s ρ(τ) − t; g′ = 1 + s V x/ρ > 0.
+                for _ in 0..3 {
+                    let x = x_of(tau);
+                    let rho = dist(x);
+                    let g = tau + s * rho - t;
+                    tau -= g / (1.0 + s * v * x / rho);
+                }
+                let rho = dist(x_of(tau));
+                let pos = ((rho / rho_min).ln() / ln_ratio).clamp(0.0, (ladder.len() - 1) as f64);
+                let m = (pos.floor() as usize).min(ladder.len() - 2);
+                let w = pos - m as f64;
+                // Axle n's force is axle 1's delayed by E_1n/V.
+                let idx = (tau - delay - tau0) * fs;
+                let a = cubic(&filtered[m], idx);
+                let b = cubic(&filtered[m + 1], idx);
+                *out += ((1.0 - w) * a + w * b) / rho.sqrt();
             }
-            let rho = dist(x_of(tau));
-            let pos = ((rho / rho_min).ln() / ln_ratio).clamp(0.0, (ladder.len() - 1) as f64);
-            let m = (pos.floor() as usize).min(ladder.len() - 2);
-            let w = pos - m as f64;
-            // Axle n's force is axle 1's delayed by E_1n/V.
-            let idx = (tau - delay - tau0) * fs;
-            let a = cubic(&filtered[m], idx);
-            let b = cubic(&filtered[m + 1], idx);
-            *out += ((1.0 - w) * a + w * b) / rho.sqrt();
         }
     }
     Ok(Record {
@@ -646,4 +782,63 @@ pub fn dominant_frequency(r: &Record, a_s: f64, b_s: f64, fmin: f64, fmax: f64) 
     let (l, c, rr) = (mags[k - 1].ln(), mags[k].ln(), mags[k + 1].ln());
     let shift = 0.5 * (l - rr) / (l - 2.0 * c + rr);
     (k as f64 + if shift.is_finite() { shift } else { 0.0 }) * df
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::load_ground;
+    use crate::model::Ground;
+
+    /// The full-wave pass-by's arrivals, computed on the coarse grid and
+    /// interpolated, put back together (each times e^{−iωsρ}/√ρ) equal the
+    /// half space's v_z/F computed at the bin, near and far, to 1e-3 of the
+    /// largest value at that distance, for the paper's sand and for a
+    /// Poisson ratio of 0.45 (a leaky zero among the arrivals).
+    #[test]
+    fn arrivals_reassemble_the_wave_field() {
+        for sigma in [0.25, 0.45] {
+            let ground = load_ground("sand").unwrap().0.ground;
+            let ground = Ground::new(
+                ground.density_kg_m3,
+                ground.shear_modulus_pa,
+                sigma,
+                ground.loss_factor,
+            )
+            .unwrap();
+            let sc = Scenario {
+                ground,
+                green: GreenFunction::Full,
+                ..crate::figures::paper_scenario("leopard1").unwrap().0
+            };
+            let ladder = [11.8, 30.0, 100.0];
+            let (n, df) = (6001, 0.0371);
+            let parts = arrivals(&sc, &ladder, n, df).unwrap();
+            assert_eq!(parts.len(), if sigma > 0.4 { 4 } else { 3 });
+            let lamb = LambGreen::new(&sc.ground);
+            for (m, &rho) in ladder.iter().enumerate() {
+                let bins: Vec<usize> = (1..n).step_by(53).collect();
+                let exact: Vec<Complex64> = bins
+                    .iter()
+                    .map(|&k| lamb.velocity_per_force(TAU * k as f64 * df, rho))
+                    .collect();
+                let max = exact.iter().map(|v| v.norm()).fold(0.0, f64::max);
+                for (&k, e) in bins.iter().zip(&exact) {
+                    let w = TAU * k as f64 * df;
+                    let sum: Complex64 = parts
+                        .iter()
+                        .map(|a| {
+                            a.reduced[m][k]
+                                * Complex64::from_polar(1.0 / rho.sqrt(), -w * a.slowness * rho)
+                        })
+                        .sum();
+                    assert!(
+                        (sum - e).norm() <= 1e-3 * max,
+                        "σ {sigma}, {rho} m, {:.2} Hz: {sum} vs {e}",
+                        k as f64 * df
+                    );
+                }
+            }
+        }
+    }
 }

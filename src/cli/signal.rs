@@ -74,8 +74,8 @@ pub struct SignalArgs {
     /// Rayleigh wave speed.
     #[arg(long, value_enum, default_value_t = super::spectrum::RayleighArg::Exact)]
     pub rayleigh: super::spectrum::RayleighArg,
-    /// Green's function of the stationary signal: Eq 11 or the full wave field
-    /// (a pass-by always uses Eq 11 at the instantaneous distance).
+    /// Green's function: Eq 11 or the full wave field (a pass-by with the
+    /// full field: homogeneous ground only, each wave with its own Doppler shift).
     #[arg(long, value_enum, default_value_t = super::spectrum::GreenArg::Rayleigh)]
     pub green: super::spectrum::GreenArg,
     /// Geophone F0,DAMPING,SENSITIVITY (Hz, ratio, V per m/s): output in volts.
@@ -126,11 +126,6 @@ pub fn record(args: &SignalArgs) -> Result<(Record, String, String)> {
     };
     let (sc, _, _, ground_name) = scenario(&args.vehicle, o, &model_args(args))?;
     let (mut r, what) = match args.offset {
-        Some(_) if args.green == super::spectrum::GreenArg::Full => {
-            return Err(Error::Usage(
-                "--green full is for the stationary signal: a pass-by evaluates Eq 11 at each emission's distance; drop --offset or --green".into(),
-            ))
-        }
         Some(offset) => {
             let pass = PassBy::new(offset, args.from, args.to)?;
             (
@@ -154,8 +149,12 @@ pub fn record(args: &SignalArgs) -> Result<(Record, String, String)> {
             "the signal is not finite at sample {i}: check the inputs' magnitudes"
         )));
     }
+    let field = match sc.green {
+        crate::model::pipeline::GreenFunction::Rayleigh => "",
+        crate::model::pipeline::GreenFunction::Full => ", full wave field",
+    };
     let title = format!(
-        "{}, {what}, V = {} m/s, {}",
+        "{}, {what}, V = {} m/s, {}{field}",
         sc.vehicle.name, sc.vehicle.speed_m_s, ground_name
     );
     Ok((r, title, sc.vehicle.name.clone()))

@@ -170,8 +170,28 @@ impl LambGreen {
         }
     }
 
-    /// u_z/F at (ω, r), m/N (the integral, by poles and cuts).
+    /// u_z/F at (ω, r), m/N (the integral, by poles and cuts): the sum of
+    /// [`Self::arrivals`].
     pub fn displacement_per_force(&self, omega: f64, r: f64) -> Complex64 {
+        self.arrivals(omega, r).into_iter().sum()
+    }
+
+    /// The slownesses (s/m) of the parts [`Self::arrivals`] returns, in its
+    /// order: the Rayleigh pole, each leaky zero on the sheet, the P wave's
+    /// cut, the S wave's cut (Re k / ω of the pole or branch point; each
+    /// part is that phase e^{−iωsr} times an envelope that varies slowly
+    /// with r and ω).
+    pub fn arrival_slownesses(&self) -> Vec<f64> {
+        std::iter::once(self.s_p.re)
+            .chain(self.leaky.iter().flatten().map(|z| (z * self.s_t).re))
+            .chain([self.s_l.re, self.s_t.re])
+            .collect()
+    }
+
+    /// u_z/F at (ω, r), m/N, as its parts: the Rayleigh pole's residue, each
+    /// leaky zero's, and the two branch-cut integrals (the order of
+    /// [`Self::arrival_slownesses`]).
+    pub fn arrivals(&self, omega: f64, r: f64) -> Vec<Complex64> {
         let (k_l, k_t, k_p) = (self.s_l * omega, self.s_t * omega, self.s_p * omega);
         let kt2 = k_t * k_t;
         let g = |k: Complex64, nl: Complex64, nt: Complex64| {
@@ -186,13 +206,8 @@ impl LambGreen {
             let f_prime = 8.0 * k * a - 8.0 * k * nl * nt - 4.0 * k * k * k * (nt / nl + nl / nt);
             Complex64::new(0.0, -PI) * kt2 * nl * k * h0_2(k * r) / f_prime
         };
-        let pole = residue(k_p)
-            + self
-                .leaky
-                .iter()
-                .flatten()
-                .map(|&zeta| residue(zeta * k_t))
-                .sum::<Complex64>();
+        let poles = std::iter::once(residue(k_p))
+            .chain(self.leaky.iter().flatten().map(|&zeta| residue(zeta * k_t)));
         // Branch cuts from k_l and k_t: (−i) ∫_0^∞ [G(−ν_b) − G(ν_b)](k_b − is) ds,
         // G = ½ g k H_0^(2)(kr), ν_b changing sign across its own cut.
         let cut = |k_b: Complex64, is_l: bool| {
@@ -246,12 +261,14 @@ impl LambGreen {
             }
             Complex64::new(0.0, -1.0) * total
         };
-        let (cl, ct) = (cut(k_l, true), cut(k_t, false));
-        // The loops around the cuts enter with this sign (the deformed path
-        // runs up the left side of each cut and down its right side):
+        // The loops around the cuts enter with a minus sign (the deformed
+        // path runs up the left side of each cut and down its right side):
         // checked against the brute-force real-axis integral below.
-        let integral = pole - cl - ct;
-        integral / (2.0 * PI * self.mu)
+        let scale = 1.0 / (2.0 * PI * self.mu);
+        poles
+            .chain([-cut(k_l, true), -cut(k_t, false)])
+            .map(|u| u * scale)
+            .collect()
     }
 
     /// v_z/F at (ω, r), (m/s)/N: iω u_z/F, with the sign that makes its far

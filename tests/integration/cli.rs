@@ -496,12 +496,15 @@ fn full_wave_green_function() {
             "10",
             "--green",
             "full",
+            "--ground",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/soft_layer.toml"),
             "--csv",
             "x.csv",
         ])
         .assert()
         .code(2)
         .stderr(predicate::str::contains(
-            "--green full is for the stationary signal",
+            "a pass-by with --green full is for a homogeneous ground",
         ));
+    assert!(!dir.path().join("x.csv").exists());
 }

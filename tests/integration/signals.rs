@@ -357,3 +357,87 @@ fn signal_and_analyse_commands() {
     ));
     assert!(dir.path().join("w.csv.json").is_file());
 }
+
+/// Pass-by with the full wave field, sand. (1) One axle at 2 m/s past a
+/// sensor 10 m away: over the half second around the closest approach
+/// (ρ within 1.3 cm of 10 m) its level against Eq 11's is the stationary
+/// signals' ratio at 10 m (to 1%). (2) Leopard 1 at 10 m/s, γ = 0.005: the dominant
+/// line carries the same Rayleigh-wave Doppler shift as Eq 11's, and the
+/// P wave, which Eq 11 lacks, arrives first, at ρ/c_l, before the Rayleigh
+/// wave's ρ/c_R.
+#[test]
+fn full_wave_pass_by() {
+    use seisig::model::pipeline::GreenFunction;
+    let fs = 1000.0;
+    let rms = |r: &Record, a: f64, b: f64| {
+        let s = &r.samples[(a * fs) as usize..(b * fs) as usize];
+        (s.iter().map(|x| x * x).sum::<f64>() / s.len() as f64).sqrt()
+    };
+    let full_of = |sc: &seisig::model::Scenario| {
+        let mut f = sc.clone();
+        f.green = GreenFunction::Full;
+        f
+    };
+    let mut sc = paper_case("leopard1");
+    sc.rayleigh = seisig::model::RayleighSpeed::Exact;
+    let speeds = sc.ground.wave_speeds(sc.rayleigh);
+
+    let mut one = sc.clone();
+    one.vehicle.axles = seisig::model::Axles::from_spacings(&[]).unwrap();
+    one.vehicle = one.vehicle.with_speed(2.0).unwrap();
+    let pass = PassBy::new(10.0, -3.0, 3.0).unwrap();
+    let (eq11, full) = (
+        signal::pass_by(&one, &pass, fs).unwrap(),
+        signal::pass_by(&full_of(&one), &pass, fs).unwrap(),
+    );
+    let t_cpa = 1.5 + 10.0 / speeds.c_r;
+    let pass_ratio =
+        rms(&full, t_cpa - 0.25, t_cpa + 0.25) / rms(&eq11, t_cpa - 0.25, t_cpa + 0.25);
+    one.range_m = 10.0;
+    let s_eq11 = signal::stationary(&one, 4.0, fs, None).unwrap();
+    let s_full = signal::stationary(&full_of(&one), 4.0, fs, None).unwrap();
+    let still_ratio = (s_full.mean_square() / s_eq11.mean_square()).sqrt();
+    assert!(
+        (pass_ratio / still_ratio - 1.0).abs() < 0.01,
+        "full/Eq 11 at the closest approach {pass_ratio}, stationary {still_ratio}"
+    );
+
+    sc.vehicle = sc.vehicle.with_speed(10.0).unwrap();
+    // Weak loss, so that Eq 11's e^{−γωρ/c_R} does not smear the Rayleigh
+    // onset back over the P wave's window.
+    sc.ground = sc.ground.with_loss_factor(0.005).unwrap();
+    let pass = PassBy::new(10.0, -40.0, 40.0).unwrap();
+    let (eq11, full) = (
+        signal::pass_by(&sc, &pass, fs).unwrap(),
+        signal::pass_by(&full_of(&sc), &pass, fs).unwrap(),
+    );
+    assert_eq!(eq11.samples.len(), full.samples.len());
+    let arrival = |x: f64| (x + 40.0) / 10.0 + x.hypot(10.0) / speeds.c_r;
+    let f_full = signal::dominant_frequency(&full, arrival(-35.0), arrival(-15.0), 40.0, 80.0);
+    let f_eq11 = signal::dominant_frequency(&eq11, arrival(-35.0), arrival(-15.0), 40.0, 80.0);
+    assert!(
+        (f_full / f_eq11 - 1.0).abs() < 3e-3,
+        "approach: {f_full} vs {f_eq11} Hz"
+    );
+    // First arrivals from x = −40 m (ρ = 41.2 m): P at 0.16 s, Rayleigh at 0.30 s.
+    let rho0 = 40f64.hypot(10.0);
+    let (t_p, t_r) = (rho0 / speeds.c_l, rho0 / speeds.c_r);
+    let early = |r: &Record| rms(r, t_p + 0.02, t_r - 0.04);
+    let before = rms(&full, 0.02, t_p - 0.03);
+    eprintln!(
+        "before P {before:.3e}, between P and R: full {:.3e}, Eq 11 {:.3e}",
+        early(&full),
+        early(&eq11)
+    );
+    assert!(
+        early(&full) > 4.0 * early(&eq11),
+        "the P wave: {} vs Eq 11 {}",
+        early(&full),
+        early(&eq11)
+    );
+    assert!(
+        before < 0.2 * early(&full),
+        "before the P wave: {before} vs {}",
+        early(&full)
+    );
+}
