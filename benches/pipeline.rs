@@ -111,6 +111,23 @@ fn pass_by_60_s(bencher: divan::Bencher) {
     });
 }
 
+/// The same geometry for 20 s (x = -39 to 39 m), with Eq 11 and with the
+/// half space's full wave field (`signal --offset 20 --green full`).
+#[divan::bench(args = ["rayleigh", "full"], sample_count = 3)]
+fn pass_by_20_s(bencher: divan::Bencher, green: &str) {
+    let (mut sc, _) = paper_scenario("leopard1").unwrap();
+    if green == "full" {
+        sc.green = seisig::model::pipeline::GreenFunction::Full;
+    }
+    let pass = seisig::signal::PassBy::new(20.0, -39.0, 39.0).unwrap();
+    bencher.bench(|| {
+        seisig::signal::pass_by(&sc, &pass, 2000.0)
+            .unwrap()
+            .samples
+            .len()
+    });
+}
+
 /// The full-wave Green's function v_z/F, 0-200 Hz at 0.1 Hz (2001 bins, as
 /// `spectrum --green full` computes it: adaptive sampling on all cores), for
 /// the sand half space and for the two layered test grounds, at the paper's

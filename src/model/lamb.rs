@@ -38,6 +38,14 @@
 
 use std::f64::consts::PI;
 
+/// The cut integrals' panels in s: a geometric grid from START·min(|k_b|, 1/r)
+/// by factors of RATIO (t = √s makes the integrand analytic at the branch
+/// point, so the grid only has to follow the scales |k_b| and 1/r). Against
+/// a grid from 1e-8 by factors of 1.5: within 2e-11, σ = 0.2-0.499,
+/// γ = 0-0.2, 0.1-500 Hz, 1-500 m (400 points).
+const START: f64 = 1e-2;
+const RATIO: f64 = 4.0;
+
 use num_complex::Complex64;
 
 use super::ground::{rayleigh_ratio, Ground};
@@ -221,13 +229,13 @@ impl LambGreen {
                 0.5 * k * h0_2(k * r) * (g(k, nl_l, nt_l) - g(k, nl_r, nt_r))
             };
             // Panels in t = √s over s ∈ [0, S], S where e^{−sr} < 1e-14,
-            // on a geometric grid from 1e-6 |k_b| (and 1e-6/r).
+            // on a geometric grid ([`START`], [`RATIO`]).
             let s_max = 32.0 / r;
             let mut edges = vec![0.0];
-            let mut s = (1e-6 * k_b.norm()).min(1e-6 / r).max(1e-300);
+            let mut s = (START * k_b.norm()).min(START / r).max(1e-300);
             while s < s_max {
                 edges.push(s);
-                s *= 2.0;
+                s *= RATIO;
             }
             edges.push(s_max);
             // A zero of F (on either side's sheet) a distance d from the cut
