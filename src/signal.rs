@@ -277,121 +277,173 @@ fn cubic(y: &[f64], x: f64) -> f64 {
     catmull_rom([y[i - 1], y[i], y[i + 1], y[i + 2]], x - i as f64)
 }
 
-/// One arrival of the pass-by's Green's function: the waves that travel at
-/// `slowness` (s/m), given as their distance-reduced response
+/// The pass-by's Green's function as arrivals: each the waves that travel
+/// at one slowness s (s/m), given as their distance-reduced response
 /// √ρ · v_z/F · e^{iωsρ} at each distance of the ladder, on the emission
 /// grid. Reduced so, each varies slowly with ρ and can be interpolated
-/// between the ladder's distances.
-struct Arrival {
-    slowness: f64,
-    reduced: Vec<Vec<Complex64>>,
+/// between the ladder's distances. Rows are made one at a time
+/// ([`Arrivals::row`]), so only the filtered signals are ever held whole.
+struct Arrivals {
+    /// Slowness of each arrival, s/m.
+    slowness: Vec<f64>,
+    ladder: Vec<f64>,
+    n_bins: usize,
+    df: f64,
+    kind: Kind,
 }
 
-/// Most values the full-wave pass-by's filtered signals may hold (arrivals
-/// × distances × samples: 4 GiB of f64).
+enum Kind {
+    /// Eq 11: one arrival, C ω^{3/2} e^{−γωρ/c_R}.
+    Eq11 {
+        fixed: Complex64,
+        c_r: f64,
+        loss: f64,
+    },
+    /// The half space's full wave field: the arrivals of
+    /// [`LambGreen::arrivals`], one table per ladder distance.
+    Lamb(Vec<Table>),
+}
+
+/// The arrivals at one distance: on a coarse grid (`coarse[j][g]` at
+/// ω = 2π j `df_c`) and at the first bins of the emission grid (`low[k][g]`).
+struct Table {
+    df_c: f64,
+    coarse: Vec<Vec<Complex64>>,
+    low: Vec<Vec<Complex64>>,
+}
+
+/// Most values the filtered signals of one arrival may hold (distances ×
+/// samples: 4 GB of f64).
 const MAX_PASS_BY_VALUES: f64 = 5.0e8;
 
-/// The arrivals of `sc`'s Green's function at the `ladder` distances, on
-/// `n_bins` bins of `df` Hz. Eq 11 is one arrival, at 1/c_R, in closed
-/// form. The full wave field of the half space is four or more (the
-/// Rayleigh pole, any leaky zero, the P and S branch cuts:
-/// [`LambGreen::arrivals`]), each reduced by its own slowness, computed on
-/// a coarse frequency grid (the reduced responses are short in time:
-/// spacing 1/(4 ρ_max Δs), at most 2 Hz) and interpolated (Catmull-Rom)
-/// to the emission grid, except below twice that spacing, where each bin
-/// is computed.
-fn arrivals(sc: &Scenario, ladder: &[f64], n_bins: usize, df: f64) -> Result<Vec<Arrival>> {
-    let omega = |k: usize| TAU * k as f64 * df;
-    if sc.green == GreenFunction::Rayleigh {
-        let green = RayleighGreen::new(&sc.ground, sc.rayleigh);
-        let (fixed, c_r) = (green.distance_free_factor(), green.speeds().c_r);
-        let reduced = ladder
+impl Arrivals {
+    /// The arrivals of `sc`'s Green's function at the `ladder` distances,
+    /// on `n_bins` bins of `df` Hz. Eq 11 is one arrival, at 1/c_R, in
+    /// closed form. The full wave field of the half space is three or more
+    /// (the Rayleigh pole, any leaky zero, the P and S branch cuts), each
+    /// reduced by its own slowness, computed on a coarse frequency grid (the
+    /// reduced responses are short in time: spacing 1/(4 ρ Δs) at distance ρ,
+    /// Δs the spread of the slownesses, at most 2 Hz) and interpolated
+    /// (Catmull-Rom) to the emission grid, except below twice that spacing,
+    /// where each bin is computed.
+    fn new(sc: &Scenario, ladder: Vec<f64>, n_bins: usize, df: f64) -> Result<Self> {
+        let values = (ladder.len() * n_bins) as f64 * 2.0;
+        if values > MAX_PASS_BY_VALUES {
+            return Err(Error::Usage(format!(
+                "the pass-by's filtered signals would hold {values:.2e} values ({} distances 5% apart from --offset \
+                 to the farthest point x {} samples), more than {MAX_PASS_BY_VALUES:.0e}: shorten the drive, raise \
+                 --offset or lower --sample-rate",
+                ladder.len(),
+                2 * n_bins
+            )));
+        }
+        if sc.green == GreenFunction::Rayleigh {
+            let green = RayleighGreen::new(&sc.ground, sc.rayleigh);
+            let c_r = green.speeds().c_r;
+            let kind = Kind::Eq11 {
+                fixed: green.distance_free_factor(),
+                c_r,
+                loss: sc.ground.loss_factor,
+            };
+            return Ok(Arrivals {
+                slowness: vec![1.0 / c_r],
+                ladder,
+                n_bins,
+                df,
+                kind,
+            });
+        }
+        if !sc.layers.is_empty() {
+            return Err(Error::Usage(format!(
+                "a pass-by with --green full is for a homogeneous ground: on the {} layer(s) of this one the modes \
+                 are dispersive and have no one travel time per part; drop --offset for the stationary signal",
+                sc.layers.len()
+            )));
+        }
+        let lamb = LambGreen::new(&sc.ground);
+        let slowness = lamb.arrival_slownesses();
+        let spread = slowness.iter().fold(0.0f64, |m, s| m.max(*s))
+            - slowness.iter().fold(f64::INFINITY, |m, s| m.min(*s));
+        let reduce = |w: f64, rho: f64| -> Vec<Complex64> {
+            if w == 0.0 {
+                return vec![Complex64::new(0.0, 0.0); slowness.len()];
+            }
+            lamb.arrivals(w, rho)
+                .iter()
+                .zip(&slowness)
+                .map(|(u, s)| {
+                    -Complex64::new(0.0, w) * u * Complex64::from_polar(rho.sqrt(), w * s * rho)
+                })
+                .collect()
+        };
+        // Per distance: the coarse spacing, its number of points, and the
+        // bins below 2 df_c, where the parts (not their sum) have the
+        // logarithms of the Hankel functions at small kρ: those are computed.
+        let plan: Vec<(f64, usize, usize)> = ladder
             .iter()
-            .map(|&rho| {
-                (0..n_bins)
-                    .map(|k| {
-                        fixed
-                            * omega(k).powf(1.5)
-                            * (-sc.ground.loss_factor * omega(k) * rho / c_r).exp()
-                    })
-                    .collect()
+            .map(|rho| {
+                let df_c = (1.0 / (4.0 * rho * spread)).min(2.0);
+                let n_c = (n_bins as f64 * df / df_c).ceil() as usize + 3;
+                (df_c, n_c, ((2.0 * df_c / df).ceil() as usize).min(n_bins))
             })
             .collect();
-        return Ok(vec![Arrival {
-            slowness: 1.0 / c_r,
-            reduced,
-        }]);
-    }
-    if !sc.layers.is_empty() {
-        return Err(Error::Usage(format!(
-            "a pass-by with --green full is for a homogeneous ground: on the {} layer(s) of this one the modes \
-             are dispersive and have no one travel time per part; drop --offset for the stationary signal",
-            sc.layers.len()
-        )));
-    }
-    let lamb = LambGreen::new(&sc.ground);
-    let slowness = lamb.arrival_slownesses();
-    let values = (slowness.len() * ladder.len() * n_bins) as f64 * 2.0;
-    if values > MAX_PASS_BY_VALUES {
-        return Err(Error::Usage(format!(
-            "the full-wave pass-by would hold {values:.2e} values ({} arrivals x {} distances x {} samples), \
-             more than {MAX_PASS_BY_VALUES:.0e}: shorten the drive, raise --offset or lower --sample-rate",
-            slowness.len(),
-            ladder.len(),
-            2 * n_bins
-        )));
-    }
-    let spread = slowness.iter().fold(0.0f64, |m, s| m.max(*s))
-        - slowness.iter().fold(f64::INFINITY, |m, s| m.min(*s));
-    let rho_max = ladder.last().copied().unwrap_or(1.0);
-    let df_c = (1.0 / (4.0 * rho_max * spread)).min(2.0);
-    let n_c = (n_bins as f64 * df / df_c).ceil() as usize + 3;
-    let reduce = |w: f64, rho: f64| -> Vec<Complex64> {
-        if w == 0.0 {
-            return vec![Complex64::new(0.0, 0.0); slowness.len()];
-        }
-        lamb.arrivals(w, rho)
+        let jobs: Vec<(usize, f64)> = plan
             .iter()
-            .zip(&slowness)
-            .map(|(u, s)| {
-                -Complex64::new(0.0, w) * u * Complex64::from_polar(rho.sqrt(), w * s * rho)
+            .enumerate()
+            .flat_map(|(m, &(df_c, n_c, k_low))| {
+                let coarse = (0..n_c).map(move |j| (m, TAU * j as f64 * df_c));
+                coarse.chain((0..k_low).map(move |k| (m, TAU * k as f64 * df)))
             })
-            .collect()
-    };
-    // coarse[m * n_c + j][g]: arrival g at ladder distance m, ω = 2π j df_c.
-    let coarse: Vec<Vec<Complex64>> = (0..ladder.len() * n_c)
-        .into_par_iter()
-        .map(|i| reduce(TAU * (i % n_c) as f64 * df_c, ladder[i / n_c]))
-        .collect();
-    // Below 2 df_c the parts (not their sum) have the logarithms of the
-    // Hankel functions at small kρ: those bins are computed, not interpolated.
-    let k_low = ((2.0 * df_c / df).ceil() as usize).min(n_bins);
-    let low: Vec<Vec<Complex64>> = (0..ladder.len() * k_low)
-        .into_par_iter()
-        .map(|i| reduce(omega(i % k_low), ladder[i / k_low]))
-        .collect();
-    Ok(slowness
-        .iter()
-        .enumerate()
-        .map(|(g, &s)| Arrival {
-            slowness: s,
-            reduced: (0..ladder.len())
-                .map(|m| {
-                    let at = |j: usize| coarse[m * n_c + j][g];
-                    (0..n_bins)
-                        .map(|k| {
-                            if k < k_low {
-                                return low[m * k_low + k][g];
-                            }
-                            let x = k as f64 * df / df_c;
-                            let j = x.floor() as usize;
-                            catmull_rom([at(j - 1), at(j), at(j + 1), at(j + 2)], x - j as f64)
-                        })
-                        .collect()
+            .collect();
+        let mut values = jobs
+            .par_iter()
+            .map(|&(m, w)| reduce(w, ladder[m]))
+            .collect::<Vec<_>>()
+            .into_iter();
+        let tables = plan
+            .iter()
+            .map(|&(df_c, n_c, k_low)| Table {
+                df_c,
+                coarse: values.by_ref().take(n_c).collect(),
+                low: values.by_ref().take(k_low).collect(),
+            })
+            .collect();
+        let kind = Kind::Lamb(tables);
+        Ok(Arrivals {
+            slowness,
+            ladder,
+            n_bins,
+            df,
+            kind,
+        })
+    }
+
+    /// Arrival g's reduced response at ladder distance m, every bin.
+    fn row(&self, g: usize, m: usize) -> Vec<Complex64> {
+        let (rho, df) = (self.ladder[m], self.df);
+        match &self.kind {
+            Kind::Eq11 { fixed, c_r, loss } => (0..self.n_bins)
+                .map(|k| {
+                    let w = TAU * k as f64 * df;
+                    fixed * w.powf(1.5) * (-loss * w * rho / c_r).exp()
                 })
                 .collect(),
-        })
-        .collect())
+            Kind::Lamb(tables) => {
+                let t = &tables[m];
+                let at = |j: usize| t.coarse[j][g];
+                (0..self.n_bins)
+                    .map(|k| {
+                        if let Some(v) = t.low.get(k) {
+                            return v[g];
+                        }
+                        let x = k as f64 * df / t.df_c;
+                        let j = x.floor() as usize;
+                        catmull_rom([at(j - 1), at(j), at(j + 1), at(j + 2)], x - j as f64)
+                    })
+                    .collect()
+            }
+        }
+    }
 }
 
 /// The pass-by signal at sample rate `fs`. The record starts when the
@@ -486,12 +538,14 @@ pub fn pass_by(sc: &Scenario, pass: &PassBy, fs: f64) -> Result<Record> {
     let n_out = (out_s * fs).ceil() as usize + 1;
     let mut samples = vec![0.0; n_out];
     let ln_ratio = RANGE_RATIO.ln();
-    for arrival in arrivals(sc, &ladder, force.len(), df)? {
-        let s = arrival.slowness;
-        let filtered: Vec<Vec<f64>> = arrival
-            .reduced
+    let arrivals = Arrivals::new(sc, ladder.clone(), force.len(), df)?;
+    for (g, &s) in arrivals.slowness.iter().enumerate() {
+        let filtered: Vec<Vec<f64>> = (0..ladder.len())
             .into_par_iter()
-            .map(|g| real_idft(force.iter().zip(&g).map(|(f, g)| f * g).collect(), n_emit))
+            .map(|m| {
+                let row = arrivals.row(g, m);
+                real_idft(force.iter().zip(&row).map(|(f, r)| f * r).collect(), n_emit)
+            })
             .collect();
         // Receive: for each output time and axle, solve t = τ + s ρ_n(τ).
         for &delay in &delays {
@@ -813,8 +867,8 @@ mod tests {
             };
             let ladder = [11.8, 30.0, 100.0];
             let (n, df) = (6001, 0.0371);
-            let parts = arrivals(&sc, &ladder, n, df).unwrap();
-            assert_eq!(parts.len(), if sigma > 0.4 { 4 } else { 3 });
+            let parts = Arrivals::new(&sc, ladder.to_vec(), n, df).unwrap();
+            assert_eq!(parts.slowness.len(), if sigma > 0.4 { 4 } else { 3 });
             let lamb = LambGreen::new(&sc.ground);
             for (m, &rho) in ladder.iter().enumerate() {
                 let bins: Vec<usize> = (1..n).step_by(53).collect();
@@ -823,13 +877,14 @@ mod tests {
                     .map(|&k| lamb.velocity_per_force(TAU * k as f64 * df, rho))
                     .collect();
                 let max = exact.iter().map(|v| v.norm()).fold(0.0, f64::max);
+                let rows: Vec<_> = (0..parts.slowness.len()).map(|g| parts.row(g, m)).collect();
                 for (&k, e) in bins.iter().zip(&exact) {
                     let w = TAU * k as f64 * df;
-                    let sum: Complex64 = parts
+                    let sum: Complex64 = rows
                         .iter()
-                        .map(|a| {
-                            a.reduced[m][k]
-                                * Complex64::from_polar(1.0 / rho.sqrt(), -w * a.slowness * rho)
+                        .zip(&parts.slowness)
+                        .map(|(row, s)| {
+                            row[k] * Complex64::from_polar(1.0 / rho.sqrt(), -w * s * rho)
                         })
                         .sum();
                     assert!(
