@@ -325,6 +325,19 @@ fn signal_and_analyse_commands() {
             &["--sample-rate", "0"][..],
             "--sample-rate = 0 is not allowed",
         ),
+        (
+            &[
+                "--offset",
+                "0.01",
+                "--from",
+                "-1000",
+                "--to",
+                "1000",
+                "--sample-rate",
+                "20000",
+            ][..],
+            "filtered signals would hold 2.48e9 values",
+        ),
     ] {
         let mut args = vec!["signal", "--vehicle", "leopard1", "--csv", "never.csv"];
         args.extend_from_slice(extra);
