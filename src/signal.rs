@@ -7,10 +7,11 @@
 //!   record's DFT grid: the record is one period of a periodic signal, so
 //!   its DFT at bins k/D *is* the model's spectrum (the round trip is exact).
 //! * [`pass_by`]: the vehicle drives along a straight line past the sensor;
-//!   each axle radiates from its own position, the far-field Rayleigh
-//!   Green's function is evaluated at the instantaneous distance of each
-//!   emission, and the sound arrives ρ/c_R later (so the Doppler shift
-//!   appears by itself).
+//!   each axle radiates from its own position, the Green's function (Eq 11,
+//!   or the half space's full wave field split into its arrivals) is
+//!   evaluated at the instantaneous distance of each emission, and each
+//!   arrival reaches the sensor ρ/c later at its own speed c (so the
+//!   Doppler shifts appear by themselves).
 //! * [`Geophone`]: the standard moving-coil response; [`add_noise`]: a
 //!   reproducible white noise floor.
 //! * [`welch`]: one-sided Welch power spectral density.
