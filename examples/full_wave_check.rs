@@ -13,11 +13,13 @@ use std::f64::consts::TAU;
 use seisig::config::load_ground;
 use seisig::output::plot::{render_for, Curve, Figure, Panel, YScale};
 
-const CASES: [(&str, &str); 4] = [
+const CASES: [(&str, &str); 6] = [
     ("sand_g0.05", "Sand, γ 0.05"),
     ("sand_g0.001", "Sand, γ 0.001"),
     ("soft_layer", "Soft layer"),
     ("three_layers", "Three layers"),
+    ("wet_clay", "Wet clay σ 0.45"),
+    ("saturated_layer", "Saturated σ 0.48 layer"),
 ];
 const RANGES: [f64; 3] = [11.8, 30.0, 100.0];
 
@@ -106,7 +108,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         x_range: (1.0, 200.0),
         log_x: true,
         panels,
-        size: (1200, 1700),
+        size: (1200, 2400),
     };
     std::fs::write(&out, render_for(std::path::Path::new(&out), &fig)?)?;
     println!("wrote {out}");
