@@ -28,7 +28,8 @@
 //! ([`super::lamb`]); only K − K_top is integrated, along a path lifted
 //! above the real axis (all poles and branch points lie below it), which
 //! keeps the integrand smooth whatever γ. Accuracy controls: path height
-//! 1.5/r and step 0.4/r (finer near the origin), integration limit
+//! 1.5/r and Gauss-Legendre nodes 0.8/r apart (finer near the origin),
+//! integration limit
 //! max(2ω/c_min, 10/h_1), and the frequency-sampling tolerance of
 //! [`GRID_TOLERANCE`]. Checked against the direct real-axis integral
 //! ([`LayeredGround::displacement_direct`]) from 0.1 to 500 Hz and 1 to
@@ -42,6 +43,13 @@ use super::check::{require, Bound};
 use super::ground::Ground;
 use super::principal_sqrt;
 use crate::Result;
+
+/// Spacing of the lifted path's quadrature nodes, in units of 1/ρ
+/// (16-point Gauss-Legendre panels, about two periods of J_0(kρ) each).
+/// Against the same rule at 0.2/ρ: within 6e-5 for the soft, three-layer
+/// and saturated grounds, 0.5-200 Hz, 1-300 m (Simpson's rule at 0.4/ρ,
+/// used before, was within 5e-3 at twice the cost).
+const PATH_NODE_SPACING: f64 = 0.8;
 
 /// The relative accuracy to which [`LayeredGround::velocity_per_force_grid`]
 /// interpolates between the bins it computes (measured as it goes).
@@ -541,12 +549,14 @@ impl LayeredGround {
     }
 
     /// ∫_0^{k_max} kernel(k) J_0(kr) k dk along a path lifted above the real
-    /// axis, k(t) = t + iδ(1 − e^{−t/δ}), δ = 1.5/r, by Simpson's rule in t.
+    /// axis, k(t) = t + iδ(1 − e^{−t/δ}), δ = 1.5/r, by Gauss-Legendre
+    /// panels in t.
     /// The kernel's modal poles and branch points lie below the axis (losses
     /// in the e^{+iωt} convention), so by Cauchy the lifted path gives the
     /// same integral (the short closing segment at k_max, where the kernel
     /// difference has died away, is neglected), and along it the integrand
-    /// stays at least δ from every singularity: steps of 0.4/r resolve it
+    /// stays at least δ from every singularity: nodes
+    /// [`PATH_NODE_SPACING`]/r apart resolve it
     /// whatever the loss factor, and its value varies smoothly with ω. J_0
     /// grows only to e^{δr} = e^{1.5} along the path.
     fn lifted_path_integral(
@@ -570,10 +580,10 @@ impl LayeredGround {
         // a few times the largest body-wave wavenumber (where the poles and
         // branch points are) the steps also follow the smallest of those
         // wavenumbers, ω/c_max.
-        let step = (0.4 / r).min(k_max / 400.0);
+        let step = (PATH_NODE_SPACING / r).min(k_max / 400.0);
         let k_small = omega / self.max_longitudinal_speed();
         let t_near = (4.0 * omega / self.min_shear_speed() + delta).min(k_max);
-        simpson(&mut f, 0.0, t_near, step.min(k_small / 8.0)) + simpson(&mut f, t_near, k_max, step)
+        gauss(&mut f, 0.0, t_near, step.min(k_small / 8.0)) + gauss(&mut f, t_near, k_max, step)
     }
 
     /// u_z/F at (ω, r), m/N, by integrating the kernel along the real k
@@ -657,18 +667,23 @@ impl HomogeneousKernel {
     }
 }
 
-/// Simpson's rule for ∫_a^b f(t) dt on an even number of steps of at most `step`.
-fn simpson(mut f: impl FnMut(f64) -> Complex64, a: f64, b: f64, step: f64) -> Complex64 {
+
+/// ∫_a^b f by 16-point Gauss-Legendre panels whose nodes are about `step`
+/// apart.
+fn gauss(mut f: impl FnMut(f64) -> Complex64, a: f64, b: f64, step: f64) -> Complex64 {
     if b <= a {
         return Complex64::new(0.0, 0.0);
     }
-    let n = (((b - a) / step).ceil() as usize).max(2).div_ceil(2) * 2;
-    let h = (b - a) / n as f64;
-    let mut sum = f(a) + f(b);
-    for j in 1..n {
-        sum += f(a + j as f64 * h) * if j % 2 == 1 { 4.0 } else { 2.0 };
+    let panels = ((b - a) / (16.0 * step)).ceil().max(1.0) as usize;
+    let h = (b - a) / panels as f64;
+    let mut sum = Complex64::new(0.0, 0.0);
+    for p in 0..panels {
+        let mid = a + (p as f64 + 0.5) * h;
+        for &(x, w) in &super::lamb::GL16 {
+            sum += (f(mid - 0.5 * h * x) + f(mid + 0.5 * h * x)) * w;
+        }
     }
-    sum * h / 3.0
+    sum * (0.5 * h)
 }
 
 /// Solve a x = b (complex, n × n, row-major) by Gaussian elimination with
