@@ -35,7 +35,7 @@
 //! ([`LayeredGround::displacement_direct`]) from 0.1 to 500 Hz and 1 to
 //! 500 m, and against pygrt-kit 0.18.0 (generalised reflection-transmission
 //! coefficients, Bouchon's discrete wavenumber method) within 2%
-//! (tests/integration/full_wave.rs; worst seen 6.4e-3).
+//! (tests/integration/full_wave.rs; worst seen 4.2e-3).
 
 use num_complex::Complex64;
 
@@ -501,7 +501,7 @@ impl LayeredGround {
         let omega = std::f64::consts::TAU * f_max_hz;
         let k_max = (2.0 * omega / self.min_shear_speed()).max(10.0 / first.thickness_m);
         let near = 32.0 * self.max_longitudinal_speed() / self.min_shear_speed();
-        n as f64 * (k_max * r / 0.4 + 400.0 + near)
+        n as f64 * (k_max * r / PATH_NODE_SPACING + 400.0 + near)
     }
 
     /// A rough wall-clock estimate for that many kernel evaluations on this
@@ -666,7 +666,6 @@ impl HomogeneousKernel {
         self.kt2 * nl / ((a * a - 4.0 * k * k * nl * nt) * self.two_pi_mu)
     }
 }
-
 
 /// ∫_a^b f by 16-point Gauss-Legendre panels whose nodes are about `step`
 /// apart.
