@@ -406,6 +406,8 @@ impl SurfaceSystem {
     }
 
     fn kernel(&mut self, k: Complex64) -> Complex64 {
+        #[cfg(test)]
+        tests::KERNEL_CALLS.with(|c| c.set(c.get() + 1));
         let n = self.n;
         self.a
             .iter_mut()
@@ -735,6 +737,42 @@ fn solve_in_place(a: &mut [Complex64], b: &mut [Complex64], n: usize) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    thread_local! {
+        /// Kernel evaluations made on this thread (counted in tests only).
+        pub(super) static KERNEL_CALLS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+    }
+
+    /// The cost estimate that guards `--green full` on layered ground is an
+    /// upper bound: the kernel evaluations of `displacement_per_force` at
+    /// every bin (what the adaptive grid does at worst) stay below
+    /// `kernel_evaluations`, near and far, and not far below it (within a
+    /// factor of 4, so the estimate is also a fair one).
+    #[test]
+    fn cost_estimate_bounds_the_kernel_evaluations() {
+        let g = LayeredGround {
+            layers: vec![
+                Layer::new(1.5, material(1600.0, 1.5e7, 0.3)).unwrap(),
+                Layer::new(4.0, material(1750.0, 3.0e7, 0.28)).unwrap(),
+            ],
+            half_space: material(1900.0, 8e7, 0.25),
+        };
+        let d_omega = std::f64::consts::TAU * 2.0;
+        let n = 101;
+        for r in [11.8, 100.0, 400.0] {
+            KERNEL_CALLS.with(|c| c.set(0));
+            for k in 1..n {
+                g.displacement_per_force(d_omega * k as f64, r);
+            }
+            let counted = KERNEL_CALLS.with(|c| c.get()) as f64;
+            let estimate = g.kernel_evaluations(200.0, n, r);
+            eprintln!("{r} m: {counted} evaluations, estimated {estimate}");
+            assert!(
+                counted <= estimate && estimate <= 4.0 * counted,
+                "{r} m: {counted} evaluations, estimated {estimate}"
+            );
+        }
+    }
 
     /// The hand-written square root is num-complex's principal branch.
     #[test]
