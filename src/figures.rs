@@ -28,6 +28,9 @@ pub struct PaperFigure {
     pub figure: Figure,
     /// The data behind it.
     pub csv: Vec<u8>,
+    /// Whether it shows ground vibration (and so depends on the Green's
+    /// function), not a force.
+    pub ground_vibration: bool,
 }
 
 /// The paper's case for a built-in vehicle on sand (with Eq 11, the
@@ -131,6 +134,7 @@ fn single(spec: &Single, sc: &Scenario, s: &Spectrum, ground: &str) -> Result<Pa
         caption: spec.caption,
         figure: figure(title, subtitle(&[case], ground, with_ground), vec![p]),
         csv,
+        ground_vibration: with_ground,
     })
 }
 
@@ -204,5 +208,6 @@ fn fig9(leo: &Scenario, ground: &str) -> Result<PaperFigure> {
         caption: "Ground vibration velocity spectrum at 11.8 m, Leopard-1 MBT, loss factor 0.05 (solid) and 0.15 (dashed)",
         figure: figure(format!("Fig 9. Effect of the ground loss factor at {PAPER_RANGE_M} m: {}", sc.vehicle.name), sub, vec![p]),
         csv: columns_to_bytes(&s.frequency_hz, &columns)?,
+        ground_vibration: true,
     })
 }

@@ -47,8 +47,7 @@ pub fn run(args: &FiguresArgs) -> Result<Outcome> {
     atomic::write_all(&files)?;
     let full = args.green == super::spectrum::GreenArg::Full;
     for f in &figures {
-        // Figs 3-5 are forces; from Fig 6 on the Green's function matters.
-        let note = if full && f.number >= 6 {
+        let note = if full && f.ground_vibration {
             " (full wave field, not Eq 11)"
         } else {
             ""

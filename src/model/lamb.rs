@@ -38,6 +38,12 @@
 
 use std::f64::consts::PI;
 
+use num_complex::Complex64;
+
+use super::ground::{rayleigh_ratio, Ground};
+use super::hankel::h0_2;
+use super::quadrature::gauss_legendre;
+
 /// The cut integrals' panels in s: a geometric grid from START·min(|k_b|, 1/r)
 /// by factors of RATIO (t = √s makes the integrand analytic at the branch
 /// point, so the grid only has to follow the scales |k_b| and 1/r). Against
@@ -45,23 +51,6 @@ use std::f64::consts::PI;
 /// γ = 0-0.2, 0.1-500 Hz, 1-500 m (400 points).
 const START: f64 = 1e-2;
 const RATIO: f64 = 4.0;
-
-use num_complex::Complex64;
-
-use super::ground::{rayleigh_ratio, Ground};
-use super::hankel::h0_2;
-
-/// Gauss-Legendre nodes and weights on [−1, 1], 16 points.
-pub(crate) const GL16: [(f64, f64); 8] = [
-    (0.095_012_509_837_637_44, 0.189_450_610_455_068_5),
-    (0.281_603_550_779_258_9, 0.182_603_415_044_923_6),
-    (0.458_016_777_657_227_4, 0.169_156_519_395_002_5),
-    (0.617_876_244_402_643_7, 0.149_595_988_816_576_7),
-    (0.755_404_408_355_003, 0.124_628_971_255_533_9),
-    (0.865_631_202_387_831_7, 0.095_158_511_682_492_78),
-    (0.944_575_023_073_232_6, 0.062_253_523_938_647_89),
-    (0.989_400_934_991_649_9, 0.027_152_459_411_754_1),
-];
 
 /// √z with its cut along −i·ℝ⁺ (straight down).
 fn sqrt_down(z: Complex64) -> Complex64 {
@@ -91,8 +80,9 @@ pub struct LambGreen {
     mu: Complex64,
     /// Other zeros of the Rayleigh function on the contour's sheet in the
     /// lower half plane (the "leaky" roots, which exist for Poisson ratios
-    /// above about 0.26), as multiples of k_t: their residues are part of
-    /// the closed contour as much as the Rayleigh pole's. At most four.
+    /// above about 0.26), as k/ω like the slownesses: their residues are
+    /// part of the closed contour as much as the Rayleigh pole's. At most
+    /// four.
     leaky: [Option<Complex64>; 4],
     /// Every root ±1/√y of the Rayleigh cubic on any sheet, times s_t
     /// (k/ω): where one comes close to a branch cut the cut's quadrature
@@ -158,12 +148,10 @@ impl LambGreen {
             if (y - y_r).norm() < 1e-9 * y_r {
                 continue;
             }
-            for sign in [1.0, -1.0] {
-                let zeta = sign / y.sqrt();
-                let k = zeta * k_t;
+            for k in [zeros[2 * i], zeros[2 * i + 1]] {
                 let (value, size) = f(k);
                 if k.im < 0.0 && value <= 1e-9 * size && n < 4 {
-                    leaky[n] = Some(zeta);
+                    leaky[n] = Some(k);
                     n += 1;
                 }
             }
@@ -191,7 +179,7 @@ impl LambGreen {
     /// with r and ω).
     pub fn arrival_slownesses(&self) -> Vec<f64> {
         std::iter::once(self.s_p.re)
-            .chain(self.leaky.iter().flatten().map(|z| (z * self.s_t).re))
+            .chain(self.leaky.iter().flatten().map(|s| s.re))
             .chain([self.s_l.re, self.s_t.re])
             .collect()
     }
@@ -215,7 +203,7 @@ impl LambGreen {
             Complex64::new(0.0, -PI) * kt2 * nl * k * h0_2(k * r) / f_prime
         };
         let poles = std::iter::once(residue(k_p))
-            .chain(self.leaky.iter().flatten().map(|&zeta| residue(zeta * k_t)));
+            .chain(self.leaky.iter().flatten().map(|&s| residue(s * omega)));
         // Branch cuts from k_l and k_t: (−i) ∫_0^∞ [G(−ν_b) − G(ν_b)](k_b − is) ds,
         // G = ½ g k H_0^(2)(kr), ν_b changing sign across its own cut.
         let cut = |k_b: Complex64, is_l: bool| {
@@ -259,13 +247,7 @@ impl LambGreen {
             edges.dedup();
             let mut total = Complex64::new(0.0, 0.0);
             for w in edges.windows(2) {
-                let (ta, tb) = (w[0].sqrt(), w[1].sqrt());
-                let (mid, half) = (0.5 * (ta + tb), 0.5 * (tb - ta));
-                for &(x, wt) in &GL16 {
-                    for t in [mid - half * x, mid + half * x] {
-                        total += jump(t * t) * (2.0 * t * wt * half);
-                    }
-                }
+                total += gauss_legendre(|t| jump(t * t) * (2.0 * t), w[0].sqrt(), w[1].sqrt());
             }
             Complex64::new(0.0, -1.0) * total
         };

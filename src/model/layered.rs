@@ -42,6 +42,7 @@ use num_complex::Complex64;
 use super::check::{require, Bound};
 use super::ground::Ground;
 use super::principal_sqrt;
+use super::quadrature::gauss_legendre_panels;
 use crate::Result;
 
 /// Spacing of the lifted path's quadrature nodes, in units of 1/ρ
@@ -585,7 +586,8 @@ impl LayeredGround {
         let step = (PATH_NODE_SPACING / r).min(k_max / 400.0);
         let k_small = omega / self.max_longitudinal_speed();
         let t_near = (4.0 * omega / self.min_shear_speed() + delta).min(k_max);
-        gauss(&mut f, 0.0, t_near, step.min(k_small / 8.0)) + gauss(&mut f, t_near, k_max, step)
+        gauss_legendre_panels(&mut f, 0.0, t_near, step.min(k_small / 8.0))
+            + gauss_legendre_panels(&mut f, t_near, k_max, step)
     }
 
     /// u_z/F at (ω, r), m/N, by integrating the kernel along the real k
@@ -667,24 +669,6 @@ impl HomogeneousKernel {
         let a = 2.0 * k * k - self.kt2;
         self.kt2 * nl / ((a * a - 4.0 * k * k * nl * nt) * self.two_pi_mu)
     }
-}
-
-/// ∫_a^b f by 16-point Gauss-Legendre panels whose nodes are about `step`
-/// apart.
-fn gauss(mut f: impl FnMut(f64) -> Complex64, a: f64, b: f64, step: f64) -> Complex64 {
-    if b <= a {
-        return Complex64::new(0.0, 0.0);
-    }
-    let panels = ((b - a) / (16.0 * step)).ceil().max(1.0) as usize;
-    let h = (b - a) / panels as f64;
-    let mut sum = Complex64::new(0.0, 0.0);
-    for p in 0..panels {
-        let mid = a + (p as f64 + 0.5) * h;
-        for &(x, w) in &super::lamb::GL16 {
-            sum += (f(mid - 0.5 * h * x) + f(mid + 0.5 * h * x)) * w;
-        }
-    }
-    sum * (0.5 * h)
 }
 
 /// Solve a x = b (complex, n × n, row-major) by Gaussian elimination with

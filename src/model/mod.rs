@@ -9,6 +9,7 @@ pub mod lamb;
 pub mod layered;
 pub mod phasor;
 pub mod pipeline;
+pub mod quadrature;
 pub mod quarter_car;
 pub mod rayleigh;
 pub mod track_input;
