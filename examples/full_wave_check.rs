@@ -19,7 +19,7 @@ const CASES: [(&str, &str); 6] = [
     ("soft_layer", "Soft layer"),
     ("three_layers", "Three layers"),
     ("wet_clay", "Wet clay σ 0.45"),
-    ("saturated_layer", "Saturated σ 0.48 layer"),
+    ("saturated_layer", "Saturated layer"),
 ];
 const RANGES: [f64; 3] = [11.8, 30.0, 100.0];
 
