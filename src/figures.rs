@@ -44,7 +44,7 @@ pub fn paper_scenario(vehicle: &str) -> Result<(Scenario, String)> {
         range_m: PAPER_RANGE_M,
         rayleigh: RayleighSpeed::Paper,
         grid: Grid::default(),
-        transform: Transform::Fft,
+        transform: Transform::Exact,
         green: GreenFunction::Rayleigh,
         layers: Vec::new(),
     };

@@ -113,22 +113,37 @@ fn check_rate_and_count(fs: f64, duration_s: f64) -> Result<usize> {
 }
 
 /// The stationary signal: `sc` (vehicle at `sc.range_m`) over a record of
-/// `duration_s` at `fs`, the input running over a centred window `window_s`
-/// (None: the whole record). Starts at t = −D/2.
+/// `duration_s` at `fs`, starting at t = −D/2, through `geophone` if given.
+///
+/// With no input window (`window_s` None) every axle rolls for ever and the
+/// record is the steady state ([`SteadyState`]): the sum of the model's
+/// lines at the track harmonics, steady from the first sample for any
+/// duration, and band-limited below f_s/2 (no aliases). With a centred
+/// input window W the input is a finite pulse train and v(t) is the inverse
+/// transform of the exact spectrum on the record's DFT grid (band-limited
+/// too); the record then holds one period of a periodic signal, so the
+/// response must have died away within D − W (it wraps otherwise).
 pub fn stationary(
     sc: &Scenario,
     duration_s: f64,
     fs: f64,
     window_s: Option<f64>,
+    geophone: Option<&Geophone>,
 ) -> Result<Record> {
     let n = check_rate_and_count(fs, duration_s)?;
     let d = n as f64 / fs;
+    let Some(window) = window_s else {
+        let mut steady = SteadyState::new(sc, fs)?;
+        if let Some(g) = geophone {
+            steady = steady.through(g);
+        }
+        return Ok(steady.record(-0.5 * d, fs, n));
+    };
     let df = 1.0 / d;
-    let window = window_s.unwrap_or(d);
     if window > d * (1.0 + 1e-12) {
         return Err(Error::invalid(
             "command line",
-            "--window",
+            "--input-window",
             window,
             format!("must not exceed --duration = {d} s"),
         ));
@@ -142,13 +157,152 @@ pub fn stationary(
         sample_rate_hz: None,
     };
     let spectrum = s.compute()?;
-    let samples = inverse(&spectrum.velocity, n, d);
+    let mut velocity = spectrum.velocity;
+    if let Some(g) = geophone {
+        for (k, v) in velocity.iter_mut().enumerate() {
+            *v *= g.response(TAU * k as f64 * df);
+        }
+    }
+    let samples = inverse(&velocity, n, d);
     Ok(Record {
         sample_rate_hz: fs,
         start_s: -0.5 * d,
         samples,
-        unit: Unit::VelocityMS,
+        unit: if geophone.is_some() { Unit::VoltageV } else { Unit::VelocityMS },
     })
+}
+
+/// The steady state of a vehicle rolling for ever at a fixed distance: a
+/// line spectrum at the track harmonics m f_tr.
+///
+/// A half-sine train z_max max(sin Ωt, 0), Ω = 2π f_tr, has the Fourier
+/// series z_max Σ_m c_m e^{imΩt} with c_0 = 1/π, c_{±1} = ∓i/4,
+/// c_{±2k} = −1/(π(4k² − 1)) and no other odd terms (PHYSICS.md). Each line
+/// passes through Eq 7, the axle sum of Eq 10 and the Green's function at
+/// its own frequency, so
+///
+/// ```text
+/// v(t) = Re a_0 + 2 Re Σ_{m ≥ 1} a_m e^{imΩt},  a_m = z_max c_m H(mΩ),
+/// H(ω) = 2K_t(Z(ω) − 1) · Σ_n e^{−iωE_1n/V} · v_z/F_z(ω).
+/// ```
+///
+/// Only the lines below f_s/2 are kept: the record is the band-limited
+/// signal, with nothing folded back.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SteadyState {
+    /// Ω = 2π f_tr, rad/s.
+    pub omega_tr: f64,
+    /// a_m for m = 0 … M (zero at the odd m > 1), in the record's unit.
+    pub lines: Vec<Complex64>,
+    /// The unit of the lines.
+    pub unit: Unit,
+}
+
+impl SteadyState {
+    /// The lines of `sc` below `fs`/2.
+    pub fn new(sc: &Scenario, fs: f64) -> Result<Self> {
+        require("--sample-rate", fs, Bound::Positive).map_err(|e| e.with_origin("command line"))?;
+        let f_tr = sc.vehicle.track_hz();
+        // Highest harmonic strictly below Nyquist.
+        let m_max = ((0.5 * fs / f_tr) * (1.0 - 1e-12)).ceil() as usize - 1;
+        if m_max < 1 {
+            return Err(Error::invalid(
+                "command line",
+                "--sample-rate",
+                fs,
+                format!("must exceed 2 V/a = {:.4} Hz, the track line's Nyquist rate", 2.0 * f_tr),
+            ));
+        }
+        let mut lines_sc = sc.clone();
+        lines_sc.grid = Grid {
+            window_s: sc.grid.window_s,
+            df_hz: f_tr,
+            fmax_hz: m_max as f64 * f_tr,
+            sample_rate_hz: None,
+        };
+        let fixed = lines_sc.fixed_stages();
+        let omega_tr = TAU * f_tr;
+        let axles = sc.vehicle.axles.phase_sums(omega_tr, sc.vehicle.speed_m_s, m_max + 1);
+        let z_max = sc.vehicle.profile.height_m;
+        let lines = (0..=m_max)
+            .map(|m| {
+                let c = match m {
+                    0 => Complex64::new(1.0 / std::f64::consts::PI, 0.0),
+                    1 => Complex64::new(0.0, -0.25),
+                    m if m % 2 == 0 => {
+                        let k = (m / 2) as f64;
+                        Complex64::new(-1.0 / (std::f64::consts::PI * (4.0 * k * k - 1.0)), 0.0)
+                    }
+                    _ => return Complex64::new(0.0, 0.0),
+                };
+                z_max * c * fixed.axle_force_per_input[m] * axles[m] * fixed.green[m]
+            })
+            .collect::<Vec<_>>();
+        if let Some(m) = lines.iter().position(|a| !(a.re.is_finite() && a.im.is_finite())) {
+            return Err(Error::Usage(format!(
+                "the steady-state line at {m} x V/a = {:.4} Hz is not finite: the inputs overflow double precision; check their magnitudes",
+                m as f64 * f_tr
+            )));
+        }
+        Ok(SteadyState { omega_tr, lines, unit: Unit::VelocityMS })
+    }
+
+    /// The lines through a geophone (volts).
+    pub fn through(mut self, g: &Geophone) -> Self {
+        for (m, a) in self.lines.iter_mut().enumerate() {
+            *a *= g.response(m as f64 * self.omega_tr);
+        }
+        self.unit = Unit::VoltageV;
+        self
+    }
+
+    /// The one-sided amplitude of each line (2|a_m|, |a_0| at m = 0), with
+    /// its frequency in Hz.
+    pub fn amplitudes(&self) -> Vec<(f64, f64)> {
+        self.lines
+            .iter()
+            .enumerate()
+            .map(|(m, a)| (m as f64 * self.omega_tr / TAU, if m == 0 { a.norm() } else { 2.0 * a.norm() }))
+            .collect()
+    }
+
+    /// n samples at `fs` from t = `start_s`: v(t_j) by the sum over the
+    /// lines, each advanced by its phasor from a directly evaluated start
+    /// at every block of 1024 samples (so rounding cannot accumulate).
+    pub fn record(&self, start_s: f64, fs: f64, n: usize) -> Record {
+        const BLOCK: usize = 1024;
+        let mut samples = vec![0.0; n];
+        let lines: Vec<(usize, Complex64)> = self
+            .lines
+            .iter()
+            .enumerate()
+            .filter(|(_, a)| a.norm() > 0.0)
+            .map(|(m, &a)| (m, a))
+            .collect();
+        samples.par_chunks_mut(BLOCK).enumerate().for_each(|(b, chunk)| {
+            let t0 = start_s + (b * BLOCK) as f64 / fs;
+            for &(m, a) in &lines {
+                let w = m as f64 * self.omega_tr;
+                let scale = if m == 0 { 1.0 } else { 2.0 };
+                // Phase of the block start reduced mod 2π in two parts, so
+                // a long record keeps the phase to rounding.
+                let mut p = a * Complex64::from_polar(1.0, reduced_phase(m, self.omega_tr, t0));
+                let step = Complex64::from_polar(1.0, w / fs);
+                for x in chunk.iter_mut() {
+                    *x += scale * p.re;
+                    p *= step;
+                }
+            }
+        });
+        Record { sample_rate_hz: fs, start_s, samples, unit: self.unit }
+    }
+}
+
+/// m Ω t modulo 2π, computed as m times (Ω t mod 2π) reduced again, so
+/// that the phase of a late sample keeps its precision.
+fn reduced_phase(m: usize, omega: f64, t: f64) -> f64 {
+    let base = (omega * t).rem_euclid(TAU);
+    (m as f64 * base).rem_euclid(TAU)
 }
 
 thread_local! {
@@ -623,17 +777,35 @@ impl Geophone {
             / Complex64::new(w0 * w0 - omega * omega, 2.0 * self.damping * w0 * omega)
     }
 
-    /// Filter a velocity record into volts (circularly, over the record).
+    /// Filter a velocity record into volts: the linear (not circular)
+    /// convolution with the geophone's impulse response, the ground taken
+    /// at rest before the record starts (the record is zero-padded to at
+    /// least twice its length plus the response's decay, so its end cannot
+    /// wrap into its start).
     pub fn apply(&self, r: &Record) -> Record {
         let n = r.samples.len();
-        let df = r.sample_rate_hz / n as f64;
-        let spec = real_dft(&r.samples)
+        // The impulse response decays as e^{−ζω_0 t} (overdamped: slower,
+        // as e^{−ω_0 (ζ − √(ζ² − 1)) t}): pad for 40 of its time constants.
+        let w0 = TAU * self.natural_hz;
+        let rate = if self.damping < 1.0 {
+            self.damping * w0
+        } else {
+            w0 * (self.damping - (self.damping * self.damping - 1.0).sqrt())
+        };
+        let tail = (40.0 / rate * r.sample_rate_hz).min(MAX_SAMPLES as f64) as usize;
+        let padded = next_smooth(n + tail.max(n));
+        let mut x = r.samples.clone();
+        x.resize(padded, 0.0);
+        let df = r.sample_rate_hz / padded as f64;
+        let spec = real_dft(&x)
             .iter()
             .enumerate()
             .map(|(k, x)| x * self.response(TAU * k as f64 * df))
             .collect();
+        let mut samples = real_idft(spec, padded);
+        samples.truncate(n);
         Record {
-            samples: real_idft(spec, n),
+            samples,
             unit: Unit::VoltageV,
             ..r.clone()
         }

@@ -125,22 +125,24 @@ pub fn record(args: &SignalArgs) -> Result<(Record, String, String)> {
         transform: TransformArg::Exact.into(),
     };
     let (sc, _, _, ground_name) = scenario(&args.vehicle, o, &model_args(args))?;
+    let geophone = args.geophone.as_deref().map(Geophone::parse).transpose()?;
     let (mut r, what) = match args.offset {
         Some(offset) => {
             let pass = PassBy::new(offset, args.from, args.to)?;
+            let r = signal::pass_by(&sc, &pass, args.sample_rate)?;
             (
-                signal::pass_by(&sc, &pass, args.sample_rate)?,
+                match &geophone {
+                    Some(g) => g.apply(&r),
+                    None => r,
+                },
                 format!("pass-by at {offset} m, x = {} to {} m", args.from, args.to),
             )
         }
         None => (
-            signal::stationary(&sc, args.duration, args.sample_rate, args.input_window)?,
+            signal::stationary(&sc, args.duration, args.sample_rate, args.input_window, geophone.as_ref())?,
             format!("stationary at ρ = {} m", args.range),
         ),
     };
-    if let Some(g) = &args.geophone {
-        r = Geophone::parse(g)?.apply(&r);
-    }
     if let Some(level) = args.noise {
         signal::add_noise(&mut r, level, args.seed)?;
     }

@@ -174,8 +174,9 @@ pub struct SpectrumArgs {
     /// --speed and --loss-factor.
     #[command(flatten)]
     pub overrides: OverrideArgs,
-    /// How Eq 2 is evaluated: by FFT as in the paper, or in closed form.
-    #[arg(long, value_enum, default_value_t = TransformArg::Fft)]
+    /// How Eq 2 is evaluated: in closed form (exact at every bin and every column), or by
+    /// FFT as in the paper (within 0.1% of the track input's maximum; see README).
+    #[arg(long, value_enum, default_value_t = TransformArg::Exact)]
     pub transform: TransformArg,
     /// Model and grid options.
     #[command(flatten)]
@@ -242,6 +243,18 @@ pub struct Overrides {
     pub loss_factor: Option<f64>,
     /// `--transform`.
     pub transform: Transform,
+}
+
+/// `--sample-rate` is the FFT's: refuse it with the closed form (which has
+/// no sample rate) rather than ignore it.
+pub fn sample_rate_needs_fft(transform: TransformArg, m: &ModelArgs) -> Result<()> {
+    match (transform, m.sample_rate) {
+        (TransformArg::Exact, Some(fs)) => Err(Error::Usage(format!(
+            "--sample-rate {fs} sets the rate of the FFT of Eq 2: add --transform fft (the default, \
+             --transform exact, is the closed form and has no sample rate)"
+        ))),
+        _ => Ok(()),
+    }
 }
 
 /// Build the scenario of one vehicle from the options.
@@ -358,6 +371,7 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
     if args.estimator == EstimatorArg::Welch {
         return welch(args);
     }
+    sample_rate_needs_fft(args.transform, &args.model)?;
     if args.compare_green {
         return compare_green(args);
     }
@@ -555,7 +569,7 @@ fn welch(args: &SpectrumArgs) -> Result<Outcome> {
     let fs = args.model.sample_rate.unwrap_or_else(|| {
         crate::model::track_input::auto_sample_rate(sc.vehicle.track_hz(), sc.grid.fmax_hz)
     });
-    let record = crate::signal::stationary(&sc, sc.grid.window_s, fs, None)?;
+    let record = crate::signal::stationary(&sc, sc.grid.window_s, fs, None, None)?;
     let psd = psd_of(&record, &args.welch)?;
     let title = format!(
         "{}   {ground_name}   V = {} m/s   ρ = {} m   T = {} s",

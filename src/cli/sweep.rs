@@ -103,6 +103,7 @@ struct Plan {
 }
 
 fn plan(args: &SweepArgs) -> Result<Plan> {
+    super::spectrum::sample_rate_needs_fft(args.transform, &args.model)?;
     let speeds = parse_values("--speed", &args.speed)?;
     let ranges = parse_values("--range", &args.range)?;
     let o = Overrides {

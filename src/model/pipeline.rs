@@ -88,10 +88,14 @@ impl Grid {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Transform {
-    /// Trapezoidal rule summed by one FFT (the paper's method).
-    #[default]
+    /// Trapezoidal rule summed by one FFT (the paper's method). Within 0.1%
+    /// of the track input's maximum at the automatic sample rate, but the
+    /// later stages reshape the spectrum, so a later column's error relative
+    /// to its own maximum can be larger (see README, "What is approximate").
     Fft,
-    /// The closed form of the half-sine pulses (exact; cost ∝ bins × pulses).
+    /// The closed form of the half-sine pulses ([`TrackInput::transform_grid`]):
+    /// exact at every bin, and so every later column too. The default.
+    #[default]
     Exact,
 }
 

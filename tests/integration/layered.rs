@@ -219,8 +219,6 @@ fn loss_factor_override_reaches_every_layer() {
         "sw",
         "--spectra",
         "csv",
-        "--transform",
-        "fft",
     ]);
     let out = seisig(dir.path()).args(&a).output().unwrap();
     assert!(

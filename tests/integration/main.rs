@@ -3,6 +3,7 @@
 
 mod bad_inputs;
 mod cli;
+mod exact;
 mod figures;
 mod full_wave;
 mod layered;
@@ -11,4 +12,5 @@ mod properties;
 mod reference;
 mod robustness;
 mod signals;
+mod steady;
 mod sweep;

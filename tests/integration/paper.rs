@@ -3,6 +3,7 @@
 
 use std::f64::consts::TAU;
 
+use seisig::model::pipeline::Transform;
 use seisig::model::track_input::TrackInput;
 
 use crate::reference::*;
@@ -37,6 +38,7 @@ fn fft_matches_closed_form_for_builtin_vehicles() {
 #[test]
 fn coarse_sampling_is_detectably_wrong() {
     let mut sc = paper_case("fuchs");
+    sc.transform = Transform::Fft;
     sc.grid.sample_rate_hz = Some(1000.0);
     let s = sc.compute().unwrap();
     assert!(

@@ -6,7 +6,7 @@ use std::f64::consts::{PI, TAU};
 use std::path::Path;
 
 use seisig::model::pipeline::Transform;
-use seisig::model::{Grid, RayleighGreen};
+use seisig::model::RayleighGreen;
 use seisig::signal::{self, Geophone, PassBy, Record, Taper, Unit};
 
 use crate::reference::*;
@@ -14,33 +14,19 @@ use crate::reference::*;
 /// Stationary signal over a record D with the input over T = 0.5 s: its
 /// transform (rectangular window over the record) equals the model's
 /// spectrum (window T, Δf = 0.1 Hz) at all 2001 bins both share, to 1e-9 of
-/// the maximum. And with the input over the whole record (T = D), it equals
-/// the model with window D at every bin below Nyquist.
+/// the maximum. (With the input over the whole record the record is the
+/// steady state: tests/integration/steady.rs.)
 #[test]
 fn stationary_signal_round_trips_to_the_spectrum() {
     let mut sc = paper_case("leopard1");
     sc.transform = Transform::Exact;
     let core = sc.compute().unwrap();
-    let r = signal::stationary(&sc, 10.0, 2000.0, Some(0.5)).unwrap();
+    let r = signal::stationary(&sc, 10.0, 2000.0, Some(0.5), None).unwrap();
     let x = signal::transform(&r);
     let max = argmax(&mag(&core.velocity)).1;
     assert_eq!(core.velocity.len(), 2001);
     for (k, (a, b)) in x.iter().zip(&core.velocity).enumerate() {
         assert!((a.norm() - b.norm()).abs() <= 1e-9 * max, "bin {k}");
-    }
-    let whole = signal::stationary(&sc, 4.0, 1000.0, None).unwrap();
-    let mut long = sc.clone();
-    long.grid = Grid {
-        window_s: 4.0,
-        df_hz: 0.25,
-        fmax_hz: 499.75,
-        sample_rate_hz: None,
-    };
-    let model = long.compute().unwrap();
-    let x = signal::transform(&whole);
-    let max = argmax(&mag(&model.velocity)).1;
-    for (k, (a, b)) in x.iter().zip(&model.velocity).enumerate() {
-        assert!((a - b).norm() <= 1e-9 * max, "bin {k}: phases agree too");
     }
 }
 
@@ -51,7 +37,7 @@ fn stationary_signal_round_trips_to_the_spectrum() {
 #[test]
 fn parseval() {
     let sc = paper_case("leopard1");
-    let r = signal::stationary(&sc, 8.0, 2000.0, None).unwrap();
+    let r = signal::stationary(&sc, 8.0, 2000.0, None, None).unwrap();
     let n = r.samples.len();
     let p = signal::welch(&r, n, 0.0, Taper::Rectangular, false).unwrap();
     let integral: f64 = p.psd.iter().sum::<f64>() * r.sample_rate_hz / n as f64;
@@ -223,10 +209,22 @@ fn geophone_response() {
     };
     let out = g.apply(&v);
     assert_eq!(out.unit, Unit::VoltageV);
-    let peak = out.samples.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    // Past the start-up transient (the ground is at rest before the record:
+    // the filter is linear, not circular), the steady response.
+    let peak = out.samples[2000..].iter().fold(0.0f64, |m, x| m.max(x.abs()));
     assert!((peak / (1e-3 * 28.8 / 1.4) - 1.0).abs() < 1e-3, "{peak}");
-    // +90°: the output is a cosine where the input is a sine.
-    assert!((out.samples[0] - 1e-3 * 28.8 / 1.4).abs() < 1e-6);
+    // +90°: the output is a cosine where the input is a sine (t = 2 s).
+    assert!((out.samples[2000] - 1e-3 * 28.8 / 1.4).abs() < 1e-6);
+    // Nothing wraps: an impulse in the last sample (response S at once,
+    // then a tail decaying over ~1/(ζω_0) = 23 ms, 2ζω_0S/f_s = 2.5 V per
+    // sample at first) leaves the first half second silent (a circular
+    // filter put the tail there). What remains is the sampled response's
+    // Gibbs ringing, ~0.8/n V at n samples from the impulse.
+    let mut late = vec![0.0; 4000];
+    late[3999] = 1.0;
+    let out = g.apply(&Record { samples: late, ..v });
+    let start = out.samples[..500].iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    assert!(start < 1e-3, "the end wrapped into the start: {start} V");
     assert!(Geophone::parse("10,0,28.8").is_err() && Geophone::parse("10,0.7").is_err());
 }
 
@@ -407,8 +405,8 @@ fn full_wave_pass_by() {
     let pass_ratio =
         rms(&full, t_cpa - 0.25, t_cpa + 0.25) / rms(&eq11, t_cpa - 0.25, t_cpa + 0.25);
     one.range_m = 10.0;
-    let s_eq11 = signal::stationary(&one, 4.0, fs, None).unwrap();
-    let s_full = signal::stationary(&full_of(&one), 4.0, fs, None).unwrap();
+    let s_eq11 = signal::stationary(&one, 4.0, fs, None, None).unwrap();
+    let s_full = signal::stationary(&full_of(&one), 4.0, fs, None, None).unwrap();
     let still_ratio = (s_full.mean_square() / s_eq11.mean_square()).sqrt();
     assert!(
         (pass_ratio / still_ratio - 1.0).abs() < 0.01,

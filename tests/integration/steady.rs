@@ -1,0 +1,138 @@
+//! The stationary signal is the steady state from its first sample (issue
+//! 11, item 2): against an independent time-domain sum of the track
+//! harmonics (PHYSICS.md's Fourier series of the half-sine train, each line
+//! through the paper's Eqs 6, 7, 10 and 11 written out in
+//! [`crate::exact::transfer`]), for records of any length.
+
+use std::f64::consts::{PI, TAU};
+
+use num_complex::Complex64;
+use seisig::model::{RayleighSpeed, Scenario};
+use seisig::signal::{self, Geophone, Record, Taper, Unit};
+
+use crate::exact::transfer;
+use crate::reference::*;
+
+/// v(t_j), t_j = −D/2 + j/f_s, summed line by line with cos and sin of the
+/// full phase at each sample: the track harmonics m V/a below f_s/2 with
+/// the half-sine's coefficients c_1 = 1/(4i), c_2k = −1/(π(4k² − 1)), each
+/// through `sensor` (1 for velocity).
+fn harmonic_sum(sc: &Scenario, duration_s: f64, fs: f64, sensor: impl Fn(f64) -> Complex64) -> Vec<f64> {
+    let f_tr = sc.vehicle.speed_m_s / sc.vehicle.profile.pitch_m;
+    let z_max = sc.vehicle.profile.height_m;
+    let n = (duration_s * fs).round() as usize;
+    let start = -0.5 * n as f64 / fs;
+    let lines: Vec<(f64, Complex64)> = (1..)
+        .map(|m| m as f64 * f_tr)
+        .take_while(|f| *f < 0.5 * fs)
+        .enumerate()
+        .filter_map(|(i, f)| {
+            let m = i + 1;
+            let c = if m == 1 {
+                Complex64::new(0.0, -0.25)
+            } else if m % 2 == 0 {
+                let k = (m / 2) as f64;
+                Complex64::new(-1.0 / (PI * (4.0 * k * k - 1.0)), 0.0)
+            } else {
+                return None;
+            };
+            Some((f, z_max * c * transfer(sc, TAU * f) * sensor(TAU * f)))
+        })
+        .collect();
+    (0..n)
+        .map(|j| {
+            let t = start + j as f64 / fs;
+            lines.iter().map(|(f, a)| 2.0 * (a * Complex64::from_polar(1.0, TAU * f * t)).re).sum()
+        })
+        .collect()
+}
+
+fn paper_exact(vehicle: &str) -> Scenario {
+    let mut sc = paper_case(vehicle);
+    sc.rayleigh = RayleighSpeed::Exact;
+    sc
+}
+
+fn max_abs(x: &[f64]) -> f64 {
+    x.iter().fold(0.0, |m, v| m.max(v.abs()))
+}
+
+/// Every sample of the record equals the harmonic sum to 1e-6 of the
+/// maximum: Leopard 1 (its track line and harmonics to 1 kHz) and Fuchs
+/// (156 Hz tread), records of 10 s, 1.37 s and 0.1 s (none holding a whole
+/// number of track periods).
+#[test]
+fn stationary_record_is_the_steady_state_at_every_sample() {
+    for vehicle in ["leopard1", "fuchs"] {
+        let sc = paper_exact(vehicle);
+        for duration in [10.0, 1.37, 0.1] {
+            let r = signal::stationary(&sc, duration, 2000.0, None, None).unwrap();
+            let want = harmonic_sum(&sc, duration, 2000.0, |_| Complex64::new(1.0, 0.0));
+            assert_eq!(r.samples.len(), want.len());
+            let max = max_abs(&want);
+            for (j, (a, b)) in r.samples.iter().zip(&want).enumerate() {
+                assert!((a - b).abs() <= 1e-6 * max, "{vehicle}, {duration} s, sample {j}: {a} vs {b}");
+            }
+        }
+    }
+}
+
+/// Issue 11's reproducer: the first 1.1 s of a 10 s Leopard 1 record peaked
+/// at 1.36e-2 m/s against 8.33e-3 inside (+63%). The steady state is
+/// periodic in a/V, so the start and the middle peak alike (1%), and so do
+/// their rms values.
+#[test]
+fn stationary_record_starts_steady() {
+    let sc = paper_exact("leopard1");
+    let r = signal::stationary(&sc, 10.0, 2000.0, None, None).unwrap();
+    let (head, middle) = (&r.samples[..2200], &r.samples[9000..11200]);
+    let rms = |x: &[f64]| (x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64).sqrt();
+    assert!((max_abs(head) / max_abs(middle) - 1.0).abs() < 0.01, "{} vs {}", max_abs(head), max_abs(middle));
+    assert!((rms(head) / rms(middle) - 1.0).abs() < 0.01);
+}
+
+/// Through a geophone (10 Hz, ζ 0.7, 28.8 V/(m/s)) the steady record is the
+/// harmonic sum with each line times H = S(iω)²/((iω)² + 2ζω_0 iω + ω_0²):
+/// no start-up transient and nothing wrapped from the end.
+#[test]
+fn stationary_record_through_a_geophone_is_steady() {
+    let sc = paper_exact("leopard1");
+    let g = Geophone::parse("10,0.7,28.8").unwrap();
+    let r = signal::stationary(&sc, 3.3, 2000.0, None, Some(&g)).unwrap();
+    assert_eq!(r.unit, Unit::VoltageV);
+    let w0 = TAU * 10.0;
+    let h = |w: f64| {
+        let s = Complex64::new(0.0, w);
+        28.8 * s * s / (s * s + 2.0 * 0.7 * w0 * s + w0 * w0)
+    };
+    let want = harmonic_sum(&sc, 3.3, 2000.0, h);
+    let max = max_abs(&want);
+    for (j, (a, b)) in r.samples.iter().zip(&want).enumerate() {
+        assert!((a - b).abs() <= 1e-6 * max, "sample {j}: {a} vs {b}");
+    }
+}
+
+/// The Welch estimate of the stationary record (what `spectrum --estimator
+/// welch` reports) is that of the steady state: equal at every bin (1e-9 of
+/// the maximum) to the Welch PSD of the independent harmonic sum, so the
+/// floor between the lines is the taper's leakage, not a start-up error.
+#[test]
+fn welch_of_the_stationary_record_is_the_steady_state_psd() {
+    let sc = paper_exact("leopard1");
+    let fs = 3200.0;
+    let r = signal::stationary(&sc, 10.0, fs, None, None).unwrap();
+    let reference = Record {
+        sample_rate_hz: fs,
+        start_s: -5.0,
+        samples: harmonic_sum(&sc, 10.0, fs, |_| Complex64::new(1.0, 0.0)),
+        unit: Unit::VelocityMS,
+    };
+    let (a, b) = (
+        signal::welch(&r, 3200, 0.5, Taper::Hann, true).unwrap(),
+        signal::welch(&reference, 3200, 0.5, Taper::Hann, true).unwrap(),
+    );
+    let max = b.psd.iter().cloned().fold(0.0, f64::max);
+    for (k, (x, y)) in a.psd.iter().zip(&b.psd).enumerate() {
+        assert!((x - y).abs() <= 1e-9 * max + 1e-6 * y, "{} Hz: {x} vs {y}", a.frequency_hz[k]);
+    }
+}
