@@ -486,8 +486,8 @@ impl Arrivals {
         if values > MAX_PASS_BY_VALUES {
             return Err(Error::Usage(format!(
                 "the pass-by's filtered signals would hold {values:.2e} values ({} distances 5% apart from --offset \
-                 to the farthest point x {} samples), more than {MAX_PASS_BY_VALUES:.0e}: shorten the drive, raise \
-                 --offset or lower --sample-rate",
+                 to the farthest point x {} samples at {OVERSAMPLE} x --sample-rate), more than {MAX_PASS_BY_VALUES:.0e}: \
+                 shorten the drive, raise --offset or lower --sample-rate",
                 ladder.len(),
                 2 * n_bins
             )));
@@ -616,6 +616,34 @@ impl Arrivals {
 /// function is that of a fixed source at the instantaneous distance (the
 /// vehicle is far slower than the waves).
 pub fn pass_by(sc: &Scenario, pass: &PassBy, fs: f64) -> Result<Record> {
+    require("--sample-rate", fs, Bound::Positive).map_err(|e| e.with_origin("command line"))?;
+    let fir = Decimator::new(OVERSAMPLE);
+    let half = fir.half_len();
+    let fs_int = OVERSAMPLE as f64 * fs;
+    // The internal record: from `half` internal samples before t = 0 to
+    // `half` after the last output sample, so that every output sample
+    // sees the whole filter.
+    let (n_out, internal) = received(sc, pass, fs, fs_int, half)?;
+    let samples = fir.decimate(&internal, n_out);
+    Ok(Record {
+        sample_rate_hz: fs,
+        start_s: 0.0,
+        samples,
+        unit: Unit::VelocityMS,
+    })
+}
+
+/// Internal oversampling of the pass-by: the receive step interpolates in
+/// time (Catmull-Rom, error ~60 ν⁴ at ν cycles per sample), so it runs at
+/// 4 f_s, where everything below the output's f_s/2 has ν < 1/8, and the
+/// result is filtered and decimated to f_s by [`Decimator`].
+pub const OVERSAMPLE: usize = 4;
+
+/// The pass-by received at `fs_int` (= [`OVERSAMPLE`] × `fs`) on t_k =
+/// (k − `margin`)/fs_int, for the output record of n_out samples at `fs`
+/// plus `margin` internal samples on both sides. The emitted force is
+/// band-limited below 0.55 `fs` (the decimator's stop band).
+fn received(sc: &Scenario, pass: &PassBy, fs_out: f64, fs: f64, margin: usize) -> Result<(usize, Vec<f64>)> {
     let v = sc.vehicle.speed_m_s;
     let drive_s = (pass.to_m - pass.from_m) / v;
     let delays: Vec<f64> = sc
@@ -647,20 +675,20 @@ pub fn pass_by(sc: &Scenario, pass: &PassBy, fs: f64) -> Result<Record> {
         }
     };
     let out_s = drive_s + last_delay + rho_max / c_r;
-    require("--sample-rate", fs, Bound::Positive).map_err(|e| e.with_origin("command line"))?;
     let n = (out_s + 2.0 * PAD_S) * fs;
     if n.is_nan() || n > MAX_SAMPLES as f64 {
         return Err(Error::Usage(format!(
             "the pass-by lasts {out_s:.1} s (--from {} to --to {} at {v} m/s, plus the travel time) and would need \
-             {n:.3e} samples at --sample-rate {fs} Hz, more than {MAX_SAMPLES}: shorten the drive or lower the rate",
+             {n:.3e} samples at --sample-rate {fs_out} Hz (computed at {OVERSAMPLE} x that rate), more than \
+             {MAX_SAMPLES}: shorten the drive or lower the rate",
             pass.from_m, pass.to_m
         )));
     }
-    if fs <= 2.0 * sc.vehicle.track_hz() {
+    if fs_out <= 2.0 * sc.vehicle.track_hz() {
         return Err(Error::invalid(
             "command line",
             "--sample-rate",
-            fs,
+            fs_out,
             format!("must exceed 2 V/a = {:.1} Hz", 2.0 * sc.vehicle.track_hz()),
         ));
     }
@@ -670,12 +698,19 @@ pub fn pass_by(sc: &Scenario, pass: &PassBy, fs: f64) -> Result<Record> {
     let d = n_emit as f64 / fs;
     let tau0 = -PAD_S;
     let track = TrackInput::new(&sc.vehicle.profile, v, drive_s);
-    // The pulse train on [0, drive], the window being centred on drive/2.
-    let z: Vec<f64> = (0..n_emit)
-        .map(|j| track.displacement(tau0 + j as f64 / fs - 0.5 * drive_s))
-        .collect();
-    let zk = real_dft(&z);
+    // The pulse train on [0, drive] (its window centred on drive/2), as the
+    // DFT of its ideal band-limited samples: f_s times the exact transform
+    // (Eq 2 in closed form) at the bins below the band edge, referred to
+    // the first sample at τ_0 (local time u_0 = τ_0 − drive/2). Sampling
+    // the train itself would fold its harmonics above f_s/2 back.
     let df = 1.0 / d;
+    let band = (BAND_EDGE * fs_out / df).floor() as usize;
+    let u0 = tau0 - 0.5 * drive_s;
+    let mut zk = track.transform_grid(df, (n_emit / 2 + 1).min(band + 1));
+    for (k, x) in zk.iter_mut().enumerate() {
+        *x *= fs * Complex64::from_polar(1.0, TAU * k as f64 * df * u0);
+    }
+    zk.resize(n_emit / 2 + 1, Complex64::new(0.0, 0.0));
     let wheel = sc.vehicle.wheel;
     // The axle force spectrum on the DFT grid.
     let force: Vec<Complex64> = zk
@@ -690,8 +725,9 @@ pub fn pass_by(sc: &Scenario, pass: &PassBy, fs: f64) -> Result<Record> {
     let ladder: Vec<f64> = (0..=steps)
         .map(|m| rho_min * RANGE_RATIO.powi(m as i32))
         .collect();
-    let n_out = (out_s * fs).ceil() as usize + 1;
-    let mut samples = vec![0.0; n_out];
+    let n_out = (out_s * fs_out).ceil() as usize + 1;
+    let n_int = (n_out - 1) * OVERSAMPLE + 1 + 2 * margin;
+    let mut samples = vec![0.0; n_int];
     let ln_ratio = RANGE_RATIO.ln();
     let arrivals = Arrivals::new(sc, ladder.clone(), force.len(), df)?;
     for (g, &s) in arrivals.slowness.iter().enumerate() {
@@ -707,7 +743,7 @@ pub fn pass_by(sc: &Scenario, pass: &PassBy, fs: f64) -> Result<Record> {
             let x_of = |tau: f64| pass.from_m + v * (tau - delay);
             let mut tau = delay;
             for (k, out) in samples.iter_mut().enumerate() {
-                let t = k as f64 / fs;
+                let t = (k as f64 - margin as f64) / fs;
                 // Newton on g(τ) = τ + s ρ(τ) − t; g′ = 1 + s V x/ρ > 0.
                 for _ in 0..3 {
                     let x = x_of(tau);
@@ -727,12 +763,96 @@ pub fn pass_by(sc: &Scenario, pass: &PassBy, fs: f64) -> Result<Record> {
             }
         }
     }
-    Ok(Record {
-        sample_rate_hz: fs,
-        start_s: 0.0,
-        samples,
-        unit: Unit::VelocityMS,
-    })
+    Ok((n_out, samples))
+}
+
+/// The emitted force is kept below this fraction of the output rate: the
+/// decimator's stop band starts there.
+const BAND_EDGE: f64 = 0.55;
+
+/// Anti-alias filter and decimation by an integer factor q: a linear-phase
+/// FIR low pass designed by the Kaiser window method (Kaiser 1974; Oppenheim
+/// & Schafer, Discrete-Time Signal Processing, §7.6) for 100 dB of stop-band
+/// attenuation, flat (ripple 1e-5) below 0.45 of the output rate f_s and
+/// stopping from 0.55 f_s, so that nothing folds into the band below
+/// 0.45 f_s by more than −100 dB. Each output sample is one dot product
+/// with the input at q times the rate.
+#[derive(Debug, Clone)]
+pub struct Decimator {
+    factor: usize,
+    /// h_{−M} … h_M.
+    taps: Vec<f64>,
+}
+
+impl Decimator {
+    /// The filter for decimation by `factor` (≥ 1).
+    pub fn new(factor: usize) -> Self {
+        let q = factor.max(1) as f64;
+        // Designed for A = 105 dB (the formulas are approximate; 100 dB
+        // and 1e-5 ripple are met, tested): β = 0.1102 (A − 8.7); length
+        // (A − 7.95)/(2.285 Δω) with Δω the transition width in rad/sample.
+        let (atten, beta) = (105.0, 0.1102 * (105.0 - 8.7));
+        let delta_omega = TAU * (BAND_EDGE - 0.45) / q;
+        let half = (((atten - 7.95) / (2.285 * delta_omega)) / 2.0).ceil() as i64;
+        // Cut-off midway, at 0.5 f_s: 0.5/q cycles per input sample.
+        let fc = 0.5 / q;
+        let i0_beta = bessel_i0(beta);
+        let mut taps: Vec<f64> = (-half..=half)
+            .map(|i| {
+                let x = i as f64;
+                let sinc = if i == 0 { 2.0 * fc } else { (TAU * fc * x).sin() / (std::f64::consts::PI * x) };
+                let r = x / half as f64;
+                sinc * bessel_i0(beta * (1.0 - r * r).max(0.0).sqrt()) / i0_beta
+            })
+            .collect();
+        let sum: f64 = taps.iter().sum();
+        taps.iter_mut().for_each(|h| *h /= sum);
+        Decimator { factor: factor.max(1), taps }
+    }
+
+    /// M: the filter spans 2M + 1 input samples.
+    pub fn half_len(&self) -> usize {
+        self.taps.len() / 2
+    }
+
+    /// The filter's gain at `f` cycles per input sample.
+    pub fn gain(&self, f: f64) -> f64 {
+        let m = self.half_len() as f64;
+        self.taps
+            .iter()
+            .enumerate()
+            .map(|(i, h)| h * (TAU * f * (i as f64 - m)).cos())
+            .sum()
+    }
+
+    /// `n_out` samples y_j = Σ_i h_i x_{qj + M − i}: the input starts M
+    /// samples before the first output sample and must hold
+    /// q (n_out − 1) + 2M + 1 samples.
+    pub fn decimate(&self, x: &[f64], n_out: usize) -> Vec<f64> {
+        let span = self.taps.len();
+        assert!(x.len() >= self.factor * n_out.saturating_sub(1) + span, "decimator input too short");
+        (0..n_out)
+            .into_par_iter()
+            .map(|j| {
+                let seg = &x[self.factor * j..self.factor * j + span];
+                seg.iter().zip(self.taps.iter().rev()).map(|(a, h)| a * h).sum()
+            })
+            .collect()
+    }
+}
+
+/// The modified Bessel function I_0, by its power series (every term
+/// positive; 1e-16 relative for the arguments the Kaiser window uses).
+fn bessel_i0(x: f64) -> f64 {
+    let (mut term, mut sum, y) = (1.0, 1.0, 0.25 * x * x);
+    for k in 1..200 {
+        term *= y / (k * k) as f64;
+        sum += term;
+        if term < 1e-17 * sum {
+            break;
+        }
+    }
+    sum
 }
 
 /// A moving-coil geophone: natural frequency f_0, damping ratio ζ and

@@ -136,3 +136,55 @@ fn welch_of_the_stationary_record_is_the_steady_state_psd() {
         assert!((x - y).abs() <= 1e-9 * max + 1e-6 * y, "{} Hz: {x} vs {y}", a.frequency_hz[k]);
     }
 }
+
+/// No aliases in a pass-by (issue 11, item 4): a Fuchs pass-by at the
+/// default 2 kHz (156 Hz tread, harmonics to several kHz) against the same
+/// pass-by at 20 kHz. Away from the Doppler-smeared track harmonics and
+/// below 0.45 f_s (the anti-alias filter's pass band), the default's Welch
+/// PSD may exceed the reference's by at most 10% plus 100 dB below the
+/// strongest line. (Before the input was band-limited, lines 12, 14 and 26
+/// times the tread frequency folded back to 56, 127 and 185 Hz some 57 dB
+/// above their true level, failing at 282 of these 618 bins.)
+#[test]
+fn pass_by_has_no_aliases() {
+    use seisig::signal::PassBy;
+    let sc = paper_exact("fuchs");
+    let pass = PassBy::new(10.0, -30.0, 30.0).unwrap();
+    let psd = |fs: f64| {
+        let r = signal::pass_by(&sc, &pass, fs).unwrap();
+        signal::welch(&r, fs as usize, 0.5, Taper::Hann, true).unwrap()
+    };
+    let (p, reference) = (psd(2000.0), psd(20000.0));
+    let max = p.psd.iter().cloned().fold(0.0, f64::max);
+    let f_tr = sc.vehicle.track_hz();
+    let mut checked = 0;
+    for (k, (&f, &x)) in p.frequency_hz.iter().zip(&p.psd).enumerate() {
+        let near_line = (1..40).any(|m| (f - m as f64 * f_tr).abs() <= 0.05 * m as f64 * f_tr + 3.0);
+        if near_line || f <= 3.0 || f >= 900.0 {
+            continue;
+        }
+        assert_eq!(reference.frequency_hz[k], f);
+        let y = reference.psd[k];
+        assert!(x <= 1.1 * y + 1e-10 * max, "{f} Hz: {:.1} dB re the strongest line, reference {:.1} dB",
+            10.0 * (x / max).log10(), 10.0 * (y / max).log10());
+        checked += 1;
+    }
+    assert!(checked > 500, "{checked} bins checked");
+}
+
+/// The pass-by's anti-alias filter: flat to 1e-5 below 0.45 f_s, at least
+/// 100 dB down from 0.55 f_s (frequencies in cycles per input sample at
+/// the internal rate, q = 4).
+#[test]
+fn decimator_meets_its_specification() {
+    let d = signal::Decimator::new(signal::OVERSAMPLE);
+    let q = signal::OVERSAMPLE as f64;
+    for i in 0..=450 {
+        let f = i as f64 / 1000.0 / q;
+        assert!((d.gain(f) - 1.0).abs() < 1e-5, "pass band at {} f_s: {}", f * q, d.gain(f));
+    }
+    for i in 550..=(500.0 * q) as usize {
+        let f = i as f64 / 1000.0 / q;
+        assert!(d.gain(f).abs() < 1e-5, "stop band at {} f_s: {}", f * q, d.gain(f));
+    }
+}
