@@ -720,7 +720,20 @@ fn received(sc: &Scenario, pass: &PassBy, fs_out: f64, fs: f64, margin: usize) -
         .collect();
 
     // The ladder of distances and, per arrival, the filtered signals.
-    let rho_min = pass.offset_m;
+    // The moving source (below): the Rayleigh arrival's loss is looked up
+    // at ρ/β, β = 1 − V cos θ/c_R within 1 ± V/c_R, so the ladder spans
+    // that much more on both sides.
+    let mach = v / c_r;
+    if mach >= 0.5 {
+        return Err(Error::invalid(
+            "command line",
+            "--speed",
+            v,
+            format!("a pass-by needs V < c_R/2 = {:.2} m/s (the moving-source factor is far from 1 beyond)", 0.5 * c_r),
+        ));
+    }
+    let rho_min = pass.offset_m / (1.0 + mach);
+    let rho_max = rho_max / (1.0 - mach);
     let steps = ((rho_max / rho_min).ln() / RANGE_RATIO.ln()).ceil() as usize + 1;
     let ladder: Vec<f64> = (0..=steps)
         .map(|m| rho_min * RANGE_RATIO.powi(m as i32))
@@ -751,15 +764,26 @@ fn received(sc: &Scenario, pass: &PassBy, fs_out: f64, fs: f64, margin: usize) -
                     let g = tau + s * rho - t;
                     tau -= g / (1.0 + s * v * x / rho);
                 }
-                let rho = dist(x_of(tau));
-                let pos = ((rho / rho_min).ln() / ln_ratio).clamp(0.0, (ladder.len() - 1) as f64);
+                let x = x_of(tau);
+                let rho = dist(x);
+                // The moving source (PHYSICS.md): the emission at τ reaches
+                // the sensor compressed in time by β = dt/dτ = 1 + s V x/ρ,
+                // so it arrives at the received frequency ω/β and with the
+                // Jacobian 1/β. For the Rayleigh wave (Eq 11's C ω^{3/2}
+                // e^{−γωρ/c_R}, and the far field of the half space's pole)
+                // the response at ω/β is β^{−3/2} times that at ω with the
+                // loss of the distance ρ/β: a factor β^{−5/2}, the filtered
+                // signal of ρ/β. The other arrivals take the Jacobian only.
+                let beta = 1.0 + s * v * x / rho;
+                let (look, gain) = if g == 0 { (rho / beta, beta.powf(-2.5)) } else { (rho, 1.0 / beta) };
+                let pos = ((look / rho_min).ln() / ln_ratio).clamp(0.0, (ladder.len() - 1) as f64);
                 let m = (pos.floor() as usize).min(ladder.len() - 2);
                 let w = pos - m as f64;
                 // Axle n's force is axle 1's delayed by E_1n/V.
                 let idx = (tau - delay - tau0) * fs;
                 let a = cubic(&filtered[m], idx);
                 let b = cubic(&filtered[m + 1], idx);
-                *out += ((1.0 - w) * a + w * b) / rho.sqrt();
+                *out += gain * ((1.0 - w) * a + w * b) / rho.sqrt();
             }
         }
     }

@@ -79,7 +79,7 @@ fn rayleigh_root(c_t: f64, c_l: f64) -> f64 {
 }
 
 /// The wave speeds c_l, c_t and the c_R the scenario asks for.
-fn speeds(sc: &Scenario) -> (f64, f64, f64) {
+pub fn speeds(sc: &Scenario) -> (f64, f64, f64) {
     let g = &sc.ground;
     let lambda = 2.0 * g.shear_modulus_pa * g.poisson_ratio / (1.0 - 2.0 * g.poisson_ratio);
     let c_l = ((lambda + 2.0 * g.shear_modulus_pa) / g.density_kg_m3).sqrt();
@@ -91,6 +91,22 @@ fn speeds(sc: &Scenario) -> (f64, f64, f64) {
     (c_l, c_t, c_r)
 }
 
+/// Eq 11's v_z/F_z at ω and distance ρ, with its phase, in Eq 2's
+/// convention (the complex conjugate of Eq 11 as printed):
+/// (2π/(k_Rρ))^{1/2} (iω) k_R k_t² ν_l/(2πμF′(k_R)) e^{−γk_Rρ} e^{−ik_Rρ + i3π/4}.
+pub fn green(sc: &Scenario, omega: f64, rho: f64) -> Complex64 {
+    let g = &sc.ground;
+    let (c_l, c_t, c_r) = speeds(sc);
+    let (k_r, k_l, k_t) = (omega / c_r, omega / c_l, omega / c_t);
+    let (nu_l, nu_t) = ((k_r * k_r - k_l * k_l).sqrt(), (k_r * k_r - k_t * k_t).sqrt());
+    let f_prime = 8.0 * k_r * (2.0 * k_r * k_r - k_t * k_t) - 8.0 * k_r * nu_l * nu_t
+        - 4.0 * k_r.powi(3) * (nu_t / nu_l + nu_l / nu_t);
+    (TAU / (k_r * rho)).sqrt() * Complex64::new(0.0, omega) * k_r * k_t * k_t * nu_l
+        / (2.0 * PI * g.shear_modulus_pa * f_prime)
+        * (-k_r * g.loss_factor * rho).exp()
+        * Complex64::from_polar(1.0, -k_r * rho + 0.75 * PI)
+}
+
 /// v_z/z_r at ω with its phase, in Eq 2's convention (the complex conjugate
 /// of Eqs 10 and 11 as printed): 2K_t(Z − 1) Σ_n e^{−iωE_1n/V} times Eq 11's
 /// (2π/(k_Rρ))^{1/2} (iω) k_R k_t² ν_l/(2πμF′(k_R)) e^{−γk_Rρ} e^{−ik_Rρ + i3π/4}.
@@ -98,7 +114,15 @@ pub fn transfer(sc: &Scenario, omega: f64) -> Complex64 {
     if omega == 0.0 {
         return Complex64::new(0.0, 0.0);
     }
-    let (v, g, w) = (&sc.vehicle, &sc.ground, &sc.vehicle.wheel);
+    let v = &sc.vehicle;
+    let axles: Complex64 = v.axles.positions_m().iter().map(|e| Complex64::from_polar(1.0, -omega * e / v.speed_m_s)).sum();
+    axle_force_per_input(sc, omega) * axles * green(sc, omega, sc.range_m)
+}
+
+/// F_t/z_r = 2K_t(Z − 1) (Eq 7), Z by Eq 6 in its polar form with the
+/// quadrant-correct angle.
+pub fn axle_force_per_input(sc: &Scenario, omega: f64) -> Complex64 {
+    let w = &sc.vehicle.wheel;
     let (w0_sq, wt_sq, alpha) = (
         (w.suspension_stiffness_n_m + w.tyre_stiffness_n_m) / w.wheel_mass_kg,
         w.tyre_stiffness_n_m / w.wheel_mass_kg,
@@ -106,17 +130,7 @@ pub fn transfer(sc: &Scenario, omega: f64) -> Complex64 {
     );
     let mag_z = wt_sq / ((w0_sq - omega * omega).powi(2) + (2.0 * omega * alpha).powi(2)).sqrt();
     let zz = Complex64::from_polar(mag_z, -(2.0 * omega * alpha).atan2(w0_sq - omega * omega));
-    let axles: Complex64 = v.axles.positions_m().iter().map(|e| Complex64::from_polar(1.0, -omega * e / v.speed_m_s)).sum();
-    let (c_l, c_t, c_r) = speeds(sc);
-    let (k_r, k_l, k_t) = (omega / c_r, omega / c_l, omega / c_t);
-    let (nu_l, nu_t) = ((k_r * k_r - k_l * k_l).sqrt(), (k_r * k_r - k_t * k_t).sqrt());
-    let f_prime = 8.0 * k_r * (2.0 * k_r * k_r - k_t * k_t) - 8.0 * k_r * nu_l * nu_t
-        - 4.0 * k_r.powi(3) * (nu_t / nu_l + nu_l / nu_t);
-    let green = (TAU / (k_r * sc.range_m)).sqrt() * Complex64::new(0.0, omega) * k_r * k_t * k_t * nu_l
-        / (2.0 * PI * g.shear_modulus_pa * f_prime)
-        * (-k_r * g.loss_factor * sc.range_m).exp()
-        * Complex64::from_polar(1.0, -k_r * sc.range_m + 0.75 * PI);
-    2.0 * w.tyre_stiffness_n_m * (zz - 1.0) * axles * green
+    2.0 * w.tyre_stiffness_n_m * (zz - 1.0)
 }
 
 /// The paper's equations for a scenario's every bin.

@@ -334,7 +334,7 @@ fn signal_and_analyse_commands() {
                 "--sample-rate",
                 "20000",
             ][..],
-            "filtered signals would hold 9.91e9 values",
+            "filtered signals would hold 9.95e9 values",
         ),
     ] {
         let mut args = vec!["signal", "--vehicle", "leopard1", "--csv", "never.csv"];

@@ -188,3 +188,117 @@ fn decimator_meets_its_specification() {
         assert!(d.gain(f).abs() < 1e-5, "stop band at {} f_s: {}", f * q, d.gain(f));
     }
 }
+
+/// The moving source (issue 11, item 3), against an independent
+/// retarded-time superposition u(t) = Σ_n ∫ F_n(τ) g(t − τ; R_n(τ)) dτ.
+/// Eq 11 is G(ω; R) = K ω^{3/2} R^{−1/2} e^{−γωR/c_R} e^{−iωR/c_R} (ω > 0),
+/// whose impulse response has the closed form
+/// g(t; R) = (1/π) Re[K R^{−1/2} Γ(5/2) (γR/c_R − i(t − R/c_R))^{−5/2}];
+/// the steady axle force F(τ) is the half-sine's Fourier series through
+/// Eq 7. The integral is summed directly (trapezoid, 0.2 ms steps, ±0.15 s
+/// around the retarded time). Leopard 1 with one and seven axles at 3.9 and
+/// 15 m/s, 20 m from the path: at bursts of 0.1 s with the vehicle within
+/// 80° of the closest approach (x = ±50 m), the rms of seisig's record is
+/// within 1% of the oracle's at 3.9 m/s on the paper's sand (γ = 0.05) and
+/// at 15 m/s on weakly lossy ground (γ = 0.005: within 1e-3), where the
+/// fixed-source Green's function was off by up to a factor 3.1 approaching
+/// and 0.36 receding. At 15 m/s on the paper's sand the 89 Hz line loses
+/// γωR/c_R ≈ 11 nepers over 54 m, and the first-order (stationary-phase)
+/// moving-source factor of PHYSICS.md, with the loss interpolated between
+/// distances 5% apart, is within 1% only near the closest approach
+/// (|x| ≤ 10 m, measured: 0.1-0.6%); at x = ±30 m it is within 4%, at ±50 m
+/// 11-19% high (one axle) and 36% low (seven axles, near a cancellation of
+/// their sum): README states it.
+#[test]
+fn pass_by_moving_source_matches_the_retarded_time_superposition() {
+    use crate::exact::{axle_force_per_input, green};
+    use seisig::model::Axles;
+    use seisig::signal::PassBy;
+    let (offset, from, to, fs) = (20.0, -70.0, 70.0, 2000.0);
+    for (speed, loss, near) in [(3.9, 0.05, 50.0), (15.0, 0.005, 50.0), (15.0, 0.05, 10.0)] {
+        for seven in [false, true] {
+            let mut sc = paper_exact("leopard1");
+            sc.vehicle = sc.vehicle.with_speed(speed).unwrap();
+            sc.ground = sc.ground.with_loss_factor(loss).unwrap();
+            if !seven {
+                sc.vehicle.axles = Axles::from_spacings(&[]).unwrap();
+            }
+            let record = signal::pass_by(&sc, &PassBy::new(offset, from, to).unwrap(), fs).unwrap();
+            // K: Eq 11 at ω = 1, R = 1 without loss, its delay removed.
+            let mut lossless = sc.clone();
+            lossless.ground = lossless.ground.with_loss_factor(0.0).unwrap();
+            let c_r = crate::exact::speeds(&sc).2;
+            let k = green(&lossless, 1.0, 1.0) * Complex64::from_polar(1.0, 1.0 / c_r);
+            let gamma = sc.ground.loss_factor;
+            let gamma_52 = 0.75 * PI.sqrt();
+            let g = |t: f64, r: f64| {
+                (k / r.sqrt() * gamma_52 * Complex64::new(gamma * r / c_r, -(t - r / c_r)).powf(-2.5)).re / PI
+            };
+            // The steady force of axle 1, local time u = τ − drive/2.
+            let drive = (to - from) / speed;
+            let f_tr = sc.vehicle.track_hz();
+            let z_max = sc.vehicle.profile.height_m;
+            let lines: Vec<(f64, Complex64)> = (1..)
+                .map(|m| m as f64 * f_tr)
+                .take_while(|f| *f < 0.45 * fs)
+                .enumerate()
+                .filter(|(i, _)| *i == 0 || (i + 1) % 2 == 0)
+                .map(|(i, f)| {
+                    let m = (i + 1) as f64;
+                    let c = if i == 0 {
+                        Complex64::new(0.0, -0.25)
+                    } else {
+                        Complex64::new(-1.0 / (PI * (m * m - 1.0)), 0.0)
+                    };
+                    (f, z_max * c * axle_force_per_input(&sc, TAU * f))
+                })
+                .collect();
+            let force = |tau: f64| -> f64 {
+                let u = tau - 0.5 * drive;
+                lines.iter().map(|(f, a)| 2.0 * (a * Complex64::from_polar(1.0, TAU * f * u)).re).sum()
+            };
+            let delays: Vec<f64> = sc.vehicle.axles.positions_m().iter().map(|e| e / speed).collect();
+            let oracle = |t: f64| -> f64 {
+                let mut u = 0.0;
+                for &d in &delays {
+                    let r_of = |tau: f64| (from + speed * (tau - d)).hypot(offset);
+                    // Retarded time: t = τ + R(τ)/c_R (fixed point).
+                    let mut tau = t - offset / c_r;
+                    for _ in 0..50 {
+                        tau = t - r_of(tau) / c_r;
+                    }
+                    let h = 2e-4;
+                    let n = (0.15 / h) as i64;
+                    u += (-n..=n)
+                        .map(|i| {
+                            let s = tau + i as f64 * h;
+                            let w = if i.abs() == n { 0.5 } else { 1.0 };
+                            w * force(s - d) * g(t - s, r_of(s))
+                        })
+                        .sum::<f64>()
+                        * h;
+                }
+                u
+            };
+            let max_x = offset * 80f64.to_radians().tan();
+            for x in [-50.0, -30.0, -10.0, 0.0, 10.0, 30.0, 50.0] {
+                assert!(f64::abs(x) < max_x);
+                if f64::abs(x) > near {
+                    continue;
+                }
+                let t_c = (x - from) / speed + f64::hypot(x, offset) / c_r;
+                let j0 = (t_c * fs) as usize;
+                let idx: Vec<usize> = (j0..j0 + (0.1 * fs) as usize).collect();
+                let want: Vec<f64> = idx.iter().map(|&j| oracle(j as f64 / fs)).collect();
+                let got: Vec<f64> = idx.iter().map(|&j| record.samples[j]).collect();
+                let rms = |v: &[f64]| (v.iter().map(|a| a * a).sum::<f64>() / v.len() as f64).sqrt();
+                let ratio = rms(&got) / rms(&want);
+                assert!(
+                    (ratio - 1.0).abs() < 0.01,
+                    "{speed} m/s, γ = {loss}, {} axle(s), x = {x} m: rms {:.4e} against the superposition's {:.4e} (ratio {ratio:.4})",
+                    delays.len(), rms(&got), rms(&want)
+                );
+            }
+        }
+    }
+}
