@@ -549,6 +549,7 @@ pub fn report(c: &Computed, gsrc: &Source, ground_name: &str, outputs: Vec<Strin
         derived: s.derived,
         velocity_peaks: principal_peaks(&s.frequency_hz, &vel, &explain, SUMMARY_PEAKS),
         outputs,
+        warnings: s.notes.clone(),
     }
 }
 

@@ -18,6 +18,9 @@ use crate::{Error, Result};
 /// to it (with a note): below it the pulse shape itself is not resolved.
 pub const MIN_SAMPLES_PER_PULSE: f64 = 8.0;
 
+/// Standard gravity, m/s² (for the static axle load).
+pub const GRAVITY_M_S2: f64 = 9.80665;
+
 /// Largest number of output bins (f_max/Δf + 1) accepted.
 pub const MAX_BINS: usize = 10_000_000;
 
@@ -304,9 +307,59 @@ impl Scenario {
         }
     }
 
-    /// Run the model.
+    /// The peak of the steady dynamic axle force |F_t(t) − mean| over the
+    /// static axle load M_v g/N. F_t(t) is the half-sine's Fourier series
+    /// (c_1 = 1/(4i), c_2k = −1/(π(4k² − 1)), PHYSICS.md) through Eq 7, 200
+    /// harmonics (the terms fall as 1/m²), sampled at 1024 points per
+    /// period. Above 1 the wheels would lift off: the model, whose tyre
+    /// pushes as well as pulls, no longer holds.
+    pub fn lift_off_ratio(&self) -> f64 {
+        let v = &self.vehicle;
+        let omega = TAU * v.track_hz();
+        let lines: Vec<(f64, Complex64)> = std::iter::once(1usize)
+            .chain((1..=100).map(|k| 2 * k))
+            .map(|m| {
+                let c = if m == 1 {
+                    Complex64::new(0.0, -0.25)
+                } else {
+                    let k = (m / 2) as f64;
+                    Complex64::new(-1.0 / (std::f64::consts::PI * (4.0 * k * k - 1.0)), 0.0)
+                };
+                let w = m as f64 * omega;
+                (m as f64, 2.0 * v.profile.height_m * c * v.wheel.axle_force_per_input(w))
+            })
+            .collect();
+        let peak = (0..1024)
+            .map(|j| {
+                let phase = TAU * j as f64 / 1024.0;
+                lines
+                    .iter()
+                    .map(|(m, a)| (a * Complex64::from_polar(1.0, m * phase)).re)
+                    .sum::<f64>()
+                    .abs()
+            })
+            .fold(0.0, f64::max);
+        peak / (v.mass_kg * GRAVITY_M_S2 / v.axles.count() as f64)
+    }
+
+    /// Run the model, with a warning in the notes where the wheels would
+    /// lift off ([`Self::lift_off_ratio`]; a sweep's cases, through
+    /// [`Self::compute_with`], skip that check).
     pub fn compute(&self) -> Result<Spectrum> {
-        self.compute_with(&self.fixed_stages())
+        let mut spectrum = self.compute_with(&self.fixed_stages())?;
+        let mut notes = Vec::new();
+        let lift = self.lift_off_ratio();
+        if lift > 1.0 {
+            notes.push(format!(
+                "warning: the dynamic axle force reaches {lift:.2} x the static axle load M_v g/N = {:.4e} N \
+                 (mass_kg {} over {} axles): the wheels would lift off, and the 'body still' model no longer holds",
+                self.vehicle.mass_kg * GRAVITY_M_S2 / self.vehicle.axles.count() as f64,
+                self.vehicle.mass_kg,
+                self.vehicle.axles.count()
+            ));
+        }
+        spectrum.notes.extend(notes);
+        Ok(spectrum)
     }
 
     /// Run the model with the speed-independent stages given (they must be

@@ -63,13 +63,21 @@ pub struct Profile {
 }
 
 impl Profile {
-    /// Checked constructor: pitch > 0, height >= 0.
+    /// Checked constructor: pitch > 0, 0 <= height <= pitch/2 (the model
+    /// takes small irregularities: a pulse taller than half its own length
+    /// is not a track link or a tread block).
     pub fn new(shape: ProfileShape, pitch_m: f64, height_m: f64) -> Result<Self> {
-        Ok(Profile {
-            shape,
-            pitch_m: require("profile.pitch_m", pitch_m, Bound::Positive)?,
-            height_m: require("profile.height_m", height_m, Bound::NonNegative)?,
-        })
+        let pitch_m = require("profile.pitch_m", pitch_m, Bound::Positive)?;
+        let height_m = require("profile.height_m", height_m, Bound::NonNegative)?;
+        if height_m > 0.5 * pitch_m {
+            return Err(crate::Error::invalid(
+                super::check::MODEL,
+                "profile.height_m",
+                super::check::fmt_value(height_m),
+                format!("must be small against profile.pitch_m: at most pitch_m/2 = {} m", 0.5 * pitch_m),
+            ));
+        }
+        Ok(Profile { shape, pitch_m, height_m })
     }
 }
 

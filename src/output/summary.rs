@@ -47,6 +47,8 @@ pub struct Report {
     pub velocity_peaks: Vec<Peak>,
     /// Files written (`-` for stdout).
     pub outputs: Vec<String>,
+    /// Notes and warnings about the case (e.g. wheel lift-off).
+    pub warnings: Vec<String>,
 }
 
 /// One layer of a layered ground, as the summary reports it.
@@ -151,6 +153,9 @@ pub fn human(r: &Report) -> String {
             ", half space"
         }
     ));
+    for w in &r.warnings {
+        line(format!("  {w}"));
+    }
     line(String::new());
     line("strongest peaks of |v_z|".into());
     line(format!(

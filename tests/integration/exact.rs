@@ -271,7 +271,7 @@ fn arb_scenario() -> impl Strategy<Value = Scenario> {
         .prop_map(|(v, spacings, g, grid)| {
             let (pitch, speed, height, m_w, log_ks, log_kt, b_s) = v;
             let f_tr = speed / pitch;
-            let profile = Profile::new(ProfileShape::HalfSine, pitch, height).unwrap();
+            let profile = Profile::new(ProfileShape::HalfSine, pitch, height.min(0.5 * pitch)).unwrap();
             let wheel = QuarterCar::new(m_w, 10f64.powf(log_ks), 10f64.powf(log_kt), b_s).unwrap();
             let kind = if spacings.len() > 2 { VehicleKind::Tracked } else { VehicleKind::Wheeled };
             let vehicle = Vehicle::new("random".into(), kind, 1e4, speed, Axles::from_spacings(&spacings).unwrap(), wheel, profile).unwrap();
@@ -359,4 +359,65 @@ fn figure_csvs_meet_the_oracle() {
         let (allowance, rel) = errors(&got, want);
         assert!(allowance <= 1.0 && rel <= 1e-7, "fig9 γ = {g}: {rel:.3e} of the maximum");
     }
+}
+
+/// Wheel lift-off (issue 11, item 7): the steady peak of the dynamic axle
+/// force over the static axle load M_v g/N, against a time-domain
+/// integration of Eq 3 (RK4, 4000 steps per track period, 80 periods, the
+/// last one measured) driven by the half-sine profile of Eq 1, with
+/// F_t = 2K_t(z_w − z_r) (Eq 4): within 0.5%. Leopard 1 at 2.5 m/s (its
+/// track line at the 15.3 Hz wheel hop) reaches 1.2, and the summary warns;
+/// at 3.9 m/s it stays below 1, with no warning.
+#[test]
+fn lift_off_ratio_matches_a_time_domain_quarter_car() {
+    for (speed, lifts) in [(2.5, true), (3.9, false)] {
+        let mut sc = paper_case("leopard1");
+        sc.vehicle = sc.vehicle.with_speed(speed).unwrap();
+        let w = sc.vehicle.wheel;
+        let (m, k, k_t, b) = (
+            w.wheel_mass_kg,
+            w.suspension_stiffness_n_m + w.tyre_stiffness_n_m,
+            w.tyre_stiffness_n_m,
+            w.suspension_damping_n_s_m,
+        );
+        let (f_tr, z_max) = (sc.vehicle.track_hz(), sc.vehicle.profile.height_m);
+        let zr = |t: f64| z_max * (TAU * f_tr * t).sin().max(0.0);
+        let rhs = |t: f64, (z, v): (f64, f64)| (v, (k_t * zr(t) - b * v - k * z) / m);
+        let steps = 4000;
+        let h = 1.0 / f_tr / steps as f64;
+        let (mut t, mut y) = (0.0, (0.0, 0.0));
+        let mut last = Vec::new();
+        for period in 0..80 {
+            for _ in 0..steps {
+                let k1 = rhs(t, y);
+                let k2 = rhs(t + h / 2.0, (y.0 + h / 2.0 * k1.0, y.1 + h / 2.0 * k1.1));
+                let k3 = rhs(t + h / 2.0, (y.0 + h / 2.0 * k2.0, y.1 + h / 2.0 * k2.1));
+                let k4 = rhs(t + h, (y.0 + h * k3.0, y.1 + h * k3.1));
+                y = (
+                    y.0 + h / 6.0 * (k1.0 + 2.0 * k2.0 + 2.0 * k3.0 + k4.0),
+                    y.1 + h / 6.0 * (k1.1 + 2.0 * k2.1 + 2.0 * k3.1 + k4.1),
+                );
+                t += h;
+                if period == 79 {
+                    last.push(2.0 * k_t * (y.0 - zr(t)));
+                }
+            }
+        }
+        let mean = last.iter().sum::<f64>() / last.len() as f64;
+        let peak = last.iter().fold(0.0f64, |p, f| p.max((f - mean).abs()));
+        let want = peak / (sc.vehicle.mass_kg * 9.80665 / sc.vehicle.axles.count() as f64);
+        let got = sc.lift_off_ratio();
+        assert!((got / want - 1.0).abs() < 5e-3, "{speed} m/s: {got} against the integration's {want}");
+        assert_eq!(got > 1.0, lifts, "{speed} m/s: {got}");
+        let warned = sc.compute().unwrap().notes.iter().any(|n| n.contains("lift off"));
+        assert_eq!(warned, lifts);
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = seisig(dir.path())
+        .args(["spectrum", "--vehicle", "leopard1", "--speed", "2.5", "--csv", "a.csv", "--json"])
+        .output()
+        .unwrap();
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(json["warnings"][0].as_str().unwrap().contains("1.20 x the static axle load"), "{json}");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("lift off"));
 }

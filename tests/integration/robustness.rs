@@ -45,7 +45,7 @@ proptest! {
             "random".into(), VehicleKind::Wheeled, 1000.0, speed,
             Axles::from_spacings(&spacings).unwrap(),
             QuarterCar::new(wheel_mass, k_s, k_t, b_s).unwrap(),
-            Profile::new(ProfileShape::HalfSine, pitch, height).unwrap(),
+            Profile::new(ProfileShape::HalfSine, pitch, height.min(0.5 * pitch)).unwrap(),
         ).unwrap();
         let sc = Scenario {
             vehicle,
