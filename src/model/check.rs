@@ -51,12 +51,15 @@ pub fn require(key: &str, x: f64, bound: Bound) -> Result<f64> {
     }
 }
 
-/// A value as the user would have written it (`-0` kept, NaN spelled out).
+/// A value as the user would have written it (`-0` kept, NaN spelled out;
+/// beyond 1e16 or below 1e-6 in exponent form: 1e300, not 301 digits).
 pub fn fmt_value(x: f64) -> String {
     if x.is_nan() {
         "NaN".into()
     } else if x == 0.0 && x.is_sign_negative() {
         "-0".into()
+    } else if x.is_finite() && x != 0.0 && !(1e-6..1e16).contains(&x.abs()) {
+        format!("{x:e}")
     } else {
         format!("{x}")
     }
@@ -77,6 +80,17 @@ mod tests {
         assert!(require("k", -1.0, Bound::Open(-1.0, 0.5)).is_err());
         assert_eq!(require("k", 0.0, Bound::ClosedOpen(0.0, 1.0)).unwrap(), 0.0);
         assert!(require("k", 1.0, Bound::ClosedOpen(0.0, 1.0)).is_err());
+    }
+
+    #[test]
+    fn values_read_as_written() {
+        assert_eq!(fmt_value(-0.0), "-0");
+        assert_eq!(fmt_value(f64::NAN), "NaN");
+        assert_eq!(fmt_value(-40000000.0), "-40000000");
+        assert_eq!(fmt_value(0.169), "0.169");
+        assert_eq!(fmt_value(1e300), "1e300");
+        assert_eq!(fmt_value(5e-324), "5e-324");
+        assert_eq!(fmt_value(f64::INFINITY), "inf");
     }
 
     #[test]

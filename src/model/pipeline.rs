@@ -21,6 +21,10 @@ pub const MIN_SAMPLES_PER_PULSE: f64 = 8.0;
 /// Largest number of output bins (f_max/Δf + 1) accepted.
 pub const MAX_BINS: usize = 10_000_000;
 
+/// Most cycles of the pulse train or of f_max a window may hold: a phase of
+/// 2π × 1e12 keeps about 1e-3 rad of precision in double precision.
+pub const MAX_WINDOW_CYCLES: f64 = 1e12;
+
 /// The observation window and frequency grid.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Grid {
@@ -72,6 +76,17 @@ impl Grid {
                     ),
                 ));
             }
+        }
+        if self.df_hz > self.fmax_hz {
+            return Err(Error::invalid(
+                "command line",
+                "--df",
+                fmt_value(self.df_hz),
+                format!(
+                    "must be <= --fmax = {} Hz (a coarser Δf leaves only the bin at 0 Hz)",
+                    self.fmax_hz
+                ),
+            ));
         }
         let bins = self.fmax_hz / self.df_hz;
         if bins.is_nan() || bins >= MAX_BINS as f64 {
@@ -199,6 +214,11 @@ impl Scenario {
                 ),
             ));
         }
+        self.validate_precision()?;
+        if self.transform == Transform::Fft {
+            // Refuse an impossible FFT now, not at the first computation.
+            self.sampling_plan()?;
+        }
         let evaluations = self.wave_field_evaluations();
         let seconds = self.layered().seconds_for(evaluations);
         if seconds > super::layered::MAX_WAVE_FIELD_SECONDS {
@@ -214,6 +234,27 @@ impl Scenario {
             )));
         }
         Ok(())
+    }
+
+    /// Refuse a window holding so many pulses or cycles that the phases of
+    /// Eq 2 (ω T/2, k/f_tr near T/2) keep no significant digit: beyond
+    /// [`MAX_WINDOW_CYCLES`] the spectrum would silently come out as noise
+    /// or zeros.
+    fn validate_precision(&self) -> Result<()> {
+        let f_tr = self.vehicle.track_hz();
+        let cycles = self.grid.window_s * f_tr.max(self.grid.fmax_hz);
+        if cycles.is_finite() && cycles <= MAX_WINDOW_CYCLES {
+            return Ok(());
+        }
+        Err(Error::Usage(format!(
+            "--window {} s holds {cycles:.3e} cycles of max(V/a, --fmax) (V/a = {f_tr:.4e} Hz: speed {} m/s over \
+             profile.pitch_m {} m; --fmax {} Hz), more than the limit of {MAX_WINDOW_CYCLES:e}, beyond which \
+             the phases of Eq 2 lose their precision: lower --window, --speed or --fmax",
+            fmt_value(self.grid.window_s),
+            fmt_value(self.vehicle.speed_m_s),
+            fmt_value(self.vehicle.profile.pitch_m),
+            fmt_value(self.grid.fmax_hz)
+        )))
     }
 
     /// The ground as layers over the half space (none for a homogeneous one).

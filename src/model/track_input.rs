@@ -333,16 +333,19 @@ impl SamplingPlan {
         let h = 1.0 / sample_rate_hz;
         // Number of whole steps in the window, tolerant of rounding when T f_s
         // is an integer in exact arithmetic.
-        let steps = (window_s * sample_rate_hz * (1.0 + 1e-12)).floor() as usize;
-        let tail_s = (window_s - steps as f64 * h).max(0.0);
-        let n_samples = steps + 1;
-        if n_samples + 1 > fft_len {
+        // Compared as a float before any conversion: a count that saturates
+        // usize (a window of 1e16 s) must be refused, not wrapped to 0.
+        let steps_f = (window_s * sample_rate_hz * (1.0 + 1e-12)).floor();
+        if !(steps_f.is_finite() && steps_f + 2.0 <= fft_len as f64) {
             return Err(Error::Usage(format!(
                 "--window {window_s} s is not shorter than the record 1/--df = {} s: \
                  the zero-padded FFT would wrap around; lower --window or --df",
                 1.0 / df_hz
             )));
         }
+        let steps = steps_f as usize;
+        let tail_s = (window_s - steps as f64 * h).max(0.0);
+        let n_samples = steps + 1;
         Ok(SamplingPlan {
             sample_rate_hz,
             fft_len,
@@ -540,6 +543,10 @@ mod tests {
     fn plan_refuses_huge_and_wrapping_grids() {
         assert!(SamplingPlan::new(0.5, 1e-9, 2000.0).is_err());
         assert!(SamplingPlan::new(20.0, 0.1, 2000.0).is_err());
+        // Counts beyond usize (and a Δf so coarse that N = 1) are refused,
+        // not wrapped around to an empty sample set.
+        assert!(SamplingPlan::new(1e16, 0.1, 3200.0).is_err());
+        assert!(SamplingPlan::new(0.5, 1e300, 3200.0).is_err());
     }
 
     /// The FFT path with a tail (T f_s not an integer) agrees with the closed form.
