@@ -258,7 +258,7 @@ pub const REPORT_PROMINENCE: f64 = 0.02;
 /// stops as soon as it has `n` (the side-lobe test looks only at stronger
 /// peaks, all of which are already in hand).
 pub fn principal_peaks(x: &[f64], y: &[f64], explain: &Explainers, n: usize) -> Vec<Peak> {
-    let mut out: Vec<Peak> = Vec::with_capacity(n);
+    let mut out: Vec<Peak> = Vec::with_capacity(n.min(y.len()));
     for mut p in find_peaks(x, y, REPORT_PROMINENCE, usize::MAX) {
         if out.len() >= n {
             break;

@@ -55,19 +55,19 @@ pub struct SweepArgs {
     /// Output directory (created if missing).
     #[arg(long, value_name = "DIR", default_value = "sweep")]
     pub out: PathBuf,
-    /// Strongest velocity peaks per case in peaks.csv.
+    /// Strongest velocity peaks per case in peaks.csv (at most 1000).
     #[arg(long, value_name = "N", default_value_t = 5)]
     pub peaks: usize,
     /// Write spectra.csv, or not.
     #[arg(long, value_enum, default_value_t = SpectraArg::Csv)]
     pub spectra: SpectraArg,
-    /// Worker threads [default: all cores].
+    /// Worker threads [default: all cores; at most 4 x the cores, more are capped with a note].
     #[arg(long, value_name = "N")]
     pub jobs: Option<usize>,
     /// Compute only the K-th of N interleaved slices of the cases (cases i with i mod N = K-1).
     #[arg(long, value_name = "K/N")]
     pub shard: Option<String>,
-    /// Refuse sweeps with more cases than this.
+    /// Refuse sweeps with more cases than this (at most 100000000).
     #[arg(long, value_name = "N", default_value_t = 1_000_000)]
     pub max_cases: usize,
     /// How Eq 2 is evaluated (closed form by default: exact, and faster than the FFT here).
@@ -78,12 +78,61 @@ pub struct SweepArgs {
     pub model: ModelArgs,
 }
 
+/// Most `--peaks` per case (a case has 2001 bins by default; a longer
+/// list is no longer a list of peaks).
+pub const MAX_PEAKS: usize = 1000;
+/// Most `--max-cases`: the case list is held in memory (40 bytes a case).
+pub const MAX_CASES_LIMIT: usize = 100_000_000;
+/// Most threads per available core for `--jobs`.
+pub const JOBS_PER_CORE: usize = 4;
+
+/// The threads `--jobs` asks for, capped at [`JOBS_PER_CORE`] per available
+/// core (a note says so); 0 is refused.
+pub fn worker_threads(jobs: Option<usize>) -> Result<usize> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let cap = JOBS_PER_CORE * cores;
+    match jobs {
+        None => Ok(cores),
+        Some(0) => Err(Error::invalid(
+            "command line",
+            "--jobs",
+            0,
+            "must be at least 1",
+        )),
+        Some(n) if n > cap => {
+            eprintln!(
+                "seisig: note: --jobs {n} capped at {cap} ({JOBS_PER_CORE} x the {cores} available cores)"
+            );
+            Ok(cap)
+        }
+        Some(n) => Ok(n),
+    }
+}
+
+/// Refuse a count flag above its limit, before anything is sized by it.
+fn at_most(flag: &str, n: usize, limit: usize, why: &str) -> Result<()> {
+    if n > limit {
+        return Err(Error::invalid(
+            "command line",
+            flag,
+            n,
+            format!("must be at most {limit} ({why})"),
+        ));
+    }
+    Ok(())
+}
+
 /// Cases computed together before their rows are written.
 const BATCH: usize = 256;
 /// Most heat-map columns (bins are max-pooled down to it) and rows
 /// (speeds are thinned evenly down to it).
 const MAP_COLS: usize = 1200;
 const MAP_ROWS: usize = 2000;
+/// Most heat maps (one per range and loss factor) a sweep draws: each
+/// holds up to MAP_ROWS × MAP_COLS levels in memory.
+pub const MAX_MAPS: usize = 100;
+/// Most bytes of speed-independent stages computed ahead of the cases.
+const FIXED_BYTES: usize = 1 << 30;
 /// Track harmonics n V/a drawn over the heat maps.
 const MAP_HARMONICS: u32 = 6;
 
@@ -100,9 +149,23 @@ struct Plan {
     losses_given: bool,
     shard: Shard,
     cases: Vec<Case>,
+    /// Worker threads (`--jobs`, capped).
+    threads: usize,
 }
 
 fn plan(args: &SweepArgs) -> Result<Plan> {
+    at_most(
+        "--peaks",
+        args.peaks,
+        MAX_PEAKS,
+        "the strongest peaks of each case",
+    )?;
+    at_most(
+        "--max-cases",
+        args.max_cases,
+        MAX_CASES_LIMIT,
+        "split larger sweeps with --shard K/N",
+    )?;
     let speeds = parse_values("--speed", &args.speed)?;
     let ranges = parse_values("--range", &args.range)?;
     let o = Overrides {
@@ -130,14 +193,7 @@ fn plan(args: &SweepArgs) -> Result<Plan> {
             args.max_cases
         )));
     }
-    if args.jobs == Some(0) {
-        return Err(Error::invalid(
-            "command line",
-            "--jobs",
-            0,
-            "must be at least 1",
-        ));
-    }
+    let threads = worker_threads(args.jobs)?;
     let losses_given = args.loss_factor.is_some();
     let mut cases = cases(&speeds, &ranges, &losses, shard);
     for c in &mut cases {
@@ -159,6 +215,7 @@ fn plan(args: &SweepArgs) -> Result<Plan> {
         losses_given,
         shard,
         cases,
+        threads,
     })
 }
 
@@ -236,7 +293,7 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
         message: e.to_string(),
     })?;
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.jobs.unwrap_or(0))
+        .num_threads(p.threads)
         .build()
         .map_err(|e| Error::Usage(format!("--jobs: cannot start the threads: {e}")))?;
 
@@ -284,20 +341,37 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
         indicatif::ProgressBar::hidden()
     };
 
+    let combos = p.ranges.len() * p.losses.len();
     let mut maps: Vec<MapRows> = Vec::new();
-    for &range_m in &p.ranges {
-        for &loss_factor in &p.losses {
-            maps.push(MapRows {
-                range_m,
-                loss_factor,
-                rows: Vec::new(),
-            });
+    if combos > MAX_MAPS {
+        eprintln!(
+            "seisig: note: {combos} combinations of --range and --loss-factor: heat maps are drawn for at most \
+             {MAX_MAPS}, so none is (peaks.csv and spectra.csv are complete)"
+        );
+    } else {
+        for &range_m in &p.ranges {
+            for &loss_factor in &p.losses {
+                maps.push(MapRows {
+                    range_m,
+                    loss_factor,
+                    rows: Vec::new(),
+                });
+            }
         }
     }
     let thin = p.speeds.len().div_ceil(MAP_ROWS).max(1);
-    // The speed-independent stages, once per (range, loss factor), in case order.
-    let combos = p.ranges.len() * p.losses.len();
-    let fixed: Vec<FixedStages> = (0..combos)
+    // The speed-independent stages, once per (range, loss factor), in case
+    // order, unless they would take more than FIXED_BYTES: then each case
+    // computes its own (same numbers, more time).
+    let fixed_bytes = combos
+        .saturating_mul(bins)
+        .saturating_mul(2 * std::mem::size_of::<num_complex::Complex64>());
+    let precomputed = if fixed_bytes <= FIXED_BYTES {
+        combos
+    } else {
+        0
+    };
+    let fixed: Vec<FixedStages> = (0..precomputed)
         .map(|i| {
             let c = Case {
                 index: i,
@@ -318,7 +392,7 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
                     run_case(
                         &p.base,
                         c,
-                        Some(&fixed[c.index % combos]),
+                        fixed.get(c.index % combos),
                         args.peaks,
                         keep_spectra,
                     )
@@ -338,11 +412,10 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
                 tmp.write_all(buf).map_err(|e| werr(path, e))?;
             }
             let speed_index = o.case.index / (p.ranges.len() * p.losses.len());
-            if speed_index % thin == 0 {
-                let combo = o.case.index % (p.ranges.len() * p.losses.len());
-                maps[combo]
-                    .rows
-                    .push((o.case.speed_m_s, pooled_db(&o.velocity)));
+            if let Some(map) = maps.get_mut(o.case.index % combos) {
+                if speed_index % thin == 0 {
+                    map.rows.push((o.case.speed_m_s, pooled_db(&o.velocity)));
+                }
             }
             bar.inc(1);
         }

@@ -5,6 +5,7 @@ mod bad_inputs;
 mod cli;
 mod figures;
 mod full_wave;
+mod hardening;
 mod layered;
 mod paper;
 mod properties;

@@ -1,0 +1,159 @@
+//! Issue 12: inputs at the edges of the arithmetic, of the memory and of
+//! the file system. Every reproducer of the issue exits 0 or 2 with a
+//! one-line message: no panic (101), no abort (134), no hang (each run has
+//! a timeout), and no output ever replaces an input.
+
+use std::path::Path;
+use std::time::Duration;
+
+use crate::reference::seisig;
+
+/// `seisig ARGS` in `dir`, killed after a minute: a hang fails the test.
+fn run(dir: &Path, args: &[&str]) -> std::process::Output {
+    seisig(dir)
+        .args(args)
+        .timeout(Duration::from_secs(60))
+        .output()
+        .unwrap()
+}
+
+fn stderr(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// No temporary left behind in `dir` (and its subdirectories).
+fn no_temporaries(dir: &Path) {
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        assert!(
+            !p.file_name().unwrap().to_string_lossy().ends_with(".tmp"),
+            "{p:?} left behind"
+        );
+        if p.is_dir() {
+            no_temporaries(&p);
+        }
+    }
+}
+
+/// `--jobs 100000` once spawned 100 000 threads: capped at 4 per core,
+/// with a note; the result is the same as with the default.
+#[test]
+fn jobs_beyond_four_per_core_are_capped_with_a_note() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let sweep = |jobs: &str, out: &str| {
+        run(
+            d,
+            &[
+                "sweep",
+                "--vehicle",
+                "leopard1",
+                "--speed",
+                "3:4:0.5",
+                "--spectra",
+                "none",
+                "--jobs",
+                jobs,
+                "--out",
+                out,
+            ],
+        )
+    };
+    let many = sweep("100000", "many");
+    assert_eq!(many.status.code(), Some(0), "{}", stderr(&many));
+    assert!(
+        stderr(&many).contains("note: --jobs 100000 capped at"),
+        "{}",
+        stderr(&many)
+    );
+    assert!(sweep("1", "one").status.success());
+    assert_eq!(
+        std::fs::read(d.join("many/peaks.csv")).unwrap(),
+        std::fs::read(d.join("one/peaks.csv")).unwrap()
+    );
+}
+
+/// `--peaks` huge once overflowed a capacity (101) or aborted on a 48 TB
+/// allocation (134), leaving two temporaries: refused before the output
+/// directory is touched.
+#[test]
+fn peaks_beyond_the_limit_are_refused_before_anything_is_staged() {
+    let dir = tempfile::tempdir().unwrap();
+    for n in ["18446744073709551615", "1000000000000", "1001"] {
+        let o = run(
+            dir.path(),
+            &[
+                "sweep",
+                "--vehicle",
+                "leopard1",
+                "--speed",
+                "3.9",
+                "--peaks",
+                n,
+                "--out",
+                "pk",
+            ],
+        );
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains("--peaks"), "{}", stderr(&o));
+        assert!(!dir.path().join("pk").exists());
+    }
+    let o = run(
+        dir.path(),
+        &[
+            "sweep",
+            "--vehicle",
+            "leopard1",
+            "--speed",
+            "3.9",
+            "--peaks",
+            "1000",
+            "--out",
+            "pk",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    no_temporaries(dir.path());
+}
+
+/// Each range × loss-factor combination held a heat map in memory (up to
+/// 2000 × 1200 levels each): beyond 100 combinations none is drawn, with a
+/// note, and peaks.csv is still complete.
+#[test]
+fn many_range_and_loss_combinations_draw_no_heat_maps_but_complete_csvs() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = run(
+        dir.path(),
+        &[
+            "sweep",
+            "--vehicle",
+            "leopard1",
+            "--speed",
+            "3.9",
+            "--range",
+            "10:110:1",
+            "--spectra",
+            "none",
+            "--out",
+            "m",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("heat maps are drawn for at most 100"),
+        "{}",
+        stderr(&o)
+    );
+    let peaks = std::fs::read_to_string(dir.path().join("m/peaks.csv")).unwrap();
+    let ranges: std::collections::BTreeSet<&str> = peaks
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(1).unwrap())
+        .collect();
+    assert_eq!(ranges.len(), 101);
+    assert!(!std::fs::read_dir(dir.path().join("m")).unwrap().any(|e| e
+        .unwrap()
+        .path()
+        .extension()
+        .is_some_and(|x| x == "png")));
+}
