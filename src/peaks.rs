@@ -258,6 +258,10 @@ pub const REPORT_PROMINENCE: f64 = 0.02;
 /// stops as soon as it has `n` (the side-lobe test looks only at stronger
 /// peaks, all of which are already in hand).
 pub fn principal_peaks(x: &[f64], y: &[f64], explain: &Explainers, n: usize) -> Vec<Peak> {
+    // An underflowed field has no peaks, only rounding noise (or a DC bin).
+    if crate::model::check::significant_max(y.iter().copied()).is_none() {
+        return Vec::new();
+    }
     let mut out: Vec<Peak> = Vec::with_capacity(n.min(y.len()));
     for mut p in find_peaks(x, y, REPORT_PROMINENCE, usize::MAX) {
         if out.len() >= n {

@@ -355,6 +355,11 @@ pub fn run(args: &SignalArgs) -> Result<Outcome> {
         r.start_s,
         r.unit.symbol()
     );
+    if let Some(note) =
+        crate::output::summary::field_note("the signal", r.unit.symbol(), &r.samples)
+    {
+        text.push_str(&format!("  note: {note}\n"));
+    }
     if let Some(s) = scale {
         text.push_str(&format!(
             "  WAV scale factor: {s:.6e} {} per unit sample\n",

@@ -413,6 +413,10 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
         for note in &spectrum.notes {
             eprintln!("seisig: {}: {note}", scenario.vehicle.name);
         }
+        let velocity = Spectrum::magnitudes(&spectrum.velocity);
+        if let Some(note) = summary::field_note("|v_z|", "(m/s)/Hz", &velocity) {
+            eprintln!("seisig: note: {}: {note}", scenario.vehicle.name);
+        }
         computed.push(Computed {
             scenario,
             source,
@@ -534,6 +538,7 @@ pub fn report(c: &Computed, gsrc: &Source, ground_name: &str, outputs: Vec<Strin
         bins: s.frequency_hz.len(),
         derived: s.derived,
         velocity_peaks: principal_peaks(&s.frequency_hz, &vel, &explain, SUMMARY_PEAKS),
+        velocity_note: summary::field_note("|v_z|", "(m/s)/Hz", &vel),
         outputs,
     }
 }

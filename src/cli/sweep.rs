@@ -259,7 +259,8 @@ fn pooled_db(v: &[f64]) -> Vec<f32> {
                 ((c + 1) * v.len() / cols).max(c * v.len() / cols + 1),
             );
             let m = v[a..b.min(v.len())].iter().cloned().fold(0.0, f64::max);
-            if m > 0.0 {
+            // An underflowed level is no level (drawn at the floor).
+            if m >= crate::model::check::UNDERFLOW {
                 (20.0 * m.log10()) as f32
             } else {
                 f32::NEG_INFINITY
@@ -384,6 +385,7 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
         })
         .collect::<Result<_>>()?;
     let mut peaks_buf = Vec::new();
+    let mut underflowed = 0usize;
     for batch in p.cases.chunks(BATCH) {
         let outcomes: Vec<Result<sweep::Outcome>> = pool.install(|| {
             batch
@@ -401,6 +403,9 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
         });
         for o in outcomes {
             let o = o?;
+            if crate::model::check::significant_max(o.velocity.iter().copied()).is_none() {
+                underflowed += 1;
+            }
             peaks_buf.clear();
             sweep::peak_rows(&o, &mut peaks_buf);
             peaks_out
@@ -421,6 +426,14 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
         }
     }
     bar.finish_and_clear();
+    if underflowed > 0 {
+        eprintln!(
+            "seisig: note: in {underflowed} of {} cases |v_z| is 0 or has underflowed (every bin below {:e} (m/s)/Hz): \
+             they have no peaks in peaks.csv",
+            p.cases.len(),
+            crate::model::check::UNDERFLOW
+        );
+    }
 
     // Heat maps and JSON, rendered before anything is renamed into place.
     let fmax = p.base.grid.n_bins().saturating_sub(1) as f64 * p.base.grid.df_hz;

@@ -65,6 +65,22 @@ pub fn fmt_value(x: f64) -> String {
     }
 }
 
+/// Magnitudes below this are taken as underflowed: a field so weak (a
+/// range of megametres, a profile of 1e-308 m) that double precision keeps
+/// no digits of it. Plots and peak lists report such a field instead of
+/// drawing or ranking rounding noise.
+pub const UNDERFLOW: f64 = 1e-300;
+
+/// The largest finite |x|, if it is at least [`UNDERFLOW`]; `None` for an
+/// empty, all-zero or underflowed set of values.
+pub fn significant_max(values: impl IntoIterator<Item = f64>) -> Option<f64> {
+    let max = values
+        .into_iter()
+        .filter(|x| x.is_finite())
+        .fold(0.0_f64, |m, x| m.max(x.abs()));
+    (max >= UNDERFLOW).then_some(max)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -91,6 +107,15 @@ mod tests {
         assert_eq!(fmt_value(1e300), "1e300");
         assert_eq!(fmt_value(5e-324), "5e-324");
         assert_eq!(fmt_value(f64::INFINITY), "inf");
+    }
+
+    #[test]
+    fn underflowed_values_have_no_significant_maximum() {
+        assert_eq!(significant_max([0.0, -2.0, 1.0]), Some(2.0));
+        assert_eq!(significant_max([0.0, 0.0]), None);
+        assert_eq!(significant_max([1e-310, 5e-324]), None);
+        assert_eq!(significant_max([f64::NAN, 1e-301]), None);
+        assert_eq!(significant_max(std::iter::empty()), None);
     }
 
     #[test]

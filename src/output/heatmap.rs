@@ -5,7 +5,7 @@
 use plotters::element::BitMapElement;
 use plotters::prelude::*;
 
-use super::plot::FAMILY;
+use super::plot::{axis_range, FAMILY};
 use crate::{Error, Result};
 
 /// A line drawn over the map, with a label at its upper end.
@@ -103,25 +103,27 @@ fn draw(map: &HeatMap, root: &DrawingArea<BitMapBackend, plotters::coord::Shift>
     let (_, body) = root.split_vertically(88);
     let (main, bar) = body.split_horizontally(w - 170);
 
-    let x0 = map.frequency_hz.first().copied().unwrap_or(0.0);
-    let fmax = map
-        .frequency_hz
-        .last()
-        .copied()
-        .unwrap_or(1.0)
-        .max(x0 + 1e-9);
-    let (vmin, vmax) = match (map.speeds.first(), map.speeds.last()) {
-        (Some(&a), Some(&b)) if b > a => (a, b),
-        (Some(&a), _) => (a * 0.95, a * 1.05 + 1e-9),
-        _ => (0.0, 1.0),
+    // Both axes through plot::axis_range: finite, ordered, never
+    // degenerate, whatever the values (plotters' ticks spin otherwise).
+    let x_axis = axis_range(
+        map.frequency_hz.first().copied().unwrap_or(0.0),
+        map.frequency_hz.last().copied().unwrap_or(1.0),
+    );
+    let (x0, fmax) = (x_axis.start, x_axis.end);
+    let y_axis = match (map.speeds.first(), map.speeds.last()) {
+        (Some(&a), Some(&b)) if b > a => axis_range(a, b),
+        (Some(&a), _) => axis_range(a * 0.95, a * 1.05),
+        _ => 0.0..1.0,
     };
+    let (vmin, vmax) = (y_axis.start, y_axis.end);
     let top = map
         .level_db
         .iter()
         .cloned()
         .filter(|x| x.is_finite())
         .fold(f32::MIN, f32::max);
-    let top = if top == f32::MIN {
+    let nothing = top == f32::MIN;
+    let top = if nothing {
         0.0
     } else {
         (top / 10.0).ceil() * 10.0
@@ -177,6 +179,18 @@ fn draw(map: &HeatMap, root: &DrawingArea<BitMapBackend, plotters::coord::Shift>
     let image = BitMapElement::with_owned_buffer((x0, vmax), (pw, ph), raster)
         .ok_or_else(|| err("raster size"))?;
     chart.draw_series(std::iter::once(image)).map_err(err)?;
+    if nothing {
+        // Every level is -inf: the field is zero or has underflowed.
+        let style = TextStyle::from((FAMILY, 24).into_font())
+            .pos(Pos::new(HPos::Center, VPos::Center))
+            .color(&WHITE);
+        root.draw_text(
+            "every level is zero or underflowed: nothing to draw",
+            &style,
+            ((xr.start + xr.end) / 2, (yr.start + yr.end) / 2),
+        )
+        .map_err(err)?;
+    }
 
     for o in &map.overlays {
         let pts: Vec<(f64, f64)> = o
@@ -212,7 +226,7 @@ fn draw(map: &HeatMap, root: &DrawingArea<BitMapBackend, plotters::coord::Shift>
         .margin_right(80)
         .y_label_area_size(0)
         .right_y_label_area_size(60)
-        .build_cartesian_2d(0.0..1.0, bottom as f64..top as f64)
+        .build_cartesian_2d(0.0..1.0, axis_range(bottom as f64, top as f64))
         .map_err(err)?;
     cb.configure_mesh()
         .disable_mesh()

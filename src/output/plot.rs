@@ -16,6 +16,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::{register_font, FontStyle};
 
+use crate::model::check::{significant_max, UNDERFLOW};
 use crate::{Error, Result};
 
 /// DejaVu Sans 2.37 (Bitstream Vera licence, see assets/fonts/LICENSE-DejaVu.txt).
@@ -153,8 +154,10 @@ fn superscript(e: i32) -> String {
 }
 
 /// The power of ten that brings `max` into [1, 10), and its label (10⁻³).
+/// An underflowed `max` (below [`UNDERFLOW`]) gets none: 10^e would itself
+/// underflow to 0 and every value would be divided by it.
 fn decade(max: f64) -> (f64, String) {
-    let e = if max > 0.0 && max.is_finite() {
+    let e = if max >= UNDERFLOW && max.is_finite() {
         max.log10().floor() as i32
     } else {
         0
@@ -167,6 +170,59 @@ fn decade(max: f64) -> (f64, String) {
             format!("10{} ", superscript(e))
         },
     )
+}
+
+/// Largest magnitude an axis end may have: every span of two such ends,
+/// and every tick step, stays finite.
+const AXIS_LIMIT: f64 = 1e300;
+
+/// An axis range that plotters can always tick: finite ends within
+/// ±[`AXIS_LIMIT`], in order, and a span of at least 1e-9 of their
+/// magnitude (or ±1 about 0). Plotters' tick search loops forever on an
+/// infinite span, or on one lost below the ends' rounding, so every axis
+/// of every plot goes through here.
+pub fn axis_range(lo: f64, hi: f64) -> Range<f64> {
+    let tame = |x: f64| {
+        if x.is_nan() {
+            0.0
+        } else {
+            x.clamp(-AXIS_LIMIT, AXIS_LIMIT)
+        }
+    };
+    let (lo, hi) = (tame(lo), tame(hi));
+    let (lo, hi) = (lo.min(hi), lo.max(hi));
+    let magnitude = lo.abs().max(hi.abs());
+    if hi - lo > 1e-9 * magnitude && magnitude > 0.0 {
+        return lo..hi;
+    }
+    let centre = 0.5 * (lo + hi);
+    let half = if centre.abs() >= UNDERFLOW {
+        1e-3 * centre.abs()
+    } else {
+        1.0
+    };
+    let centre = if centre.abs() >= UNDERFLOW {
+        centre
+    } else {
+        0.0
+    };
+    (centre - half)..(centre + half)
+}
+
+/// [`axis_range`] for a logarithmic axis: both ends positive, a decade
+/// at least when they are not in order.
+pub fn log_axis_range(lo: f64, hi: f64) -> Range<f64> {
+    let hi = if hi.is_finite() && hi > UNDERFLOW {
+        hi.min(AXIS_LIMIT)
+    } else {
+        1.0
+    };
+    let lo = if lo.is_finite() && lo > 0.0 && lo < hi * (1.0 - 1e-9) {
+        lo.max(hi * 1e-12).max(UNDERFLOW)
+    } else {
+        hi * 0.1
+    };
+    lo..hi
 }
 
 fn plot_err<E: std::fmt::Debug>(e: E) -> Error {
@@ -252,16 +308,11 @@ fn draw<DB: DrawingBackend>(fig: &Figure, root: &DrawingArea<DB, Shift>) -> Resu
         let last = i + 1 == n;
         if fig.log_x {
             let lo = first_positive_x(fig).max(fig.x_range.1 * 1e-4);
-            draw_panel(
-                fig,
-                panel,
-                area,
-                root,
-                (lo..fig.x_range.1).log_scale(),
-                last,
-            )?;
+            let x = log_axis_range(lo, fig.x_range.1);
+            draw_panel(fig, panel, area, root, x.log_scale(), last)?;
         } else {
-            draw_panel(fig, panel, area, root, fig.x_range.0..fig.x_range.1, last)?;
+            let x = axis_range(fig.x_range.0, fig.x_range.1);
+            draw_panel(fig, panel, area, root, x, last)?;
         }
     }
     Ok(())
@@ -371,6 +422,7 @@ where
     X::CoordDescType: ValueFormatter<f64>,
 {
     let (ty, y_range, y_title) = y_transform(panel);
+    let y_range = axis_range(y_range.start, y_range.end);
     let mut chart = ChartBuilder::on(area)
         .margin_left(20)
         .margin_right(40)
@@ -425,6 +477,21 @@ where
             .map_err(plot_err)?;
     }
 
+    if let Some(note) = nothing_to_draw(panel) {
+        // An all-zero or underflowed field is said so, not drawn as a flat
+        // (or rounding-noise) spectrum.
+        let (xs, ys) = chart.plotting_area().get_pixel_range();
+        let style = TextStyle::from((FAMILY, 24).into_font())
+            .pos(Pos::new(HPos::Center, VPos::Center))
+            .color(&RGBColor(140, 20, 20));
+        root.draw_text(
+            &note,
+            &style,
+            ((xs.start + xs.end) / 2, (ys.start + ys.end) / 2),
+        )
+        .map_err(plot_err)?;
+        return Ok(());
+    }
     for (i, c) in panel.curves.iter().enumerate() {
         let color = PALETTE[c.colour.unwrap_or(i) % PALETTE.len()];
         let pts: Vec<(f64, f64)> =
@@ -458,6 +525,27 @@ where
     }
     let legend_box = legend(&chart, panel, root)?;
     annotate(&chart, panel, root, &ty, legend_box)
+}
+
+/// What to say instead of drawing a panel whose values are all zero or
+/// underflowed (None: draw it). A panel with no values at all is drawn
+/// empty, as before.
+pub fn nothing_to_draw(panel: &Panel) -> Option<String> {
+    let values = || panel.curves.iter().flat_map(|c| c.y.iter().copied());
+    values().next()?;
+    if significant_max(values()).is_some() {
+        return None;
+    }
+    Some(if !values().any(f64::is_finite) {
+        format!("{}: no value is defined", panel.y_label)
+    } else if values().all(|y| y == 0.0 || y.is_nan()) {
+        format!("{}: every value is 0", panel.y_label)
+    } else {
+        format!(
+            "{}: every value is below {UNDERFLOW:e} {} (underflowed): nothing to draw",
+            panel.y_label, panel.y_unit
+        )
+    })
 }
 
 /// Pixel box (left, top, right, bottom).
@@ -585,6 +673,11 @@ where
     for a in &panel.annotations {
         let Some(v) = ty(a.y) else { continue };
         let (px, py) = chart.backend_coord(&(a.x, v));
+        if !(area.0.contains(&px) && area.1.start <= py && py <= area.1.end) {
+            // A peak off the axes (outside the x range) gets no label; and
+            // the search below starts inside the area, so it ends.
+            continue;
+        }
         let text_w = text_width(root, &a.text, font);
         let free = |x0: i32, y0: i32, mind_curves: bool| {
             let clear_of_labels = !taken.iter().any(|&(l, t, r, b)| {
@@ -649,5 +742,113 @@ mod tests {
         assert_eq!(decade(2.78e-3), (1e-3, "10⁻³ ".to_string()));
         assert_eq!(decade(6.48e4).1, "10⁴ ");
         assert_eq!(decade(5.0).1, "");
+        // 10^-310 would underflow to 0: no scaling at all.
+        assert_eq!(decade(1e-310), (1.0, String::new()));
+    }
+
+    #[test]
+    fn axis_ranges_are_finite_ordered_and_wide_enough() {
+        let edges = [
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            1e-310,
+            1e-300,
+            1e300,
+            f64::MAX,
+            -f64::MAX,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            1e16,
+            1e16 + 2.0,
+        ];
+        for &a in &edges {
+            for &b in &edges {
+                let r = axis_range(a, b);
+                let m = r.start.abs().max(r.end.abs());
+                assert!(r.start.is_finite() && r.end.is_finite(), "{a} {b}: {r:?}");
+                assert!(r.end - r.start > 1e-9 * m && m > 0.0, "{a} {b}: {r:?}");
+                assert!((r.end - r.start).is_finite(), "{a} {b}: {r:?}");
+                let l = log_axis_range(a, b);
+                assert!(
+                    l.start > 0.0 && l.end > l.start && l.end.is_finite(),
+                    "{a} {b}: {l:?}"
+                );
+            }
+        }
+        assert_eq!(axis_range(0.0, 200.0), 0.0..200.0);
+        assert_eq!(log_axis_range(0.1, 200.0), 0.1..200.0);
+    }
+
+    fn panel_of(y: Vec<f64>) -> Panel {
+        Panel {
+            y_label: "v".into(),
+            y_unit: "m/s".into(),
+            y_scale: YScale::Linear,
+            curves: vec![Curve {
+                label: None,
+                x: (0..y.len()).map(|i| i as f64).collect(),
+                y,
+                dashed: false,
+                colour: None,
+                points: false,
+            }],
+            annotations: vec![],
+            markers: vec![],
+        }
+    }
+
+    #[test]
+    fn zero_and_underflowed_panels_are_reported_not_drawn() {
+        assert_eq!(nothing_to_draw(&panel_of(vec![0.0, 1e-3])), None);
+        assert!(nothing_to_draw(&panel_of(vec![0.0, 0.0]))
+            .unwrap()
+            .contains("every value is 0"));
+        assert!(nothing_to_draw(&panel_of(vec![0.0, 1e-310]))
+            .unwrap()
+            .contains("underflowed"));
+    }
+
+    /// Every scale over values at the edges of double precision renders
+    /// (the axis once underflowed to 0 and plotters' tick search spun).
+    #[test]
+    fn extreme_values_render_on_every_scale() {
+        for y in [
+            vec![1e-310, 5e-324, 0.0],
+            vec![1e-308, 1e-309],
+            vec![f64::MAX, 1.0],
+            vec![-f64::MAX, f64::MAX],
+            vec![1e16, 1e16 + 2.0],
+            vec![f64::NAN, f64::INFINITY],
+        ] {
+            for scale in [
+                YScale::Linear,
+                YScale::Signed,
+                YScale::Decibel,
+                YScale::DecibelPower,
+                YScale::RatioDecibel,
+            ] {
+                for (log_x, x_range) in [
+                    (false, (0.0, 2.0)),
+                    (true, (0.0, 2.0)),
+                    (false, (1e300, 1e300)),
+                ] {
+                    let mut panel = panel_of(y.clone());
+                    panel.y_scale = scale;
+                    let fig = Figure {
+                        title: "t".into(),
+                        subtitle: "s".into(),
+                        x_label: "x".into(),
+                        x_range,
+                        log_x,
+                        panels: vec![panel],
+                        size: (300, 200),
+                    };
+                    assert!(render_svg(&fig).is_ok(), "{y:?} {scale:?}");
+                }
+            }
+        }
     }
 }

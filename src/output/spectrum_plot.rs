@@ -311,7 +311,7 @@ pub fn compare_green_figure(rayleigh: Case, full: Case, ground_name: &str) -> Fi
         .iter()
         .zip(vr.iter().zip(&vf))
         .map(|(&fk, (a, b))| {
-            if *a > 0.0 && fk >= 1.0 {
+            if *a >= crate::model::check::UNDERFLOW && fk >= 1.0 {
                 b / a
             } else {
                 f64::NAN

@@ -3,6 +3,7 @@
 
 use serde::Serialize;
 
+use crate::model::check::{significant_max, UNDERFLOW};
 use crate::model::pipeline::{Derived, Grid, Transform};
 use crate::model::RayleighSpeed;
 use crate::peaks::Peak;
@@ -43,8 +44,12 @@ pub struct Report {
     pub bins: usize,
     /// Derived quantities.
     pub derived: Derived,
-    /// Strongest explained peaks of |v_z|, strongest first.
+    /// Strongest explained peaks of |v_z|, strongest first (none when the
+    /// field is zero or has underflowed).
     pub velocity_peaks: Vec<Peak>,
+    /// Why there are no peaks: |v_z| is zero or has underflowed (None
+    /// for a field that is there).
+    pub velocity_note: Option<String>,
     /// Files written (`-` for stdout).
     pub outputs: Vec<String>,
 }
@@ -157,6 +162,9 @@ pub fn human(r: &Report) -> String {
         "  {:>10}  {:>13}  explained by",
         "f (Hz)", "(m/s)/Hz"
     ));
+    if let Some(note) = &r.velocity_note {
+        line(format!("  none: {note}"));
+    }
     for p in &r.velocity_peaks {
         line(format!(
             "  {:>10.1}  {:>13.4e}  {}",
@@ -170,6 +178,27 @@ pub fn human(r: &Report) -> String {
         line(format!("wrote {}", r.outputs.join(", ")));
     }
     s
+}
+
+/// What to say of a field with no significant value: all zero, or every
+/// magnitude below [`UNDERFLOW`] (None: the field is there).
+pub fn field_note(quantity: &str, unit: &str, values: &[f64]) -> Option<String> {
+    if significant_max(values.iter().copied()).is_some() {
+        return None;
+    }
+    let max = values
+        .iter()
+        .copied()
+        .filter(|x| x.is_finite())
+        .fold(0.0_f64, |m, x| m.max(x.abs()));
+    Some(if max == 0.0 {
+        format!("{quantity} is 0 at every bin")
+    } else {
+        format!(
+            "{quantity} has underflowed: its largest value, {max:e} {unit}, is below {UNDERFLOW:e}, \
+             where double precision keeps no digits (check the range and the profile height)"
+        )
+    })
 }
 
 /// The JSON summary (pretty-printed, one trailing newline).

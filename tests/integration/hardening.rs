@@ -21,6 +21,16 @@ fn stderr(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// A vehicle file: the built-in `name` with `from` replaced by `to`.
+fn vehicle_with(dir: &Path, file: &str, builtin: &str, from: &str, to: &str) {
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("vehicles/{builtin}.toml")),
+    )
+    .unwrap();
+    assert!(text.contains(from));
+    std::fs::write(dir.join(file), text.replacen(from, to, 1)).unwrap();
+}
+
 /// No temporary left behind in `dir` (and its subdirectories).
 fn no_temporaries(dir: &Path) {
     for e in std::fs::read_dir(dir).unwrap() {
@@ -156,4 +166,106 @@ fn many_range_and_loss_combinations_draw_no_heat_maps_but_complete_csvs() {
         .path()
         .extension()
         .is_some_and(|x| x == "png")));
+}
+
+/// A field below 1e-300 (a range of 3000 km; a profile of 1e-308 m; a
+/// signal of 1e-310 m) used to hang the plot: the axis scale 10^-310
+/// underflowed to 0 and plotters' tick search spun. Now every plot ends,
+/// the plot says the field has underflowed, and so does the summary
+/// (which no longer reports the DC bin as the strongest peak).
+#[test]
+fn underflowed_fields_are_reported_and_every_plot_finishes() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let o = run(
+        d,
+        &[
+            "spectrum",
+            "--vehicle",
+            "leopard1",
+            "--range",
+            "3e6",
+            "--png",
+            "r.png",
+            "--csv",
+            "r.csv",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("none: |v_z| has underflowed"), "{out}");
+    assert!(
+        !out.contains("       0.0  "),
+        "the DC bin is not a peak: {out}"
+    );
+    assert!(stderr(&o).contains("note: Leopard 1 MBT: |v_z| has underflowed"));
+    image::open(d.join("r.png")).unwrap();
+
+    vehicle_with(
+        d,
+        "h308.toml",
+        "leopard1",
+        "height_m = 0.01",
+        "height_m = 1e-308",
+    );
+    vehicle_with(
+        d,
+        "h310.toml",
+        "leopard1",
+        "height_m = 0.01",
+        "height_m = 1e-310",
+    );
+    vehicle_with(
+        d,
+        "h0.toml",
+        "leopard1",
+        "height_m = 0.01",
+        "height_m = 0.0",
+    );
+    for args in [
+        &["spectrum", "--vehicle", "h308.toml", "--png", "a.png"][..],
+        &[
+            "spectrum",
+            "--vehicle",
+            "h308.toml",
+            "--plot",
+            "all",
+            "--db",
+            "--log-freq",
+            "--png",
+            "b.svg",
+        ],
+        &["spectrum", "--vehicle", "h0.toml", "--png", "z.png"],
+        &[
+            "signal",
+            "--vehicle",
+            "h310.toml",
+            "--duration",
+            "2",
+            "--png",
+            "s.png",
+            "--spectrogram",
+            "sg.png",
+        ],
+        &[
+            "sweep",
+            "--vehicle",
+            "leopard1",
+            "--speed",
+            "3:4:0.5",
+            "--range",
+            "3e6",
+            "--out",
+            "sw",
+        ],
+    ] {
+        let o = run(d, args);
+        assert_eq!(o.status.code(), Some(0), "{args:?}: {}", stderr(&o));
+        let all = format!("{}{}", String::from_utf8_lossy(&o.stdout), stderr(&o));
+        assert!(
+            all.contains("underflowed") || all.contains("is 0 at every bin"),
+            "{args:?}: {all}"
+        );
+    }
+    image::open(d.join("sw/sweep.png")).unwrap();
 }
