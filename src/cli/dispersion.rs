@@ -10,6 +10,7 @@ use crate::config::{load_ground, NamedGround};
 use crate::model::check::{require, Bound};
 use crate::output::atomic::{self, Destination};
 use crate::output::csv::columns_to_bytes;
+use crate::output::guard;
 use crate::output::plot::{self, Curve, Figure, Panel, YScale, SIZE};
 use crate::{Error, Result};
 
@@ -81,6 +82,11 @@ pub fn curve(g: &NamedGround, fmin: f64, fmax: f64, df: f64) -> Result<Vec<(f64,
 /// Run `seisig dispersion`.
 pub fn run(args: &DispersionArgs) -> Result<Outcome> {
     let (g, src) = load_ground(&args.ground)?;
+    let dest = args.csv.as_deref().map(Destination::parse);
+    guard::check(
+        &super::spectrum::input_paths(&[&src]),
+        &super::spectrum::csv_png_outputs(dest.as_ref(), None, args.png.as_deref()),
+    )?;
     let points = curve(&g, args.fmin, args.fmax, args.df)?;
     let f: Vec<f64> = points.iter().map(|p| p.0).collect();
     let c: Vec<f64> = points.iter().map(|p| p.1).collect();
@@ -93,7 +99,6 @@ pub fn run(args: &DispersionArgs) -> Result<Outcome> {
         ],
     )?;
     let mut files = Vec::new();
-    let dest = args.csv.as_deref().map(Destination::parse);
     if let Some(Destination::File(p)) = &dest {
         files.push((p.clone(), csv.clone()));
     }

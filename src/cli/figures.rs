@@ -30,6 +30,10 @@ pub struct FiguresArgs {
 
 /// Run `seisig figures`.
 pub fn run(args: &FiguresArgs) -> Result<Outcome> {
+    crate::output::guard::check(
+        &[],
+        &[crate::output::guard::Output::new("--out", &args.out)],
+    )?;
     std::fs::create_dir_all(&args.out).map_err(|e| Error::Write {
         path: args.out.clone(),
         message: e.to_string(),

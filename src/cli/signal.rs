@@ -5,9 +5,11 @@ use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
 
-use super::spectrum::{scenario, ModelArgs, Overrides, TransformArg};
+use super::spectrum::{csv_png_outputs, input_paths, scenario, ModelArgs, Overrides, TransformArg};
 use super::Outcome;
 use crate::output::atomic;
+use crate::output::atomic::Destination;
+use crate::output::guard::{self, Output};
 use crate::output::heatmap::{self, HeatMap};
 use crate::output::plot::{self, Curve, Figure, Panel, YScale, SIZE};
 use crate::output::sac;
@@ -124,7 +126,23 @@ pub fn record(args: &SignalArgs) -> Result<(Record, String, String)> {
         loss_factor: args.overrides.loss_factor,
         transform: TransformArg::Exact.into(),
     };
-    let (sc, _, _, ground_name) = scenario(&args.vehicle, o, &model_args(args))?;
+    let (sc, vsrc, gsrc, ground_name) = scenario(&args.vehicle, o, &model_args(args))?;
+    let wav_sidecar = args.wav.as_deref().map(sidecar);
+    let outputs: Vec<Output> = [
+        (
+            "--csv",
+            args.csv.as_deref().filter(|c| *c != "-").map(Path::new),
+        ),
+        ("--wav", args.wav.as_deref()),
+        ("--wav sidecar", wav_sidecar.as_deref()),
+        ("--sac", args.sac.as_deref()),
+        ("--png", args.png.as_deref()),
+        ("--spectrogram", args.spectrogram.as_deref()),
+    ]
+    .into_iter()
+    .filter_map(|(flag, p)| p.map(|p| Output::new(flag, p)))
+    .collect();
+    guard::check(&input_paths(&[&vsrc, &gsrc]), &outputs)?;
     let (mut r, what) = match args.offset {
         Some(offset) => {
             let pass = PassBy::new(offset, args.from, args.to)?;
@@ -634,20 +652,34 @@ pub fn read_record(path: &Path) -> Result<Record> {
 
 /// Run `seisig analyse`.
 pub fn analyse(args: &AnalyseArgs) -> Result<Outcome> {
+    let record_sidecar = sidecar(&args.file);
+    let mut inputs = vec![args.file.as_path()];
+    if record_sidecar.exists() {
+        inputs.push(&record_sidecar);
+    }
+    let csv_dest = args.csv.as_deref().map(Destination::parse);
+    let csv_sidecar = match &csv_dest {
+        Some(Destination::File(p)) => Some(sidecar(p)),
+        _ => None,
+    };
+    guard::check(
+        &inputs,
+        &csv_png_outputs(
+            csv_dest.as_ref(),
+            csv_sidecar.as_deref(),
+            args.png.as_deref(),
+        ),
+    )?;
     let r = read_record(&args.file)?;
     let psd = psd_of(&r, &args.welch)?;
     let fmax = args.fmax.unwrap_or(r.sample_rate_hz / 2.0);
     let source = args.file.display().to_string();
     let (csv, side) = psd_files(&psd, &r, &args.welch, fmax, &source);
     let mut files = Vec::new();
-    let mut to_stdout = false;
-    match args.csv.as_deref() {
-        Some("-") => to_stdout = true,
-        Some(p) => {
-            files.push((PathBuf::from(p), csv.clone()));
-            files.push((sidecar(Path::new(p)), side));
-        }
-        None => {}
+    let to_stdout = csv_dest == Some(Destination::Stdout);
+    if let (Some(Destination::File(p)), Some(side_path)) = (&csv_dest, csv_sidecar) {
+        files.push((p.clone(), csv.clone()));
+        files.push((side_path, side));
     }
     if let Some(p) = &args.png {
         files.push((

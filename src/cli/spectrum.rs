@@ -11,6 +11,7 @@ use crate::model::pipeline::{GreenFunction, Grid, Transform};
 use crate::model::{RayleighSpeed, Scenario, Spectrum};
 use crate::output::atomic::{self, Destination, WriteError};
 use crate::output::csv;
+use crate::output::guard::{self, Output};
 use crate::output::plot;
 use crate::output::spectrum_plot::{spectrum_figure, Case, PlotKind, Style};
 use crate::output::summary::{self, Report};
@@ -318,24 +319,36 @@ pub fn default_stem(stems: &[String], ground: &Source, range_m: f64) -> String {
     format!("{}_{}_{}m", stems.join("+"), ground.stem, range_m)
 }
 
-fn same_file(a: &Path, b: &Path) -> bool {
-    match (a.canonicalize(), b.canonicalize()) {
-        (Ok(x), Ok(y)) => x == y,
-        _ => false,
-    }
+/// The files of the sources read (built-ins are not files).
+pub fn input_paths<'a>(sources: &[&'a Source]) -> Vec<&'a Path> {
+    sources.iter().filter_map(|s| s.path.as_deref()).collect()
 }
 
-/// Refuse outputs that would overwrite an input file.
-pub fn refuse_overwriting_inputs(inputs: &[&str], outputs: &[&Path]) -> Result<()> {
-    for out in outputs {
-        if let Some(inp) = inputs.iter().find(|i| same_file(Path::new(i), out)) {
-            return Err(Error::Usage(format!(
-                "output {} is the input file {inp}: refusing to overwrite it",
-                out.display()
-            )));
-        }
+/// The outputs of `--csv` (a file, not stdout), its JSON sidecar if the
+/// command writes one, and `--png`, for [`guard::check`].
+pub fn csv_png_outputs<'a>(
+    csv: Option<&'a Destination>,
+    sidecar: Option<&'a Path>,
+    png: Option<&'a Path>,
+) -> Vec<Output<'a>> {
+    let mut out = Vec::new();
+    if let Some(Destination::File(p)) = csv {
+        out.push(Output::new("--csv", p));
     }
-    Ok(())
+    out.extend(sidecar.map(|p| Output::new("--csv sidecar", p)));
+    out.extend(png.map(|p| Output::new("--png", p)));
+    out
+}
+
+/// `--csv` and `--png`, or with neither `STEM.csv` and `STEM.png`.
+fn destinations(args: &SpectrumArgs, stem: &str) -> (Option<Destination>, Option<PathBuf>) {
+    match (args.csv.as_deref().map(Destination::parse), &args.png) {
+        (None, None) => (
+            Some(Destination::File(format!("{stem}.csv").into())),
+            Some(PathBuf::from(format!("{stem}.png"))),
+        ),
+        (c, p) => (c, p.clone()),
+    }
 }
 
 /// Write prepared bytes; a closed stdout is reported as `Ok(false)`.
@@ -377,26 +390,12 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
     // clap guarantees at least one --vehicle.
     let (gsrc, ground_name) = ground.expect("at least one vehicle");
     let stems = unique_stems(&cases.iter().map(|(_, s)| s).collect::<Vec<_>>());
-    let (csv_dest, png_dest) = match (csv_dest, &args.png) {
-        (None, None) => {
-            let stem = default_stem(&stems, &gsrc, args.range);
-            (
-                Some(Destination::File(format!("{stem}.csv").into())),
-                Some(PathBuf::from(format!("{stem}.png"))),
-            )
-        }
-        (c, p) => (c, p.clone()),
-    };
-    let mut inputs: Vec<&str> = args.vehicle.iter().map(String::as_str).collect();
-    inputs.push(&args.model.ground);
-    let outputs: Vec<&Path> = match &csv_dest {
-        Some(Destination::File(p)) => vec![p.as_path()],
-        _ => vec![],
-    }
-    .into_iter()
-    .chain(png_dest.as_deref())
-    .collect();
-    refuse_overwriting_inputs(&inputs, &outputs)?;
+    let (csv_dest, png_dest) = destinations(args, &default_stem(&stems, &gsrc, args.range));
+    let sources: Vec<&Source> = cases.iter().map(|(_, s)| s).chain([&gsrc]).collect();
+    guard::check(
+        &input_paths(&sources),
+        &csv_png_outputs(csv_dest.as_ref(), None, png_dest.as_deref()),
+    )?;
 
     let mut computed = Vec::new();
     for (scenario, source) in cases {
@@ -557,6 +556,16 @@ fn welch(args: &SpectrumArgs) -> Result<Outcome> {
         transform: Transform::Exact,
     };
     let (sc, vsrc, gsrc, ground_name) = scenario(vehicle, o, &args.model)?;
+    let stem = default_stem(&unique_stems(&[&vsrc]), &gsrc, sc.range_m) + "_welch";
+    let (csv_dest, png_dest) = destinations(args, &stem);
+    let side_path = match &csv_dest {
+        Some(Destination::File(p)) => Some(sidecar(p)),
+        _ => None,
+    };
+    guard::check(
+        &input_paths(&[&vsrc, &gsrc]),
+        &csv_png_outputs(csv_dest.as_ref(), side_path.as_deref(), png_dest.as_deref()),
+    )?;
     let fs = args.model.sample_rate.unwrap_or_else(|| {
         crate::model::track_input::auto_sample_rate(sc.vehicle.track_hz(), sc.grid.fmax_hz)
     });
@@ -567,18 +576,10 @@ fn welch(args: &SpectrumArgs) -> Result<Outcome> {
         sc.vehicle.name, sc.vehicle.speed_m_s, sc.range_m, sc.grid.window_s
     );
     let (csv, side) = psd_files(&psd, &record, &args.welch, sc.grid.fmax_hz, &title);
-    let stem = default_stem(&unique_stems(&[&vsrc]), &gsrc, sc.range_m) + "_welch";
-    let (csv_dest, png_dest) = match (args.csv.as_deref().map(Destination::parse), &args.png) {
-        (None, None) => (
-            Some(Destination::File(format!("{stem}.csv").into())),
-            Some(PathBuf::from(format!("{stem}.png"))),
-        ),
-        (c, p) => (c, p.clone()),
-    };
     let mut files = Vec::new();
-    if let Some(Destination::File(p)) = &csv_dest {
+    if let (Some(Destination::File(p)), Some(side_path)) = (&csv_dest, side_path) {
         files.push((p.clone(), csv.clone()));
-        files.push((sidecar(p), side));
+        files.push((side_path, side));
     }
     if let Some(p) = &png_dest {
         files.push((
@@ -589,8 +590,6 @@ fn welch(args: &SpectrumArgs) -> Result<Outcome> {
             )?,
         ));
     }
-    let outputs: Vec<&Path> = files.iter().map(|(p, _)| p.as_path()).collect();
-    refuse_overwriting_inputs(&[vehicle.as_str(), args.model.ground.as_str()], &outputs)?;
     atomic::write_all(&files)?;
     let text = format!(
         "seisig spectrum (Welch): {title}\n  {} samples at {fs} Hz, {} segments of {} samples, overlap {}, {:?} taper\n  wrote {}\n",
@@ -618,19 +617,17 @@ fn compare_green(args: &SpectrumArgs) -> Result<Outcome> {
         transform: args.transform.into(),
     };
     let (mut sc, vsrc, gsrc, ground_name) = scenario(vehicle, o, &args.model)?;
+    let stem = default_stem(&unique_stems(&[&vsrc]), &gsrc, sc.range_m) + "_green";
+    let (csv_dest, png_dest) = destinations(args, &stem);
+    guard::check(
+        &input_paths(&[&vsrc, &gsrc]),
+        &csv_png_outputs(csv_dest.as_ref(), None, png_dest.as_deref()),
+    )?;
     sc.green = GreenFunction::Rayleigh;
     let ray = sc.compute()?;
     let mut full_sc = sc.clone();
     full_sc.green = GreenFunction::Full;
     let full = full_sc.compute()?;
-    let stem = default_stem(&unique_stems(&[&vsrc]), &gsrc, sc.range_m) + "_green";
-    let (csv_dest, png_dest) = match (args.csv.as_deref().map(Destination::parse), &args.png) {
-        (None, None) => (
-            Some(Destination::File(format!("{stem}.csv").into())),
-            Some(PathBuf::from(format!("{stem}.png"))),
-        ),
-        (c, p) => (c, p.clone()),
-    };
     let csv_bytes =
         csv::grouped_to_bytes(&[("rayleigh".to_string(), &ray), ("full".to_string(), &full)])?;
     let mut files = Vec::new();
@@ -651,8 +648,6 @@ fn compare_green(args: &SpectrumArgs) -> Result<Outcome> {
         );
         files.push((p.clone(), plot::render_for(p, &fig)?));
     }
-    let outputs: Vec<&Path> = files.iter().map(|(p, _)| p.as_path()).collect();
-    refuse_overwriting_inputs(&[vehicle.as_str(), args.model.ground.as_str()], &outputs)?;
     atomic::write_all(&files)?;
     let mut text =
         String::from("seisig spectrum --compare-green: |v_z| full / Eq 11\n  f (Hz)   ratio\n");

@@ -11,8 +11,8 @@ use super::spectrum::{scenario, ModelArgs, Overrides, TransformArg};
 use super::Outcome;
 use crate::model::pipeline::FixedStages;
 use crate::model::Scenario;
-use crate::output::atomic;
 use crate::output::heatmap::{self, HeatMap, Overlay};
+use crate::output::{atomic, guard};
 use crate::sweep::{
     self, cases, parse_values, run_case, Case, Shard, PEAKS_HEADER, SPECTRA_HEADER,
 };
@@ -151,6 +151,8 @@ struct Plan {
     cases: Vec<Case>,
     /// Worker threads (`--jobs`, capped).
     threads: usize,
+    /// The vehicle and ground files read (no output may overwrite them).
+    inputs: Vec<PathBuf>,
 }
 
 fn plan(args: &SweepArgs) -> Result<Plan> {
@@ -216,6 +218,7 @@ fn plan(args: &SweepArgs) -> Result<Plan> {
         shard,
         cases,
         threads,
+        inputs: [vsrc.path, gsrc.path].into_iter().flatten().collect(),
     })
 }
 
@@ -274,6 +277,7 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
     let p = plan(args)?;
     let bins = p.base.grid.n_bins();
     let keep_spectra = args.spectra == SpectraArg::Csv;
+    check_outputs(args, &p, keep_spectra)?;
     if keep_spectra {
         let need = p.cases.len() as u64 * sweep::estimated_bytes_per_case(bins);
         if let Some(free) = free_bytes(&args.out) {
@@ -445,11 +449,7 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
         }
         m.rows.sort_by(|a, b| a.0.total_cmp(&b.0));
         let cols = m.rows[0].1.len();
-        let name = if single {
-            "sweep.png".to_string()
-        } else {
-            format!("sweep_r{}m_g{}.png", m.range_m, m.loss_factor)
-        };
+        let name = map_name(single, m.range_m, m.loss_factor);
         let map = heat_map(&p, m, cols, fmax);
         files.push((args.out.join(name), heatmap::render_png(&map)?));
     }
@@ -490,6 +490,39 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
         written.join(", ")
     );
     super::library::print(&text)
+}
+
+/// The file name of the heat map of one range and loss factor.
+fn map_name(single: bool, range_m: f64, loss_factor: f64) -> String {
+    if single {
+        "sweep.png".to_string()
+    } else {
+        format!("sweep_r{range_m}m_g{loss_factor}.png")
+    }
+}
+
+/// Every file the sweep writes into `--out`, checked against its inputs
+/// and each other (a repeated --range value would give two heat maps one
+/// name) before any work.
+fn check_outputs(args: &SweepArgs, p: &Plan, keep_spectra: bool) -> Result<()> {
+    let mut names = vec!["peaks.csv".to_string(), "sweep.json".to_string()];
+    if keep_spectra {
+        names.push("spectra.csv".into());
+    }
+    let combos = p.ranges.len() * p.losses.len();
+    if combos <= MAX_MAPS {
+        for &r in &p.ranges {
+            for &g in &p.losses {
+                names.push(map_name(combos == 1, r, g));
+            }
+        }
+    }
+    let paths: Vec<PathBuf> = names.iter().map(|n| args.out.join(n)).collect();
+    let outputs: Vec<guard::Output> = std::iter::once(guard::Output::new("--out", &args.out))
+        .chain(paths.iter().map(|path| guard::Output::new("--out", path)))
+        .collect();
+    let inputs: Vec<&Path> = p.inputs.iter().map(PathBuf::as_path).collect();
+    guard::check(&inputs, &outputs)
 }
 
 #[cfg(unix)]

@@ -135,6 +135,8 @@ pub struct Source {
     pub stem: String,
     /// The TOML text.
     pub text: String,
+    /// The file read (None for a built-in), which no output may overwrite.
+    pub path: Option<std::path::PathBuf>,
 }
 
 /// Find a built-in by name or read a file by path.
@@ -153,6 +155,7 @@ pub fn resolve(
             origin: format!("{dir}/{name}.toml (built-in)"),
             stem: name.to_string(),
             text: text.to_string(),
+            path: None,
         });
     }
     let path = Path::new(name_or_path);
@@ -178,6 +181,7 @@ pub fn resolve(
             origin: name_or_path.to_string(),
             stem,
             text,
+            path: Some(path.to_path_buf()),
         });
     }
     Err(Error::Unknown {

@@ -1,9 +1,11 @@
 //! Outputs. Each serialiser is pure (data in, bytes out); [`atomic`] is the
 //! one place that decides where bytes go (a file, renamed into place when
-//! complete, or stdout for `-`).
+//! complete, or stdout for `-`); [`guard`] checks beforehand that no output
+//! overwrites an input or another output.
 
 pub mod atomic;
 pub mod csv;
+pub mod guard;
 pub mod heatmap;
 pub mod plot;
 pub mod sac;

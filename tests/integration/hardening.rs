@@ -269,3 +269,112 @@ fn underflowed_fields_are_reported_and_every_plot_finishes() {
     }
     image::open(d.join("sw/sweep.png")).unwrap();
 }
+
+/// Every subcommand refuses an output that is one of its inputs (directly,
+/// through a symlink, inside `--out`, as a sidecar) and leaves the input
+/// byte for byte.
+#[test]
+fn no_output_overwrites_an_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    vehicle_with(d, "in.toml", "fuchs", "name", "name");
+    std::fs::create_dir(d.join("sw")).unwrap();
+    std::fs::copy(d.join("in.toml"), d.join("sw/peaks.csv")).unwrap();
+    std::fs::copy(d.join("in.toml"), d.join("x.wav.json")).unwrap();
+    std::fs::copy(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("grounds/sand.toml"),
+        d.join("soft.toml"),
+    )
+    .unwrap();
+    assert!(run(
+        d,
+        &[
+            "signal",
+            "--vehicle",
+            "fuchs",
+            "--duration",
+            "2",
+            "--csv",
+            "s.csv",
+            "--wav",
+            "sig.wav"
+        ]
+    )
+    .status
+    .success());
+    #[cfg(unix)]
+    std::os::unix::fs::symlink("in.toml", d.join("link.csv")).unwrap();
+    let inputs = [
+        "in.toml",
+        "sw/peaks.csv",
+        "x.wav.json",
+        "soft.toml",
+        "s.csv",
+        "sig.wav",
+        "sig.wav.json",
+    ];
+    let before: Vec<Vec<u8>> = inputs
+        .iter()
+        .map(|f| std::fs::read(d.join(f)).unwrap())
+        .collect();
+    let mut cases: Vec<Vec<&str>> = vec![
+        vec!["signal", "--vehicle", "in.toml", "--csv", "in.toml"],
+        vec!["signal", "--vehicle", "x.wav.json", "--wav", "x.wav"],
+        vec!["signal", "--vehicle", "in.toml", "--sac", "./in.toml"],
+        vec!["analyse", "s.csv", "--csv", "s.csv"],
+        vec!["analyse", "sig.wav", "--png", "sig.wav"],
+        vec!["analyse", "sig.wav", "--csv", "sig.wav"],
+        vec![
+            "sweep",
+            "--vehicle",
+            "sw/peaks.csv",
+            "--speed",
+            "3",
+            "--out",
+            "sw",
+        ],
+        vec!["dispersion", "--ground", "soft.toml", "--csv", "soft.toml"],
+        vec![
+            "spectrum",
+            "--vehicle",
+            "in.toml",
+            "--estimator",
+            "welch",
+            "--csv",
+            "sw/../in.toml",
+        ],
+        vec![
+            "spectrum",
+            "--vehicle",
+            "leopard1",
+            "--ground",
+            "soft.toml",
+            "--compare-green",
+            "--png",
+            "soft.toml",
+        ],
+    ];
+    if cfg!(unix) {
+        cases.push(vec![
+            "spectrum",
+            "--vehicle",
+            "in.toml",
+            "--csv",
+            "link.csv",
+        ]);
+    }
+    for args in &cases {
+        let o = run(d, args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains("is the input file")
+                && stderr(&o).contains("refusing to overwrite it"),
+            "{args:?}: {}",
+            stderr(&o)
+        );
+    }
+    for (f, b) in inputs.iter().zip(&before) {
+        assert_eq!(&std::fs::read(d.join(f)).unwrap(), b, "{f} changed");
+    }
+    no_temporaries(d);
+}
