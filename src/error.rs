@@ -86,10 +86,38 @@ impl Error {
         Error::Invalid {
             origin: origin.into(),
             key: key.into(),
-            value: value.to_string(),
+            value: clip(&value.to_string()),
             allowed: allowed.into(),
         }
     }
+}
+
+/// Most characters of a user's text (a value, a line of a file) quoted in
+/// a message: a 10 MB string must not become a 10 MB message.
+pub const MAX_QUOTED_CHARS: usize = 200;
+
+/// `text` cut to [`MAX_QUOTED_CHARS`] characters, with an ellipsis and the
+/// full length when cut.
+pub fn clip(text: &str) -> String {
+    match text.char_indices().nth(MAX_QUOTED_CHARS) {
+        None => text.to_string(),
+        Some((end, _)) => format!("{}… ({} characters)", &text[..end], text.chars().count()),
+    }
+}
+
+/// `text` with terminal control characters (ESC, BEL, CR …) written as
+/// `\u{1b}` escapes, newlines and tabs kept: what the user typed or a file
+/// holds cannot drive the terminal through a message.
+pub fn escape_controls(text: &str) -> String {
+    text.chars()
+        .map(|c| {
+            if c.is_control() && c != '\n' && c != '\t' {
+                c.escape_unicode().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
 }
 
 impl Error {
@@ -130,5 +158,23 @@ impl Error {
             },
             other => other,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn long_values_are_clipped_and_controls_escaped() {
+        let long = "x".repeat(10_000_000);
+        let e = Error::invalid("v.toml", "kind", &long, "must be one of tracked, wheeled");
+        assert!(e.to_string().len() < 400, "{}", e.to_string().len());
+        assert!(e.to_string().contains("… (10000000 characters)"));
+        assert_eq!(clip("short"), "short");
+        assert_eq!(
+            escape_controls("a\u{1b}[31mb\nc\r"),
+            "a\\u{1b}[31mb\nc\\u{d}"
+        );
     }
 }

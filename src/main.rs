@@ -11,7 +11,11 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(Outcome::Done) | Ok(Outcome::BrokenPipe) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("seisig: error: {e}");
+            // Whatever a file or flag held, the message cannot drive the terminal.
+            eprintln!(
+                "seisig: error: {}",
+                seisig::error::escape_controls(&e.to_string())
+            );
             ExitCode::from(if e.is_input() { 2 } else { 1 })
         }
     }

@@ -199,7 +199,7 @@ pub fn resolve(
 /// followed by the offending line and a caret.
 pub fn parse_toml<T: serde::de::DeserializeOwned>(origin: &str, text: &str) -> Result<T> {
     toml::from_str(text).map_err(|e| {
-        let message = e.message().trim().to_string();
+        let message = crate::error::clip(e.message().trim());
         match e.span() {
             Some(span) => {
                 // Spans come from the parser; clamp them and slice only on
@@ -219,10 +219,7 @@ pub fn parse_toml<T: serde::de::DeserializeOwned>(origin: &str, text: &str) -> R
                     .take_while(|&c| c != '\n')
                     .count()
                     .max(1);
-                let shown: String = line
-                    .chars()
-                    .map(|c| if c.is_control() { '?' } else { c })
-                    .collect();
+                let (shown, col, width) = snippet(line, col, width);
                 if message.starts_with("missing field") {
                     // The span is the whole table: name where it starts, no caret.
                     let table = if line_no == 1 {
@@ -255,6 +252,61 @@ pub fn parse_toml<T: serde::de::DeserializeOwned>(origin: &str, text: &str) -> R
     })
 }
 
+/// The part of a line quoted under a TOML error: at most
+/// [`crate::error::MAX_QUOTED_CHARS`] characters around column `col`, with
+/// an ellipsis at a cut end, control characters shown as `?`; and the
+/// caret's column and width within it.
+fn snippet(line: &str, col: usize, width: usize) -> (String, usize, usize) {
+    let max = crate::error::MAX_QUOTED_CHARS;
+    let chars: Vec<char> = line.chars().collect();
+    let first = (col - 1)
+        .saturating_sub(max / 2)
+        .min(chars.len().saturating_sub(max));
+    let last = (first + max).min(chars.len());
+    let mut shown: String = chars[first..last]
+        .iter()
+        .map(|&c| if c.is_control() { '?' } else { c })
+        .collect();
+    let mut col = col - first;
+    if first > 0 {
+        shown.insert(0, '…');
+        col += 1;
+    }
+    if last < chars.len() {
+        shown.push('…');
+    }
+    let width = width
+        .min(shown.chars().count().saturating_sub(col - 1))
+        .max(1);
+    (shown, col, width)
+}
+
+/// Longest `name` of a vehicle or ground: it titles plots and messages.
+pub const MAX_NAME_CHARS: usize = 200;
+
+/// Refuse a display name that is too long for a title or holds control
+/// characters (which would reach the terminal in every summary).
+fn check_name(origin: &str, name: &str) -> Result<()> {
+    let n = name.chars().count();
+    if n > MAX_NAME_CHARS {
+        return Err(Error::invalid(
+            origin,
+            "name",
+            format!("{:?}", name),
+            format!("must be at most {MAX_NAME_CHARS} characters (it has {n})"),
+        ));
+    }
+    if let Some(c) = name.chars().find(|c| c.is_control()) {
+        return Err(Error::invalid(
+            origin,
+            "name",
+            format!("{:?}", name),
+            format!("must not hold control characters (it holds {c:?})"),
+        ));
+    }
+    Ok(())
+}
+
 /// Load a vehicle: built-in name or path to a TOML file.
 pub fn load_vehicle(name_or_path: &str) -> Result<(Vehicle, Source)> {
     let src = resolve("vehicle", name_or_path, BUILTIN_VEHICLES)?;
@@ -272,6 +324,7 @@ pub fn load_ground(name_or_path: &str) -> Result<(NamedGround, Source)> {
 /// Parse and check a vehicle description.
 pub fn vehicle_from_str(origin: &str, text: &str) -> Result<Vehicle> {
     let f: VehicleFile = parse_toml(origin, text)?;
+    check_name(origin, &f.name)?;
     let at = |e: Error| e.with_origin(origin);
     let kind = VehicleKind::parse(&f.kind).ok_or_else(|| {
         Error::invalid(
@@ -305,6 +358,7 @@ pub fn vehicle_from_str(origin: &str, text: &str) -> Result<Vehicle> {
 /// Parse and check a ground description.
 pub fn ground_from_str(origin: &str, text: &str) -> Result<NamedGround> {
     let f: GroundFile = parse_toml(origin, text)?;
+    check_name(origin, &f.name)?;
     let ground = Ground::new(
         f.density_kg_m3,
         f.shear_modulus_pa,
@@ -417,6 +471,33 @@ mod tests {
             e.contains("kind = \"hovercraft\"") && e.contains("tracked, wheeled"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn long_lines_and_names_give_short_messages() {
+        // A 10 MB line with an error in its middle: the quoted part is cut
+        // around the column, and the caret still points at the error.
+        let text = format!("name = \"{}\" \"\n", "x".repeat(10_000_000));
+        let e = vehicle_from_str("v.toml", &text).unwrap_err().to_string();
+        assert!(e.len() < 1000, "{} bytes", e.len());
+        let text = BUILTIN_VEHICLES[0]
+            .1
+            .replace("0.169", &format!("0.1{}69x", "0".repeat(5000)));
+        let e = vehicle_from_str("v.toml", &text).unwrap_err().to_string();
+        assert!(e.len() < 1000 && e.contains('…') && e.contains('^'), "{e}");
+        let long = BUILTIN_VEHICLES[0]
+            .1
+            .replace("Leopard 1 MBT", &"L".repeat(10_000));
+        let e = vehicle_from_str("v.toml", &long).unwrap_err().to_string();
+        assert!(
+            e.contains("name = ")
+                && e.contains("must be at most 200 characters (it has 10000)")
+                && e.len() < 600,
+            "{e}"
+        );
+        let ansi = BUILTIN_GROUNDS[0].1.replace("Sand", "\\u001b[31mSand");
+        let e = ground_from_str("g.toml", &ansi).unwrap_err().to_string();
+        assert!(e.contains("must not hold control characters"), "{e}");
     }
 
     #[test]

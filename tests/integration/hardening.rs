@@ -378,3 +378,37 @@ fn no_output_overwrites_an_input() {
     }
     no_temporaries(d);
 }
+
+/// A 10 MB name took 90 s to plot and a TOML error on a 10 MB line printed
+/// 20 MB: names are limited, quoted lines and values are cut, and control
+/// characters from files or flags are escaped in messages.
+#[test]
+fn huge_names_and_lines_give_short_messages() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let big = "N".repeat(10_000_000);
+    vehicle_with(d, "name.toml", "leopard1", "Leopard 1 MBT", &big);
+    let number = format!("1{}x", "1".repeat(10_000_000));
+    vehicle_with(d, "line.toml", "leopard1", "42500.0", &number);
+    vehicle_with(
+        d,
+        "kind.toml",
+        "leopard1",
+        "\"tracked\"",
+        &format!("\"{big}\""),
+    );
+    for (file, fragment) in [
+        (
+            "name.toml",
+            "must be at most 200 characters (it has 10000000)",
+        ),
+        ("line.toml", "line.toml:"),
+        ("kind.toml", "kind = "),
+    ] {
+        let o = run(d, &["spectrum", "--vehicle", file, "--png", "p.png"]);
+        assert_eq!(o.status.code(), Some(2), "{file}: {}", stderr(&o));
+        let e = stderr(&o);
+        assert!(e.len() < 2000, "{file}: {} bytes of message", e.len());
+        assert!(e.contains(fragment), "{file}: {e}");
+    }
+}
