@@ -718,6 +718,23 @@ pub fn welch(
             "must be >= 0 and < 0.95",
         ));
     }
+    // Computed on the samples scaled by a power of two near their peak and
+    // scaled back at the end: bit for bit the same where nothing overflows,
+    // and no square overflows (or underflows) on the way for any finite
+    // record. A PSD beyond double precision itself is refused below.
+    let peak = r.samples.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    if let Some(j) = r.samples.iter().position(|x| !x.is_finite()) {
+        return Err(Error::Usage(format!(
+            "the record is not finite at sample {j} ({}): a PSD needs finite samples",
+            r.samples[j]
+        )));
+    }
+    let unit = if peak > 0.0 {
+        // Within ±1000: 2^e itself stays a normal number.
+        2f64.powi((peak.log2().round() as i32).clamp(-1000, 1000))
+    } else {
+        1.0
+    };
     let step = ((segment_len as f64) * (1.0 - overlap)).round().max(1.0) as usize;
     let w = taper.window(segment_len);
     let s2: f64 = w.iter().map(|x| x * x).sum();
@@ -730,12 +747,12 @@ pub fn welch(
     while start + segment_len <= n {
         let seg = &r.samples[start..start + segment_len];
         let mean = if detrend {
-            seg.iter().sum::<f64>() / segment_len as f64
+            seg.iter().map(|x| x / unit).sum::<f64>() / segment_len as f64
         } else {
             0.0
         };
         for ((b, x), wj) in buf.iter_mut().zip(seg).zip(&w) {
-            *b = (x - mean) * wj;
+            *b = (x / unit - mean) * wj;
         }
         // Buffers come from the plan: the lengths match.
         fft.process(&mut buf, &mut spec)
@@ -757,9 +774,16 @@ pub fn welch(
             } else {
                 2.0
             };
-            one_sided * a / (segments as f64 * fs * s2)
+            one_sided * a / (segments as f64 * fs * s2) * unit * unit
         })
-        .collect();
+        .collect::<Vec<f64>>();
+    if let Some(k) = psd.iter().position(|p| !p.is_finite()) {
+        return Err(Error::Usage(format!(
+            "the PSD exceeds double precision at {} Hz (the record peaks at {peak:e}; its PSD is \
+             of the order of peak² / sample rate): rescale the record",
+            k as f64 * fs / segment_len as f64,
+        )));
+    }
     Ok(Psd {
         frequency_hz: (0..acc.len())
             .map(|k| k as f64 * fs / segment_len as f64)

@@ -7,6 +7,8 @@ use clap::{Args, ValueEnum};
 
 use super::spectrum::{csv_png_outputs, input_paths, scenario, ModelArgs, Overrides, TransformArg};
 use super::Outcome;
+use crate::config::{read_bounded, MAX_RECORD_BYTES, MAX_TEXT_BYTES};
+use crate::model::check::{require, Bound};
 use crate::output::atomic;
 use crate::output::atomic::Destination;
 use crate::output::guard::{self, Output};
@@ -215,8 +217,16 @@ pub fn record_wav(r: &Record) -> Result<(Vec<u8>, f64)> {
     };
     {
         let mut w = hound::WavWriter::new(&mut cursor, spec).map_err(werr)?;
-        for x in &r.samples {
-            w.write_sample((x / scale) as f32).map_err(werr)?;
+        for (j, x) in r.samples.iter().enumerate() {
+            // In [-1, 1] by the scaling; whatever is below f32's range
+            // next to the peak is flushed, as the format's rounding does.
+            let v = x / scale;
+            let v = if v.abs() < f32::MIN_POSITIVE as f64 {
+                0.0
+            } else {
+                sac::to_f32(&format!("WAV sample {j} / scale"), v)?
+            };
+            w.write_sample(v).map_err(werr)?;
         }
         w.finalize().map_err(werr)?;
     }
@@ -349,7 +359,7 @@ pub fn run(args: &SignalArgs) -> Result<Outcome> {
             component: "HHZ",
             velocity: r.unit == Unit::VelocityMS,
         };
-        files.push((p.clone(), sac::to_bytes(&t)));
+        files.push((p.clone(), sac::to_bytes(&t)?));
     }
     if let Some(p) = &args.png {
         files.push((
@@ -543,20 +553,32 @@ pub struct AnalyseArgs {
     pub png: Option<PathBuf>,
 }
 
-/// Read a record from CSV or WAV.
+/// Read a record from CSV or WAV: at most [`MAX_RECORD_BYTES`] and
+/// [`signal::MAX_SAMPLES`] samples, every sample (after the sidecar's
+/// scale factor) finite, the sample rate finite and positive.
 pub fn read_record(path: &Path) -> Result<Record> {
     let name = path.display().to_string();
     let bad = |m: String| Error::Toml {
         origin: name.clone(),
         message: m,
     };
+    let too_long = || {
+        bad(format!(
+            "more than {} samples, the limit of a record",
+            signal::MAX_SAMPLES
+        ))
+    };
+    let bytes = read_bounded(path, MAX_RECORD_BYTES, "a record")?;
     let is_wav = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("wav"));
-    if is_wav {
-        let mut reader = hound::WavReader::open(path)
+    let record = if is_wav {
+        let mut reader = hound::WavReader::new(std::io::Cursor::new(bytes))
             .map_err(|e| bad(format!("not a readable WAV file: {e}")))?;
         let spec = reader.spec();
+        if reader.duration() as usize > signal::MAX_SAMPLES {
+            return Err(too_long());
+        }
         let samples: Vec<f64> = match spec.sample_format {
             hound::SampleFormat::Float => reader
                 .samples::<f32>()
@@ -575,79 +597,128 @@ pub fn read_record(path: &Path) -> Result<Record> {
             .into_iter()
             .step_by(spec.channels.max(1) as usize)
             .collect();
-        let (scale, unit, start) = match std::fs::read_to_string(sidecar(path))
-            .ok()
-            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-        {
-            Some(v) => (
-                v["scale_factor"].as_f64().unwrap_or(1.0),
-                if v["unit"] == "voltage_v" {
-                    Unit::VoltageV
-                } else {
-                    Unit::VelocityMS
-                },
-                v["start_s"].as_f64().unwrap_or(0.0),
-            ),
-            None => (1.0, Unit::VelocityMS, 0.0),
-        };
-        return Ok(Record {
+        let (scale, unit, start) = wav_sidecar(&sidecar(path))?;
+        Record {
             sample_rate_hz: spec.sample_rate as f64,
             start_s: start,
             samples: samples.iter().map(|x| x * scale).collect(),
             unit,
-        });
-    }
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    let mut lines = text.lines();
-    let header = lines.next().ok_or_else(|| bad("empty file".into()))?;
-    let unit = if header.trim() == "time_s,voltage_v" {
-        Unit::VoltageV
-    } else if header.trim() == "time_s,velocity_m_s" {
-        Unit::VelocityMS
+        }
     } else {
-        return Err(bad(format!(
-            "header {header:?}: expected time_s,velocity_m_s or time_s,voltage_v"
-        )));
-    };
-    let mut t = Vec::new();
-    let mut y = Vec::new();
-    for (i, l) in lines.enumerate() {
-        let (a, b) = l.split_once(',').ok_or_else(|| {
+        let text = String::from_utf8(bytes).map_err(|e| {
             bad(format!(
-                "line {}: expected two comma-separated numbers",
-                i + 2
+                "not UTF-8 text (invalid byte at offset {})",
+                e.utf8_error().valid_up_to()
             ))
         })?;
-        let p = |s: &str| s.trim().parse::<f64>().ok().filter(|v| v.is_finite());
-        match (p(a), p(b)) {
-            (Some(ta), Some(yb)) => {
-                t.push(ta);
-                y.push(yb);
+        let mut lines = text.lines();
+        let header = lines.next().ok_or_else(|| bad("empty file".into()))?;
+        let unit = if header.trim() == "time_s,voltage_v" {
+            Unit::VoltageV
+        } else if header.trim() == "time_s,velocity_m_s" {
+            Unit::VelocityMS
+        } else {
+            return Err(bad(format!(
+                "header {:?}: expected time_s,velocity_m_s or time_s,voltage_v",
+                crate::error::clip(header)
+            )));
+        };
+        let mut t = Vec::new();
+        let mut y = Vec::new();
+        for (i, l) in lines.enumerate() {
+            if t.len() >= signal::MAX_SAMPLES {
+                return Err(too_long());
             }
-            _ => {
-                return Err(bad(format!(
-                    "line {}: {l:?} is not two finite numbers",
+            let (a, b) = l.split_once(',').ok_or_else(|| {
+                bad(format!(
+                    "line {}: expected two comma-separated numbers",
                     i + 2
-                )))
+                ))
+            })?;
+            let p = |s: &str| s.trim().parse::<f64>().ok().filter(|v| v.is_finite());
+            match (p(a), p(b)) {
+                (Some(ta), Some(yb)) => {
+                    t.push(ta);
+                    y.push(yb);
+                }
+                _ => {
+                    return Err(bad(format!(
+                        "line {}: {:?} is not two finite numbers",
+                        i + 2,
+                        crate::error::clip(l)
+                    )))
+                }
             }
         }
+        if t.len() < 16 {
+            return Err(bad(format!("{} samples: at least 16 are needed", t.len())));
+        }
+        let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
+        if !(dt.is_finite() && dt > 0.0)
+            || t.windows(2).any(|w| ((w[1] - w[0]) - dt).abs() > 1e-6 * dt)
+        {
+            return Err(bad("time_s is not evenly spaced and increasing".into()));
+        }
+        Record {
+            sample_rate_hz: 1.0 / dt,
+            start_s: t[0],
+            samples: y,
+            unit,
+        }
+    };
+    if !(record.sample_rate_hz.is_finite() && record.sample_rate_hz > 0.0) {
+        return Err(bad(format!(
+            "sample rate {} Hz: must be finite and > 0",
+            record.sample_rate_hz
+        )));
     }
-    if t.len() < 16 {
-        return Err(bad(format!("{} samples: at least 16 are needed", t.len())));
+    if let Some(j) = record.samples.iter().position(|x| !x.is_finite()) {
+        return Err(bad(format!(
+            "sample {j} is {} (after any scale factor): every sample must be finite",
+            record.samples[j]
+        )));
     }
-    let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
-    if dt.is_nan() || dt <= 0.0 || t.windows(2).any(|w| ((w[1] - w[0]) - dt).abs() > 1e-6 * dt) {
-        return Err(bad("time_s is not evenly spaced and increasing".into()));
+    Ok(record)
+}
+
+/// The scale factor, unit and start time of a WAV's `PATH.json` sidecar
+/// (1, velocity, 0 without one). A sidecar that is there must be valid:
+/// a wrong scale would go unnoticed into every number.
+fn wav_sidecar(path: &Path) -> Result<(f64, Unit, f64)> {
+    if !path.exists() {
+        return Ok((1.0, Unit::VelocityMS, 0.0));
     }
-    Ok(Record {
-        sample_rate_hz: 1.0 / dt,
-        start_s: t[0],
-        samples: y,
-        unit,
-    })
+    let origin = path.display().to_string();
+    let bytes = read_bounded(path, MAX_TEXT_BYTES, "a sidecar")?;
+    let v: serde_json::Value = serde_json::from_slice(&bytes).map_err(|e| Error::Toml {
+        origin: origin.clone(),
+        message: format!("not a JSON sidecar: {e}"),
+    })?;
+    let number = |key: &str, default: f64, bound: Bound| -> Result<f64> {
+        match &v[key] {
+            serde_json::Value::Null => Ok(default),
+            serde_json::Value::Number(n) => {
+                let x = n.as_f64().unwrap_or(f64::NAN);
+                require(key, x, bound).map_err(|e| e.with_origin(&origin))
+            }
+            other => Err(Error::invalid(
+                origin.as_str(),
+                key,
+                crate::error::clip(&other.to_string()),
+                "must be a number",
+            )),
+        }
+    };
+    // Scaled samples must stay finite: a WAV's samples are at most 1 in
+    // magnitude, so the scale factor must be finite and below f64::MAX.
+    let scale = number("scale_factor", 1.0, Bound::Positive)?;
+    let start = number("start_s", 0.0, Bound::Open(-1e300, 1e300))?;
+    let unit = if v["unit"] == "voltage_v" {
+        Unit::VoltageV
+    } else {
+        Unit::VelocityMS
+    };
+    Ok((scale, unit, start))
 }
 
 /// Run `seisig analyse`.

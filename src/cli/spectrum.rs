@@ -654,8 +654,18 @@ fn compare_green(args: &SpectrumArgs) -> Result<Outcome> {
     for f in [1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0] {
         let k = (f / sc.grid.df_hz).round() as usize;
         if let (Some(a), Some(b)) = (ray.velocity.get(k), full.velocity.get(k)) {
-            text.push_str(&format!("  {f:>6}   {:.3}\n", b.norm() / a.norm()));
+            // A ratio to a zero (or underflowed) Eq 11 is not a number: say so.
+            let ratio = if a.norm() >= crate::model::check::UNDERFLOW {
+                format!("{:.3}", b.norm() / a.norm())
+            } else {
+                format!("undefined (Eq 11 gives |v_z| = {:e})", a.norm())
+            };
+            text.push_str(&format!("  {f:>6}   {ratio}\n"));
         }
+    }
+    let vel = Spectrum::magnitudes(&ray.velocity);
+    if let Some(note) = summary::field_note("|v_z| by Eq 11", "(m/s)/Hz", &vel) {
+        text.push_str(&format!("  no ratio: {note}\n"));
     }
     text.push_str(&format!("  wrote {}\n", super::paths(&files)));
     let to_stdout = csv_dest == Some(Destination::Stdout);

@@ -139,6 +139,35 @@ pub struct Source {
     pub path: Option<std::path::PathBuf>,
 }
 
+/// Largest vehicle or ground file, or JSON sidecar, read (the built-ins
+/// are under 2 KiB): `--vehicle /dev/zero` must not fill the memory.
+pub const MAX_TEXT_BYTES: u64 = 16 << 20;
+/// Largest record (`seisig analyse` CSV or WAV) read.
+pub const MAX_RECORD_BYTES: u64 = 2 << 30;
+
+/// Read at most `limit` bytes of `path` (a file, a FIFO, a device, an
+/// endless stdin), refusing what is longer with the limit in the message.
+pub fn read_bounded(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>> {
+    use std::io::Read;
+    let read_err = |source| Error::Read {
+        path: path.to_path_buf(),
+        source,
+    };
+    let file = std::fs::File::open(path).map_err(read_err)?;
+    let mut bytes = Vec::new();
+    file.take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(read_err)?;
+    if bytes.len() as u64 > limit {
+        return Err(Error::Usage(format!(
+            "cannot read {}: longer than {} MiB, the limit for {what}",
+            path.display(),
+            limit >> 20
+        )));
+    }
+    Ok(bytes)
+}
+
 /// Find a built-in by name or read a file by path.
 pub fn resolve(
     what: &'static str,
@@ -161,11 +190,10 @@ pub fn resolve(
     let path = Path::new(name_or_path);
     let looks_like_path =
         name_or_path.ends_with(".toml") || name_or_path.contains(std::path::MAIN_SEPARATOR);
-    if path.is_file() || looks_like_path {
-        let bytes = std::fs::read(path).map_err(|source| Error::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
+    // Anything that exists is read (a FIFO or a device too: it is not
+    // "no file of that name"), within MAX_TEXT_BYTES.
+    if path.exists() || looks_like_path {
+        let bytes = read_bounded(path, MAX_TEXT_BYTES, &format!("a {what} file"))?;
         let text = String::from_utf8(bytes).map_err(|e| Error::Toml {
             origin: name_or_path.to_string(),
             message: format!(

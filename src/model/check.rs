@@ -15,6 +15,9 @@ pub enum Bound {
     Open(f64, f64),
     /// Finite and lo <= x < hi.
     ClosedOpen(f64, f64),
+    /// Finite and lo <= x <= hi: a physical band (a modulus of 5e-324 Pa
+    /// is a typing error, and makes every wave speed 0 and NaN follow).
+    Within(f64, f64),
 }
 
 impl Bound {
@@ -25,6 +28,7 @@ impl Bound {
                 Bound::NonNegative => x >= 0.0,
                 Bound::Open(lo, hi) => x > lo && x < hi,
                 Bound::ClosedOpen(lo, hi) => x >= lo && x < hi,
+                Bound::Within(lo, hi) => x >= lo && x <= hi,
             }
     }
 
@@ -34,6 +38,7 @@ impl Bound {
             Bound::NonNegative => "must be a finite number >= 0".into(),
             Bound::Open(lo, hi) => format!("must be > {lo} and < {hi}"),
             Bound::ClosedOpen(lo, hi) => format!("must be >= {lo} and < {hi}"),
+            Bound::Within(lo, hi) => format!("must be between {lo:e} and {hi:e}"),
         }
     }
 }

@@ -29,6 +29,12 @@ pub enum RayleighSpeed {
     Paper,
 }
 
+/// Densities accepted, kg/m³: far beyond any soil or rock (1e3-3e3) both
+/// ways, yet every wave speed stays finite and non-zero.
+pub const DENSITY_BAND: Bound = Bound::Within(1e-3, 1e6);
+/// Shear moduli accepted, Pa (soils 1e5-1e9, diamond 5e11).
+pub const SHEAR_MODULUS_BAND: Bound = Bound::Within(1e-3, 1e13);
+
 /// The paper's ratio c_R/c_t.
 pub const PAPER_RAYLEIGH_RATIO: f64 = 0.92;
 
@@ -65,8 +71,8 @@ impl Ground {
         loss_factor: f64,
     ) -> Result<Self> {
         Ok(Ground {
-            density_kg_m3: require("density_kg_m3", density_kg_m3, Bound::Positive)?,
-            shear_modulus_pa: require("shear_modulus_pa", shear_modulus_pa, Bound::Positive)?,
+            density_kg_m3: require("density_kg_m3", density_kg_m3, DENSITY_BAND)?,
+            shear_modulus_pa: require("shear_modulus_pa", shear_modulus_pa, SHEAR_MODULUS_BAND)?,
             poisson_ratio: require("poisson_ratio", poisson_ratio, Bound::Open(-1.0, 0.5))?,
             loss_factor: require("loss_factor", loss_factor, Bound::ClosedOpen(0.0, 1.0))?,
         })
@@ -188,5 +194,9 @@ mod tests {
         assert!(Ground::new(0.0, 4e7, 0.25, 0.05).is_err());
         assert!(Ground::new(1800.0, 4e7, 0.25, 1.0).is_err());
         assert!(Ground::new(1800.0, f64::NAN, 0.25, 0.05).is_err());
+        // Physically absurd (the wave speeds would be 0 or infinite).
+        assert!(Ground::new(1800.0, 5e-324, 0.25, 0.05).is_err());
+        assert!(Ground::new(5e-324, 4e7, 0.25, 0.05).is_err());
+        assert!(Ground::new(1800.0, 1e300, 0.25, 0.05).is_err());
     }
 }

@@ -3,6 +3,8 @@
 //! integers, 192 bytes of text, little-endian) followed by the samples as
 //! 32-bit floats. Header version 6, evenly sampled time series.
 
+use crate::{Error, Result};
+
 /// Undefined value of a float or integer header word.
 const UNDEF_F: f32 = -12345.0;
 const UNDEF_I: i32 = -12345;
@@ -33,8 +35,28 @@ fn text(out: &mut [u8], s: &str) {
     }
 }
 
-/// Serialise a trace.
-pub fn to_bytes(t: &Trace) -> Vec<u8> {
+/// `x` as a 32-bit float, refused if it does not fit: beyond ±f32::MAX it
+/// would be written as ±inf, and a non-zero |x| below the smallest normal
+/// f32 would lose its digits. `what` names the value for the message.
+pub fn to_f32(what: &str, x: f64) -> Result<f32> {
+    let fits = x.is_finite()
+        && x.abs() <= f32::MAX as f64
+        && (x == 0.0 || x.abs() >= f32::MIN_POSITIVE as f64);
+    if fits {
+        Ok(x as f32)
+    } else {
+        Err(Error::Usage(format!(
+            "{what} = {x:e} does not fit a 32-bit float (magnitudes {:e} to {:e}, or 0): \
+             check the inputs' magnitudes, or write --csv (double precision)",
+            f32::MIN_POSITIVE,
+            f32::MAX
+        )))
+    }
+}
+
+/// Serialise a trace; refused if a sample or header value does not fit a
+/// 32-bit float ([`to_f32`]).
+pub fn to_bytes(t: &Trace) -> Result<Vec<u8>> {
     let mut f = [UNDEF_F; 70];
     let mut i = [UNDEF_I; 40];
     let n = t.samples.len();
@@ -44,13 +66,26 @@ pub fn to_bytes(t: &Trace) -> Vec<u8> {
         .fold((f64::INFINITY, f64::NEG_INFINITY, 0.0), |(a, b, s), &x| {
             (a.min(x), b.max(x), s + x)
         });
-    f[0] = t.delta_s as f32; // DELTA
+    // The samples first (the header's extremes and mean follow from them);
+    // NaN samples are skipped by the fold and refused one by one below.
+    let peak = t.samples.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    to_f32("the signal's largest |sample| in SAC", peak)?;
     f[1] = min as f32; // DEPMIN
     f[2] = max as f32; // DEPMAX
-    f[5] = t.begin_s as f32; // B
-    f[6] = (t.begin_s + t.delta_s * n.saturating_sub(1) as f64) as f32; // E
-    f[56] = (sum / n.max(1) as f64) as f32; // DEPMEN
-                                            // Reference time 1970-001 00:00:00.000 (the record's own clock).
+    f[0] = to_f32("the SAC sample interval (DELTA, s)", t.delta_s)?;
+    f[5] = to_f32("the SAC begin time (B, s)", t.begin_s)?;
+    f[6] = to_f32(
+        "the SAC end time (E, s)",
+        t.begin_s + t.delta_s * n.saturating_sub(1) as f64,
+    )?; // E
+        // The mean of samples that fit may still be tiny: flushed to 0 if so.
+    let mean = sum / n.max(1) as f64;
+    f[56] = if mean.abs() < f32::MIN_POSITIVE as f64 {
+        0.0
+    } else {
+        to_f32("the SAC mean (DEPMEN)", mean)?
+    };
+    // Reference time 1970-001 00:00:00.000 (the record's own clock).
     i[0] = 1970; // NZYEAR
     i[1] = 1; // NZJDAY
     i[2] = 0;
@@ -90,10 +125,17 @@ pub fn to_bytes(t: &Trace) -> Vec<u8> {
     text(&mut chars[8..24], t.event); // KEVNM
     text(&mut chars[160..168], t.component); // KCMPNM
     out.extend_from_slice(&chars);
-    t.samples
-        .iter()
-        .for_each(|x| out.extend_from_slice(&(*x as f32).to_le_bytes()));
-    out
+    for (j, x) in t.samples.iter().enumerate() {
+        // Below the peak, digits lost to f32's range are the usual
+        // rounding of a 32-bit format: flushed, not refused.
+        let v = if x.abs() < f32::MIN_POSITIVE as f64 {
+            0.0
+        } else {
+            to_f32(&format!("SAC sample {j}"), *x)?
+        };
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+    Ok(out)
 }
 
 #[cfg(test)]
@@ -111,7 +153,8 @@ mod tests {
             event: "leopard1",
             component: "HHZ",
             velocity: true,
-        });
+        })
+        .unwrap();
         assert_eq!(b.len(), 632 + 12);
         let word = |k: usize| [b[4 * k], b[4 * k + 1], b[4 * k + 2], b[4 * k + 3]];
         assert_eq!(f32::from_le_bytes(word(0)), 0.5e-3);
@@ -120,5 +163,33 @@ mod tests {
         assert_eq!(&b[440..444], b"SEIS");
         assert_eq!(&b[600..603], b"HHZ");
         assert_eq!(f32::from_le_bytes([b[640], b[641], b[642], b[643]]), -2.0);
+    }
+
+    #[test]
+    fn values_beyond_f32_are_refused_not_written_as_inf() {
+        let trace = |s: &'static [f64], delta_s: f64| Trace {
+            delta_s,
+            begin_s: 0.0,
+            samples: s,
+            station: "S",
+            event: "e",
+            component: "HHZ",
+            velocity: true,
+        };
+        for (s, delta) in [
+            (&[0.0, 1e39][..], 1e-3),
+            (&[0.0, -1e300][..], 1e-3),
+            (&[1e-50, 0.0][..], 1e-3),
+            (&[f64::NAN][..], 1e-3),
+            (&[1.0][..], 1e-300),
+        ] {
+            let e = to_bytes(&trace(s, delta)).unwrap_err();
+            assert!(
+                e.is_input() && e.to_string().contains("does not fit a 32-bit float"),
+                "{e}"
+            );
+        }
+        // A sample far below the peak is flushed, as f32 rounding would.
+        assert!(to_bytes(&trace(&[1.0, 1e-50, 0.0], 1e-3)).is_ok());
     }
 }

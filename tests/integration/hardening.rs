@@ -6,6 +6,8 @@
 use std::path::Path;
 use std::time::Duration;
 
+use predicates::prelude::*;
+
 use crate::reference::seisig;
 
 /// `seisig ARGS` in `dir`, killed after a minute: a hang fails the test.
@@ -411,4 +413,181 @@ fn huge_names_and_lines_give_short_messages() {
         assert!(e.len() < 2000, "{file}: {} bytes of message", e.len());
         assert!(e.contains(fragment), "{file}: {e}");
     }
+}
+
+/// NaN, inf and numbers beyond double precision used to reach the outputs
+/// with exit 0: refused on reading, in the Welch sums, and before a 32-bit
+/// SAC sample or header word would become ±inf.
+#[test]
+fn non_finite_records_and_values_beyond_f32_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let wav = |name: &str, samples: &[f32]| {
+        let spec = hound::WavSpec {
+            channels: 1,
+            sample_rate: 1000,
+            bits_per_sample: 32,
+            sample_format: hound::SampleFormat::Float,
+        };
+        let mut w = hound::WavWriter::create(d.join(name), spec).unwrap();
+        for &x in samples {
+            w.write_sample(x).unwrap();
+        }
+        w.finalize().unwrap();
+    };
+    let sine: Vec<f32> = (0..1000).map(|i| (i as f32 * 0.1).sin()).collect();
+    let mut nan = sine.clone();
+    nan[500] = f32::NAN;
+    let mut inf = sine.clone();
+    inf[500] = f32::INFINITY;
+    wav("nan.wav", &nan);
+    wav("inf.wav", &inf);
+    wav("big.wav", &sine);
+    std::fs::write(
+        d.join("big.wav.json"),
+        r#"{"scale_factor": 1e308, "unit": "velocity_m_s"}"#,
+    )
+    .unwrap();
+    wav("neg.wav", &sine);
+    std::fs::write(d.join("neg.wav.json"), r#"{"scale_factor": -1}"#).unwrap();
+    let mut csv = String::from("time_s,velocity_m_s\n");
+    for i in 0..1000 {
+        csv.push_str(&format!(
+            "{},{}\n",
+            i as f64 * 1e-3,
+            if i % 2 == 0 { 1.7e308 } else { -1.7e308 }
+        ));
+    }
+    std::fs::write(d.join("huge.csv"), csv).unwrap();
+    for (args, fragment) in [
+        (
+            &["analyse", "nan.wav", "--csv", "o.csv"][..],
+            "sample 500 is NaN",
+        ),
+        (
+            &["analyse", "inf.wav", "--csv", "o.csv"],
+            "sample 500 is inf",
+        ),
+        (
+            &["analyse", "big.wav", "--csv", "o.csv"],
+            "the PSD exceeds double precision",
+        ),
+        (
+            &["analyse", "neg.wav", "--csv", "o.csv"],
+            "scale_factor = -1 is not allowed",
+        ),
+        (
+            &["analyse", "huge.csv", "--csv", "o.csv"],
+            "the PSD exceeds double precision",
+        ),
+        (
+            &[
+                "signal",
+                "--vehicle",
+                "leopard1",
+                "--noise",
+                "1e300",
+                "--sac",
+                "n.sac",
+            ],
+            "does not fit a 32-bit float",
+        ),
+        (
+            &[
+                "signal",
+                "--vehicle",
+                "leopard1",
+                "--range",
+                "1e-300",
+                "--sac",
+                "r.sac",
+            ],
+            "does not fit a 32-bit float",
+        ),
+    ] {
+        let o = run(d, args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(fragment), "{args:?}: {}", stderr(&o));
+    }
+    for f in ["o.csv", "n.sac", "r.sac"] {
+        assert!(!d.join(f).exists(), "{f} written");
+    }
+    // A record scaled into range is analysed as before (the PSD is computed
+    // on scaled samples and scaled back).
+    std::fs::write(d.join("big.wav.json"), r#"{"scale_factor": 1e150}"#).unwrap();
+    let o = run(d, &["analyse", "big.wav", "--csv", "ok.csv"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = std::fs::read_to_string(d.join("ok.csv")).unwrap();
+    assert!(!text.contains("NaN") && !text.contains("inf"), "{text}");
+}
+
+/// `--compare-green` printed a table of NaN for a vehicle with no profile
+/// (height 0): the ratio to a zero field is said to be undefined.
+#[test]
+fn compare_green_ratio_to_a_zero_field_is_undefined_not_nan() {
+    let dir = tempfile::tempdir().unwrap();
+    vehicle_with(
+        dir.path(),
+        "flat.toml",
+        "leopard1",
+        "height_m = 0.01",
+        "height_m = 0.0",
+    );
+    seisig(dir.path())
+        .args([
+            "spectrum",
+            "--vehicle",
+            "flat.toml",
+            "--compare-green",
+            "--csv",
+            "g.csv",
+            "--png",
+            "g.png",
+        ])
+        .timeout(Duration::from_secs(60))
+        .assert()
+        .success()
+        .stdout(
+            predicate::str::contains("undefined (Eq 11 gives |v_z| = 0e0)")
+                .and(predicate::str::contains(
+                    "no ratio: |v_z| by Eq 11 is 0 at every bin",
+                ))
+                .and(predicate::str::contains("NaN").not()),
+        );
+}
+
+/// `--vehicle /dev/zero` (and an endless stdin) was read without limit; a
+/// FIFO was "no file of that name". Now every input is read up to a limit
+/// stated in the message, and a FIFO is read like a file.
+#[cfg(unix)]
+#[test]
+fn endless_inputs_are_cut_at_a_limit_and_fifos_are_read() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    for args in [
+        &["describe", "--vehicle", "/dev/zero"][..],
+        &["spectrum", "--vehicle", "leopard1", "--ground", "/dev/zero"],
+    ] {
+        let o = run(d, args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains("cannot read /dev/zero: longer than 16 MiB, the limit for a"),
+            "{}",
+            stderr(&o)
+        );
+    }
+    let fifo = d.join("fifo");
+    assert!(std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let text =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("vehicles/fuchs.toml"))
+            .unwrap();
+    let writer = std::thread::spawn(move || std::fs::write(fifo, text).unwrap());
+    let o = run(d, &["describe", "--vehicle", "fifo"]);
+    writer.join().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("Transportpanzer Fuchs"));
 }
