@@ -221,11 +221,8 @@ pub fn record_wav(r: &Record) -> Result<(Vec<u8>, f64)> {
             // In [-1, 1] by the scaling; whatever is below f32's range
             // next to the peak is flushed, as the format's rounding does.
             let v = x / scale;
-            let v = if v.abs() < f32::MIN_POSITIVE as f64 {
-                0.0
-            } else {
-                sac::to_f32(&format!("WAV sample {j} / scale"), v)?
-            };
+            let v = sac::flushed_f32(v)
+                .ok_or_else(|| sac::not_f32(&format!("WAV sample {j} / scale"), v))?;
             w.write_sample(v).map_err(werr)?;
         }
         w.finalize().map_err(werr)?;

@@ -39,19 +39,33 @@ fn text(out: &mut [u8], s: &str) {
 /// would be written as ±inf, and a non-zero |x| below the smallest normal
 /// f32 would lose its digits. `what` names the value for the message.
 pub fn to_f32(what: &str, x: f64) -> Result<f32> {
-    let fits = x.is_finite()
-        && x.abs() <= f32::MAX as f64
-        && (x == 0.0 || x.abs() >= f32::MIN_POSITIVE as f64);
-    if fits {
-        Ok(x as f32)
-    } else {
-        Err(Error::Usage(format!(
-            "{what} = {x:e} does not fit a 32-bit float (magnitudes {:e} to {:e}, or 0): \
-             check the inputs' magnitudes, or write --csv (double precision)",
-            f32::MIN_POSITIVE,
-            f32::MAX
-        )))
+    match flushed_f32(x) {
+        Some(v) if x == 0.0 || x.abs() >= f32::MIN_POSITIVE as f64 => Ok(v),
+        _ => Err(not_f32(what, x)),
     }
+}
+
+/// `x` as a 32-bit float, a magnitude below the smallest normal f32
+/// flushed to 0 (next to larger values that is the format's rounding, not
+/// a loss); None beyond ±f32::MAX or not finite.
+pub fn flushed_f32(x: f64) -> Option<f32> {
+    if !(x.is_finite() && x.abs() <= f32::MAX as f64) {
+        None
+    } else if x.abs() < f32::MIN_POSITIVE as f64 {
+        Some(0.0)
+    } else {
+        Some(x as f32)
+    }
+}
+
+/// The refusal of a value that does not fit a 32-bit float.
+pub fn not_f32(what: &str, x: f64) -> Error {
+    Error::Usage(format!(
+        "{what} = {x:e} does not fit a 32-bit float (magnitudes {:e} to {:e}, or 0): \
+         check the inputs' magnitudes, or write --csv (double precision)",
+        f32::MIN_POSITIVE,
+        f32::MAX
+    ))
 }
 
 /// Serialise a trace; refused if a sample or header value does not fit a
@@ -80,11 +94,7 @@ pub fn to_bytes(t: &Trace) -> Result<Vec<u8>> {
     )?; // E
         // The mean of samples that fit may still be tiny: flushed to 0 if so.
     let mean = sum / n.max(1) as f64;
-    f[56] = if mean.abs() < f32::MIN_POSITIVE as f64 {
-        0.0
-    } else {
-        to_f32("the SAC mean (DEPMEN)", mean)?
-    };
+    f[56] = flushed_f32(mean).ok_or_else(|| not_f32("the SAC mean (DEPMEN)", mean))?;
     // Reference time 1970-001 00:00:00.000 (the record's own clock).
     i[0] = 1970; // NZYEAR
     i[1] = 1; // NZJDAY
@@ -128,11 +138,7 @@ pub fn to_bytes(t: &Trace) -> Result<Vec<u8>> {
     for (j, x) in t.samples.iter().enumerate() {
         // Below the peak, digits lost to f32's range are the usual
         // rounding of a 32-bit format: flushed, not refused.
-        let v = if x.abs() < f32::MIN_POSITIVE as f64 {
-            0.0
-        } else {
-            to_f32(&format!("SAC sample {j}"), *x)?
-        };
+        let v = flushed_f32(*x).ok_or_else(|| not_f32(&format!("SAC sample {j}"), *x))?;
         out.extend_from_slice(&v.to_le_bytes());
     }
     Ok(out)

@@ -91,40 +91,30 @@ fn jobs_beyond_four_per_core_are_capped_with_a_note() {
 #[test]
 fn peaks_beyond_the_limit_are_refused_before_anything_is_staged() {
     let dir = tempfile::tempdir().unwrap();
-    for n in ["18446744073709551615", "1000000000000", "1001"] {
-        let o = run(
-            dir.path(),
-            &[
-                "sweep",
-                "--vehicle",
-                "leopard1",
-                "--speed",
-                "3.9",
-                "--peaks",
-                n,
-                "--out",
-                "pk",
-            ],
-        );
-        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-        assert!(stderr(&o).contains("--peaks"), "{}", stderr(&o));
-        assert!(!dir.path().join("pk").exists());
-    }
-    let o = run(
-        dir.path(),
-        &[
+    for (n, code) in [
+        ("18446744073709551615", 2),
+        ("1000000000000", 2),
+        ("1001", 2),
+        ("1000", 0),
+    ] {
+        let args = [
             "sweep",
             "--vehicle",
             "leopard1",
             "--speed",
             "3.9",
             "--peaks",
-            "1000",
+            n,
             "--out",
             "pk",
-        ],
-    );
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        ];
+        let o = run(dir.path(), &args);
+        assert_eq!(o.status.code(), Some(code), "{n}: {}", stderr(&o));
+        if code == 2 {
+            assert!(stderr(&o).contains("--peaks"), "{}", stderr(&o));
+            assert!(!dir.path().join("pk").exists());
+        }
+    }
     no_temporaries(dir.path());
 }
 
