@@ -135,6 +135,37 @@ pub struct Source {
     pub stem: String,
     /// The TOML text.
     pub text: String,
+    /// The file read (None for a built-in), which no output may overwrite.
+    pub path: Option<std::path::PathBuf>,
+}
+
+/// Largest vehicle or ground file, or JSON sidecar, read (the built-ins
+/// are under 2 KiB): `--vehicle /dev/zero` must not fill the memory.
+pub const MAX_TEXT_BYTES: u64 = 16 << 20;
+/// Largest record (`seisig analyse` CSV or WAV) read.
+pub const MAX_RECORD_BYTES: u64 = 2 << 30;
+
+/// Read at most `limit` bytes of `path` (a file, a FIFO, a device, an
+/// endless stdin), refusing what is longer with the limit in the message.
+pub fn read_bounded(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>> {
+    use std::io::Read;
+    let read_err = |source| Error::Read {
+        path: path.to_path_buf(),
+        source,
+    };
+    let file = std::fs::File::open(path).map_err(read_err)?;
+    let mut bytes = Vec::new();
+    file.take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(read_err)?;
+    if bytes.len() as u64 > limit {
+        return Err(Error::Usage(format!(
+            "cannot read {}: longer than {} MiB, the limit for {what}",
+            path.display(),
+            limit >> 20
+        )));
+    }
+    Ok(bytes)
 }
 
 /// Find a built-in by name or read a file by path.
@@ -153,16 +184,16 @@ pub fn resolve(
             origin: format!("{dir}/{name}.toml (built-in)"),
             stem: name.to_string(),
             text: text.to_string(),
+            path: None,
         });
     }
     let path = Path::new(name_or_path);
     let looks_like_path =
         name_or_path.ends_with(".toml") || name_or_path.contains(std::path::MAIN_SEPARATOR);
-    if path.is_file() || looks_like_path {
-        let bytes = std::fs::read(path).map_err(|source| Error::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
+    // Anything that exists is read (a FIFO or a device too: it is not
+    // "no file of that name"), within MAX_TEXT_BYTES.
+    if path.exists() || looks_like_path {
+        let bytes = read_bounded(path, MAX_TEXT_BYTES, &format!("a {what} file"))?;
         let text = String::from_utf8(bytes).map_err(|e| Error::Toml {
             origin: name_or_path.to_string(),
             message: format!(
@@ -178,6 +209,7 @@ pub fn resolve(
             origin: name_or_path.to_string(),
             stem,
             text,
+            path: Some(path.to_path_buf()),
         });
     }
     Err(Error::Unknown {
@@ -195,7 +227,7 @@ pub fn resolve(
 /// followed by the offending line and a caret.
 pub fn parse_toml<T: serde::de::DeserializeOwned>(origin: &str, text: &str) -> Result<T> {
     toml::from_str(text).map_err(|e| {
-        let message = e.message().trim().to_string();
+        let message = crate::error::clip(e.message().trim());
         match e.span() {
             Some(span) => {
                 // Spans come from the parser; clamp them and slice only on
@@ -215,10 +247,7 @@ pub fn parse_toml<T: serde::de::DeserializeOwned>(origin: &str, text: &str) -> R
                     .take_while(|&c| c != '\n')
                     .count()
                     .max(1);
-                let shown: String = line
-                    .chars()
-                    .map(|c| if c.is_control() { '?' } else { c })
-                    .collect();
+                let (shown, col, width) = snippet(line, col, width);
                 if message.starts_with("missing field") {
                     // The span is the whole table: name where it starts, no caret.
                     let table = if line_no == 1 {
@@ -251,6 +280,61 @@ pub fn parse_toml<T: serde::de::DeserializeOwned>(origin: &str, text: &str) -> R
     })
 }
 
+/// The part of a line quoted under a TOML error: at most
+/// [`crate::error::MAX_QUOTED_CHARS`] characters around column `col`, with
+/// an ellipsis at a cut end, control characters shown as `?`; and the
+/// caret's column and width within it.
+fn snippet(line: &str, col: usize, width: usize) -> (String, usize, usize) {
+    let max = crate::error::MAX_QUOTED_CHARS;
+    let chars: Vec<char> = line.chars().collect();
+    let first = (col - 1)
+        .saturating_sub(max / 2)
+        .min(chars.len().saturating_sub(max));
+    let last = (first + max).min(chars.len());
+    let mut shown: String = chars[first..last]
+        .iter()
+        .map(|&c| if c.is_control() { '?' } else { c })
+        .collect();
+    let mut col = col - first;
+    if first > 0 {
+        shown.insert(0, '…');
+        col += 1;
+    }
+    if last < chars.len() {
+        shown.push('…');
+    }
+    let width = width
+        .min(shown.chars().count().saturating_sub(col - 1))
+        .max(1);
+    (shown, col, width)
+}
+
+/// Longest `name` of a vehicle or ground: it titles plots and messages.
+pub const MAX_NAME_CHARS: usize = 200;
+
+/// Refuse a display name that is too long for a title or holds control
+/// characters (which would reach the terminal in every summary).
+fn check_name(origin: &str, name: &str) -> Result<()> {
+    let n = name.chars().count();
+    if n > MAX_NAME_CHARS {
+        return Err(Error::invalid(
+            origin,
+            "name",
+            format!("{:?}", name),
+            format!("must be at most {MAX_NAME_CHARS} characters (it has {n})"),
+        ));
+    }
+    if let Some(c) = name.chars().find(|c| c.is_control()) {
+        return Err(Error::invalid(
+            origin,
+            "name",
+            format!("{:?}", name),
+            format!("must not hold control characters (it holds {c:?})"),
+        ));
+    }
+    Ok(())
+}
+
 /// Load a vehicle: built-in name or path to a TOML file.
 pub fn load_vehicle(name_or_path: &str) -> Result<(Vehicle, Source)> {
     let src = resolve("vehicle", name_or_path, BUILTIN_VEHICLES)?;
@@ -268,6 +352,7 @@ pub fn load_ground(name_or_path: &str) -> Result<(NamedGround, Source)> {
 /// Parse and check a vehicle description.
 pub fn vehicle_from_str(origin: &str, text: &str) -> Result<Vehicle> {
     let f: VehicleFile = parse_toml(origin, text)?;
+    check_name(origin, &f.name)?;
     let at = |e: Error| e.with_origin(origin);
     let kind = VehicleKind::parse(&f.kind).ok_or_else(|| {
         Error::invalid(
@@ -301,6 +386,7 @@ pub fn vehicle_from_str(origin: &str, text: &str) -> Result<Vehicle> {
 /// Parse and check a ground description.
 pub fn ground_from_str(origin: &str, text: &str) -> Result<NamedGround> {
     let f: GroundFile = parse_toml(origin, text)?;
+    check_name(origin, &f.name)?;
     let ground = Ground::new(
         f.density_kg_m3,
         f.shear_modulus_pa,
@@ -413,6 +499,33 @@ mod tests {
             e.contains("kind = \"hovercraft\"") && e.contains("tracked, wheeled"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn long_lines_and_names_give_short_messages() {
+        // A 10 MB line with an error in its middle: the quoted part is cut
+        // around the column, and the caret still points at the error.
+        let text = format!("name = \"{}\" \"\n", "x".repeat(10_000_000));
+        let e = vehicle_from_str("v.toml", &text).unwrap_err().to_string();
+        assert!(e.len() < 1000, "{} bytes", e.len());
+        let text = BUILTIN_VEHICLES[0]
+            .1
+            .replace("0.169", &format!("0.1{}69x", "0".repeat(5000)));
+        let e = vehicle_from_str("v.toml", &text).unwrap_err().to_string();
+        assert!(e.len() < 1000 && e.contains('…') && e.contains('^'), "{e}");
+        let long = BUILTIN_VEHICLES[0]
+            .1
+            .replace("Leopard 1 MBT", &"L".repeat(10_000));
+        let e = vehicle_from_str("v.toml", &long).unwrap_err().to_string();
+        assert!(
+            e.contains("name = ")
+                && e.contains("must be at most 200 characters (it has 10000)")
+                && e.len() < 600,
+            "{e}"
+        );
+        let ansi = BUILTIN_GROUNDS[0].1.replace("Sand", "\\u001b[31mSand");
+        let e = ground_from_str("g.toml", &ansi).unwrap_err().to_string();
+        assert!(e.contains("must not hold control characters"), "{e}");
     }
 
     #[test]
