@@ -19,9 +19,30 @@ pub struct Peak {
     pub label: Option<String>,
 }
 
-/// Highest wheelbase harmonic used as an explanation: beyond it the
-/// harmonics are so dense (Fuchs: every 2.2 Hz) that a match means nothing.
+/// Highest wheelbase harmonic named in a label: beyond it the harmonics are
+/// so dense (Fuchs: every 2.2 Hz) that a match means nothing.
 pub const MAX_WHEELBASE_ORDER: u32 = 20;
+
+/// Where a peak of a window-T spectrum comes from.
+///
+/// With a periodic track the input's only lines are the half-sine's
+/// harmonics n V/a, n = 1 or even (PHYSICS.md: no other odd ones), and its
+/// mean (n = 0). Over a window T each line is a main lobe of half width
+/// 1/T with side lobes beyond; every later stage multiplies that by a
+/// smooth transfer function. So a peak within 1/T of a line is that line;
+/// every other peak is window leakage, the lines' side lobes lifted where
+/// the transfer is large (the axle sum of Eq 10 peaks at the wheelbase
+/// harmonics m V/E12, which is where the paper's V/E12 peaks sit: they fall
+/// as 1/T against the lines, tested).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Origin {
+    /// The main lobe of the line n V/a.
+    Line(u32),
+    /// The main lobe of the mean (0 Hz).
+    Mean,
+    /// Side lobes of the lines.
+    Leakage,
+}
 
 /// The frequencies that explain peaks, and the tolerance of the match.
 #[derive(Debug, Clone, PartialEq)]
@@ -30,77 +51,101 @@ pub struct Explainers {
     pub track_hz: f64,
     /// f_wb = V/E_12, Hz.
     pub wheelbase_hz: Option<f64>,
-    /// The harmonics m ≤ [`MAX_WHEELBASE_ORDER`] of f_wb at which the axles
-    /// add coherently (the multi-axle factor |Σ| of Eq 10 is at least 90% of
-    /// N): all of them for equal spacings, few for unequal ones. Only these
-    /// explain peaks.
-    pub wheelbase_orders: Vec<u32>,
-    /// A peak within this distance of a harmonic is explained by it, Hz.
+    /// Half width of a line's main lobe, 1/T, Hz.
+    pub main_lobe_hz: f64,
+    /// A peak within this distance of m V/E12 is said to sit at it, Hz.
     pub tolerance_hz: f64,
-    /// Side lobes: an unexplained peak within this distance (10/T: the
-    /// rectangular window's side lobes, spaced 1/T, fall as 1/f and are near
-    /// 3% of the line ten lobes out) of an explained one at least 1/0.3
-    /// times stronger is labelled as its window side lobe, Hz.
-    pub side_lobe_hz: f64,
+    /// E_1n / V for every axle, s (for the axle sum at a peak).
+    delays_s: Vec<f64>,
 }
+
+/// Share of its largest value N that the axle sum |Σ_n e^{−iωE_1n/V}| must
+/// reach at a peak for the label to name a wheelbase harmonic.
+pub const AXLE_SUM_SHARE: f64 = 0.9;
 
 impl Explainers {
     /// Tolerance for a window T and bin spacing Δf: a quarter of the main
-    /// lobe's half width 1/T, and never less than two bins. Interference
-    /// between the lobes of neighbouring lines moves a peak by a fraction of
-    /// 1/T; a larger tolerance would let unrelated peaks claim a label.
+    /// lobe's half width 1/T, and never less than two bins.
     pub fn tolerance(window_s: f64, df_hz: f64) -> f64 {
         (0.25 / window_s).max(2.0 * df_hz)
     }
 
-    /// The explainers of a scenario up to `fmax_hz`.
-    pub fn for_vehicle(vehicle: &Vehicle, window_s: f64, df_hz: f64, fmax_hz: f64) -> Self {
-        let wheelbase_hz = vehicle.wheelbase_hz();
-        let n = vehicle.axles.count() as f64;
-        let wheelbase_orders = wheelbase_hz
-            .map(|fwb| {
-                (1..=((fmax_hz / fwb).floor() as u32).min(MAX_WHEELBASE_ORDER))
-                    .filter(|&m| {
-                        let omega = std::f64::consts::TAU * m as f64 * fwb;
-                        vehicle.axles.phase_sum(omega, vehicle.speed_m_s).norm() >= 0.9 * n
-                    })
-                    .collect()
-            })
-            .unwrap_or_default();
+    /// The explainers of a scenario (`fmax_hz` is kept for the callers'
+    /// symmetry; the axle sum is evaluated at each peak).
+    pub fn for_vehicle(vehicle: &Vehicle, window_s: f64, df_hz: f64, _fmax_hz: f64) -> Self {
         Explainers {
             track_hz: vehicle.track_hz(),
-            wheelbase_hz,
-            wheelbase_orders,
+            wheelbase_hz: vehicle.wheelbase_hz(),
+            main_lobe_hz: (1.0 / window_s).max(df_hz),
             tolerance_hz: Self::tolerance(window_s, df_hz),
-            side_lobe_hz: 10.0 / window_s,
+            delays_s: vehicle
+                .axles
+                .positions_m()
+                .iter()
+                .map(|e| e / vehicle.speed_m_s)
+                .collect(),
         }
     }
 
-    /// What explains a peak at `f`: every harmonic n f_tr and coherent
-    /// m f_wb within the tolerance, track first ("1 x V/a, 4 x V/E12");
-    /// n = 0 is the mean of the pulse train. None if nothing does.
+    /// |Σ_n e^{−iωE_1n/V}| / N at `f` Hz.
+    fn axle_share(&self, f: f64) -> f64 {
+        let w = std::f64::consts::TAU * f;
+        let (re, im) = self
+            .delays_s
+            .iter()
+            .fold((0.0, 0.0), |(re, im), d| (re + (w * d).cos(), im - (w * d).sin()));
+        re.hypot(im) / self.delays_s.len().max(1) as f64
+    }
+
+    /// Where a peak at `f` comes from: the nearest line n V/a the half-sine
+    /// has (n = 1 or even) if within 1/T, the mean below 1/T, else leakage.
+    pub fn origin(&self, f: f64) -> Origin {
+        if f < self.main_lobe_hz {
+            return Origin::Mean;
+        }
+        let nearest = |n: f64| (f - n * self.track_hz).abs();
+        let mut n = (f / self.track_hz).round().max(1.0);
+        if n > 1.0 && n as u64 % 2 == 1 {
+            // Odd n > 1 carry no line: the nearer even neighbour (or 1).
+            n = if nearest(n - 1.0) <= nearest(n + 1.0) { n - 1.0 } else { n + 1.0 };
+        }
+        if nearest(n) <= self.main_lobe_hz {
+            Origin::Line(n as u32)
+        } else {
+            Origin::Leakage
+        }
+    }
+
+    /// The wheelbase harmonic m (≤ [`MAX_WHEELBASE_ORDER`]) at `f` where the
+    /// axle sum is near its maximum (≥ [`AXLE_SUM_SHARE`] N), if any.
+    pub fn wheelbase_order(&self, f: f64) -> Option<u32> {
+        let fwb = self.wheelbase_hz?;
+        let m = (f / fwb).round();
+        (m >= 1.0
+            && m <= MAX_WHEELBASE_ORDER as f64
+            && (f - m * fwb).abs() <= self.tolerance_hz
+            && self.axle_share(f) >= AXLE_SUM_SHARE)
+            .then_some(m as u32)
+    }
+
+    /// The label of a peak at `f`: "n x V/a" for a line (", at m x V/E12"
+    /// where the axle sum is near its maximum there), the mean, or window
+    /// leakage (", at m x V/E12" likewise).
     pub fn label(&self, f: f64) -> Option<String> {
-        let mut parts = Vec::new();
-        let n = (f / self.track_hz).round();
-        if (f - n * self.track_hz).abs() <= self.tolerance_hz {
-            parts.push(if n == 0.0 {
-                "mean of the pulses (0 x V/a)".to_string()
-            } else {
-                format!("{n} x V/a")
-            });
-        }
-        if let Some(fwb) = self.wheelbase_hz {
-            let m = (f / fwb).round();
-            if m >= 1.0
-                && (f - m * fwb).abs() <= self.tolerance_hz
-                && self.wheelbase_orders.contains(&(m as u32))
-            {
-                parts.push(format!("{m} x V/E12"));
-            }
-        }
-        (!parts.is_empty()).then(|| parts.join(", "))
+        let at = self
+            .wheelbase_order(f)
+            .map(|m| format!(", at {m} x V/E12"))
+            .unwrap_or_default();
+        Some(match self.origin(f) {
+            Origin::Line(n) => format!("{n} x V/a{at}"),
+            Origin::Mean => "mean of the pulses (0 x V/a)".to_string(),
+            Origin::Leakage => format!("{LEAKAGE}{at}"),
+        })
     }
 }
+
+/// The label of a window-leakage peak.
+pub const LEAKAGE: &str = "window leakage";
 
 /// Local maxima of `y` (on the grid `x`) whose prominence is at least
 /// `min_prominence` × max(y), strongest first, at most `limit` of them.
@@ -201,8 +246,9 @@ fn base(y: &[f64], start: usize, dir: isize) -> f64 {
     }
 }
 
-/// [`find_peaks`], then label each peak; an unexplained peak close to a
-/// stronger explained one is labelled as a side lobe of the window T.
+/// [`find_peaks`], then label each peak ([`Explainers::label`]): the
+/// strongest peak in a line's main lobe is the line; weaker peaks in the
+/// same lobe (ripple of the axle sum across it) are window leakage too.
 pub fn labelled_peaks(
     x: &[f64],
     y: &[f64],
@@ -211,77 +257,56 @@ pub fn labelled_peaks(
     limit: usize,
 ) -> Vec<Peak> {
     let mut peaks = find_peaks(x, y, min_prominence, limit);
+    let mut seen = Vec::new();
     for p in &mut peaks {
         p.label = explain.label(p.frequency_hz);
-    }
-    // Strongest first, so every candidate parent has been labelled already.
-    for i in 0..peaks.len() {
-        if peaks[i].label.is_some() {
-            continue;
-        }
-        let f = peaks[i].frequency_hz;
-        let parent = peaks[..i]
-            .iter()
-            .filter(|q| {
-                q.label.is_some()
-                    && !is_side_lobe(q)
-                    && (q.frequency_hz - f).abs() <= explain.side_lobe_hz
-                    && peaks[i].amplitude <= 0.3 * q.amplitude
-            })
-            .min_by(|a, b| {
-                (a.frequency_hz - f)
-                    .abs()
-                    .total_cmp(&(b.frequency_hz - f).abs())
-            });
-        if let Some(q) = parent {
-            peaks[i].label = Some(format!("{SIDE_LOBE} {:.1} Hz", q.frequency_hz));
+        if let Origin::Line(n) = explain.origin(p.frequency_hz) {
+            if seen.contains(&n) {
+                p.label = Some(LEAKAGE.to_string() + &format!(" (in the main lobe of {n} x V/a)"));
+            }
+            seen.push(n);
         }
     }
     peaks
-}
-
-/// Prefix of a side-lobe label.
-pub const SIDE_LOBE: &str = "window side lobe of";
-
-/// True if the peak was labelled as a side lobe.
-pub fn is_side_lobe(p: &Peak) -> bool {
-    p.label.as_deref().is_some_and(|l| l.starts_with(SIDE_LOBE))
 }
 
 /// Minimum prominence, as a share of the maximum, of a peak worth reporting.
 pub const REPORT_PROMINENCE: f64 = 0.02;
 
 /// The `n` strongest peaks worth reporting: prominence at least
-/// [`REPORT_PROMINENCE`] of the maximum, window side lobes left out.
-///
-/// The same as `labelled_peaks(…)` without its side lobes, cut to `n`, but
-/// stops as soon as it has `n` (the side-lobe test looks only at stronger
-/// peaks, all of which are already in hand).
+/// [`REPORT_PROMINENCE`] of the maximum, one per line (the strongest in its
+/// main lobe); the mean's main lobe and window leakage are never reported
+/// as peaks.
 pub fn principal_peaks(x: &[f64], y: &[f64], explain: &Explainers, n: usize) -> Vec<Peak> {
     // An underflowed field has no peaks, only rounding noise (or a DC bin).
     if crate::model::check::significant_max(y.iter().copied()).is_none() {
         return Vec::new();
     }
-    let mut out: Vec<Peak> = Vec::with_capacity(n.min(y.len()));
+    let mut seen = Vec::new();
+    let mut out = Vec::new();
     for mut p in find_peaks(x, y, REPORT_PROMINENCE, usize::MAX) {
         if out.len() >= n {
             break;
         }
-        p.label = explain.label(p.frequency_hz);
-        if p.label.is_none() {
-            let f = p.frequency_hz;
-            let parent = out.iter().any(|q| {
-                q.label.is_some()
-                    && (q.frequency_hz - f).abs() <= explain.side_lobe_hz
-                    && p.amplitude <= 0.3 * q.amplitude
-            });
-            if parent {
-                continue;
+        if let Origin::Line(line) = explain.origin(p.frequency_hz) {
+            if !seen.contains(&line) {
+                seen.push(line);
+                p.label = explain.label(p.frequency_hz);
+                out.push(p);
             }
         }
-        out.push(p);
     }
     out
+}
+
+/// The early-stopping form equals the labelled list's lines.
+#[cfg(test)]
+fn principal_by_filter(x: &[f64], y: &[f64], explain: &Explainers, n: usize) -> Vec<Peak> {
+    labelled_peaks(x, y, explain, REPORT_PROMINENCE, usize::MAX)
+        .into_iter()
+        .filter(|p| p.label.as_deref().is_some_and(|l| l.contains("x V/a") && !l.starts_with(LEAKAGE) && !l.starts_with("mean")))
+        .take(n)
+        .collect()
 }
 
 #[cfg(test)]
@@ -325,29 +350,14 @@ mod tests {
     /// The early-stopping form gives what filtering the labelled list gives.
     #[test]
     fn principal_peaks_equal_filtered_labelled_peaks() {
-        for (name, speed) in [
-            ("leopard1", 3.9),
-            ("leopard1", 7.7),
-            ("fuchs", 3.9),
-            ("fuchs", 2.2),
-        ] {
+        for (name, speed) in [("leopard1", 3.9), ("leopard1", 7.7), ("fuchs", 3.9), ("fuchs", 2.2)] {
             let (mut sc, _) = crate::figures::paper_scenario(name).unwrap();
             sc.vehicle = sc.vehicle.with_speed(speed).unwrap();
             let s = sc.compute().unwrap();
             let v = crate::model::Spectrum::magnitudes(&s.velocity);
             let e = Explainers::for_vehicle(&sc.vehicle, 0.5, 0.1, 200.0);
-            for n in [1, 5, 8, 20] {
-                let slow: Vec<Peak> =
-                    labelled_peaks(&s.frequency_hz, &v, &e, REPORT_PROMINENCE, usize::MAX)
-                        .into_iter()
-                        .filter(|p| !is_side_lobe(p))
-                        .take(n)
-                        .collect();
-                assert_eq!(
-                    principal_peaks(&s.frequency_hz, &v, &e, n),
-                    slow,
-                    "{name} {speed} n = {n}"
-                );
+            for n in [1, 3, 8] {
+                assert_eq!(principal_peaks(&s.frequency_hz, &v, &e, n), principal_by_filter(&s.frequency_hz, &v, &e, n), "{name} {speed} n = {n}");
             }
         }
     }
@@ -356,25 +366,31 @@ mod tests {
     fn labels() {
         let (leopard, _) = crate::config::load_vehicle("leopard1").unwrap();
         let e = Explainers::for_vehicle(&leopard, 0.5, 0.1, 200.0);
-        assert_eq!(e.tolerance_hz, 0.5);
-        assert_eq!(e.wheelbase_orders, (1..=20).collect::<Vec<_>>());
+        assert_eq!((e.tolerance_hz, e.main_lobe_hz), (0.5, 2.0));
+        // V/a = 23.08 Hz, V/E12 = 5.865 Hz: the track line, pulled by the
+        // axle sum's maximum at 4 V/E12 = 23.46 Hz.
         assert_eq!(e.label(22.9).as_deref(), Some("1 x V/a"));
-        assert_eq!(e.label(23.4).as_deref(), Some("1 x V/a, 4 x V/E12"));
-        assert_eq!(e.label(46.0).as_deref(), Some("2 x V/a"));
-        assert_eq!(e.label(11.8).as_deref(), Some("2 x V/E12"));
-        assert_eq!(e.label(14.5), None);
-        assert_eq!(
-            e.label(0.0).as_deref(),
-            Some("mean of the pulses (0 x V/a)")
-        );
-        // Fuchs: E13/E12 = 3.8/1.75 = 2.17 is not an integer, so at the m-th
-        // wheelbase harmonic the third axle is in phase only where m E13/E12
-        // is close to a whole number; only those orders may explain a peak.
+        assert_eq!(e.label(23.4).as_deref(), Some("1 x V/a, at 4 x V/E12"));
+        assert_eq!(e.label(46.8).as_deref(), Some("2 x V/a, at 8 x V/E12"));
+        assert_eq!(e.label(45.7).as_deref(), Some("2 x V/a"));
+        // 3 V/E12 and 5 V/E12: outside every line's main lobe.
+        assert_eq!(e.label(17.6).as_deref(), Some("window leakage, at 3 x V/E12"));
+        assert_eq!(e.label(29.3).as_deref(), Some("window leakage, at 5 x V/E12"));
+        // Near 3 V/a = 69.2 Hz: the half-sine has no third harmonic.
+        assert_eq!(e.origin(69.2), Origin::Leakage);
+        assert_eq!(e.origin(92.3), Origin::Line(4));
+        assert_eq!(e.origin(1.5), Origin::Mean);
+        // Fuchs: E13/E12 = 3.8/1.75 = 2.17 is not an integer, so the axle
+        // sum reaches 0.9 N only at the few m where m E13/E12 is close to a
+        // whole number.
         let (fuchs, _) = crate::config::load_vehicle("fuchs").unwrap();
         let e = Explainers::for_vehicle(&fuchs, 0.5, 0.1, 200.0);
-        for m in &e.wheelbase_orders {
-            let x = *m as f64 * 3.8 / 1.75;
-            assert!((x - x.round()).abs() < 0.2, "m = {m}");
+        let fwb = fuchs.wheelbase_hz().unwrap();
+        for m in 1..=20 {
+            if e.wheelbase_order(m as f64 * fwb).is_some() {
+                let x = m as f64 * 3.8 / 1.75;
+                assert!((x - x.round()).abs() < 0.2, "m = {m}");
+            }
         }
     }
 }

@@ -90,7 +90,7 @@ pub struct Record {
 impl Record {
     /// Time of sample j.
     pub fn time(&self, j: usize) -> f64 {
-        self.start_s + j as f64 / self.sample_rate_hz
+        crate::model::decimal::grid_point(self.start_s, j, 1.0 / self.sample_rate_hz)
     }
 
     /// Mean square.
@@ -1102,7 +1102,7 @@ pub fn welch(
     }
     Ok(Psd {
         frequency_hz: (0..acc.len())
-            .map(|k| k as f64 * fs / segment_len as f64)
+            .map(|k| crate::model::decimal::grid_point(0.0, k, fs / segment_len as f64))
             .collect(),
         psd,
         segments,

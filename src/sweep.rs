@@ -54,8 +54,11 @@ pub fn parse_values(flag: &str, text: &str) -> Result<Vec<f64>> {
                 n + 1.0
             )));
         }
-        // start + i·step (not a running sum) so that values are reproducible.
-        return Ok((0..=n as usize).map(|i| start + i as f64 * step).collect());
+        // start + i·step (not a running sum) so that values are reproducible,
+        // rounded to the decimals of START and STEP (3.9, not 3.9000000000000004).
+        return Ok((0..=n as usize)
+            .map(|i| crate::model::decimal::grid_point(start, i, step))
+            .collect());
     }
     let values = text_t
         .split(',')

@@ -443,7 +443,9 @@ impl Scenario {
             .vehicle
             .axles
             .phase_sums(d_omega, self.vehicle.speed_m_s, n);
-        let frequency_hz: Vec<f64> = (0..n).map(|k| k as f64 * self.grid.df_hz).collect();
+        let frequency_hz: Vec<f64> = (0..n)
+            .map(|k| super::decimal::grid_point(0.0, k, self.grid.df_hz))
+            .collect();
         let force_axle: Vec<Complex64> = track_input
             .iter()
             .zip(&fixed.axle_force_per_input)

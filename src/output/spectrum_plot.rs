@@ -110,7 +110,7 @@ pub fn panel(columns: &[Column], cases: &[Case], y_scale: YScale, annotate: usiz
                 let mut explain = case.explainers();
                 if matches!(col, Column::TrackInput | Column::ForceAxle) {
                     // One wheel: the wheelbase plays no part.
-                    explain.wheelbase_orders.clear();
+                    explain.wheelbase_hz = None;
                 }
                 let peaks =
                     principal_peaks(&case.spectrum.frequency_hz, &y, &explain, 4 * annotate);
@@ -157,7 +157,9 @@ pub fn panel(columns: &[Column], cases: &[Case], y_scale: YScale, annotate: usiz
 /// Vertical markers at n × V/a, n = 1 … while below fmax (Fig 8's circles).
 pub fn track_harmonic_markers(sc: &Scenario) -> Vec<Marker> {
     let f = sc.vehicle.track_hz();
+    // The half-sine has the first harmonic and the even ones only.
     (1..)
+        .filter(|n| *n == 1 || n % 2 == 0)
         .map(|n| (n, n as f64 * f))
         .take_while(|&(_, x)| x <= sc.grid.fmax_hz)
         .map(|(n, x)| Marker {

@@ -81,26 +81,29 @@ fn leopard_single_axle_force_peaks_at_track_frequency() {
 }
 
 /// Fig 4: the multi-axle force spectrum adds peaks at harmonics of
-/// f_wb = V/E12 = 5.9 Hz. Every reported peak above 5% of the maximum is a
-/// harmonic of 5.9 Hz or of 23.1 Hz (or the mean at 0 Hz), and at least
-/// four distinct wheelbase harmonics appear.
+/// f_wb = V/E12 = 5.9 Hz. Every local maximum of the curve above 5% of the
+/// maximum is a harmonic of 5.9 Hz or within the main lobe (1/T) of a
+/// track line, and at least four distinct wheelbase harmonics appear. (The
+/// summary labels them as window leakage: the next test.)
 #[test]
 fn leopard_multi_axle_peaks_at_wheelbase_harmonics() {
     let sc = paper_case("leopard1");
     let s = sc.compute().unwrap();
     let f_wb = sc.vehicle.wheelbase_hz().unwrap();
     assert!((f_wb - LEOPARD_WHEELBASE_HZ).abs() < 0.05);
-    let peaks = peaks_of(&sc, &s, &s.force_vehicle, 12);
+    let y = mag(&s.force_vehicle);
+    let peaks = seisig::peaks::find_peaks(&s.frequency_hz, &y, 0.02, 12);
     let max = peaks[0].amplitude;
+    let lobe = 1.0 / sc.grid.window_s;
     let mut orders = Vec::new();
     for p in peaks
         .iter()
-        .filter(|p| p.amplitude > 0.05 * max && p.frequency_hz > 1.0)
+        .filter(|p| p.amplitude > 0.05 * max && p.frequency_hz > lobe)
     {
         let m = (p.frequency_hz / f_wb).round();
         let n = (p.frequency_hz / sc.vehicle.track_hz()).round();
         let on_wb = (p.frequency_hz - m * f_wb).abs() <= PEAK_TOL_HZ;
-        let on_tr = (p.frequency_hz - n * sc.vehicle.track_hz()).abs() <= PEAK_TOL_HZ;
+        let on_tr = (p.frequency_hz - n * sc.vehicle.track_hz()).abs() <= lobe;
         assert!(on_wb || on_tr, "unexplained multi-axle peak {p:?}");
         if on_wb {
             orders.push(m as u32);
@@ -112,6 +115,40 @@ fn leopard_multi_axle_peaks_at_wheelbase_harmonics() {
     // The strongest multi-axle peak is where the track line and the 4th
     // wheelbase harmonic (23.46 Hz) coincide.
     assert!((peaks[0].frequency_hz - LEOPARD_TRACK_HZ).abs() <= PEAK_TOL_HZ);
+}
+
+/// The paper's V/E12 peaks away from the track lines are window leakage
+/// (issue 11, item 6): with a periodic track the only lines are n V/a, so a
+/// line's Fourier amplitude grows as T while the side lobes the axle sum
+/// lifts at m V/E12 do not. Against the track line, the peak at 3 V/E12 =
+/// 17.6 Hz falls by about 4 when T grows 4 times (measured: the bars are a
+/// factor 2 either side), and the summary calls it leakage.
+#[test]
+fn wheelbase_peaks_off_the_lines_are_window_leakage() {
+    let ratio = |window: f64| {
+        let mut sc = paper_case("leopard1");
+        sc.grid.window_s = window;
+        let s = sc.compute().unwrap();
+        let y = mag(&s.force_vehicle);
+        let band = |lo: f64, hi: f64| {
+            s.frequency_hz
+                .iter()
+                .zip(&y)
+                .filter(|(f, _)| **f >= lo && **f <= hi)
+                .fold(0.0f64, |m, (_, v)| m.max(*v))
+        };
+        band(17.1, 18.1) / band(22.6, 23.6)
+    };
+    let (a, b, c) = (ratio(0.5), ratio(2.0), ratio(8.0));
+    for (x, y) in [(a, b), (b, c)] {
+        assert!(x / y > 2.0 && x / y < 8.0, "3 V/E12 against the line: {a:.3e}, {b:.3e}, {c:.3e}");
+    }
+    let sc = paper_case("leopard1");
+    let s = sc.compute().unwrap();
+    let all = peaks_of(&sc, &s, &s.force_vehicle, 20);
+    assert!(all.iter().all(|p| p.label.as_deref().is_some_and(|l| l.contains("x V/a"))), "{all:?}");
+    let e = seisig::peaks::Explainers::for_vehicle(&sc.vehicle, 0.5, 0.1, 200.0);
+    assert_eq!(e.label(17.6).as_deref(), Some("window leakage, at 3 x V/E12"));
 }
 
 /// Figs 5 and 7: the Fuchs force and velocity spectra peak at 156 Hz, and
@@ -166,9 +203,10 @@ fn leopard_velocity_repeats_force_peaks() {
     let s = sc.compute().unwrap();
     let v = peaks_of(&sc, &s, &s.velocity, 8);
     assert!((v[0].frequency_hz - LEOPARD_TRACK_HZ).abs() <= PEAK_TOL_HZ);
-    assert!(v
-        .iter()
-        .any(|p| (p.frequency_hz - 2.0 * LEOPARD_TRACK_HZ).abs() <= PEAK_TOL_HZ));
+    // The second harmonic's line, its peak pulled within its main lobe (1/T)
+    // towards the axle sum's maximum at 8 V/E12 = 46.9 Hz.
+    assert!(v.iter().any(|p| p.label.as_deref().is_some_and(|l| l.starts_with("2 x V/a"))
+        && (p.frequency_hz - 2.0 * LEOPARD_TRACK_HZ).abs() <= 1.0 / sc.grid.window_s));
 }
 
 /// "Fine enough for any sensible vehicle": the automatic sample rate keeps

@@ -140,7 +140,9 @@ fn shards_and_threads_change_nothing() {
         .any(|a| a == "2/3"));
 }
 
-/// peaks.csv: N peaks per case, labels quoted, the Fuchs tread line first.
+/// peaks.csv: up to N peaks per case, labels quoted. Only lines are peaks
+/// (window leakage is not): below 200 Hz Fuchs at 3-4 m/s has one, its
+/// tread line, so each case has one row.
 #[test]
 fn peaks_csv_and_heat_map() {
     let dir = tempfile::tempdir().unwrap();
@@ -167,8 +169,8 @@ fn peaks_csv_and_heat_map() {
         lines[0],
         "speed_m_s,range_m,loss_factor,rank,frequency_hz,velocity_m_s_per_hz,label"
     );
-    assert_eq!(lines.len(), 1 + 3 * 3);
-    for (line, speed) in [(lines[1], 3.0), (lines[4], 3.5), (lines[7], 4.0)] {
+    assert_eq!(lines.len(), 1 + 3);
+    for (line, speed) in [(lines[1], 3.0), (lines[2], 3.5), (lines[3], 4.0)] {
         let f: Vec<&str> = line.split(',').collect();
         let freq: f64 = f[4].parse().unwrap();
         assert!((freq - speed / 0.025).abs() <= 0.5, "{line}");
