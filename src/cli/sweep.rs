@@ -5,6 +5,7 @@ use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
+use num_complex::Complex64;
 use rayon::prelude::*;
 
 use super::spectrum::{scenario, ModelArgs, Overrides, TransformArg};
@@ -124,6 +125,8 @@ fn at_most(flag: &str, n: usize, limit: usize, why: &str) -> Result<()> {
 
 /// Cases computed together before their rows are written.
 const BATCH: usize = 256;
+/// Most bytes of outcomes one batch may hold (BATCH is lowered to fit).
+const BATCH_BYTES: usize = 256 << 20;
 /// Most heat-map columns (bins are max-pooled down to it) and rows
 /// (speeds are thinned evenly down to it).
 const MAP_COLS: usize = 1200;
@@ -366,17 +369,8 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
     }
     let thin = p.speeds.len().div_ceil(MAP_ROWS).max(1);
     // The speed-independent stages, once per (range, loss factor), in case
-    // order, unless they would take more than FIXED_BYTES: then each case
-    // computes its own (same numbers, more time).
-    let fixed_bytes = combos
-        .saturating_mul(bins)
-        .saturating_mul(2 * std::mem::size_of::<num_complex::Complex64>());
-    let precomputed = if fixed_bytes <= FIXED_BYTES {
-        combos
-    } else {
-        0
-    };
-    let fixed: Vec<FixedStages> = (0..precomputed)
+    // order (unless too large: precomputed_combos).
+    let fixed: Vec<FixedStages> = (0..precomputed_combos(combos, bins))
         .map(|i| {
             let c = Case {
                 index: i,
@@ -390,7 +384,7 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
         .collect::<Result<_>>()?;
     let mut peaks_buf = Vec::new();
     let mut underflowed = 0usize;
-    for batch in p.cases.chunks(BATCH) {
+    for batch in p.cases.chunks(batch_len(bins, keep_spectra)) {
         let outcomes: Vec<Result<sweep::Outcome>> = pool.install(|| {
             batch
                 .par_iter()
@@ -490,6 +484,31 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
         written.join(", ")
     );
     super::library::print(&text)
+}
+
+/// Cases per batch: a batch's outcomes are held together, so fewer cases
+/// when each is large (10^7 bins with spectra is 0.8 GB a case).
+fn batch_len(bins: usize, keep_spectra: bool) -> usize {
+    let per_bin = if keep_spectra {
+        4 * std::mem::size_of::<Complex64>() + 2 * std::mem::size_of::<f64>()
+    } else {
+        std::mem::size_of::<f64>()
+    };
+    (BATCH_BYTES / bins.saturating_mul(per_bin).max(1)).clamp(1, BATCH)
+}
+
+/// How many (range, loss factor) combinations get their speed-independent
+/// stages computed ahead: all, or none when they would take more than
+/// FIXED_BYTES (each case then computes its own: same numbers, more time).
+fn precomputed_combos(combos: usize, bins: usize) -> usize {
+    let bytes = combos
+        .saturating_mul(bins)
+        .saturating_mul(2 * std::mem::size_of::<Complex64>());
+    if bytes <= FIXED_BYTES {
+        combos
+    } else {
+        0
+    }
 }
 
 /// The file name of the heat map of one range and loss factor.
@@ -606,4 +625,24 @@ fn sweep_json(args: &SweepArgs, p: &Plan, maps: &[(PathBuf, Vec<u8>)]) -> String
     let mut s = serde_json::to_string_pretty(&value).expect("sweep.json serialises");
     s.push('\n');
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// What a sweep holds in memory is bounded whatever the grid: the
+    /// default keeps its 256-case batches and its precomputed stages; 10^7
+    /// bins get small batches and per-case stages.
+    #[test]
+    fn memory_held_by_a_sweep_is_bounded() {
+        assert_eq!(batch_len(2001, true), BATCH);
+        assert_eq!(batch_len(2001, false), BATCH);
+        assert_eq!(batch_len(10_000_000, true), 1);
+        assert!(batch_len(10_000_000, false) * 10_000_000 * 8 <= BATCH_BYTES);
+        assert_eq!(batch_len(usize::MAX, true), 1);
+        assert_eq!(precomputed_combos(100, 2001), 100);
+        assert_eq!(precomputed_combos(1_000_000, 2001), 0);
+        assert_eq!(precomputed_combos(usize::MAX, usize::MAX), 0);
+    }
 }
