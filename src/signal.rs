@@ -95,7 +95,28 @@ impl Record {
 
     /// Mean square.
     pub fn mean_square(&self) -> f64 {
-        self.samples.iter().map(|x| x * x).sum::<f64>() / self.samples.len().max(1) as f64
+        // Summed on samples scaled by a power of two (exact), so that
+        // samples beyond 1e154 do not overflow their squares.
+        let u = power_of_two_near_peak(&self.samples);
+        self.samples.iter().map(|x| (x / u) * (x / u)).sum::<f64>()
+            / self.samples.len().max(1) as f64
+            * u
+            * u
+    }
+}
+
+/// 2^e near the largest finite |x| (1 for none), e within ±1000 so that
+/// 2^e is itself a normal number: dividing by it is exact and brings the
+/// values near 1, where their squares neither overflow nor underflow.
+fn power_of_two_near_peak(x: &[f64]) -> f64 {
+    let peak = x
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold(0.0_f64, |m, v| m.max(v.abs()));
+    if peak > 0.0 {
+        2f64.powi((peak.log2().round() as i32).clamp(-1000, 1000))
+    } else {
+        1.0
     }
 }
 
@@ -729,12 +750,7 @@ pub fn welch(
             r.samples[j]
         )));
     }
-    let unit = if peak > 0.0 {
-        // Within ±1000: 2^e itself stays a normal number.
-        2f64.powi((peak.log2().round() as i32).clamp(-1000, 1000))
-    } else {
-        1.0
-    };
+    let unit = power_of_two_near_peak(&r.samples);
     let step = ((segment_len as f64) * (1.0 - overlap)).round().max(1.0) as usize;
     let w = taper.window(segment_len);
     let s2: f64 = w.iter().map(|x| x * x).sum();

@@ -755,15 +755,22 @@ pub fn analyse(args: &AnalyseArgs) -> Result<Outcome> {
             plot::render_for(p, &psd_figure(&psd, &r, fmax, &source))?,
         ));
     }
-    atomic::write_all(&files)?;
     let integral: f64 = psd.psd.iter().sum::<f64>() * r.sample_rate_hz / psd.segment_len as f64;
+    let mean_square = r.mean_square();
+    if !(mean_square.is_finite() && integral.is_finite()) {
+        return Err(Error::Usage(format!(
+            "{source}: the mean square of the record ({mean_square:e}) or the integral of its PSD \
+             ({integral:e}) exceeds double precision: rescale the record"
+        )));
+    }
+    atomic::write_all(&files)?;
     let text = format!(
         "seisig analyse: {source}: {} samples at {} Hz, {} segments of {} samples\n  mean square {:.4e} {u}, integral of the PSD {:.4e} {u}\n",
         r.samples.len(),
         r.sample_rate_hz,
         psd.segments,
         psd.segment_len,
-        r.mean_square(),
+        mean_square,
         integral,
         u = r.unit.squared()
     );

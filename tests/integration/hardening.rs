@@ -449,6 +449,18 @@ fn non_finite_records_and_values_beyond_f32_are_refused() {
         ));
     }
     std::fs::write(d.join("huge.csv"), csv).unwrap();
+    // White noise of ±1.5e154: a PSD in range (about 5e305), a mean
+    // square beyond it (2.25e308).
+    let mut csv = String::from("time_s,velocity_m_s\n");
+    let mut state = 12345u64;
+    for i in 0..1000 {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let sign = if state >> 63 == 0 { 1.0 } else { -1.0 };
+        csv.push_str(&format!("{},{}\n", i as f64 * 1e-3, sign * 1.5e154));
+    }
+    std::fs::write(d.join("square.csv"), csv).unwrap();
     for (args, fragment) in [
         (
             &["analyse", "nan.wav", "--csv", "o.csv"][..],
@@ -469,6 +481,10 @@ fn non_finite_records_and_values_beyond_f32_are_refused() {
         (
             &["analyse", "huge.csv", "--csv", "o.csv"],
             "the PSD exceeds double precision",
+        ),
+        (
+            &["analyse", "square.csv", "--csv", "o.csv"],
+            "exceeds double precision: rescale the record",
         ),
         (
             &[
