@@ -279,6 +279,48 @@ fn nearest(xs: &[f64], x: f64) -> usize {
 mod tests {
     use super::*;
 
+    /// No finite (or non-finite) axis or level can hang the raster, the
+    /// ticks or the colour bar; a map with no finite level says so.
+    #[test]
+    fn extreme_maps_render() {
+        let map = |frequency_hz: Vec<f64>, speeds: Vec<f64>, level: f32| {
+            let level_db = vec![level; frequency_hz.len() * speeds.len()];
+            HeatMap {
+                title: "t".into(),
+                subtitle: "s".into(),
+                frequency_hz,
+                speeds,
+                level_db,
+                level_label: "dB".into(),
+                overlays: vec![],
+                size: (600, 400),
+                x_label: "x".into(),
+                y_label: "y".into(),
+            }
+        };
+        for (f, v) in [
+            (vec![0.0, 100.0], vec![1.0, 2.0]),
+            (vec![1e300, 1e300], vec![1e308]),
+            (vec![0.0], vec![5e-324, 1e-310]),
+            (vec![], vec![]),
+            (vec![f64::MAX, -f64::MAX], vec![f64::INFINITY, f64::NAN]),
+        ] {
+            for level in [
+                0.0,
+                -6000.0,
+                f32::NEG_INFINITY,
+                f32::NAN,
+                f32::MAX,
+                f32::MIN,
+            ] {
+                assert!(
+                    render_png(&map(f.clone(), v.clone(), level)).is_ok(),
+                    "{f:?} {v:?} {level}"
+                );
+            }
+        }
+    }
+
     #[test]
     fn colour_map_ends_and_nearest_rows() {
         assert_eq!(viridis(0.0), RGBColor(68, 1, 84));
