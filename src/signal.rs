@@ -105,21 +105,6 @@ impl Record {
     }
 }
 
-/// 2^e near the largest finite |x| (1 for none), e within ±1000 so that
-/// 2^e is itself a normal number: dividing by it is exact and brings the
-/// values near 1, where their squares neither overflow nor underflow.
-fn power_of_two_near_peak(x: &[f64]) -> f64 {
-    let peak = x
-        .iter()
-        .filter(|v| v.is_finite())
-        .fold(0.0_f64, |m, v| m.max(v.abs()));
-    if peak > 0.0 {
-        2f64.powi((peak.log2().round() as i32).clamp(-1000, 1000))
-    } else {
-        1.0
-    }
-}
-
 fn check_rate_and_count(fs: f64, duration_s: f64) -> Result<usize> {
     let at = |e: Error| e.with_origin("command line");
     require("--sample-rate", fs, Bound::Positive).map_err(at)?;
@@ -711,6 +696,21 @@ pub struct Psd {
     pub segments: usize,
     /// Segment length, samples.
     pub segment_len: usize,
+}
+
+/// 2^e near the largest finite |x| (1 for none), e within ±1000 so that
+/// 2^e is itself a normal number: dividing by it is exact and brings the
+/// values near 1, where their squares neither overflow nor underflow.
+fn power_of_two_near_peak(x: &[f64]) -> f64 {
+    let peak = x
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold(0.0_f64, |m, v| m.max(v.abs()));
+    if peak > 0.0 {
+        2f64.powi((peak.log2().round() as i32).clamp(-1000, 1000))
+    } else {
+        1.0
+    }
 }
 
 /// Welch's method, as scipy.signal.welch(x, fs, window, nperseg, noverlap,
