@@ -105,6 +105,23 @@ pub fn clip(text: &str) -> String {
     }
 }
 
+/// `text` cut in its middle to [`MAX_QUOTED_CHARS`] characters when
+/// longer: a parser's message quotes the offending value first and says
+/// what was expected last, and both ends matter.
+pub fn clip_middle(text: &str) -> String {
+    let n = text.chars().count();
+    if n <= MAX_QUOTED_CHARS {
+        return text.to_string();
+    }
+    let tail = MAX_QUOTED_CHARS / 4;
+    let head: String = text.chars().take(MAX_QUOTED_CHARS - tail).collect();
+    let end: String = text.chars().skip(n - tail).collect();
+    format!(
+        "{head}… ({} characters left out) …{end}",
+        n - MAX_QUOTED_CHARS
+    )
+}
+
 /// `text` with terminal control characters (ESC, BEL, CR …) written as
 /// `\u{1b}` escapes, newlines and tabs kept: what the user typed or a file
 /// holds cannot drive the terminal through a message.
@@ -172,6 +189,14 @@ mod tests {
         assert!(e.to_string().len() < 400, "{}", e.to_string().len());
         assert!(e.to_string().contains("… (10000000 characters)"));
         assert_eq!(clip("short"), "short");
+        let message = format!("invalid type: string \"{long}\", expected f64");
+        let cut = clip_middle(&message);
+        assert!(
+            cut.starts_with("invalid type: string \"xxx") && cut.ends_with("\", expected f64"),
+            "{cut}"
+        );
+        assert!(cut.chars().count() < 300, "{cut}");
+        assert_eq!(clip_middle("short"), "short");
         assert_eq!(
             escape_controls("a\u{1b}[31mb\nc\r"),
             "a\\u{1b}[31mb\nc\\u{d}"

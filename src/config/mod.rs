@@ -227,7 +227,7 @@ pub fn resolve(
 /// followed by the offending line and a caret.
 pub fn parse_toml<T: serde::de::DeserializeOwned>(origin: &str, text: &str) -> Result<T> {
     toml::from_str(text).map_err(|e| {
-        let message = crate::error::clip(e.message().trim());
+        let message = crate::error::clip_middle(e.message().trim());
         match e.span() {
             Some(span) => {
                 // Spans come from the parser; clamp them and slice only on
