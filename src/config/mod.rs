@@ -214,7 +214,7 @@ pub fn resolve(
     }
     Err(Error::Unknown {
         what,
-        name: name_or_path.to_string(),
+        name: crate::error::clip(name_or_path),
         known: builtins
             .iter()
             .map(|(n, _)| *n)

@@ -403,6 +403,14 @@ fn huge_names_and_lines_give_short_messages() {
         assert!(e.len() < 2000, "{file}: {} bytes of message", e.len());
         assert!(e.contains(fragment), "{file}: {e}");
     }
+    // A long name on the command line is cut too.
+    let o = run(d, &["describe", "--vehicle", &"z".repeat(100_000)]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).len() < 1000 && stderr(&o).contains("(100000 characters)"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 /// NaN, inf and numbers beyond double precision used to reach the outputs
