@@ -15,6 +15,11 @@ fn log_range(lo: f64, hi: f64) -> impl Strategy<Value = f64> {
     (lo.ln()..hi.ln()).prop_map(f64::exp)
 }
 
+/// Half the draws in a usual range (1e-6 to 1e3), half up to 1e300.
+fn wide() -> impl Strategy<Value = f64> {
+    prop_oneof![log_range(1e-6, 1e3), log_range(1e3, 1e300)]
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
 
@@ -69,6 +74,44 @@ proptest! {
             }
             // Refusals (window shorter than a pulse, grid too large) are input errors with a message.
             Err(e) => prop_assert!(e.is_input() && !e.to_string().is_empty(), "{}", e),
+        }
+    }
+
+    /// Grids and speeds over the whole double range (issue 12: a window of
+    /// 1e16 s wrapped a sample count to 0 and panicked; 1e300 gave zeros):
+    /// validation refuses with an input error or the spectrum is finite,
+    /// for both transforms. Only grids small enough to compute quickly
+    /// are computed.
+    #[test]
+    fn grids_across_the_double_range_validate_or_compute(
+        window in wide(),
+        df in wide(),
+        fmax in wide(),
+        speed in wide(),
+        fft in any::<bool>(),
+    ) {
+        let (vehicle, _) = seisig::config::load_vehicle("leopard1").unwrap();
+        let sc = Scenario {
+            vehicle: vehicle.with_speed(speed).unwrap(),
+            ground: seisig::config::load_ground("sand").unwrap().0.ground,
+            range_m: 11.8,
+            rayleigh: RayleighSpeed::Exact,
+            grid: Grid { window_s: window, df_hz: df, fmax_hz: fmax, sample_rate_hz: None },
+            transform: if fft { Transform::Fft } else { Transform::Exact },
+            green: seisig::model::pipeline::GreenFunction::Rayleigh,
+            layers: Vec::new(),
+        };
+        match sc.validate() {
+            Err(e) => prop_assert!(e.is_input() && !e.to_string().is_empty(), "{}", e),
+            Ok(()) => {
+                let small_fft = !fft || sc.sampling_plan().is_ok_and(|(p, _)| p.fft_len <= 1 << 18);
+                if sc.grid.n_bins() <= 20_000 && small_fft {
+                    match sc.compute() {
+                        Ok(s) => prop_assert!(s.velocity.iter().all(|x| x.norm().is_finite())),
+                        Err(e) => prop_assert!(e.is_input(), "{}", e),
+                    }
+                }
+            }
         }
     }
 
