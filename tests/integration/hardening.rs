@@ -19,6 +19,11 @@ fn run(dir: &Path, args: &[&str]) -> std::process::Output {
         .unwrap()
 }
 
+/// [`run`] with the words of `line` (none of which holds a space).
+fn run_words(dir: &Path, line: &str) -> std::process::Output {
+    run(dir, &line.split_whitespace().collect::<Vec<_>>())
+}
+
 fn stderr(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
@@ -124,21 +129,9 @@ fn peaks_beyond_the_limit_are_refused_before_anything_is_staged() {
 #[test]
 fn many_range_and_loss_combinations_draw_no_heat_maps_but_complete_csvs() {
     let dir = tempfile::tempdir().unwrap();
-    let o = run(
+    let o = run_words(
         dir.path(),
-        &[
-            "sweep",
-            "--vehicle",
-            "leopard1",
-            "--speed",
-            "3.9",
-            "--range",
-            "10:110:1",
-            "--spectra",
-            "none",
-            "--out",
-            "m",
-        ],
+        "sweep --vehicle leopard1 --speed 3.9 --range 10:110:1 --spectra none --out m",
     );
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(
@@ -169,19 +162,9 @@ fn many_range_and_loss_combinations_draw_no_heat_maps_but_complete_csvs() {
 fn underflowed_fields_are_reported_and_every_plot_finishes() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let o = run(
+    let o = run_words(
         d,
-        &[
-            "spectrum",
-            "--vehicle",
-            "leopard1",
-            "--range",
-            "3e6",
-            "--png",
-            "r.png",
-            "--csv",
-            "r.csv",
-        ],
+        "spectrum --vehicle leopard1 --range 3e6 --png r.png --csv r.csv",
     );
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout);
@@ -215,43 +198,13 @@ fn underflowed_fields_are_reported_and_every_plot_finishes() {
         "height_m = 0.0",
     );
     for args in [
-        &["spectrum", "--vehicle", "h308.toml", "--png", "a.png"][..],
-        &[
-            "spectrum",
-            "--vehicle",
-            "h308.toml",
-            "--plot",
-            "all",
-            "--db",
-            "--log-freq",
-            "--png",
-            "b.svg",
-        ],
-        &["spectrum", "--vehicle", "h0.toml", "--png", "z.png"],
-        &[
-            "signal",
-            "--vehicle",
-            "h310.toml",
-            "--duration",
-            "2",
-            "--png",
-            "s.png",
-            "--spectrogram",
-            "sg.png",
-        ],
-        &[
-            "sweep",
-            "--vehicle",
-            "leopard1",
-            "--speed",
-            "3:4:0.5",
-            "--range",
-            "3e6",
-            "--out",
-            "sw",
-        ],
+        "spectrum --vehicle h308.toml --png a.png",
+        "spectrum --vehicle h308.toml --plot all --db --log-freq --png b.svg",
+        "spectrum --vehicle h0.toml --png z.png",
+        "signal --vehicle h310.toml --duration 2 --png s.png --spectrogram sg.png",
+        "sweep --vehicle leopard1 --speed 3:4:0.5 --range 3e6 --out sw",
     ] {
-        let o = run(d, args);
+        let o = run_words(d, args);
         assert_eq!(o.status.code(), Some(0), "{args:?}: {}", stderr(&o));
         let all = format!("{}{}", String::from_utf8_lossy(&o.stdout), stderr(&o));
         assert!(
@@ -278,19 +231,9 @@ fn no_output_overwrites_an_input() {
         d.join("soft.toml"),
     )
     .unwrap();
-    assert!(run(
+    assert!(run_words(
         d,
-        &[
-            "signal",
-            "--vehicle",
-            "fuchs",
-            "--duration",
-            "2",
-            "--csv",
-            "s.csv",
-            "--wav",
-            "sig.wav"
-        ]
+        "signal --vehicle fuchs --duration 2 --csv s.csv --wav sig.wav"
     )
     .status
     .success());
@@ -309,54 +252,23 @@ fn no_output_overwrites_an_input() {
         .iter()
         .map(|f| std::fs::read(d.join(f)).unwrap())
         .collect();
-    let mut cases: Vec<Vec<&str>> = vec![
-        vec!["signal", "--vehicle", "in.toml", "--csv", "in.toml"],
-        vec!["signal", "--vehicle", "x.wav.json", "--wav", "x.wav"],
-        vec!["signal", "--vehicle", "in.toml", "--sac", "./in.toml"],
-        vec!["analyse", "s.csv", "--csv", "s.csv"],
-        vec!["analyse", "sig.wav", "--png", "sig.wav"],
-        vec!["analyse", "sig.wav", "--csv", "sig.wav"],
-        vec![
-            "sweep",
-            "--vehicle",
-            "sw/peaks.csv",
-            "--speed",
-            "3",
-            "--out",
-            "sw",
-        ],
-        vec!["dispersion", "--ground", "soft.toml", "--csv", "soft.toml"],
-        vec![
-            "spectrum",
-            "--vehicle",
-            "in.toml",
-            "--estimator",
-            "welch",
-            "--csv",
-            "sw/../in.toml",
-        ],
-        vec![
-            "spectrum",
-            "--vehicle",
-            "leopard1",
-            "--ground",
-            "soft.toml",
-            "--compare-green",
-            "--png",
-            "soft.toml",
-        ],
+    let mut cases: Vec<&str> = vec![
+        "signal --vehicle in.toml --csv in.toml",
+        "signal --vehicle x.wav.json --wav x.wav",
+        "signal --vehicle in.toml --sac ./in.toml",
+        "analyse s.csv --csv s.csv",
+        "analyse sig.wav --png sig.wav",
+        "analyse sig.wav --csv sig.wav",
+        "sweep --vehicle sw/peaks.csv --speed 3 --out sw",
+        "dispersion --ground soft.toml --csv soft.toml",
+        "spectrum --vehicle in.toml --estimator welch --csv sw/../in.toml",
+        "spectrum --vehicle leopard1 --ground soft.toml --compare-green --png soft.toml",
     ];
     if cfg!(unix) {
-        cases.push(vec![
-            "spectrum",
-            "--vehicle",
-            "in.toml",
-            "--csv",
-            "link.csv",
-        ]);
+        cases.push("spectrum --vehicle in.toml --csv link.csv");
     }
     for args in &cases {
-        let o = run(d, args);
+        let o = run_words(d, args);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
         assert!(
             stderr(&o).contains("is the input file")
@@ -470,56 +382,34 @@ fn non_finite_records_and_values_beyond_f32_are_refused() {
     }
     std::fs::write(d.join("square.csv"), csv).unwrap();
     for (args, fragment) in [
+        ("analyse nan.wav --csv o.csv", "sample 500 is NaN"),
+        ("analyse inf.wav --csv o.csv", "sample 500 is inf"),
         (
-            &["analyse", "nan.wav", "--csv", "o.csv"][..],
-            "sample 500 is NaN",
-        ),
-        (
-            &["analyse", "inf.wav", "--csv", "o.csv"],
-            "sample 500 is inf",
-        ),
-        (
-            &["analyse", "big.wav", "--csv", "o.csv"],
+            "analyse big.wav --csv o.csv",
             "the PSD exceeds double precision",
         ),
         (
-            &["analyse", "neg.wav", "--csv", "o.csv"],
+            "analyse neg.wav --csv o.csv",
             "scale_factor = -1 is not allowed",
         ),
         (
-            &["analyse", "huge.csv", "--csv", "o.csv"],
+            "analyse huge.csv --csv o.csv",
             "the PSD exceeds double precision",
         ),
         (
-            &["analyse", "square.csv", "--csv", "o.csv"],
+            "analyse square.csv --csv o.csv",
             "exceeds double precision: rescale the record",
         ),
         (
-            &[
-                "signal",
-                "--vehicle",
-                "leopard1",
-                "--noise",
-                "1e300",
-                "--sac",
-                "n.sac",
-            ],
+            "signal --vehicle leopard1 --noise 1e300 --sac n.sac",
             "does not fit a 32-bit float",
         ),
         (
-            &[
-                "signal",
-                "--vehicle",
-                "leopard1",
-                "--range",
-                "1e-300",
-                "--sac",
-                "r.sac",
-            ],
+            "signal --vehicle leopard1 --range 1e-300 --sac r.sac",
             "does not fit a 32-bit float",
         ),
     ] {
-        let o = run(d, args);
+        let o = run_words(d, args);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
         assert!(stderr(&o).contains(fragment), "{args:?}: {}", stderr(&o));
     }
@@ -529,7 +419,7 @@ fn non_finite_records_and_values_beyond_f32_are_refused() {
     // A record scaled into range is analysed as before (the PSD is computed
     // on scaled samples and scaled back).
     std::fs::write(d.join("big.wav.json"), r#"{"scale_factor": 1e150}"#).unwrap();
-    let o = run(d, &["analyse", "big.wav", "--csv", "ok.csv"]);
+    let o = run_words(d, "analyse big.wav --csv ok.csv");
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let text = std::fs::read_to_string(d.join("ok.csv")).unwrap();
     assert!(!text.contains("NaN") && !text.contains("inf"), "{text}");
@@ -579,10 +469,10 @@ fn endless_inputs_are_cut_at_a_limit_and_fifos_are_read() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     for args in [
-        &["describe", "--vehicle", "/dev/zero"][..],
-        &["spectrum", "--vehicle", "leopard1", "--ground", "/dev/zero"],
+        "describe --vehicle /dev/zero",
+        "spectrum --vehicle leopard1 --ground /dev/zero",
     ] {
-        let o = run(d, args);
+        let o = run_words(d, args);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
         assert!(
             stderr(&o).contains("cannot read /dev/zero: longer than 16 MiB, the limit for a"),
@@ -600,7 +490,7 @@ fn endless_inputs_are_cut_at_a_limit_and_fifos_are_read() {
         std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("vehicles/fuchs.toml"))
             .unwrap();
     let writer = std::thread::spawn(move || std::fs::write(fifo, text).unwrap());
-    let o = run(d, &["describe", "--vehicle", "fifo"]);
+    let o = run_words(d, "describe --vehicle fifo");
     writer.join().unwrap();
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(String::from_utf8_lossy(&o.stdout).contains("Transportpanzer Fuchs"));
