@@ -23,6 +23,7 @@ fn main() -> seisig::Result<()> {
             transform: Transform::Fft,
             green: seisig::model::pipeline::GreenFunction::Rayleigh,
             layers: Vec::new(),
+            geometry: None,
         };
         let s = sc.compute()?;
         let ex = Explainers::for_vehicle(

@@ -47,6 +47,7 @@ pub fn paper_scenario(vehicle: &str) -> Result<(Scenario, String)> {
         transform: Transform::Exact,
         green: GreenFunction::Rayleigh,
         layers: Vec::new(),
+        geometry: None,
     };
     Ok((sc, ground.name))
 }

@@ -127,6 +127,7 @@ pub fn record(args: &SignalArgs) -> Result<(Record, String, String)> {
         speed_m_s: args.overrides.speed,
         loss_factor: args.overrides.loss_factor,
         transform: TransformArg::Exact.into(),
+        geometry: None,
     };
     let (sc, vsrc, gsrc, ground_name) = scenario(&args.vehicle, o, &model_args(args))?;
     let wav_sidecar = args.wav.as_deref().map(sidecar);

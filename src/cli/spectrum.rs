@@ -172,6 +172,14 @@ pub struct SpectrumArgs {
         allow_negative_numbers = true
     )]
     pub range: f64,
+    /// Each axle at its own distance: the path passes the sensor at this
+    /// closest distance, m (replaces --range; with --position).
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    pub offset: Option<f64>,
+    /// Position of the first axle along the path, m: 0 at the closest
+    /// approach, negative approaching, positive past it (needs --offset).
+    #[arg(long, value_name = "X", allow_negative_numbers = true)]
+    pub position: Option<f64>,
     /// --speed and --loss-factor.
     #[command(flatten)]
     pub overrides: OverrideArgs,
@@ -244,6 +252,8 @@ pub struct Overrides {
     pub loss_factor: Option<f64>,
     /// `--transform`.
     pub transform: Transform,
+    /// `--offset` and `--position`: each axle at its own distance.
+    pub geometry: Option<crate::model::pipeline::Geometry>,
 }
 
 /// `--sample-rate` is the FFT's: refuse it with the closed form (which has
@@ -307,6 +317,7 @@ pub fn scenario(
         transform: o.transform,
         green: m.green.into(),
         layers,
+        geometry: o.geometry,
     };
     sc.validate()?;
     Ok((sc, vsrc, gsrc, named.name))
@@ -381,6 +392,22 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
             "--json and --csv - would both write to stdout: give --csv a file path".into(),
         ));
     }
+    let geometry = match (args.offset, args.position) {
+        (None, None) => None,
+        (None, Some(_)) => {
+            return Err(Error::Usage(
+                "--position needs --offset (the closest distance of the path to the sensor)".into(),
+            ))
+        }
+        (Some(d), x) => Some(crate::model::pipeline::Geometry::new(d, x.unwrap_or(0.0))?),
+    };
+    if geometry.is_some() && (args.compare_green || args.estimator == EstimatorArg::Welch) {
+        return Err(Error::Usage(
+            "--offset/--position place each axle at its own distance in the Fourier spectrum; \
+             they do not apply with --compare-green or --estimator welch"
+                .into(),
+        ));
+    }
     if args.estimator == EstimatorArg::Welch {
         return welch(args);
     }
@@ -392,10 +419,12 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
     let mut ground = None;
     for v in &args.vehicle {
         let o = Overrides {
-            range_m: args.range,
+            // With a geometry, the summary's range is the first axle's distance.
+            range_m: geometry.map_or(args.range, |g| g.position_m.hypot(g.offset_m)),
             speed_m_s: args.overrides.speed,
             loss_factor: args.overrides.loss_factor,
             transform: args.transform.into(),
+            geometry,
         };
         let (sc, vsrc, gsrc, gname) = scenario(v, o, &args.model)?;
         ground = Some((gsrc, gname));
@@ -554,6 +583,8 @@ pub fn report(c: &Computed, gsrc: &Source, ground_name: &str, outputs: Vec<Strin
         velocity_note: summary::field_note("|v_z|", "(m/s)/Hz", &vel),
         outputs,
         warnings: s.notes.clone(),
+        geometry: sc.geometry,
+        axle_distances_m: sc.geometry.map(|g| g.distances(&sc.vehicle.axles)).unwrap_or_default(),
     }
 }
 
@@ -569,6 +600,7 @@ fn welch(args: &SpectrumArgs) -> Result<Outcome> {
         speed_m_s: args.overrides.speed,
         loss_factor: args.overrides.loss_factor,
         transform: Transform::Exact,
+        geometry: None,
     };
     let (sc, vsrc, gsrc, ground_name) = scenario(vehicle, o, &args.model)?;
     let stem = default_stem(&unique_stems(&[&vsrc]), &gsrc, sc.range_m) + "_welch";
@@ -630,6 +662,7 @@ fn compare_green(args: &SpectrumArgs) -> Result<Outcome> {
         speed_m_s: args.overrides.speed,
         loss_factor: args.overrides.loss_factor,
         transform: args.transform.into(),
+        geometry: None,
     };
     let (mut sc, vsrc, gsrc, ground_name) = scenario(vehicle, o, &args.model)?;
     let stem = default_stem(&unique_stems(&[&vsrc]), &gsrc, sc.range_m) + "_green";

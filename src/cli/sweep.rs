@@ -179,6 +179,7 @@ fn plan(args: &SweepArgs) -> Result<Plan> {
         speed_m_s: Some(speeds[0]),
         loss_factor: None,
         transform: args.transform.into(),
+        geometry: None,
     };
     let (base, vsrc, gsrc, ground_name) = scenario(&args.vehicle, o, &args.model)?;
     let losses = match &args.loss_factor {

@@ -131,6 +131,45 @@ pub enum GreenFunction {
     Full,
 }
 
+/// Where the vehicle is on a straight path past the sensor, so that each
+/// axle has its own distance (issue 11; the paper puts every axle at one
+/// distance ρ, the default).
+///
+/// The path passes the sensor at `offset_m`; the first axle is at
+/// `position_m` along it (0 at the closest approach, positive once past
+/// it: the vehicle drives towards +x) and axle n at position_m − E_1n, at
+/// distance ρ_n = ((position_m − E_1n)² + offset_m²)^{1/2}. Eq 11 (like the
+/// full wave field of a vertical point force) is axisymmetric, so the
+/// bearing enters only through ρ_n: v_z = F_t Σ_n e^{−iωE_1n/V} G(ω; ρ_n).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Geometry {
+    /// Closest distance of the path to the sensor, m.
+    pub offset_m: f64,
+    /// Position of the first axle along the path, m.
+    pub position_m: f64,
+}
+
+impl Geometry {
+    /// Checked constructor (`--offset` > 0, `--position` finite).
+    pub fn new(offset_m: f64, position_m: f64) -> Result<Self> {
+        let at = |e: Error| e.with_origin("command line");
+        require("--offset", offset_m, Bound::Positive).map_err(at)?;
+        if !position_m.is_finite() {
+            return Err(Error::invalid("command line", "--position", fmt_value(position_m), "must be finite"));
+        }
+        Ok(Geometry { offset_m, position_m })
+    }
+
+    /// ρ_n for every axle, m.
+    pub fn distances(&self, axles: &super::Axles) -> Vec<f64> {
+        axles
+            .positions_m()
+            .iter()
+            .map(|e| (self.position_m - e).hypot(self.offset_m))
+            .collect()
+    }
+}
+
 /// One case: a vehicle on a ground, a sensor at a distance.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scenario {
@@ -151,6 +190,10 @@ pub struct Scenario {
     /// Layers over `ground`, from the surface down (only with
     /// [`GreenFunction::Full`]; Eq 11 is for a homogeneous half space).
     pub layers: Vec<super::layered::Layer>,
+    /// Where the vehicle is (None: every axle at `range_m`, the paper's
+    /// approximation). With a geometry, `range_m` is not used for the
+    /// velocity; set it to the first axle's distance for the summaries.
+    pub geometry: Option<Geometry>,
 }
 
 /// The speed-independent stages on a grid ([`Scenario::fixed_stages`]).
@@ -160,6 +203,9 @@ pub struct FixedStages {
     pub axle_force_per_input: Vec<Complex64>,
     /// v_z/F_z at ρ, (m/s)/N, per bin (Eq 11).
     pub green: Vec<Complex64>,
+    /// With a [`Geometry`]: v_z/F at each axle's own distance, per axle and
+    /// bin (empty otherwise).
+    pub green_per_axle: Vec<Vec<Complex64>>,
 }
 
 /// Quantities derived from a scenario, for summaries and peak labels.
@@ -278,8 +324,12 @@ impl Scenario {
         if self.green != GreenFunction::Full || self.layers.is_empty() {
             return 0.0;
         }
-        self.layered()
-            .kernel_evaluations(self.grid.fmax_hz, self.grid.n_bins(), self.range_m)
+        let layered = self.layered();
+        let at = |r: f64| layered.kernel_evaluations(self.grid.fmax_hz, self.grid.n_bins(), r);
+        at(self.range_m)
+            + self
+                .geometry
+                .map_or(0.0, |g| g.distances(&self.vehicle.axles).iter().map(|&r| at(r)).sum())
     }
 
     /// Derived quantities.
@@ -337,14 +387,26 @@ impl Scenario {
             axle_force_per_input: (0..n)
                 .map(|k| wheel.axle_force_per_input(d_omega * k as f64))
                 .collect(),
-            green: match self.green {
-                GreenFunction::Rayleigh => RayleighGreen::new(&self.ground, self.rayleigh)
-                    .velocity_per_force_grid(d_omega, n, self.range_m),
-                GreenFunction::Full => {
-                    self.layered()
-                        .velocity_per_force_grid(d_omega, n, self.range_m)
-                }
+            green: self.green_at(self.range_m),
+            green_per_axle: match &self.geometry {
+                Some(g) => g
+                    .distances(&self.vehicle.axles)
+                    .iter()
+                    .map(|&r| self.green_at(r))
+                    .collect(),
+                None => Vec::new(),
             },
+        }
+    }
+
+    /// The Green's function v_z/F at distance `range_m` on the grid.
+    fn green_at(&self, range_m: f64) -> Vec<Complex64> {
+        let n = self.grid.n_bins();
+        let d_omega = TAU * self.grid.df_hz;
+        match self.green {
+            GreenFunction::Rayleigh => RayleighGreen::new(&self.ground, self.rayleigh)
+                .velocity_per_force_grid(d_omega, n, range_m),
+            GreenFunction::Full => self.layered().velocity_per_force_grid(d_omega, n, range_m),
         }
     }
 
@@ -453,11 +515,29 @@ impl Scenario {
             .collect();
         let force_vehicle: Vec<Complex64> =
             force_axle.iter().zip(&axles).map(|(f, a)| f * a).collect();
-        let velocity = force_vehicle
-            .iter()
-            .zip(green)
-            .map(|(f, g)| f * g)
-            .collect();
+        let velocity = if fixed.green_per_axle.is_empty() {
+            force_vehicle.iter().zip(green).map(|(f, g)| f * g).collect()
+        } else {
+            // Each axle from its own distance: F_t Σ_n e^{−iωE_1n/V} G(ω; ρ_n).
+            let delays: Vec<f64> = self
+                .vehicle
+                .axles
+                .positions_m()
+                .iter()
+                .map(|e| e / self.vehicle.speed_m_s)
+                .collect();
+            (0..n)
+                .map(|k| {
+                    let w = d_omega * k as f64;
+                    let sum: Complex64 = delays
+                        .iter()
+                        .zip(&fixed.green_per_axle)
+                        .map(|(d, g)| Complex64::from_polar(1.0, -w * d) * g[k])
+                        .sum();
+                    force_axle[k] * sum
+                })
+                .collect()
+        };
         Spectrum {
             frequency_hz,
             track_input,

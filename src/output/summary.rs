@@ -54,6 +54,10 @@ pub struct Report {
     pub outputs: Vec<String>,
     /// Notes and warnings about the case (e.g. wheel lift-off).
     pub warnings: Vec<String>,
+    /// Where the vehicle is, if each axle has its own distance.
+    pub geometry: Option<crate::model::pipeline::Geometry>,
+    /// Each axle's distance with a geometry, m (empty otherwise).
+    pub axle_distances_m: Vec<f64>,
 }
 
 /// One layer of a layered ground, as the summary reports it.
@@ -87,6 +91,16 @@ pub fn human(r: &Report) -> String {
         if r.layers.is_empty() { "" } else { " (half space)" },
         r.grid.window_s, r.grid.df_hz, r.grid.fmax_hz, r.bins
     ));
+    if let Some(g) = &r.geometry {
+        let (lo, hi) = r
+            .axle_distances_m
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(a, b), d| (a.min(*d), b.max(*d)));
+        line(format!(
+            "  geometry: path {} m from the sensor, first axle at x = {} m; each axle at its own distance, {lo:.3}-{hi:.3} m",
+            g.offset_m, g.position_m
+        ));
+    }
     if let (Some(fs), Some(n)) = (r.sample_rate_hz, r.fft_len) {
         line(format!("  transform: FFT, sample rate {fs} Hz, N = {n}"));
     } else {

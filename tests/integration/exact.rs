@@ -290,6 +290,7 @@ fn arb_scenario() -> impl Strategy<Value = Scenario> {
                 transform: Transform::default(),
                 green: GreenFunction::Rayleigh,
                 layers: vec![],
+                geometry: None,
             }
         })
 }

@@ -6,6 +6,7 @@ mod cli;
 mod exact;
 mod figures;
 mod full_wave;
+mod geometry;
 mod hardening;
 mod layered;
 mod paper;

@@ -61,6 +61,7 @@ proptest! {
             transform: Transform::Fft,
             green: seisig::model::pipeline::GreenFunction::Rayleigh,
             layers: Vec::new(),
+            geometry: None,
         };
         match sc.compute() {
             Ok(s) => {
@@ -100,6 +101,7 @@ proptest! {
             transform: if fft { Transform::Fft } else { Transform::Exact },
             green: seisig::model::pipeline::GreenFunction::Rayleigh,
             layers: Vec::new(),
+            geometry: None,
         };
         match sc.validate() {
             Err(e) => prop_assert!(e.is_input() && !e.to_string().is_empty(), "{}", e),
