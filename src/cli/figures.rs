@@ -50,17 +50,15 @@ pub fn run(args: &FiguresArgs) -> Result<Outcome> {
     }
     atomic::write_all(&files)?;
     let full = args.green == super::spectrum::GreenArg::Full;
+    let mut text = String::new();
     for f in &figures {
         let note = if full && f.ground_vibration {
             " (full wave field, not Eq 11)"
         } else {
             ""
         };
-        println!(
-            "fig{}.{ext}  fig{}.csv  {}{note}",
-            f.number, f.number, f.caption
-        );
+        text += &format!("fig{}.{ext}  fig{}.csv  {}{note}\n", f.number, f.number, f.caption);
     }
-    println!("wrote {} files to {}", files.len(), args.out.display());
-    Ok(Outcome::Done)
+    text += &format!("wrote {} files to {}\n", files.len(), args.out.display());
+    super::finish(&text, None)
 }

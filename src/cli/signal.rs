@@ -356,8 +356,11 @@ pub fn run(args: &SignalArgs) -> Result<Outcome> {
             samples: &r.samples,
             station: "SEISIG",
             event: &vehicle,
-            component: "HHZ",
+            component: &sac::channel(r.sample_rate_hz, r.unit == Unit::VoltageV),
             velocity: r.unit == Unit::VelocityMS,
+            network: "XX",
+            // Stationary: the range; pass-by: the path's closest distance.
+            distance_m: Some(args.offset.unwrap_or(args.range)),
         };
         files.push((p.clone(), sac::to_bytes(&t)?));
     }
@@ -396,6 +399,8 @@ pub fn run(args: &SignalArgs) -> Result<Outcome> {
     }
     if !files.is_empty() {
         text.push_str(&format!("  wrote {}\n", super::paths(&files)));
+    } else if stdout_csv.is_none() {
+        text.push_str("  nothing written: give --csv, --wav, --sac, --png or --spectrogram\n");
     }
     super::finish(&text, stdout_csv.as_deref())
 }
@@ -476,15 +481,17 @@ pub fn psd_files(
         out.push(b',');
         out.extend_from_slice(b.format(*p).as_bytes());
         out.push(b',');
-        // dB of an exact zero is −∞: written as the lowest finite level instead of a non-number.
-        let db = if *p > 0.0 { 10.0 * p.log10() } else { -999.0 };
-        out.extend_from_slice(b.format(db).as_bytes());
+        // dB of an exact zero is −∞: the field is left empty (a missing
+        // value to pandas and MATLAB), never a sentinel level.
+        if *p > 0.0 {
+            out.extend_from_slice(b.format(10.0 * p.log10()).as_bytes());
+        }
         out.push(b'\n');
     }
     let side = serde_json::json!({
         "source": source,
         "estimator": "welch",
-        "scaling": "one-sided power spectral density (scipy.signal.welch scaling='density'); dB = 10 log10(PSD / 1 unit^2/Hz); -999 marks an exact zero",
+        "scaling": "one-sided power spectral density (scipy.signal.welch scaling='density'); dB = 10 log10(PSD / 1 unit^2/Hz); empty where the PSD is exactly 0",
         "unit": format!("{}/Hz", r.unit.squared()),
         "taper": Taper::from(w.taper),
         "segment_samples": psd.segment_len,
@@ -543,7 +550,7 @@ pub struct AnalyseArgs {
     #[command(flatten)]
     pub welch: WelchArgs,
     /// Highest frequency written, Hz [default: Nyquist].
-    #[arg(long, value_name = "HZ")]
+    #[arg(long, value_name = "HZ", allow_negative_numbers = true)]
     pub fmax: Option<f64>,
     /// Write the PSD as CSV (`-` for stdout); a JSON sidecar PATH.json states the scaling.
     #[arg(long, value_name = "PATH")]
@@ -743,6 +750,10 @@ pub fn analyse(args: &AnalyseArgs) -> Result<Outcome> {
     )?;
     let r = read_record(&args.file)?;
     let psd = psd_of(&r, &args.welch)?;
+    if let Some(f) = args.fmax {
+        crate::model::check::require("--fmax", f, crate::model::check::Bound::Positive)
+            .map_err(|e| e.with_origin("command line"))?;
+    }
     let fmax = args.fmax.unwrap_or(r.sample_rate_hz / 2.0);
     let source = args.file.display().to_string();
     let (csv, side) = psd_files(&psd, &r, &args.welch, fmax, &source);

@@ -527,9 +527,18 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
             many => summary::json_list(many),
         }
     } else {
+        // One "wrote …" line for the whole run, after the last vehicle.
+        let last = reports.len().saturating_sub(1);
         reports
             .iter()
-            .map(summary::human)
+            .enumerate()
+            .map(|(i, r)| {
+                if i == last {
+                    summary::human(r)
+                } else {
+                    summary::human(&Report { outputs: Vec::new(), ..r.clone() })
+                }
+            })
             .collect::<Vec<_>>()
             .join("\n")
     };
@@ -595,6 +604,21 @@ fn welch(args: &SpectrumArgs) -> Result<Outcome> {
     let [vehicle] = args.vehicle.as_slice() else {
         return Err(Error::Usage("--estimator welch takes one --vehicle".into()));
     };
+    // What the Welch estimate does not use is refused, not ignored.
+    let unused = [
+        (args.plot != PlotArg::Velocity, "--plot (the Welch estimate is of the velocity)"),
+        (args.log_freq, "--log-freq"),
+        (args.db, "--db (the PSD is plotted in dB already)"),
+        (
+            args.model.df != 0.1,
+            "--df (the resolution is the sample rate over --segment's samples)",
+        ),
+    ];
+    if let Some((_, flag)) = unused.iter().find(|(given, _)| *given) {
+        return Err(Error::Usage(format!(
+            "{flag} does not apply with --estimator welch"
+        )));
+    }
     let o = Overrides {
         range_m: args.range,
         speed_m_s: args.overrides.speed,
@@ -639,12 +663,13 @@ fn welch(args: &SpectrumArgs) -> Result<Outcome> {
     }
     atomic::write_all(&files)?;
     let text = format!(
-        "seisig spectrum (Welch): {title}\n  {} samples at {fs} Hz, {} segments of {} samples, overlap {}, {:?} taper\n  wrote {}\n",
+        "seisig spectrum (Welch): {title}\n  {} samples at {fs} Hz, {} segments of {} samples, overlap {}, {:?} taper, resolution {} Hz\n  wrote {}\n",
         record.samples.len(),
         psd.segments,
         psd.segment_len,
         args.welch.overlap,
         args.welch.taper,
+        crate::model::decimal::grid_point(0.0, 1, fs / psd.segment_len as f64),
         super::paths(&files)
     );
     let to_stdout = csv_dest == Some(Destination::Stdout);

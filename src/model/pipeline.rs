@@ -355,7 +355,8 @@ impl Scenario {
             Some(fs) if fs < floor => (
                 floor,
                 Some(format!(
-                    "note: --sample-rate {fs} Hz gives fewer than {MIN_SAMPLES_PER_PULSE} samples per pulse                      at V/a = {f_tr:.2} Hz; raised to {floor:.0} Hz (the automatic rate is {auto:.0} Hz)"
+                    "note: --sample-rate {fs} Hz gives fewer than {MIN_SAMPLES_PER_PULSE} samples per pulse \
+                     at V/a = {f_tr:.2} Hz; raised to {floor:.0} Hz (the automatic rate is {auto:.0} Hz)"
                 )),
             ),
             Some(fs) if fs < auto => (

@@ -24,8 +24,30 @@ pub struct Trace<'a> {
     pub event: &'a str,
     /// Component (8 characters at most), e.g. "HHZ".
     pub component: &'a str,
-    /// True for velocity (IDEP = IVEL), false for volts (IUNKN).
+    /// True for velocity (IDEP = IVEL), false for volts (IVOLTS).
     pub velocity: bool,
+    /// Network code (2 characters at most; "XX" is FDSN's code for data of
+    /// no registered network).
+    pub network: &'a str,
+    /// Source-to-receiver distance, m (DIST is written in km), if known.
+    pub distance_m: Option<f64>,
+}
+
+/// The SEED channel code of a vertical short-period sensor (corner period
+/// under 10 s, as a geophone) sampled at `fs`: the band code by sample rate
+/// (SEED Manual v2.4, Appendix A: G ≥ 1000 Hz, D 250-1000, E 80-250,
+/// S 10-80, M 1-10, L below), the instrument code H (high-gain
+/// seismometer: ground velocity) or P (geophone output in volts), and Z.
+pub fn channel(fs: f64, geophone: bool) -> String {
+    let band = match fs {
+        f if f >= 1000.0 => 'G',
+        f if f >= 250.0 => 'D',
+        f if f >= 80.0 => 'E',
+        f if f >= 10.0 => 'S',
+        f if f > 1.0 => 'M',
+        _ => 'L',
+    };
+    format!("{band}{}Z", if geophone { 'P' } else { 'H' })
 }
 
 fn text(out: &mut [u8], s: &str) {
@@ -95,6 +117,9 @@ pub fn to_bytes(t: &Trace) -> Result<Vec<u8>> {
         // The mean of samples that fit may still be tiny: flushed to 0 if so.
     let mean = sum / n.max(1) as f64;
     f[56] = flushed_f32(mean).ok_or_else(|| not_f32("the SAC mean (DEPMEN)", mean))?;
+    if let Some(d) = t.distance_m {
+        f[50] = to_f32("the SAC distance (DIST, km)", d / 1000.0)?; // DIST
+    }
     // Reference time 1970-001 00:00:00.000 (the record's own clock).
     i[0] = 1970; // NZYEAR
     i[1] = 1; // NZJDAY
@@ -105,7 +130,7 @@ pub fn to_bytes(t: &Trace) -> Result<Vec<u8>> {
     i[6] = 6; // NVHDR
     i[9] = n as i32; // NPTS
     i[15] = 1; // IFTYPE = ITIME
-    i[16] = if t.velocity { 7 } else { 5 }; // IDEP = IVEL or IUNKN
+    i[16] = if t.velocity { 7 } else { 50 }; // IDEP = IVEL or IVOLTS
     i[17] = 9; // IZTYPE = IB (reference = begin time)
     i[35] = 1; // LEVEN
     i[36] = 0; // LPSPOL
@@ -134,6 +159,7 @@ pub fn to_bytes(t: &Trace) -> Result<Vec<u8>> {
     text(&mut chars[0..8], t.station); // KSTNM
     text(&mut chars[8..24], t.event); // KEVNM
     text(&mut chars[160..168], t.component); // KCMPNM
+    text(&mut chars[168..176], t.network); // KNETWK
     out.extend_from_slice(&chars);
     for (j, x) in t.samples.iter().enumerate() {
         // Below the peak, digits lost to f32's range are the usual
@@ -159,6 +185,8 @@ mod tests {
             event: "leopard1",
             component: "HHZ",
             velocity: true,
+            network: "XX",
+            distance_m: Some(11.8),
         })
         .unwrap();
         assert_eq!(b.len(), 632 + 12);
@@ -168,6 +196,10 @@ mod tests {
         assert_eq!(i32::from_le_bytes(word(70 + 9)), 3);
         assert_eq!(&b[440..444], b"SEIS");
         assert_eq!(&b[600..603], b"HHZ");
+        assert_eq!(&b[608..610], b"XX");
+        assert_eq!(f32::from_le_bytes(word(50)), 0.0118);
+        assert_eq!(i32::from_le_bytes(word(70 + 16)), 7);
+        assert_eq!((channel(2000.0, false), channel(500.0, true), channel(100.0, false)), ("GHZ".into(), "DPZ".into(), "EHZ".into()));
         assert_eq!(f32::from_le_bytes([b[640], b[641], b[642], b[643]]), -2.0);
     }
 
@@ -181,6 +213,8 @@ mod tests {
             event: "e",
             component: "HHZ",
             velocity: true,
+            network: "XX",
+            distance_m: None,
         };
         for (s, delta) in [
             (&[0.0, 1e39][..], 1e-3),

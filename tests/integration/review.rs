@@ -1,0 +1,98 @@
+//! Smaller defects found by review (issue 11, item 8), one test each.
+
+use crate::reference::*;
+
+fn text(out: &std::process::Output) -> (String, String) {
+    (String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
+}
+
+#[test]
+fn analyse_refuses_a_bad_fmax() {
+    let dir = tempfile::tempdir().unwrap();
+    seisig(dir.path()).args(["signal", "--vehicle", "leopard1", "--duration", "2", "--csv", "s.csv"]).assert().success();
+    for bad in ["nan", "0", "-1"] {
+        let out = seisig(dir.path()).args(["analyse", "s.csv", "--fmax", bad, "--csv", "p.csv"]).output().unwrap();
+        let (_, err) = text(&out);
+        assert_eq!(out.status.code(), Some(2), "--fmax {bad}: {err}");
+        assert!(err.contains("--fmax"), "{err}");
+        assert!(!dir.path().join("p.csv").exists());
+    }
+}
+
+#[test]
+fn welch_estimator_refuses_what_it_would_ignore_and_states_its_resolution() {
+    let dir = tempfile::tempdir().unwrap();
+    for extra in [&["--df", "0.5"][..], &["--plot", "force"], &["--log-freq"], &["--db"]] {
+        let mut args = vec!["spectrum", "--vehicle", "leopard1", "--estimator", "welch", "--window", "4", "--csv", "w.csv"];
+        args.extend_from_slice(extra);
+        let out = seisig(dir.path()).args(&args).output().unwrap();
+        let (_, err) = text(&out);
+        assert_eq!(out.status.code(), Some(2), "{extra:?}: {err}");
+        assert!(err.contains("does not apply with --estimator welch"), "{err}");
+    }
+    let out = seisig(dir.path())
+        .args(["spectrum", "--vehicle", "leopard1", "--estimator", "welch", "--window", "4", "--segment", "0.5", "--csv", "w.csv"])
+        .output()
+        .unwrap();
+    assert!(text(&out).0.contains("resolution 2 Hz"), "{}", text(&out).0);
+}
+
+#[test]
+fn signal_without_an_output_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = seisig(dir.path()).args(["signal", "--vehicle", "leopard1", "--duration", "1"]).output().unwrap();
+    assert!(out.status.success());
+    assert!(text(&out).0.contains("nothing written: give --csv"), "{}", text(&out).0);
+}
+
+#[test]
+fn several_vehicles_say_wrote_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = seisig(dir.path()).args(["spectrum", "--vehicle", "leopard1", "--vehicle", "fuchs"]).output().unwrap();
+    assert!(out.status.success());
+    assert_eq!(text(&out).0.matches("wrote ").count(), 1, "{}", text(&out).0);
+}
+
+#[test]
+fn sweep_json_records_the_greens_function_and_the_layers() {
+    let dir = tempfile::tempdir().unwrap();
+    let ground = format!("{}/tests/data/soft_layer.toml", env!("CARGO_MANIFEST_DIR"));
+    seisig(dir.path())
+        .args(["sweep", "--vehicle", "leopard1", "--ground", &ground, "--green", "full", "--speed", "3.9", "--fmax", "20", "--spectra", "none", "--out", "sw"])
+        .assert()
+        .success();
+    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("sw/sweep.json")).unwrap()).unwrap();
+    assert_eq!(json["green"], "full");
+    assert_eq!(json["layers"].as_array().unwrap().len(), 1, "{json}");
+    assert!(json["layers"][0]["thickness_m"].as_f64().unwrap() > 0.0);
+}
+
+/// A PSD of exactly zero has no dB value: the field is empty, not −999.
+#[test]
+fn psd_db_of_an_exact_zero_is_empty() {
+    let dir = tempfile::tempdir().unwrap();
+    let rows: String = (0..256).map(|j| format!("{},0\n", j as f64 / 100.0)).collect();
+    std::fs::write(dir.path().join("z.csv"), format!("time_s,velocity_m_s\n{rows}")).unwrap();
+    seisig(dir.path()).args(["analyse", "z.csv", "--segment", "0.64", "--csv", "p.csv"]).assert().success();
+    let csv = std::fs::read_to_string(dir.path().join("p.csv")).unwrap();
+    let row = csv.lines().nth(1).unwrap();
+    assert!(row.ends_with(",0.0,") && !csv.contains("-999"), "{row}");
+}
+
+/// The SAC header: the channel's band code follows the sample rate, volts
+/// are IVOLTS (50), DIST is the range in km, the network is XX.
+#[test]
+fn sac_header_follows_the_rate_the_unit_and_the_range() {
+    let dir = tempfile::tempdir().unwrap();
+    seisig(dir.path())
+        .args(["signal", "--vehicle", "leopard1", "--range", "25", "--duration", "1", "--sample-rate", "500", "--geophone", "10,0.7,28.8", "--sac", "g.sac"])
+        .assert()
+        .success();
+    let b = std::fs::read(dir.path().join("g.sac")).unwrap();
+    let f = |k: usize| f32::from_le_bytes([b[4 * k], b[4 * k + 1], b[4 * k + 2], b[4 * k + 3]]);
+    let i = |k: usize| i32::from_le_bytes([b[280 + 4 * k], b[281 + 4 * k], b[282 + 4 * k], b[283 + 4 * k]]);
+    assert_eq!(f(50), 0.025);
+    assert_eq!(i(16), 50);
+    assert_eq!(&b[440 + 160..440 + 163], b"DPZ");
+    assert_eq!(&b[440 + 168..440 + 170], b"XX");
+}
