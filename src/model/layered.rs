@@ -5,17 +5,32 @@
 //! **Method**: for a trial phase velocity c at angular frequency ω
 //! (k = ω/c), the P-SV field in each layer is written with the potentials
 //! φ, Ψ (u_x = i(kφ + Ψ′), u_z = φ′ + kΨ, so that every quantity is real),
-//! on the basis C = cosh(νz), S = sinh(νz)/ν (cos κz and sin κz/κ where
-//! ν² = k² − ω²/c² < 0: the same analytic functions of ν², so nothing
-//! changes sign where a layer turns from evanescent to propagating), each
-//! scaled by e^{−νh} to stay below 1. In the half space only the decaying
-//! e^{−νz} solutions are kept. The free surface (σ_zz = σ_xz = 0) and
-//! continuity of (u_x, u_z, σ_zz, σ_xz) at every interface give a square
-//! real system whose determinant D(c) vanishes at the modes; its sign comes
-//! from an LU factorisation (no overflow), the fundamental mode is the
+//! each on two solutions of f″ = ν²f (ν² = k² − ω²/v²) that stay of order
+//! one at both faces of the layer for any k·h: cos κz and sin(κz)/κ where
+//! the wave propagates (ν² = −κ² < 0), cosh νz and sinh(νz)/ν where it is
+//! evanescent but νh < 1, and e^{−νz}, e^{−ν(h−z)}, each referred to the
+//! face it decays from, where νh ≥ 1 (the exponent-split, face-referenced
+//! basis of the global-matrix method: Knopoff 1964, BSSA 54, 431-438;
+//! Schmidt & Tango 1986, GJRAS 84, 331-359; Lowe 1995, IEEE UFFC 42,
+//! 525-542, on why the cosh/sinh form fails at large frequency-thickness).
+//! The three bases differ by matrices of positive determinant, so the sign
+//! of the determinant is that of one analytic function of c. In the half
+//! space only the decaying e^{−νz} solutions are kept. The free surface
+//! (σ_zz = σ_xz = 0) and continuity of (u_x, u_z, σ_zz, σ_xz) at every
+//! interface give a square real system, equilibrated (rows and columns to
+//! unit largest entry), whose determinant D(c) vanishes at the modes; its
+//! sign comes from an LU factorisation, the fundamental mode is the
 //! first sign change of D when c rises from below the slowest shear speed,
 //! refined by bisection. Elastic (the loss factors do not move the modes
 //! to first order). Checked against disba (PyPI) in the tests.
+//!
+//! (Until issue 11, item 9, the evanescent layers were on cosh νz and
+//! sinh(νz)/ν scaled by e^{−νh}: at the top face both are about e^{−νh},
+//! at the bottom both about ½(1, ν), so the two columns agree to about
+//! e^{−2νh}, and the determinant carried a relative rounding error of about
+//! 1e-16·e^{2νh}, which at large νh swamps it; the scan, from half the
+//! slowest shear speed, then took the noise for a root, e.g. 54-56 m/s
+//! above 151 Hz on a site whose fundamental mode is 101.09 m/s.)
 //!
 //! **The wave field** ([`LayeredGround::displacement_per_force`]): the same
 //! layer system in complex arithmetic, with complex speeds c(1 + iγ) per
@@ -108,19 +123,39 @@ impl Medium {
     }
 }
 
-/// cosh(νz)·e^{−νh}, sinh(νz)/ν·e^{−νh} and their z-derivatives, for ν² of either sign.
-fn basis(nu2: f64, z: f64, h: f64) -> [(f64, f64); 2] {
-    if nu2 > 0.0 {
-        let nu = nu2.sqrt();
-        let scale = (-nu * h).exp();
-        let (c, s) = ((nu * z).cosh() * scale, (nu * z).sinh() / nu * scale);
-        [(c, nu2 * s), (s, c)]
-    } else if nu2 < 0.0 {
+/// Two independent solutions of f″ = ν²f in a layer of thickness h (real
+/// ν², either sign), as (value, slope) at the top face z = 0 and at the
+/// bottom face z = h, none of them larger than about max(1, |ν|, h) (the
+/// real counterpart of [`lossy_basis`]): cos κz and sin(κz)/κ where
+/// ν² = −κ² < 0 (bounded for any κh); cosh νz and sinh(νz)/ν where
+/// 0 ≤ νh < 1; and e^{−νz}, e^{−ν(h−z)} (each referred to the face it
+/// decays from) where νh ≥ 1, so that a thick evanescent layer never
+/// carries e^{+νh} (which, next to its partner e^{−νh}, left the
+/// determinant's sign to rounding at large νh).
+/// The exponential pair is the cosh/sinh pair times a matrix of
+/// determinant 2νe^{−νh} > 0, so the secular determinant's sign is that of
+/// one analytic function of c on every branch.
+fn face_basis(nu2: f64, h: f64) -> [[(f64, f64); 2]; 2] {
+    let at = |f: &dyn Fn(f64) -> [(f64, f64); 2]| [f(0.0), f(h)];
+    if nu2 < 0.0 {
         let kappa = (-nu2).sqrt();
-        let (c, s) = ((kappa * z).cos(), (kappa * z).sin() / kappa);
-        [(c, nu2 * s), (s, c)]
+        at(&|z| {
+            let (sin, cos) = (kappa * z).sin_cos();
+            [(cos, -kappa * sin), (sin / kappa, cos)]
+        })
+    } else if nu2 * h * h < 1.0 {
+        if nu2 == 0.0 {
+            return at(&|z| [(1.0, 0.0), (z, 1.0)]);
+        }
+        let nu = nu2.sqrt();
+        at(&|z| {
+            let (c, s) = ((nu * z).cosh(), (nu * z).sinh() / nu);
+            [(c, nu2 * s), (s, c)]
+        })
     } else {
-        [(1.0, 0.0), (z, 1.0)]
+        let nu = nu2.sqrt();
+        let d = (-nu * h).exp();
+        [[(1.0, -nu), (d, nu * d)], [(d, -nu * d), (1.0, nu)]]
     }
 }
 
@@ -166,7 +201,12 @@ impl LayeredGround {
     ///
     /// Rows: 0-1 the free surface (S, T of layer 1 at z = 0); then four
     /// per interface i: state(layer i, bottom) − state(below, top) = 0.
-    /// Columns: four per layer (φ C, φ S, Ψ C, Ψ S), two for the half space.
+    /// Columns: four per layer (φ and Ψ, each on the two functions of
+    /// [`face_basis`]), two for the half space; rows and columns are scaled
+    /// to unit largest entry ([`equilibrate`]) before the LU factorisation.
+    /// No entry exceeds its row's scale by more than a factor of order one,
+    /// so the sign is right for any k·h (a thick layer only decouples its
+    /// faces, its e^{−νh} underflowing harmlessly to 0).
     pub fn secular_sign(&self, omega: f64, c: f64) -> f64 {
         let k = omega / c;
         let n = 4 * self.layers.len() + 2;
@@ -180,17 +220,18 @@ impl LayeredGround {
                 k * k - omega * omega * m.inv_cp2,
                 k * k - omega * omega * m.inv_cs2,
             );
-            let states = |z: f64| {
-                let (bp, bs) = (basis(np2, z, h), basis(ns2, z, h));
+            let (bp, bs) = (face_basis(np2, h), face_basis(ns2, h));
+            let states = |face: usize| {
+                let (p, s) = (bp[face], bs[face]);
                 [
-                    phi_state(&m, k, omega, bp[0].0, bp[0].1, mu_ref),
-                    phi_state(&m, k, omega, bp[1].0, bp[1].1, mu_ref),
-                    psi_state(&m, k, omega, bs[0].0, bs[0].1, mu_ref),
-                    psi_state(&m, k, omega, bs[1].0, bs[1].1, mu_ref),
+                    phi_state(&m, k, omega, p[0].0, p[0].1, mu_ref),
+                    phi_state(&m, k, omega, p[1].0, p[1].1, mu_ref),
+                    psi_state(&m, k, omega, s[0].0, s[0].1, mu_ref),
+                    psi_state(&m, k, omega, s[1].0, s[1].1, mu_ref),
                 ]
             };
             let col = 4 * l;
-            for (j, st) in states(0.0).iter().enumerate() {
+            for (j, st) in states(0).iter().enumerate() {
                 if l == 0 {
                     a[col + j] = st[2];
                     a[n + col + j] = st[3];
@@ -202,7 +243,7 @@ impl LayeredGround {
                 }
             }
             let r = interface_row(l);
-            for (j, st) in states(h).iter().enumerate() {
+            for (j, st) in states(1).iter().enumerate() {
                 for (i, v) in st.iter().enumerate() {
                     a[(r + i) * n + col + j] = *v;
                 }
@@ -233,6 +274,7 @@ impl LayeredGround {
                 }
             }
         }
+        equilibrate(&mut a, n);
         lu_sign(&mut a, n)
     }
 
@@ -266,6 +308,26 @@ impl LayeredGround {
             s0 = s1;
         }
         None
+    }
+}
+
+/// Scale every row, then every column, of a (n × n, row-major) by the
+/// inverse of its largest magnitude: positive factors, so the determinant
+/// keeps its sign, and the displacement rows (∝ k) and stress rows (∝ μk²
+/// of layers of very different stiffness) become comparable for the
+/// pivoting.
+fn equilibrate(a: &mut [f64], n: usize) {
+    for row in a.chunks_mut(n) {
+        let m = row.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        if m > 0.0 {
+            row.iter_mut().for_each(|v| *v /= m);
+        }
+    }
+    for j in 0..n {
+        let m = (0..n).fold(0.0_f64, |m, i| m.max(a[i * n + j].abs()));
+        if m > 0.0 {
+            (0..n).for_each(|i| a[i * n + j] /= m);
+        }
     }
 }
 
