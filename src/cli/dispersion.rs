@@ -65,6 +65,7 @@ pub fn curve(g: &NamedGround, fmin: f64, fmax: f64, df: f64) -> Result<Vec<(f64,
         return Err(Error::Usage(format!("--fmin {fmin} to --fmax {fmax} by --df {df}: need fmax >= fmin and at most 100000 steps")));
     }
     let layered = g.layered();
+    let (c_min, c_max) = layered.rayleigh_band();
     let n = ((fmax - fmin) / df * (1.0 + 1e-12)).floor() as usize + 1;
     use rayon::prelude::*;
     (0..n)
@@ -74,7 +75,7 @@ pub fn curve(g: &NamedGround, fmin: f64, fmax: f64, df: f64) -> Result<Vec<(f64,
             layered
                 .fundamental_phase_velocity(f)
                 .map(|c| (f, c))
-                .ok_or_else(|| Error::Usage(format!("no fundamental Rayleigh mode found at {f} Hz below the half space's shear speed")))
+                .ok_or_else(|| Error::Usage(format!("no fundamental Rayleigh mode found at {f} Hz between {c_min:.2} m/s (the smallest Rayleigh speed of the materials) and {c_max:.2} m/s (the half space's shear speed): above that a mode radiates into the half space")))
         })
         .collect()
 }

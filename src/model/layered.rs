@@ -19,10 +19,15 @@
 //! (σ_zz = σ_xz = 0) and continuity of (u_x, u_z, σ_zz, σ_xz) at every
 //! interface give a square real system, equilibrated (rows and columns to
 //! unit largest entry), whose determinant D(c) vanishes at the modes; its
-//! sign comes from an LU factorisation, the fundamental mode is the
-//! first sign change of D when c rises from below the slowest shear speed,
-//! refined by bisection. Elastic (the loss factors do not move the modes
-//! to first order). Checked against disba (PyPI) in the tests.
+//! sign comes from an LU factorisation. The fundamental mode is the first
+//! sign change of D when c rises through the physical band
+//! ([`LayeredGround::rayleigh_band`]: from the smallest Rayleigh speed of
+//! any material to the half space's shear speed), on trial speeds that no
+//! layer's vertical phase turns by more than π/8 between
+//! ([`LayeredGround::scan_speeds`]), refined by bisection. Elastic (the
+//! loss factors do not move the modes to first order). Checked against
+//! disba 0.7.0 (PyPI) on seven profiles from 0.5 to 500 Hz, k·h up to
+//! about 1200 (tests/integration/dispersion.rs; worst seen 1e-6).
 //!
 //! (Until issue 11, item 9, the evanescent layers were on cosh νz and
 //! sinh(νz)/ν scaled by e^{−νh}: at the top face both are about e^{−νh},
@@ -55,7 +60,7 @@
 use num_complex::Complex64;
 
 use super::check::{require, Bound};
-use super::ground::Ground;
+use super::ground::{rayleigh_ratio, Ground};
 use super::principal_sqrt;
 use super::quadrature::gauss_legendre_panels;
 use crate::Result;
@@ -278,36 +283,113 @@ impl LayeredGround {
         lu_sign(&mut a, n)
     }
 
-    /// Phase velocity of the fundamental Rayleigh mode at `freq_hz`, m/s
-    /// (None if no root below the half space's shear speed).
+    /// The band (c_min, c_max) in which a fundamental Rayleigh mode's phase
+    /// velocity can lie, m/s: c_max is the half space's shear speed (at and
+    /// above it the half space carries a propagating S wave, so the mode
+    /// radiates into it: a leaky mode, not a normal one; Aki & Richards 2002,
+    /// *Quantitative Seismology*, §7.2), c_min the smallest Rayleigh speed
+    /// of any of the materials, the high-frequency limit of the fundamental
+    /// mode when that material is on top, and below which no mode lies
+    /// (Wathelet 2005, PhD thesis, Université de Liège, §3.4.1
+    /// "Physical search interval", bounds the search by the Rayleigh speed
+    /// of the slowest layer; Herrmann's surf96, as in disba, starts its
+    /// search from 0.9 of it). The minimum over all materials is at most
+    /// that slowest layer's Rayleigh speed, so the band is never narrower
+    /// than theirs; tests/integration/dispersion.rs checks on random
+    /// profiles that the secular determinant has no root below it.
+    pub fn rayleigh_band(&self) -> (f64, f64) {
+        let c_min = self
+            .layers
+            .iter()
+            .map(|l| &l.material)
+            .chain([&self.half_space])
+            .map(|g| rayleigh_ratio(g.poisson_ratio) * g.shear_speed())
+            .fold(f64::INFINITY, f64::min);
+        (c_min, self.half_space.shear_speed())
+    }
+
+    /// Phase velocity of the fundamental Rayleigh mode at `freq_hz`, m/s:
+    /// the lowest root of the secular determinant in [`Self::rayleigh_band`]
+    /// (None if it has none there, e.g. a stiff layer over a soft half
+    /// space above the frequency where the mode turns leaky).
+    ///
+    /// The scan starts a relative 1e-6 below c_min (the root of a
+    /// homogeneous ground is c_min itself, and at large k·h the root of a
+    /// ground whose top layer is the slowest is c_min to rounding) and ends
+    /// 1e-9 below c_max, on the trial speeds of [`Self::scan_speeds`]; the
+    /// first sign change is bisected to 1e-15 relative, and the result
+    /// raised to c_min if rounding left it below: it is always in
+    /// [c_min, c_max).
     pub fn fundamental_phase_velocity(&self, freq_hz: f64) -> Option<f64> {
         let omega = std::f64::consts::TAU * freq_hz;
-        let (lo, hi) = (
-            0.5 * self.min_shear_speed(),
-            self.half_space.shear_speed() * (1.0 - 1e-9),
-        );
-        let steps = 2000;
-        let mut c0 = lo;
+        let c_min = self.rayleigh_band().0;
+        let speeds = self.scan_speeds(omega);
+        let mut c0 = speeds[0];
         let mut s0 = self.secular_sign(omega, c0);
-        for i in 1..=steps {
-            let c1 = lo + (hi - lo) * i as f64 / steps as f64;
+        if s0 == 0.0 {
+            return Some(c_min);
+        }
+        for &c1 in &speeds[1..] {
             let s1 = self.secular_sign(omega, c1);
-            if s1 != s0 || s1 == 0.0 {
+            if s1 != s0 {
                 let (mut a, mut b) = (c0, c1);
-                for _ in 0..60 {
+                while b - a > 1e-15 * b {
                     let mid = 0.5 * (a + b);
+                    if mid <= a || mid >= b {
+                        break;
+                    }
                     if self.secular_sign(omega, mid) == s0 {
                         a = mid;
                     } else {
                         b = mid;
                     }
                 }
-                return Some(0.5 * (a + b));
+                return Some((0.5 * (a + b)).max(c_min));
             }
             c0 = c1;
             s0 = s1;
         }
         None
+    }
+
+    /// The trial phase velocities of the root scan at angular frequency ω,
+    /// ascending, from just below c_min to just below c_max
+    /// ([`Self::rayleigh_band`]): 400 even steps, and, for every layer and
+    /// each of its body-wave speeds v inside the band, v itself and the
+    /// speeds at which the wave's vertical phase across the layer,
+    /// θ(c) = ωh(1/v² − 1/c²)^{1/2}, is a multiple of π/8. Between two trial
+    /// speeds no layer's P or S phase turns by more than π/8, so the modes
+    /// that crowd just above a layer's shear speed at large k·h (about
+    /// π in θ apart) are each bracketed on their own, whatever the
+    /// frequency and thickness (about 8ωh/(πv) speeds per layer and wave).
+    pub fn scan_speeds(&self, omega: f64) -> Vec<f64> {
+        const EVEN_STEPS: usize = 400;
+        const PHASE_STEP: f64 = std::f64::consts::PI / 8.0;
+        let (c_min, c_max) = self.rayleigh_band();
+        let (lo, hi) = (c_min * (1.0 - 1e-6), c_max * (1.0 - 1e-9));
+        let mut speeds: Vec<f64> = (0..=EVEN_STEPS)
+            .map(|i| lo + (hi - lo) * i as f64 / EVEN_STEPS as f64)
+            .collect();
+        for layer in &self.layers {
+            let wh = omega * layer.thickness_m;
+            let g = &layer.material;
+            for v in [g.longitudinal_speed(), g.shear_speed()] {
+                if v <= lo || v >= hi {
+                    continue;
+                }
+                speeds.push(v);
+                let theta_max = wh * (1.0 / (v * v) - 1.0 / (hi * hi)).sqrt();
+                let steps = (theta_max / PHASE_STEP).floor() as usize;
+                speeds.extend((1..=steps).map(|m| {
+                    let q = m as f64 * PHASE_STEP / wh;
+                    1.0 / (1.0 / (v * v) - q * q).sqrt()
+                }));
+            }
+        }
+        speeds.retain(|c| (lo..=hi).contains(c));
+        speeds.sort_by(f64::total_cmp);
+        speeds.dedup();
+        speeds
     }
 }
 
