@@ -75,7 +75,7 @@ pub fn curve(g: &NamedGround, fmin: f64, fmax: f64, df: f64) -> Result<Vec<(f64,
             layered
                 .fundamental_phase_velocity(f)
                 .map(|c| (f, c))
-                .ok_or_else(|| Error::Usage(format!("no fundamental Rayleigh mode found at {f} Hz between {c_min:.2} m/s (the smallest Rayleigh speed of the materials) and {c_max:.2} m/s (the half space's shear speed): above that a mode radiates into the half space")))
+                .ok_or_else(|| Error::Usage(format!("no fundamental Rayleigh mode found at {f} Hz between {c_min:.2} m/s (the lower bound of any mode's) and {c_max:.2} m/s (the half space's shear speed): above that a mode radiates into the half space")))
         })
         .collect()
 }

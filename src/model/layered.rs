@@ -20,9 +20,9 @@
 //! interface give a square real system, equilibrated (rows and columns to
 //! unit largest entry), whose determinant D(c) vanishes at the modes; its
 //! sign comes from an LU factorisation. The fundamental mode is the first
-//! sign change of D when c rises through the physical band
-//! ([`LayeredGround::rayleigh_band`]: from the smallest Rayleigh speed of
-//! any material to the half space's shear speed), on trial speeds that no
+//! sign change of D when c rises through the band where modes can be
+//! ([`LayeredGround::rayleigh_band`]: from a lower bound by Rayleigh's
+//! principle to the half space's shear speed), on trial speeds that no
 //! layer's vertical phase turns by more than π/8 between
 //! ([`LayeredGround::scan_speeds`]), refined by bisection. Elastic (the
 //! loss factors do not move the modes to first order). Checked against
@@ -283,29 +283,50 @@ impl LayeredGround {
         lu_sign(&mut a, n)
     }
 
-    /// The band (c_min, c_max) in which a fundamental Rayleigh mode's phase
-    /// velocity can lie, m/s: c_max is the half space's shear speed (at and
-    /// above it the half space carries a propagating S wave, so the mode
-    /// radiates into it: a leaky mode, not a normal one; Aki & Richards 2002,
-    /// *Quantitative Seismology*, §7.2), c_min the smallest Rayleigh speed
-    /// of any of the materials, the high-frequency limit of the fundamental
-    /// mode when that material is on top, and below which no mode lies
-    /// (Wathelet 2005, PhD thesis, Université de Liège, §3.4.1
-    /// "Physical search interval", bounds the search by the Rayleigh speed
-    /// of the slowest layer; Herrmann's surf96, as in disba, starts its
-    /// search from 0.9 of it). The minimum over all materials is at most
-    /// that slowest layer's Rayleigh speed, so the band is never narrower
-    /// than theirs; tests/integration/dispersion.rs checks on random
-    /// profiles that the secular determinant has no root below it.
+    /// The band (c_min, c_max) in which the phase velocity of any Rayleigh
+    /// mode lies, m/s.
+    ///
+    /// c_max is the half space's shear speed: at and above it the half
+    /// space carries a propagating S wave, so the mode radiates into it (a
+    /// leaky mode, not a normal one; Aki & Richards 2002, *Quantitative
+    /// Seismology*, 2nd ed., ch. 7).
+    ///
+    /// c_min = ξ(σ′)·(μ_min/ρ_max)^{1/2}, from Rayleigh's principle (Aki &
+    /// Richards, ch. 7: at fixed k the fundamental mode's ω² is the minimum
+    /// over displacement fields of the strain energy
+    /// ∫ K(div u)² + 2μ|dev ε|² over the kinetic ∫ ρ|u|²). Both energy terms
+    /// grow with K = λ + 2μ/3 and μ, so replacing every material by
+    /// K_min, μ_min (the smallest of any layer or the half space) and ρ by
+    /// ρ_max can only lower that minimum, to that of a homogeneous half
+    /// space, (ξ(σ′)k)²μ_min/ρ_max, with σ′ the Poisson ratio of
+    /// (K_min, μ_min) and ξ = c_R/c_t ([`rayleigh_ratio`]). A rigorous bound
+    /// for every mode at every frequency, equal to c_R for a homogeneous
+    /// ground; on the site (2.5 m over 6 m) 93.1 m/s against the
+    /// high-frequency limit, the top layer's c_R, of 101.09 m/s.
+    ///
+    /// Not the smallest Rayleigh speed of the materials, the bound of
+    /// Wathelet (2005, PhD thesis, Université de Liège, §3.4.1) and the
+    /// start of Herrmann's surf96 (0.9 of the slowest layer's, as in
+    /// disba): a dense layer over light ones dips below it
+    /// (tests/data/dense_top.toml: 53.59 m/s at 20 Hz by disba 0.7.0, the
+    /// smallest material Rayleigh speed being 54.72 m/s).
     pub fn rayleigh_band(&self) -> (f64, f64) {
-        let c_min = self
-            .layers
-            .iter()
-            .map(|l| &l.material)
-            .chain([&self.half_space])
-            .map(|g| rayleigh_ratio(g.poisson_ratio) * g.shear_speed())
-            .fold(f64::INFINITY, f64::min);
-        (c_min, self.half_space.shear_speed())
+        let materials = || {
+            self.layers
+                .iter()
+                .map(|l| &l.material)
+                .chain([&self.half_space])
+        };
+        let least = |f: fn(&Ground) -> f64| materials().map(f).fold(f64::INFINITY, f64::min);
+        let mu = least(|g| g.shear_modulus_pa);
+        let bulk = least(|g| g.lambda_pa() + 2.0 / 3.0 * g.shear_modulus_pa);
+        let rho = materials().map(|g| g.density_kg_m3).fold(0.0, f64::max);
+        let lambda = bulk - 2.0 / 3.0 * mu;
+        let sigma = lambda / (2.0 * (lambda + mu));
+        (
+            rayleigh_ratio(sigma) * (mu / rho).sqrt(),
+            self.half_space.shear_speed(),
+        )
     }
 
     /// Phase velocity of the fundamental Rayleigh mode at `freq_hz`, m/s:
@@ -314,8 +335,7 @@ impl LayeredGround {
     /// space above the frequency where the mode turns leaky).
     ///
     /// The scan starts a relative 1e-6 below c_min (the root of a
-    /// homogeneous ground is c_min itself, and at large k·h the root of a
-    /// ground whose top layer is the slowest is c_min to rounding) and ends
+    /// homogeneous ground is c_min itself) and ends
     /// 1e-9 below c_max, on the trial speeds of [`Self::scan_speeds`]; the
     /// first sign change is bisected to 1e-15 relative, and the result
     /// raised to c_min if rounding left it below: it is always in

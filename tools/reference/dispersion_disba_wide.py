@@ -18,7 +18,7 @@ import numpy as np
 import disba
 from disba import PhaseDispersion
 
-PROFILES = ["issue11_site", "thick_layer", "thin_over_thick", "strong_contrast", "velocity_inversion"]
+PROFILES = ["issue11_site", "thick_layer", "thin_over_thick", "strong_contrast", "velocity_inversion", "dense_top"]
 # 100 log-spaced frequencies 0.5-500 Hz (4 significant digits), and, for the
 # issue's site, every 2 Hz from 140 to 200 Hz (where seisig once failed).
 LOG_FREQS = np.unique([float(f"{f:.4g}") for f in np.geomspace(0.5, 500.0, 100)])
