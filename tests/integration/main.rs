@@ -3,6 +3,7 @@
 
 mod bad_inputs;
 mod cli;
+mod dispersion;
 mod exact;
 mod figures;
 mod full_wave;
