@@ -26,7 +26,7 @@
 //! layer's vertical phase turns by more than π/8 between
 //! ([`LayeredGround::scan_speeds`]), refined by bisection. Elastic (the
 //! loss factors do not move the modes to first order). Checked against
-//! disba 0.7.0 (PyPI) on seven profiles from 0.5 to 500 Hz, k·h up to
+//! disba 0.7.0 (PyPI) on eight profiles, up to 500 Hz and k·h of
 //! about 1200 (tests/integration/dispersion.rs; worst seen 1e-6).
 //!
 //! (Until issue 11, item 9, the evanescent layers were on cosh νz and
@@ -207,8 +207,8 @@ impl LayeredGround {
     /// Rows: 0-1 the free surface (S, T of layer 1 at z = 0); then four
     /// per interface i: state(layer i, bottom) − state(below, top) = 0.
     /// Columns: four per layer (φ and Ψ, each on the two functions of
-    /// [`face_basis`]), two for the half space; rows and columns are scaled
-    /// to unit largest entry ([`equilibrate`]) before the LU factorisation.
+    /// `face_basis`), two for the half space; rows and columns are scaled
+    /// to unit largest entry (`equilibrate`) before the LU factorisation.
     /// No entry exceeds its row's scale by more than a factor of order one,
     /// so the sign is right for any k·h (a thick layer only decouples its
     /// faces, its e^{−νh} underflowing harmlessly to 0).
