@@ -61,6 +61,9 @@ pub struct Annotation {
     pub y: f64,
     /// Text.
     pub text: String,
+    /// The curve's colour (index into [`PALETTE`]) when several curves
+    /// share a panel, so a label says whose peak it is; None: dark red.
+    pub colour: Option<usize>,
 }
 
 /// A vertical marker line with a short label at its top (e.g. "2 f_tr").
@@ -706,19 +709,30 @@ where
         let Some((x0, y0)) = search(true).or_else(|| search(false)) else {
             continue;
         };
+        let (mark, ink, lead) = match a.colour {
+            Some(i) => {
+                let c = PALETTE[i % PALETTE.len()];
+                // The text a shade darker than the curve, for contrast on white.
+                let dark = RGBColor((c.0 as f64 * 0.7) as u8, (c.1 as f64 * 0.7) as u8, (c.2 as f64 * 0.7) as u8);
+                (c, dark, c)
+            }
+            None => (RGBColor(200, 30, 30), RGBColor(140, 20, 20), RGBColor(170, 90, 90)),
+        };
         taken.push((x0, y0, x0 + text_w, y0 + height));
         if y0 + height + 8 < py {
             let anchor_x = if x0 > px { x0 } else { x0 + text_w };
             let leader = PathElement::new(
                 vec![(px, py - 6), (anchor_x, y0 + height)],
-                RGBColor(170, 90, 90).stroke_width(1),
+                lead.stroke_width(1),
             );
             root.draw(&leader).map_err(plot_err)?;
+            // Later labels keep clear of this leader line too.
+            taken.push((anchor_x.min(px), y0 + height, anchor_x.max(px), py - 6));
         }
         root.draw(&Circle::new(
             (px, py),
             5,
-            RGBColor(200, 30, 30).stroke_width(2),
+            mark.stroke_width(2),
         ))
         .map_err(plot_err)?;
         let backing = Rectangle::new(
@@ -726,7 +740,7 @@ where
             WHITE.mix(0.8).filled(),
         );
         root.draw(&backing).map_err(plot_err)?;
-        let style = TextStyle::from((FAMILY, font).into_font()).color(&RGBColor(140, 20, 20));
+        let style = TextStyle::from((FAMILY, font).into_font()).color(&ink);
         root.draw_text(&a.text, &style, (x0, y0))
             .map_err(plot_err)?;
     }

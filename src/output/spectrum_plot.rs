@@ -122,6 +122,8 @@ pub fn panel(columns: &[Column], cases: &[Case], y_scale: YScale, annotate: usiz
                     x: p.frequency_hz,
                     y: p.amplitude,
                     text: format!("{:.1} Hz: {}", p.frequency_hz, p.label.unwrap_or_default()),
+                    // With several curves, the label takes its curve's colour.
+                    colour: (many_cases || columns.len() > 1).then_some(curves.len()),
                 }));
             }
             curves.push(Curve {
