@@ -775,13 +775,15 @@ fn received(sc: &Scenario, pass: &PassBy, fs_out: f64, fs: f64, margin: usize) -
                 // The moving source (PHYSICS.md): the emission at τ reaches
                 // the sensor compressed in time by β = dt/dτ = 1 + s V x/ρ,
                 // so it arrives at the received frequency ω/β and with the
-                // Jacobian 1/β. For the Rayleigh wave (Eq 11's C ω^{3/2}
-                // e^{−γωρ/c_R}, and the far field of the half space's pole)
-                // the response at ω/β is β^{−3/2} times that at ω with the
-                // loss of the distance ρ/β: a factor β^{−5/2}, the filtered
-                // signal of ρ/β. The other arrivals take the Jacobian only.
+                // Jacobian 1/β. Every arrival's reduced response has the
+                // form ω^{3/2} Φ(ωρ): Eq 11's C ω^{3/2} e^{−γωρ/c_R}, and each
+                // part of the half space's field too (its wavenumber
+                // integral scales as k = ω q, the complex speeds do not
+                // depend on ω), so the response at ω/β is exactly β^{−3/2}
+                // times that at ω at the distance ρ/β: a factor β^{−5/2},
+                // the filtered signal of ρ/β.
                 let beta = 1.0 + s * v * x / rho;
-                let (look, gain) = if g == 0 { (rho / beta, beta.powf(-2.5)) } else { (rho, 1.0 / beta) };
+                let (look, gain) = (rho / beta, beta.powf(-2.5));
                 let pos = ((look / rho_min).ln() / ln_ratio).clamp(0.0, (ladder.len() - 1) as f64);
                 let m = (pos.floor() as usize).min(ladder.len() - 2);
                 let w = pos - m as f64;

@@ -302,3 +302,36 @@ fn pass_by_moving_source_matches_the_retarded_time_superposition() {
         }
     }
 }
+
+/// The full wave field's pass-by carries the moving-source factor in every
+/// arrival (each part of the half space's field is ω^{3/2} Φ(ωρ), so its
+/// response at the received frequency ω/β is β^{−3/2} that at ω at ρ/β):
+/// in the far field (k_R ρ ≥ 80) on weakly lossy sand (γ = 0.001), at
+/// 15 m/s, the full-wave pass-by of one axle matches Eq 11's, whose moving
+/// source is checked against the retarded-time superposition above:
+/// measured 0.2% approaching (x = −50 m), 0.8% at the closest approach and
+/// 0.2% receding; the bar is 3%. With the Jacobian 1/β alone, as the
+/// full-wave pass-by had for all but its Rayleigh arrival, the approach was
+/// 11% low.
+#[test]
+fn full_wave_pass_by_carries_the_moving_source_factor() {
+    use seisig::model::pipeline::GreenFunction;
+    use seisig::model::Axles;
+    use seisig::signal::PassBy;
+    let mut sc = paper_exact("leopard1");
+    sc.vehicle = sc.vehicle.with_speed(15.0).unwrap();
+    sc.vehicle.axles = Axles::from_spacings(&[]).unwrap();
+    sc.ground = sc.ground.with_loss_factor(0.001).unwrap();
+    let full = Scenario { green: GreenFunction::Full, ..sc.clone() };
+    let (offset, from, to, fs) = (20.0, -70.0, 70.0, 2000.0);
+    let pass = PassBy::new(offset, from, to).unwrap();
+    let (a, b) = (signal::pass_by(&sc, &pass, fs).unwrap(), signal::pass_by(&full, &pass, fs).unwrap());
+    let c_r = crate::exact::speeds(&sc).2;
+    let rms = |v: &[f64]| (v.iter().map(|a| a * a).sum::<f64>() / v.len() as f64).sqrt();
+    for x in [-50.0, 0.0, 50.0] {
+        let t_c = (x - from) / 15.0 + f64::hypot(x, offset) / c_r;
+        let j0 = (t_c * fs) as usize;
+        let (ra, rb) = (rms(&a.samples[j0..j0 + 200]), rms(&b.samples[j0..j0 + 200]));
+        assert!((rb / ra - 1.0).abs() < 0.03, "x = {x} m: full {rb:.4e} against Eq 11's {ra:.4e}");
+    }
+}
