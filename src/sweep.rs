@@ -170,7 +170,15 @@ pub fn scenario_for(base: &Scenario, case: &Case) -> Result<Scenario> {
                 .map_err(|e| flag(e, "--loss-factor"))?;
         }
     }
-    sc.range_m = case.range_m;
+    match &mut sc.geometry {
+        // A placed vehicle: the case's second value is the first axle's
+        // position along the path; `range_m` its distance, for summaries.
+        Some(g) => {
+            g.position_m = case.range_m;
+            sc.range_m = g.position_m.hypot(g.offset_m);
+        }
+        None => sc.range_m = case.range_m,
+    }
     Ok(sc)
 }
 
@@ -215,6 +223,16 @@ pub fn run_case(
         velocity,
         peaks,
     })
+}
+
+/// The headers with `position_m` in place of `range_m`, for a sweep with
+/// `--offset` (the second axis is then the position along the path).
+pub fn header_for(header: &str, placed: bool) -> String {
+    if placed {
+        header.replacen("range_m", "position_m", 1)
+    } else {
+        header.to_string()
+    }
 }
 
 /// Header of `spectra.csv`.

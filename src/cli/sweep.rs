@@ -50,6 +50,14 @@ pub struct SweepArgs {
         allow_hyphen_values = true
     )]
     pub range: String,
+    /// Each axle at its own distance: the path passes the sensor this far
+    /// away, m; the second axis is then --position (not --range).
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    pub offset: Option<f64>,
+    /// With --offset: positions of the first axle along the path, m (same
+    /// forms; 0 at the closest approach, negative approaching) [default: 0].
+    #[arg(long, value_name = "LIST", allow_hyphen_values = true)]
+    pub position: Option<String>,
     /// Loss factors γ (same forms) [default: the ground file's].
     #[arg(long, value_name = "LIST", allow_hyphen_values = true)]
     pub loss_factor: Option<String>,
@@ -173,13 +181,33 @@ fn plan(args: &SweepArgs) -> Result<Plan> {
         "split larger sweeps with --shard K/N",
     )?;
     let speeds = parse_values("--speed", &args.speed)?;
-    let ranges = parse_values("--range", &args.range)?;
+    // With --offset the second axis is the position along the path (held in
+    // the cases' `range_m`, see `sweep::scenario_for`).
+    let (ranges, geometry) = match (args.offset, &args.position) {
+        (None, None) => (parse_values("--range", &args.range)?, None),
+        (None, Some(_)) => {
+            return Err(Error::Usage(
+                "--position needs --offset (the closest distance of the path to the sensor)".into(),
+            ))
+        }
+        (Some(d), text) => {
+            if args.range != "11.8" {
+                return Err(Error::Usage(
+                    "--range and --offset exclude each other: with --offset each axle's distance follows from --position"
+                        .into(),
+                ));
+            }
+            let positions = parse_values("--position", text.as_deref().unwrap_or("0"))?;
+            let g = crate::model::pipeline::Geometry::new(d, positions[0])?;
+            (positions, Some(g))
+        }
+    };
     let o = Overrides {
-        range_m: ranges[0],
+        range_m: geometry.map_or(ranges[0], |g| g.position_m.hypot(g.offset_m)),
         speed_m_s: Some(speeds[0]),
         loss_factor: None,
         transform: args.transform.into(),
-        geometry: None,
+        geometry,
     };
     let (base, vsrc, gsrc, ground_name) = scenario(&args.vehicle, o, &args.model)?;
     let losses = match &args.loss_factor {
@@ -331,10 +359,10 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
         message: e.to_string(),
     };
     peaks_out
-        .write_all(PEAKS_HEADER.as_bytes())
+        .write_all(crate::sweep::header_for(PEAKS_HEADER, p.base.geometry.is_some()).as_bytes())
         .map_err(|e| werr(&peaks_path, e))?;
     if let Some(((tmp, path), _)) = &mut spectra {
-        tmp.write_all(SPECTRA_HEADER.as_bytes())
+        tmp.write_all(crate::sweep::header_for(SPECTRA_HEADER, p.base.geometry.is_some()).as_bytes())
             .map_err(|e| werr(path, e))?;
     }
 
@@ -445,7 +473,7 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
         }
         m.rows.sort_by(|a, b| a.0.total_cmp(&b.0));
         let cols = m.rows[0].1.len();
-        let name = map_name(single, m.range_m, m.loss_factor);
+        let name = map_name(single, p.base.geometry.is_some(), m.range_m, m.loss_factor);
         let map = heat_map(&p, m, cols, fmax);
         files.push((args.out.join(name), heatmap::render_png(&map)?));
     }
@@ -472,11 +500,15 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
     }
     written.sort();
     let text = format!(
-        "seisig sweep: {} cases of {} ({} speeds x {} ranges x {} loss factors{}), wrote {}\n",
+        "seisig sweep: {} cases of {} ({} speeds x {} {} x {} loss factors{}), wrote {}\n",
         p.cases.len(),
         p.base.vehicle.name,
         p.speeds.len(),
         p.ranges.len(),
+        match p.base.geometry {
+            Some(g) => format!("positions {} m from the path", g.offset_m),
+            None => "ranges".to_string(),
+        },
         p.losses.len(),
         if p.shard == Shard::ALL {
             String::new()
@@ -514,11 +546,12 @@ fn precomputed_combos(combos: usize, bins: usize) -> usize {
 }
 
 /// The file name of the heat map of one range and loss factor.
-fn map_name(single: bool, range_m: f64, loss_factor: f64) -> String {
-    if single {
-        "sweep.png".to_string()
-    } else {
-        format!("sweep_r{range_m}m_g{loss_factor}.png")
+fn map_name(single: bool, placed: bool, range_m: f64, loss_factor: f64) -> String {
+    match (single, placed) {
+        (true, _) => "sweep.png".to_string(),
+        // With --offset the second value is the position along the path.
+        (false, true) => format!("sweep_x{range_m}m_g{loss_factor}.png"),
+        (false, false) => format!("sweep_r{range_m}m_g{loss_factor}.png"),
     }
 }
 
@@ -534,7 +567,7 @@ fn check_outputs(args: &SweepArgs, p: &Plan, keep_spectra: bool) -> Result<()> {
     if combos <= MAX_MAPS {
         for &r in &p.ranges {
             for &g in &p.losses {
-                names.push(map_name(combos == 1, r, g));
+                names.push(map_name(combos == 1, p.base.geometry.is_some(), r, g));
             }
         }
     }
@@ -581,9 +614,12 @@ fn heat_map(p: &Plan, m: &MapRows, cols: usize, fmax: f64) -> HeatMap {
             p.base.vehicle.name
         ),
         subtitle: format!(
-            "{}   ρ = {} m   γ = {}   T = {} s   {} speeds",
+            "{}   {}   γ = {}   T = {} s   {} speeds",
             p.ground_name,
-            m.range_m,
+            match p.base.geometry {
+                Some(g) => format!("path {} m away, first axle at x = {} m", g.offset_m, m.range_m),
+                None => format!("ρ = {} m", m.range_m),
+            },
             m.loss_factor,
             p.base.grid.window_s,
             m.rows.len()
@@ -610,7 +646,9 @@ fn sweep_json(args: &SweepArgs, p: &Plan, maps: &[(PathBuf, Vec<u8>)]) -> String
         "ground": p.ground_name,
         "ground_source": p.ground_source,
         "speeds_m_s": p.speeds,
-        "ranges_m": p.ranges,
+        "ranges_m": if p.base.geometry.is_some() { serde_json::Value::Null } else { serde_json::json!(p.ranges) },
+        "offset_m": p.base.geometry.map(|g| g.offset_m),
+        "positions_m": p.base.geometry.map(|_| p.ranges.clone()),
         "loss_factors": p.losses,
         "case_order": "speed-major: for each speed, each range, each loss factor",
         "cases_in_sweep": p.speeds.len() * p.ranges.len() * p.losses.len(),

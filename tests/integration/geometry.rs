@@ -153,3 +153,33 @@ fn spectrum_places_the_vehicle() {
         .code(2)
         .stderr(predicates::str::contains("--position needs --offset"));
 }
+
+/// `sweep --offset D --position LIST`: the second axis is the position
+/// along the path (`position_m` column); every case equals `spectrum
+/// --offset D --position X` at every bin, bit for bit.
+#[test]
+fn sweep_over_positions_equals_single_spectra() {
+    let dir = tempfile::tempdir().unwrap();
+    seisig(dir.path())
+        .args(["sweep", "--vehicle", "leopard1", "--speed", "3.9", "--offset", "8", "--position", "-15,0,15", "--out", "sw"])
+        .assert()
+        .success();
+    let csv = std::fs::read_to_string(dir.path().join("sw/spectra.csv")).unwrap();
+    assert!(csv.starts_with("speed_m_s,position_m,loss_factor,frequency_hz,"));
+    for x in ["-15", "0", "15"] {
+        let name = format!("s{x}.csv");
+        seisig(dir.path())
+            .args(["spectrum", "--vehicle", "leopard1", "--offset", "8", "--position", x, "--csv", &name])
+            .assert()
+            .success();
+        let single: Vec<String> = std::fs::read_to_string(dir.path().join(&name)).unwrap().lines().skip(1).map(|l| l.split(',').nth(4).unwrap().to_string()).collect();
+        let prefix = format!("3.9,{}.0,", x);
+        let swept: Vec<String> = csv.lines().filter(|l| l.starts_with(&prefix)).map(|l| l.split(',').nth(7).unwrap().to_string()).collect();
+        assert_eq!(swept.len(), single.len(), "position {x}");
+        assert_eq!(swept, single, "position {x}");
+    }
+    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("sw/sweep.json")).unwrap()).unwrap();
+    assert_eq!(json["offset_m"], 8.0);
+    assert_eq!(json["positions_m"].as_array().unwrap().len(), 3);
+    assert!(dir.path().join("sw/sweep_x-15m_g0.05.png").exists());
+}
