@@ -653,7 +653,6 @@ where
     DB: DrawingBackend,
     XC: Ranged<ValueType = f64>,
 {
-    const PAD: i32 = 6;
     let area = chart.plotting_area().get_pixel_range();
     let mut skyline = vec![i32::MAX; (area.0.end.max(0) + 1) as usize];
     for c in &panel.curves {
@@ -672,41 +671,32 @@ where
     }
     let font = 18;
     let height = font + 4;
-    let mut taken: Vec<PixelBox> = legend_box.into_iter().collect();
+    // Peaks on the axes, with their labels' widths.
+    let mut shown = Vec::new();
     for a in &panel.annotations {
         let Some(v) = ty(a.y) else { continue };
         let (px, py) = chart.backend_coord(&(a.x, v));
         if !(area.0.contains(&px) && area.1.start <= py && py <= area.1.end) {
-            // A peak off the axes (outside the x range) gets no label; and
-            // the search below starts inside the area, so it ends.
+            // A peak off the axes (outside the x range) gets no label.
             continue;
         }
-        let text_w = text_width(root, &a.text, font);
-        let free = |x0: i32, y0: i32, mind_curves: bool| {
-            let clear_of_labels = !taken.iter().any(|&(l, t, r, b)| {
-                x0 < r + PAD && x0 + text_w + PAD > l && y0 < b + PAD && y0 + height + PAD > t
-            });
-            let cols = (x0 - PAD).max(area.0.start)..(x0 + text_w + PAD).min(area.0.end);
-            let clear_of_curves = !mind_curves
-                || cols
-                    .into_iter()
-                    .all(|c| y0 + height + PAD < skyline[c as usize]);
-            clear_of_labels && clear_of_curves && x0 >= area.0.start && x0 + text_w <= area.0.end
-        };
-        let search = |mind_curves: bool| {
-            let mut y0 = py - height - 4;
-            while y0 >= area.1.start {
-                if let Some(x0) = [px + 8, px - 8 - text_w]
-                    .into_iter()
-                    .find(|&x0| free(x0, y0, mind_curves))
-                {
-                    return Some((x0, y0));
-                }
-                y0 -= 4;
-            }
-            None
-        };
-        let Some((x0, y0)) = search(true).or_else(|| search(false)) else {
+        shown.push((a, LabelRequest { px, py, width: text_width(root, &a.text, font) }));
+    }
+    let frame = LabelFrame {
+        left: area.0.start,
+        right: area.0.end,
+        top: area.1.start,
+        height,
+        skyline: &skyline,
+    };
+    let requests: Vec<LabelRequest> = shown.iter().map(|(_, r)| *r).collect();
+    for ((a, req), place) in shown.iter().zip(place_labels(&frame, &requests, legend_box)) {
+        let (px, py, text_w) = (req.px, req.py, req.width);
+        let Some(LabelPlace { x0, y0, leader }) = place else {
+            // No spot clear of the curves, the other labels and their
+            // leader lines: the peak is marked, not labelled.
+            let colour = a.colour.map_or(RGBColor(200, 30, 30), |i| PALETTE[i % PALETTE.len()]);
+            root.draw(&Circle::new((px, py), 5, colour.stroke_width(2))).map_err(plot_err)?;
             continue;
         };
         let (mark, ink, lead) = match a.colour {
@@ -718,16 +708,9 @@ where
             }
             None => (RGBColor(200, 30, 30), RGBColor(140, 20, 20), RGBColor(170, 90, 90)),
         };
-        taken.push((x0, y0, x0 + text_w, y0 + height));
-        if y0 + height + 8 < py {
-            let anchor_x = if x0 > px { x0 } else { x0 + text_w };
-            let leader = PathElement::new(
-                vec![(px, py - 6), (anchor_x, y0 + height)],
-                lead.stroke_width(1),
-            );
-            root.draw(&leader).map_err(plot_err)?;
-            // Later labels keep clear of this leader line too.
-            taken.push((anchor_x.min(px), y0 + height, anchor_x.max(px), py - 6));
+        if let Some((from, to)) = leader {
+            root.draw(&PathElement::new(vec![from, to], lead.stroke_width(1)))
+                .map_err(plot_err)?;
         }
         root.draw(&Circle::new(
             (px, py),
@@ -747,9 +730,178 @@ where
     Ok(())
 }
 
+/// A peak to label: its pixel position and the label's width.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LabelRequest {
+    /// Peak, px.
+    pub px: i32,
+    /// Peak, py (down from the top).
+    pub py: i32,
+    /// Label width, px.
+    pub width: i32,
+}
+
+/// Where a label goes: its top-left corner and, if it is not right by its
+/// peak, the leader line from the peak to it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LabelPlace {
+    /// Left, px.
+    pub x0: i32,
+    /// Top, px.
+    pub y0: i32,
+    /// Leader line, peak end first.
+    pub leader: Option<((i32, i32), (i32, i32))>,
+}
+
+/// The plotting area as the labels see it: its edges, the label height, and
+/// for every pixel column the highest curve pixel (smallest y) in it.
+#[derive(Debug, Clone, Copy)]
+pub struct LabelFrame<'a> {
+    /// Left edge, px.
+    pub left: i32,
+    /// Right edge, px.
+    pub right: i32,
+    /// Top edge, px.
+    pub top: i32,
+    /// Label height, px.
+    pub height: i32,
+    /// Highest curve pixel per column (i32::MAX where none).
+    pub skyline: &'a [i32],
+}
+
+/// Clearance kept around labels, px.
+const LABEL_PAD: i32 = 6;
+
+/// Place labels, strongest peak first: each in the first spot, going up
+/// from its peak and then out to either side, whose box (padded) stays
+/// clear of every curve, the legend, the labels already placed and their
+/// leader lines, and whose own leader line crosses no label. A label with
+/// no such spot is left out (None): labels never overlap a curve, each
+/// other or a leader line.
+pub fn place_labels(frame: &LabelFrame, peaks: &[LabelRequest], legend: Option<PixelBox>) -> Vec<Option<LabelPlace>> {
+    let pad = LABEL_PAD;
+    let h = frame.height;
+    let mut boxes: Vec<PixelBox> = legend.into_iter().collect();
+    let mut leaders: Vec<((i32, i32), (i32, i32))> = Vec::new();
+    let overlaps = |a: PixelBox, b: PixelBox| a.0 < b.2 + pad && a.2 + pad > b.0 && a.1 < b.3 + pad && a.3 + pad > b.1;
+    // A segment meets a box if a point of it, every 2 px, lies in the box.
+    let crosses = |(p, q): ((i32, i32), (i32, i32)), b: PixelBox| {
+        let steps = ((q.0 - p.0).abs().max((q.1 - p.1).abs()) / 2).max(1);
+        (0..=steps).any(|i| {
+            let x = p.0 + (q.0 - p.0) * i / steps;
+            let y = p.1 + (q.1 - p.1) * i / steps;
+            x >= b.0 - 2 && x <= b.2 + 2 && y >= b.1 - 2 && y <= b.3 + 2
+        })
+    };
+    peaks
+        .iter()
+        .map(|r| {
+            let w = r.width;
+            let clear = |x0: i32, y0: i32| -> Option<LabelPlace> {
+                let b = (x0, y0, x0 + w, y0 + h);
+                if x0 < frame.left || x0 + w > frame.right || y0 < frame.top {
+                    return None;
+                }
+                let cols = (x0 - pad).max(frame.left)..(x0 + w + pad).min(frame.right);
+                if !cols.into_iter().all(|c| y0 + h + pad < frame.skyline[c as usize]) {
+                    return None;
+                }
+                if boxes.iter().any(|&o| overlaps(b, o)) || leaders.iter().any(|&l| crosses(l, b)) {
+                    return None;
+                }
+                let near = y0 + h + 8 >= r.py && (x0 - r.px).abs() <= w + 16;
+                let leader = (!near).then(|| {
+                    let anchor_x = if x0 > r.px { x0 } else { x0 + w };
+                    ((r.px, r.py - 6), (anchor_x, y0 + h))
+                });
+                if let Some(l) = leader {
+                    if boxes.iter().any(|&o| crosses(l, o)) {
+                        return None;
+                    }
+                }
+                Some(LabelPlace { x0, y0, leader })
+            };
+            let mut found = None;
+            'search: for shift in 0..12 {
+                let mut y0 = r.py - h - 4;
+                while y0 >= frame.top {
+                    for x0 in [r.px + 8 + 24 * shift, r.px - 8 - w - 24 * shift] {
+                        if let Some(p) = clear(x0, y0) {
+                            found = Some(p);
+                            break 'search;
+                        }
+                    }
+                    y0 -= 4;
+                }
+            }
+            if let Some(p) = found {
+                boxes.push((p.x0, p.y0, p.x0 + w, p.y0 + h));
+                leaders.extend(p.leader);
+            }
+            found
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Labels never overlap a curve, each other, the legend or a leader
+    /// line: a dense random skyline, peaks crowded together; and a label
+    /// with no room is left out rather than drawn over the curve.
+    #[test]
+    fn labels_keep_clear_of_curves_labels_and_leaders() {
+        let mut state = 7u64;
+        let mut rand = |n: u64| {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 33) % n
+        };
+        let (left, right, top, bottom) = (100, 1100, 90, 700);
+        for trial in 0..50 {
+            let skyline: Vec<i32> = (0..=right).map(|_| 300 + rand(400) as i32).collect();
+            let peaks: Vec<LabelRequest> = (0..6)
+                .map(|_| {
+                    let px = left + 50 + rand(900) as i32;
+                    LabelRequest { px, py: skyline[px as usize].min(bottom), width: 150 + rand(200) as i32 }
+                })
+                .collect();
+            let legend = Some((900, 100, 1090, 160));
+            let frame = LabelFrame { left, right, top, height: 22, skyline: &skyline };
+            let placed = place_labels(&frame, &peaks, legend);
+            let boxes: Vec<PixelBox> = placed
+                .iter()
+                .zip(&peaks)
+                .filter_map(|(p, r)| p.map(|p| (p.x0, p.y0, p.x0 + r.width, p.y0 + 22)))
+                .collect();
+            assert!(!boxes.is_empty(), "trial {trial}: nothing placed");
+            for (i, b) in boxes.iter().enumerate() {
+                assert!(b.0 >= left && b.2 <= right && b.1 >= top, "trial {trial}: {b:?} off the area");
+                for c in b.0..b.2 {
+                    assert!(b.3 < skyline[c as usize], "trial {trial}: label {b:?} over the curve at {c}");
+                }
+                let l = legend.unwrap();
+                assert!(b.2 <= l.0 || b.0 >= l.2 || b.3 <= l.1 || b.1 >= l.3, "trial {trial}: over the legend");
+                for o in &boxes[i + 1..] {
+                    assert!(b.2 <= o.0 || o.2 <= b.0 || b.3 <= o.1 || o.3 <= b.1, "trial {trial}: {b:?} and {o:?}");
+                }
+                for (p, _) in placed.iter().zip(&peaks) {
+                    if let Some(LabelPlace { leader: Some((from, to)), .. }) = p {
+                        for k in 0..=20 {
+                            let x = from.0 + (to.0 - from.0) * k / 20;
+                            let y = from.1 + (to.1 - from.1) * k / 20;
+                            let own = (x - to.0).abs() <= 2 && (y - to.1).abs() <= 2;
+                            assert!(own || !(x > b.0 && x < b.2 && y > b.1 && y < b.3), "trial {trial}: a leader line through {b:?}");
+                        }
+                    }
+                }
+            }
+        }
+        // No room at all (the curve fills the area): nothing is placed.
+        let full = vec![top; (right + 1) as usize];
+        let frame = LabelFrame { left, right, top, height: 22, skyline: &full };
+        assert_eq!(place_labels(&frame, &[LabelRequest { px: 500, py: top, width: 100 }], None), vec![None]);
+    }
 
     #[test]
     fn decades() {
