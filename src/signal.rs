@@ -30,7 +30,7 @@ use crate::model::check::{require, Bound};
 use crate::model::lamb::LambGreen;
 use crate::model::pipeline::GreenFunction;
 use crate::model::pipeline::Transform;
-use crate::model::track_input::{next_smooth, TrackInput};
+use crate::model::track_input::next_smooth;
 use crate::model::{Grid, RayleighGreen, Scenario};
 use crate::{Error, Result};
 use rayon::prelude::*;
@@ -232,14 +232,8 @@ impl SteadyState {
         let z_max = sc.vehicle.profile.height_m;
         let lines = (0..=m_max)
             .map(|m| {
-                let c = match m {
-                    0 => Complex64::new(1.0 / std::f64::consts::PI, 0.0),
-                    1 => Complex64::new(0.0, -0.25),
-                    m if m % 2 == 0 => {
-                        let k = (m / 2) as f64;
-                        Complex64::new(-1.0 / (std::f64::consts::PI * (4.0 * k * k - 1.0)), 0.0)
-                    }
-                    _ => return Complex64::new(0.0, 0.0),
+                let Some(c) = half_sine_coefficient(m) else {
+                    return Complex64::new(0.0, 0.0);
                 };
                 z_max * c * fixed.axle_force_per_input[m] * axles[m] * fixed.green[m]
             })
@@ -303,6 +297,25 @@ impl SteadyState {
         Record { sample_rate_hz: fs, start_s, samples, unit: self.unit }
     }
 }
+
+/// The half-sine train's Fourier coefficient c_m (PHYSICS.md): c_0 = 1/π,
+/// c_1 = 1/(4i), c_2k = −1/(π(4k² − 1)); None for the odd m > 1, which it
+/// lacks.
+pub fn half_sine_coefficient(m: usize) -> Option<Complex64> {
+    match m {
+        0 => Some(Complex64::new(1.0 / std::f64::consts::PI, 0.0)),
+        1 => Some(Complex64::new(0.0, -0.25)),
+        m if m % 2 == 0 => {
+            let k = (m / 2) as f64;
+            Some(Complex64::new(-1.0 / (std::f64::consts::PI * (4.0 * k * k - 1.0)), 0.0))
+        }
+        _ => None,
+    }
+}
+
+/// A pass-by's drive fades in and out over this long at its ends (or a
+/// quarter of the drive if shorter), s.
+pub const FADE_S: f64 = 1.0;
 
 /// m Ω t modulo 2π, computed as m times (Ω t mod 2π) reduced again, so
 /// that the phase of a late sample keeps its precision.
@@ -703,20 +716,40 @@ fn received(sc: &Scenario, pass: &PassBy, fs_out: f64, fs: f64, margin: usize) -
     let n_emit = next_smooth(((drive_s + 2.0 * PAD_S) * fs).ceil() as usize + 4);
     let d = n_emit as f64 / fs;
     let tau0 = -PAD_S;
-    let track = TrackInput::new(&sc.vehicle.profile, v, drive_s);
-    // The pulse train on [0, drive] (its window centred on drive/2), as the
-    // DFT of its ideal band-limited samples: f_s times the exact transform
-    // (Eq 2 in closed form) at the bins below the band edge, referred to
-    // the first sample at τ_0 (local time u_0 = τ_0 − drive/2). Sampling
-    // the train itself would fold its harmonics above f_s/2 back.
+    // The input under a wheel over the drive: the half-sine train's lines
+    // (PHYSICS.md's series) below the band edge — so nothing above it
+    // folds back — without its mean (a static offset, not a vibration),
+    // faded in and out by a raised cosine over FADE_S at the ends of the
+    // drive. A train switched on and off like a step rings the wheel hop
+    // and radiates a broadband burst from --from and --to that can exceed
+    // the lines themselves by orders of magnitude.
     let df = 1.0 / d;
-    let band = (BAND_EDGE * fs_out / df).floor() as usize;
-    let u0 = tau0 - 0.5 * drive_s;
-    let mut zk = track.transform_grid(df, (n_emit / 2 + 1).min(band + 1));
-    for (k, x) in zk.iter_mut().enumerate() {
-        *x *= fs * Complex64::from_polar(1.0, TAU * k as f64 * df * u0);
+    let f_tr = sc.vehicle.track_hz();
+    let m_max = ((BAND_EDGE * fs_out / f_tr) * (1.0 - 1e-12)).floor() as usize;
+    let z_max = sc.vehicle.profile.height_m;
+    let lines = SteadyState {
+        omega_tr: TAU * f_tr,
+        lines: (0..=m_max)
+            .map(|m| z_max * half_sine_coefficient(m).filter(|_| m > 0).unwrap_or_default())
+            .collect(),
+        unit: Unit::VelocityMS,
+    };
+    // Local time u = τ − drive/2 (the train's phase as in Eq 1 over a
+    // window centred on the drive).
+    let mut z = lines.record(tau0 - 0.5 * drive_s, fs, n_emit).samples;
+    let fade = FADE_S.min(0.25 * drive_s);
+    for (j, x) in z.iter_mut().enumerate() {
+        let tau = tau0 + j as f64 / fs;
+        let edge = tau.min(drive_s - tau);
+        *x *= if edge <= 0.0 {
+            0.0
+        } else if edge < fade {
+            0.5 * (1.0 - (std::f64::consts::PI * edge / fade).cos())
+        } else {
+            1.0
+        };
     }
-    zk.resize(n_emit / 2 + 1, Complex64::new(0.0, 0.0));
+    let zk = real_dft(&z);
     let wheel = sc.vehicle.wheel;
     // The axle force spectrum on the DFT grid.
     let force: Vec<Complex64> = zk

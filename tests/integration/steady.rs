@@ -335,3 +335,30 @@ fn full_wave_pass_by_carries_the_moving_source_factor() {
         assert!((rb / ra - 1.0).abs() < 0.03, "x = {x} m: full {rb:.4e} against Eq 11's {ra:.4e}");
     }
 }
+
+/// The drive fades in and out (1 s raised cosine), so the vehicle does not
+/// switch on and off like a step (new-user review: the step rang the wheel
+/// hop and sent a broadband burst from --from and --to, 1e-5 m/s for a
+/// 780 Hz tread whose line is 5e-10 m/s). A single-axle 780 Hz tread 10 m
+/// from the path: the record's largest sample is at the closest approach;
+/// the Fuchs: its first and last 3 s stay below 1e-8 of the largest.
+#[test]
+fn pass_by_has_no_switch_on_burst() {
+    use seisig::model::{Axles, Profile, ProfileShape};
+    use seisig::signal::PassBy;
+    let mut sc = paper_exact("fuchs");
+    sc.vehicle.axles = Axles::from_spacings(&[]).unwrap();
+    sc.vehicle.profile = Profile::new(ProfileShape::HalfSine, 0.005, 0.001).unwrap();
+    let r = signal::pass_by(&sc, &PassBy::new(10.0, -30.0, 30.0).unwrap(), 2000.0).unwrap();
+    let (j, _) = r.samples.iter().enumerate().fold((0, 0.0f64), |(k, m), (i, x)| if x.abs() > m { (i, x.abs()) } else { (k, m) });
+    let c_r = crate::exact::speeds(&sc).2;
+    let t_cpa = 30.0 / 3.9 + 10.0 / c_r;
+    assert!((r.time(j) - t_cpa).abs() < 1.0, "largest sample at {} s, closest approach {t_cpa} s", r.time(j));
+
+    let fuchs = paper_exact("fuchs");
+    let r = signal::pass_by(&fuchs, &PassBy::new(10.0, -100.0, 100.0).unwrap(), 2000.0).unwrap();
+    let peak = max_abs(&r.samples);
+    let n = r.samples.len();
+    let ends = max_abs(&r.samples[..6000]).max(max_abs(&r.samples[n - 6000..]));
+    assert!(ends < 1e-8 * peak, "ends {ends:.3e} against the peak {peak:.3e}");
+}
