@@ -33,7 +33,8 @@ pub struct SignalArgs {
         long,
         value_name = "M",
         default_value_t = 11.8,
-        allow_negative_numbers = true
+        allow_negative_numbers = true,
+        conflicts_with = "offset"
     )]
     pub range: f64,
     /// Stationary mode: record length, s.
@@ -41,24 +42,26 @@ pub struct SignalArgs {
         long,
         value_name = "S",
         default_value_t = 10.0,
-        allow_negative_numbers = true
+        allow_negative_numbers = true,
+        conflicts_with = "offset"
     )]
     pub duration: f64,
     /// Stationary mode: the input runs over a centred window of this length, s [default: the whole record].
-    #[arg(long = "input-window", value_name = "S", allow_negative_numbers = true)]
+    #[arg(long = "input-window", value_name = "S", allow_negative_numbers = true, conflicts_with = "offset")]
     pub input_window: Option<f64>,
     /// Pass-by mode (chosen by giving it): closest distance of the path to the sensor, m.
     #[arg(long, value_name = "M", allow_negative_numbers = true)]
     pub offset: Option<f64>,
     /// Pass-by: start of the drive along the path, m (0 = closest approach).
-    #[arg(long, value_name = "X", default_value_t = -100.0, allow_negative_numbers = true)]
+    #[arg(long, value_name = "X", default_value_t = -100.0, allow_negative_numbers = true, requires = "offset")]
     pub from: f64,
     /// Pass-by: end of the drive along the path, m.
     #[arg(
         long,
         value_name = "X",
         default_value_t = 100.0,
-        allow_negative_numbers = true
+        allow_negative_numbers = true,
+        requires = "offset"
     )]
     pub to: f64,
     /// --speed and --loss-factor.
@@ -89,7 +92,7 @@ pub struct SignalArgs {
     #[arg(long, value_name = "PSD", allow_negative_numbers = true)]
     pub noise: Option<f64>,
     /// Seed of the noise.
-    #[arg(long, value_name = "N", default_value_t = 0)]
+    #[arg(long, value_name = "N", default_value_t = 0, requires = "noise")]
     pub seed: u64,
     /// Write `time_s,velocity_m_s` (or `time_s,voltage_v`) CSV (`-` for stdout).
     #[arg(long, value_name = "PATH")]
@@ -111,7 +114,9 @@ pub struct SignalArgs {
 fn model_args(args: &SignalArgs) -> ModelArgs {
     ModelArgs {
         ground: args.ground.clone(),
-        window: 0.5,
+        // Long enough to hold a pulse at any speed: the signal's own
+        // record, not this window, sets what is computed.
+        window: 3600.0,
         df: 0.1,
         fmax: 200.0,
         sample_rate: None,
@@ -575,6 +580,11 @@ pub fn read_record(path: &Path) -> Result<Record> {
             signal::MAX_SAMPLES
         ))
     };
+    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("sac")) {
+        return Err(bad(
+            "SAC records are written (signal --sac) but not read: give the CSV (signal --csv) or the WAV with its sidecar".into(),
+        ));
+    }
     let bytes = read_bounded(path, MAX_RECORD_BYTES, "a record")?;
     let is_wav = path
         .extension()
@@ -693,6 +703,10 @@ pub fn read_record(path: &Path) -> Result<Record> {
 /// a wrong scale would go unnoticed into every number.
 fn wav_sidecar(path: &Path) -> Result<(f64, Unit, f64)> {
     if !path.exists() {
+        eprintln!(
+            "seisig: note: no sidecar {}: the WAV's samples are taken as velocity in m/s, scale factor 1",
+            path.display()
+        );
         return Ok((1.0, Unit::VelocityMS, 0.0));
     }
     let origin = path.display().to_string();

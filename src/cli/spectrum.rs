@@ -399,7 +399,15 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
                 "--position needs --offset (the closest distance of the path to the sensor)".into(),
             ))
         }
-        (Some(d), x) => Some(crate::model::pipeline::Geometry::new(d, x.unwrap_or(0.0))?),
+        (Some(d), x) => {
+            if args.range != 11.8 {
+                return Err(Error::Usage(
+                    "--range and --offset exclude each other: with --offset each axle's distance follows from --position"
+                        .into(),
+                ));
+            }
+            Some(crate::model::pipeline::Geometry::new(d, x.unwrap_or(0.0))?)
+        }
     };
     if geometry.is_some() && (args.compare_green || args.estimator == EstimatorArg::Welch) {
         return Err(Error::Usage(
@@ -433,7 +441,12 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
     // clap guarantees at least one --vehicle.
     let (gsrc, ground_name) = ground.expect("at least one vehicle");
     let stems = unique_stems(&cases.iter().map(|(_, s)| s).collect::<Vec<_>>());
-    let (csv_dest, png_dest) = destinations(args, &default_stem(&stems, &gsrc, args.range));
+    // A placed vehicle is named by its path and position, not --range.
+    let stem = match geometry {
+        Some(g) => format!("{}_{}_offset{}m_x{}m", stems.join("+"), gsrc.stem, g.offset_m, g.position_m),
+        None => default_stem(&stems, &gsrc, args.range),
+    };
+    let (csv_dest, png_dest) = destinations(args, &stem);
     let sources: Vec<&Source> = cases.iter().map(|(_, s)| s).chain([&gsrc]).collect();
     guard::check(
         &input_paths(&sources),

@@ -144,8 +144,9 @@ const MAP_ROWS: usize = 2000;
 pub const MAX_MAPS: usize = 100;
 /// Most bytes of speed-independent stages computed ahead of the cases.
 const FIXED_BYTES: usize = 1 << 30;
-/// Track harmonics n V/a drawn over the heat maps.
-const MAP_HARMONICS: u32 = 6;
+/// Track harmonics n V/a drawn over the heat maps: up to this n, only those
+/// the half-sine has (1 and the even ones).
+const MAP_HARMONICS: u32 = 8;
 
 /// The parsed and checked plan of a sweep.
 struct Plan {
@@ -593,6 +594,7 @@ fn heat_map(p: &Plan, m: &MapRows, cols: usize, fmax: f64) -> HeatMap {
     let a = p.base.vehicle.profile.pitch_m;
     let (vlo, vhi) = (m.rows[0].0, m.rows[m.rows.len() - 1].0);
     let overlays = (1..=MAP_HARMONICS)
+        .filter(|n| *n == 1 || n % 2 == 0)
         .map(|n| Overlay {
             label: if n == 1 {
                 "V/a".into()
@@ -614,7 +616,7 @@ fn heat_map(p: &Plan, m: &MapRows, cols: usize, fmax: f64) -> HeatMap {
             p.base.vehicle.name
         ),
         subtitle: format!(
-            "{}   {}   γ = {}   T = {} s   {} speeds",
+            "{}   {}   γ = {}   T = {} s   {} speed{}",
             p.ground_name,
             match p.base.geometry {
                 Some(g) => format!("path {} m away, first axle at x = {} m", g.offset_m, m.range_m),
@@ -622,7 +624,8 @@ fn heat_map(p: &Plan, m: &MapRows, cols: usize, fmax: f64) -> HeatMap {
             },
             m.loss_factor,
             p.base.grid.window_s,
-            m.rows.len()
+            m.rows.len(),
+            if m.rows.len() == 1 { "" } else { "s" }
         ),
         frequency_hz: (0..cols)
             .map(|c| fmax * c as f64 / (cols.max(2) - 1) as f64)

@@ -452,6 +452,15 @@ impl Scenario {
     pub fn compute(&self) -> Result<Spectrum> {
         let mut spectrum = self.compute_with(&self.fixed_stages())?;
         let mut notes = Vec::new();
+        if self.grid.window_s * self.grid.df_hz > 1.0 + 1e-9 {
+            notes.push(format!(
+                "warning: the window T = {} s is longer than 1/df = {} s: each line (width 1/T) is narrower than a \
+                 bin, and the bins sample its side lobes; for the lines' amplitudes use --df {} or finer",
+                self.grid.window_s,
+                1.0 / self.grid.df_hz,
+                1.0 / self.grid.window_s
+            ));
+        }
         let lift = self.lift_off_ratio();
         if lift > 1.0 {
             notes.push(format!(

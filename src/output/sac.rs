@@ -35,11 +35,12 @@ pub struct Trace<'a> {
 
 /// The SEED channel code of a vertical short-period sensor (corner period
 /// under 10 s, as a geophone) sampled at `fs`: the band code by sample rate
-/// (SEED Manual v2.4, Appendix A: G ≥ 1000 Hz, D 250-1000, E 80-250,
+/// (SEED Manual v2.4, Appendix A: J ≥ 5000 Hz, G 1000-5000, D 250-1000, E 80-250,
 /// S 10-80, M 1-10, L below), the instrument code H (high-gain
 /// seismometer: ground velocity) or P (geophone output in volts), and Z.
 pub fn channel(fs: f64, geophone: bool) -> String {
     let band = match fs {
+        f if f >= 5000.0 => 'J',
         f if f >= 1000.0 => 'G',
         f if f >= 250.0 => 'D',
         f if f >= 80.0 => 'E',
@@ -117,6 +118,9 @@ pub fn to_bytes(t: &Trace) -> Result<Vec<u8>> {
         // The mean of samples that fit may still be tiny: flushed to 0 if so.
     let mean = sum / n.max(1) as f64;
     f[56] = flushed_f32(mean).ok_or_else(|| not_f32("the SAC mean (DEPMEN)", mean))?;
+    // A vertical component: CMPAZ 0, CMPINC 0 (up, SAC's convention).
+    f[57] = 0.0; // CMPAZ
+    f[58] = 0.0; // CMPINC
     if let Some(d) = t.distance_m {
         f[50] = to_f32("the SAC distance (DIST, km)", d / 1000.0)?; // DIST
     }

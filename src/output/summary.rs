@@ -84,9 +84,13 @@ pub fn human(r: &Report) -> String {
         r.seisig_version, r.vehicle, r.ground
     ));
     line(format!(
-        "  speed V = {} m/s, range = {} m, loss factor = {}{}, window T = {} s, df = {} Hz, 0-{} Hz ({} bins)",
+        "  speed V = {} m/s, {}, loss factor = {}{}, window T = {} s, df = {} Hz, 0-{} Hz ({} bins)",
         r.speed_m_s,
-        r.range_m,
+        match &r.geometry {
+            // The axles' distances are on the geometry line below.
+            Some(g) => format!("path {} m away", g.offset_m),
+            None => format!("range = {} m", r.range_m),
+        },
         r.loss_factor,
         if r.layers.is_empty() { "" } else { " (half space)" },
         r.grid.window_s, r.grid.df_hz, r.grid.fmax_hz, r.bins
@@ -176,13 +180,15 @@ pub fn human(r: &Report) -> String {
         line(format!("  {w}"));
     }
     line(String::new());
-    line("strongest peaks of |v_z|".into());
+    line("strongest lines of |v_z| (a peak within 1/T of n V/a, prominence at least 2% of the maximum; window leakage not listed)".into());
     line(format!(
         "  {:>10}  {:>13}  explained by",
         "f (Hz)", "(m/s)/Hz"
     ));
     if let Some(note) = &r.velocity_note {
         line(format!("  none: {note}"));
+    } else if r.velocity_peaks.is_empty() {
+        line("  none: no line of the half-sine (n V/a, n = 1 or even) below --fmax stands out by 2% of the maximum".into());
     }
     for p in &r.velocity_peaks {
         line(format!(

@@ -96,3 +96,60 @@ fn sac_header_follows_the_rate_the_unit_and_the_range() {
     assert_eq!(&b[440 + 160..440 + 163], b"DPZ");
     assert_eq!(&b[440 + 168..440 + 170], b"XX");
 }
+
+/// New-user review: flags of the other mode are refused, not ignored; a
+/// slow vehicle is not refused for a window `signal` does not have.
+#[test]
+fn signal_refuses_flags_of_the_other_mode_and_takes_slow_vehicles() {
+    let dir = tempfile::tempdir().unwrap();
+    for extra in [&["--from", "-50"][..], &["--to", "50"], &["--offset", "20", "--duration", "3"], &["--offset", "20", "--range", "30"], &["--seed", "3"]] {
+        let mut args = vec!["signal", "--vehicle", "leopard1", "--csv", "a.csv"];
+        args.extend_from_slice(extra);
+        let out = seisig(dir.path()).args(&args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{extra:?}: {}", text(&out).1);
+        assert!(!dir.path().join("a.csv").exists());
+    }
+    seisig(dir.path())
+        .args(["signal", "--vehicle", "leopard1", "--speed", "0.3", "--offset", "20", "--from", "-5", "--to", "5", "--csv", "slow.csv"])
+        .assert()
+        .success();
+}
+
+/// A placed vehicle's default files are named by its path and position
+/// (they replaced the plain 11.8 m files before); --range with --offset is
+/// refused.
+#[test]
+fn placed_spectra_have_their_own_names() {
+    let dir = tempfile::tempdir().unwrap();
+    seisig(dir.path()).args(["spectrum", "--vehicle", "leopard1", "--offset", "11.8", "--position", "-5"]).assert().success();
+    assert!(dir.path().join("leopard1_sand_offset11.8m_x-5m.csv").exists());
+    assert!(!dir.path().join("leopard1_sand_11.8m.csv").exists());
+    let out = seisig(dir.path()).args(["spectrum", "--vehicle", "leopard1", "--offset", "5", "--range", "20"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(text(&out).1.contains("--range and --offset exclude each other"));
+}
+
+/// A window longer than 1/df: the bins sample the lines' side lobes; said.
+#[test]
+fn window_longer_than_one_over_df_is_warned() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = seisig(dir.path()).args(["spectrum", "--vehicle", "leopard1", "--window", "20", "--csv", "a.csv"]).output().unwrap();
+    assert!(out.status.success());
+    assert!(text(&out).1.contains("longer than 1/df"), "{}", text(&out).1);
+    let out = seisig(dir.path()).args(["spectrum", "--vehicle", "leopard1", "--window", "10", "--csv", "b.csv"]).output().unwrap();
+    assert!(!text(&out).1.contains("longer than 1/df"));
+}
+
+/// `analyse` names what it cannot read, and says when a WAV has no sidecar.
+#[test]
+fn analyse_says_what_it_assumes() {
+    let dir = tempfile::tempdir().unwrap();
+    seisig(dir.path()).args(["signal", "--vehicle", "leopard1", "--duration", "2", "--wav", "s.wav", "--sac", "s.sac"]).assert().success();
+    std::fs::copy(dir.path().join("s.wav"), dir.path().join("bare.wav")).unwrap();
+    let out = seisig(dir.path()).args(["analyse", "bare.wav", "--csv", "p.csv"]).output().unwrap();
+    assert!(out.status.success());
+    assert!(text(&out).1.contains("no sidecar"), "{}", text(&out).1);
+    let out = seisig(dir.path()).args(["analyse", "s.sac", "--csv", "q.csv"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(text(&out).1.contains("SAC records are written"), "{}", text(&out).1);
+}
