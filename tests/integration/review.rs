@@ -153,3 +153,26 @@ fn analyse_says_what_it_assumes() {
     assert_eq!(out.status.code(), Some(2));
     assert!(text(&out).1.contains("SAC records are written"), "{}", text(&out).1);
 }
+
+/// Usage errors from the argument parser are one line too, like every other
+/// error, with the seisig prefix (they were four lines of clap's).
+#[test]
+fn usage_errors_are_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    for args in [
+        &["spectrum", "--vehicle", "leopard1", "--rayleigh", "foo"][..],
+        &["signal", "--vehicle", "leopard1", "--seed", "-1"],
+        &["spectrum", "--vehicle", "leopard1", "--colour"],
+        &["spectrum"],
+        &["nonsense"],
+    ] {
+        let out = seisig(dir.path()).args(args).output().unwrap();
+        let err = text(&out).1;
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+        assert!(err.starts_with("seisig: error: "), "{err}");
+    }
+    // Help is still help.
+    let out = seisig(dir.path()).args(["spectrum", "--help"]).output().unwrap();
+    assert!(out.status.success() && text(&out).0.contains("Examples:"));
+}
