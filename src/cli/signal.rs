@@ -126,7 +126,7 @@ fn model_args(args: &SignalArgs) -> ModelArgs {
 }
 
 /// Compute the record `signal` describes.
-pub fn record(args: &SignalArgs) -> Result<(Record, String, String)> {
+pub fn record(args: &SignalArgs) -> Result<(Record, String, String, f64)> {
     let o = Overrides {
         range_m: args.range,
         speed_m_s: args.overrides.speed,
@@ -185,7 +185,7 @@ pub fn record(args: &SignalArgs) -> Result<(Record, String, String)> {
         "{}, {what}, V = {} m/s, {}{field}",
         sc.vehicle.name, sc.vehicle.speed_m_s, ground_name
     );
-    Ok((r, title, sc.vehicle.name.clone()))
+    Ok((r, title, sc.vehicle.name.clone(), sc.vehicle.track_hz()))
 }
 
 /// CSV of a record.
@@ -297,6 +297,12 @@ fn decimate(t: &[f64], y: &[f64], cols: usize) -> (Vec<f64>, Vec<f64>) {
 }
 
 /// The spectrogram heat map of a record (segments of 0.5 s, 87.5% overlap).
+/// The spectrogram's frequency range: 0-250 Hz, widened to twice the track
+/// line (a fast vehicle or a fine tread), never past Nyquist.
+fn spectrogram_fmax(r: &Record, track_hz: f64) -> f64 {
+    (250.0f64).max(2.2 * track_hz).min(0.5 * r.sample_rate_hz)
+}
+
 fn spectrogram_map(r: &Record, title: &str, fmax: f64) -> HeatMap {
     let seg = ((0.5 * r.sample_rate_hz) as usize)
         .max(16)
@@ -327,7 +333,7 @@ fn spectrogram_map(r: &Record, title: &str, fmax: f64) -> HeatMap {
 
 /// Run `seisig signal`.
 pub fn run(args: &SignalArgs) -> Result<Outcome> {
-    let (r, title, vehicle) = record(args)?;
+    let (r, title, vehicle, track_hz) = record(args)?;
     let mut files: Vec<(PathBuf, Vec<u8>)> = Vec::new();
     let mut stdout_csv = None;
     if let Some(c) = &args.csv {
@@ -378,7 +384,7 @@ pub fn run(args: &SignalArgs) -> Result<Outcome> {
     if let Some(p) = &args.spectrogram {
         files.push((
             p.clone(),
-            heatmap::render_png(&spectrogram_map(&r, &title, 250.0))?,
+            heatmap::render_png(&spectrogram_map(&r, &title, spectrogram_fmax(&r, track_hz)))?,
         ));
     }
     atomic::write_all(&files)?;

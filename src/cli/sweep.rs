@@ -500,6 +500,34 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
         written.push(path.display().to_string());
     }
     written.sort();
+    // Files a sweep writes that this run did not: left by an earlier run
+    // into the same --out, and now out of step with peaks.csv and
+    // sweep.json. Not deleted (they are the user's), but named.
+    let stale: Vec<String> = std::fs::read_dir(&args.out)
+        .map(|dir| {
+            let mut names: Vec<String> = dir
+                .filter_map(|e| e.ok())
+                .map(|e| e.path())
+                .filter(|path| {
+                    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+                    (name == "spectra.csv" || (name.starts_with("sweep") && name.ends_with(".png")))
+                        && !written.contains(&path.display().to_string())
+                })
+                .map(|path| path.display().to_string())
+                .collect();
+            names.sort();
+            names
+        })
+        .unwrap_or_default();
+    if !stale.is_empty() {
+        eprintln!(
+            "seisig: note: {} in {} {} from an earlier sweep, not this one: {}",
+            if stale.len() == 1 { "this file" } else { "these files" },
+            args.out.display(),
+            if stale.len() == 1 { "is" } else { "are" },
+            stale.join(", ")
+        );
+    }
     let text = format!(
         "seisig sweep: {} cases of {} ({} speeds x {} {} x {} loss factors{}), wrote {}\n",
         p.cases.len(),

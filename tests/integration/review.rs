@@ -176,3 +176,14 @@ fn usage_errors_are_one_line() {
     let out = seisig(dir.path()).args(["spectrum", "--help"]).output().unwrap();
     assert!(out.status.success() && text(&out).0.contains("Examples:"));
 }
+
+/// A second sweep into the same --out names the files it did not write.
+#[test]
+fn sweep_names_stale_files_of_an_earlier_run() {
+    let dir = tempfile::tempdir().unwrap();
+    seisig(dir.path()).args(["sweep", "--vehicle", "leopard1", "--speed", "3,4", "--range", "10,20", "--out", "o"]).assert().success();
+    let out = seisig(dir.path()).args(["sweep", "--vehicle", "leopard1", "--speed", "3.9", "--spectra", "none", "--out", "o"]).output().unwrap();
+    assert!(out.status.success());
+    let err = text(&out).1;
+    assert!(err.contains("from an earlier sweep") && err.contains("spectra.csv") && err.contains("sweep_r10m_g0.05.png"), "{err}");
+}
