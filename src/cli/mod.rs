@@ -41,12 +41,20 @@ pub enum Command {
     Analyse(signal::AnalyseArgs),
     /// Regenerate the paper's Figs 3-9 (PNG and CSV).
     Figures(figures::FiguresArgs),
-    /// List the built-in vehicles.
-    #[command(after_help = "Example:\n  seisig vehicles")]
-    Vehicles,
-    /// List the built-in grounds.
-    #[command(after_help = "Example:\n  seisig grounds")]
-    Grounds,
+    /// List the built-in vehicles, or print one's TOML file to start your own from.
+    #[command(after_help = "Examples:\n  seisig vehicles\n  seisig vehicles --show fuchs > my_apc.toml")]
+    Vehicles {
+        /// Print this built-in vehicle's TOML file.
+        #[arg(long, value_name = "NAME")]
+        show: Option<String>,
+    },
+    /// List the built-in grounds, or print one's TOML file.
+    #[command(after_help = "Examples:\n  seisig grounds\n  seisig grounds --show sand > my_ground.toml")]
+    Grounds {
+        /// Print this built-in ground's TOML file.
+        #[arg(long, value_name = "NAME")]
+        show: Option<String>,
+    },
     /// Rayleigh dispersion curve (fundamental mode) of a layered ground.
     Dispersion(dispersion::DispersionArgs),
     /// Print the quantities derived from a vehicle and a ground.
@@ -79,8 +87,14 @@ pub fn run(cli: Cli) -> crate::Result<Outcome> {
         Command::Figures(args) => figures::run(&args),
         Command::Signal(args) => signal::run(&args),
         Command::Analyse(args) => signal::analyse(&args),
-        Command::Vehicles => library::print(&library::vehicles_text()?),
-        Command::Grounds => library::print(&library::grounds_text()?),
+        Command::Vehicles { show: None } => library::print(&library::vehicles_text()?),
+        Command::Vehicles { show: Some(name) } => {
+            library::print(library::builtin_file("vehicle", crate::config::BUILTIN_VEHICLES, &name)?)
+        }
+        Command::Grounds { show: None } => library::print(&library::grounds_text()?),
+        Command::Grounds { show: Some(name) } => {
+            library::print(library::builtin_file("ground", crate::config::BUILTIN_GROUNDS, &name)?)
+        }
         Command::Dispersion(args) => dispersion::run(&args),
         Command::Describe(args) => library::print(&library::describe_text(&args)?),
         Command::Completions { shell } => {

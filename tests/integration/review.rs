@@ -187,3 +187,21 @@ fn sweep_names_stale_files_of_an_earlier_run() {
     let err = text(&out).1;
     assert!(err.contains("from an earlier sweep") && err.contains("spectra.csv") && err.contains("sweep_r10m_g0.05.png"), "{err}");
 }
+
+/// A user with only the binary can start their own vehicle from a built-in
+/// one: `vehicles --show NAME` prints its file, which loads back.
+#[test]
+fn builtin_files_can_be_printed_and_loaded_back() {
+    let dir = tempfile::tempdir().unwrap();
+    for (cmd, name, flag) in [("vehicles", "fuchs", "--vehicle"), ("grounds", "sand", "--ground")] {
+        let out = seisig(dir.path()).args([cmd, "--show", name]).output().unwrap();
+        assert!(out.status.success());
+        std::fs::write(dir.path().join("mine.toml"), &out.stdout).unwrap();
+        let mut args = vec!["describe", flag, "mine.toml"];
+        if flag == "--ground" {
+            args.extend(["--vehicle", "leopard1"]);
+        }
+        seisig(dir.path()).args(&args).assert().success();
+    }
+    seisig(dir.path()).args(["vehicles", "--show", "tiger"]).assert().code(2);
+}
