@@ -461,6 +461,20 @@ impl Scenario {
                 1.0 / self.grid.window_s
             ));
         }
+        if self.green == GreenFunction::Rayleigh {
+            // Eq 11 is the Rayleigh wave's far field: k_R ρ ≫ 1.
+            let rho = self
+                .geometry
+                .map(|g| g.distances(&self.vehicle.axles).into_iter().fold(f64::INFINITY, f64::min))
+                .unwrap_or(self.range_m);
+            let k_rho = TAU * self.vehicle.track_hz() * rho / self.ground.wave_speeds(self.rayleigh).c_r;
+            if k_rho < 3.0 {
+                notes.push(format!(
+                    "warning: k_R ρ = {k_rho:.2} at the track line (ρ = {rho} m): Eq 11 is the far field of the \
+                     Rayleigh wave (k_R ρ well above 1) and is not valid this close; --green full has the near field"
+                ));
+            }
+        }
         let lift = self.lift_off_ratio();
         if lift > 1.0 {
             notes.push(format!(

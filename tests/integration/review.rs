@@ -205,3 +205,14 @@ fn builtin_files_can_be_printed_and_loaded_back() {
     }
     seisig(dir.path()).args(["vehicles", "--show", "tiger"]).assert().code(2);
 }
+
+/// Closer than a few Rayleigh wavelengths over 2π, Eq 11 (a far field) is
+/// not valid, and the summary says so; at the paper's 11.8 m it is silent.
+#[test]
+fn near_field_of_eq11_is_warned() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = seisig(dir.path()).args(["spectrum", "--vehicle", "leopard1", "--range", "0.5", "--csv", "a.csv"]).output().unwrap();
+    assert!(text(&out).1.contains("k_R ρ = 0.53"), "{}", text(&out).1);
+    let out = seisig(dir.path()).args(["spectrum", "--vehicle", "leopard1", "--csv", "b.csv"]).output().unwrap();
+    assert!(!text(&out).1.contains("k_R ρ"));
+}
