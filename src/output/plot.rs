@@ -526,8 +526,39 @@ where
             });
         }
     }
-    let legend_box = legend(&chart, panel, root)?;
-    annotate(&chart, panel, root, &ty, legend_box)
+    let sky = skyline(&chart, panel, &ty);
+    let legend_box = legend(&chart, panel, root, &sky)?;
+    annotate(&chart, panel, root, &ty, legend_box, &sky)
+}
+
+/// For every pixel column of the plotting area, the highest pixel (smallest
+/// y) any curve reaches in it (i32::MAX where none does).
+fn skyline<DB, XC>(
+    chart: &ChartContext<DB, Cartesian2d<XC, RangedCoordf64>>,
+    panel: &Panel,
+    ty: &dyn Fn(f64) -> Option<f64>,
+) -> Vec<i32>
+where
+    DB: DrawingBackend,
+    XC: Ranged<ValueType = f64>,
+{
+    let area = chart.plotting_area().get_pixel_range();
+    let mut skyline = vec![i32::MAX; (area.0.end.max(0) + 1) as usize];
+    for c in &panel.curves {
+        let mut prev: Option<(i32, i32)> = None;
+        for (&x, &y) in c.x.iter().zip(&c.y) {
+            let Some(v) = ty(y) else { continue };
+            let (px, py) = chart.backend_coord(&(x, v));
+            let (lo, hi) = prev.map_or((px, px), |(qx, _)| (qx.min(px), qx.max(px)));
+            let top = prev.map_or(py, |(_, qy)| qy.min(py));
+            for col in lo.max(0)..=hi.min(area.0.end) {
+                let cell = &mut skyline[col as usize];
+                *cell = (*cell).min(top);
+            }
+            prev = Some((px, py));
+        }
+    }
+    skyline
 }
 
 /// What to say instead of drawing a panel whose values are all zero or
@@ -569,6 +600,7 @@ fn legend<DB, XC>(
     chart: &ChartContext<DB, Cartesian2d<XC, RangedCoordf64>>,
     panel: &Panel,
     root: &DrawingArea<DB, Shift>,
+    skyline: &[i32],
 ) -> Result<Option<PixelBox>>
 where
     DB: DrawingBackend,
@@ -593,8 +625,21 @@ where
         + sample
         + 30;
     let height = entries.len() as i32 * line + 12;
-    let (right, top) = (area.0.end - 10, area.1.start + 10);
-    let b = (right - width, top, right, top + height);
+    // The upper corner the curves cover least (right first), so the legend
+    // hides as little of them as it can.
+    let top = area.1.start + 10;
+    let covered = |left: i32| {
+        (left.max(area.0.start)..(left + width).min(area.0.end))
+            .filter(|&c| skyline.get(c as usize).is_some_and(|&y| y <= top + height))
+            .count()
+    };
+    let (right_left, left_left) = (area.0.end - 10 - width, area.0.start + 10);
+    let left = if covered(right_left) > 0 && covered(left_left) < covered(right_left) {
+        left_left
+    } else {
+        right_left
+    };
+    let b = (left, top, left + width, top + height);
     root.draw(&Rectangle::new([(b.0, b.1), (b.2, b.3)], WHITE.filled()))
         .map_err(plot_err)?;
     root.draw(&Rectangle::new(
@@ -648,27 +693,13 @@ fn annotate<DB, XC>(
     root: &DrawingArea<DB, Shift>,
     ty: &dyn Fn(f64) -> Option<f64>,
     legend_box: Option<PixelBox>,
+    skyline: &[i32],
 ) -> Result<()>
 where
     DB: DrawingBackend,
     XC: Ranged<ValueType = f64>,
 {
     let area = chart.plotting_area().get_pixel_range();
-    let mut skyline = vec![i32::MAX; (area.0.end.max(0) + 1) as usize];
-    for c in &panel.curves {
-        let mut prev: Option<(i32, i32)> = None;
-        for (&x, &y) in c.x.iter().zip(&c.y) {
-            let Some(v) = ty(y) else { continue };
-            let (px, py) = chart.backend_coord(&(x, v));
-            let (lo, hi) = prev.map_or((px, px), |(qx, _)| (qx.min(px), qx.max(px)));
-            let top = prev.map_or(py, |(_, qy)| qy.min(py));
-            for col in lo.max(0)..=hi.min(area.0.end) {
-                let cell = &mut skyline[col as usize];
-                *cell = (*cell).min(top);
-            }
-            prev = Some((px, py));
-        }
-    }
     let font = 18;
     let height = font + 4;
     // Peaks on the axes, with their labels' widths.
@@ -687,7 +718,7 @@ where
         right: area.0.end,
         top: area.1.start,
         height,
-        skyline: &skyline,
+        skyline,
     };
     let requests: Vec<LabelRequest> = shown.iter().map(|(_, r)| *r).collect();
     for ((a, req), place) in shown.iter().zip(place_labels(&frame, &requests, legend_box)) {
