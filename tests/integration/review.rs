@@ -216,3 +216,19 @@ fn near_field_of_eq11_is_warned() {
     let out = seisig(dir.path()).args(["spectrum", "--vehicle", "leopard1", "--csv", "b.csv"]).output().unwrap();
     assert!(!text(&out).1.contains("k_R ρ"));
 }
+
+/// Messages name the flag the user gave, in one piece: `signal
+/// --input-window` (not `--window`, which `signal` does not have), and the
+/// low-sample-rate note without a run of spaces from a lost line break.
+#[test]
+fn messages_name_the_users_flag_in_one_piece() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = seisig(dir.path()).args(["signal", "--vehicle", "leopard1", "--input-window", "2", "--duration", "1", "--csv", "a.csv"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = text(&out).1;
+    assert!(err.contains("--input-window") && !err.contains("--window "), "{err}");
+    let out = seisig(dir.path()).args(["spectrum", "--vehicle", "leopard1", "--transform", "fft", "--fmax", "50", "--sample-rate", "150", "--csv", "b.csv"]).output().unwrap();
+    let err = text(&out).1;
+    assert!(err.contains("samples per pulse at V/a"), "{err}");
+    assert!(!err.contains("   "), "{err}");
+}
