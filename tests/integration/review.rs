@@ -232,3 +232,31 @@ fn messages_name_the_users_flag_in_one_piece() {
     assert!(err.contains("samples per pulse at V/a"), "{err}");
     assert!(!err.contains("   "), "{err}");
 }
+
+/// Memory flat in the number of cases (issue 12): a 64-case sweep of
+/// 10^6 bins each runs under a 2 GiB address-space limit (the old batch of
+/// 256 whole cases would have needed some 20 GB), and so does a 4-case one.
+#[cfg(target_os = "linux")]
+#[test]
+fn sweep_memory_stays_bounded_as_cases_grow() {
+    use std::os::unix::process::CommandExt;
+    let dir = tempfile::tempdir().unwrap();
+    for speeds in ["1:4:1", "1:14.75:0.25"] {
+        let mut cmd = std::process::Command::new(assert_cmd::cargo::cargo_bin("seisig"));
+        cmd.current_dir(dir.path()).args([
+            "sweep", "--vehicle", "leopard1", "--speed", speeds, "--fmax", "10000", "--df", "0.01", "--spectra", "none", "--jobs", "2", "--out", "m",
+        ]);
+        // SAFETY: setrlimit is async-signal-safe, called in the child before exec.
+        unsafe {
+            cmd.pre_exec(|| {
+                let limit = libc::rlimit { rlim_cur: 2 << 30, rlim_max: 2 << 30 };
+                if libc::setrlimit(libc::RLIMIT_AS, &limit) != 0 {
+                    return Err(std::io::Error::last_os_error());
+                }
+                Ok(())
+            });
+        }
+        let out = cmd.output().unwrap();
+        assert!(out.status.success(), "{speeds}: {}", String::from_utf8_lossy(&out.stderr));
+    }
+}
