@@ -8,6 +8,8 @@ use seisig::cli::{run, Cli, Outcome};
 
 fn main() -> ExitCode {
     let cli = Cli::parse(); // clap exits with 2 on a usage error
+    // SIGINT/SIGTERM/SIGHUP remove the run's temporaries and exit 130/143/129.
+    seisig::output::cleanup::install();
     match run(cli) {
         Ok(Outcome::Done) | Ok(Outcome::BrokenPipe) => ExitCode::SUCCESS,
         Err(e) => {

@@ -268,8 +268,23 @@ pub fn sample_rate_needs_fft(transform: TransformArg, m: &ModelArgs) -> Result<(
     }
 }
 
-/// Build the scenario of one vehicle from the options.
+/// Build the scenario of one vehicle from the options, checked as a whole
+/// ([`Scenario::validate`]: the grid flags included).
 pub fn scenario(
+    vehicle: &str,
+    o: Overrides,
+    m: &ModelArgs,
+) -> Result<(Scenario, Source, Source, String)> {
+    let built = scenario_unchecked(vehicle, o, m)?;
+    built.0.validate()?;
+    Ok(built)
+}
+
+/// [`scenario`] without the checks of the grid (`--window`, `--df`,
+/// `--fmax`): for `signal`, whose spectrum grid is not the user's (its
+/// flags are `--duration`, `--sample-rate`, `--input-window`) and is
+/// checked where the record is made. Every file and override is checked.
+pub fn scenario_unchecked(
     vehicle: &str,
     o: Overrides,
     m: &ModelArgs,
@@ -319,7 +334,6 @@ pub fn scenario(
         layers,
         geometry: o.geometry,
     };
-    sc.validate()?;
     Ok((sc, vsrc, gsrc, named.name))
 }
 
@@ -498,16 +512,14 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
         .map(|p| plot::render_for(p, &spectrum_figure(&plot_cases, &ground_name, style)))
         .transpose()?;
 
+    // The files first, then stdout: a reader that closes stdout early
+    // (`--csv - | head -1`) must not cost the files.
     let mut written = Vec::new();
     let mut files = Vec::new();
+    let mut stdout_csv = None;
     if let (Some(dest), Some(bytes)) = (&csv_dest, csv_bytes) {
         match dest {
-            Destination::Stdout => {
-                if !emit(dest, &bytes)? {
-                    return Ok(Outcome::BrokenPipe);
-                }
-                written.push("-".to_string());
-            }
+            Destination::Stdout => stdout_csv = Some(bytes),
             Destination::File(p) => files.push((p.clone(), bytes)),
         }
     }
@@ -515,6 +527,12 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
         files.push((path.clone(), bytes));
     }
     atomic::write_all(&files)?;
+    if let Some(bytes) = stdout_csv {
+        if !emit(&Destination::Stdout, &bytes)? {
+            return Ok(Outcome::BrokenPipe);
+        }
+        written.push("-".to_string());
+    }
     written.extend(files.iter().map(|(p, _)| p.display().to_string()));
 
     let reports: Vec<Report> = computed
@@ -542,6 +560,7 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
             .collect::<Vec<_>>()
             .join("\n")
     };
+    let text = crate::error::escape_controls(&text);
     if csv_dest == Some(Destination::Stdout) {
         eprint!("{text}");
         Ok(Outcome::Done)

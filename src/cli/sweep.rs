@@ -307,16 +307,15 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
         .build()
         .map_err(|e| Error::Usage(format!("--jobs: cannot start the threads: {e}")))?;
 
-    let stage = |name: &str| -> Result<(tempfile::NamedTempFile, PathBuf)> {
+    // Registered temporaries: removed if the run is interrupted (SIGINT, SIGTERM).
+    let mut registered = Vec::new();
+    let mut stage = |name: &str| -> Result<(tempfile::NamedTempFile, PathBuf)> {
         let path = args.out.join(name);
-        let tmp = tempfile::Builder::new()
-            .prefix(".seisig-")
-            .suffix(".tmp")
-            .tempfile_in(&args.out)
-            .map_err(|e| Error::Write {
-                path: path.clone(),
-                message: e.to_string(),
-            })?;
+        let (tmp, token) = atomic::temporary_in(&args.out).map_err(|e| Error::Write {
+            path: path.clone(),
+            message: e.to_string(),
+        })?;
+        registered.push(token);
         Ok((tmp, path))
     };
     let mut spectra = if keep_spectra {
@@ -470,6 +469,7 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
         tmp.persist(&path).map_err(|e| werr(&path, e.error))?;
         written.push(path.display().to_string());
     }
+    drop(registered);
     written.sort();
     let text = format!(
         "seisig sweep: {} cases of {} ({} speeds x {} ranges x {} loss factors{}), wrote {}\n",

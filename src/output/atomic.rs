@@ -38,29 +38,27 @@ pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
 /// Where one file of [`write_all`] stands before the renames.
 enum Staged {
     /// A complete temporary beside its target.
-    Temp(tempfile::NamedTempFile, PathBuf),
+    Temp(tempfile::NamedTempFile, PathBuf, super::cleanup::Registered),
     /// A device or pipe, written in place.
     Special(PathBuf, Vec<u8>),
 }
 
 /// Write several files as one transaction, as far as a file system allows:
 /// every file is first written completely to a temporary beside its target;
-/// only when all of them are, are they renamed into place. A failure before
-/// that point (an unwritable directory, a full disk) changes no target and
-/// leaves no temporary.
+/// then the devices and pipes among the targets (`/dev/null`, a FIFO),
+/// which cannot be staged, are written in place; only when all of that has
+/// succeeded are the temporaries renamed into place. A failure before the
+/// renames (an unwritable directory, a full disk, a `--png /dev/full`)
+/// changes no regular file and leaves no temporary.
 pub fn write_all(files: &[(PathBuf, Vec<u8>)]) -> Result<()> {
     let mut staged = Vec::with_capacity(files.len());
     for (path, bytes) in files {
         staged.push(stage(path, bytes)?);
     }
+    let mut temps = Vec::with_capacity(staged.len());
     for s in staged {
         match s {
-            Staged::Temp(tmp, path) => {
-                tmp.persist(&path).map_err(|e| Error::Write {
-                    path,
-                    message: e.error.to_string(),
-                })?;
-            }
+            Staged::Temp(tmp, path, token) => temps.push((tmp, path, token)),
             Staged::Special(path, bytes) => {
                 let mut f = std::fs::OpenOptions::new()
                     .write(true)
@@ -69,12 +67,21 @@ pub fn write_all(files: &[(PathBuf, Vec<u8>)]) -> Result<()> {
                         path: path.clone(),
                         message: e.to_string(),
                     })?;
-                f.write_all(&bytes).map_err(|e| Error::Write {
-                    path,
-                    message: e.to_string(),
-                })?;
+                f.write_all(&bytes)
+                    .and_then(|_| f.flush())
+                    .map_err(|e| Error::Write {
+                        path,
+                        message: e.to_string(),
+                    })?;
             }
         }
+    }
+    for (tmp, path, token) in temps {
+        tmp.persist(&path).map_err(|e| Error::Write {
+            path,
+            message: e.error.to_string(),
+        })?;
+        drop(token);
     }
     Ok(())
 }
@@ -84,7 +91,14 @@ fn stage(target: &Path, bytes: &[u8]) -> Result<Staged> {
         path: target.to_path_buf(),
         message,
     };
-    // Through a symlink, replace the file it points to, not the link.
+    // Through a symlink, replace the file it points to, not the link; a
+    // dangling link is refused (as `cp` does), not silently replaced.
+    if let Some(to) = super::guard::dangling_link(target) {
+        return Err(err(format!(
+            "it is a symbolic link to {}, which does not exist: remove the link or create the file it names",
+            to.display()
+        )));
+    }
     let path = std::fs::canonicalize(target).unwrap_or_else(|_| target.to_path_buf());
     if let Ok(meta) = std::fs::metadata(&path) {
         if meta.is_dir() {
@@ -98,11 +112,7 @@ fn stage(target: &Path, bytes: &[u8]) -> Result<Staged> {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".seisig-")
-        .suffix(".tmp")
-        .tempfile_in(&dir)
-        .map_err(|e| {
+    let (mut tmp, token) = temporary_in(&dir).map_err(|e| {
             err(format!(
                 "cannot create a temporary file in {}: {e}",
                 dir.display()
@@ -117,7 +127,21 @@ fn stage(target: &Path, bytes: &[u8]) -> Result<Staged> {
         Err(_) => default_permissions(),
     };
     std::fs::set_permissions(tmp.path(), perms).map_err(|e| err(e.to_string()))?;
-    Ok(Staged::Temp(tmp, path))
+    Ok(Staged::Temp(tmp, path, token))
+}
+
+/// A new `.seisig-*.tmp` in `dir`, registered for removal if the process
+/// is interrupted ([`super::cleanup`]) until the token is dropped: keep it
+/// until the file has been renamed into place or deleted.
+pub fn temporary_in(
+    dir: &Path,
+) -> std::io::Result<(tempfile::NamedTempFile, super::cleanup::Registered)> {
+    let tmp = tempfile::Builder::new()
+        .prefix(".seisig-")
+        .suffix(".tmp")
+        .tempfile_in(dir)?;
+    let token = super::cleanup::register(tmp.path());
+    Ok((tmp, token))
 }
 
 #[cfg(unix)]

@@ -51,6 +51,19 @@ pub fn resolve(path: &Path) -> PathBuf {
     }
 }
 
+/// Where `path` points if it is a symbolic link (through any chain of
+/// links) to nothing: renaming a new file over it would silently replace
+/// the link, writing through it would create a file the user may not
+/// expect; seisig refuses it, as `cp` does ("not writing through dangling
+/// symlink").
+pub fn dangling_link(path: &Path) -> Option<PathBuf> {
+    let meta = std::fs::symlink_metadata(path).ok()?;
+    if !meta.file_type().is_symlink() || std::fs::metadata(path).is_ok() {
+        return None;
+    }
+    Some(std::fs::read_link(path).unwrap_or_else(|_| path.to_path_buf()))
+}
+
 /// Two paths naming one file: the same resolved path, or (for files that
 /// exist) the same device and inode, which catches hard links.
 fn same_file(a: &Path, b: &Path) -> bool {
@@ -68,7 +81,8 @@ fn same_file(a: &Path, b: &Path) -> bool {
 }
 
 /// Refuse the outputs if any is empty, is `-` (every output given here is
-/// a file: a flag that writes `-` to stdout leaves it out), is one of the
+/// a file: a flag that writes `-` to stdout leaves it out), is a dangling
+/// symbolic link ([`dangling_link`]), is one of the
 /// `inputs`, or is the same file as another output. Call it once the
 /// inputs are read and before any work: a refused run writes nothing.
 pub fn check(inputs: &[&Path], outputs: &[Output]) -> Result<()> {
@@ -84,6 +98,17 @@ pub fn check(inputs: &[&Path], outputs: &[Output]) -> Result<()> {
                 "{} -: seisig writes files here, not standard output (only --csv writes to -); \
                  write ./- for a file or directory named -",
                 o.flag
+            )));
+        }
+    }
+    for o in outputs {
+        if let Some(to) = dangling_link(o.path) {
+            return Err(Error::Usage(format!(
+                "{} {} is a symbolic link to {}, which does not exist: seisig neither replaces the link \
+                 nor writes through it; remove the link or create the file it names",
+                o.flag,
+                o.path.display(),
+                to.display()
             )));
         }
     }

@@ -4,6 +4,7 @@
 //! overwrites an input or another output.
 
 pub mod atomic;
+pub mod cleanup;
 pub mod csv;
 pub mod guard;
 pub mod heatmap;

@@ -495,3 +495,192 @@ fn endless_inputs_are_cut_at_a_limit_and_fifos_are_read() {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(String::from_utf8_lossy(&o.stdout).contains("Transportpanzer Fuchs"));
 }
+
+/// `--csv keep.csv --png /dev/full` replaced keep.csv and then failed on
+/// the device (exit 1): devices are now written after every file is
+/// staged and before any is renamed, so a failed run changes no file.
+#[test]
+fn a_failing_device_output_changes_no_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("keep.csv"), "OLD\n").unwrap();
+    let o = run_words(d, "spectrum --vehicle leopard1 --csv keep.csv --png /dev/full");
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("/dev/full"), "{}", stderr(&o));
+    assert_eq!(std::fs::read_to_string(d.join("keep.csv")).unwrap(), "OLD\n");
+    no_temporaries(d);
+    // /dev/null as an output still works, beside a file.
+    let o = run_words(d, "spectrum --vehicle leopard1 --csv keep.csv --png /dev/null");
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(std::fs::read_to_string(d.join("keep.csv")).unwrap().starts_with("frequency_hz"));
+}
+
+/// `--csv - --png p.png | head -1` exited 0 and never wrote p.png (the
+/// CSV went to stdout first and the closed pipe ended the run): the files
+/// are written before stdout, so a reader that goes away costs nothing.
+#[test]
+fn files_are_written_before_stdout_so_a_closed_pipe_keeps_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    for args in [
+        "spectrum --vehicle fuchs --csv - --png p.png",
+        "spectrum --vehicle fuchs --estimator welch --csv - --png w.png",
+        "signal --vehicle fuchs --duration 2 --csv - --png s.png",
+        "dispersion --csv - --png d.png",
+    ] {
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_seisig"))
+            .current_dir(d)
+            .args(args.split_whitespace())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        // The reader goes away before the first byte: the worst `head -1`.
+        drop(child.stdout.take());
+        let o = child.wait_with_output().unwrap();
+        assert_eq!(o.status.code(), Some(0), "{args}: {}", stderr(&o));
+        let png = args.split_whitespace().last().unwrap();
+        let bytes = std::fs::read(d.join(png)).unwrap_or_default();
+        assert!(bytes.starts_with(b"\x89PNG"), "{args}: {png} not written");
+    }
+}
+
+/// A killed sweep left its 200-260 MB `.seisig-*.tmp` streams behind:
+/// SIGTERM and SIGINT now remove every registered temporary and exit with
+/// 143 and 130, as a shell reports the signal.
+#[test]
+fn an_interrupted_sweep_removes_its_temporaries() {
+    for (signal, code) in [(libc::SIGTERM, 143), (libc::SIGINT, 130)] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("big");
+        let child = std::process::Command::new(env!("CARGO_BIN_EXE_seisig"))
+            .current_dir(dir.path())
+            .args(["sweep", "--vehicle", "leopard1", "--speed", "1:15:0.001", "--jobs", "2"])
+            .arg("--out")
+            .arg(&out)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Wait until the spectra stream has passed 1 MB.
+        let started = std::time::Instant::now();
+        let streaming = loop {
+            let big = std::fs::read_dir(&out).ok().into_iter().flatten().any(|e| {
+                let e = e.unwrap();
+                e.file_name().to_string_lossy().starts_with(".seisig-")
+                    && e.metadata().is_ok_and(|m| m.len() > 1 << 20)
+            });
+            if big || started.elapsed() > Duration::from_secs(60) {
+                break big;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        };
+        // SAFETY: signalling our own child.
+        unsafe { libc::kill(child.id() as libc::pid_t, signal) };
+        let o = child.wait_with_output().unwrap();
+        assert!(streaming, "the sweep never started writing");
+        assert_eq!(o.status.code(), Some(code), "signal {signal}: {}", stderr(&o));
+        no_temporaries(dir.path());
+        assert!(!out.join("spectra.csv").exists() && !out.join("peaks.csv").exists());
+    }
+}
+
+/// A dangling symlink as an output was silently replaced by a regular
+/// file: it is refused up front (as `cp` refuses to write through one),
+/// the link kept and nothing created where it points.
+#[test]
+fn a_dangling_symlink_output_is_refused_and_kept() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::os::unix::fs::symlink("missing.csv", d.join("out.csv")).unwrap();
+    std::os::unix::fs::symlink("nowhere/sweep.json", d.join("j")).unwrap();
+    for args in [
+        "spectrum --vehicle leopard1 --csv out.csv",
+        "spectrum --vehicle leopard1 --csv x.csv --png out.csv",
+        "signal --vehicle leopard1 --csv out.csv",
+        "analyse x.wav --csv out.csv",
+        "dispersion --csv out.csv",
+    ] {
+        let o = run_words(d, args);
+        assert_eq!(o.status.code(), Some(2), "{args}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains("out.csv is a symbolic link to missing.csv, which does not exist"),
+            "{args}: {}",
+            stderr(&o)
+        );
+    }
+    assert!(std::fs::symlink_metadata(d.join("out.csv")).unwrap().file_type().is_symlink());
+    assert!(!d.join("missing.csv").exists() && !d.join("x.csv").exists());
+    // The library refuses it too, for callers that skip the guard.
+    let e = seisig::output::atomic::write_file(&d.join("out.csv"), b"x").unwrap_err();
+    assert!(e.to_string().contains("which does not exist"), "{e}");
+}
+
+/// Each reproducer of issue 12 named a flag the command does not have, or
+/// one the user never gave: each message names the flags of the command
+/// given, and never the wrong one.
+#[test]
+fn errors_name_the_flags_of_the_command_given() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // A WAV with no samples, and one at 0 Hz.
+    let wav = |rate: u32, n: usize| {
+        let data: Vec<u8> = (0..n).flat_map(|i| (0.1 * i as f32).to_le_bytes()).collect();
+        let mut fmt = Vec::new();
+        for x in [3u16, 1] {
+            fmt.extend(x.to_le_bytes());
+        }
+        fmt.extend(rate.to_le_bytes());
+        fmt.extend((rate * 4).to_le_bytes());
+        for x in [4u16, 32] {
+            fmt.extend(x.to_le_bytes());
+        }
+        let mut body = b"WAVEfmt ".to_vec();
+        body.extend(16u32.to_le_bytes());
+        body.extend(fmt);
+        body.extend(b"data");
+        body.extend((data.len() as u32).to_le_bytes());
+        body.extend(data);
+        let mut out = b"RIFF".to_vec();
+        out.extend((body.len() as u32).to_le_bytes());
+        out.extend(body);
+        out
+    };
+    std::fs::write(d.join("none.wav"), wav(1000, 0)).unwrap();
+    std::fs::write(d.join("zero.wav"), wav(0, 100)).unwrap();
+    std::fs::write(d.join("empty.wav"), b"").unwrap();
+    for (args, names, never) in [
+        ("signal --vehicle leopard1 --input-window 1e9", "--input-window", "--window ="),
+        ("signal --vehicle leopard1 --offset 20 --speed 1e-9", "--from -100 to --to 100", "--window"),
+        ("signal --vehicle leopard1 --speed 1e-9", "--duration", "--window"),
+        ("signal --vehicle leopard1 --input-window 0.01", "--input-window", "--window ="),
+        ("signal --vehicle leopard1 --sample-rate 1e9 --duration 0.1", "--sample-rate", "--fmax"),
+        (
+            "signal --vehicle leopard1 --sample-rate 1e9 --duration 0.1 --input-window 0.05",
+            "--sample-rate",
+            "--df",
+        ),
+        ("spectrum --vehicle leopard1 --estimator welch --window 1e300", "--window", "--duration"),
+        ("analyse none.wav", "none.wav: 0 samples", "--segment"),
+        ("analyse zero.wav", "zero.wav", "--segment"),
+        ("analyse empty.wav", "empty.wav", "--segment"),
+    ] {
+        let o = run_words(d, args);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args}: {e}");
+        assert!(e.contains(names) && !e.contains(never), "{args}: {e}");
+        assert_eq!(e.lines().count(), 1, "{args}: {e}");
+    }
+}
+
+/// Paths the user gives are echoed in the summary ("wrote …"): their
+/// terminal control characters are escaped there as in error messages.
+#[test]
+fn control_characters_in_echoed_paths_are_escaped() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = run(dir.path(), &["spectrum", "--vehicle", "leopard1", "--csv", "a\u{1b}[31m.csv"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(!out.contains('\u{1b}') && out.contains("a\\u{1b}[31m.csv"), "{out}");
+    assert!(dir.path().join("a\u{1b}[31m.csv").exists());
+}
