@@ -105,6 +105,10 @@ impl Record {
     }
 }
 
+/// Most terms (samples x track lines) of a steady-state record: some
+/// 10^11 complex products, a minute on two cores.
+pub const MAX_STEADY_TERMS: f64 = 1e11;
+
 fn check_rate_and_count(fs: f64, duration_s: f64) -> Result<usize> {
     let at = |e: Error| e.with_origin("command line");
     require("--sample-rate", fs, Bound::Positive).map_err(at)?;
@@ -139,6 +143,18 @@ pub fn stationary(
     let n = check_rate_and_count(fs, duration_s)?;
     let d = n as f64 / fs;
     let Some(window) = window_s else {
+        // The steady state sums every track line below f_s/2 at every
+        // sample: refuse a sum that would run for hours.
+        let lines = (0.5 * fs / sc.vehicle.track_hz()).min(1e300);
+        let terms = lines * n as f64;
+        if terms > MAX_STEADY_TERMS {
+            return Err(Error::Usage(format!(
+                "--duration {duration_s} s at --sample-rate {fs} Hz: {n} samples x {lines:.3e} track lines \
+                 (V/a = {:.4e} Hz) below the Nyquist frequency make {terms:.3e} terms, more than the limit of \
+                 {MAX_STEADY_TERMS:e}: lower --sample-rate or --duration, or raise --speed",
+                sc.vehicle.track_hz()
+            )));
+        }
         let mut steady = SteadyState::new(sc, fs)?;
         if let Some(g) = geophone {
             steady = steady.through(g);
@@ -153,6 +169,28 @@ pub fn stationary(
             window,
             format!("must not exceed --duration = {d} s"),
         ));
+    }
+    // The record's spectrum grid comes from --duration and --sample-rate,
+    // and its window from --input-window: refuse under those flags.
+    let period = 1.0 / sc.vehicle.track_hz();
+    if window < period {
+        return Err(Error::invalid(
+            "command line",
+            "--input-window",
+            window,
+            format!(
+                "must hold at least one pulse: >= a/V = {period:.4e} s for {} at {} m/s",
+                sc.vehicle.name, sc.vehicle.speed_m_s
+            ),
+        ));
+    }
+    let bins = n / 2 + 1;
+    if bins > crate::model::pipeline::MAX_BINS {
+        return Err(Error::Usage(format!(
+            "--duration {duration_s} s at --sample-rate {fs} Hz with --input-window: {n} samples need \
+             {bins} frequency bins, more than the limit of {}: lower --sample-rate or --duration",
+            crate::model::pipeline::MAX_BINS
+        )));
     }
     let mut s = sc.clone();
     s.transform = Transform::Exact;
@@ -913,10 +951,13 @@ impl Geophone {
         };
         let num = |x: &str| x.trim().parse::<f64>().map_err(|_| bad());
         let at = |e: Error| e.with_origin("--geophone");
+        // Physical bands: a sensitivity of 1e308 V/(m/s) overflows the
+        // record; refused here, naming the part, not as a non-finite sample.
         Ok(Geophone {
-            natural_hz: require("F0", num(f0)?, Bound::Positive).map_err(at)?,
-            damping: require("DAMPING", num(z)?, Bound::Positive).map_err(at)?,
-            sensitivity_v_per_m_s: require("SENSITIVITY", num(s)?, Bound::Positive).map_err(at)?,
+            natural_hz: require("F0", num(f0)?, Bound::Within(1e-3, 1e5)).map_err(at)?,
+            damping: require("DAMPING", num(z)?, Bound::Within(1e-4, 1e3)).map_err(at)?,
+            sensitivity_v_per_m_s: require("SENSITIVITY", num(s)?, Bound::Within(1e-9, 1e9))
+                .map_err(at)?,
         })
     }
 

@@ -96,6 +96,9 @@ pub fn run(cli: Cli) -> crate::Result<Outcome> {
 /// stdout. A closed stdout is a quiet stop, not an error.
 pub fn finish(summary: &str, stdout_data: Option<&[u8]>) -> crate::Result<Outcome> {
     use crate::output::atomic::Destination;
+    // A summary quotes paths and names the user gave: their control
+    // characters are escaped, as in error messages (data are not touched).
+    let summary = crate::error::escape_controls(summary);
     let out = match stdout_data {
         Some(data) => {
             eprint!("{summary}");

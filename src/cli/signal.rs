@@ -5,7 +5,9 @@ use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
 
-use super::spectrum::{csv_png_outputs, input_paths, scenario, ModelArgs, Overrides, TransformArg};
+use super::spectrum::{
+    csv_png_outputs, input_paths, scenario_unchecked, ModelArgs, Overrides, TransformArg,
+};
 use super::Outcome;
 use crate::config::{read_bounded, MAX_RECORD_BYTES, MAX_TEXT_BYTES};
 use crate::model::check::{require, Bound};
@@ -129,7 +131,13 @@ pub fn record(args: &SignalArgs) -> Result<(Record, String, String)> {
         transform: TransformArg::Exact.into(),
         geometry: None,
     };
-    let (sc, vsrc, gsrc, ground_name) = scenario(&args.vehicle, o, &model_args(args))?;
+    // The spectrum grid of `signal` is internal: only what the user gave is
+    // checked here, under the user's flags (the record's own checks name
+    // --duration, --sample-rate, --input-window, --from and --to).
+    let (sc, vsrc, gsrc, ground_name) = scenario_unchecked(&args.vehicle, o, &model_args(args))?;
+    if args.offset.is_none() {
+        require("--range", args.range, Bound::Positive).map_err(|e| e.with_origin("command line"))?;
+    }
     let wav_sidecar = args.wav.as_deref().map(sidecar);
     let outputs: Vec<Output> = [
         (
@@ -452,7 +460,19 @@ pub struct WelchArgs {
 /// The Welch PSD of a record with these options.
 pub fn psd_of(r: &Record, w: &WelchArgs) -> Result<Psd> {
     let record_s = r.samples.len() as f64 / r.sample_rate_hz;
-    let seg_s = w.segment.unwrap_or(record_s / 4.0);
+    let Some(seg_s) = w.segment else {
+        // The default segment, a quarter of the record: a record too short
+        // for it is the record's fault, not a --segment nobody gave.
+        if !(record_s.is_finite() && record_s > 0.0 && r.samples.len() >= 16) {
+            return Err(Error::Usage(format!(
+                "the record has {} samples at {} Hz: at least 16 at a finite rate > 0 are needed",
+                r.samples.len(),
+                r.sample_rate_hz
+            )));
+        }
+        let seg = (record_s / 4.0 * r.sample_rate_hz).round() as usize;
+        return signal::welch(r, seg, w.overlap, w.taper.into(), true);
+    };
     crate::model::check::require("--segment", seg_s, crate::model::check::Bound::Positive)
         .map_err(|e| e.with_origin("command line"))?;
     let seg = (seg_s * r.sample_rate_hz).round() as usize;
@@ -604,6 +624,14 @@ pub fn read_record(path: &Path) -> Result<Record> {
             .into_iter()
             .step_by(spec.channels.max(1) as usize)
             .collect();
+        // As for a CSV record: an empty WAV is refused here, naming the
+        // file, not later by the Welch estimate (as a --segment of 0 s).
+        if samples.len() < 16 {
+            return Err(bad(format!(
+                "{} samples: at least 16 are needed",
+                samples.len()
+            )));
+        }
         let (scale, unit, start) = wav_sidecar(&sidecar(path))?;
         Record {
             sample_rate_hz: spec.sample_rate as f64,

@@ -38,7 +38,10 @@ impl Bound {
             Bound::NonNegative => "must be a finite number >= 0".into(),
             Bound::Open(lo, hi) => format!("must be > {lo} and < {hi}"),
             Bound::ClosedOpen(lo, hi) => format!("must be >= {lo} and < {hi}"),
-            Bound::Within(lo, hi) => format!("must be between {lo:e} and {hi:e}"),
+            Bound::Within(lo, hi) => {
+                let end = |x: f64| if x == 0.0 { "0".to_string() } else { format!("{x:e}") };
+                format!("must be between {} and {}", end(lo), end(hi))
+            }
         }
     }
 }

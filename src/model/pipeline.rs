@@ -91,11 +91,21 @@ impl Grid {
                 ),
             ));
         }
-        let bins = self.fmax_hz / self.df_hz;
-        if bins.is_nan() || bins >= MAX_BINS as f64 {
+        // The bins are counted as n_bins counts them (0 to fmax inclusive),
+        // and the count is printed whole: the message and the comparison
+        // agree (10000001 bins, not "1.000e7", against the limit 10000000).
+        let ratio = self.fmax_hz / self.df_hz;
+        if ratio.is_nan() || ratio >= MAX_BINS as f64 || self.n_bins() > MAX_BINS {
+            let bins = if ratio < 1e15 {
+                self.n_bins().to_string()
+            } else {
+                format!("{:.3e}", ratio)
+            };
             return Err(Error::Usage(format!(
-                "--fmax {} Hz / --df {} Hz asks for {bins:.3e} bins, more than the limit of {MAX_BINS}: raise --df or lower --fmax",
-                self.fmax_hz, self.df_hz
+                "--fmax {} Hz / --df {} Hz asks for {bins} bins (0 to --fmax), more than the limit of {MAX_BINS}: \
+                 raise --df or lower --fmax",
+                fmt_value(self.fmax_hz),
+                fmt_value(self.df_hz)
             )));
         }
         Ok(())

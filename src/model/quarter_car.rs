@@ -31,21 +31,32 @@ pub struct QuarterCar {
     pub suspension_damping_n_s_m: f64,
 }
 
+/// Wheel masses, kg: a gram's toy to ten thousand tonnes. Outside it the
+/// numbers are typing errors (5e-324 kg makes every resonance infinite).
+pub const WHEEL_MASS_BAND: Bound = Bound::Within(1e-4, 1e7);
+/// Suspension and tyre stiffnesses, N/m (a soft spring to solid steel;
+/// 1e308 overflows Eq 7 at 0 Hz).
+pub const STIFFNESS_BAND: Bound = Bound::Within(1e-2, 1e14);
+/// Suspension damping, N s/m (0: undamped).
+pub const DAMPING_BAND: Bound = Bound::Within(0.0, 1e10);
+
 impl QuarterCar {
-    /// Checked constructor: masses and stiffnesses > 0, damping >= 0.
+    /// Checked constructor: each quantity in its physical band
+    /// ([`WHEEL_MASS_BAND`], [`STIFFNESS_BAND`], [`DAMPING_BAND`]), so that
+    /// no finite typing error reaches Eq 7 as an overflow.
     pub fn new(wheel_mass_kg: f64, k_s: f64, k_t: f64, b_s: f64) -> Result<Self> {
         Ok(QuarterCar {
-            wheel_mass_kg: require("wheel.mass_kg", wheel_mass_kg, Bound::Positive)?,
+            wheel_mass_kg: require("wheel.mass_kg", wheel_mass_kg, WHEEL_MASS_BAND)?,
             suspension_stiffness_n_m: require(
                 "wheel.suspension_stiffness_n_m",
                 k_s,
-                Bound::Positive,
+                STIFFNESS_BAND,
             )?,
-            tyre_stiffness_n_m: require("wheel.tyre_stiffness_n_m", k_t, Bound::Positive)?,
+            tyre_stiffness_n_m: require("wheel.tyre_stiffness_n_m", k_t, STIFFNESS_BAND)?,
             suspension_damping_n_s_m: require(
                 "wheel.suspension_damping_n_s_m",
                 b_s,
-                Bound::NonNegative,
+                DAMPING_BAND,
             )?,
         })
     }

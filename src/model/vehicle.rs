@@ -64,7 +64,8 @@ impl Vehicle {
         Ok(Vehicle {
             name,
             kind,
-            mass_kg: require("mass_kg", mass_kg, Bound::Positive)?,
+            // A physical band, as for the wheel: 1 g to a million tonnes.
+            mass_kg: require("mass_kg", mass_kg, Bound::Within(1e-3, 1e9))?,
             speed_m_s: require("speed_m_s", speed_m_s, Bound::Positive)?,
             axles,
             wheel,
