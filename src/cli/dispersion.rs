@@ -68,6 +68,16 @@ pub fn curve(g: &NamedGround, fmin: f64, fmax: f64, df: f64) -> Result<Vec<(f64,
     let (c_min, c_max) = layered.rayleigh_band();
     let n = ((fmax - fmin) / df * (1.0 + 1e-12)).floor() as usize + 1;
     use rayon::prelude::*;
+    let freqs: Vec<f64> = (0..n).map(|i| fmin + i as f64 * df).collect();
+    let seconds = layered.dispersion_seconds(&freqs, rayon::current_num_threads());
+    let what = format!(
+        "the dispersion curve of {} layer(s) at {n} frequencies",
+        g.layers.len()
+    );
+    let remedy = "raise --df or narrow --fmin to --fmax, or merge thin layers";
+    if let Some(note) = crate::model::layered::guard_seconds(&what, seconds, remedy)? {
+        eprintln!("seisig: note: {note}");
+    }
     (0..n)
         .into_par_iter()
         .map(|i| {

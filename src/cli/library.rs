@@ -122,7 +122,10 @@ pub fn describe_text(args: &DescribeArgs) -> Result<String> {
                 "  1/e distance of loss at V/a   {decay:>10.2} m     (1 / (γ k_R))"
             ));
         }
-    } else if let Some(c) = g.layered().fundamental_phase_velocity(f_tr) {
+    } else if let Some(c) = quick_modes(&g, &[f_tr])
+        .then(|| g.layered().fundamental_phase_velocity(f_tr))
+        .flatten()
+    {
         line(format!(
             "  Rayleigh wavelength at V/a    {:>10.3} m     (fundamental mode, c = {c:.2} m/s)",
             c / f_tr
@@ -230,9 +233,19 @@ fn describe_ground(g: &crate::config::NamedGround, origin: &str) -> String {
                 l.material.loss_factor
             ));
         }
-        line("  fundamental Rayleigh mode (`seisig dispersion` writes the whole curve):".into());
+        let freqs = [1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0];
         let layered = g.layered();
-        for f in [1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0] {
+        if !quick_modes(g, &freqs) {
+            line(format!(
+                "  fundamental Rayleigh mode: not computed here, it would take some {:.0} s for {} layers \
+                 (`seisig dispersion` computes the curve)",
+                layered.dispersion_seconds(&freqs, 1),
+                g.layers.len()
+            ));
+            return s;
+        }
+        line("  fundamental Rayleigh mode (`seisig dispersion` writes the whole curve):".into());
+        for f in freqs {
             if let Some(c) = layered.fundamental_phase_velocity(f) {
                 line(format!(
                     "    {f:>6.1} Hz   c = {c:>7.2} m/s   wavelength {:>8.3} m",
@@ -242,6 +255,13 @@ fn describe_ground(g: &crate::config::NamedGround, origin: &str) -> String {
         }
     }
     s
+}
+
+/// `describe` is a quick look: the fundamental mode is computed at `freqs`
+/// only if that is estimated under [`crate::model::layered::NOTE_SECONDS`]
+/// on one thread (hundreds of layers take minutes).
+fn quick_modes(g: &crate::config::NamedGround, freqs: &[f64]) -> bool {
+    g.layered().dispersion_seconds(freqs, 1) <= crate::model::layered::NOTE_SECONDS
 }
 
 /// Print a text on stdout (a closed pipe is a quiet stop).

@@ -283,6 +283,12 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
     let bins = p.base.grid.n_bins();
     let keep_spectra = args.spectra == SpectraArg::Csv;
     check_outputs(args, &p, keep_spectra)?;
+    let (fields, seconds) = wave_fields(&p, bins)?;
+    let what = format!("the sweep's {fields} layered wave field(s) (--green full)");
+    let remedy = "narrow --range or --loss-factor, lower --fmax, raise --df, or split it with --shard K/N";
+    if let Some(note) = crate::model::layered::guard_seconds(&what, seconds, remedy)? {
+        eprintln!("seisig: note: {note}");
+    }
     if keep_spectra {
         let need = p.cases.len() as u64 * sweep::estimated_bytes_per_case(bins);
         if let Some(free) = free_bytes(&args.out) {
@@ -486,6 +492,36 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
         written.join(", ")
     );
     super::library::print(&text)
+}
+
+/// The layered wave fields a sweep computes and their estimated time, s
+/// (one library estimate per field, summed): one field per range and loss
+/// factor when the speed-independent stages are computed ahead (all of
+/// them, whatever the shard), else one per case.
+fn wave_fields(p: &Plan, bins: usize) -> Result<(usize, f64)> {
+    if p.base.layers.is_empty() || p.base.green != crate::model::pipeline::GreenFunction::Full {
+        return Ok((0, 0.0));
+    }
+    let combos = p.ranges.len() * p.losses.len();
+    let ahead: Vec<Case> = (0..combos)
+        .map(|i| Case {
+            index: i,
+            speed_m_s: p.speeds[0],
+            range_m: p.ranges[i / p.losses.len()],
+            loss_factor: p.losses[i % p.losses.len()],
+            every_layer: p.losses_given,
+        })
+        .collect();
+    let fields = if precomputed_combos(combos, bins) == combos {
+        &ahead
+    } else {
+        &p.cases
+    };
+    let mut seconds = 0.0;
+    for c in fields {
+        seconds += sweep::scenario_for(&p.base, c)?.wave_field_seconds();
+    }
+    Ok((fields.len(), seconds))
 }
 
 /// Cases per batch: a batch's outcomes are held together, so fewer cases

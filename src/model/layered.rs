@@ -80,6 +80,70 @@ pub const GRID_TOLERANCE: f64 = 1e-3;
 /// ([`LayeredGround::seconds_for`]), s: one hour.
 pub const MAX_WAVE_FIELD_SECONDS: f64 = 3600.0;
 
+/// Above this estimated time a layered computation is announced on stderr, s.
+pub const NOTE_SECONDS: f64 = 30.0;
+
+/// Seconds per evaluation of the layered kernel inside
+/// [`LayeredGround::velocity_per_force_grid`] (one thread), for `layers`
+/// layers: 6e-7 + 2e-7 L + 1e-7 L² + 5e-10 L³. The layer system has
+/// n = 4L + 2 unknowns and its elimination touches O(n²) entries; past
+/// some 100 layers the matrix (16 n² bytes) leaves the caches and the
+/// cost grows faster still.
+///
+/// Measured 2026-12-15 on the 2-core development machine (optimised
+/// build), seconds per estimated evaluation ([`LayeredGround::kernel_evaluations`],
+/// every bin computed), 1 m layers over a half space:
+///
+/// | layers | range | f | measured | this formula |
+/// |---|---|---|---|---|
+/// | 1 | 11.8 m | 200 Hz | 3.9e-7 | 9.0e-7 |
+/// | 1 | 10 km | 200 Hz | 8.4e-7 | 9.0e-7 |
+/// | 2 | 11.8 m / 100 m / 10 km | 200 / 200 / 50 Hz | 1.1e-6 / 1.2e-6 / 1.4e-6 | 1.4e-6 |
+/// | 30 | 11.8 m / 100 m | 200 / 50 Hz | 6.2e-5 / 1.0e-4 | 1.1e-4 |
+/// | 100 | 11.8 m | 50 Hz | 1.0e-3 | 1.5e-3 |
+/// | 300 | 11.8 m | 5 Hz | 2.5e-2 | 2.3e-2 |
+/// | 1000 | (one `surface_kernel` call, its allocation included) | 20 Hz | 0.50 | 0.61 |
+///
+/// Whole commands (`spectrum --green full`, 2 threads, release build):
+/// 1 layer at 10 km, 0-20 Hz by 0.1 Hz, 2.5e7 evaluations: 5.4 s (the
+/// former estimate, linear in the layers, 4.2 s; this one 11.4 s); 30
+/// layers at 11.8 m, 0-50 Hz by 0.1 Hz, 3.3e5 evaluations: 6.5 s (former
+/// 0.9 s; this one 18 s); 100 layers at 11.8 m, 0-10 Hz by 0.5 Hz, 1.4e4
+/// evaluations: 12.4 s (former 0.1 s; this one 10.6 s). The adaptive
+/// frequency grid computes fewer bins than the bound assumes, so the
+/// estimate is high by up to 3x when the field is smooth.
+pub fn kernel_seconds(layers: usize) -> f64 {
+    let l = layers as f64;
+    6e-7 + 2e-7 * l + 1e-7 * l * l + 5e-10 * l * l * l
+}
+
+/// Seconds per [`LayeredGround::secular_sign`] (one thread) for `layers`
+/// layers: 6e-7 + 3e-7 L + 3e-7 L² + 1e-9 L³ (a dense LU of the
+/// (4L + 2)² real system). Measured 2026-12-15, as [`kernel_seconds`]:
+/// 8.9e-7 s for 1 layer, 4.0e-6 for 3, 3.1e-5 for 10, 3.1e-4 for 30,
+/// 3.5e-3 for 100, 6.9e-2 for 300, 0.93 s for 1000 (this formula: 1.2e-6,
+/// 4.2e-6, 3.5e-5, 3.1e-4, 4.0e-3, 5.4e-2, 1.3 s). `dispersion` on 100
+/// layers, 1-50 Hz: 7.25 s on 2 threads (estimate 11 s); 1-200 Hz: 16.3 s
+/// (estimate 46 s); `describe`: 0.94 s.
+pub fn secular_seconds(layers: usize) -> f64 {
+    let l = layers as f64;
+    6e-7 + 3e-7 * l + 3e-7 * l * l + 1e-9 * l * l * l
+}
+
+/// Refuse a layered computation estimated above [`MAX_WAVE_FIELD_SECONDS`]
+/// (`what` says which, `remedy` what to change); above [`NOTE_SECONDS`],
+/// the note to print (the library prints nothing).
+pub fn guard_seconds(what: &str, seconds: f64, remedy: &str) -> Result<Option<String>> {
+    if !(seconds <= MAX_WAVE_FIELD_SECONDS) {
+        return Err(crate::Error::Usage(format!(
+            "{what} would take about {:.1} hours on {} threads, more than the limit of one hour: {remedy}",
+            seconds / 3600.0,
+            rayon::current_num_threads()
+        )));
+    }
+    Ok((seconds > NOTE_SECONDS).then(|| format!("{what} may take some {seconds:.0} s")))
+}
+
 /// One layer: a thickness of a homogeneous material.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Layer {
@@ -671,12 +735,42 @@ impl LayeredGround {
         n as f64 * (k_max * r / PATH_NODE_SPACING + 400.0 + near)
     }
 
-    /// A rough wall-clock estimate for that many kernel evaluations on this
-    /// machine's threads, s (measured: 2.5e-7 s per evaluation for two
-    /// layers on 2 cores; the cost grows with the layer count).
+    /// A wall-clock estimate for that many kernel evaluations on this
+    /// machine's threads, s: [`kernel_seconds`] per evaluation (quadratic,
+    /// then cubic, in the layer count), over the threads.
     pub fn seconds_for(&self, evaluations: f64) -> f64 {
         let threads = rayon::current_num_threads().max(1) as f64;
-        evaluations * 2.5e-7 * (self.layers.len() as f64 + 1.0) / 3.0 * 2.0 / threads
+        evaluations * kernel_seconds(self.layers.len()) / threads
+    }
+
+    /// The evaluations of [`Self::secular_sign`] that
+    /// [`Self::fundamental_phase_velocity`] typically makes at these
+    /// frequencies: an eighth of the root scan ([`Self::scan_speeds`]: the
+    /// fundamental mode lies near the bottom of the band, where the scan
+    /// starts; the whole scan is the bound) and 60 bisection steps at each,
+    /// counted at up to 64 of them, evenly spread, and scaled. Measured on
+    /// 100 layers (scans of 407-460 speeds): some 166 evaluations a
+    /// frequency over 1-50 Hz, 46 over 1-200 Hz; this: 111-118.
+    pub fn dispersion_evaluations(&self, freqs_hz: &[f64]) -> f64 {
+        if freqs_hz.is_empty() {
+            return 0.0;
+        }
+        let every = freqs_hz.len().div_ceil(64);
+        let sampled: Vec<f64> = freqs_hz.iter().step_by(every).copied().collect();
+        let per = sampled
+            .iter()
+            .map(|&f| self.scan_speeds(std::f64::consts::TAU * f).len() as f64 / 8.0 + 60.0)
+            .sum::<f64>()
+            / sampled.len() as f64;
+        per * freqs_hz.len() as f64
+    }
+
+    /// A wall-clock estimate of the dispersion curve at these frequencies
+    /// on `threads` threads, s: [`Self::dispersion_evaluations`] times
+    /// [`secular_seconds`].
+    pub fn dispersion_seconds(&self, freqs_hz: &[f64], threads: usize) -> f64 {
+        self.dispersion_evaluations(freqs_hz) * secular_seconds(self.layers.len())
+            / threads.max(1) as f64
     }
 
     /// v_z/F at ω_k = k Δω, k = 0 … n−1, distance r: [`Self::velocity_per_force`]
@@ -920,6 +1014,50 @@ mod tests {
                 "{r} m: {counted} evaluations, estimated {estimate}"
             );
         }
+    }
+
+    /// The cost model grows with the layer count as the kernel's measured
+    /// cost does (about quadratically: 10 → 40 layers costs some 15 times
+    /// more per evaluation, where a model linear in the layers said 3.7),
+    /// timed here on this machine; and the calibrated formula keeps the
+    /// measured 30 → 300 layer ratio of the README (2.5e-2 / 6.2e-5 s,
+    /// about 400; the allocating `surface_kernel`, 125) within a factor 2.
+    #[test]
+    fn cost_estimate_scales_with_layers_as_the_measured_kernel_cost() {
+        let soft = material(1600.0, 1.5e7, 0.3);
+        let mid = material(1750.0, 3.0e7, 0.28);
+        let ground = |l: usize| LayeredGround {
+            layers: (0..l)
+                .map(|i| Layer::new(1.0, if i % 2 == 0 { soft } else { mid }).unwrap())
+                .collect(),
+            half_space: material(1900.0, 8e7, 0.25),
+        };
+        let omega = std::f64::consts::TAU * 20.0;
+        let per_evaluation = |l: usize| {
+            let g = ground(l);
+            let fastest = (0..3)
+                .map(|_| {
+                    let t = std::time::Instant::now();
+                    std::hint::black_box(g.displacement_per_force(omega, 11.8));
+                    t.elapsed().as_secs_f64()
+                })
+                .fold(f64::INFINITY, f64::min);
+            fastest / g.kernel_evaluations(20.0, 1, 11.8)
+        };
+        let measured = per_evaluation(40) / per_evaluation(10);
+        let model = kernel_seconds(40) / kernel_seconds(10);
+        eprintln!("10 -> 40 layers: measured x{measured:.1}, model x{model:.1}");
+        assert!(
+            measured / model < 2.5 && model / measured < 2.5,
+            "measured x{measured:.1}, model x{model:.1}"
+        );
+        let within_2 = |model: f64, measured: f64| model > measured / 2.0 && model < 2.0 * measured;
+        let ratio = kernel_seconds(300) / kernel_seconds(30);
+        assert!(within_2(ratio, 2.45e-2 / 6.2e-5), "{ratio}");
+        // The secular determinant (dispersion, describe) likewise: measured
+        // 3.1e-4 s at 30 layers, 6.9e-2 s at 300 (x220).
+        let ratio = secular_seconds(300) / secular_seconds(30);
+        assert!(within_2(ratio, 6.9e-2 / 3.1e-4), "{ratio}");
     }
 
     /// The hand-written square root is num-complex's principal branch.

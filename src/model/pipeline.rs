@@ -283,7 +283,7 @@ impl Scenario {
             self.sampling_plan()?;
         }
         let evaluations = self.wave_field_evaluations();
-        let seconds = self.layered().seconds_for(evaluations);
+        let seconds = self.wave_field_seconds();
         if seconds > super::layered::MAX_WAVE_FIELD_SECONDS {
             return Err(Error::Usage(format!(
                 "--green full on this layered ground at --range {} m up to --fmax {} Hz (df {} Hz) needs up to \
@@ -326,6 +326,13 @@ impl Scenario {
             layers: self.layers.clone(),
             half_space: self.ground,
         }
+    }
+
+    /// The estimated time of the layered wave field on this machine's
+    /// threads, s ([`super::layered::LayeredGround::seconds_for`]; 0 unless
+    /// `--green full` on a layered ground).
+    pub fn wave_field_seconds(&self) -> f64 {
+        self.layered().seconds_for(self.wave_field_evaluations())
     }
 
     /// Upper bound on the layered wave field's kernel evaluations (0 unless

@@ -684,3 +684,47 @@ fn control_characters_in_echoed_paths_are_escaped() {
     assert!(!out.contains('\u{1b}') && out.contains("a\\u{1b}[31m.csv"), "{out}");
     assert!(dir.path().join("a\u{1b}[31m.csv").exists());
 }
+
+/// The layered cost estimate was linear in the layers (30 layers: no note
+/// and 66 s; 1000: "some 165 s", really hours), `describe` and
+/// `dispersion` had no guard, and a sweep started thousands of wave fields
+/// without a word. Every one of these is now refused or guarded at once.
+#[test]
+fn many_layers_and_layered_sweeps_are_guarded_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let mut text = String::from(
+        "name = \"1000 layers\"\ndensity_kg_m3 = 1900.0\nshear_modulus_pa = 8.0e7\npoisson_ratio = 0.25\nloss_factor = 0.04\n",
+    );
+    for i in 0..1000 {
+        let mu = if i % 2 == 0 { "1.5e7" } else { "3.0e7" };
+        text.push_str(&format!(
+            "\n[[layers]]\nthickness_m = 1.0\ndensity_kg_m3 = 1700.0\nshear_modulus_pa = {mu}\npoisson_ratio = 0.3\nloss_factor = 0.05\n"
+        ));
+    }
+    std::fs::write(d.join("many.toml"), text).unwrap();
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/three_layers.toml");
+    let three = data.to_str().unwrap();
+    for (args, code, says) in [
+        ("describe --ground many.toml".to_string(), 0, "fundamental Rayleigh mode: not computed here"),
+        ("dispersion --ground many.toml --csv d.csv".into(), 2, "more than the limit of one hour"),
+        (
+            "spectrum --vehicle leopard1 --ground many.toml --green full --fmax 20 --csv s.csv".into(),
+            2,
+            "more than the limit of one hour",
+        ),
+        (
+            format!("sweep --vehicle leopard1 --ground {three} --green full --speed 3:4:1 --range 10:3000:1 --out sw"),
+            2,
+            "the sweep's 2991 layered wave field(s) (--green full) would take about",
+        ),
+    ] {
+        let start = std::time::Instant::now();
+        let o = run_words(d, &args);
+        assert_eq!(o.status.code(), Some(code), "{args}: {}", stderr(&o));
+        let all = format!("{}{}", stderr(&o), String::from_utf8_lossy(&o.stdout));
+        assert!(all.contains(says), "{args}: {all}");
+        assert!(start.elapsed() < Duration::from_secs(10), "{args}: {:?}", start.elapsed());
+    }
+    assert!(!d.join("sw").exists() && !d.join("d.csv").exists());
+}
