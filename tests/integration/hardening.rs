@@ -28,6 +28,14 @@ fn stderr(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// `line` (words without spaces) in `dir` exits 2 with `fragment` in its
+/// one-line message.
+fn assert_refused(dir: &Path, line: &str, fragment: &str) {
+    let o = run_words(dir, line);
+    assert_eq!(o.status.code(), Some(2), "{line}: {}", stderr(&o));
+    assert!(stderr(&o).contains(fragment), "{line}: {}", stderr(&o));
+}
+
 /// A vehicle file: the built-in `name` with `from` replaced by `to`.
 fn vehicle_with(dir: &Path, file: &str, builtin: &str, from: &str, to: &str) {
     let text = std::fs::read_to_string(
@@ -472,13 +480,7 @@ fn endless_inputs_are_cut_at_a_limit_and_fifos_are_read() {
         "describe --vehicle /dev/zero",
         "spectrum --vehicle leopard1 --ground /dev/zero",
     ] {
-        let o = run_words(d, args);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
-        assert!(
-            stderr(&o).contains("cannot read /dev/zero: longer than 16 MiB, the limit for a"),
-            "{}",
-            stderr(&o)
-        );
+        assert_refused(d, args, "cannot read /dev/zero: longer than 16 MiB, the limit for a");
     }
     let fifo = d.join("fifo");
     assert!(std::process::Command::new("mkfifo")
@@ -601,13 +603,7 @@ fn a_dangling_symlink_output_is_refused_and_kept() {
         "analyse x.wav --csv out.csv",
         "dispersion --csv out.csv",
     ] {
-        let o = run_words(d, args);
-        assert_eq!(o.status.code(), Some(2), "{args}: {}", stderr(&o));
-        assert!(
-            stderr(&o).contains("out.csv is a symbolic link to missing.csv, which does not exist"),
-            "{args}: {}",
-            stderr(&o)
-        );
+        assert_refused(d, args, "out.csv is a symbolic link to missing.csv, which does not exist");
     }
     assert!(std::fs::symlink_metadata(d.join("out.csv")).unwrap().file_type().is_symlink());
     assert!(!d.join("missing.csv").exists() && !d.join("x.csv").exists());
