@@ -26,6 +26,8 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    // SIGINT/SIGTERM/SIGHUP remove the run's temporaries and exit 130/143/129.
+    seisig::output::cleanup::install();
     match run(cli) {
         Ok(Outcome::Done) | Ok(Outcome::BrokenPipe) => ExitCode::SUCCESS,
         Err(e) => {
