@@ -729,6 +729,12 @@ pub fn read_record(path: &Path) -> Result<Record> {
             record.samples[j]
         )));
     }
+    if is_wav && !sidecar(path).exists() {
+        eprintln!(
+            "seisig: note: no sidecar {}: the WAV's samples are taken as velocity in m/s, scale factor 1",
+            sidecar(path).display()
+        );
+    }
     Ok(record)
 }
 
@@ -737,10 +743,6 @@ pub fn read_record(path: &Path) -> Result<Record> {
 /// a wrong scale would go unnoticed into every number.
 fn wav_sidecar(path: &Path) -> Result<(f64, Unit, f64)> {
     if !path.exists() {
-        eprintln!(
-            "seisig: note: no sidecar {}: the WAV's samples are taken as velocity in m/s, scale factor 1",
-            path.display()
-        );
         return Ok((1.0, Unit::VelocityMS, 0.0));
     }
     let origin = path.display().to_string();
