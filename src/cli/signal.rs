@@ -612,7 +612,16 @@ pub fn read_record(path: &Path) -> Result<Record> {
                 .map(|s| s.map(f64::from))
                 .collect::<std::result::Result<_, _>>(),
             hound::SampleFormat::Int => {
-                let full = (1u64 << (spec.bits_per_sample - 1)) as f64;
+                // The header's bit depth sizes the full scale: 0 or more
+                // than 32 (an extensible header's valid bits can say 800)
+                // overflowed the shift (found by the `record` fuzz target).
+                let bits = spec.bits_per_sample;
+                if !(1..=32).contains(&bits) {
+                    return Err(bad(format!(
+                        "{bits} bits per integer sample: a WAV of integer samples must have 1 to 32"
+                    )));
+                }
+                let full = (1u64 << (bits - 1)) as f64;
                 reader
                     .samples::<i32>()
                     .map(|s| s.map(|v| v as f64 / full))

@@ -7,21 +7,42 @@
 //! command. A SIGKILL cannot be caught: it leaves the temporaries of the
 //! run (the targets themselves are still whole, old or new).
 //!
-//! The handler only reads a fixed table of C strings and calls `unlink`
-//! and `_exit`, both async-signal-safe. A path's string is leaked when it
-//! is unregistered (a handler running on another thread may be reading
-//! it): some bytes per output file of a run.
+//! The handler only reads a fixed table of NUL-terminated paths held in
+//! static buffers (no allocation: a path registered and unregistered
+//! leaves nothing behind, however many files a long-lived caller writes)
+//! and calls `unlink` and `_exit`, both async-signal-safe.
 
+use std::cell::UnsafeCell;
 use std::path::Path;
-use std::sync::atomic::{AtomicBool, AtomicPtr, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU8, Ordering};
 
 /// Temporaries that can be registered at once (a sweep stages at most
 /// 100 heat maps, its two streams and its JSON); beyond, a file is simply
 /// not cleaned up on a signal.
 const SLOTS: usize = 256;
+/// Longest path registered, bytes with its NUL (PATH_MAX); a longer one
+/// is not cleaned up on a signal.
+const PATH_BYTES: usize = 4096;
 
-static TABLE: [AtomicPtr<libc::c_char>; SLOTS] =
-    [const { AtomicPtr::new(std::ptr::null_mut()) }; SLOTS];
+const FREE: u8 = 0;
+const WRITING: u8 = 1;
+const READY: u8 = 2;
+
+struct Slot {
+    state: AtomicU8,
+    path: UnsafeCell<[u8; PATH_BYTES]>,
+}
+
+// SAFETY: a slot's bytes are written only by the thread that moved its
+// state from FREE to WRITING, and read (by the handler) only in READY.
+unsafe impl Sync for Slot {}
+
+static TABLE: [Slot; SLOTS] = [const {
+    Slot {
+        state: AtomicU8::new(FREE),
+        path: UnsafeCell::new([0; PATH_BYTES]),
+    }
+}; SLOTS];
 
 static INSTALLED: AtomicBool = AtomicBool::new(false);
 
@@ -35,8 +56,7 @@ pub struct Registered {
 impl Drop for Registered {
     fn drop(&mut self) {
         if let Some(i) = self.slot {
-            // Leaked on purpose: see the module notes.
-            TABLE[i].store(std::ptr::null_mut(), Ordering::SeqCst);
+            TABLE[i].state.store(FREE, Ordering::SeqCst);
         }
     }
 }
@@ -46,21 +66,24 @@ pub fn register(path: &Path) -> Registered {
     #[cfg(unix)]
     {
         use std::os::unix::ffi::OsStrExt;
-        let Ok(c) = std::ffi::CString::new(path.as_os_str().as_bytes()) else {
+        let bytes = path.as_os_str().as_bytes();
+        if bytes.len() >= PATH_BYTES || bytes.contains(&0) {
             return Registered { slot: None };
-        };
-        let raw = c.into_raw();
+        }
         for (i, slot) in TABLE.iter().enumerate() {
             if slot
-                .compare_exchange(std::ptr::null_mut(), raw, Ordering::SeqCst, Ordering::SeqCst)
+                .state
+                .compare_exchange(FREE, WRITING, Ordering::SeqCst, Ordering::SeqCst)
                 .is_ok()
             {
+                // SAFETY: this thread owns the slot while it is WRITING.
+                let buf = unsafe { &mut *slot.path.get() };
+                buf[..bytes.len()].copy_from_slice(bytes);
+                buf[bytes.len()] = 0;
+                slot.state.store(READY, Ordering::SeqCst);
                 return Registered { slot: Some(i) };
             }
         }
-        // Table full: no clean-up for this one.
-        // SAFETY: `raw` came from `into_raw` above and was never shared.
-        drop(unsafe { std::ffi::CString::from_raw(raw) });
     }
     #[cfg(not(unix))]
     let _ = path;
@@ -71,17 +94,16 @@ pub fn register(path: &Path) -> Registered {
 pub fn registered() -> usize {
     TABLE
         .iter()
-        .filter(|s| !s.load(Ordering::SeqCst).is_null())
+        .filter(|s| s.state.load(Ordering::SeqCst) == READY)
         .count()
 }
 
 #[cfg(unix)]
 extern "C" fn on_signal(sig: libc::c_int) {
     for slot in &TABLE {
-        let p = slot.load(Ordering::SeqCst);
-        if !p.is_null() {
-            // SAFETY: a NUL-terminated string that is never freed.
-            unsafe { libc::unlink(p) };
+        if slot.state.load(Ordering::SeqCst) == READY {
+            // SAFETY: a NUL-terminated path in a static buffer.
+            unsafe { libc::unlink(slot.path.get().cast::<libc::c_char>()) };
         }
     }
     // SAFETY: _exit is async-signal-safe and ends the process at once.
@@ -112,21 +134,25 @@ pub fn install() {
 mod tests {
     use super::*;
 
+    /// Registering and dropping leaves the table as it was (no slot, no
+    /// allocation left behind: the fuzzer's leak check found the first
+    /// version's leaked strings), and a path too long is not registered.
     #[test]
-    fn registration_ends_with_its_token() {
-        let before = registered();
-        let a = register(Path::new("/tmp/.seisig-a.tmp"));
-        let b = register(Path::new("/tmp/.seisig-b.tmp"));
-        assert!(registered() >= before + 2);
-        drop(a);
-        drop(b);
-        // Other tests may register concurrently: only ours are gone.
-        assert!(TABLE.iter().all(|s| {
-            let p = s.load(Ordering::SeqCst);
-            p.is_null()
-                || !unsafe { std::ffi::CStr::from_ptr(p) }
-                    .to_bytes()
-                    .starts_with(b"/tmp/.seisig-a")
-        }));
+    fn registration_ends_with_its_token_and_leaves_nothing() {
+        let ours = |s: &Slot| {
+            s.state.load(Ordering::SeqCst) == READY
+                && unsafe { &*s.path.get() }.starts_with(b"/tmp/.seisig-reg-")
+        };
+        for _ in 0..2 * SLOTS {
+            let a = register(Path::new("/tmp/.seisig-reg-a.tmp"));
+            let b = register(Path::new("/tmp/.seisig-reg-b.tmp"));
+            assert!(a.slot.is_some() && b.slot.is_some());
+            assert_eq!(TABLE.iter().filter(|s| ours(s)).count(), 2);
+            drop(a);
+            drop(b);
+            assert_eq!(TABLE.iter().filter(|s| ours(s)).count(), 0);
+        }
+        let long = "x".repeat(PATH_BYTES);
+        assert!(register(Path::new(&long)).slot.is_none());
     }
 }
