@@ -489,7 +489,7 @@ mod tests {
         let e = vehicle_from_str("v.toml", &text).unwrap_err().to_string();
         assert_eq!(
             e,
-            "v.toml: wheel.mass_kg = -317 is not allowed: must be a finite number > 0"
+            "v.toml: wheel.mass_kg = -317 is not allowed: must be between 1e-4 and 1e7"
         );
         let text = BUILTIN_VEHICLES[0]
             .1
