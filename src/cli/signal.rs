@@ -138,6 +138,33 @@ pub fn record(args: &SignalArgs) -> Result<(Record, String, String)> {
     if args.offset.is_none() {
         require("--range", args.range, Bound::Positive).map_err(|e| e.with_origin("command line"))?;
     }
+    if args.offset.is_none() && args.input_window.is_none() {
+        // The steady state computes the field at every track line below
+        // f_s/2: on layered ground that is a layered wave field to guard
+        // like any other (an --input-window record is guarded by its grid).
+        let f_tr = sc.vehicle.track_hz();
+        let lines = (0.5 * args.sample_rate / f_tr).floor();
+        if lines.is_finite() && (1.0..=1e7).contains(&lines) {
+            let mut at_lines = sc.clone();
+            at_lines.grid = crate::model::Grid {
+                window_s: sc.grid.window_s,
+                df_hz: f_tr,
+                fmax_hz: lines * f_tr,
+                sample_rate_hz: None,
+            };
+            let what = format!(
+                "the layered wave field at {lines} track lines up to {:.1} Hz (--sample-rate / 2) at {} m",
+                lines * f_tr,
+                args.range
+            );
+            let remedy = "lower --sample-rate or --range";
+            if let Some(note) =
+                crate::model::layered::guard_seconds(&what, at_lines.wave_field_seconds(), remedy)?
+            {
+                eprintln!("seisig: note: {note}");
+            }
+        }
+    }
     let wav_sidecar = args.wav.as_deref().map(sidecar);
     let outputs: Vec<Output> = [
         (

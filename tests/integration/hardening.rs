@@ -724,3 +724,20 @@ fn many_layers_and_layered_sweeps_are_guarded_at_once() {
     }
     assert!(!d.join("sw").exists() && !d.join("d.csv").exists());
 }
+
+/// A steady-state `signal` on layered ground computes the full field at
+/// every track line below f_s/2; at 100-200 kHz and 300 m that ran on without
+/// a word. It is guarded like any layered wave field.
+#[test]
+fn a_layered_steady_state_signal_is_guarded() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/three_layers.toml");
+    let line = format!(
+        "signal --vehicle leopard1 --ground {} --green full --duration 0.1 --sample-rate 200000 --range 300 --csv x.csv",
+        data.display()
+    );
+    let start = std::time::Instant::now();
+    assert_refused(dir.path(), &line, "track lines up to");
+    assert!(start.elapsed() < Duration::from_secs(10));
+    assert!(!dir.path().join("x.csv").exists());
+}
