@@ -143,6 +143,33 @@ pub fn record(args: &SignalArgs) -> Result<(Record, String, String, f64)> {
     if args.offset.is_none() {
         require("--range", args.range, Bound::Positive).map_err(|e| e.with_origin("command line"))?;
     }
+    if args.offset.is_none() && args.input_window.is_none() {
+        // The steady state computes the field at every track line below
+        // f_s/2: on layered ground that is a layered wave field to guard
+        // like any other (an --input-window record is guarded by its grid).
+        let f_tr = sc.vehicle.track_hz();
+        let lines = (0.5 * args.sample_rate / f_tr).floor();
+        if lines.is_finite() && (1.0..=1e7).contains(&lines) {
+            let mut at_lines = sc.clone();
+            at_lines.grid = crate::model::Grid {
+                window_s: sc.grid.window_s,
+                df_hz: f_tr,
+                fmax_hz: lines * f_tr,
+                sample_rate_hz: None,
+            };
+            let what = format!(
+                "the layered wave field at {lines} track lines up to {:.1} Hz (--sample-rate / 2) at {} m",
+                lines * f_tr,
+                args.range
+            );
+            let remedy = "lower --sample-rate or --range";
+            if let Some(note) =
+                crate::model::layered::guard_seconds(&what, at_lines.wave_field_seconds(), remedy)?
+            {
+                eprintln!("seisig: note: {note}");
+            }
+        }
+    }
     let wav_sidecar = args.wav.as_deref().map(sidecar);
     let outputs: Vec<Output> = [
         (
@@ -628,7 +655,16 @@ pub fn read_record(path: &Path) -> Result<Record> {
                 .map(|s| s.map(f64::from))
                 .collect::<std::result::Result<_, _>>(),
             hound::SampleFormat::Int => {
-                let full = (1u64 << (spec.bits_per_sample - 1)) as f64;
+                // The header's bit depth sizes the full scale: 0 or more
+                // than 32 (an extensible header's valid bits can say 800)
+                // overflowed the shift (found by the `record` fuzz target).
+                let bits = spec.bits_per_sample;
+                if !(1..=32).contains(&bits) {
+                    return Err(bad(format!(
+                        "{bits} bits per integer sample: a WAV of integer samples must have 1 to 32"
+                    )));
+                }
+                let full = (1u64 << (bits - 1)) as f64;
                 reader
                     .samples::<i32>()
                     .map(|s| s.map(|v| v as f64 / full))
