@@ -535,16 +535,15 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
         );
     }
     let text = format!(
-        "seisig sweep: {} cases of {} ({} speeds x {} {} x {} loss factors{}), wrote {}\n",
-        p.cases.len(),
+        "seisig sweep: {} of {} ({} x {} x {}{}), wrote {}\n",
+        count(p.cases.len(), "case", "cases"),
         p.base.vehicle.name,
-        p.speeds.len(),
-        p.ranges.len(),
+        count(p.speeds.len(), "speed", "speeds"),
         match p.base.geometry {
-            Some(g) => format!("positions {} m from the path", g.offset_m),
-            None => "ranges".to_string(),
+            Some(g) => format!("{} {} m from the path", count(p.ranges.len(), "position", "positions"), g.offset_m),
+            None => count(p.ranges.len(), "range", "ranges"),
         },
-        p.losses.len(),
+        count(p.losses.len(), "loss factor", "loss factors"),
         if p.shard == Shard::ALL {
             String::new()
         } else {
@@ -553,6 +552,11 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
         written.join(", ")
     );
     super::library::print(&text)
+}
+
+/// "1 case", "3 cases".
+fn count(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
 }
 
 /// The layered wave fields a sweep computes and their estimated time, s
