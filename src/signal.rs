@@ -93,6 +93,13 @@ impl Record {
         crate::model::decimal::grid_point(self.start_s, j, 1.0 / self.sample_rate_hz)
     }
 
+    /// The times of every sample, as [`Self::time`] gives them (the
+    /// grid's decimals found once).
+    pub fn times(&self) -> impl Iterator<Item = f64> + '_ {
+        let grid = crate::model::decimal::Grid::new(self.start_s, 1.0 / self.sample_rate_hz);
+        (0..self.samples.len()).map(move |j| grid.point(j))
+    }
+
     /// Mean square.
     pub fn mean_square(&self) -> f64 {
         // Summed on samples scaled by a power of two (exact), so that

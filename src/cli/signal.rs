@@ -227,8 +227,8 @@ pub fn record(args: &SignalArgs) -> Result<(Record, String, String, f64)> {
 pub fn record_csv(r: &Record) -> Vec<u8> {
     let mut out = format!("time_s,{}\n", r.unit.column()).into_bytes();
     let mut b = ryu::Buffer::new();
-    for (j, x) in r.samples.iter().enumerate() {
-        out.extend_from_slice(b.format(r.time(j)).as_bytes());
+    for (t, x) in r.times().zip(&r.samples) {
+        out.extend_from_slice(b.format(t).as_bytes());
         out.push(b',');
         out.extend_from_slice(b.format(*x).as_bytes());
         out.push(b'\n');
@@ -274,7 +274,7 @@ pub fn record_wav(r: &Record) -> Result<(Vec<u8>, f64)> {
 }
 
 fn waveform_figure(r: &Record, title: &str) -> Figure {
-    let t: Vec<f64> = (0..r.samples.len()).map(|j| r.time(j)).collect();
+    let t: Vec<f64> = r.times().collect();
     let (t0, t1) = (
         t.first().copied().unwrap_or(0.0),
         t.last().copied().unwrap_or(1.0),

@@ -17,18 +17,36 @@ pub fn decimals(x: f64) -> Option<i32> {
 /// origin + i·step, rounded to the decimal places of origin and step when
 /// both have a short decimal form (else as computed).
 pub fn grid_point(origin: f64, i: usize, step: f64) -> f64 {
-    let x = origin + i as f64 * step;
-    match (decimals(origin), decimals(step)) {
-        (Some(a), Some(b)) => {
-            let scale = 10f64.powi(a.max(b));
-            let s = x * scale;
-            if s.abs() < 9.0e15 {
-                s.round() / scale
-            } else {
-                x
-            }
+    Grid::new(origin, step).point(i)
+}
+
+/// A uniform grid whose points print as written: the decimal places are
+/// found once, so a point costs a multiply and a round.
+#[derive(Debug, Clone, Copy)]
+pub struct Grid {
+    origin: f64,
+    step: f64,
+    /// 10^decimals, or None when origin or step has no short form.
+    scale: Option<f64>,
+}
+
+impl Grid {
+    /// The grid origin + i·step.
+    pub fn new(origin: f64, step: f64) -> Self {
+        let scale = match (decimals(origin), decimals(step)) {
+            (Some(a), Some(b)) => Some(10f64.powi(a.max(b))),
+            _ => None,
+        };
+        Grid { origin, step, scale }
+    }
+
+    /// Point i.
+    pub fn point(&self, i: usize) -> f64 {
+        let x = self.origin + i as f64 * self.step;
+        match self.scale {
+            Some(scale) if (x * scale).abs() < 9.0e15 => (x * scale).round() / scale,
+            _ => x,
         }
-        _ => x,
     }
 }
 

@@ -546,9 +546,8 @@ impl Scenario {
             .vehicle
             .axles
             .phase_sums(d_omega, self.vehicle.speed_m_s, n);
-        let frequency_hz: Vec<f64> = (0..n)
-            .map(|k| super::decimal::grid_point(0.0, k, self.grid.df_hz))
-            .collect();
+        let bins = super::decimal::Grid::new(0.0, self.grid.df_hz);
+        let frequency_hz: Vec<f64> = (0..n).map(|k| bins.point(k)).collect();
         let force_axle: Vec<Complex64> = track_input
             .iter()
             .zip(&fixed.axle_force_per_input)
