@@ -90,10 +90,9 @@ impl Explainers {
     /// |Σ_n e^{−iωE_1n/V}| / N at `f` Hz.
     fn axle_share(&self, f: f64) -> f64 {
         let w = std::f64::consts::TAU * f;
-        let (re, im) = self
-            .delays_s
-            .iter()
-            .fold((0.0, 0.0), |(re, im), d| (re + (w * d).cos(), im - (w * d).sin()));
+        let (re, im) = self.delays_s.iter().fold((0.0, 0.0), |(re, im), d| {
+            (re + (w * d).cos(), im - (w * d).sin())
+        });
         re.hypot(im) / self.delays_s.len().max(1) as f64
     }
 
@@ -107,7 +106,11 @@ impl Explainers {
         let mut n = (f / self.track_hz).round().max(1.0);
         if n > 1.0 && n as u64 % 2 == 1 {
             // Odd n > 1 carry no line: the nearer even neighbour (or 1).
-            n = if nearest(n - 1.0) <= nearest(n + 1.0) { n - 1.0 } else { n + 1.0 };
+            n = if nearest(n - 1.0) <= nearest(n + 1.0) {
+                n - 1.0
+            } else {
+                n + 1.0
+            };
         }
         if nearest(n) <= self.main_lobe_hz {
             Origin::Line(n as u32)
@@ -304,7 +307,11 @@ pub fn principal_peaks(x: &[f64], y: &[f64], explain: &Explainers, n: usize) -> 
 fn principal_by_filter(x: &[f64], y: &[f64], explain: &Explainers, n: usize) -> Vec<Peak> {
     labelled_peaks(x, y, explain, REPORT_PROMINENCE, usize::MAX)
         .into_iter()
-        .filter(|p| p.label.as_deref().is_some_and(|l| l.contains("x V/a") && !l.starts_with(LEAKAGE) && !l.starts_with("mean")))
+        .filter(|p| {
+            p.label.as_deref().is_some_and(|l| {
+                l.contains("x V/a") && !l.starts_with(LEAKAGE) && !l.starts_with("mean")
+            })
+        })
         .take(n)
         .collect()
 }
@@ -350,14 +357,23 @@ mod tests {
     /// The early-stopping form gives what filtering the labelled list gives.
     #[test]
     fn principal_peaks_equal_filtered_labelled_peaks() {
-        for (name, speed) in [("leopard1", 3.9), ("leopard1", 7.7), ("fuchs", 3.9), ("fuchs", 2.2)] {
+        for (name, speed) in [
+            ("leopard1", 3.9),
+            ("leopard1", 7.7),
+            ("fuchs", 3.9),
+            ("fuchs", 2.2),
+        ] {
             let (mut sc, _) = crate::figures::paper_scenario(name).unwrap();
             sc.vehicle = sc.vehicle.with_speed(speed).unwrap();
             let s = sc.compute().unwrap();
             let v = crate::model::Spectrum::magnitudes(&s.velocity);
             let e = Explainers::for_vehicle(&sc.vehicle, 0.5, 0.1, 200.0);
             for n in [1, 3, 8] {
-                assert_eq!(principal_peaks(&s.frequency_hz, &v, &e, n), principal_by_filter(&s.frequency_hz, &v, &e, n), "{name} {speed} n = {n}");
+                assert_eq!(
+                    principal_peaks(&s.frequency_hz, &v, &e, n),
+                    principal_by_filter(&s.frequency_hz, &v, &e, n),
+                    "{name} {speed} n = {n}"
+                );
             }
         }
     }
@@ -374,8 +390,14 @@ mod tests {
         assert_eq!(e.label(46.8).as_deref(), Some("2 x V/a, at 8 x V/E12"));
         assert_eq!(e.label(45.7).as_deref(), Some("2 x V/a"));
         // 3 V/E12 and 5 V/E12: outside every line's main lobe.
-        assert_eq!(e.label(17.6).as_deref(), Some("window leakage, at 3 x V/E12"));
-        assert_eq!(e.label(29.3).as_deref(), Some("window leakage, at 5 x V/E12"));
+        assert_eq!(
+            e.label(17.6).as_deref(),
+            Some("window leakage, at 3 x V/E12")
+        );
+        assert_eq!(
+            e.label(29.3).as_deref(),
+            Some("window leakage, at 5 x V/E12")
+        );
         // Near 3 V/a = 69.2 Hz: the half-sine has no third harmonic.
         assert_eq!(e.origin(69.2), Origin::Leakage);
         assert_eq!(e.origin(92.3), Origin::Line(4));

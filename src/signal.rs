@@ -219,7 +219,11 @@ pub fn stationary(
         sample_rate_hz: fs,
         start_s: -0.5 * d,
         samples,
-        unit: if geophone.is_some() { Unit::VoltageV } else { Unit::VelocityMS },
+        unit: if geophone.is_some() {
+            Unit::VoltageV
+        } else {
+            Unit::VelocityMS
+        },
     })
 }
 
@@ -261,7 +265,10 @@ impl SteadyState {
                 "command line",
                 "--sample-rate",
                 fs,
-                format!("must exceed 2 V/a = {:.4} Hz, the track line's Nyquist rate", 2.0 * f_tr),
+                format!(
+                    "must exceed 2 V/a = {:.4} Hz, the track line's Nyquist rate",
+                    2.0 * f_tr
+                ),
             ));
         }
         let mut lines_sc = sc.clone();
@@ -273,7 +280,10 @@ impl SteadyState {
         };
         let fixed = lines_sc.fixed_stages();
         let omega_tr = TAU * f_tr;
-        let axles = sc.vehicle.axles.phase_sums(omega_tr, sc.vehicle.speed_m_s, m_max + 1);
+        let axles = sc
+            .vehicle
+            .axles
+            .phase_sums(omega_tr, sc.vehicle.speed_m_s, m_max + 1);
         let z_max = sc.vehicle.profile.height_m;
         let lines = (0..=m_max)
             .map(|m| {
@@ -283,13 +293,20 @@ impl SteadyState {
                 z_max * c * fixed.axle_force_per_input[m] * axles[m] * fixed.green[m]
             })
             .collect::<Vec<_>>();
-        if let Some(m) = lines.iter().position(|a| !(a.re.is_finite() && a.im.is_finite())) {
+        if let Some(m) = lines
+            .iter()
+            .position(|a| !(a.re.is_finite() && a.im.is_finite()))
+        {
             return Err(Error::Usage(format!(
                 "the steady-state line at {m} x V/a = {:.4} Hz is not finite: the inputs overflow double precision; check their magnitudes",
                 m as f64 * f_tr
             )));
         }
-        Ok(SteadyState { omega_tr, lines, unit: Unit::VelocityMS })
+        Ok(SteadyState {
+            omega_tr,
+            lines,
+            unit: Unit::VelocityMS,
+        })
     }
 
     /// The lines through a geophone (volts).
@@ -307,7 +324,12 @@ impl SteadyState {
         self.lines
             .iter()
             .enumerate()
-            .map(|(m, a)| (m as f64 * self.omega_tr / TAU, if m == 0 { a.norm() } else { 2.0 * a.norm() }))
+            .map(|(m, a)| {
+                (
+                    m as f64 * self.omega_tr / TAU,
+                    if m == 0 { a.norm() } else { 2.0 * a.norm() },
+                )
+            })
             .collect()
     }
 
@@ -324,22 +346,30 @@ impl SteadyState {
             .filter(|(_, a)| a.norm() > 0.0)
             .map(|(m, &a)| (m, a))
             .collect();
-        samples.par_chunks_mut(BLOCK).enumerate().for_each(|(b, chunk)| {
-            let t0 = start_s + (b * BLOCK) as f64 / fs;
-            for &(m, a) in &lines {
-                let w = m as f64 * self.omega_tr;
-                let scale = if m == 0 { 1.0 } else { 2.0 };
-                // Phase of the block start reduced mod 2π in two parts, so
-                // a long record keeps the phase to rounding.
-                let mut p = a * Complex64::from_polar(1.0, reduced_phase(m, self.omega_tr, t0));
-                let step = Complex64::from_polar(1.0, w / fs);
-                for x in chunk.iter_mut() {
-                    *x += scale * p.re;
-                    p *= step;
+        samples
+            .par_chunks_mut(BLOCK)
+            .enumerate()
+            .for_each(|(b, chunk)| {
+                let t0 = start_s + (b * BLOCK) as f64 / fs;
+                for &(m, a) in &lines {
+                    let w = m as f64 * self.omega_tr;
+                    let scale = if m == 0 { 1.0 } else { 2.0 };
+                    // Phase of the block start reduced mod 2π in two parts, so
+                    // a long record keeps the phase to rounding.
+                    let mut p = a * Complex64::from_polar(1.0, reduced_phase(m, self.omega_tr, t0));
+                    let step = Complex64::from_polar(1.0, w / fs);
+                    for x in chunk.iter_mut() {
+                        *x += scale * p.re;
+                        p *= step;
+                    }
                 }
-            }
-        });
-        Record { sample_rate_hz: fs, start_s, samples, unit: self.unit }
+            });
+        Record {
+            sample_rate_hz: fs,
+            start_s,
+            samples,
+            unit: self.unit,
+        }
     }
 }
 
@@ -352,7 +382,10 @@ pub fn half_sine_coefficient(m: usize) -> Option<Complex64> {
         1 => Some(Complex64::new(0.0, -0.25)),
         m if m % 2 == 0 => {
             let k = (m / 2) as f64;
-            Some(Complex64::new(-1.0 / (std::f64::consts::PI * (4.0 * k * k - 1.0)), 0.0))
+            Some(Complex64::new(
+                -1.0 / (std::f64::consts::PI * (4.0 * k * k - 1.0)),
+                0.0,
+            ))
         }
         _ => None,
     }
@@ -707,7 +740,13 @@ pub const OVERSAMPLE: usize = 4;
 /// (k − `margin`)/fs_int, for the output record of n_out samples at `fs`
 /// plus `margin` internal samples on both sides. The emitted force is
 /// band-limited below 0.55 `fs` (the decimator's stop band).
-fn received(sc: &Scenario, pass: &PassBy, fs_out: f64, fs: f64, margin: usize) -> Result<(usize, Vec<f64>)> {
+fn received(
+    sc: &Scenario,
+    pass: &PassBy,
+    fs_out: f64,
+    fs: f64,
+    margin: usize,
+) -> Result<(usize, Vec<f64>)> {
     let v = sc.vehicle.speed_m_s;
     let drive_s = (pass.to_m - pass.from_m) / v;
     let delays: Vec<f64> = sc
@@ -775,7 +814,12 @@ fn received(sc: &Scenario, pass: &PassBy, fs_out: f64, fs: f64, margin: usize) -
     let lines = SteadyState {
         omega_tr: TAU * f_tr,
         lines: (0..=m_max)
-            .map(|m| z_max * half_sine_coefficient(m).filter(|_| m > 0).unwrap_or_default())
+            .map(|m| {
+                z_max
+                    * half_sine_coefficient(m)
+                        .filter(|_| m > 0)
+                        .unwrap_or_default()
+            })
             .collect(),
         unit: Unit::VelocityMS,
     };
@@ -910,14 +954,21 @@ impl Decimator {
         let mut taps: Vec<f64> = (-half..=half)
             .map(|i| {
                 let x = i as f64;
-                let sinc = if i == 0 { 2.0 * fc } else { (TAU * fc * x).sin() / (std::f64::consts::PI * x) };
+                let sinc = if i == 0 {
+                    2.0 * fc
+                } else {
+                    (TAU * fc * x).sin() / (std::f64::consts::PI * x)
+                };
                 let r = x / half as f64;
                 sinc * bessel_i0(beta * (1.0 - r * r).max(0.0).sqrt()) / i0_beta
             })
             .collect();
         let sum: f64 = taps.iter().sum();
         taps.iter_mut().for_each(|h| *h /= sum);
-        Decimator { factor: factor.max(1), taps }
+        Decimator {
+            factor: factor.max(1),
+            taps,
+        }
     }
 
     /// M: the filter spans 2M + 1 input samples.
@@ -940,12 +991,18 @@ impl Decimator {
     /// q (n_out − 1) + 2M + 1 samples.
     pub fn decimate(&self, x: &[f64], n_out: usize) -> Vec<f64> {
         let span = self.taps.len();
-        assert!(x.len() >= self.factor * n_out.saturating_sub(1) + span, "decimator input too short");
+        assert!(
+            x.len() >= self.factor * n_out.saturating_sub(1) + span,
+            "decimator input too short"
+        );
         (0..n_out)
             .into_par_iter()
             .map(|j| {
                 let seg = &x[self.factor * j..self.factor * j + span];
-                seg.iter().zip(self.taps.iter().rev()).map(|(a, h)| a * h).sum()
+                seg.iter()
+                    .zip(self.taps.iter().rev())
+                    .map(|(a, h)| a * h)
+                    .sum()
             })
             .collect()
     }

@@ -57,7 +57,10 @@ pub fn run(args: &FiguresArgs) -> Result<Outcome> {
         } else {
             ""
         };
-        text += &format!("fig{}.{ext}  fig{}.csv  {}{note}\n", f.number, f.number, f.caption);
+        text += &format!(
+            "fig{}.{ext}  fig{}.csv  {}{note}\n",
+            f.number, f.number, f.caption
+        );
     }
     text += &format!("wrote {} files to {}\n", files.len(), args.out.display());
     super::finish(&text, None)

@@ -10,14 +10,26 @@ use crate::Result;
 
 /// Text of `seisig vehicles`.
 /// The TOML text of a built-in vehicle or ground, to copy and edit.
-pub fn builtin_file(kind: &str, builtin: &'static [(&str, &str)], name: &str) -> Result<&'static str> {
-    builtin.iter().find(|(n, _)| *n == name).map(|(_, text)| *text).ok_or_else(|| {
-        crate::Error::Usage(format!(
-            "--show {}: no built-in {kind} of that name; the built-ins are {}",
-            crate::error::clip(name),
-            builtin.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
-        ))
-    })
+pub fn builtin_file(
+    kind: &str,
+    builtin: &'static [(&str, &str)],
+    name: &str,
+) -> Result<&'static str> {
+    builtin
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, text)| *text)
+        .ok_or_else(|| {
+            crate::Error::Usage(format!(
+                "--show {}: no built-in {kind} of that name; the built-ins are {}",
+                crate::error::clip(name),
+                builtin
+                    .iter()
+                    .map(|(n, _)| *n)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ))
+        })
 }
 
 pub fn vehicles_text() -> Result<String> {

@@ -42,14 +42,18 @@ pub enum Command {
     /// Regenerate the paper's Figs 3-9 (PNG and CSV).
     Figures(figures::FiguresArgs),
     /// List the built-in vehicles, or print one's TOML file to start your own from.
-    #[command(after_help = "Examples:\n  seisig vehicles\n  seisig vehicles --show fuchs > my_apc.toml")]
+    #[command(
+        after_help = "Examples:\n  seisig vehicles\n  seisig vehicles --show fuchs > my_apc.toml"
+    )]
     Vehicles {
         /// Print this built-in vehicle's TOML file.
         #[arg(long, value_name = "NAME")]
         show: Option<String>,
     },
     /// List the built-in grounds, or print one's TOML file.
-    #[command(after_help = "Examples:\n  seisig grounds\n  seisig grounds --show sand > my_ground.toml")]
+    #[command(
+        after_help = "Examples:\n  seisig grounds\n  seisig grounds --show sand > my_ground.toml"
+    )]
     Grounds {
         /// Print this built-in ground's TOML file.
         #[arg(long, value_name = "NAME")]
@@ -88,13 +92,17 @@ pub fn run(cli: Cli) -> crate::Result<Outcome> {
         Command::Signal(args) => signal::run(&args),
         Command::Analyse(args) => signal::analyse(&args),
         Command::Vehicles { show: None } => library::print(&library::vehicles_text()?),
-        Command::Vehicles { show: Some(name) } => {
-            library::print(library::builtin_file("vehicle", crate::config::BUILTIN_VEHICLES, &name)?)
-        }
+        Command::Vehicles { show: Some(name) } => library::print(library::builtin_file(
+            "vehicle",
+            crate::config::BUILTIN_VEHICLES,
+            &name,
+        )?),
         Command::Grounds { show: None } => library::print(&library::grounds_text()?),
-        Command::Grounds { show: Some(name) } => {
-            library::print(library::builtin_file("ground", crate::config::BUILTIN_GROUNDS, &name)?)
-        }
+        Command::Grounds { show: Some(name) } => library::print(library::builtin_file(
+            "ground",
+            crate::config::BUILTIN_GROUNDS,
+            &name,
+        )?),
         Command::Dispersion(args) => dispersion::run(&args),
         Command::Describe(args) => library::print(&library::describe_text(&args)?),
         Command::Completions { shell } => {

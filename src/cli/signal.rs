@@ -49,7 +49,12 @@ pub struct SignalArgs {
     )]
     pub duration: f64,
     /// Stationary mode: the input runs over a centred window of this length, s [default: the whole record].
-    #[arg(long = "input-window", value_name = "S", allow_negative_numbers = true, conflicts_with = "offset")]
+    #[arg(
+        long = "input-window",
+        value_name = "S",
+        allow_negative_numbers = true,
+        conflicts_with = "offset"
+    )]
     pub input_window: Option<f64>,
     /// Pass-by mode (chosen by giving it): closest distance of the path to the sensor, m.
     #[arg(long, value_name = "M", allow_negative_numbers = true)]
@@ -141,7 +146,8 @@ pub fn record(args: &SignalArgs) -> Result<(Record, String, String, f64)> {
     // --duration, --sample-rate, --input-window, --from and --to).
     let (sc, vsrc, gsrc, ground_name) = scenario_unchecked(&args.vehicle, o, &model_args(args))?;
     if args.offset.is_none() {
-        require("--range", args.range, Bound::Positive).map_err(|e| e.with_origin("command line"))?;
+        require("--range", args.range, Bound::Positive)
+            .map_err(|e| e.with_origin("command line"))?;
     }
     if args.offset.is_none() && args.input_window.is_none() {
         // The steady state computes the field at every track line below
@@ -200,7 +206,13 @@ pub fn record(args: &SignalArgs) -> Result<(Record, String, String, f64)> {
             )
         }
         None => (
-            signal::stationary(&sc, args.duration, args.sample_rate, args.input_window, geophone.as_ref())?,
+            signal::stationary(
+                &sc,
+                args.duration,
+                args.sample_rate,
+                args.input_window,
+                geophone.as_ref(),
+            )?,
             format!("stationary at ρ = {} m", args.range),
         ),
     };
@@ -633,7 +645,10 @@ pub fn read_record(path: &Path) -> Result<Record> {
             signal::MAX_SAMPLES
         ))
     };
-    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("sac")) {
+    if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("sac"))
+    {
         return Err(bad(
             "SAC records are written (signal --sac) but not read: give the CSV (signal --csv) or the WAV with its sidecar".into(),
         ));

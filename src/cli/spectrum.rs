@@ -457,7 +457,13 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
     let stems = unique_stems(&cases.iter().map(|(_, s)| s).collect::<Vec<_>>());
     // A placed vehicle is named by its path and position, not --range.
     let stem = match geometry {
-        Some(g) => format!("{}_{}_offset{}m_x{}m", stems.join("+"), gsrc.stem, g.offset_m, g.position_m),
+        Some(g) => format!(
+            "{}_{}_offset{}m_x{}m",
+            stems.join("+"),
+            gsrc.stem,
+            g.offset_m,
+            g.position_m
+        ),
         None => default_stem(&stems, &gsrc, args.range),
     };
     let (csv_dest, png_dest) = destinations(args, &stem);
@@ -567,7 +573,10 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
                 if i == last {
                     summary::human(r)
                 } else {
-                    summary::human(&Report { outputs: Vec::new(), ..r.clone() })
+                    summary::human(&Report {
+                        outputs: Vec::new(),
+                        ..r.clone()
+                    })
                 }
             })
             .collect::<Vec<_>>()
@@ -625,7 +634,10 @@ pub fn report(c: &Computed, gsrc: &Source, ground_name: &str, outputs: Vec<Strin
         outputs,
         warnings: s.notes.clone(),
         geometry: sc.geometry,
-        axle_distances_m: sc.geometry.map(|g| g.distances(&sc.vehicle.axles)).unwrap_or_default(),
+        axle_distances_m: sc
+            .geometry
+            .map(|g| g.distances(&sc.vehicle.axles))
+            .unwrap_or_default(),
     }
 }
 
@@ -638,7 +650,10 @@ fn welch(args: &SpectrumArgs) -> Result<Outcome> {
     };
     // What the Welch estimate does not use is refused, not ignored.
     let unused = [
-        (args.plot != PlotArg::Velocity, "--plot (the Welch estimate is of the velocity)"),
+        (
+            args.plot != PlotArg::Velocity,
+            "--plot (the Welch estimate is of the velocity)",
+        ),
         (args.log_freq, "--log-freq"),
         (args.db, "--db (the PSD is plotted in dB already)"),
         (

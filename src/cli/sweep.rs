@@ -314,7 +314,8 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
     check_outputs(args, &p, keep_spectra)?;
     let (fields, seconds) = wave_fields(&p, bins)?;
     let what = format!("the sweep's {fields} layered wave field(s) (--green full)");
-    let remedy = "narrow --range or --loss-factor, lower --fmax, raise --df, or split it with --shard K/N";
+    let remedy =
+        "narrow --range or --loss-factor, lower --fmax, raise --df, or split it with --shard K/N";
     if let Some(note) = crate::model::layered::guard_seconds(&what, seconds, remedy)? {
         eprintln!("seisig: note: {note}");
     }
@@ -368,8 +369,10 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
         .write_all(crate::sweep::header_for(PEAKS_HEADER, p.base.geometry.is_some()).as_bytes())
         .map_err(|e| werr(&peaks_path, e))?;
     if let Some(((tmp, path), _)) = &mut spectra {
-        tmp.write_all(crate::sweep::header_for(SPECTRA_HEADER, p.base.geometry.is_some()).as_bytes())
-            .map_err(|e| werr(path, e))?;
+        tmp.write_all(
+            crate::sweep::header_for(SPECTRA_HEADER, p.base.geometry.is_some()).as_bytes(),
+        )
+        .map_err(|e| werr(path, e))?;
     }
 
     let bar = if std::io::stderr().is_terminal() {
@@ -515,7 +518,10 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
                 .filter_map(|e| e.ok())
                 .map(|e| e.path())
                 .filter(|path| {
-                    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+                    let name = path
+                        .file_name()
+                        .map(|n| n.to_string_lossy().into_owned())
+                        .unwrap_or_default();
                     (name == "spectra.csv" || (name.starts_with("sweep") && name.ends_with(".png")))
                         && !written.contains(&path.display().to_string())
                 })
@@ -528,7 +534,11 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
     if !stale.is_empty() {
         eprintln!(
             "seisig: note: {} in {} {} from an earlier sweep, not this one: {}",
-            if stale.len() == 1 { "this file" } else { "these files" },
+            if stale.len() == 1 {
+                "this file"
+            } else {
+                "these files"
+            },
             args.out.display(),
             if stale.len() == 1 { "is" } else { "are" },
             stale.join(", ")
@@ -540,7 +550,11 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
         p.base.vehicle.name,
         count(p.speeds.len(), "speed", "speeds"),
         match p.base.geometry {
-            Some(g) => format!("{} {} m from the path", count(p.ranges.len(), "position", "positions"), g.offset_m),
+            Some(g) => format!(
+                "{} {} m from the path",
+                count(p.ranges.len(), "position", "positions"),
+                g.offset_m
+            ),
             None => count(p.ranges.len(), "range", "ranges"),
         },
         count(p.losses.len(), "loss factor", "loss factors"),
@@ -687,7 +701,10 @@ fn heat_map(p: &Plan, m: &MapRows, cols: usize, fmax: f64) -> HeatMap {
             "{}   {}   γ = {}   T = {} s   {} speed{}",
             p.ground_name,
             match p.base.geometry {
-                Some(g) => format!("path {} m away, first axle at x = {} m", g.offset_m, m.range_m),
+                Some(g) => format!(
+                    "path {} m away, first axle at x = {} m",
+                    g.offset_m, m.range_m
+                ),
                 None => format!("ρ = {} m", m.range_m),
             },
             m.loss_factor,

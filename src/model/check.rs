@@ -39,7 +39,13 @@ impl Bound {
             Bound::Open(lo, hi) => format!("must be > {lo} and < {hi}"),
             Bound::ClosedOpen(lo, hi) => format!("must be >= {lo} and < {hi}"),
             Bound::Within(lo, hi) => {
-                let end = |x: f64| if x == 0.0 { "0".to_string() } else { format!("{x:e}") };
+                let end = |x: f64| {
+                    if x == 0.0 {
+                        "0".to_string()
+                    } else {
+                        format!("{x:e}")
+                    }
+                };
                 format!("must be between {} and {}", end(lo), end(hi))
             }
         }

@@ -37,7 +37,11 @@ impl Grid {
             (Some(a), Some(b)) => Some(10f64.powi(a.max(b))),
             _ => None,
         };
-        Grid { origin, step, scale }
+        Grid {
+            origin,
+            step,
+            scale,
+        }
     }
 
     /// Point i.

@@ -165,9 +165,17 @@ impl Geometry {
         let at = |e: Error| e.with_origin("command line");
         require("--offset", offset_m, Bound::Positive).map_err(at)?;
         if !position_m.is_finite() {
-            return Err(Error::invalid("command line", "--position", fmt_value(position_m), "must be finite"));
+            return Err(Error::invalid(
+                "command line",
+                "--position",
+                fmt_value(position_m),
+                "must be finite",
+            ));
         }
-        Ok(Geometry { offset_m, position_m })
+        Ok(Geometry {
+            offset_m,
+            position_m,
+        })
     }
 
     /// ρ_n for every axle, m.
@@ -344,9 +352,12 @@ impl Scenario {
         let layered = self.layered();
         let at = |r: f64| layered.kernel_evaluations(self.grid.fmax_hz, self.grid.n_bins(), r);
         at(self.range_m)
-            + self
-                .geometry
-                .map_or(0.0, |g| g.distances(&self.vehicle.axles).iter().map(|&r| at(r)).sum())
+            + self.geometry.map_or(0.0, |g| {
+                g.distances(&self.vehicle.axles)
+                    .iter()
+                    .map(|&r| at(r))
+                    .sum()
+            })
     }
 
     /// Derived quantities.
@@ -447,7 +458,10 @@ impl Scenario {
                     Complex64::new(-1.0 / (std::f64::consts::PI * (4.0 * k * k - 1.0)), 0.0)
                 };
                 let w = m as f64 * omega;
-                (m as f64, 2.0 * v.profile.height_m * c * v.wheel.axle_force_per_input(w))
+                (
+                    m as f64,
+                    2.0 * v.profile.height_m * c * v.wheel.axle_force_per_input(w),
+                )
             })
             .collect();
         let peak = (0..1024)
@@ -482,9 +496,14 @@ impl Scenario {
             // Eq 11 is the Rayleigh wave's far field: k_R ρ ≫ 1.
             let rho = self
                 .geometry
-                .map(|g| g.distances(&self.vehicle.axles).into_iter().fold(f64::INFINITY, f64::min))
+                .map(|g| {
+                    g.distances(&self.vehicle.axles)
+                        .into_iter()
+                        .fold(f64::INFINITY, f64::min)
+                })
                 .unwrap_or(self.range_m);
-            let k_rho = TAU * self.vehicle.track_hz() * rho / self.ground.wave_speeds(self.rayleigh).c_r;
+            let k_rho =
+                TAU * self.vehicle.track_hz() * rho / self.ground.wave_speeds(self.rayleigh).c_r;
             if k_rho < 3.0 {
                 notes.push(format!(
                     "warning: k_R ρ = {k_rho:.2} at the track line (ρ = {rho} m): Eq 11 is the far field of the \
@@ -556,7 +575,11 @@ impl Scenario {
         let force_vehicle: Vec<Complex64> =
             force_axle.iter().zip(&axles).map(|(f, a)| f * a).collect();
         let velocity = if fixed.green_per_axle.is_empty() {
-            force_vehicle.iter().zip(green).map(|(f, g)| f * g).collect()
+            force_vehicle
+                .iter()
+                .zip(green)
+                .map(|(f, g)| f * g)
+                .collect()
         } else {
             // Each axle from its own distance: F_t Σ_n e^{−iωE_1n/V} G(ω; ρ_n).
             let delays: Vec<f64> = self

@@ -53,11 +53,7 @@ impl QuarterCar {
                 STIFFNESS_BAND,
             )?,
             tyre_stiffness_n_m: require("wheel.tyre_stiffness_n_m", k_t, STIFFNESS_BAND)?,
-            suspension_damping_n_s_m: require(
-                "wheel.suspension_damping_n_s_m",
-                b_s,
-                DAMPING_BAND,
-            )?,
+            suspension_damping_n_s_m: require("wheel.suspension_damping_n_s_m", b_s, DAMPING_BAND)?,
         })
     }
 

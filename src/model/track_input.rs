@@ -74,10 +74,17 @@ impl Profile {
                 super::check::MODEL,
                 "profile.height_m",
                 super::check::fmt_value(height_m),
-                format!("must be small against profile.pitch_m: at most pitch_m/2 = {} m", 0.5 * pitch_m),
+                format!(
+                    "must be small against profile.pitch_m: at most pitch_m/2 = {} m",
+                    0.5 * pitch_m
+                ),
             ));
         }
-        Ok(Profile { shape, pitch_m, height_m })
+        Ok(Profile {
+            shape,
+            pitch_m,
+            height_m,
+        })
     }
 }
 

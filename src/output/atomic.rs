@@ -113,11 +113,11 @@ fn stage(target: &Path, bytes: &[u8]) -> Result<Staged> {
         _ => PathBuf::from("."),
     };
     let (mut tmp, token) = temporary_in(&dir).map_err(|e| {
-            err(format!(
-                "cannot create a temporary file in {}: {e}",
-                dir.display()
-            ))
-        })?;
+        err(format!(
+            "cannot create a temporary file in {}: {e}",
+            dir.display()
+        ))
+    })?;
     tmp.write_all(bytes).map_err(|e| err(e.to_string()))?;
     tmp.as_file().sync_all().map_err(|e| err(e.to_string()))?;
     // Temporaries are created private (0600); give the result the previous

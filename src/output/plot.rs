@@ -711,7 +711,14 @@ where
             // A peak off the axes (outside the x range) gets no label.
             continue;
         }
-        shown.push((a, LabelRequest { px, py, width: text_width(root, &a.text, font) }));
+        shown.push((
+            a,
+            LabelRequest {
+                px,
+                py,
+                width: text_width(root, &a.text, font),
+            },
+        ));
     }
     let frame = LabelFrame {
         left: area.0.start,
@@ -721,34 +728,44 @@ where
         skyline,
     };
     let requests: Vec<LabelRequest> = shown.iter().map(|(_, r)| *r).collect();
-    for ((a, req), place) in shown.iter().zip(place_labels(&frame, &requests, legend_box)) {
+    for ((a, req), place) in shown
+        .iter()
+        .zip(place_labels(&frame, &requests, legend_box))
+    {
         let (px, py, text_w) = (req.px, req.py, req.width);
         let Some(LabelPlace { x0, y0, leader }) = place else {
             // No spot clear of the curves, the other labels and their
             // leader lines: the peak is marked, not labelled.
-            let colour = a.colour.map_or(RGBColor(200, 30, 30), |i| PALETTE[i % PALETTE.len()]);
-            root.draw(&Circle::new((px, py), 5, colour.stroke_width(2))).map_err(plot_err)?;
+            let colour = a
+                .colour
+                .map_or(RGBColor(200, 30, 30), |i| PALETTE[i % PALETTE.len()]);
+            root.draw(&Circle::new((px, py), 5, colour.stroke_width(2)))
+                .map_err(plot_err)?;
             continue;
         };
         let (mark, ink, lead) = match a.colour {
             Some(i) => {
                 let c = PALETTE[i % PALETTE.len()];
                 // The text a shade darker than the curve, for contrast on white.
-                let dark = RGBColor((c.0 as f64 * 0.7) as u8, (c.1 as f64 * 0.7) as u8, (c.2 as f64 * 0.7) as u8);
+                let dark = RGBColor(
+                    (c.0 as f64 * 0.7) as u8,
+                    (c.1 as f64 * 0.7) as u8,
+                    (c.2 as f64 * 0.7) as u8,
+                );
                 (c, dark, c)
             }
-            None => (RGBColor(200, 30, 30), RGBColor(140, 20, 20), RGBColor(170, 90, 90)),
+            None => (
+                RGBColor(200, 30, 30),
+                RGBColor(140, 20, 20),
+                RGBColor(170, 90, 90),
+            ),
         };
         if let Some((from, to)) = leader {
             root.draw(&PathElement::new(vec![from, to], lead.stroke_width(1)))
                 .map_err(plot_err)?;
         }
-        root.draw(&Circle::new(
-            (px, py),
-            5,
-            mark.stroke_width(2),
-        ))
-        .map_err(plot_err)?;
+        root.draw(&Circle::new((px, py), 5, mark.stroke_width(2)))
+            .map_err(plot_err)?;
         let backing = Rectangle::new(
             [(x0 - 3, y0 - 1), (x0 + text_w + 3, y0 + height)],
             WHITE.mix(0.8).filled(),
@@ -809,12 +826,18 @@ const LABEL_PAD: i32 = 6;
 /// leader lines, and whose own leader line crosses no label. A label with
 /// no such spot is left out (None): labels never overlap a curve, each
 /// other or a leader line.
-pub fn place_labels(frame: &LabelFrame, peaks: &[LabelRequest], legend: Option<PixelBox>) -> Vec<Option<LabelPlace>> {
+pub fn place_labels(
+    frame: &LabelFrame,
+    peaks: &[LabelRequest],
+    legend: Option<PixelBox>,
+) -> Vec<Option<LabelPlace>> {
     let pad = LABEL_PAD;
     let h = frame.height;
     let mut boxes: Vec<PixelBox> = legend.into_iter().collect();
     let mut leaders: Vec<((i32, i32), (i32, i32))> = Vec::new();
-    let overlaps = |a: PixelBox, b: PixelBox| a.0 < b.2 + pad && a.2 + pad > b.0 && a.1 < b.3 + pad && a.3 + pad > b.1;
+    let overlaps = |a: PixelBox, b: PixelBox| {
+        a.0 < b.2 + pad && a.2 + pad > b.0 && a.1 < b.3 + pad && a.3 + pad > b.1
+    };
     // A segment meets a box if a point of it, every 2 px, lies in the box.
     let crosses = |(p, q): ((i32, i32), (i32, i32)), b: PixelBox| {
         let steps = ((q.0 - p.0).abs().max((q.1 - p.1).abs()) / 2).max(1);
@@ -834,7 +857,10 @@ pub fn place_labels(frame: &LabelFrame, peaks: &[LabelRequest], legend: Option<P
                     return None;
                 }
                 let cols = (x0 - pad).max(frame.left)..(x0 + w + pad).min(frame.right);
-                if !cols.into_iter().all(|c| y0 + h + pad < frame.skyline[c as usize]) {
+                if !cols
+                    .into_iter()
+                    .all(|c| y0 + h + pad < frame.skyline[c as usize])
+                {
                     return None;
                 }
                 if boxes.iter().any(|&o| overlaps(b, o)) || leaders.iter().any(|&l| crosses(l, b)) {
@@ -885,7 +911,9 @@ mod tests {
     fn labels_keep_clear_of_curves_labels_and_leaders() {
         let mut state = 7u64;
         let mut rand = |n: u64| {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (state >> 33) % n
         };
         let (left, right, top, bottom) = (100, 1100, 90, 700);
@@ -894,11 +922,21 @@ mod tests {
             let peaks: Vec<LabelRequest> = (0..6)
                 .map(|_| {
                     let px = left + 50 + rand(900) as i32;
-                    LabelRequest { px, py: skyline[px as usize].min(bottom), width: 150 + rand(200) as i32 }
+                    LabelRequest {
+                        px,
+                        py: skyline[px as usize].min(bottom),
+                        width: 150 + rand(200) as i32,
+                    }
                 })
                 .collect();
             let legend = Some((900, 100, 1090, 160));
-            let frame = LabelFrame { left, right, top, height: 22, skyline: &skyline };
+            let frame = LabelFrame {
+                left,
+                right,
+                top,
+                height: 22,
+                skyline: &skyline,
+            };
             let placed = place_labels(&frame, &peaks, legend);
             let boxes: Vec<PixelBox> = placed
                 .iter()
@@ -907,22 +945,41 @@ mod tests {
                 .collect();
             assert!(!boxes.is_empty(), "trial {trial}: nothing placed");
             for (i, b) in boxes.iter().enumerate() {
-                assert!(b.0 >= left && b.2 <= right && b.1 >= top, "trial {trial}: {b:?} off the area");
+                assert!(
+                    b.0 >= left && b.2 <= right && b.1 >= top,
+                    "trial {trial}: {b:?} off the area"
+                );
                 for c in b.0..b.2 {
-                    assert!(b.3 < skyline[c as usize], "trial {trial}: label {b:?} over the curve at {c}");
+                    assert!(
+                        b.3 < skyline[c as usize],
+                        "trial {trial}: label {b:?} over the curve at {c}"
+                    );
                 }
                 let l = legend.unwrap();
-                assert!(b.2 <= l.0 || b.0 >= l.2 || b.3 <= l.1 || b.1 >= l.3, "trial {trial}: over the legend");
+                assert!(
+                    b.2 <= l.0 || b.0 >= l.2 || b.3 <= l.1 || b.1 >= l.3,
+                    "trial {trial}: over the legend"
+                );
                 for o in &boxes[i + 1..] {
-                    assert!(b.2 <= o.0 || o.2 <= b.0 || b.3 <= o.1 || o.3 <= b.1, "trial {trial}: {b:?} and {o:?}");
+                    assert!(
+                        b.2 <= o.0 || o.2 <= b.0 || b.3 <= o.1 || o.3 <= b.1,
+                        "trial {trial}: {b:?} and {o:?}"
+                    );
                 }
                 for (p, _) in placed.iter().zip(&peaks) {
-                    if let Some(LabelPlace { leader: Some((from, to)), .. }) = p {
+                    if let Some(LabelPlace {
+                        leader: Some((from, to)),
+                        ..
+                    }) = p
+                    {
                         for k in 0..=20 {
                             let x = from.0 + (to.0 - from.0) * k / 20;
                             let y = from.1 + (to.1 - from.1) * k / 20;
                             let own = (x - to.0).abs() <= 2 && (y - to.1).abs() <= 2;
-                            assert!(own || !(x > b.0 && x < b.2 && y > b.1 && y < b.3), "trial {trial}: a leader line through {b:?}");
+                            assert!(
+                                own || !(x > b.0 && x < b.2 && y > b.1 && y < b.3),
+                                "trial {trial}: a leader line through {b:?}"
+                            );
                         }
                     }
                 }
@@ -930,8 +987,25 @@ mod tests {
         }
         // No room at all (the curve fills the area): nothing is placed.
         let full = vec![top; (right + 1) as usize];
-        let frame = LabelFrame { left, right, top, height: 22, skyline: &full };
-        assert_eq!(place_labels(&frame, &[LabelRequest { px: 500, py: top, width: 100 }], None), vec![None]);
+        let frame = LabelFrame {
+            left,
+            right,
+            top,
+            height: 22,
+            skyline: &full,
+        };
+        assert_eq!(
+            place_labels(
+                &frame,
+                &[LabelRequest {
+                    px: 500,
+                    py: top,
+                    width: 100
+                }],
+                None
+            ),
+            vec![None]
+        );
     }
 
     #[test]

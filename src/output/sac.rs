@@ -203,7 +203,14 @@ mod tests {
         assert_eq!(&b[608..610], b"XX");
         assert_eq!(f32::from_le_bytes(word(50)), 0.0118);
         assert_eq!(i32::from_le_bytes(word(70 + 16)), 7);
-        assert_eq!((channel(2000.0, false), channel(500.0, true), channel(100.0, false)), ("GHZ".into(), "DPZ".into(), "EHZ".into()));
+        assert_eq!(
+            (
+                channel(2000.0, false),
+                channel(500.0, true),
+                channel(100.0, false)
+            ),
+            ("GHZ".into(), "DPZ".into(), "EHZ".into())
+        );
         assert_eq!(f32::from_le_bytes([b[640], b[641], b[642], b[643]]), -2.0);
     }
 

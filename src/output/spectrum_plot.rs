@@ -194,7 +194,10 @@ pub fn subtitle(cases: &[Case], ground_name: &str, with_ground: bool) -> String 
     if with_ground {
         parts.push(ground_name.to_string());
         parts.push(match sc.geometry {
-            Some(g) => format!("path {} m away, first axle at x = {} m", g.offset_m, g.position_m),
+            Some(g) => format!(
+                "path {} m away, first axle at x = {} m",
+                g.offset_m, g.position_m
+            ),
             None => format!("ρ = {} m", sc.range_m),
         });
         if sc.layers.is_empty() {

@@ -167,8 +167,14 @@ fn bad_inputs_exit_2_with_message_and_write_nothing() {
             &["--window", "0.01"],
             "--window = 0.01 is not allowed: must hold at least one pulse",
         ),
-        (&["--transform", "fft", "--window", "20"], "lower --window or --df"),
-        (&["--transform", "fft", "--sample-rate", "300"], "must exceed 2 x --fmax"),
+        (
+            &["--transform", "fft", "--window", "20"],
+            "lower --window or --df",
+        ),
+        (
+            &["--transform", "fft", "--sample-rate", "300"],
+            "must exceed 2 x --fmax",
+        ),
         (&["--sample-rate", "3000"], "add --transform fft"),
         (&["--json", "--csv", "-"], "would both write to stdout"),
     ];

@@ -20,7 +20,7 @@ use num_complex::Complex64;
 use proptest::prelude::*;
 use seisig::model::pipeline::{GreenFunction, Transform};
 use seisig::model::{
-    Axles, Ground, Grid, Profile, ProfileShape, QuarterCar, RayleighSpeed, Scenario, Vehicle,
+    Axles, Grid, Ground, Profile, ProfileShape, QuarterCar, RayleighSpeed, Scenario, Vehicle,
     VehicleKind,
 };
 
@@ -39,14 +39,27 @@ fn half_sine_piece(big_omega: f64, omega: f64, a: f64, b: f64) -> Complex64 {
     if (omega - big_omega).abs() > 1e-3 * big_omega {
         let anti = |t: f64| {
             Complex64::from_polar(1.0, -omega * t)
-                * Complex64::new(-big_omega * (big_omega * t).cos(), -omega * (big_omega * t).sin())
+                * Complex64::new(
+                    -big_omega * (big_omega * t).cos(),
+                    -omega * (big_omega * t).sin(),
+                )
                 / (big_omega * big_omega - omega * omega)
         };
         anti(b) - anti(a)
     } else {
         // 8-point Gauss-Legendre on panels of at most 0.5 rad of phase.
-        const X: [f64; 4] = [0.183_434_642_495_649_8, 0.525_532_409_916_329, 0.796_666_477_413_626_7, 0.960_289_856_497_536_3];
-        const W: [f64; 4] = [0.362_683_783_378_362, 0.313_706_645_877_887_3, 0.222_381_034_453_374_5, 0.101_228_536_290_376_3];
+        const X: [f64; 4] = [
+            0.183_434_642_495_649_8,
+            0.525_532_409_916_329,
+            0.796_666_477_413_626_7,
+            0.960_289_856_497_536_3,
+        ];
+        const W: [f64; 4] = [
+            0.362_683_783_378_362,
+            0.313_706_645_877_887_3,
+            0.222_381_034_453_374_5,
+            0.101_228_536_290_376_3,
+        ];
         let panels = (((b - a) * (omega + big_omega) / 0.5).ceil() as usize).max(1);
         let h = (b - a) / panels as f64;
         let mut sum = Complex64::new(0.0, 0.0);
@@ -54,7 +67,11 @@ fn half_sine_piece(big_omega: f64, omega: f64, a: f64, b: f64) -> Complex64 {
             let mid = a + (p as f64 + 0.5) * h;
             for (x, w) in X.iter().zip(W) {
                 for t in [mid - 0.5 * h * x, mid + 0.5 * h * x] {
-                    sum += 0.5 * h * w * (big_omega * t).sin() * Complex64::from_polar(1.0, -omega * t);
+                    sum += 0.5
+                        * h
+                        * w
+                        * (big_omega * t).sin()
+                        * Complex64::from_polar(1.0, -omega * t);
                 }
             }
         }
@@ -98,8 +115,12 @@ pub fn green(sc: &Scenario, omega: f64, rho: f64) -> Complex64 {
     let g = &sc.ground;
     let (c_l, c_t, c_r) = speeds(sc);
     let (k_r, k_l, k_t) = (omega / c_r, omega / c_l, omega / c_t);
-    let (nu_l, nu_t) = ((k_r * k_r - k_l * k_l).sqrt(), (k_r * k_r - k_t * k_t).sqrt());
-    let f_prime = 8.0 * k_r * (2.0 * k_r * k_r - k_t * k_t) - 8.0 * k_r * nu_l * nu_t
+    let (nu_l, nu_t) = (
+        (k_r * k_r - k_l * k_l).sqrt(),
+        (k_r * k_r - k_t * k_t).sqrt(),
+    );
+    let f_prime = 8.0 * k_r * (2.0 * k_r * k_r - k_t * k_t)
+        - 8.0 * k_r * nu_l * nu_t
         - 4.0 * k_r.powi(3) * (nu_t / nu_l + nu_l / nu_t);
     (TAU / (k_r * rho)).sqrt() * Complex64::new(0.0, omega) * k_r * k_t * k_t * nu_l
         / (2.0 * PI * g.shear_modulus_pa * f_prime)
@@ -115,7 +136,12 @@ pub fn transfer(sc: &Scenario, omega: f64) -> Complex64 {
         return Complex64::new(0.0, 0.0);
     }
     let v = &sc.vehicle;
-    let axles: Complex64 = v.axles.positions_m().iter().map(|e| Complex64::from_polar(1.0, -omega * e / v.speed_m_s)).sum();
+    let axles: Complex64 = v
+        .axles
+        .positions_m()
+        .iter()
+        .map(|e| Complex64::from_polar(1.0, -omega * e / v.speed_m_s))
+        .sum();
     axle_force_per_input(sc, omega) * axles * green(sc, omega, sc.range_m)
 }
 
@@ -138,11 +164,21 @@ fn oracle(sc: &Scenario) -> Oracle {
     let v = &sc.vehicle;
     let g = &sc.ground;
     let n = sc.grid.n_bins();
-    let (f_tr, z_max, half) = (v.speed_m_s / v.profile.pitch_m, v.profile.height_m, 0.5 * sc.grid.window_s);
+    let (f_tr, z_max, half) = (
+        v.speed_m_s / v.profile.pitch_m,
+        v.profile.height_m,
+        0.5 * sc.grid.window_s,
+    );
     let (big_omega, period) = (TAU * f_tr, 1.0 / f_tr);
     // Positive half cycles [kP, (k + 1/2)P] that meet the window.
-    let pieces: Vec<(f64, f64)> = ((-half / period).floor() as i64 - 1..=(half / period).ceil() as i64)
-        .map(|k| ((k as f64 * period).max(-half), ((k as f64 + 0.5) * period).min(half)))
+    let pieces: Vec<(f64, f64)> = ((-half / period).floor() as i64 - 1
+        ..=(half / period).ceil() as i64)
+        .map(|k| {
+            (
+                (k as f64 * period).max(-half),
+                ((k as f64 + 0.5) * period).min(half),
+            )
+        })
         .filter(|(a, b)| b > a)
         .collect();
     let w = &v.wheel;
@@ -154,23 +190,40 @@ fn oracle(sc: &Scenario) -> Oracle {
     // Axle positions: running sums of the spacings.
     let positions = v.axles.positions_m().to_vec();
     let (c_l, c_t, c_r) = speeds(sc);
-    let mut o = Oracle { track_input: vec![], force_axle: vec![], force_vehicle: vec![], velocity: vec![] };
+    let mut o = Oracle {
+        track_input: vec![],
+        force_axle: vec![],
+        force_vehicle: vec![],
+        velocity: vec![],
+    };
     for k in 0..n {
         let omega = TAU * k as f64 * sc.grid.df_hz;
-        let z: Complex64 = pieces.iter().map(|&(a, b)| half_sine_piece(big_omega, omega, a, b)).sum::<Complex64>() * z_max;
+        let z: Complex64 = pieces
+            .iter()
+            .map(|&(a, b)| half_sine_piece(big_omega, omega, a, b))
+            .sum::<Complex64>()
+            * z_max;
         // Eq 6, polar, quadrant-correct angle.
-        let mag_z = wt_sq / ((w0_sq - omega * omega).powi(2) + (2.0 * omega * alpha).powi(2)).sqrt();
+        let mag_z =
+            wt_sq / ((w0_sq - omega * omega).powi(2) + (2.0 * omega * alpha).powi(2)).sqrt();
         let zz = Complex64::from_polar(mag_z, -(2.0 * omega * alpha).atan2(w0_sq - omega * omega));
         let f_t = 2.0 * w.tyre_stiffness_n_m * (zz - 1.0) * z; // Eq 7
-        let sum: Complex64 = positions.iter().map(|e| Complex64::from_polar(1.0, omega * e / v.speed_m_s)).sum();
+        let sum: Complex64 = positions
+            .iter()
+            .map(|e| Complex64::from_polar(1.0, omega * e / v.speed_m_s))
+            .sum();
         let f_z = f_t * sum; // Eq 10 (as printed: e^{+iωE/V})
         let vel = if k == 0 {
             0.0
         } else {
             // Eq 11 as printed.
             let (k_r, k_l, k_t) = (omega / c_r, omega / c_l, omega / c_t);
-            let (nu_l, nu_t) = ((k_r * k_r - k_l * k_l).sqrt(), (k_r * k_r - k_t * k_t).sqrt());
-            let f_prime = 8.0 * k_r * (2.0 * k_r * k_r - k_t * k_t) - 8.0 * k_r * nu_l * nu_t
+            let (nu_l, nu_t) = (
+                (k_r * k_r - k_l * k_l).sqrt(),
+                (k_r * k_r - k_t * k_t).sqrt(),
+            );
+            let f_prime = 8.0 * k_r * (2.0 * k_r * k_r - k_t * k_t)
+                - 8.0 * k_r * nu_l * nu_t
                 - 4.0 * k_r.powi(3) * (nu_t / nu_l + nu_l / nu_t);
             (TAU / (k_r * sc.range_m)).sqrt() * omega * k_r * k_t * k_t * nu_l
                 / (2.0 * PI * g.shear_modulus_pa * f_prime.abs())
@@ -194,7 +247,16 @@ fn errors(got: &[f64], want: &[f64]) -> (f64, f64) {
         let e = (g - w).abs();
         let allowed = 1e-3 * max + 1e-2 * w;
         (
-            f64::max(a, if allowed > 0.0 { e / allowed } else if e > 0.0 { f64::INFINITY } else { 0.0 }),
+            f64::max(
+                a,
+                if allowed > 0.0 {
+                    e / allowed
+                } else if e > 0.0 {
+                    f64::INFINITY
+                } else {
+                    0.0
+                },
+            ),
             f64::max(r, if max > 0.0 { e / max } else { e }),
         )
     })
@@ -218,7 +280,12 @@ fn assert_columns(sc: &Scenario, got: [&[f64]; 4], what: &str) {
 }
 
 fn columns(s: &seisig::model::Spectrum) -> [Vec<f64>; 4] {
-    [mag(&s.track_input), mag(&s.force_axle), mag(&s.force_vehicle), mag(&s.velocity)]
+    [
+        mag(&s.track_input),
+        mag(&s.force_axle),
+        mag(&s.force_vehicle),
+        mag(&s.velocity),
+    ]
 }
 
 /// The two reproducers (8% and 0.44% off with the old FFT default):
@@ -233,8 +300,14 @@ fn default_transform_exact_at_long_range_and_high_loss() {
     let mut lossy = paper_case("fuchs");
     lossy.rayleigh = RayleighSpeed::Exact;
     lossy.ground = lossy.ground.with_loss_factor(0.15).unwrap();
-    for (sc, what) in [(far, "leopard1 9.7 m/s at 100 m, T = 1 s"), (lossy, "fuchs, loss 0.15")] {
-        let default = Scenario { transform: Transform::default(), ..sc.clone() };
+    for (sc, what) in [
+        (far, "leopard1 9.7 m/s at 100 m, T = 1 s"),
+        (lossy, "fuchs, loss 0.15"),
+    ] {
+        let default = Scenario {
+            transform: Transform::default(),
+            ..sc.clone()
+        };
         assert_eq!(default.transform, Transform::Exact);
         let c = columns(&default.compute().unwrap());
         assert_columns(&sc, [&c[0], &c[1], &c[2], &c[3]], what);
@@ -257,36 +330,83 @@ fn fft_path_fails_the_velocity_bound_the_exact_path_meets() {
     let o = oracle(&sc);
     let (_, input_rel) = errors(&c[0], &o.track_input);
     let (velocity_allowance, _) = errors(&c[3], &o.velocity);
-    assert!(input_rel < 1e-3, "track input {input_rel:.2e} of its maximum");
-    assert!(velocity_allowance > 1.0, "velocity within {velocity_allowance:.3} of the allowance");
+    assert!(
+        input_rel < 1e-3,
+        "track input {input_rel:.2e} of its maximum"
+    );
+    assert!(
+        velocity_allowance > 1.0,
+        "velocity within {velocity_allowance:.3} of the allowance"
+    );
 }
 
 fn arb_scenario() -> impl Strategy<Value = Scenario> {
     (
-        (0.01f64..0.5, 0.5f64..30.0, 1e-4f64..0.05, 50.0f64..1000.0, 4.0f64..7.0, 5.0f64..8.0, 0.0f64..5e4),
+        (
+            0.01f64..0.5,
+            0.5f64..30.0,
+            1e-4f64..0.05,
+            50.0f64..1000.0,
+            4.0f64..7.0,
+            5.0f64..8.0,
+            0.0f64..5e4,
+        ),
         prop::collection::vec(0.3f64..4.0, 0..8),
-        (1000.0f64..2500.0, 6.0f64..9.0, -0.5f64..0.49, 0.0f64..0.5, -0.3f64..3.3, any::<bool>()),
+        (
+            1000.0f64..2500.0,
+            6.0f64..9.0,
+            -0.5f64..0.49,
+            0.0f64..0.5,
+            -0.3f64..3.3,
+            any::<bool>(),
+        ),
         (0.0f64..1.0, 0.05f64..2.0, 20.0f64..500.0),
     )
         .prop_map(|(v, spacings, g, grid)| {
             let (pitch, speed, height, m_w, log_ks, log_kt, b_s) = v;
             let f_tr = speed / pitch;
-            let profile = Profile::new(ProfileShape::HalfSine, pitch, height.min(0.5 * pitch)).unwrap();
+            let profile =
+                Profile::new(ProfileShape::HalfSine, pitch, height.min(0.5 * pitch)).unwrap();
             let wheel = QuarterCar::new(m_w, 10f64.powf(log_ks), 10f64.powf(log_kt), b_s).unwrap();
-            let kind = if spacings.len() > 2 { VehicleKind::Tracked } else { VehicleKind::Wheeled };
-            let vehicle = Vehicle::new("random".into(), kind, 1e4, speed, Axles::from_spacings(&spacings).unwrap(), wheel, profile).unwrap();
+            let kind = if spacings.len() > 2 {
+                VehicleKind::Tracked
+            } else {
+                VehicleKind::Wheeled
+            };
+            let vehicle = Vehicle::new(
+                "random".into(),
+                kind,
+                1e4,
+                speed,
+                Axles::from_spacings(&spacings).unwrap(),
+                wheel,
+                profile,
+            )
+            .unwrap();
             let (density, log_mu, sigma, loss, log_range, paper) = g;
             let ground = Ground::new(density, 10f64.powf(log_mu), sigma, loss).unwrap();
             // At least one pulse, at most 400 (the oracle's cost), 0.05-5 s.
-            let (t_lo, t_hi) = ((1.0 / f_tr).max(0.05), (400.0 / f_tr).min(5.0).max((1.0 / f_tr).max(0.05)));
+            let (t_lo, t_hi) = (
+                (1.0 / f_tr).max(0.05),
+                (400.0 / f_tr).min(5.0).max((1.0 / f_tr).max(0.05)),
+            );
             let (share, df, fmax) = grid;
             let df = df.min(fmax / 20.0);
             Scenario {
                 vehicle,
                 ground,
                 range_m: 10f64.powf(log_range).clamp(0.5, 2000.0),
-                rayleigh: if paper { RayleighSpeed::Paper } else { RayleighSpeed::Exact },
-                grid: Grid { window_s: t_lo + share * (t_hi - t_lo), df_hz: df, fmax_hz: fmax.min(df * 4000.0), sample_rate_hz: None },
+                rayleigh: if paper {
+                    RayleighSpeed::Paper
+                } else {
+                    RayleighSpeed::Exact
+                },
+                grid: Grid {
+                    window_s: t_lo + share * (t_hi - t_lo),
+                    df_hz: df,
+                    fmax_hz: fmax.min(df * 4000.0),
+                    sample_rate_hz: None,
+                },
                 transform: Transform::default(),
                 green: GreenFunction::Rayleigh,
                 layers: vec![],
@@ -314,14 +434,35 @@ proptest! {
 fn spectrum_csv_every_column_meets_the_oracle() {
     let dir = tempfile::tempdir().unwrap();
     let out = seisig(dir.path())
-        .args(["spectrum", "--vehicle", "leopard1", "--speed", "9.7", "--range", "100", "--window", "1", "--csv", "a.csv", "--json"])
+        .args([
+            "spectrum",
+            "--vehicle",
+            "leopard1",
+            "--speed",
+            "9.7",
+            "--range",
+            "100",
+            "--window",
+            "1",
+            "--csv",
+            "a.csv",
+            "--json",
+        ])
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(json["transform"], "exact");
     let text = std::fs::read_to_string(dir.path().join("a.csv")).unwrap();
-    let rows: Vec<Vec<f64>> = text.lines().skip(1).map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
     let mut sc = paper_case("leopard1");
     sc.rayleigh = RayleighSpeed::Exact;
     sc.vehicle = sc.vehicle.with_speed(9.7).unwrap();
@@ -337,28 +478,48 @@ fn spectrum_csv_every_column_meets_the_oracle() {
 #[test]
 fn figure_csvs_meet_the_oracle() {
     let dir = tempfile::tempdir().unwrap();
-    seisig(dir.path()).args(["figures", "--out", "f"]).assert().success();
+    seisig(dir.path())
+        .args(["figures", "--out", "f"])
+        .assert()
+        .success();
     let read = |name: &str| -> (Vec<String>, Vec<Vec<f64>>) {
         let text = std::fs::read_to_string(dir.path().join("f").join(name)).unwrap();
         let mut lines = text.lines();
         let header = lines.next().unwrap().split(',').map(String::from).collect();
-        (header, lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect())
+        (
+            header,
+            lines
+                .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+                .collect(),
+        )
     };
     let sc = paper_case("leopard1");
     let o = oracle(&sc);
     let (header, rows) = read("fig6.csv");
-    let i = header.iter().position(|h| h.starts_with("velocity")).expect("a velocity column");
+    let i = header
+        .iter()
+        .position(|h| h.starts_with("velocity"))
+        .expect("a velocity column");
     let got: Vec<f64> = rows.iter().map(|r| r[i]).collect();
     let (allowance, rel) = errors(&got, &o.velocity);
-    assert!(allowance <= 1.0 && rel <= 1e-7, "fig6: {rel:.3e} of the maximum");
+    assert!(
+        allowance <= 1.0 && rel <= 1e-7,
+        "fig6: {rel:.3e} of the maximum"
+    );
     let (header, rows) = read("fig9.csv");
     let mut lossy = sc.clone();
     lossy.ground = lossy.ground.with_loss_factor(0.15).unwrap();
     for (g, want) in [("0.05", &o.velocity), ("0.15", &oracle(&lossy).velocity)] {
-        let i = header.iter().position(|h| h.contains(g)).unwrap_or_else(|| panic!("fig9 column for {g}: {header:?}"));
+        let i = header
+            .iter()
+            .position(|h| h.contains(g))
+            .unwrap_or_else(|| panic!("fig9 column for {g}: {header:?}"));
         let got: Vec<f64> = rows.iter().map(|r| r[i]).collect();
         let (allowance, rel) = errors(&got, want);
-        assert!(allowance <= 1.0 && rel <= 1e-7, "fig9 γ = {g}: {rel:.3e} of the maximum");
+        assert!(
+            allowance <= 1.0 && rel <= 1e-7,
+            "fig9 γ = {g}: {rel:.3e} of the maximum"
+        );
     }
 }
 
@@ -408,17 +569,40 @@ fn lift_off_ratio_matches_a_time_domain_quarter_car() {
         let peak = last.iter().fold(0.0f64, |p, f| p.max((f - mean).abs()));
         let want = peak / (sc.vehicle.mass_kg * 9.80665 / sc.vehicle.axles.count() as f64);
         let got = sc.lift_off_ratio();
-        assert!((got / want - 1.0).abs() < 5e-3, "{speed} m/s: {got} against the integration's {want}");
+        assert!(
+            (got / want - 1.0).abs() < 5e-3,
+            "{speed} m/s: {got} against the integration's {want}"
+        );
         assert_eq!(got > 1.0, lifts, "{speed} m/s: {got}");
-        let warned = sc.compute().unwrap().notes.iter().any(|n| n.contains("lift off"));
+        let warned = sc
+            .compute()
+            .unwrap()
+            .notes
+            .iter()
+            .any(|n| n.contains("lift off"));
         assert_eq!(warned, lifts);
     }
     let dir = tempfile::tempdir().unwrap();
     let out = seisig(dir.path())
-        .args(["spectrum", "--vehicle", "leopard1", "--speed", "2.5", "--csv", "a.csv", "--json"])
+        .args([
+            "spectrum",
+            "--vehicle",
+            "leopard1",
+            "--speed",
+            "2.5",
+            "--csv",
+            "a.csv",
+            "--json",
+        ])
         .output()
         .unwrap();
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert!(json["warnings"][0].as_str().unwrap().contains("1.20 x the static axle load"), "{json}");
+    assert!(
+        json["warnings"][0]
+            .as_str()
+            .unwrap()
+            .contains("1.20 x the static axle load"),
+        "{json}"
+    );
     assert!(String::from_utf8_lossy(&out.stderr).contains("lift off"));
 }

@@ -57,7 +57,10 @@ fn each_axle_from_its_own_distance() {
             .collect();
         let max = want.iter().fold(0.0f64, |m, x| m.max(x.norm()));
         for (k, (a, b)) in s.velocity.iter().zip(&want).enumerate() {
-            assert!((a - b).norm() <= 1e-9 * max, "{vehicle} at ({offset}, {position}) m, bin {k}: {a} vs {b}");
+            assert!(
+                (a - b).norm() <= 1e-9 * max,
+                "{vehicle} at ({offset}, {position}) m, bin {k}: {a} vs {b}"
+            );
         }
     }
 }
@@ -93,10 +96,16 @@ fn mirror_positions_of_one_axle_agree() {
     for (x, y) in sa.velocity.iter().zip(&sb.velocity) {
         assert!((x.norm() - y.norm()).abs() <= 1e-12 * x.norm().max(1e-300));
     }
-    let (c, d) = (placed("leopard1", 8.0, -12.0), placed("leopard1", 8.0, 12.0 + 3.99));
+    let (c, d) = (
+        placed("leopard1", 8.0, -12.0),
+        placed("leopard1", 8.0, 12.0 + 3.99),
+    );
     let (sc, sd) = (c.compute().unwrap(), d.compute().unwrap());
     let k = (23.1 / 0.1) as usize;
-    assert!((sc.velocity[k].norm() / sd.velocity[k].norm() - 1.0).abs() > 0.01, "approach and recession alike");
+    assert!(
+        (sc.velocity[k].norm() / sd.velocity[k].norm() - 1.0).abs() > 0.01,
+        "approach and recession alike"
+    );
 }
 
 /// The Leopard 1 track line's seven-axle sum
@@ -110,9 +119,14 @@ fn mirror_positions_of_one_axle_agree() {
 fn the_track_lines_axle_sum_depends_on_where_the_vehicle_is() {
     let paper = paper_case("leopard1");
     let w = TAU * paper.vehicle.track_hz();
-    let fixed = paper.vehicle.axles.phase_sum(w, paper.vehicle.speed_m_s).norm();
+    let fixed = paper
+        .vehicle
+        .axles
+        .phase_sum(w, paper.vehicle.speed_m_s)
+        .norm();
     assert!((fixed - 4.877).abs() < 1e-3, "{fixed}");
-    let (mut lo, mut hi, mut lo_phase, mut hi_phase) = (f64::INFINITY, 0.0f64, f64::INFINITY, 0.0f64);
+    let (mut lo, mut hi, mut lo_phase, mut hi_phase) =
+        (f64::INFINITY, 0.0f64, f64::INFINITY, 0.0f64);
     for i in 0..=2000 {
         let x = -100.0 + 0.1 * i as f64;
         let sc = placed("leopard1", 11.8, x);
@@ -130,8 +144,14 @@ fn the_track_lines_axle_sum_depends_on_where_the_vehicle_is() {
         lo_phase = lo_phase.min(phases.norm());
         hi_phase = hi_phase.max(phases.norm());
     }
-    assert!((lo - 0.487).abs() < 0.01 && (hi - 6.396).abs() < 0.01, "sum from {lo:.3} to {hi:.3}");
-    assert!((lo_phase - 0.123).abs() < 0.01 && (hi_phase - 6.995).abs() < 0.01, "phases alone {lo_phase:.3} to {hi_phase:.3}");
+    assert!(
+        (lo - 0.487).abs() < 0.01 && (hi - 6.396).abs() < 0.01,
+        "sum from {lo:.3} to {hi:.3}"
+    );
+    assert!(
+        (lo_phase - 0.123).abs() < 0.01 && (hi_phase - 6.995).abs() < 0.01,
+        "phases alone {lo_phase:.3} to {hi_phase:.3}"
+    );
 }
 
 /// The command line: `--offset` and `--position` reach the summary and JSON;
@@ -140,15 +160,38 @@ fn the_track_lines_axle_sum_depends_on_where_the_vehicle_is() {
 fn spectrum_places_the_vehicle() {
     let dir = tempfile::tempdir().unwrap();
     let out = seisig(dir.path())
-        .args(["spectrum", "--vehicle", "leopard1", "--offset", "5", "--position", "-20", "--csv", "g.csv", "--json"])
+        .args([
+            "spectrum",
+            "--vehicle",
+            "leopard1",
+            "--offset",
+            "5",
+            "--position",
+            "-20",
+            "--csv",
+            "g.csv",
+            "--json",
+        ])
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(json["geometry"]["offset_m"], 5.0);
     assert_eq!(json["axle_distances_m"].as_array().unwrap().len(), 7);
     seisig(dir.path())
-        .args(["spectrum", "--vehicle", "leopard1", "--position", "3", "--csv", "h.csv"])
+        .args([
+            "spectrum",
+            "--vehicle",
+            "leopard1",
+            "--position",
+            "3",
+            "--csv",
+            "h.csv",
+        ])
         .assert()
         .code(2)
         .stderr(predicates::str::contains("--position needs --offset"));
@@ -161,7 +204,19 @@ fn spectrum_places_the_vehicle() {
 fn sweep_over_positions_equals_single_spectra() {
     let dir = tempfile::tempdir().unwrap();
     seisig(dir.path())
-        .args(["sweep", "--vehicle", "leopard1", "--speed", "3.9", "--offset", "8", "--position", "-15,0,15", "--out", "sw"])
+        .args([
+            "sweep",
+            "--vehicle",
+            "leopard1",
+            "--speed",
+            "3.9",
+            "--offset",
+            "8",
+            "--position",
+            "-15,0,15",
+            "--out",
+            "sw",
+        ])
         .assert()
         .success();
     let csv = std::fs::read_to_string(dir.path().join("sw/spectra.csv")).unwrap();
@@ -169,16 +224,37 @@ fn sweep_over_positions_equals_single_spectra() {
     for x in ["-15", "0", "15"] {
         let name = format!("s{x}.csv");
         seisig(dir.path())
-            .args(["spectrum", "--vehicle", "leopard1", "--offset", "8", "--position", x, "--csv", &name])
+            .args([
+                "spectrum",
+                "--vehicle",
+                "leopard1",
+                "--offset",
+                "8",
+                "--position",
+                x,
+                "--csv",
+                &name,
+            ])
             .assert()
             .success();
-        let single: Vec<String> = std::fs::read_to_string(dir.path().join(&name)).unwrap().lines().skip(1).map(|l| l.split(',').nth(4).unwrap().to_string()).collect();
+        let single: Vec<String> = std::fs::read_to_string(dir.path().join(&name))
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(4).unwrap().to_string())
+            .collect();
         let prefix = format!("3.9,{}.0,", x);
-        let swept: Vec<String> = csv.lines().filter(|l| l.starts_with(&prefix)).map(|l| l.split(',').nth(7).unwrap().to_string()).collect();
+        let swept: Vec<String> = csv
+            .lines()
+            .filter(|l| l.starts_with(&prefix))
+            .map(|l| l.split(',').nth(7).unwrap().to_string())
+            .collect();
         assert_eq!(swept.len(), single.len(), "position {x}");
         assert_eq!(swept, single, "position {x}");
     }
-    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("sw/sweep.json")).unwrap()).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("sw/sweep.json")).unwrap())
+            .unwrap();
     assert_eq!(json["offset_m"], 8.0);
     assert_eq!(json["positions_m"].as_array().unwrap().len(), 3);
     assert!(dir.path().join("sw/sweep_x-15m_g0.05.png").exists());

@@ -480,7 +480,11 @@ fn endless_inputs_are_cut_at_a_limit_and_fifos_are_read() {
         "describe --vehicle /dev/zero",
         "spectrum --vehicle leopard1 --ground /dev/zero",
     ] {
-        assert_refused(d, args, "cannot read /dev/zero: longer than 16 MiB, the limit for a");
+        assert_refused(
+            d,
+            args,
+            "cannot read /dev/zero: longer than 16 MiB, the limit for a",
+        );
     }
     let fifo = d.join("fifo");
     assert!(std::process::Command::new("mkfifo")
@@ -506,15 +510,26 @@ fn a_failing_device_output_changes_no_file() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     std::fs::write(d.join("keep.csv"), "OLD\n").unwrap();
-    let o = run_words(d, "spectrum --vehicle leopard1 --csv keep.csv --png /dev/full");
+    let o = run_words(
+        d,
+        "spectrum --vehicle leopard1 --csv keep.csv --png /dev/full",
+    );
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert!(stderr(&o).contains("/dev/full"), "{}", stderr(&o));
-    assert_eq!(std::fs::read_to_string(d.join("keep.csv")).unwrap(), "OLD\n");
+    assert_eq!(
+        std::fs::read_to_string(d.join("keep.csv")).unwrap(),
+        "OLD\n"
+    );
     no_temporaries(d);
     // /dev/null as an output still works, beside a file.
-    let o = run_words(d, "spectrum --vehicle leopard1 --csv keep.csv --png /dev/null");
+    let o = run_words(
+        d,
+        "spectrum --vehicle leopard1 --csv keep.csv --png /dev/null",
+    );
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    assert!(std::fs::read_to_string(d.join("keep.csv")).unwrap().starts_with("frequency_hz"));
+    assert!(std::fs::read_to_string(d.join("keep.csv"))
+        .unwrap()
+        .starts_with("frequency_hz"));
 }
 
 /// `--csv - --png p.png | head -1` exited 0 and never wrote p.png (the
@@ -557,7 +572,15 @@ fn an_interrupted_sweep_removes_its_temporaries() {
         let out = dir.path().join("big");
         let child = std::process::Command::new(env!("CARGO_BIN_EXE_seisig"))
             .current_dir(dir.path())
-            .args(["sweep", "--vehicle", "leopard1", "--speed", "1:15:0.001", "--jobs", "2"])
+            .args([
+                "sweep",
+                "--vehicle",
+                "leopard1",
+                "--speed",
+                "1:15:0.001",
+                "--jobs",
+                "2",
+            ])
             .arg("--out")
             .arg(&out)
             .stdout(std::process::Stdio::null())
@@ -581,7 +604,12 @@ fn an_interrupted_sweep_removes_its_temporaries() {
         unsafe { libc::kill(child.id() as libc::pid_t, signal) };
         let o = child.wait_with_output().unwrap();
         assert!(streaming, "the sweep never started writing");
-        assert_eq!(o.status.code(), Some(code), "signal {signal}: {}", stderr(&o));
+        assert_eq!(
+            o.status.code(),
+            Some(code),
+            "signal {signal}: {}",
+            stderr(&o)
+        );
         no_temporaries(dir.path());
         assert!(!out.join("spectra.csv").exists() && !out.join("peaks.csv").exists());
     }
@@ -603,9 +631,16 @@ fn a_dangling_symlink_output_is_refused_and_kept() {
         "analyse x.wav --csv out.csv",
         "dispersion --csv out.csv",
     ] {
-        assert_refused(d, args, "out.csv is a symbolic link to missing.csv, which does not exist");
+        assert_refused(
+            d,
+            args,
+            "out.csv is a symbolic link to missing.csv, which does not exist",
+        );
     }
-    assert!(std::fs::symlink_metadata(d.join("out.csv")).unwrap().file_type().is_symlink());
+    assert!(std::fs::symlink_metadata(d.join("out.csv"))
+        .unwrap()
+        .file_type()
+        .is_symlink());
     assert!(!d.join("missing.csv").exists() && !d.join("x.csv").exists());
     // The library refuses it too, for callers that skip the guard.
     let e = seisig::output::atomic::write_file(&d.join("out.csv"), b"x").unwrap_err();
@@ -621,7 +656,9 @@ fn errors_name_the_flags_of_the_command_given() {
     let d = dir.path();
     // A WAV with no samples, and one at 0 Hz.
     let wav = |rate: u32, n: usize| {
-        let data: Vec<u8> = (0..n).flat_map(|i| (0.1 * i as f32).to_le_bytes()).collect();
+        let data: Vec<u8> = (0..n)
+            .flat_map(|i| (0.1 * i as f32).to_le_bytes())
+            .collect();
         let mut fmt = Vec::new();
         for x in [3u16, 1] {
             fmt.extend(x.to_le_bytes());
@@ -646,17 +683,41 @@ fn errors_name_the_flags_of_the_command_given() {
     std::fs::write(d.join("zero.wav"), wav(0, 100)).unwrap();
     std::fs::write(d.join("empty.wav"), b"").unwrap();
     for (args, names, never) in [
-        ("signal --vehicle leopard1 --input-window 1e9", "--input-window", "--window ="),
-        ("signal --vehicle leopard1 --offset 20 --speed 1e-9", "--from -100 to --to 100", "--window"),
-        ("signal --vehicle leopard1 --speed 1e-9", "--duration", "--window"),
-        ("signal --vehicle leopard1 --input-window 0.01", "--input-window", "--window ="),
-        ("signal --vehicle leopard1 --sample-rate 1e9 --duration 0.1", "--sample-rate", "--fmax"),
+        (
+            "signal --vehicle leopard1 --input-window 1e9",
+            "--input-window",
+            "--window =",
+        ),
+        (
+            "signal --vehicle leopard1 --offset 20 --speed 1e-9",
+            "--from -100 to --to 100",
+            "--window",
+        ),
+        (
+            "signal --vehicle leopard1 --speed 1e-9",
+            "--duration",
+            "--window",
+        ),
+        (
+            "signal --vehicle leopard1 --input-window 0.01",
+            "--input-window",
+            "--window =",
+        ),
+        (
+            "signal --vehicle leopard1 --sample-rate 1e9 --duration 0.1",
+            "--sample-rate",
+            "--fmax",
+        ),
         (
             "signal --vehicle leopard1 --sample-rate 1e9 --duration 0.1 --input-window 0.05",
             "--sample-rate",
             "--df",
         ),
-        ("spectrum --vehicle leopard1 --estimator welch --window 1e300", "--window", "--duration"),
+        (
+            "spectrum --vehicle leopard1 --estimator welch --window 1e300",
+            "--window",
+            "--duration",
+        ),
         ("analyse none.wav", "none.wav: 0 samples", "--segment"),
         ("analyse zero.wav", "zero.wav", "--segment"),
         ("analyse empty.wav", "empty.wav", "--segment"),
@@ -674,10 +735,22 @@ fn errors_name_the_flags_of_the_command_given() {
 #[test]
 fn control_characters_in_echoed_paths_are_escaped() {
     let dir = tempfile::tempdir().unwrap();
-    let o = run(dir.path(), &["spectrum", "--vehicle", "leopard1", "--csv", "a\u{1b}[31m.csv"]);
+    let o = run(
+        dir.path(),
+        &[
+            "spectrum",
+            "--vehicle",
+            "leopard1",
+            "--csv",
+            "a\u{1b}[31m.csv",
+        ],
+    );
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout);
-    assert!(!out.contains('\u{1b}') && out.contains("a\\u{1b}[31m.csv"), "{out}");
+    assert!(
+        !out.contains('\u{1b}') && out.contains("a\\u{1b}[31m.csv"),
+        "{out}"
+    );
     assert!(dir.path().join("a\u{1b}[31m.csv").exists());
 }
 

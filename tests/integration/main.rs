@@ -16,6 +16,6 @@ mod reference;
 mod review;
 mod robustness;
 mod signals;
-mod steady;
 mod stdout;
+mod steady;
 mod sweep;

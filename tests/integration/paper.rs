@@ -141,14 +141,24 @@ fn wheelbase_peaks_off_the_lines_are_window_leakage() {
     };
     let (a, b, c) = (ratio(0.5), ratio(2.0), ratio(8.0));
     for (x, y) in [(a, b), (b, c)] {
-        assert!(x / y > 2.0 && x / y < 8.0, "3 V/E12 against the line: {a:.3e}, {b:.3e}, {c:.3e}");
+        assert!(
+            x / y > 2.0 && x / y < 8.0,
+            "3 V/E12 against the line: {a:.3e}, {b:.3e}, {c:.3e}"
+        );
     }
     let sc = paper_case("leopard1");
     let s = sc.compute().unwrap();
     let all = peaks_of(&sc, &s, &s.force_vehicle, 20);
-    assert!(all.iter().all(|p| p.label.as_deref().is_some_and(|l| l.contains("x V/a"))), "{all:?}");
+    assert!(
+        all.iter()
+            .all(|p| p.label.as_deref().is_some_and(|l| l.contains("x V/a"))),
+        "{all:?}"
+    );
     let e = seisig::peaks::Explainers::for_vehicle(&sc.vehicle, 0.5, 0.1, 200.0);
-    assert_eq!(e.label(17.6).as_deref(), Some("window leakage, at 3 x V/E12"));
+    assert_eq!(
+        e.label(17.6).as_deref(),
+        Some("window leakage, at 3 x V/E12")
+    );
 }
 
 /// Figs 5 and 7: the Fuchs force and velocity spectra peak at 156 Hz, and
@@ -205,8 +215,10 @@ fn leopard_velocity_repeats_force_peaks() {
     assert!((v[0].frequency_hz - LEOPARD_TRACK_HZ).abs() <= PEAK_TOL_HZ);
     // The second harmonic's line, its peak pulled within its main lobe (1/T)
     // towards the axle sum's maximum at 8 V/E12 = 46.9 Hz.
-    assert!(v.iter().any(|p| p.label.as_deref().is_some_and(|l| l.starts_with("2 x V/a"))
-        && (p.frequency_hz - 2.0 * LEOPARD_TRACK_HZ).abs() <= 1.0 / sc.grid.window_s));
+    assert!(v.iter().any(
+        |p| p.label.as_deref().is_some_and(|l| l.starts_with("2 x V/a"))
+            && (p.frequency_hz - 2.0 * LEOPARD_TRACK_HZ).abs() <= 1.0 / sc.grid.window_s
+    ));
 }
 
 /// "Fine enough for any sensible vehicle": the automatic sample rate keeps

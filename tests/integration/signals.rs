@@ -211,7 +211,9 @@ fn geophone_response() {
     assert_eq!(out.unit, Unit::VoltageV);
     // Past the start-up transient (the ground is at rest before the record:
     // the filter is linear, not circular), the steady response.
-    let peak = out.samples[2000..].iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let peak = out.samples[2000..]
+        .iter()
+        .fold(0.0f64, |m, x| m.max(x.abs()));
     assert!((peak / (1e-3 * 28.8 / 1.4) - 1.0).abs() < 1e-3, "{peak}");
     // +90°: the output is a cosine where the input is a sine (t = 2 s).
     assert!((out.samples[2000] - 1e-3 * 28.8 / 1.4).abs() < 1e-6);
@@ -223,7 +225,9 @@ fn geophone_response() {
     let mut late = vec![0.0; 4000];
     late[3999] = 1.0;
     let out = g.apply(&Record { samples: late, ..v });
-    let start = out.samples[..500].iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let start = out.samples[..500]
+        .iter()
+        .fold(0.0f64, |m, x| m.max(x.abs()));
     assert!(start < 1e-3, "the end wrapped into the start: {start} V");
     assert!(Geophone::parse("10,0,28.8").is_err() && Geophone::parse("10,0.7").is_err());
 }

@@ -35,26 +35,46 @@ fn run(dir: &std::path::Path, args: &[String], stdout: Stdio) -> std::process::C
             *a = format!("{}/{a}", env!("CARGO_MANIFEST_DIR"));
         }
     }
-    Command::new(bin).args(&args).current_dir(dir).stdout(stdout).stderr(Stdio::piped()).spawn().unwrap()
+    Command::new(bin)
+        .args(&args)
+        .current_dir(dir)
+        .stdout(stdout)
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
 }
 
 #[test]
 fn every_subcommand_stops_quietly_on_a_closed_pipe_and_fails_cleanly_on_a_full_disk() {
     let dir = tempfile::tempdir().unwrap();
     // The record `analyse` reads.
-    run(dir.path(), &commands(dir.path())[5], Stdio::null()).wait().unwrap();
+    run(dir.path(), &commands(dir.path())[5], Stdio::null())
+        .wait()
+        .unwrap();
     for args in commands(dir.path()) {
         let mut child = run(dir.path(), &args, Stdio::piped());
         drop(child.stdout.take());
         let out = child.wait_with_output().unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(0), "{args:?} on a closed pipe: {err}");
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{args:?} on a closed pipe: {err}"
+        );
         assert!(!err.contains("panicked"), "{args:?}: {err}");
 
-        let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
-        let out = run(dir.path(), &args, Stdio::from(full)).wait_with_output().unwrap();
+        let full = std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap();
+        let out = run(dir.path(), &args, Stdio::from(full))
+            .wait_with_output()
+            .unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(1), "{args:?} > /dev/full: {err}");
-        assert!(err.contains("cannot write <stdout>") && !err.contains("panicked"), "{args:?}: {err}");
+        assert!(
+            err.contains("cannot write <stdout>") && !err.contains("panicked"),
+            "{args:?}: {err}"
+        );
     }
 }

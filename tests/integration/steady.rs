@@ -17,7 +17,12 @@ use crate::reference::*;
 /// full phase at each sample: the track harmonics m V/a below f_s/2 with
 /// the half-sine's coefficients c_1 = 1/(4i), c_2k = −1/(π(4k² − 1)), each
 /// through `sensor` (1 for velocity).
-fn harmonic_sum(sc: &Scenario, duration_s: f64, fs: f64, sensor: impl Fn(f64) -> Complex64) -> Vec<f64> {
+fn harmonic_sum(
+    sc: &Scenario,
+    duration_s: f64,
+    fs: f64,
+    sensor: impl Fn(f64) -> Complex64,
+) -> Vec<f64> {
     let f_tr = sc.vehicle.speed_m_s / sc.vehicle.profile.pitch_m;
     let z_max = sc.vehicle.profile.height_m;
     let n = (duration_s * fs).round() as usize;
@@ -42,7 +47,10 @@ fn harmonic_sum(sc: &Scenario, duration_s: f64, fs: f64, sensor: impl Fn(f64) ->
     (0..n)
         .map(|j| {
             let t = start + j as f64 / fs;
-            lines.iter().map(|(f, a)| 2.0 * (a * Complex64::from_polar(1.0, TAU * f * t)).re).sum()
+            lines
+                .iter()
+                .map(|(f, a)| 2.0 * (a * Complex64::from_polar(1.0, TAU * f * t)).re)
+                .sum()
         })
         .collect()
 }
@@ -71,7 +79,10 @@ fn stationary_record_is_the_steady_state_at_every_sample() {
             assert_eq!(r.samples.len(), want.len());
             let max = max_abs(&want);
             for (j, (a, b)) in r.samples.iter().zip(&want).enumerate() {
-                assert!((a - b).abs() <= 1e-6 * max, "{vehicle}, {duration} s, sample {j}: {a} vs {b}");
+                assert!(
+                    (a - b).abs() <= 1e-6 * max,
+                    "{vehicle}, {duration} s, sample {j}: {a} vs {b}"
+                );
             }
         }
     }
@@ -87,7 +98,12 @@ fn stationary_record_starts_steady() {
     let r = signal::stationary(&sc, 10.0, 2000.0, None, None).unwrap();
     let (head, middle) = (&r.samples[..2200], &r.samples[9000..11200]);
     let rms = |x: &[f64]| (x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64).sqrt();
-    assert!((max_abs(head) / max_abs(middle) - 1.0).abs() < 0.01, "{} vs {}", max_abs(head), max_abs(middle));
+    assert!(
+        (max_abs(head) / max_abs(middle) - 1.0).abs() < 0.01,
+        "{} vs {}",
+        max_abs(head),
+        max_abs(middle)
+    );
     assert!((rms(head) / rms(middle) - 1.0).abs() < 0.01);
 }
 
@@ -133,7 +149,11 @@ fn welch_of_the_stationary_record_is_the_steady_state_psd() {
     );
     let max = b.psd.iter().cloned().fold(0.0, f64::max);
     for (k, (x, y)) in a.psd.iter().zip(&b.psd).enumerate() {
-        assert!((x - y).abs() <= 1e-9 * max + 1e-6 * y, "{} Hz: {x} vs {y}", a.frequency_hz[k]);
+        assert!(
+            (x - y).abs() <= 1e-9 * max + 1e-6 * y,
+            "{} Hz: {x} vs {y}",
+            a.frequency_hz[k]
+        );
     }
 }
 
@@ -159,14 +179,19 @@ fn pass_by_has_no_aliases() {
     let f_tr = sc.vehicle.track_hz();
     let mut checked = 0;
     for (k, (&f, &x)) in p.frequency_hz.iter().zip(&p.psd).enumerate() {
-        let near_line = (1..40).any(|m| (f - m as f64 * f_tr).abs() <= 0.05 * m as f64 * f_tr + 3.0);
+        let near_line =
+            (1..40).any(|m| (f - m as f64 * f_tr).abs() <= 0.05 * m as f64 * f_tr + 3.0);
         if near_line || f <= 3.0 || f >= 900.0 {
             continue;
         }
         assert_eq!(reference.frequency_hz[k], f);
         let y = reference.psd[k];
-        assert!(x <= 1.1 * y + 1e-10 * max, "{f} Hz: {:.1} dB re the strongest line, reference {:.1} dB",
-            10.0 * (x / max).log10(), 10.0 * (y / max).log10());
+        assert!(
+            x <= 1.1 * y + 1e-10 * max,
+            "{f} Hz: {:.1} dB re the strongest line, reference {:.1} dB",
+            10.0 * (x / max).log10(),
+            10.0 * (y / max).log10()
+        );
         checked += 1;
     }
     assert!(checked > 500, "{checked} bins checked");
@@ -181,11 +206,21 @@ fn decimator_meets_its_specification() {
     let q = signal::OVERSAMPLE as f64;
     for i in 0..=450 {
         let f = i as f64 / 1000.0 / q;
-        assert!((d.gain(f) - 1.0).abs() < 1e-5, "pass band at {} f_s: {}", f * q, d.gain(f));
+        assert!(
+            (d.gain(f) - 1.0).abs() < 1e-5,
+            "pass band at {} f_s: {}",
+            f * q,
+            d.gain(f)
+        );
     }
     for i in 550..=(500.0 * q) as usize {
         let f = i as f64 / 1000.0 / q;
-        assert!(d.gain(f).abs() < 1e-5, "stop band at {} f_s: {}", f * q, d.gain(f));
+        assert!(
+            d.gain(f).abs() < 1e-5,
+            "stop band at {} f_s: {}",
+            f * q,
+            d.gain(f)
+        );
     }
 }
 
@@ -232,7 +267,10 @@ fn pass_by_moving_source_matches_the_retarded_time_superposition() {
             let gamma = sc.ground.loss_factor;
             let gamma_52 = 0.75 * PI.sqrt();
             let g = |t: f64, r: f64| {
-                (k / r.sqrt() * gamma_52 * Complex64::new(gamma * r / c_r, -(t - r / c_r)).powf(-2.5)).re / PI
+                (k / r.sqrt()
+                    * gamma_52
+                    * Complex64::new(gamma * r / c_r, -(t - r / c_r)).powf(-2.5))
+                .re / PI
             };
             // The steady force of axle 1, local time u = τ − drive/2.
             let drive = (to - from) / speed;
@@ -255,9 +293,18 @@ fn pass_by_moving_source_matches_the_retarded_time_superposition() {
                 .collect();
             let force = |tau: f64| -> f64 {
                 let u = tau - 0.5 * drive;
-                lines.iter().map(|(f, a)| 2.0 * (a * Complex64::from_polar(1.0, TAU * f * u)).re).sum()
+                lines
+                    .iter()
+                    .map(|(f, a)| 2.0 * (a * Complex64::from_polar(1.0, TAU * f * u)).re)
+                    .sum()
             };
-            let delays: Vec<f64> = sc.vehicle.axles.positions_m().iter().map(|e| e / speed).collect();
+            let delays: Vec<f64> = sc
+                .vehicle
+                .axles
+                .positions_m()
+                .iter()
+                .map(|e| e / speed)
+                .collect();
             let oracle = |t: f64| -> f64 {
                 let mut u = 0.0;
                 for &d in &delays {
@@ -291,7 +338,8 @@ fn pass_by_moving_source_matches_the_retarded_time_superposition() {
                 let idx: Vec<usize> = (j0..j0 + (0.1 * fs) as usize).collect();
                 let want: Vec<f64> = idx.iter().map(|&j| oracle(j as f64 / fs)).collect();
                 let got: Vec<f64> = idx.iter().map(|&j| record.samples[j]).collect();
-                let rms = |v: &[f64]| (v.iter().map(|a| a * a).sum::<f64>() / v.len() as f64).sqrt();
+                let rms =
+                    |v: &[f64]| (v.iter().map(|a| a * a).sum::<f64>() / v.len() as f64).sqrt();
                 let ratio = rms(&got) / rms(&want);
                 assert!(
                     (ratio - 1.0).abs() < 0.01,
@@ -322,17 +370,26 @@ fn full_wave_pass_by_carries_the_moving_source_factor() {
     sc.vehicle = sc.vehicle.with_speed(15.0).unwrap();
     sc.vehicle.axles = Axles::from_spacings(&[]).unwrap();
     sc.ground = sc.ground.with_loss_factor(0.001).unwrap();
-    let full = Scenario { green: GreenFunction::Full, ..sc.clone() };
+    let full = Scenario {
+        green: GreenFunction::Full,
+        ..sc.clone()
+    };
     let (offset, from, to, fs) = (20.0, -70.0, 70.0, 2000.0);
     let pass = PassBy::new(offset, from, to).unwrap();
-    let (a, b) = (signal::pass_by(&sc, &pass, fs).unwrap(), signal::pass_by(&full, &pass, fs).unwrap());
+    let (a, b) = (
+        signal::pass_by(&sc, &pass, fs).unwrap(),
+        signal::pass_by(&full, &pass, fs).unwrap(),
+    );
     let c_r = crate::exact::speeds(&sc).2;
     let rms = |v: &[f64]| (v.iter().map(|a| a * a).sum::<f64>() / v.len() as f64).sqrt();
     for x in [-50.0, 0.0, 50.0] {
         let t_c = (x - from) / 15.0 + f64::hypot(x, offset) / c_r;
         let j0 = (t_c * fs) as usize;
         let (ra, rb) = (rms(&a.samples[j0..j0 + 200]), rms(&b.samples[j0..j0 + 200]));
-        assert!((rb / ra - 1.0).abs() < 0.03, "x = {x} m: full {rb:.4e} against Eq 11's {ra:.4e}");
+        assert!(
+            (rb / ra - 1.0).abs() < 0.03,
+            "x = {x} m: full {rb:.4e} against Eq 11's {ra:.4e}"
+        );
     }
 }
 
@@ -350,15 +407,29 @@ fn pass_by_has_no_switch_on_burst() {
     sc.vehicle.axles = Axles::from_spacings(&[]).unwrap();
     sc.vehicle.profile = Profile::new(ProfileShape::HalfSine, 0.005, 0.001).unwrap();
     let r = signal::pass_by(&sc, &PassBy::new(10.0, -30.0, 30.0).unwrap(), 2000.0).unwrap();
-    let (j, _) = r.samples.iter().enumerate().fold((0, 0.0f64), |(k, m), (i, x)| if x.abs() > m { (i, x.abs()) } else { (k, m) });
+    let (j, _) = r
+        .samples
+        .iter()
+        .enumerate()
+        .fold(
+            (0, 0.0f64),
+            |(k, m), (i, x)| if x.abs() > m { (i, x.abs()) } else { (k, m) },
+        );
     let c_r = crate::exact::speeds(&sc).2;
     let t_cpa = 30.0 / 3.9 + 10.0 / c_r;
-    assert!((r.time(j) - t_cpa).abs() < 1.0, "largest sample at {} s, closest approach {t_cpa} s", r.time(j));
+    assert!(
+        (r.time(j) - t_cpa).abs() < 1.0,
+        "largest sample at {} s, closest approach {t_cpa} s",
+        r.time(j)
+    );
 
     let fuchs = paper_exact("fuchs");
     let r = signal::pass_by(&fuchs, &PassBy::new(10.0, -100.0, 100.0).unwrap(), 2000.0).unwrap();
     let peak = max_abs(&r.samples);
     let n = r.samples.len();
     let ends = max_abs(&r.samples[..6000]).max(max_abs(&r.samples[n - 6000..]));
-    assert!(ends < 1e-8 * peak, "ends {ends:.3e} against the peak {peak:.3e}");
+    assert!(
+        ends < 1e-8 * peak,
+        "ends {ends:.3e} against the peak {peak:.3e}"
+    );
 }
