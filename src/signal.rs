@@ -30,7 +30,7 @@ use crate::model::check::{require, Bound};
 use crate::model::lamb::LambGreen;
 use crate::model::pipeline::GreenFunction;
 use crate::model::pipeline::Transform;
-use crate::model::track_input::next_smooth;
+use crate::model::track_input::{half_sine_coefficient, next_smooth};
 use crate::model::{Grid, RayleighGreen, Scenario};
 use crate::{Error, Result};
 use rayon::prelude::*;
@@ -337,58 +337,47 @@ impl SteadyState {
     /// lines, each advanced by its phasor from a directly evaluated start
     /// at every block of 1024 samples (so rounding cannot accumulate).
     pub fn record(&self, start_s: f64, fs: f64, n: usize) -> Record {
-        const BLOCK: usize = 1024;
-        let mut samples = vec![0.0; n];
-        let lines: Vec<(usize, Complex64)> = self
-            .lines
-            .iter()
-            .enumerate()
-            .filter(|(_, a)| a.norm() > 0.0)
-            .map(|(m, &a)| (m, a))
-            .collect();
-        samples
-            .par_chunks_mut(BLOCK)
-            .enumerate()
-            .for_each(|(b, chunk)| {
-                let t0 = start_s + (b * BLOCK) as f64 / fs;
-                for &(m, a) in &lines {
-                    let w = m as f64 * self.omega_tr;
-                    let scale = if m == 0 { 1.0 } else { 2.0 };
-                    // Phase of the block start reduced mod 2π in two parts, so
-                    // a long record keeps the phase to rounding.
-                    let mut p = a * Complex64::from_polar(1.0, reduced_phase(m, self.omega_tr, t0));
-                    let step = Complex64::from_polar(1.0, w / fs);
-                    for x in chunk.iter_mut() {
-                        *x += scale * p.re;
-                        p *= step;
-                    }
-                }
-            });
         Record {
             sample_rate_hz: fs,
             start_s,
-            samples,
+            samples: sum_of_lines(self.omega_tr, &self.lines, start_s, fs, n),
             unit: self.unit,
         }
     }
 }
 
-/// The half-sine train's Fourier coefficient c_m (PHYSICS.md): c_0 = 1/π,
-/// c_1 = 1/(4i), c_2k = −1/(π(4k² − 1)); None for the odd m > 1, which it
-/// lacks.
-pub fn half_sine_coefficient(m: usize) -> Option<Complex64> {
-    match m {
-        0 => Some(Complex64::new(1.0 / std::f64::consts::PI, 0.0)),
-        1 => Some(Complex64::new(0.0, -0.25)),
-        m if m % 2 == 0 => {
-            let k = (m / 2) as f64;
-            Some(Complex64::new(
-                -1.0 / (std::f64::consts::PI * (4.0 * k * k - 1.0)),
-                0.0,
-            ))
-        }
-        _ => None,
-    }
+/// n samples at `fs` from t = `start_s` of Re a_0 + 2 Re Σ_{m≥1} a_m e^{imΩt}
+/// (Ω = `omega`, a_m = `lines[m]`): each line advanced by its phasor from a
+/// directly evaluated start at every block of 1024 samples, so rounding
+/// cannot accumulate.
+fn sum_of_lines(omega: f64, lines: &[Complex64], start_s: f64, fs: f64, n: usize) -> Vec<f64> {
+    const BLOCK: usize = 1024;
+    let mut samples = vec![0.0; n];
+    let lines: Vec<(usize, Complex64)> = lines
+        .iter()
+        .enumerate()
+        .filter(|(_, a)| a.norm() > 0.0)
+        .map(|(m, &a)| (m, a))
+        .collect();
+    samples
+        .par_chunks_mut(BLOCK)
+        .enumerate()
+        .for_each(|(b, chunk)| {
+            let t0 = start_s + (b * BLOCK) as f64 / fs;
+            for &(m, a) in &lines {
+                let w = m as f64 * omega;
+                let scale = if m == 0 { 1.0 } else { 2.0 };
+                // Phase of the block start reduced mod 2π in two parts, so
+                // a long record keeps the phase to rounding.
+                let mut p = a * Complex64::from_polar(1.0, reduced_phase(m, omega, t0));
+                let step = Complex64::from_polar(1.0, w / fs);
+                for x in chunk.iter_mut() {
+                    *x += scale * p.re;
+                    p *= step;
+                }
+            }
+        });
+    samples
 }
 
 /// A pass-by's drive fades in and out over this long at its ends (or a
@@ -811,21 +800,17 @@ fn received(
     let f_tr = sc.vehicle.track_hz();
     let m_max = ((BAND_EDGE * fs_out / f_tr) * (1.0 - 1e-12)).floor() as usize;
     let z_max = sc.vehicle.profile.height_m;
-    let lines = SteadyState {
-        omega_tr: TAU * f_tr,
-        lines: (0..=m_max)
-            .map(|m| {
-                z_max
-                    * half_sine_coefficient(m)
-                        .filter(|_| m > 0)
-                        .unwrap_or_default()
-            })
-            .collect(),
-        unit: Unit::VelocityMS,
-    };
+    let lines: Vec<Complex64> = (0..=m_max)
+        .map(|m| {
+            z_max
+                * half_sine_coefficient(m)
+                    .filter(|_| m > 0)
+                    .unwrap_or_default()
+        })
+        .collect();
     // Local time u = τ − drive/2 (the train's phase as in Eq 1 over a
     // window centred on the drive).
-    let mut z = lines.record(tau0 - 0.5 * drive_s, fs, n_emit).samples;
+    let mut z = sum_of_lines(TAU * f_tr, &lines, tau0 - 0.5 * drive_s, fs, n_emit);
     let fade = FADE_S.min(0.25 * drive_s);
     for (j, x) in z.iter_mut().enumerate() {
         let tau = tau0 + j as f64 / fs;

@@ -134,7 +134,8 @@ pub fn secular_seconds(layers: usize) -> f64 {
 /// (`what` says which, `remedy` what to change); above [`NOTE_SECONDS`],
 /// the note to print (the library prints nothing).
 pub fn guard_seconds(what: &str, seconds: f64, remedy: &str) -> Result<Option<String>> {
-    if !(seconds <= MAX_WAVE_FIELD_SECONDS) {
+    // A NaN estimate is refused too.
+    if seconds.is_nan() || seconds > MAX_WAVE_FIELD_SECONDS {
         return Err(crate::Error::Usage(format!(
             "{what} would take about {:.1} hours on {} threads, more than the limit of one hour: {remedy}",
             seconds / 3600.0,

@@ -450,18 +450,13 @@ impl Scenario {
         let omega = TAU * v.track_hz();
         let lines: Vec<(f64, Complex64)> = std::iter::once(1usize)
             .chain((1..=100).map(|k| 2 * k))
-            .map(|m| {
-                let c = if m == 1 {
-                    Complex64::new(0.0, -0.25)
-                } else {
-                    let k = (m / 2) as f64;
-                    Complex64::new(-1.0 / (std::f64::consts::PI * (4.0 * k * k - 1.0)), 0.0)
-                };
+            .filter_map(|m| {
+                let c = super::track_input::half_sine_coefficient(m)?;
                 let w = m as f64 * omega;
-                (
+                Some((
                     m as f64,
                     2.0 * v.profile.height_m * c * v.wheel.axle_force_per_input(w),
-                )
+                ))
             })
             .collect();
         let peak = (0..1024)

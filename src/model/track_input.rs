@@ -292,6 +292,24 @@ fn exp_integral(beta: f64, a: f64, b: f64) -> Complex64 {
     Complex64::from_polar(len * sinc, 0.5 * beta * (a + b))
 }
 
+/// The half-sine train's Fourier coefficient c_m (PHYSICS.md): c_0 = 1/π,
+/// c_1 = 1/(4i), c_2k = −1/(π(4k² − 1)); None for the odd m > 1, which it
+/// lacks.
+pub fn half_sine_coefficient(m: usize) -> Option<Complex64> {
+    match m {
+        0 => Some(Complex64::new(1.0 / std::f64::consts::PI, 0.0)),
+        1 => Some(Complex64::new(0.0, -0.25)),
+        m if m % 2 == 0 => {
+            let k = (m / 2) as f64;
+            Some(Complex64::new(
+                -1.0 / (std::f64::consts::PI * (4.0 * k * k - 1.0)),
+                0.0,
+            ))
+        }
+        _ => None,
+    }
+}
+
 /// Samples of the window per pulse period in the automatic sample rate.
 pub const SAMPLES_PER_PULSE: f64 = 64.0;
 /// Samples per period of the highest frequency wanted in the automatic rate.

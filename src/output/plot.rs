@@ -733,16 +733,6 @@ where
         .zip(place_labels(&frame, &requests, legend_box))
     {
         let (px, py, text_w) = (req.px, req.py, req.width);
-        let Some(LabelPlace { x0, y0, leader }) = place else {
-            // No spot clear of the curves, the other labels and their
-            // leader lines: the peak is marked, not labelled.
-            let colour = a
-                .colour
-                .map_or(RGBColor(200, 30, 30), |i| PALETTE[i % PALETTE.len()]);
-            root.draw(&Circle::new((px, py), 5, colour.stroke_width(2)))
-                .map_err(plot_err)?;
-            continue;
-        };
         let (mark, ink, lead) = match a.colour {
             Some(i) => {
                 let c = PALETTE[i % PALETTE.len()];
@@ -760,12 +750,17 @@ where
                 RGBColor(170, 90, 90),
             ),
         };
+        root.draw(&Circle::new((px, py), 5, mark.stroke_width(2)))
+            .map_err(plot_err)?;
+        // No spot clear of the curves, the other labels and their leader
+        // lines: the peak is marked, not labelled.
+        let Some(LabelPlace { x0, y0, leader }) = place else {
+            continue;
+        };
         if let Some((from, to)) = leader {
             root.draw(&PathElement::new(vec![from, to], lead.stroke_width(1)))
                 .map_err(plot_err)?;
         }
-        root.draw(&Circle::new((px, py), 5, mark.stroke_width(2)))
-            .map_err(plot_err)?;
         let backing = Rectangle::new(
             [(x0 - 3, y0 - 1), (x0 + text_w + 3, y0 + height)],
             WHITE.mix(0.8).filled(),
@@ -929,7 +924,8 @@ mod tests {
                     }
                 })
                 .collect();
-            let legend = Some((900, 100, 1090, 160));
+            let l = (900, 100, 1090, 160);
+            let legend = Some(l);
             let frame = LabelFrame {
                 left,
                 right,
@@ -955,7 +951,6 @@ mod tests {
                         "trial {trial}: label {b:?} over the curve at {c}"
                     );
                 }
-                let l = legend.unwrap();
                 assert!(
                     b.2 <= l.0 || b.0 >= l.2 || b.3 <= l.1 || b.1 >= l.3,
                     "trial {trial}: over the legend"
