@@ -31,7 +31,7 @@ fn track_input_fft(bencher: divan::Bencher, vehicle: &str) {
     let (plan, _) = sc.sampling_plan().unwrap();
     let mut fft = FftTransform::new(plan);
     let track = TrackInput::new(
-        &sc.vehicle.profile(),
+        sc.vehicle.profile(),
         sc.vehicle.speed_m_s(),
         sc.grid.window_s(),
     )
@@ -44,7 +44,7 @@ fn track_input_fft(bencher: divan::Bencher, vehicle: &str) {
 fn track_input_exact(bencher: divan::Bencher, vehicle: &str) {
     let (sc, _) = paper_scenario(vehicle).unwrap();
     let track = TrackInput::new(
-        &sc.vehicle.profile(),
+        sc.vehicle.profile(),
         sc.vehicle.speed_m_s(),
         sc.grid.window_s(),
     )

@@ -57,6 +57,15 @@ pub struct Explainers {
     pub tolerance_hz: f64,
     /// E_1n / V for every axle, s (for the axle sum at a peak).
     delays_s: Vec<f64>,
+    /// Whether the profile has lines at the odd n > 1 (a table or a
+    /// Fourier series may; the half-sine has none).
+    odd_lines: bool,
+}
+
+/// Whether a profile has a line at some odd harmonic 3 … 99 (the half-sine
+/// has none beyond the first).
+pub fn has_odd_lines(shape: &crate::model::ProfileShape) -> bool {
+    (3..100).step_by(2).any(|m| shape.coefficient(m).is_some())
 }
 
 /// Share of its largest value N that the axle sum |Σ_n e^{−iωE_1n/V}| must
@@ -84,6 +93,7 @@ impl Explainers {
                 .iter()
                 .map(|e| e / vehicle.speed_m_s())
                 .collect(),
+            odd_lines: has_odd_lines(vehicle.profile().shape()),
         }
     }
 
@@ -96,15 +106,16 @@ impl Explainers {
         re.hypot(im) / self.delays_s.len().max(1) as f64
     }
 
-    /// Where a peak at `f` comes from: the nearest line n V/a the half-sine
-    /// has (n = 1 or even) if within 1/T, the mean below 1/T, else leakage.
+    /// Where a peak at `f` comes from: the nearest line n V/a the profile
+    /// has (the half-sine: n = 1 or even) if within 1/T, the mean below
+    /// 1/T, else leakage.
     pub fn origin(&self, f: f64) -> Origin {
         if f < self.main_lobe_hz {
             return Origin::Mean;
         }
         let nearest = |n: f64| (f - n * self.track_hz).abs();
         let mut n = (f / self.track_hz).round().max(1.0);
-        if n > 1.0 && n as u64 % 2 == 1 {
+        if !self.odd_lines && n > 1.0 && n as u64 % 2 == 1 {
             // Odd n > 1 carry no line: the nearer even neighbour (or 1).
             n = if nearest(n - 1.0) <= nearest(n + 1.0) {
                 n - 1.0

@@ -373,7 +373,7 @@ pub fn velocity_magnitudes(
     let n = sc.grid.n_bins();
     assert_eq!(fixed.green.len(), n, "fixed stages of another grid");
     let track = crate::model::TrackInput::new(
-        &sc.vehicle.profile(),
+        sc.vehicle.profile(),
         sc.vehicle.speed_m_s(),
         sc.grid.window_s,
     )?;

@@ -146,7 +146,7 @@ pub const MAX_MAPS: usize = 100;
 /// Most bytes of speed-independent stages computed ahead of the cases.
 const FIXED_BYTES: usize = 1 << 30;
 /// Track harmonics n V/a drawn over the heat maps: up to this n, only those
-/// the half-sine has (1 and the even ones).
+/// the profile has (the half-sine: 1 and the even ones).
 const MAP_HARMONICS: u32 = 8;
 
 /// The parsed and checked plan of a sweep.
@@ -760,8 +760,9 @@ fn set_readable(_path: &Path) {}
 fn heat_map(p: &Plan, m: &MapRows, cols: usize, fmax: f64) -> HeatMap {
     let a = p.base.vehicle.profile().pitch_m();
     let (vlo, vhi) = (m.rows[0].0, m.rows[m.rows.len() - 1].0);
+    let odd = seisig::peaks::has_odd_lines(p.base.vehicle.profile().shape());
     let overlays = (1..=MAP_HARMONICS)
-        .filter(|n| *n == 1 || n % 2 == 0)
+        .filter(|n| *n == 1 || n % 2 == 0 || odd)
         .map(|n| Overlay {
             label: if n == 1 {
                 "V/a".into()

@@ -11,8 +11,11 @@ use std::path::Path;
 use serde::Deserialize;
 
 use crate::model::layered::{Layer, LayeredGround};
-use crate::model::{Axles, Ground, Profile, ProfileShape, QuarterCar, Site, Vehicle, VehicleKind};
+use crate::model::{Axles, Ground, QuarterCar, Site, Vehicle, VehicleKind};
 use crate::{Error, Result};
+
+mod profile;
+pub use profile::{BodyFile, ProfileFile};
 
 /// Built-in vehicles: (name, TOML text).
 pub const BUILTIN_VEHICLES: &[(&str, &str)] = &[
@@ -41,6 +44,9 @@ pub struct VehicleFile {
     pub wheel: WheelFile,
     /// Track links or tread.
     pub profile: ProfileFile,
+    /// The body over the wheel stations (optional; absent, held still).
+    #[serde(default)]
+    pub body: Option<BodyFile>,
 }
 
 /// `[wheel]` table.
@@ -59,18 +65,6 @@ pub struct WheelFile {
     /// roughness; absent, a point contact.
     #[serde(default)]
     pub contact_length_m: Option<f64>,
-}
-
-/// `[profile]` table.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ProfileFile {
-    /// "half-sine".
-    pub shape: String,
-    /// a, m.
-    pub pitch_m: f64,
-    /// z_max, m.
-    pub height_m: f64,
 }
 
 /// `grounds/NAME.toml`.
@@ -402,14 +396,6 @@ pub fn vehicle_from_str(origin: &str, text: &str) -> Result<Vehicle> {
             format!("must be one of {}", VehicleKind::NAMES.join(", ")),
         )
     })?;
-    let shape = ProfileShape::parse(&f.profile.shape).ok_or_else(|| {
-        Error::invalid(
-            origin,
-            "profile.shape",
-            format!("{:?}", f.profile.shape),
-            format!("must be one of {}", ProfileShape::NAMES.join(", ")),
-        )
-    })?;
     let w = &f.wheel;
     let wheel = QuarterCar::new(
         w.mass_kg,
@@ -418,12 +404,13 @@ pub fn vehicle_from_str(origin: &str, text: &str) -> Result<Vehicle> {
         w.suspension_damping_n_s_m,
     )
     .map_err(at)?;
-    let profile = Profile::new(shape, f.profile.pitch_m, f.profile.height_m).map_err(at)?;
+    let profile = profile::profile_from_file(origin, &f.profile)?;
     let axles = Axles::from_spacings(&f.axle_spacings_m).map_err(at)?;
-    Vehicle::new(f.name, kind, f.mass_kg, f.speed_m_s, axles, wheel, profile)
+    let vehicle = Vehicle::new(f.name, kind, f.mass_kg, f.speed_m_s, axles, wheel, profile)
         .map_err(at)?
         .with_contact_length(w.contact_length_m)
-        .map_err(at)
+        .map_err(at)?;
+    profile::with_body_from_file(origin, vehicle, f.body.as_ref())
 }
 
 /// Parse and check a ground description (a `[roughness]` table's files
@@ -470,7 +457,7 @@ pub fn ground_from_str_in(origin: &str, text: &str, base: Option<&Path>) -> Resu
 
 /// An error of a table's constructor, named by the file and by the key
 /// under the table (`layers[0].loss_factor`, `roughness.coherence`).
-fn prefixed(e: Error, origin: &str, prefix: &str) -> Error {
+pub(crate) fn prefixed(e: Error, origin: &str, prefix: &str) -> Error {
     match e.with_origin(origin) {
         Error::Invalid {
             origin,

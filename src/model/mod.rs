@@ -2,6 +2,7 @@
 
 pub mod adaptive;
 pub mod axles;
+pub mod body;
 pub mod check;
 pub mod decimal;
 pub mod fft;
@@ -9,6 +10,7 @@ pub mod ground;
 pub mod hankel;
 pub mod lamb;
 pub mod layered;
+pub mod link_profile;
 pub mod note;
 pub mod phasor;
 pub mod pipeline;
@@ -22,7 +24,9 @@ pub mod track_input;
 pub mod vehicle;
 
 pub use axles::Axles;
+pub use body::Body;
 pub use ground::{Ground, RayleighSpeed, WaveSpeeds};
+pub use link_profile::{FourierSeries, LinkTable};
 pub use note::Note;
 pub use pipeline::{Geometry, GreenFunction, Grid, Scenario, Spectrum, Transform};
 pub use quarter_car::QuarterCar;

@@ -377,6 +377,10 @@ pub struct Derived {
     pub wheel_hop_hz: f64,
     /// Tyre frequency ω_t/2π, Hz.
     pub tyre_hz: f64,
+    /// Body-bounce frequency of a 2-DOF body, Hz (undamped; None with the
+    /// body held still, and then not serialised).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub body_bounce_hz: Option<f64>,
     /// c_l, c_t, c_R, m/s.
     pub speeds: WaveSpeeds,
     /// Number of axles N.
@@ -520,6 +524,7 @@ impl Scenario {
             wheelbase_hz: self.vehicle.wheelbase_hz(),
             wheel_hop_hz: self.vehicle.wheel().wheel_hop_hz(),
             tyre_hz: self.vehicle.wheel().tyre_hz(),
+            body_bounce_hz: self.vehicle.body().modes_hz(&self.vehicle.wheel()).0,
             speeds: self.ground().wave_speeds(self.rayleigh),
             axles: self.vehicle.axles().count(),
             green: self.green,
@@ -577,10 +582,10 @@ impl Scenario {
     pub fn fixed_stages(&self) -> FixedStages {
         let n = self.grid.n_bins();
         let d_omega = TAU * self.grid.df_hz;
-        let wheel = &self.vehicle.wheel();
+        let vehicle = &self.vehicle;
         FixedStages {
             axle_force_per_input: (0..n)
-                .map(|k| wheel.axle_force_per_input(d_omega * k as f64))
+                .map(|k| vehicle.axle_force_per_input(d_omega * k as f64))
                 .collect(),
             green: self.green_at(self.range_m),
             green_per_axle: match &self.geometry {
@@ -608,7 +613,8 @@ impl Scenario {
     /// The peak of the steady dynamic axle force |F_t(t) − mean| over the
     /// static axle load M_v g/N. F_t(t) is the half-sine's Fourier series
     /// (c_1 = 1/(4i), c_2k = −1/(π(4k² − 1)), PHYSICS.md) through Eq 7, 200
-    /// harmonics (the terms fall as 1/m²), sampled at 1024 points per
+    /// harmonics (the terms fall as 1/m²; a table's or series' own, to
+    /// m = 200), through the vehicle's body model, sampled at 1024 points per
     /// period. Above 1 the wheels would lift off: the model, whose tyre
     /// pushes as well as pulls, no longer holds.
     pub fn lift_off_ratio(&self) -> f64 {
@@ -632,19 +638,19 @@ impl Scenario {
         peak / (v.mass_kg() * GRAVITY_M_S2 / v.axles().count() as f64)
     }
 
-    /// The steady axle force's lines (m, amplitude) at m V/a, m = 1 and the
-    /// even m to 200 (Eq 7 on the half-sine's Fourier coefficients).
+    /// The steady axle force's lines (m, amplitude) at m V/a, m = 1 … 200
+    /// where the profile has them (the half-sine: m = 1 and the even m),
+    /// Eq 7 (or the 2-DOF body's force) on the profile's Fourier coefficients.
     fn axle_force_lines(&self) -> Vec<(f64, Complex64)> {
         let v = &self.vehicle;
         let omega = TAU * v.track_hz();
-        std::iter::once(1usize)
-            .chain((1..=100).map(|k| 2 * k))
+        (1..=200usize)
             .filter_map(|m| {
-                let c = super::track_input::half_sine_coefficient(m)?;
+                let c = v.profile().shape().coefficient(m)?;
                 let w = m as f64 * omega;
                 Some((
                     m as f64,
-                    2.0 * v.profile().height_m() * c * v.wheel().axle_force_per_input(w),
+                    2.0 * v.profile().height_m() * c * v.axle_force_per_input(w),
                 ))
             })
             .collect()
@@ -702,7 +708,7 @@ impl Scenario {
         self.validate()?;
         let n_bins = self.grid.n_bins();
         let track = TrackInput::new(
-            &self.vehicle.profile(),
+            self.vehicle.profile(),
             self.vehicle.speed_m_s(),
             self.grid.window_s,
         )?;

@@ -19,40 +19,69 @@
 //! FFT), and [`TrackInput::transform_exact`], the exact closed form, kept as
 //! the slow oracle that the fast path is tested against.
 
-use std::f64::consts::PI;
+use std::f64::consts::{PI, TAU};
 use std::sync::Arc;
 
 use num_complex::Complex64;
 use realfft::RealToComplex;
 
+use super::link_profile::{FourierSeries, LinkTable};
 use super::phasor::Phasors;
 
 use super::check::{require, Bound};
 use crate::{Error, Result};
 
-/// The shape of the irregularity under a wheel. Only the paper's half-sine
-/// pulses exist so far; the enum keeps the TOML `shape` key open for more.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// The shape of one period of the irregularity under a wheel, of unit
+/// scale: [`Profile::height_m`] times it is the input in metres.
+#[derive(Debug, Clone, PartialEq)]
 pub enum ProfileShape {
-    /// Half-wave rectified sine, one pulse per pitch (Eq 1).
+    /// Half-wave rectified sine, one pulse per pitch (Eq 1): p(u) =
+    /// max(sin 2πu, 0).
     HalfSine,
+    /// A table of nodes joined by straight lines ([`LinkTable`]).
+    Table(LinkTable),
+    /// A finite Fourier series ([`FourierSeries`]).
+    Fourier(FourierSeries),
 }
 
 impl ProfileShape {
-    /// The spellings accepted in TOML files.
-    pub const NAMES: &'static [&'static str] = &["half-sine"];
+    /// The spellings accepted in TOML files (`shape = ...`).
+    pub const NAMES: &'static [&'static str] = &["half-sine", "table", "fourier"];
 
-    /// Parse a TOML spelling.
-    pub fn parse(s: &str) -> Option<Self> {
-        match s {
-            "half-sine" => Some(ProfileShape::HalfSine),
-            _ => None,
+    /// The TOML spelling of this shape.
+    pub fn name(&self) -> &'static str {
+        match self {
+            ProfileShape::HalfSine => "half-sine",
+            ProfileShape::Table(_) => "table",
+            ProfileShape::Fourier(_) => "fourier",
+        }
+    }
+
+    /// The Fourier coefficient c_m of p(u) = c_0 + Σ_{m≥1} (c_m e^{i2πmu} +
+    /// c.c.) (PHYSICS.md's convention), None where the shape has none: the
+    /// half-sine's odd m > 1 ([`half_sine_coefficient`]), a series' m beyond
+    /// its last harmonic or with both amplitudes 0. A table has every m.
+    pub fn coefficient(&self, m: usize) -> Option<Complex64> {
+        match self {
+            ProfileShape::HalfSine => half_sine_coefficient(m),
+            ProfileShape::Table(t) => Some(t.coefficient(m)),
+            ProfileShape::Fourier(f) => f.coefficient(m),
+        }
+    }
+
+    /// p(u), periodic in the phase u (in periods; u = 0 at t = 0).
+    pub fn value_at(&self, u: f64) -> f64 {
+        match self {
+            ProfileShape::HalfSine => (2.0 * PI * u).sin().max(0.0),
+            ProfileShape::Table(t) => t.value_at(u),
+            ProfileShape::Fourier(f) => f.value_at(u),
         }
     }
 }
 
-/// Track links or tyre tread: pitch a and pulse height z_max (Table 1).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Track links or tyre tread: pitch a and pulse height z_max (Table 1),
+/// and the shape of one period.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Profile {
     /// Pulse shape.
     shape: ProfileShape,
@@ -64,8 +93,8 @@ pub struct Profile {
 
 impl Profile {
     /// Pulse shape.
-    pub fn shape(&self) -> ProfileShape {
-        self.shape
+    pub fn shape(&self) -> &ProfileShape {
+        &self.shape
     }
 
     /// Track / tread pitch a, m.
@@ -73,9 +102,29 @@ impl Profile {
         self.pitch_m
     }
 
-    /// Magnitude of the discontinuity z_r,max, m.
+    /// Magnitude of the discontinuity z_r,max, m: the scale of the shape
+    /// (the half-sine's pulse height; a table's or a series' peak-to-peak
+    /// height, [`Profile::from_table`], [`Profile::from_fourier`]).
     pub fn height_m(&self) -> f64 {
         self.height_m
+    }
+
+    /// A tabulated profile in metres ([`LinkTable`], heights in m) of pitch
+    /// `pitch_m`: its shape scaled to unit peak-to-peak height, and that
+    /// height as z_max (checked as by [`Profile::new`]).
+    pub fn from_table(table: LinkTable, pitch_m: f64) -> Result<Self> {
+        let height_m = table.peak_to_peak();
+        let shape = ProfileShape::Table(table.scaled(1.0 / height_m));
+        Profile::new(shape, pitch_m, height_m)
+    }
+
+    /// A profile given by its Fourier series in metres ([`FourierSeries`])
+    /// of pitch `pitch_m`: scaled to unit (sampled) peak-to-peak height, and
+    /// that height as z_max (checked as by [`Profile::new`]).
+    pub fn from_fourier(series: FourierSeries, pitch_m: f64) -> Result<Self> {
+        let height_m = series.peak_to_peak();
+        let shape = ProfileShape::Fourier(series.scaled(1.0 / height_m));
+        Profile::new(shape, pitch_m, height_m)
     }
 
     /// Checked constructor: pitch > 0, 0 <= height <= pitch/2 (the model
@@ -104,8 +153,10 @@ impl Profile {
 }
 
 /// The input seen by one wheel at one speed over one window (Eq 1).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct TrackInput {
+    /// Shape of one period (of unit scale).
+    shape: ProfileShape,
     /// Pulse (track / tread) frequency f_tr = V/a, Hz.
     f_tr: f64,
     /// Pulse height z_max, m.
@@ -136,18 +187,22 @@ impl TrackInput {
         let speed_m_s = require("speed_m_s", speed_m_s, Bound::Positive)?;
         let window_s = require("window_s", window_s, Bound::Positive)?;
         Ok(TrackInput {
+            shape: profile.shape.clone(),
             f_tr: speed_m_s / profile.pitch_m,
             z_max: profile.height_m,
             window_s,
         })
     }
 
-    /// z_r(t), Eq 1; zero outside the window.
+    /// z_r(t), Eq 1 (or the profile's shape); zero outside the window.
     pub fn displacement(&self, t: f64) -> f64 {
         if t.abs() > 0.5 * self.window_s {
             return 0.0;
         }
-        self.z_max * (2.0 * PI * self.f_tr * t).sin().max(0.0)
+        match &self.shape {
+            ProfileShape::HalfSine => self.z_max * (2.0 * PI * self.f_tr * t).sin().max(0.0),
+            shape => self.z_max * shape.value_at(t * self.f_tr),
+        }
     }
 
     /// Eq 2 in closed form: the sum over every positive half cycle
@@ -157,8 +212,21 @@ impl TrackInput {
     ///
     /// The sinc form is exact and stable at ω = Ω. Cost: one term per pulse
     /// in the window; this is the slow oracle for [`FftTransform`].
+    ///
+    /// A table's is the same sum over its segments
+    /// ([`LinkTable::integral`]), a Fourier series' the sum over its
+    /// harmonics ([`FourierSeries::window_transform`]): both exact.
     pub fn transform_exact(&self, omega: f64) -> Complex64 {
         let half = 0.5 * self.window_s;
+        match &self.shape {
+            ProfileShape::HalfSine => {}
+            ProfileShape::Table(t) => {
+                return self.z_max * t.integral(self.f_tr, -half, half, omega);
+            }
+            ProfileShape::Fourier(f) => {
+                return self.z_max * f.window_transform(self.f_tr, self.window_s, omega);
+            }
+        }
         let period = 1.0 / self.f_tr;
         let big_omega = 2.0 * PI * self.f_tr;
         let first = (-half * self.f_tr).floor() as i64 - 1;
@@ -200,7 +268,26 @@ impl TrackInput {
     /// [`Self::transform_grid`] into `out` (one bin per element, the same
     /// numbers bit for bit), for a caller that reuses its buffer across
     /// speeds (a sweep).
+    ///
+    /// A table's periods are summed the same way
+    /// ([`LinkTable::transform_grid_into`]); a Fourier series' closed form
+    /// is already a sum over its harmonics.
     pub fn transform_grid_into(&self, df_hz: f64, out: &mut [Complex64]) {
+        match &self.shape {
+            ProfileShape::HalfSine => {}
+            ProfileShape::Table(t) => {
+                t.transform_grid_into(self.f_tr, self.window_s, df_hz, out);
+                out.iter_mut().for_each(|o| *o *= self.z_max);
+                return;
+            }
+            ProfileShape::Fourier(f) => {
+                for (k, o) in out.iter_mut().enumerate() {
+                    let omega = TAU * df_hz * k as f64;
+                    *o = self.z_max * f.window_transform(self.f_tr, self.window_s, omega);
+                }
+                return;
+            }
+        }
         let period = 1.0 / self.f_tr;
         let half = 0.5 * self.window_s;
         let k_lo = (-half / period).ceil() as i64;
@@ -243,23 +330,7 @@ impl TrackInput {
                     - exp_integral(-big_omega - omega, 0.0, 0.5 * period))
                     * Complex64::new(0.0, -0.5)
             };
-            let dirichlet = if s1.abs() > DIRICHLET_FROM {
-                sn / s1
-            } else {
-                // Near a harmonic of f_tr: sin(nε)/sin(ε) with ε = ωP/2 − mπ.
-                let m = (omega * period / (2.0 * PI)).round();
-                let eps = 0.5 * omega * period - m * PI;
-                let sign = if (m as i64 * (n_full - 1)) % 2 == 0 {
-                    1.0
-                } else {
-                    -1.0
-                };
-                sign * if eps.abs() < 1e-300 {
-                    n
-                } else {
-                    (n * eps).sin() / eps.sin()
-                }
-            };
+            let dirichlet = dirichlet(s1, sn, omega, period, n_full);
             let mut z = j * shift.next().unwrap_or_default() * dirichlet;
             for seg in &mut segments {
                 z += seg.next(omega);
@@ -267,6 +338,41 @@ impl TrackInput {
             *o = z * self.z_max;
         }
     }
+}
+
+/// sin(nωP/2)/sin(ωP/2) from s1 = sin(ωP/2) and sn = sin(nωP/2), n =
+/// `n_full` pulses of period P: the ratio where |s1| is not small, and near
+/// a harmonic of 1/P, sin(nε)/sin(ε) with ε = ωP/2 − mπ and its sign.
+fn dirichlet(s1: f64, sn: f64, omega: f64, period: f64, n_full: i64) -> f64 {
+    let n = n_full as f64;
+    if s1.abs() > DIRICHLET_FROM {
+        sn / s1
+    } else {
+        // Near a harmonic of f_tr: sin(nε)/sin(ε) with ε = ωP/2 − mπ.
+        let m = (omega * period / (2.0 * PI)).round();
+        let eps = 0.5 * omega * period - m * PI;
+        let sign = if (m as i64 * (n_full - 1)) % 2 == 0 {
+            1.0
+        } else {
+            -1.0
+        };
+        sign * if eps.abs() < 1e-300 {
+            n
+        } else {
+            (n * eps).sin() / eps.sin()
+        }
+    }
+}
+
+/// Σ_{k=k_lo}^{k_hi} e^{−iωkP} = e^{−iωP(k_lo+k_hi)/2} · sin(nωP/2)/sin(ωP/2),
+/// n = k_hi − k_lo + 1 ≥ 1: the sum over the copies of one period, shifted
+/// by kP, of a periodic input ([`dirichlet`] near the harmonics).
+pub(crate) fn pulse_train_sum(omega: f64, period: f64, k_lo: i64, k_hi: i64) -> Complex64 {
+    let n_full = k_hi - k_lo + 1;
+    let s1 = (0.5 * omega * period).sin();
+    let sn = (0.5 * n_full as f64 * omega * period).sin();
+    Complex64::from_polar(1.0, -0.5 * omega * period * (k_lo + k_hi) as f64)
+        * dirichlet(s1, sn, omega, period, n_full)
 }
 
 /// ∫_a^b sin(Ωt) e^{−iωt} dt on the grid, one bin after another:
@@ -571,6 +677,7 @@ mod tests {
     #[test]
     fn exact_dc_is_pulse_area() {
         let t = TrackInput {
+            shape: ProfileShape::HalfSine,
             f_tr: 10.0,
             z_max: 0.01,
             window_s: 0.5,
@@ -621,6 +728,7 @@ mod tests {
             (1.01, 1.0),
         ] {
             let t = TrackInput {
+                shape: ProfileShape::HalfSine,
                 f_tr,
                 z_max: 0.01,
                 window_s,
@@ -659,6 +767,7 @@ mod tests {
     #[test]
     fn fft_with_tail_matches_exact() {
         let t = TrackInput {
+            shape: ProfileShape::HalfSine,
             f_tr: 23.0769,
             z_max: 0.01,
             window_s: 0.4987,

@@ -2,6 +2,7 @@
 //! track or tread profile and speed.
 
 use super::axles::Axles;
+use super::body::Body;
 use super::check::{require, Bound};
 use super::quarter_car::QuarterCar;
 use super::track_input::Profile;
@@ -52,6 +53,8 @@ pub struct Vehicle {
     /// Tyre contact length L, m, for the enveloping of terrain roughness
     /// (None: a point contact, the paper's assumption 1).
     contact_length_m: Option<f64>,
+    /// The body over each wheel station (default: held still, the paper's).
+    body: Body,
 }
 
 impl Vehicle {
@@ -65,7 +68,8 @@ impl Vehicle {
         self.kind
     }
 
-    /// Total mass M_v, kg (descriptive: the 'body still' model does not use it).
+    /// Total mass M_v, kg (the 'body still' model uses it only for the
+    /// lift-off check; a 2-DOF body's default mass comes from it).
     pub fn mass_kg(&self) -> f64 {
         self.mass_kg
     }
@@ -86,8 +90,8 @@ impl Vehicle {
     }
 
     /// Track links or tyre tread.
-    pub fn profile(&self) -> Profile {
-        self.profile
+    pub fn profile(&self) -> &Profile {
+        &self.profile
     }
 
     /// Checked constructor: mass and speed > 0 (the parts are checked by their own).
@@ -110,7 +114,55 @@ impl Vehicle {
             wheel,
             profile,
             contact_length_m: None,
+            body: Body::Still,
         })
+    }
+
+    /// The body over each wheel station ([`Body::Still`] unless set by
+    /// [`Self::with_body`]).
+    pub fn body(&self) -> Body {
+        self.body
+    }
+
+    /// The same vehicle with this body (a 2-DOF body's mass is checked by
+    /// [`Body::two_dof`]).
+    pub fn with_body(mut self, body: Body) -> Self {
+        self.body = body;
+        self
+    }
+
+    /// The sprung mass per wheel station that the paper's assumption 2
+    /// implies, kg: M_v/N_w − M_w, N_w = 2 × axles (Table 1's wheel count
+    /// counts both sides). Refused when the wheels outweigh the vehicle.
+    pub fn default_body_mass_kg(&self) -> Result<f64> {
+        let wheels = 2 * self.axles.count();
+        let m = self.mass_kg / wheels as f64 - self.wheel.wheel_mass_kg();
+        if m > 0.0 {
+            return Ok(m);
+        }
+        Err(crate::Error::invalid(
+            super::check::MODEL,
+            "mass_kg",
+            super::check::fmt_value(self.mass_kg),
+            format!(
+                "is at most the {wheels} wheels' mass ({wheels} x wheel.mass_kg = {} kg), so no body mass is \
+                 left per wheel station: raise it or give body.mass_kg",
+                wheels as f64 * self.wheel.wheel_mass_kg()
+            ),
+        ))
+    }
+
+    /// The same vehicle with a 2-DOF body of its default mass per wheel
+    /// station ([`Self::default_body_mass_kg`]).
+    pub fn with_two_dof_body(self) -> Result<Self> {
+        let body = Body::two_dof(self.default_body_mass_kg()?)?;
+        Ok(self.with_body(body))
+    }
+
+    /// F_t/z_r, N/m: one axle's force per unit input under this vehicle's
+    /// body (Eq 7, or the 2-DOF form: [`Body::axle_force_per_input`]).
+    pub fn axle_force_per_input(&self, omega: f64) -> num_complex::Complex64 {
+        self.body.axle_force_per_input(&self.wheel, omega)
     }
 
     /// Tyre contact length L, m, that filters terrain roughness

@@ -159,9 +159,11 @@ pub fn panel(columns: &[Column], cases: &[Case], y_scale: YScale, annotate: usiz
 /// Vertical markers at n × V/a, n = 1 … while below fmax (Fig 8's circles).
 pub fn track_harmonic_markers(sc: &Scenario) -> Vec<Marker> {
     let f = sc.vehicle.track_hz();
-    // The half-sine has the first harmonic and the even ones only.
+    // The half-sine has the first harmonic and the even ones only; a table
+    // or a Fourier series may have the odd ones too.
+    let odd = crate::peaks::has_odd_lines(sc.vehicle.profile().shape());
     (1..)
-        .filter(|n| *n == 1 || n % 2 == 0)
+        .filter(|n| *n == 1 || n % 2 == 0 || odd)
         .map(|n| (n, n as f64 * f))
         .take_while(|&(_, x)| x <= sc.grid.fmax_hz)
         .map(|(n, x)| Marker {

@@ -18,7 +18,7 @@ use crate::model::check::{require, Bound};
 use crate::model::decimal::COUNT_SLACK;
 use crate::model::lamb::LambGreen;
 use crate::model::pipeline::GreenFunction;
-use crate::model::track_input::{half_sine_coefficient, next_smooth};
+use crate::model::track_input::next_smooth;
 use crate::model::{RayleighGreen, Scenario};
 use crate::{Error, Result};
 
@@ -389,13 +389,9 @@ fn received(
     let f_tr = sc.vehicle.track_hz();
     let m_max = ((BAND_EDGE * fs_out / f_tr) * (1.0 - COUNT_SLACK)).floor() as usize;
     let z_max = sc.vehicle.profile().height_m();
+    let shape = sc.vehicle.profile().shape();
     let lines: Vec<Complex64> = (0..=m_max)
-        .map(|m| {
-            z_max
-                * half_sine_coefficient(m)
-                    .filter(|_| m > 0)
-                    .unwrap_or_default()
-        })
+        .map(|m| z_max * shape.coefficient(m).filter(|_| m > 0).unwrap_or_default())
         .collect();
     // Local time u = τ − drive/2 (the train's phase as in Eq 1 over a
     // window centred on the drive).
@@ -425,12 +421,11 @@ fn received(
         };
     }
     let zk = real_dft(&z);
-    let wheel = sc.vehicle.wheel();
-    // The axle force spectrum on the DFT grid.
+    // The axle force spectrum on the DFT grid (through the vehicle's body).
     let force: Vec<Complex64> = zk
         .iter()
         .enumerate()
-        .map(|(k, x)| x * wheel.axle_force_per_input(TAU * k as f64 * df))
+        .map(|(k, x)| x * sc.vehicle.axle_force_per_input(TAU * k as f64 * df))
         .collect();
 
     // The ladder of distances and, per arrival, the filtered signals.

@@ -15,7 +15,6 @@ use super::SIGNAL;
 use crate::model::check::{require, Bound};
 use crate::model::decimal::COUNT_SLACK;
 use crate::model::pipeline::Transform;
-use crate::model::track_input::half_sine_coefficient;
 use crate::model::{Grid, Scenario};
 use crate::{Error, Result};
 
@@ -195,7 +194,7 @@ impl SteadyState {
         let z_max = sc.vehicle.profile().height_m();
         let lines = (0..=m_max)
             .map(|m| {
-                let Some(c) = half_sine_coefficient(m) else {
+                let Some(c) = sc.vehicle.profile().shape().coefficient(m) else {
                     return Complex64::new(0.0, 0.0);
                 };
                 z_max * c * fixed.axle_force_per_input[m] * axles[m] * fixed.green[m]

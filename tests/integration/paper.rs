@@ -19,7 +19,7 @@ fn fft_matches_closed_form_for_builtin_vehicles() {
         sc.transform = Transform::Fft;
         let s = sc.compute().unwrap();
         let track = TrackInput::new(
-            &sc.vehicle.profile(),
+            sc.vehicle.profile(),
             sc.vehicle.speed_m_s(),
             sc.grid.window_s(),
         )
@@ -63,7 +63,7 @@ fn coarse_sampling_is_detectably_wrong() {
         "a rate below the automatic one is noted"
     );
     let track = TrackInput::new(
-        &sc.vehicle.profile(),
+        sc.vehicle.profile(),
         sc.vehicle.speed_m_s(),
         sc.grid.window_s(),
     )

@@ -17,7 +17,7 @@ fn force_and_velocity_linear_in_profile_height() {
     tall.vehicle = tall
         .vehicle
         .clone()
-        .with_profile(Profile::new(p.shape(), p.pitch_m(), 2.5 * p.height_m()).unwrap());
+        .with_profile(Profile::new(p.shape().clone(), p.pitch_m(), 2.5 * p.height_m()).unwrap());
     let (a, b) = (sc.compute().unwrap(), tall.compute().unwrap());
     for (x, y) in [
         (&a.force_axle, &b.force_axle),
