@@ -507,6 +507,38 @@ mod tests {
         assert_eq!(Shard::parse("2/3").unwrap(), Shard { index: 2, count: 3 });
     }
 
+    /// The fast |v_z| is the pipeline's bit for bit for a tabulated link
+    /// profile under a 2-DOF body too (examples/leopard1_links.toml), from
+    /// below one link in the window to 15 m/s.
+    #[test]
+    fn fast_velocity_with_table_and_two_dof_body() {
+        let v = crate::config::vehicle_from_str(
+            "examples/leopard1_links.toml",
+            include_str!("../examples/leopard1_links.toml"),
+        )
+        .unwrap();
+        let (g, _) = crate::config::load_ground("sand").unwrap();
+        let mut scratch = Scratch::default();
+        for speed in [0.3, 1.0, 3.9, 15.0] {
+            let sc = crate::model::Scenario::new(
+                v.clone().with_speed(speed).unwrap(),
+                g.site.clone(),
+                11.8,
+            )
+            .unwrap();
+            let fixed = sc.fixed_stages();
+            let mut fast = Vec::new();
+            velocity_magnitudes(&sc, &fixed, &mut scratch, &mut fast).unwrap();
+            let slow = Spectrum::magnitudes(&sc.compute_with(&fixed).unwrap().velocity);
+            assert!(
+                fast.iter()
+                    .zip(&slow)
+                    .all(|(a, b)| a.to_bits() == b.to_bits()),
+                "{speed}"
+            );
+        }
+    }
+
     /// The fast |v_z| of a peaks-only case is the full pipeline's, bit for
     /// bit, and so are its peaks: both vehicles, speeds from below one pulse
     /// in the window (the pulse-by-pulse fallback of Eq 2) to 15 m/s, near

@@ -77,6 +77,16 @@ impl From<GreenArg> for GreenFunction {
     }
 }
 
+/// `--body`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum BodyArg {
+    /// The body held still (the paper's 1-DOF quarter car, Eqs 3-7).
+    Still,
+    /// The 2-DOF quarter car: the body bounces on the suspension (mass from the vehicle file's [body], else
+    /// mass_kg/(2 x axles) - wheel.mass_kg).
+    TwoDof,
+}
+
 /// Options shared by every command that computes spectra.
 #[derive(Debug, Clone, Args)]
 pub struct ModelArgs {
@@ -116,6 +126,9 @@ pub struct ModelArgs {
     /// Green's function: Eq 11 (the paper's far-field Rayleigh wave) or the full wave field.
     #[arg(long, value_enum, default_value_t = GreenArg::Rayleigh)]
     pub green: GreenArg,
+    /// Body over the wheel stations [default: the vehicle file's [body] table, else still].
+    #[arg(long, value_enum)]
+    pub body: Option<BodyArg>,
 }
 
 /// The model's options of a command that makes a time signal (`signal`,
@@ -131,6 +144,7 @@ pub fn signal_model_args(ground: &str, rayleigh: RayleighArg, green: GreenArg) -
         sample_rate: None,
         rayleigh,
         green,
+        body: None,
     }
 }
 
@@ -199,6 +213,7 @@ pub fn scenario_unchecked(
     if let Some(v) = o.speed_m_s {
         vehicle = vehicle.with_speed(v).map_err(|e| flag(e, "--speed"))?;
     }
+    vehicle = with_body_arg(vehicle, m.body).map_err(|e| flag(e, "--body"))?;
     let site = match o.loss_factor {
         Some(g) => named
             .site
@@ -214,6 +229,20 @@ pub fn scenario_unchecked(
         .with_green(m.green.into())
         .with_geometry(o.geometry);
     Ok((sc, vsrc, gsrc, named.name))
+}
+
+/// `vehicle` with the body `--body` asks for: `two-dof` keeps a 2-DOF
+/// vehicle file's own mass, else takes the default per wheel station.
+fn with_body_arg(
+    vehicle: seisig::model::Vehicle,
+    body: Option<BodyArg>,
+) -> Result<seisig::model::Vehicle> {
+    use seisig::model::Body;
+    match (body, vehicle.body()) {
+        (None, _) | (Some(BodyArg::TwoDof), Body::TwoDof { .. }) => Ok(vehicle),
+        (Some(BodyArg::Still), _) => Ok(vehicle.with_body(Body::Still)),
+        (Some(BodyArg::TwoDof), Body::Still) => vehicle.with_two_dof_body(),
+    }
 }
 
 /// Refuse a layered wave field estimated to take more than

@@ -483,6 +483,7 @@ pub fn run(args: &DetectArgs) -> Result<Outcome> {
             sample_rate: None,
             rayleigh: args.rayleigh,
             green: args.green,
+            body: None,
         };
         for v in &args.vehicle {
             let o = Overrides {

@@ -208,6 +208,19 @@ fn describe_vehicle(v: &seisig::model::Vehicle, origin: &str) -> String {
         "  damping α = B_s/2M_w          {:>10.3} 1/s",
         q.alpha()
     ));
+    if !matches!(v.profile().shape(), seisig::model::ProfileShape::HalfSine) {
+        line(format!(
+            "  profile shape                 {:>10}     (pulse height = its peak to peak)",
+            v.profile().shape().name()
+        ));
+    }
+    if let seisig::model::Body::TwoDof { mass_kg } = v.body() {
+        let (bounce, hop) = v.body().modes_hz(q);
+        line(format!(
+            "  body (2-DOF) mass per wheel   {mass_kg:>10.1} kg    bounce {:.3} Hz, wheel hop {hop:.3} Hz (undamped)",
+            bounce.unwrap_or(f64::NAN)
+        ));
+    }
     s
 }
 

@@ -114,10 +114,16 @@ pub struct SignalArgs {
     /// Terrain roughness options (stationary records; --seed draws the realisation).
     #[command(flatten)]
     pub roughness: super::args::RoughnessArgs,
+    /// Body over the wheel stations [default: the vehicle file's [body] table, else still].
+    #[arg(long, value_enum)]
+    pub body: Option<super::args::BodyArg>,
 }
 
 fn model_args(args: &SignalArgs) -> ModelArgs {
-    super::args::signal_model_args(&args.ground, args.rayleigh, args.green)
+    ModelArgs {
+        body: args.body,
+        ..super::args::signal_model_args(&args.ground, args.rayleigh, args.green)
+    }
 }
 
 /// Compute the record `signal` describes.

@@ -260,6 +260,11 @@ pub fn human(r: &Report) -> String {
         "  tyre frequency              {:>9.3} Hz",
         d.tyre_hz
     ));
+    if let Some(f) = d.body_bounce_hz {
+        line(format!(
+            "  body bounce (2-DOF body)    {f:>9.3} Hz   (undamped)"
+        ));
+    }
     let half = if r.layers.is_empty() {
         ""
     } else {

@@ -1,6 +1,7 @@
 //! Integration tests: the paper's statements, physical properties of the
 //! model, and the `seisig` binary driven end to end.
 
+mod body_track;
 mod cli;
 mod detect;
 mod detect_chain;
