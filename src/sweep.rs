@@ -519,7 +519,7 @@ mod tests {
         .unwrap();
         let (g, _) = crate::config::load_ground("sand").unwrap();
         let mut scratch = Scratch::default();
-        for speed in [0.3, 1.0, 3.9, 15.0] {
+        for speed in [0.4, 1.0, 3.9, 15.0] {
             let sc = crate::model::Scenario::new(
                 v.clone().with_speed(speed).unwrap(),
                 g.site.clone(),
