@@ -101,9 +101,9 @@ impl Body {
     }
 }
 
-/// The 2-DOF axle force per unit input, N/m (module formula): −2 K_t (M_w s²
-/// + C_eff)/(M_w s² + C_eff + K_t), s = iω, written without the
-/// cancellation of Z_2 − 1. `body_mass_kg` must be finite (the still body
+/// The 2-DOF axle force per unit input, N/m (module formula):
+/// −2 K_t (M_w s² + C_eff)/(M_w s² + C_eff + K_t), s = iω, written without
+/// the cancellation of Z_2 − 1. `body_mass_kg` must be finite (the still body
 /// is [`QuarterCar::axle_force_per_input`]).
 pub fn two_dof_axle_force_per_input(
     wheel: &QuarterCar,

@@ -281,7 +281,7 @@ impl LinkTable {
     /// ∫_{−T/2}^{T/2} p(t f_tr) e^{−iωt} dt on ω_k = 2π k Δf, fast: the
     /// periods wholly inside the window are copies of one, so their sum is
     /// one period's integral times the geometric series of
-    /// [`super::track_input::pulse_train_sum`], plus the two clipped
+    /// `track_input::pulse_train_sum`, plus the two clipped
     /// periods at the edges ([`Self::integral`]). Equal to
     /// [`Self::integral`] over the window (tested to 1e-12 of the maximum).
     pub fn transform_grid_into(&self, f_tr: f64, window_s: f64, df_hz: f64, out: &mut [Complex64]) {
