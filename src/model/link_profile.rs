@@ -444,6 +444,14 @@ mod tests {
         LinkTable::new(&u, &z, "phase", "heights_m").unwrap()
     }
 
+    /// max_k |a_k − b_k|.
+    fn max_diff(a: &[Complex64], b: &[Complex64]) -> f64 {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).norm())
+            .fold(0.0, f64::max)
+    }
+
     fn half_sine(u: f64) -> f64 {
         (TAU * u).sin().max(0.0)
     }
@@ -571,10 +579,7 @@ mod tests {
             let p = Profile::from_table(uniform(n, half_sine), 0.169).unwrap();
             assert_eq!(p.height_m(), 0.01);
             let got = leopard_with(&p).transform_grid(0.1, 2001);
-            got.iter()
-                .zip(&exact)
-                .map(|(a, b)| (a - b).norm())
-                .fold(0.0, f64::max)
+            max_diff(&got, &exact)
         };
         for n in [100, 200, 1000] {
             let bound = 0.5 * 0.01 * PI * PI / (2.0 * (n * n) as f64);
@@ -622,11 +627,7 @@ mod tests {
             })
             .sum::<f64>()
             * 1.01;
-        let e = got
-            .iter()
-            .zip(&exact)
-            .map(|(a, b)| (a - b).norm())
-            .fold(0.0, f64::max);
+        let e = max_diff(&got, &exact);
         println!(
             "observed: half-sine series to m = {}: {e:.3e} m/Hz, bound {bound:.3e}",
             2 * k_max
@@ -635,7 +636,8 @@ mod tests {
     }
 
     /// A single sine harmonic as a `fourier` profile is one line, and its
-    /// window transform equals Simpson quadrature of z_max sin(Ωt) e^{−iωt}.
+    /// window transform equals Gauss-Legendre quadrature of
+    /// z_max sin(Ωt) e^{−iωt} over the window.
     #[test]
     fn pure_sine_series_is_one_line() {
         let s = FourierSeries::from_cos_sin(0.0, &[], &[0.004], ["m", "c", "s"]).unwrap();
@@ -646,24 +648,12 @@ mod tests {
         let t = leopard_with(&p);
         for f in [0.0, 5.3, 23.0769, 46.15, 150.0] {
             let w = TAU * f;
-            let n = 200_000;
-            let h = 0.5 / n as f64;
-            let mut q = Complex64::new(0.0, 0.0);
-            for j in 0..=n {
-                let tt = -0.25 + j as f64 * h;
-                let wt = if j == 0 || j == n {
-                    1.0
-                } else if j % 2 == 1 {
-                    4.0
-                } else {
-                    2.0
-                };
-                q += wt
-                    * 0.004
-                    * (TAU * 3.9 / 0.169 * tt).sin()
-                    * Complex64::from_polar(1.0, -w * tt);
-            }
-            q *= h / 3.0;
+            let q = gauss_legendre_panels(
+                |tt| 0.004 * (TAU * 3.9 / 0.169 * tt).sin() * Complex64::from_polar(1.0, -w * tt),
+                -0.25,
+                0.25,
+                1e-4,
+            );
             let x = t.transform_exact(w);
             assert!((x - q).norm() < 1e-12, "{f} Hz: {x} vs {q}");
         }

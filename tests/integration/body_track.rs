@@ -126,14 +126,12 @@ fn tabulated_half_sine_through_every_csv_column() {
     let csv = |v: &str| {
         let out = seisig(dir.path())
             .args(["spectrum", "--vehicle", v, "--csv", "-"])
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        String::from_utf8(out.stdout)
+            .assert()
+            .success()
+            .get_output()
+            .stdout
+            .clone();
+        String::from_utf8(out)
             .unwrap()
             .lines()
             .skip(1)
