@@ -219,6 +219,15 @@ impl LinkTable {
         }
     }
 
+    /// The same table with every height divided by `d` (not times 1/d,
+    /// which overflows for a subnormal d).
+    pub fn divided(&self, d: f64) -> Self {
+        LinkTable {
+            phase: self.phase.clone(),
+            height: self.height.iter().map(|z| z / d).collect(),
+        }
+    }
+
     /// p(u), periodic in u.
     pub fn value_at(&self, u: f64) -> f64 {
         let u = u - u.floor();
@@ -385,6 +394,14 @@ impl FourierSeries {
     pub fn scaled(&self, s: f64) -> Self {
         FourierSeries {
             coefficients: self.coefficients.iter().map(|c| c * s).collect(),
+        }
+    }
+
+    /// The same series divided by `d` (not times 1/d, which overflows for
+    /// a subnormal d).
+    pub fn divided(&self, d: f64) -> Self {
+        FourierSeries {
+            coefficients: self.coefficients.iter().map(|c| c / d).collect(),
         }
     }
 
@@ -735,5 +752,17 @@ mod tests {
         assert!(err(&[0.0, 0.5, 1.0], &[0.0, 1.0, 0.5]).contains("start of the next period"));
         assert!(err(&[0.0, 0.5, 0.7], &[1.0, 1.0, 1.0]).contains("flat profile"));
         assert!(err(&[0.0, 0.5, 0.7], &[1.0, 1.0]).contains("one height per phase value"));
+        // Subnormal heights are divided, not multiplied by an infinite
+        // 1/height: the shape stays finite and of unit scale.
+        let tiny = Profile::from_table(uniform(8, half_sine).scaled(1e-310), 0.169).unwrap();
+        assert!(tiny.height_m() > 0.0 && tiny.height_m() < 1e-311);
+        let x = leopard_with(&tiny).transform_grid(0.1, 11);
+        assert!(x.iter().all(|z| z.re.is_finite() && z.im.is_finite()));
+        let s = FourierSeries::from_cos_sin(0.0, &[], &[1e-315], ["m", "c", "s"]).unwrap();
+        let p = Profile::from_fourier(s, 0.169).unwrap();
+        assert!(p
+            .shape()
+            .coefficient(1)
+            .is_some_and(|c| (c.norm() - 0.25).abs() < 1e-3));
     }
 }

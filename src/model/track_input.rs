@@ -114,8 +114,11 @@ impl Profile {
     /// height as z_max (checked as by [`Profile::new`]).
     pub fn from_table(table: LinkTable, pitch_m: f64) -> Result<Self> {
         let height_m = table.peak_to_peak();
-        let shape = ProfileShape::Table(table.scaled(1.0 / height_m));
-        Profile::new(shape, pitch_m, height_m)
+        Profile::new(
+            ProfileShape::Table(table.divided(height_m)),
+            pitch_m,
+            height_m,
+        )
     }
 
     /// A profile given by its Fourier series in metres ([`FourierSeries`])
@@ -123,8 +126,19 @@ impl Profile {
     /// that height as z_max (checked as by [`Profile::new`]).
     pub fn from_fourier(series: FourierSeries, pitch_m: f64) -> Result<Self> {
         let height_m = series.peak_to_peak();
-        let shape = ProfileShape::Fourier(series.scaled(1.0 / height_m));
-        Profile::new(shape, pitch_m, height_m)
+        if height_m == 0.0 {
+            return Err(Error::invalid(
+                super::check::MODEL,
+                "profile.height_m",
+                "0",
+                "must be > 0: the series' harmonics are too small to sample",
+            ));
+        }
+        Profile::new(
+            ProfileShape::Fourier(series.divided(height_m)),
+            pitch_m,
+            height_m,
+        )
     }
 
     /// Checked constructor: pitch > 0, 0 <= height <= pitch/2 (the model
