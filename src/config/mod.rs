@@ -41,6 +41,57 @@ pub struct VehicleFile {
     pub wheel: WheelFile,
     /// Track links or tread.
     pub profile: ProfileFile,
+    /// The engine as an acoustic source (optional; absent, the paper's model).
+    #[serde(default)]
+    pub engine: Option<EngineFile>,
+}
+
+/// `[engine]` table of a vehicle file ([`crate::model::engine`]): the
+/// fundamental as `frequency_hz`, or as the firing frequency of `rpm`,
+/// `cylinders` and `strokes`; the level of each harmonic at a reference
+/// distance; the source height; the coupling into the ground (a constant,
+/// or a table with `coupling_hz`); optionally the air.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EngineFile {
+    /// The fundamental f_0, Hz (instead of rpm, cylinders, strokes).
+    pub frequency_hz: Option<f64>,
+    /// Running speed, rpm.
+    pub rpm: Option<f64>,
+    /// Idle speed, rpm (descriptive).
+    pub idle_rpm: Option<f64>,
+    /// Number of cylinders.
+    pub cylinders: Option<u32>,
+    /// 2 or 4 (default 4).
+    pub strokes: Option<u32>,
+    /// Sound pressure level of harmonic 1, 2, … at the reference distance, dB re 20 µPa.
+    pub levels_db: Vec<f64>,
+    /// Distance at which the levels hold, m.
+    pub reference_distance_m: f64,
+    /// Source height above the ground, m.
+    pub height_m: f64,
+    /// Acoustic-to-seismic transfer ratio, (m/s)/Pa: one number, or one per `coupling_hz`.
+    pub coupling_m_s_per_pa: CouplingValue,
+    /// Frequencies of a coupling table, Hz.
+    pub coupling_hz: Option<Vec<f64>>,
+    /// The rigid ground's image source (default true: pressure doubling).
+    pub image_source: Option<bool>,
+    /// Air temperature, °C (default 20).
+    pub temperature_c: Option<f64>,
+    /// Relative humidity, % (default 70).
+    pub relative_humidity_pct: Option<f64>,
+    /// Ambient pressure, kPa (default 101.325).
+    pub pressure_kpa: Option<f64>,
+}
+
+/// `coupling_m_s_per_pa`: a number or a list.
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+pub enum CouplingValue {
+    /// The same at every frequency.
+    Constant(f64),
+    /// One per `coupling_hz`.
+    Table(Vec<f64>),
 }
 
 /// `[wheel]` table.
@@ -424,6 +475,66 @@ pub fn vehicle_from_str(origin: &str, text: &str) -> Result<Vehicle> {
         .map_err(at)?
         .with_contact_length(w.contact_length_m)
         .map_err(at)
+        .and_then(|v| {
+            let engine = f
+                .engine
+                .as_ref()
+                .map(|e| engine_from_file(origin, e))
+                .transpose()?;
+            Ok(v.with_engine(engine))
+        })
+}
+
+/// An `[engine]` table as a checked [`crate::model::Engine`].
+fn engine_from_file(origin: &str, e: &EngineFile) -> Result<crate::model::Engine> {
+    use crate::model::engine::{Atmosphere, Coupling, Engine, Fundamental, P_R_KPA};
+    let key = |err: Error| prefixed(err, origin, "engine.");
+    let table = |message: &str| Error::Toml {
+        origin: origin.to_string(),
+        message: format!("[engine] {message}"),
+    };
+    let firing = (e.rpm, e.cylinders);
+    let fundamental = match (e.frequency_hz, firing) {
+        (Some(f), (None, None)) if e.strokes.is_none() => Fundamental::Frequency(f),
+        (None, (Some(rpm), Some(cylinders))) => Fundamental::Firing {
+            rpm,
+            cylinders,
+            strokes: e.strokes.unwrap_or(4),
+        },
+        _ => {
+            return Err(table(
+                "needs either frequency_hz, or rpm and cylinders (and optionally strokes), not both",
+            ))
+        }
+    };
+    let coupling = match (&e.coupling_m_s_per_pa, &e.coupling_hz) {
+        (CouplingValue::Constant(c), None) => Coupling::constant(*c),
+        (CouplingValue::Table(c), Some(f)) => Coupling::table(f.clone(), c.clone()),
+        (CouplingValue::Constant(_), Some(_)) => {
+            return Err(table("coupling_hz needs a list coupling_m_s_per_pa, one value per frequency"))
+        }
+        (CouplingValue::Table(_), None) => {
+            return Err(table("a list coupling_m_s_per_pa needs coupling_hz, its frequencies"))
+        }
+    }
+    .map_err(key)?;
+    let atmosphere = Atmosphere::new(
+        e.temperature_c.unwrap_or(20.0),
+        e.relative_humidity_pct.unwrap_or(70.0),
+        e.pressure_kpa.unwrap_or(P_R_KPA),
+    )
+    .map_err(key)?;
+    Engine::new(
+        fundamental,
+        e.idle_rpm,
+        e.levels_db.clone(),
+        e.reference_distance_m,
+        e.height_m,
+        e.image_source.unwrap_or(true),
+        atmosphere,
+        coupling,
+    )
+    .map_err(key)
 }
 
 /// Parse and check a ground description (a `[roughness]` table's files

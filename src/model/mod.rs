@@ -4,6 +4,7 @@ pub mod adaptive;
 pub mod axles;
 pub mod check;
 pub mod decimal;
+pub mod engine;
 pub mod fft;
 pub mod ground;
 pub mod hankel;
@@ -22,6 +23,7 @@ pub mod track_input;
 pub mod vehicle;
 
 pub use axles::Axles;
+pub use engine::{Atmosphere, Coupling, Engine, Fundamental};
 pub use ground::{Ground, RayleighSpeed, WaveSpeeds};
 pub use note::Note;
 pub use pipeline::{Geometry, GreenFunction, Grid, Scenario, Spectrum, Transform};

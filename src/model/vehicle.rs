@@ -52,6 +52,8 @@ pub struct Vehicle {
     /// Tyre contact length L, m, for the enveloping of terrain roughness
     /// (None: a point contact, the paper's assumption 1).
     contact_length_m: Option<f64>,
+    /// The engine as an acoustic source (None: none, the paper's model).
+    engine: Option<super::engine::Engine>,
 }
 
 impl Vehicle {
@@ -110,6 +112,7 @@ impl Vehicle {
             wheel,
             profile,
             contact_length_m: None,
+            engine: None,
         })
     }
 
@@ -127,6 +130,18 @@ impl Vehicle {
             .map(|l| super::roughness::check_contact_length("wheel.contact_length_m", l))
             .transpose()?;
         Ok(self)
+    }
+
+    /// The engine whose sound couples into the ground
+    /// ([`super::engine`]; None: the paper's model, no engine).
+    pub fn engine(&self) -> Option<&super::engine::Engine> {
+        self.engine.as_ref()
+    }
+
+    /// The same vehicle with an engine (or none).
+    pub fn with_engine(mut self, engine: Option<super::engine::Engine>) -> Self {
+        self.engine = engine;
+        self
     }
 
     /// The same vehicle at another speed (checked).
