@@ -5,6 +5,7 @@ pub mod axles;
 pub mod check;
 pub mod decimal;
 pub mod engine;
+pub mod explain;
 pub mod fft;
 pub mod ground;
 pub mod hankel;

@@ -292,13 +292,96 @@ pub fn pass_by_over(
     // `half` after the last output sample, so that every output sample
     // sees the whole filter.
     let (n_out, internal) = received(sc, pass, fs, fs_int, half, roughness)?;
-    let samples = fir.decimate(&internal, n_out);
+    let mut samples = fir.decimate(&internal, n_out);
+    if let Some(engine) = sc.vehicle.engine() {
+        let tones = engine_pass_by(sc, engine, pass, fs, n_out);
+        samples.iter_mut().zip(&tones).for_each(|(x, y)| *x += y);
+    }
     Ok(Record {
         sample_rate_hz: fs,
         start_s: 0.0,
         samples,
         unit: Unit::VelocityMS,
     })
+}
+
+/// The raised-cosine fade of the drive at emission time τ (s from the
+/// start of a drive of `drive_s`): 0 outside the drive, 1 inside, rising
+/// and falling over [`FADE_S`] (or a quarter of the drive) at its ends.
+fn drive_fade(tau: f64, drive_s: f64) -> f64 {
+    let fade = FADE_S.min(0.25 * drive_s);
+    let edge = tau.min(drive_s - tau);
+    if edge <= 0.0 {
+        0.0
+    } else if edge < fade {
+        0.5 * (1.0 - (std::f64::consts::PI * edge / fade).cos())
+    } else {
+        1.0
+    }
+}
+
+/// The engine's tones in a pass-by ([`crate::model::engine`]), m/s, at
+/// t_k = k/f_s, k < `n`: the source at the middle of the axles,
+/// x_e(τ) = from + Vτ − E_1N/2, at height h, runs over the drive (faded as
+/// the track input is); the sound emitted at τ reaches the sensor at
+/// t = τ + r(τ)/c_air, r = (x_e² + offset² + h²)^{1/2} (solved by Newton:
+/// g′ = 1 + V x_e/(r c_air) > 0), with the spherical spreading and
+/// absorption of r(τ) and the coupling at the emitted frequency. The delay
+/// makes the Doppler shift f_m/(1 − V cos θ/c_air). Left out: the moving
+/// monopole's convective amplification (a factor within 1 ± V/c_air, 1.1 %
+/// at 3.9 m/s) and the coupling's change over the shift. Only tones whose
+/// highest received frequency stays below f_s/2 are kept.
+fn engine_pass_by(
+    sc: &Scenario,
+    engine: &crate::model::Engine,
+    pass: &PassBy,
+    fs: f64,
+    n: usize,
+) -> Vec<f64> {
+    let v = sc.vehicle.speed_m_s();
+    let c = engine.atmosphere().speed_of_sound_m_s();
+    let drive_s = (pass.to_m - pass.from_m) / v;
+    let middle = 0.5
+        * sc.vehicle
+            .axles()
+            .positions_m()
+            .last()
+            .copied()
+            .unwrap_or(0.0);
+    let side = pass.offset_m.hypot(engine.height_m());
+    let f0 = engine.fundamental_hz();
+    let tones: Vec<(f64, f64)> = engine
+        .levels_db()
+        .iter()
+        .enumerate()
+        .map(|(i, &l)| ((i + 1) as f64 * f0, l))
+        .filter(|(f, _)| f / (1.0 - v / c) < 0.5 * fs)
+        .collect();
+    let x_of = |tau: f64| pass.from_m + v * tau - middle;
+    let mut tau = 0.0;
+    (0..n)
+        .map(|k| {
+            let t = k as f64 / fs;
+            for _ in 0..4 {
+                let x = x_of(tau);
+                let r = x.hypot(side);
+                tau -= (tau + r / c - t) / (1.0 + v * x / (r * c));
+            }
+            let fade = drive_fade(tau, drive_s);
+            if fade == 0.0 {
+                return 0.0;
+            }
+            let r = x_of(tau).hypot(side);
+            fade * tones
+                .iter()
+                .map(|&(f, l)| {
+                    engine.coupling().at(f)
+                        * engine.pressure_at(l, f, r)
+                        * (TAU * f * tau).rem_euclid(TAU).cos()
+                })
+                .sum::<f64>()
+        })
+        .collect()
 }
 
 /// The Rayleigh wave's speed a pass-by of `sc` uses, m/s: the scenario's
@@ -412,17 +495,8 @@ fn received(
         )?;
         z.iter_mut().zip(&rough).for_each(|(x, y)| *x += y);
     }
-    let fade = FADE_S.min(0.25 * drive_s);
     for (j, x) in z.iter_mut().enumerate() {
-        let tau = tau0 + j as f64 / fs;
-        let edge = tau.min(drive_s - tau);
-        *x *= if edge <= 0.0 {
-            0.0
-        } else if edge < fade {
-            0.5 * (1.0 - (std::f64::consts::PI * edge / fade).cos())
-        } else {
-            1.0
-        };
+        *x *= drive_fade(tau0 + j as f64 / fs, drive_s);
     }
     let zk = real_dft(&z);
     let wheel = sc.vehicle.wheel();

@@ -73,7 +73,9 @@ pub fn stationary(
         if let Some(g) = geophone {
             steady = steady.through(g);
         }
-        return Ok(steady.record(-0.5 * d, fs, n));
+        let mut record = steady.record(-0.5 * d, fs, n);
+        add_engine(sc, &mut record, geophone);
+        return Ok(record);
     };
     let df = 1.0 / d;
     if window > d * (1.0 + COUNT_SLACK) {
@@ -123,7 +125,7 @@ pub fn stationary(
         }
     }
     let samples = inverse(&velocity, n, d);
-    Ok(Record {
+    let mut record = Record {
         sample_rate_hz: fs,
         start_s: -0.5 * d,
         samples,
@@ -132,7 +134,32 @@ pub fn stationary(
         } else {
             Unit::VelocityMS
         },
-    })
+    };
+    add_engine(sc, &mut record, geophone);
+    Ok(record)
+}
+
+/// Add the vehicle's engine tones at `sc.range_m` (if it has an engine:
+/// [`crate::model::Engine::stationary_samples`]), running for the whole
+/// record whatever the track input's window, through `geophone` if given.
+fn add_engine(sc: &Scenario, record: &mut Record, geophone: Option<&Geophone>) {
+    let Some(engine) = sc.vehicle.engine() else {
+        return;
+    };
+    let response = geophone.map(|g| move |w: f64| g.response(w));
+    let response = response.as_ref().map(|f| f as &dyn Fn(f64) -> Complex64);
+    let tones = engine.stationary_samples(
+        sc.range_m,
+        record.start_s,
+        record.sample_rate_hz,
+        record.samples.len(),
+        response,
+    );
+    record
+        .samples
+        .iter_mut()
+        .zip(&tones)
+        .for_each(|(x, y)| *x += y);
 }
 
 /// The steady state of a vehicle rolling for ever at a fixed distance: a
