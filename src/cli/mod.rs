@@ -6,6 +6,7 @@ pub mod analyse;
 pub mod args;
 pub mod detect;
 pub mod dispersion;
+pub mod explain;
 pub mod figures;
 pub mod files;
 pub mod identify;

@@ -119,6 +119,12 @@ pub struct SpectrumArgs {
     /// Terrain roughness options.
     #[command(flatten)]
     pub roughness: super::args::RoughnessArgs,
+    /// Each mechanism's contribution on one chart, as velocity PSDs in dB
+    /// (the track lines by Eq 11, with --green full also the full wave
+    /// field, the terrain roughness, the engine, their total): a PNG and a
+    /// CSV, and the dominant mechanism of each band (docs/engine.md).
+    #[arg(long)]
+    pub explain: bool,
 }
 
 /// `--estimator`.
@@ -141,10 +147,28 @@ pub struct Computed {
     pub spectrum: Spectrum,
     /// Terrain roughness and its expected velocity PSD, (m/s)²/Hz.
     pub roughness: Option<(seisig::model::Roughness, Vec<f64>)>,
+    /// The engine's lines' Fourier amplitude V(f), (m/s)/Hz (None: no engine).
+    pub engine: Option<Vec<num_complex::Complex64>>,
+}
+
+/// The engine's window-T spectrum at the scenario's bins and range (None
+/// without an `[engine]` table).
+pub(super) fn engine_spectrum(sc: &Scenario) -> Option<Vec<num_complex::Complex64>> {
+    sc.vehicle.engine().map(|e| {
+        e.fourier_spectrum(
+            sc.range_m,
+            sc.grid.window_s(),
+            sc.grid.df_hz(),
+            sc.grid.n_bins(),
+        )
+    })
 }
 
 /// `--csv` and `--png`, or with neither `STEM.csv` and `STEM.png`.
-fn destinations(args: &SpectrumArgs, stem: &str) -> (Option<Destination>, Option<PathBuf>) {
+pub(super) fn destinations(
+    args: &SpectrumArgs,
+    stem: &str,
+) -> (Option<Destination>, Option<PathBuf>) {
     match (args.csv.as_deref().map(Destination::parse), &args.png) {
         (None, None) => (
             Some(Destination::File(format!("{stem}.csv").into())),
@@ -179,6 +203,18 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
             Some(seisig::model::pipeline::Geometry::new(d, x.unwrap_or(0.0))?)
         }
     };
+    if args.compare_green
+        && args
+            .vehicle
+            .iter()
+            .any(|v| seisig::config::load_vehicle(v).is_ok_and(|(v, _)| v.engine().is_some()))
+    {
+        return Err(Error::Usage(
+            "--compare-green compares the ground's Green's functions for the track lines: the vehicle's [engine] \
+             is in the plain spectrum and in --explain"
+                .into(),
+        ));
+    }
     if geometry.is_some() && (args.compare_green || args.estimator == EstimatorArg::Welch) {
         return Err(Error::Usage(
             "--offset/--position place each axle at its own distance in the Fourier spectrum; \
@@ -204,12 +240,29 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
             )));
         }
     }
+    if args.explain {
+        let clash = [
+            (args.compare_green, "--compare-green"),
+            (args.estimator == EstimatorArg::Welch, "--estimator welch"),
+            (geometry.is_some(), "--offset/--position"),
+            (args.plot != PlotArg::Velocity, "--plot"),
+            (args.db, "--db (the chart is in dB already)"),
+        ];
+        if let Some((_, flag)) = clash.iter().find(|(c, _)| *c) {
+            return Err(Error::Usage(format!(
+                "{flag} does not apply with --explain"
+            )));
+        }
+    }
     if args.estimator == EstimatorArg::Welch {
         return welch(args);
     }
     sample_rate_needs_fft(args.transform, &args.model)?;
     if args.compare_green {
         return compare_green(args);
+    }
+    if args.explain {
+        return super::explain::run(args);
     }
     let mut cases = Vec::new();
     let mut ground = None;
@@ -232,6 +285,11 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
         Some((sc, _)) => super::args::roughness(&args.roughness, &args.model.ground, sc)?,
         None => None,
     };
+    if cases.len() > 1 && cases.iter().any(|(sc, _)| sc.vehicle.engine().is_some()) {
+        return Err(Error::Usage(
+            "a vehicle with an [engine] table takes one --vehicle (its engine columns)".into(),
+        ));
+    }
     if roughness.is_some() {
         let refused = [
             (cases.len() > 1, "--roughness takes one --vehicle"),
@@ -290,11 +348,13 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
             let psd = r.velocity_psd(&scenario);
             (r, psd)
         });
+        let engine = engine_spectrum(&scenario);
         computed.push(Computed {
             scenario,
             source,
             spectrum,
             roughness: rough,
+            engine,
         });
     }
 
@@ -314,18 +374,40 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
                 .iter()
                 .map(|&f| r.input_psd(f, sc.vehicle.speed_m_s(), sc.vehicle.contact_length_m()))
                 .collect();
-            let total: Vec<f64> = track.iter().zip(psd).map(|(a, b)| a + b).collect();
-            Some(csv::to_bytes_with(
-                &c.spectrum,
-                &[
-                    ("track_velocity_psd_m2_s2_per_hz", &track),
-                    ("roughness_input_psd_m2_per_hz", &input),
-                    ("roughness_velocity_psd_m2_s2_per_hz", psd),
-                    ("total_velocity_psd_m2_s2_per_hz", &total),
-                ],
-            )?)
+            let engine = c
+                .engine
+                .as_ref()
+                .map(|e| seisig::model::roughness::line_psd(e, sc.grid.window_s()));
+            let total: Vec<f64> = (0..track.len())
+                .map(|k| track[k] + psd[k] + engine.as_ref().map_or(0.0, |e| e[k]))
+                .collect();
+            let mut columns = vec![
+                ("track_velocity_psd_m2_s2_per_hz", track.as_slice()),
+                ("roughness_input_psd_m2_per_hz", &input),
+                ("roughness_velocity_psd_m2_s2_per_hz", psd),
+            ];
+            if let Some(e) = &engine {
+                columns.push(("engine_velocity_psd_m2_s2_per_hz", e));
+            }
+            columns.push(("total_velocity_psd_m2_s2_per_hz", &total));
+            Some(csv::to_bytes_with(&c.spectrum, &columns)?)
         }
-        Some(_) if computed.len() == 1 => Some(csv::to_bytes(&computed[0].spectrum)?),
+        Some(_) if computed.len() == 1 => {
+            let c = &computed[0];
+            match &c.engine {
+                None => Some(csv::to_bytes(&c.spectrum)?),
+                Some(e) => {
+                    let (engine, total) = engine_columns(&c.spectrum, e);
+                    Some(csv::to_bytes_with(
+                        &c.spectrum,
+                        &[
+                            ("engine_velocity_m_s_per_hz", &engine),
+                            ("total_velocity_m_s_per_hz", &total),
+                        ],
+                    )?)
+                }
+            }
+        }
         Some(_) => {
             let groups: Vec<_> = stems
                 .iter()
@@ -348,7 +430,7 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
         log_freq: args.log_freq,
         annotate: if computed.len() == 1 { PLOT_PEAKS } else { 2 },
     };
-    let figure = match &computed[0].roughness {
+    let mut figure = match &computed[0].roughness {
         Some((r, psd)) => seisig::output::spectrum_plot::roughness_figure(
             plot_cases[0],
             &ground_name,
@@ -362,6 +444,20 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
         ),
         None => spectrum_figure(&plot_cases, &ground_name, style),
     };
+    if let Some(e) = &computed[0].engine {
+        let c = &computed[0];
+        let engine_label = engine_label(&c.scenario);
+        if c.roughness.is_some() {
+            let t = c.scenario.grid.window_s();
+            let psd = seisig::model::roughness::line_psd(e, t);
+            seisig::output::spectrum_plot::add_curve(&mut figure, &engine_label, psd, 2, false);
+        } else {
+            let (engine, total) = engine_columns(&c.spectrum, e);
+            seisig::output::spectrum_plot::add_curve(&mut figure, &engine_label, engine, 1, false);
+            let total_label = "total (|v_z|² + |V_engine|²)^½, the two in power".to_string();
+            seisig::output::spectrum_plot::add_curve(&mut figure, &total_label, total, 2, true);
+        }
+    }
     let png_bytes = png_dest
         .as_ref()
         .map(|p| plot::render_for(p, &figure))
@@ -480,7 +576,56 @@ pub fn report(c: &Computed, gsrc: &Source, ground_name: &str, outputs: Vec<Strin
             .roughness
             .as_ref()
             .map(|(r, psd)| roughness_report(sc, s, r, psd)),
+        engine: c.engine.as_ref().and(sc.vehicle.engine()).map(|e| {
+            let t = sc.grid.window_s();
+            seisig::output::summary::EngineReport {
+                description: e.describe(),
+                coupling: e.coupling().describe(),
+                idle_hz: e.idle_hz(),
+                slant_distance_m: e.slant_distance_m(sc.range_m),
+                lines: e
+                    .lines(sc.range_m)
+                    .into_iter()
+                    .filter(|l| l.frequency_hz <= sc.grid.fmax_hz())
+                    .map(|l| seisig::output::summary::EngineLineReport {
+                        fourier_m_s_per_hz: l.velocity_m_s * t / 2.0,
+                        track_m_s_per_hz: vel[((l.frequency_hz / sc.grid.df_hz()).round()
+                            as usize)
+                            .min(vel.len() - 1)],
+                        line: l,
+                    })
+                    .collect(),
+            }
+        }),
+        explain: Vec::new(),
     }
+}
+
+/// The engine's |V(f)| and the total (|v_z|² + |V|²)^{1/2}, (m/s)/Hz: the
+/// engine's tones and the track lines are unrelated in phase, so their
+/// expected power adds (docs/engine.md).
+pub(super) fn engine_columns(
+    s: &Spectrum,
+    engine: &[num_complex::Complex64],
+) -> (Vec<f64>, Vec<f64>) {
+    let e = Spectrum::magnitudes(engine);
+    let total = Spectrum::magnitudes(&s.velocity)
+        .iter()
+        .zip(&e)
+        .map(|(v, e)| v.hypot(*e))
+        .collect();
+    (e, total)
+}
+
+/// The engine curve's legend.
+pub(super) fn engine_label(sc: &Scenario) -> String {
+    sc.vehicle.engine().map_or(String::new(), |e| {
+        format!(
+            "engine through the air: f_0 = {} Hz, {} harmonics",
+            (e.fundamental_hz() * 1e4).round() / 1e4,
+            e.levels_db().len()
+        )
+    })
 }
 
 /// How the roughness compares with the track lines, both as one-sided

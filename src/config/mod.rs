@@ -501,20 +501,22 @@ fn engine_from_file(origin: &str, e: &EngineFile) -> Result<crate::model::Engine
             cylinders,
             strokes: e.strokes.unwrap_or(4),
         },
-        _ => {
-            return Err(table(
-                "needs either frequency_hz, or rpm and cylinders (and optionally strokes), not both",
-            ))
-        }
+        _ => return Err(table(
+            "needs either frequency_hz, or rpm and cylinders (and optionally strokes), not both",
+        )),
     };
     let coupling = match (&e.coupling_m_s_per_pa, &e.coupling_hz) {
         (CouplingValue::Constant(c), None) => Coupling::constant(*c),
         (CouplingValue::Table(c), Some(f)) => Coupling::table(f.clone(), c.clone()),
         (CouplingValue::Constant(_), Some(_)) => {
-            return Err(table("coupling_hz needs a list coupling_m_s_per_pa, one value per frequency"))
+            return Err(table(
+                "coupling_hz needs a list coupling_m_s_per_pa, one value per frequency",
+            ))
         }
         (CouplingValue::Table(_), None) => {
-            return Err(table("a list coupling_m_s_per_pa needs coupling_hz, its frequencies"))
+            return Err(table(
+                "a list coupling_m_s_per_pa needs coupling_hz, its frequencies",
+            ))
         }
     }
     .map_err(key)?;

@@ -173,7 +173,8 @@ impl Atmosphere {
         let c = -6.8346 * (T01_K / t).powf(1.261) + 4.6151;
         let h = self.relative_humidity_pct * 10f64.powf(c) / pa;
         let fr_o = pa * (24.0 + 4.04e4 * h * (0.02 + h) / (0.391 + h));
-        let fr_n = pa * tr.powf(-0.5) * (9.0 + 280.0 * h * (-4.170 * (tr.powf(-1.0 / 3.0) - 1.0)).exp());
+        let fr_n =
+            pa * tr.powf(-0.5) * (9.0 + 280.0 * h * (-4.170 * (tr.powf(-1.0 / 3.0) - 1.0)).exp());
         let f2 = f_hz * f_hz;
         8.686
             * f2
@@ -229,8 +230,12 @@ impl Coupling {
         for (i, (&f, &c)) in frequency_hz.iter().zip(&ratio_m_s_per_pa).enumerate() {
             require(&format!("coupling_hz[{i}]"), f, Bound::Within(1e-3, 1e6))
                 .map_err(|e| e.with_origin(ENGINE))?;
-            require(&format!("coupling_m_s_per_pa[{i}]"), c, Bound::Within(lo, hi))
-                .map_err(|e| e.with_origin(ENGINE))?;
+            require(
+                &format!("coupling_m_s_per_pa[{i}]"),
+                c,
+                Bound::Within(lo, hi),
+            )
+            .map_err(|e| e.with_origin(ENGINE))?;
             if i > 0 && f <= frequency_hz[i - 1] {
                 return Err(Error::invalid(
                     ENGINE,
@@ -688,7 +693,11 @@ mod tests {
         let alpha = Atmosphere::default().absorption_db_per_m(19.65);
         assert!((alpha * 1e3 - 0.0088).abs() < 5e-5, "{alpha}");
         let want = 0.25 * 10f64.powf(-alpha * 30.0 / 20.0);
-        assert!((p4 / p1 / want - 1.0).abs() < 1e-12, "{} vs {want}", p4 / p1);
+        assert!(
+            (p4 / p1 / want - 1.0).abs() < 1e-12,
+            "{} vs {want}",
+            p4 / p1
+        );
         assert!((p4 / p1 / 0.25 - 1.0).abs() < 4e-5);
         // At 8 kHz over 1 km, absorption takes 76.6 dB more (ISO 9613-2).
         let far = e.pressure_at(94.0, 7943.28, 1010.0) / e.pressure_at(94.0, 7943.28, 10.0);
@@ -707,7 +716,10 @@ mod tests {
         let e = Coupling::table(vec![10.0, 5.0], vec![1e-6, 1e-6])
             .unwrap_err()
             .to_string();
-        assert!(e.contains("coupling_hz[1]") && e.contains("must exceed"), "{e}");
+        assert!(
+            e.contains("coupling_hz[1]") && e.contains("must exceed"),
+            "{e}"
+        );
         let e = Coupling::table(vec![10.0], vec![1e-6, 1e-6])
             .unwrap_err()
             .to_string();
@@ -725,7 +737,8 @@ mod tests {
         let (t, df, n) = (0.5, 0.1, 2001);
         let spec = e.fourier_spectrum(11.8, t, df, n);
         let m = 20000;
-        let samples = e.stationary_samples(11.8, -0.5 * t + 0.5 * t / m as f64, m as f64 / t, m, None);
+        let samples =
+            e.stationary_samples(11.8, -0.5 * t + 0.5 * t / m as f64, m as f64 / t, m, None);
         let lines = e.lines(11.8);
         let max = lines[0].velocity_m_s * t / 2.0;
         for k in (0..n).step_by(37) {
@@ -738,7 +751,11 @@ mod tests {
                     x * Complex64::from_polar(t / m as f64, -w * tj)
                 })
                 .sum();
-            assert!((direct - spec[k]).norm() < 1e-6 * max, "bin {k}: {direct} vs {}", spec[k]);
+            assert!(
+                (direct - spec[k]).norm() < 1e-6 * max,
+                "bin {k}: {direct} vs {}",
+                spec[k]
+            );
         }
         // One tone alone: at 19.6 Hz, 0.05 Hz off f_0, sinc(π 0.05 T) = 0.99897
         // of v T/2 (and the image at −f_0 adds sinc(π 39.25 T) = −0.016).

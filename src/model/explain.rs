@@ -160,7 +160,12 @@ impl Explanation {
                     .contributions
                     .iter()
                     .filter(|c| c.in_total)
-                    .map(|c| (c.name.clone(), self.band_mean_square(&c.psd, w[0], w[1], last)))
+                    .map(|c| {
+                        (
+                            c.name.clone(),
+                            self.band_mean_square(&c.psd, w[0], w[1], last),
+                        )
+                    })
                     .fold((String::from("none"), 0.0), |best, x| {
                         if x.1 > best.1 {
                             x
@@ -222,7 +227,11 @@ mod tests {
         e.add_psd("white", "white", true, vec![1e-12; n]);
         e.add_psd("other model", "alt", false, vec![1.0; n]);
         let ms = e.band_mean_square(&e.contributions[0].psd, f0 - 40.0, f0 + 40.0, false);
-        assert!((ms / (a * a / 2.0) - 1.0).abs() < 0.01, "{}", ms / (a * a / 2.0));
+        assert!(
+            (ms / (a * a / 2.0) - 1.0).abs() < 0.01,
+            "{}",
+            ms / (a * a / 2.0)
+        );
         let white = e.band_mean_square(&e.contributions[1].psd, 100.0, 200.0, false);
         assert!((white / 1e-10 - 1.0).abs() < 1e-9, "{white}");
         let total = e.total();
@@ -238,8 +247,14 @@ mod tests {
 
     #[test]
     fn octaves() {
-        assert_eq!(octave_edges(200.0), vec![0.0, 5.0, 10.0, 20.0, 40.0, 80.0, 160.0, 200.0]);
-        assert_eq!(octave_edges(160.0), vec![0.0, 5.0, 10.0, 20.0, 40.0, 80.0, 160.0]);
+        assert_eq!(
+            octave_edges(200.0),
+            vec![0.0, 5.0, 10.0, 20.0, 40.0, 80.0, 160.0, 200.0]
+        );
+        assert_eq!(
+            octave_edges(160.0),
+            vec![0.0, 5.0, 10.0, 20.0, 40.0, 80.0, 160.0]
+        );
         assert_eq!(octave_edges(3.0), vec![0.0, 3.0]);
     }
 }

@@ -453,3 +453,80 @@ pub fn roughness_figure(
         size: SIZE,
     }
 }
+
+/// Add a curve (on the bins of the panel's first curve) to the figure's
+/// last panel, the velocity's; an unlabelled first curve is named as the
+/// paper's track lines, so the legend tells the two apart.
+pub fn add_curve(fig: &mut Figure, label: &str, y: Vec<f64>, colour: usize, dashed: bool) {
+    let Some(panel) = fig.panels.last_mut() else {
+        return;
+    };
+    let x = panel
+        .curves
+        .first()
+        .map(|c| c.x.clone())
+        .unwrap_or_default();
+    if let Some(first) = panel.curves.first_mut() {
+        if first.label.is_none() {
+            first.label = Some("track lines (paper's model)".into());
+        }
+    }
+    panel.curves.push(Curve {
+        label: Some(label.into()),
+        x,
+        y,
+        dashed,
+        colour: Some(colour),
+        points: false,
+    });
+}
+
+/// `spectrum --explain`: every contribution of `e` as a velocity PSD in
+/// dB re 1 (m/s)²/Hz on one panel (lines as 2|V|²/T: [`crate::model::explain`]),
+/// the ones outside the total dashed, the total first (under the others).
+pub fn explain_figure(
+    e: &crate::model::explain::Explanation,
+    title: &str,
+    subtitle: &str,
+    fmax_hz: f64,
+    log_freq: bool,
+) -> Figure {
+    let curve = |label: String, y: Vec<f64>, colour: usize, dashed: bool| Curve {
+        label: Some(label),
+        x: e.frequency_hz.clone(),
+        y,
+        dashed,
+        colour: Some(colour),
+        points: false,
+    };
+    // The total first, so that each contribution is drawn over it and
+    // shows where it makes the total.
+    let mut curves = vec![curve(
+        "total of the solid curves (PSDs added)".into(),
+        e.total(),
+        0,
+        false,
+    )];
+    curves.extend(e.contributions.iter().enumerate().map(|(i, c)| {
+        let label = if c.in_total {
+            c.label.clone()
+        } else {
+            format!("{} (not in the total)", c.label)
+        };
+        curve(label, c.psd.clone(), i + 1, !c.in_total)
+    }));
+    Figure {
+        title: title.into(),
+        subtitle: subtitle.into(),
+        x_label: "Frequency f (Hz)".into(),
+        x_range: (0.0, fmax_hz),
+        log_x: log_freq,
+        panels: vec![Panel::new(
+            format!("Velocity PSD (lines as 2|V|²/T, T = {} s)", e.window_s),
+            "(m/s)²/Hz",
+            YScale::DecibelPower,
+            curves,
+        )],
+        size: SIZE,
+    }
+}

@@ -61,6 +61,40 @@ pub struct Report {
     /// Terrain roughness against the track lines (absent without roughness).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub roughness: Option<RoughnessReport>,
+    /// The engine's lines against the track lines (absent without an engine).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub engine: Option<EngineReport>,
+    /// `--explain`: the dominant mechanism of each band (empty otherwise).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub explain: Vec<crate::model::explain::BandShare>,
+}
+
+/// The engine in a spectrum's summary ([`crate::model::engine`]).
+#[derive(Debug, Clone, Serialize)]
+pub struct EngineReport {
+    /// Fundamental, harmonics, reference distance, height, reflection.
+    pub description: String,
+    /// The coupling ratio.
+    pub coupling: String,
+    /// The firing frequency at idle, Hz (with rpm and idle_rpm).
+    pub idle_hz: Option<f64>,
+    /// Source-to-sensor slant distance, m.
+    pub slant_distance_m: f64,
+    /// The lines up to fmax, with their Fourier amplitude v T/2 and the
+    /// track lines' |v_z| at the same bin.
+    pub lines: Vec<EngineLineReport>,
+}
+
+/// One engine line in the summary.
+#[derive(Debug, Clone, Serialize)]
+pub struct EngineLineReport {
+    /// The line at the sensor.
+    #[serde(flatten)]
+    pub line: crate::model::engine::EngineLine,
+    /// Its Fourier amplitude over the window, v T/2, (m/s)/Hz.
+    pub fourier_m_s_per_hz: f64,
+    /// The track lines' |v_z| at the nearest bin, (m/s)/Hz.
+    pub track_m_s_per_hz: f64,
 }
 
 /// Terrain roughness in a spectrum's summary: what it is and how it
@@ -335,6 +369,57 @@ pub fn human(r: &Report) -> String {
             "  mean square in V/a ± 1/T: roughness / track = {:.3e}; the roughness PSD peaks at {:.1} Hz",
             g.band_power_ratio, g.roughness_peak_hz
         ));
+    }
+    if let Some(e) = &r.engine {
+        line(String::new());
+        line(format!("engine through the air: {}", e.description));
+        line(format!(
+            "  coupling {}; slant distance {:.3} m{}",
+            e.coupling,
+            e.slant_distance_m,
+            e.idle_hz
+                .map(|f| format!("; at idle f_0 = {f:.4} Hz (not modelled)"))
+                .unwrap_or_default()
+        ));
+        line(format!(
+            "  {:>3}  {:>9}  {:>6}  {:>10}  {:>10}  {:>10}  {:>12}  {:>12}",
+            "m",
+            "f (Hz)",
+            "L (dB)",
+            "p (Pa)",
+            "α (dB/km)",
+            "v (m/s)",
+            "vT/2 (m/s/Hz)",
+            "track |v_z|"
+        ));
+        for l in &e.lines {
+            let x = &l.line;
+            line(format!(
+                "  {:>3}  {:>9.3}  {:>6.1}  {:>10.4e}  {:>10.4}  {:>10.4e}  {:>12.4e}  {:>12.4e}",
+                x.harmonic,
+                x.frequency_hz,
+                x.level_db,
+                x.pressure_pa,
+                x.absorption_db_per_km,
+                x.velocity_m_s,
+                l.fourier_m_s_per_hz,
+                l.track_m_s_per_hz
+            ));
+        }
+    }
+    if !r.explain.is_empty() {
+        line(String::new());
+        line("which mechanism dominates (mean square of each band, PSDs added):".into());
+        for b in &r.explain {
+            line(format!(
+                "  {:>6.1}-{:<6.1} Hz  {:<22} {:>5.1} %  (total rms {:.3e} m/s)",
+                b.from_hz,
+                b.to_hz,
+                b.dominant,
+                100.0 * b.share,
+                b.total_rms_m_s
+            ));
+        }
     }
     if !r.outputs.is_empty() {
         line(String::new());

@@ -5,6 +5,7 @@ mod cli;
 mod detect;
 mod detect_chain;
 mod dispersion;
+mod engine;
 mod exact;
 mod figures;
 mod full_wave;
