@@ -112,7 +112,10 @@ pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
         let fig = explain_figure(
             &e,
             &format!("Which mechanism dominates where: {}", sc.vehicle.name()),
-            &subtitle(&[case], &ground_name, true),
+            &format!(
+                "{}   lines as 2|V|²/T",
+                subtitle(&[case], &ground_name, true)
+            ),
             sc.grid.fmax_hz(),
             args.log_freq,
         );

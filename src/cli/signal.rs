@@ -249,6 +249,19 @@ pub fn record(args: &SignalArgs) -> Result<(Record, String, String, f64, [String
             args.seed
         );
     }
+    if let Some(e) = sc.vehicle.engine() {
+        rough_text.push_str(&format!(
+            "  engine through the air: {}; {}\n",
+            e.describe(),
+            match args.offset {
+                None => format!(
+                    "its tones at ρ = {} m below f_s/2 are in the record, stationary",
+                    args.range
+                ),
+                Some(_) => "its tones are in the record, delayed by r(t)/c_air (Doppler-shifted), from the middle of the axles".into(),
+            }
+        ));
+    }
     if let Some(level) = args.noise {
         signal::add_noise(&mut r, level, args.seed)?;
     }

@@ -185,6 +185,19 @@ impl Explanation {
     }
 }
 
+/// One-third-octave bands (lower edge, centre, upper edge), Hz: the
+/// centres 1000 · 10^(k/10) (IEC 61260's base-ten series), from the band
+/// of 5 Hz to the last whose centre is at most `fmax_hz` (its upper edge
+/// then clipped to `fmax_hz`).
+pub fn third_octave_bands(fmax_hz: f64) -> Vec<(f64, f64, f64)> {
+    let half = 10f64.powf(0.05);
+    (-23..=40)
+        .map(|k| 1000.0 * 10f64.powf(k as f64 / 10.0))
+        .filter(|&c| c <= fmax_hz * (1.0 + 1e-9))
+        .map(|c| (c / half, c, (c * half).min(fmax_hz)))
+        .collect()
+}
+
 /// The summary's bands: octaves from 5 Hz (0-5, 5-10, 10-20, …) up to
 /// `fmax_hz`, the last ending there.
 pub fn octave_edges(fmax_hz: f64) -> Vec<f64> {
@@ -243,6 +256,16 @@ mod tests {
         let tone = e.band_mean_square(&e.contributions[0].psd, 30.0, 70.0, false);
         let want = tone / (tone + e.band_mean_square(&e.contributions[1].psd, 30.0, 70.0, false));
         assert!((bands[1].share - want).abs() < 1e-12 && (want - 5.0 / 6.0).abs() < 0.01);
+    }
+
+    #[test]
+    fn third_octaves() {
+        let b = third_octave_bands(200.0);
+        // 5, 6.3, 8, 10, ..., 200 Hz: 17 bands; edges a factor 10^0.05 from the centre.
+        assert_eq!(b.len(), 17);
+        assert!((b[0].1 - 5.0119).abs() < 1e-4 && (b[16].1 - 199.53).abs() < 0.01);
+        assert!((b[3].2 / b[3].0 - 10f64.powf(0.1)).abs() < 1e-12);
+        assert_eq!(b[16].2, 200.0);
     }
 
     #[test]

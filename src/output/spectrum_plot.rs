@@ -515,18 +515,43 @@ pub fn explain_figure(
         };
         curve(label, c.psd.clone(), i + 1, !c.in_total)
     }));
+    // Below: each curve's mean square in one-third-octave bands, at the
+    // bands' centres: which mechanism holds a band, at a glance.
+    let bands = crate::model::explain::third_octave_bands(fmax_hz);
+    let centres: Vec<f64> = bands.iter().map(|b| b.1).collect();
+    let band_curves: Vec<Curve> = curves
+        .iter()
+        .map(|c| Curve {
+            label: None,
+            x: centres.clone(),
+            y: bands
+                .iter()
+                .map(|&(lo, _, hi)| e.band_mean_square(&c.y, lo, hi, hi >= fmax_hz))
+                .collect(),
+            points: false,
+            ..c.clone()
+        })
+        .collect();
     Figure {
         title: title.into(),
         subtitle: subtitle.into(),
         x_label: "Frequency f (Hz)".into(),
         x_range: (0.0, fmax_hz),
         log_x: log_freq,
-        panels: vec![Panel::new(
-            format!("Velocity PSD (lines as 2|V|²/T, T = {} s)", e.window_s),
-            "(m/s)²/Hz",
-            YScale::DecibelPower,
-            curves,
-        )],
-        size: SIZE,
+        panels: vec![
+            Panel::new(
+                "Velocity PSD",
+                "(m/s)²/Hz",
+                YScale::DecibelPower,
+                curves,
+            ),
+            Panel::new(
+                "Mean square, 1/3 octave",
+                "(m/s)²",
+                YScale::DecibelPower,
+                band_curves,
+            ),
+        ],
+        size: (SIZE.0, SIZE.1 + PANEL_HEIGHT),
     }
 }
