@@ -539,12 +539,7 @@ pub fn explain_figure(
         x_range: (0.0, fmax_hz),
         log_x: log_freq,
         panels: vec![
-            Panel::new(
-                "Velocity PSD",
-                "(m/s)²/Hz",
-                YScale::DecibelPower,
-                curves,
-            ),
+            Panel::new("Velocity PSD", "(m/s)²/Hz", YScale::DecibelPower, curves),
             Panel::new(
                 "Mean square, 1/3 octave",
                 "(m/s)²",
