@@ -377,3 +377,18 @@ pub struct DriveArgs {
     )]
     pub to: f64,
 }
+
+/// Take a vehicle's `[engine]` out of a command that models the track
+/// lines only (`sweep`, `detect`), saying so on stderr, so that its
+/// steady-state and pass-by paths agree (a pass-by record would carry the
+/// engine's tones, the steady-state lines would not).
+pub fn without_engine(sc: &mut Scenario, command: &str) {
+    if sc.vehicle.engine().is_some() {
+        eprintln!(
+            "seisig: note: {}: the [engine] table is not used by `{command}` (the track lines only; \
+             `spectrum` and `signal` include it)",
+            sc.vehicle.name()
+        );
+        sc.vehicle = sc.vehicle.clone().with_engine(None);
+    }
+}

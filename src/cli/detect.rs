@@ -493,6 +493,7 @@ pub fn run(args: &DetectArgs) -> Result<Outcome> {
                 geometry: None,
             };
             let (mut sc, vsrc, gsrc, gname) = scenario_unchecked(v, o, &model)?;
+            super::args::without_engine(&mut sc, "detect");
             fit_window(&mut sc, spec.sample_rate_hz)?;
             refuse_costly(&sc)?;
             scenarios.push((sc, vsrc, gsrc, gname));

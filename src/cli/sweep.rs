@@ -210,7 +210,8 @@ fn plan(args: &SweepArgs) -> Result<Plan> {
         transform: args.transform.into(),
         geometry,
     };
-    let (base, vsrc, gsrc, ground_name) = scenario(&args.vehicle, o, &args.model)?;
+    let (mut base, vsrc, gsrc, ground_name) = scenario(&args.vehicle, o, &args.model)?;
+    super::args::without_engine(&mut base, "sweep");
     let losses = match &args.loss_factor {
         Some(text) => parse_values("--loss-factor", text)?,
         None => vec![base.ground().loss_factor()],

@@ -361,3 +361,44 @@ fn bad_engine_table_names_the_key() {
         );
     }
 }
+
+/// What does not take an engine says so: two vehicles, `--compare-green`
+/// (refused), `sweep` (a note on stderr, the track lines only).
+#[test]
+fn engine_refusals_and_notes() {
+    let dir = tempfile::tempdir().unwrap();
+    for (args, want) in [
+        (
+            vec!["spectrum", "--vehicle", "leopard1", "--vehicle", EXAMPLE],
+            "a vehicle with an [engine] table takes one --vehicle",
+        ),
+        (
+            vec!["spectrum", "--vehicle", EXAMPLE, "--compare-green"],
+            "--compare-green compares the ground's Green's functions",
+        ),
+    ] {
+        let out = seisig(dir.path()).args(&args).output().unwrap();
+        assert!(!out.status.success());
+        assert!(
+            String::from_utf8_lossy(&out.stderr).contains(want),
+            "{args:?}"
+        );
+    }
+    let out = seisig(dir.path())
+        .args([
+            "sweep",
+            "--vehicle",
+            EXAMPLE,
+            "--speed",
+            "3:4:1",
+            "--out",
+            "sw",
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success() && err.contains("is not used by `sweep`"),
+        "{err}"
+    );
+}
