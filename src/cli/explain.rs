@@ -7,7 +7,6 @@
 //! mechanism is one more `add_lines` (a deterministic spectrum) or
 //! `add_psd` (a random one) there.
 
-use super::args::{scenario, Overrides};
 use super::files::{csv_png_outputs, default_stem, input_paths, unique_stems};
 use super::spectrum::{
     destinations, engine_label, engine_spectrum, report, Computed, SpectrumArgs,
@@ -19,7 +18,7 @@ use seisig::model::{Roughness, Scenario, Spectrum};
 use seisig::output::atomic::{self, Destination};
 use seisig::output::spectrum_plot::{explain_figure, subtitle, Case};
 use seisig::output::{csv, guard, plot, summary};
-use seisig::{Error, Result};
+use seisig::Result;
 
 /// The contributions of `sc` (with `roughness`, if any): the track lines
 /// by Eq 11 on the half space (the paper's model; in the total unless the
@@ -71,17 +70,8 @@ pub fn contributions(
 
 /// Run `seisig spectrum --explain`.
 pub fn run(args: &SpectrumArgs) -> Result<Outcome> {
-    let [vehicle] = args.vehicle.as_slice() else {
-        return Err(Error::Usage("--explain takes one --vehicle".into()));
-    };
-    let o = Overrides {
-        range_m: args.range,
-        speed_m_s: args.overrides.speed,
-        loss_factor: args.overrides.loss_factor,
-        transform: args.transform.into(),
-        geometry: None,
-    };
-    let (mut sc, vsrc, gsrc, ground_name) = scenario(vehicle, o, &args.model)?;
+    let (mut sc, vsrc, gsrc, ground_name) =
+        super::spectrum::single_scenario(args, "--explain", args.transform.into())?;
     let roughness = super::args::roughness(&args.roughness, &args.model.ground, &mut sc)?;
     let stem = default_stem(&unique_stems(&[&vsrc]), &gsrc, sc.range_m) + "_explain";
     let (csv_dest, png_dest) = destinations(args, &stem);

@@ -679,9 +679,9 @@ fn roughness_report(
 fn welch(args: &SpectrumArgs) -> Result<Outcome> {
     use super::welch::{psd_figure, psd_files, psd_of};
     use seisig::output::record::sidecar;
-    let [vehicle] = args.vehicle.as_slice() else {
+    if args.vehicle.len() != 1 {
         return Err(Error::Usage("--estimator welch takes one --vehicle".into()));
-    };
+    }
     // What the Welch estimate does not use is refused, not ignored.
     let unused = [
         (
@@ -700,14 +700,8 @@ fn welch(args: &SpectrumArgs) -> Result<Outcome> {
             "{flag} does not apply with --estimator welch"
         )));
     }
-    let o = Overrides {
-        range_m: args.range,
-        speed_m_s: args.overrides.speed,
-        loss_factor: args.overrides.loss_factor,
-        transform: Transform::Exact,
-        geometry: None,
-    };
-    let (sc, vsrc, gsrc, ground_name) = scenario(vehicle, o, &args.model)?;
+    let (sc, vsrc, gsrc, ground_name) =
+        single_scenario(args, "--estimator welch", Transform::Exact)?;
     let stem = default_stem(&unique_stems(&[&vsrc]), &gsrc, sc.range_m) + "_welch";
     let (csv_dest, png_dest) = destinations(args, &stem);
     let side_path = match &csv_dest {
@@ -760,20 +754,32 @@ fn welch(args: &SpectrumArgs) -> Result<Outcome> {
     super::finish(&text, to_stdout.then_some(csv.as_slice()))
 }
 
-/// `spectrum --compare-green`.
-fn compare_green(args: &SpectrumArgs) -> Result<Outcome> {
-    use seisig::output::spectrum_plot::compare_green_figure;
+/// The scenario of a one-vehicle mode of `spectrum` (`mode`: `--explain`,
+/// `--compare-green`, `--estimator welch`): the one `--vehicle` at
+/// `--range`, with `--speed` and `--loss-factor`, Eq 2 by `transform`.
+pub(super) fn single_scenario(
+    args: &SpectrumArgs,
+    mode: &str,
+    transform: Transform,
+) -> Result<(Scenario, Source, Source, String)> {
     let [vehicle] = args.vehicle.as_slice() else {
-        return Err(Error::Usage("--compare-green takes one --vehicle".into()));
+        return Err(Error::Usage(format!("{mode} takes one --vehicle")));
     };
     let o = Overrides {
         range_m: args.range,
         speed_m_s: args.overrides.speed,
         loss_factor: args.overrides.loss_factor,
-        transform: args.transform.into(),
+        transform,
         geometry: None,
     };
-    let (mut sc, vsrc, gsrc, ground_name) = scenario(vehicle, o, &args.model)?;
+    scenario(vehicle, o, &args.model)
+}
+
+/// `spectrum --compare-green`.
+fn compare_green(args: &SpectrumArgs) -> Result<Outcome> {
+    use seisig::output::spectrum_plot::compare_green_figure;
+    let (mut sc, vsrc, gsrc, ground_name) =
+        single_scenario(args, "--compare-green", args.transform.into())?;
     let stem = default_stem(&unique_stems(&[&vsrc]), &gsrc, sc.range_m) + "_green";
     let (csv_dest, png_dest) = destinations(args, &stem);
     guard::check(

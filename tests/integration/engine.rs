@@ -8,19 +8,9 @@ use seisig::model::engine::{Atmosphere, Coupling, Engine, Fundamental};
 use seisig::model::Scenario;
 use seisig::signal::{self, PassBy};
 
-use crate::reference::seisig;
+use crate::reference::{run_ok, seisig};
 
 const EXAMPLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/leopard1_engine.toml");
-
-fn run_ok(dir: &std::path::Path, args: &[&str]) -> String {
-    let out = seisig(dir).args(args).output().unwrap();
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
-}
 
 fn csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
     let text = std::fs::read_to_string(path).unwrap();

@@ -29,6 +29,17 @@ pub fn seisig(dir: &std::path::Path) -> assert_cmd::Command {
     c
 }
 
+/// Run the binary in `dir` with `args`, asserting success; its stdout.
+pub fn run_ok(dir: &std::path::Path, args: &[&str]) -> String {
+    let out = seisig(dir).args(args).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
 /// Magnitudes of a column.
 pub fn mag(col: &[num_complex::Complex64]) -> Vec<f64> {
     Spectrum::magnitudes(col)

@@ -11,7 +11,7 @@ use seisig::model::roughness::{
 use seisig::model::{Grid, RayleighGreen};
 use seisig::signal::{self, Record, Taper, Unit};
 
-use crate::reference::{paper_case, seisig};
+use crate::reference::{paper_case, run_ok};
 
 /// E|v|² = |G|² |F_t/z|² |Σ e^{−iωE_1n/V}|² G_d(f/V)/V, each factor from
 /// its own stage (Eq 11's pointwise form, Eq 7, Eq 10's direct sum) and
@@ -193,16 +193,6 @@ fn coherence_scales_the_power() {
         assert!((zero[k] / one[k] - 0.5).abs() < 1e-12);
     }
     assert_eq!(left_right_factor(0.4), 0.7);
-}
-
-fn run_ok(dir: &std::path::Path, args: &[&str]) -> String {
-    let out = seisig(dir).args(args).output().unwrap();
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
 }
 
 /// `spectrum --roughness C`: the five columns of the paper's spectrum, the
