@@ -392,3 +392,45 @@ fn engine_refusals_and_notes() {
         "{err}"
     );
 }
+
+/// `--explain --green full`: Eq 11's curve stays for comparison but the
+/// full wave field's counts in the total instead (the total is the full
+/// field plus the engine, not Eq 11 too).
+#[test]
+fn explain_with_the_full_field_counts_it_instead_of_eq11() {
+    let dir = tempfile::tempdir().unwrap();
+    run_ok(
+        dir.path(),
+        &[
+            "spectrum",
+            "--vehicle",
+            EXAMPLE,
+            "--green",
+            "full",
+            "--explain",
+            "--csv",
+            "f.csv",
+            "--png",
+            "f.png",
+        ],
+    );
+    let (h, rows) = csv(&dir.path().join("f.csv"));
+    assert_eq!(
+        h[1..],
+        [
+            "track_eq11_psd_m2_s2_per_hz",
+            "track_full_psd_m2_s2_per_hz",
+            "engine_psd_m2_s2_per_hz",
+            "total_psd_m2_s2_per_hz"
+        ]
+    );
+    let mut differ = 0;
+    for r in rows.iter().skip(1) {
+        assert!((r[2] + r[3] - r[4]).abs() <= 1e-12 * r[4], "{r:?}");
+        differ += usize::from((r[1] - r[2]).abs() > 1e-3 * r[2]);
+    }
+    assert!(
+        differ > 100,
+        "Eq 11 and the full field should differ: {differ} bins"
+    );
+}
