@@ -5,6 +5,8 @@ pub mod axles;
 pub mod body;
 pub mod check;
 pub mod decimal;
+pub mod engine;
+pub mod explain;
 pub mod fft;
 pub mod ground;
 pub mod hankel;
@@ -25,6 +27,7 @@ pub mod vehicle;
 
 pub use axles::Axles;
 pub use body::Body;
+pub use engine::{Atmosphere, Coupling, Engine, Fundamental};
 pub use ground::{Ground, RayleighSpeed, WaveSpeeds};
 pub use link_profile::{FourierSeries, LinkTable};
 pub use note::Note;

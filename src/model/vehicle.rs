@@ -55,6 +55,8 @@ pub struct Vehicle {
     contact_length_m: Option<f64>,
     /// The body over each wheel station (default: held still, the paper's).
     body: Body,
+    /// The engine as an acoustic source (None: none, the paper's model).
+    engine: Option<super::engine::Engine>,
 }
 
 impl Vehicle {
@@ -115,6 +117,7 @@ impl Vehicle {
             profile,
             contact_length_m: None,
             body: Body::Still,
+            engine: None,
         })
     }
 
@@ -179,6 +182,18 @@ impl Vehicle {
             .map(|l| super::roughness::check_contact_length("wheel.contact_length_m", l))
             .transpose()?;
         Ok(self)
+    }
+
+    /// The engine whose sound couples into the ground
+    /// ([`super::engine`]; None: the paper's model, no engine).
+    pub fn engine(&self) -> Option<&super::engine::Engine> {
+        self.engine.as_ref()
+    }
+
+    /// The same vehicle with an engine (or none).
+    pub fn with_engine(mut self, engine: Option<super::engine::Engine>) -> Self {
+        self.engine = engine;
+        self
     }
 
     /// The same vehicle at another speed (checked).
