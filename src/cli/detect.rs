@@ -278,7 +278,13 @@ impl Setting<'_> {
 
     /// The detectors on the band and the vehicle's lines, with the digitiser.
     fn detector(&self, sc: &Scenario) -> Result<Detector> {
-        let det = Detector::new(self.spec, self.noise, self.geophone, sc.vehicle.track_hz())?;
+        let det = Detector::for_profile(
+            self.spec,
+            self.noise,
+            self.geophone,
+            sc.vehicle.track_hz(),
+            sc.vehicle.profile().shape(),
+        )?;
         match self.digitiser {
             Some(d) => det.with_digitiser(d),
             None => Ok(det),
@@ -628,7 +634,8 @@ pub fn run(args: &DetectArgs) -> Result<Outcome> {
                 let track_hz = at.vehicle.track_hz();
                 // No line of the vehicle in the band (the comb's own test):
                 // no detection at this speed, not an error of the whole map.
-                let tuned = if spec.comb_bins(track_hz).is_empty() {
+                let shape = at.vehicle.profile().shape();
+                let tuned = if spec.comb_bins_for(track_hz, shape).is_empty() {
                     None
                 } else {
                     Some(setting.tune(&at)?)

@@ -19,9 +19,10 @@
 //!
 //! is then exactly χ² with 2M degrees of freedom (M = |K| bins). The energy
 //! detector takes K = every bin with f_lo ≤ f_k ≤ f_hi; the comb detector
-//! the bin nearest each track line n V/a in [f_lo, f_hi] that the half-sine
-//! input excites (n = 1 and the even n: the odd harmonics above the first
-//! are zero, PHYSICS.md), each bin once. The threshold is
+//! the bin nearest each track line n V/a in [f_lo, f_hi] that the profile
+//! excites (for the half-sine n = 1 and the even n: the odd harmonics above
+//! the first are zero, PHYSICS.md; for a link table or a Fourier series the
+//! lines of [`EXCITED_FRACTION`] or more of the largest), each bin once. The threshold is
 //! η = χ²_{2M} inverse survival at P_fa, with P_fa per window
 //! = (false alarms per hour) × T_w / 3600 for back-to-back windows. With a
 //! deterministic signal s_j added, D is noncentral χ²_{2M}(λ),
@@ -43,7 +44,7 @@ pub use noise::{NoiseModel, Peterson, DETECT};
 use std::f64::consts::TAU;
 
 use crate::model::check::fmt_value;
-use crate::model::track_input::half_sine_coefficient;
+use crate::model::track_input::{half_sine_coefficient, ProfileShape};
 use crate::model::Scenario;
 use crate::signal::{real_dft, Digitiser, Geophone, SteadyState};
 use crate::{Error, Result};
@@ -157,21 +158,62 @@ impl DetectorSpec {
             .collect()
     }
 
-    /// The comb's bins: the bin nearest each excited track line n f_tr in
-    /// the band (n = 1 and even n), each once, in increasing order.
+    /// The comb's bins for the paper's half-sine profile: the bin nearest
+    /// each excited track line n f_tr in the band (n = 1 and even n), each
+    /// once, in increasing order.
     pub fn comb_bins(&self, track_hz: f64) -> Vec<usize> {
+        self.comb_bins_for(track_hz, &ProfileShape::HalfSine)
+    }
+
+    /// The comb's bins for a vehicle whose link or tread profile is
+    /// `shape`: the bin nearest each track line m f_tr in the band that
+    /// the profile excites ([`excited_orders`]), each once, increasing.
+    pub fn comb_bins_for(&self, track_hz: f64, shape: &ProfileShape) -> Vec<usize> {
         let n = self.samples();
         let df = self.sample_rate_hz / n as f64;
-        let mut bins: Vec<usize> = (1..)
-            .map(|m| (m, m as f64 * track_hz))
-            .take_while(|&(_, f)| f <= self.band_hi_hz)
-            .filter(|&(m, f)| f >= self.band_lo_hz && half_sine_coefficient(m).is_some())
-            .map(|(_, f)| (f / df).round() as usize)
+        let orders: Vec<usize> = (1..)
+            .take_while(|&m| m as f64 * track_hz <= self.band_hi_hz)
+            .filter(|&m| m as f64 * track_hz >= self.band_lo_hz)
+            .collect();
+        let mut bins: Vec<usize> = excited_orders(shape, &orders)
+            .into_iter()
+            .map(|m| (m as f64 * track_hz / df).round() as usize)
             .filter(|&k| k >= 1 && 2 * k < n)
             .collect();
         bins.dedup();
         bins
     }
+}
+
+/// A line of a tabulated or Fourier profile belongs to the comb when its
+/// coefficient |c_m| is at least this fraction of the largest |c_m| among
+/// the candidate orders: a table's nominally absent harmonics (a tabulated
+/// half-sine's odd orders, ~π²/(2n²) of its lines) stay out.
+pub const EXCITED_FRACTION: f64 = 1e-3;
+
+/// The orders among `orders` (each ≥ 1) that `shape` excites. For the
+/// half-sine exactly n = 1 and the even n (PHYSICS.md; its odd orders
+/// above the first vanish identically); for a table or a Fourier series the
+/// orders whose |c_m| reaches [`EXCITED_FRACTION`] of the largest.
+pub fn excited_orders(shape: &ProfileShape, orders: &[usize]) -> Vec<usize> {
+    if let ProfileShape::HalfSine = shape {
+        return orders
+            .iter()
+            .copied()
+            .filter(|&m| half_sine_coefficient(m).is_some())
+            .collect();
+    }
+    let size: Vec<f64> = orders
+        .iter()
+        .map(|&m| shape.coefficient(m).map_or(0.0, |c| c.norm()))
+        .collect();
+    let largest = size.iter().copied().fold(0.0, f64::max);
+    orders
+        .iter()
+        .zip(&size)
+        .filter(|&(_, &c)| largest > 0.0 && c >= EXCITED_FRACTION * largest)
+        .map(|(&m, _)| m)
+        .collect()
 }
 
 /// Which detector.
@@ -210,18 +252,32 @@ pub struct Detector {
 
 impl Detector {
     /// Set up `spec` against `noise` (through `geophone` if given) for a
-    /// vehicle whose track line is `track_hz`: the energy detector on every
-    /// bin of the band, the comb on the lines in it.
+    /// vehicle whose track line is `track_hz` on the paper's half-sine
+    /// profile: the energy detector on every bin of the band, the comb on
+    /// the lines in it.
     pub fn new(
         spec: DetectorSpec,
         noise: &NoiseModel,
         geophone: Option<&Geophone>,
         track_hz: f64,
     ) -> Result<Self> {
+        Self::for_profile(spec, noise, geophone, track_hz, &ProfileShape::HalfSine)
+    }
+
+    /// [`Detector::new`] for a vehicle whose link or tread profile is
+    /// `shape`: the comb on the lines that profile excites
+    /// ([`DetectorSpec::comb_bins_for`]).
+    pub fn for_profile(
+        spec: DetectorSpec,
+        noise: &NoiseModel,
+        geophone: Option<&Geophone>,
+        track_hz: f64,
+        shape: &ProfileShape,
+    ) -> Result<Self> {
         spec.validate()?;
         noise.check_band(spec.band_lo_hz, spec.band_hi_hz)?;
         let energy_bins = spec.band_bins();
-        let comb_bins = spec.comb_bins(track_hz);
+        let comb_bins = spec.comb_bins_for(track_hz, shape);
         if !energy_bins.is_empty() && comb_bins.is_empty() {
             return Err(Error::Usage(format!(
                 "no track line n x V/a (V/a = {:.4} Hz) lies in the band {} to {} Hz: \

@@ -512,3 +512,77 @@ fn record_mode_detects_the_pass_by_and_no_more_noise_than_designed() {
         "{strongest:?}"
     );
 }
+
+/// The comb follows the vehicle's own profile (issue 16's link tables):
+/// a Fourier profile with only its third harmonic (c_3 = 1/2, every other
+/// c_m = 0) puts the comb on 3 f_tr alone; a finely tabulated half-sine
+/// keeps the half-sine's lines (n = 1 and even: a table sampled uniformly
+/// and symmetrically under a half-period shift has no odd lines below its
+/// node count, PHYSICS.md's half-sine series).
+#[test]
+fn the_comb_takes_the_lines_the_profile_excites() {
+    use seisig::model::link_profile::{FourierSeries, LinkTable};
+    use seisig::model::track_input::ProfileShape;
+    let sp = spec(1.0, 1024.0, 1.0, 100.0, 1.0);
+    let third = FourierSeries::from_cos_sin(0.0, &[0.0, 0.0, 1.0], &[], ["m", "c", "s"]).unwrap();
+    assert_eq!(sp.comb_bins_for(10.0, &ProfileShape::Fourier(third)), [30]);
+    let n = 1000;
+    let phase: Vec<f64> = (0..n).map(|j| j as f64 / n as f64).collect();
+    let height: Vec<f64> = phase.iter().map(|&u| (TAU * u).sin().max(0.0)).collect();
+    let table = LinkTable::new(&phase, &height, "phase", "heights_m").unwrap();
+    assert_eq!(
+        sp.comb_bins_for(10.0, &ProfileShape::Table(table)),
+        sp.comb_bins(10.0)
+    );
+    assert_eq!(sp.comb_bins(10.0), [10, 20, 40, 60, 80, 100]);
+}
+
+/// `detect` on the example link table (a flat link with a dip at the gap:
+/// odd lines of its own) puts its comb on the odd lines too.
+#[test]
+fn detect_puts_a_link_tables_comb_on_its_odd_lines() {
+    let dir = tempfile::tempdir().unwrap();
+    let links = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/leopard1_links.toml");
+    succeeds(seisig(dir.path()).args([
+        "detect",
+        "--vehicle",
+        links,
+        "--noise",
+        "white:1e-12",
+        "--band",
+        "1:100",
+        "--csv",
+        "pd.csv",
+    ]));
+    let side: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("pd.csv.json")).unwrap())
+            .unwrap();
+    let text = side.to_string();
+    let f_tr = 3.9 / 0.169;
+    let lines: Vec<f64> = find_comb_lines(&side);
+    assert!(!lines.is_empty(), "{text}");
+    for m in [1.0, 2.0, 3.0, 4.0] {
+        let df = lines
+            .iter()
+            .map(|l| (l - m * f_tr).abs())
+            .fold(f64::MAX, f64::min);
+        assert!(df < 1.0, "no comb line near {m} x f_tr in {lines:?}");
+    }
+}
+
+/// Every number under a "comb_lines_hz" key anywhere in `v`.
+fn find_comb_lines(v: &serde_json::Value) -> Vec<f64> {
+    match v {
+        serde_json::Value::Object(m) => m
+            .iter()
+            .flat_map(|(k, x)| match (k.as_str(), x) {
+                ("comb_lines_hz", serde_json::Value::Array(a)) => {
+                    a.iter().filter_map(|y| y.as_f64()).collect()
+                }
+                _ => find_comb_lines(x),
+            })
+            .collect(),
+        serde_json::Value::Array(a) => a.iter().flat_map(find_comb_lines).collect(),
+        _ => vec![],
+    }
+}
