@@ -14,17 +14,22 @@ use super::spectrum::{
 use super::Outcome;
 use seisig::model::explain::{octave_edges, Explanation};
 use seisig::model::pipeline::GreenFunction;
-use seisig::model::{Roughness, Scenario, Spectrum};
+use seisig::model::track_input::{Profile, ProfileShape};
+use seisig::model::{Body, Roughness, Scenario, Spectrum, Vehicle};
 use seisig::output::atomic::{self, Destination};
 use seisig::output::spectrum_plot::{explain_figure, subtitle, Case};
 use seisig::output::{csv, guard, plot, summary};
 use seisig::Result;
 
 /// The contributions of `sc` (with `roughness`, if any): the track lines
-/// by Eq 11 on the half space (the paper's model; in the total unless the
-/// scenario uses the full wave field, which then takes its place), the
-/// terrain roughness's expected PSD, the engine's lines. Returns the list
-/// and the spectrum that counts in the total (for the summary).
+/// of the paper's model (half-sine links, body still, Eq 11 on the half
+/// space); where the vehicle has its own link profile or a 2-DOF body,
+/// its track lines by Eq 11 beside them; where the scenario uses the full
+/// wave field, its track lines by that field; the terrain roughness's
+/// expected PSD; the engine's lines. The last track-line curve is the one
+/// in the total (each replaces the one before: they are the same lines
+/// under a fuller model, not added sources). Returns the list and the
+/// spectrum that counts in the total (for the summary).
 pub fn contributions(
     sc: &Scenario,
     ground_name: &str,
@@ -34,15 +39,31 @@ pub fn contributions(
     let mut ray_sc = sc.clone();
     ray_sc.green = GreenFunction::Rayleigh;
     ray_sc.site = seisig::Site::half_space(*sc.ground());
-    let ray = ray_sc.compute()?;
-    let mut e = Explanation::new(ray.frequency_hz.clone(), sc.grid.window_s());
+    let own = own_vehicle_label(&sc.vehicle);
+    let mut paper_sc = ray_sc.clone();
+    if own.is_some() {
+        paper_sc.vehicle = paper_vehicle(&sc.vehicle)?;
+    }
+    let paper = paper_sc.compute()?;
+    let mut e = Explanation::new(paper.frequency_hz.clone(), sc.grid.window_s());
     e.add_lines(
         "track lines, Eq 11 (paper's model)",
         "track_eq11",
-        !full,
-        &ray.velocity,
+        !full && own.is_none(),
+        &paper.velocity,
     );
-    let counted = if full {
+    let mut counted = paper;
+    if let Some(label) = own {
+        let s = ray_sc.compute()?;
+        e.add_lines(
+            &format!("track lines, {label}, Eq 11"),
+            "track_vehicle_eq11",
+            !full,
+            &s.velocity,
+        );
+        counted = s;
+    }
+    if full {
         let s = sc.compute()?;
         e.add_lines(
             &format!("track lines, full wave field of {ground_name}"),
@@ -50,10 +71,8 @@ pub fn contributions(
             true,
             &s.velocity,
         );
-        s
-    } else {
-        ray
-    };
+        counted = s;
+    }
     if let Some(r) = roughness {
         e.add_psd(
             &format!("terrain roughness, expected PSD: {}", r.label()),
@@ -66,6 +85,31 @@ pub fn contributions(
         e.add_lines(&engine_label(sc), "engine", true, &v);
     }
     Ok((e, counted))
+}
+
+/// What sets `vehicle` apart from the paper's model of it (its own link
+/// or tread profile, a 2-DOF body), None if nothing does.
+fn own_vehicle_label(vehicle: &Vehicle) -> Option<String> {
+    let mut parts = Vec::new();
+    let shape = vehicle.profile().shape();
+    if !matches!(shape, ProfileShape::HalfSine) {
+        parts.push(format!("{} link profile", shape.name()));
+    }
+    if let Body::TwoDof { .. } = vehicle.body() {
+        parts.push("2-DOF body".to_string());
+    }
+    (!parts.is_empty()).then(|| parts.join(", "))
+}
+
+/// `vehicle` as the paper models it: half-sine links of the same pitch
+/// and height (a table's or a series' peak-to-peak), body still.
+fn paper_vehicle(vehicle: &Vehicle) -> Result<Vehicle> {
+    let p = vehicle.profile();
+    let half_sine = Profile::new(ProfileShape::HalfSine, p.pitch_m(), p.height_m())?;
+    Ok(vehicle
+        .clone()
+        .with_profile(half_sine)
+        .with_body(Body::Still))
 }
 
 /// Run `seisig spectrum --explain`.

@@ -334,3 +334,70 @@ fn cli_body_flag_and_file_errors() {
         assert!(e.contains(want) && !e.contains('\n'), "{e}\n  wanted: {want}");
     }
 }
+
+/// Read a CSV of numbers: its header and rows.
+fn read_csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
+
+/// `--explain` on a vehicle with a link table and a 2-DOF body: the
+/// paper's model (half-sine of the same pitch and peak-to-peak height,
+/// body still: the built-in Leopard 1, whose height is the table's 1 cm) is
+/// drawn but not counted; the vehicle's own lines are, and each column is
+/// 2|v_z|²/T of the plain spectrum of that vehicle.
+#[test]
+fn explain_shows_the_paper_s_lines_beside_the_vehicle_s_own() {
+    let dir = tempfile::tempdir().unwrap();
+    let links = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/leopard1_links.toml");
+    run_ok(
+        dir.path(),
+        &[
+            "spectrum",
+            "--vehicle",
+            links,
+            "--explain",
+            "--csv",
+            "x.csv",
+            "--png",
+            "x.png",
+        ],
+    );
+    let (h, rows) = read_csv(&dir.path().join("x.csv"));
+    assert_eq!(
+        h[1..],
+        [
+            "track_eq11_psd_m2_s2_per_hz",
+            "track_vehicle_eq11_psd_m2_s2_per_hz",
+            "total_psd_m2_s2_per_hz"
+        ]
+    );
+    run_ok(
+        dir.path(),
+        &["spectrum", "--vehicle", "leopard1", "--csv", "paper.csv"],
+    );
+    run_ok(
+        dir.path(),
+        &["spectrum", "--vehicle", links, "--csv", "own.csv"],
+    );
+    let (_, paper) = read_csv(&dir.path().join("paper.csv"));
+    let (_, own) = read_csv(&dir.path().join("own.csv"));
+    let t = 0.5;
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.abs().max(b.abs()).max(1e-300);
+    let mut differ = 0;
+    for ((r, p), o) in rows.iter().zip(&paper).zip(&own).skip(1) {
+        assert!(close(r[1], 2.0 * p[4] * p[4] / t), "{r:?} {p:?}");
+        assert!(close(r[2], 2.0 * o[4] * o[4] / t), "{r:?} {o:?}");
+        assert!(close(r[3], r[2]), "{r:?}");
+        differ += usize::from((r[1] - r[2]).abs() > 0.1 * r[2]);
+    }
+    assert!(
+        differ > 100,
+        "the table and the half-sine should differ: {differ} bins"
+    );
+}
