@@ -85,8 +85,22 @@ pub struct GroundFile {
     pub shear_modulus_pa: f64,
     /// σ.
     pub poisson_ratio: f64,
-    /// γ.
-    pub loss_factor: f64,
+    /// γ (required unless `damping = "constant-q"`, which refuses it).
+    #[serde(default)]
+    pub loss_factor: Option<f64>,
+    /// The damping law: "loss-factor" (the default, the paper's) or
+    /// "constant-q" (docs/damping.md).
+    #[serde(default)]
+    pub damping: Option<String>,
+    /// Constant Q: the frequency where the speeds are the file's, Hz.
+    #[serde(default)]
+    pub reference_frequency_hz: Option<f64>,
+    /// Constant Q: Q of P waves.
+    #[serde(default)]
+    pub q_p: Option<f64>,
+    /// Constant Q: Q of S waves.
+    #[serde(default)]
+    pub q_s: Option<f64>,
     /// Layers over the half space, from the surface down (optional).
     #[serde(default)]
     pub layers: Vec<LayerFile>,
@@ -127,8 +141,15 @@ pub struct LayerFile {
     pub shear_modulus_pa: f64,
     /// σ.
     pub poisson_ratio: f64,
-    /// γ.
-    pub loss_factor: f64,
+    /// γ (as the half space's).
+    #[serde(default)]
+    pub loss_factor: Option<f64>,
+    /// Constant Q: Q of P waves (as the half space's).
+    #[serde(default)]
+    pub q_p: Option<f64>,
+    /// Constant Q: Q of S waves (as the half space's).
+    #[serde(default)]
+    pub q_s: Option<f64>,
 }
 
 /// A ground with its display name.
@@ -437,24 +458,27 @@ pub fn ground_from_str(origin: &str, text: &str) -> Result<NamedGround> {
 pub fn ground_from_str_in(origin: &str, text: &str, base: Option<&Path>) -> Result<NamedGround> {
     let f: GroundFile = parse_toml(origin, text)?;
     check_name(origin, &f.name)?;
-    let ground = Ground::new(
-        f.density_kg_m3,
-        f.shear_modulus_pa,
-        f.poisson_ratio,
-        f.loss_factor,
-    )
-    .map_err(|e| e.with_origin(origin))?;
+    let law = damping_law(origin, &f)?;
+    let ground = material(
+        origin,
+        "",
+        [f.density_kg_m3, f.shear_modulus_pa, f.poisson_ratio],
+        [f.loss_factor, f.q_p, f.q_s],
+        law,
+    )?;
     let mut layers = Vec::with_capacity(f.layers.len());
     for (i, l) in f.layers.iter().enumerate() {
-        let at = |e: Error| prefixed(e, origin, &format!("layers[{i}]."));
-        let material = Ground::new(
-            l.density_kg_m3,
-            l.shear_modulus_pa,
-            l.poisson_ratio,
-            l.loss_factor,
-        )
-        .map_err(at)?;
-        layers.push(Layer::new(l.thickness_m, material).map_err(at)?);
+        let prefix = format!("layers[{i}].");
+        let material = material(
+            origin,
+            &prefix,
+            [l.density_kg_m3, l.shear_modulus_pa, l.poisson_ratio],
+            [l.loss_factor, l.q_p, l.q_s],
+            law,
+        )?;
+        layers.push(
+            Layer::new(l.thickness_m, material).map_err(|e| prefixed(e, origin, &prefix))?,
+        );
     }
     let roughness = f
         .roughness
@@ -466,6 +490,85 @@ pub fn ground_from_str_in(origin: &str, text: &str, base: Option<&Path>) -> Resu
         name: f.name,
         site: Site::layered(layers, ground),
     })
+}
+
+/// The `damping` names a ground file accepts.
+pub const DAMPING_NAMES: [&str; 2] = ["loss-factor", "constant-q"];
+
+/// The ground file's damping law: None for the loss factor (the default),
+/// Some(f_ref) for constant Q (its `reference_frequency_hz`, required).
+fn damping_law(origin: &str, f: &GroundFile) -> Result<Option<f64>> {
+    let toml = |message: String| Error::Toml {
+        origin: origin.to_string(),
+        message,
+    };
+    match f.damping.as_deref() {
+        None | Some("loss-factor") => match f.reference_frequency_hz {
+            Some(_) => Err(toml(
+                "reference_frequency_hz goes with damping = \"constant-q\" (a loss factor is the same at every frequency)".into(),
+            )),
+            None => Ok(None),
+        },
+        Some("constant-q") => match f.reference_frequency_hz {
+            Some(hz) => Ok(Some(hz)),
+            None => Err(toml(
+                "damping = \"constant-q\" needs reference_frequency_hz, the frequency at which the file's moduli hold (docs/damping.md)".into(),
+            )),
+        },
+        Some(other) => Err(Error::invalid(
+            origin,
+            "damping",
+            format!("{other:?}"),
+            format!("must be one of {}", DAMPING_NAMES.join(", ")),
+        )),
+    }
+}
+
+/// One material (the half space, or a layer under `prefix`) of a ground
+/// file: density, μ, σ, and its loss factor or, with `reference_hz`
+/// (constant Q), its Q_p and Q_s; the keys of the other law refused.
+fn material(
+    origin: &str,
+    prefix: &str,
+    [density, mu, sigma]: [f64; 3],
+    [loss, q_p, q_s]: [Option<f64>; 3],
+    reference_hz: Option<f64>,
+) -> Result<Ground> {
+    let at = |e: Error| prefixed(e, origin, prefix);
+    let table = if prefix.is_empty() {
+        "the top level".to_string()
+    } else {
+        prefix.trim_end_matches('.').to_string()
+    };
+    let toml = |message: String| Error::Toml {
+        origin: origin.to_string(),
+        message,
+    };
+    match (reference_hz, loss, q_p, q_s) {
+        (None, Some(loss), None, None) => Ground::new(density, mu, sigma, loss).map_err(at),
+        (None, None, None, None) => Err(toml(format!(
+            "missing key `loss_factor` in {table} (every key of the schema is required; see README)"
+        ))),
+        (None, _, _, _) => Err(toml(format!(
+            "{prefix}q_p and {prefix}q_s go with damping = \"constant-q\" at the top level (with a loss factor give only loss_factor)"
+        ))),
+        (Some(_), Some(_), _, _) => Err(toml(format!(
+            "{prefix}loss_factor is not used with damping = \"constant-q\": give q_p and q_s (Q = 1/(2 loss_factor) is the same loss at reference_frequency_hz)"
+        ))),
+        (Some(hz), None, Some(q_p), Some(q_s)) => Ground::new(density, mu, sigma, 0.0)
+            .and_then(|g| g.with_constant_q(q_p, q_s, hz))
+            .map_err(|e| match (e, prefix.is_empty()) {
+                // reference_frequency_hz is a top-level key.
+                (e @ Error::Invalid { .. }, false) if e.to_string().contains("reference_frequency_hz") => {
+                    e.with_origin(origin)
+                }
+                (e, _) => at(e),
+            }),
+        (Some(_), None, _, _) => Err(toml(format!(
+            "missing key `{prefix}{}` in {table}: damping = \"constant-q\" needs q_p and q_s in every material",
+            if q_p.is_none() { "q_p" } else { "q_s" }
+        ))),
+    }
 }
 
 /// An error of a table's constructor, named by the file and by the key

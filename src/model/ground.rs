@@ -15,10 +15,62 @@
 //!
 //! which has exactly one root in (0, 1) for every −1 < σ < 1/2 (its value is
 //! −16(1 − q²) < 0 at x = 0 and +1 at x = 1).
+//!
+//! **Damping** ([`Damping`]): the paper's constant loss factor γ (every
+//! wave speed c(1 + iγ) at every frequency, Eq 11's k_R → k_R(1 + iγ)), or
+//! constant Q with its causal (Kramers-Kronig) velocity dispersion, the
+//! law of pygrt-kit (Zhu Dengda, `grt_attenuation_law`, after Aki &
+//! Richards 2002, *Quantitative Seismology*, 2nd ed., §5.5.1; the
+//! linearised form of Kjartansson 1979, JGR 84, 4737-4748):
+//!
+//! ```text
+//! c(ω) = c_ref · [1 + ln(ω/ω_ref)/(πQ) + i/(2Q)]      (e^{+iωt}; Q_p for P, Q_s for S)
+//! ```
+//!
+//! with c_ref the speed the file's μ, σ and ρ give, at ω_ref. At ω_ref this
+//! is the constant-γ ground with γ = 1/(2Q).
+
+use num_complex::Complex64;
 
 use super::check::{require, Bound};
 pub use super::rayleigh_function::rayleigh_ratio;
 use crate::Result;
+
+/// Quality factors accepted for [`Damping::ConstantQ`]: the law is first
+/// order in 1/Q (Aki & Richards 2002, §5.5.1), so Q ≥ 2 (γ = 1/(2Q) ≤
+/// 0.25); 1e15 is elastic to f64's precision.
+pub const Q_BAND: Bound = Bound::Within(2.0, 1e15);
+
+/// Reference frequencies accepted, Hz.
+pub const REFERENCE_FREQUENCY_BAND: Bound = Bound::Within(1e-3, 1e6);
+
+/// How the ground dissipates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Damping {
+    /// The paper's constant loss factor γ: complex speeds c(1 + iγ),
+    /// frequency independent (Eq 11).
+    LossFactor,
+    /// Constant Q with its causal velocity dispersion (module notes):
+    /// c(ω) = c_ref [1 + ln(ω/ω_ref)/(πQ) + i/(2Q)], pygrt-kit's law.
+    ConstantQ {
+        /// Q of P waves.
+        q_p: f64,
+        /// Q of S waves.
+        q_s: f64,
+        /// f_ref = ω_ref/2π, Hz: where the speeds are the file's.
+        reference_hz: f64,
+    },
+}
+
+/// [`Damping::ConstantQ`]'s factor 1 + ln(ω/ω_ref)/(πQ) + i/(2Q). Below
+/// ω_ref e^{−πQ/2}, where the linearised law's real part would fall under
+/// 1/2 (and reach 0 at ω_ref e^{−πQ}: for Q = 10 that is 1.5e-7 ω_ref),
+/// the logarithm is held at −πQ/2: a speed of half the reference one,
+/// finite down to ω = 0.
+pub fn constant_q_factor(q: f64, omega_ref: f64, omega: f64) -> Complex64 {
+    let log = (omega / omega_ref).ln().max(-0.5 * std::f64::consts::PI * q);
+    Complex64::new(1.0 + log / (std::f64::consts::PI * q), 0.5 / q)
+}
 
 /// Which Rayleigh wave speed to use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
@@ -48,6 +100,7 @@ pub struct Ground {
     shear_modulus_pa: f64,
     poisson_ratio: f64,
     loss_factor: f64,
+    damping: Damping,
 }
 
 /// Bulk and surface wave speeds, m/s.
@@ -74,11 +127,77 @@ impl Ground {
             shear_modulus_pa: require("shear_modulus_pa", shear_modulus_pa, SHEAR_MODULUS_BAND)?,
             poisson_ratio: require("poisson_ratio", poisson_ratio, Bound::Open(-1.0, 0.5))?,
             loss_factor: require("loss_factor", loss_factor, Bound::ClosedOpen(0.0, 1.0))?,
+            damping: Damping::LossFactor,
         })
     }
 
-    /// The same ground with another loss factor (checked).
+    /// The same material with constant-Q damping (checked: Q_p, Q_s in
+    /// [`Q_BAND`], f_ref in [`REFERENCE_FREQUENCY_BAND`]); its
+    /// [`Self::loss_factor`] becomes 1/(2 max(Q_p, Q_s)), the smaller loss
+    /// at f_ref (what the integration steps that follow pole widths need).
+    pub fn with_constant_q(self, q_p: f64, q_s: f64, reference_hz: f64) -> Result<Self> {
+        let q_p = require("q_p", q_p, Q_BAND)?;
+        let q_s = require("q_s", q_s, Q_BAND)?;
+        let reference_hz = require(
+            "reference_frequency_hz",
+            reference_hz,
+            REFERENCE_FREQUENCY_BAND,
+        )?;
+        Ok(Ground {
+            loss_factor: 0.5 / q_p.max(q_s),
+            damping: Damping::ConstantQ {
+                q_p,
+                q_s,
+                reference_hz,
+            },
+            ..self
+        })
+    }
+
+    /// How this ground dissipates.
+    pub fn damping(&self) -> Damping {
+        self.damping
+    }
+
+    /// True for constant Q: the complex speeds change with frequency.
+    pub fn is_dispersive(&self) -> bool {
+        matches!(self.damping, Damping::ConstantQ { .. })
+    }
+
+    /// The complex factors a_p(ω), a_s(ω) of the P and S speeds, c(ω) =
+    /// c · a(ω) (e^{+iωt}): 1 + iγ for a loss factor, the constant-Q law
+    /// ([`constant_q_factor`]) otherwise.
+    pub fn speed_factors(&self, omega: f64) -> (Complex64, Complex64) {
+        match self.damping {
+            Damping::LossFactor => {
+                let d = Complex64::new(1.0, self.loss_factor);
+                (d, d)
+            }
+            Damping::ConstantQ {
+                q_p,
+                q_s,
+                reference_hz,
+            } => {
+                let w_ref = std::f64::consts::TAU * reference_hz;
+                (
+                    constant_q_factor(q_p, w_ref, omega),
+                    constant_q_factor(q_s, w_ref, omega),
+                )
+            }
+        }
+    }
+
+    /// The same ground with another loss factor (checked). Refused for a
+    /// constant-Q ground: a loss factor is the other damping law, and
+    /// replacing one by the other silently would change the physics.
     pub fn with_loss_factor(self, loss_factor: f64) -> Result<Self> {
+        if let Damping::ConstantQ { q_p, q_s, .. } = self.damping {
+            return Err(crate::Error::Usage(format!(
+                "a loss factor ({loss_factor}) cannot be set on a ground with damping = \"constant-q\" \
+                 (q_p = {q_p}, q_s = {q_s}): edit q_p and q_s in the ground file, or use a ground \
+                 file with loss_factor (damping = \"loss-factor\") to sweep or override it"
+            )));
+        }
         Ground::new(
             self.density_kg_m3,
             self.shear_modulus_pa,
@@ -102,7 +221,8 @@ impl Ground {
         self.poisson_ratio
     }
 
-    /// Loss factor γ, 0 ≤ γ < 1 (Eq 11: k_R → k_R(1 + iγ)).
+    /// Loss factor γ, 0 ≤ γ < 1 (Eq 11: k_R → k_R(1 + iγ)); for constant Q,
+    /// 1/(2 max(Q_p, Q_s)), the smaller loss at the reference frequency.
     pub fn loss_factor(&self) -> f64 {
         self.loss_factor
     }
@@ -135,6 +255,33 @@ impl Ground {
             c_r: ratio * c_t,
         }
     }
+}
+
+/// Newton steps on the Rayleigh cubic from the elastic root: the complex
+/// root moves by O(|1/Q_p − 1/Q_s|), and Newton converges quadratically
+/// from there (a bound: 8 steps are far more than enough for Q ≥ 2).
+const COMPLEX_ROOT_STEPS: usize = 8;
+
+/// The complex Rayleigh speed of a ground at ω over its elastic shear
+/// speed, c_R(ω)/c_t: a_s(ω) (y)^{1/2}, y the root of the Rayleigh cubic
+/// y³ − 8y² + (24 − 16q)y − 16(1 − q) = 0 with the complex
+/// q = (c_t a_s/(c_l a_p))² ([`super::rayleigh_function`]), by Newton from
+/// the elastic root of the real parts. With a_p = a_s (a loss factor, or
+/// Q_p = Q_s) q is real and this is rayleigh_ratio(σ) · a_s.
+pub fn complex_rayleigh_factor(ground: &Ground, omega: f64) -> Complex64 {
+    let (a_p, a_s) = ground.speed_factors(omega);
+    let q = (ground.shear_speed() * a_s / (ground.longitudinal_speed() * a_p)).powi(2);
+    let sigma_re = {
+        let r2 = 1.0 / q.re;
+        (r2 - 2.0) / (2.0 * (r2 - 1.0))
+    };
+    let mut y = Complex64::new(rayleigh_ratio(sigma_re).powi(2), 0.0);
+    for _ in 0..COMPLEX_ROOT_STEPS {
+        let p = super::rayleigh_function::rayleigh_cubic_complex(y, q);
+        let dp = (3.0 * y - 16.0) * y + (24.0 - 16.0 * q);
+        y -= p / dp;
+    }
+    a_s * y.sqrt()
 }
 
 #[cfg(test)]

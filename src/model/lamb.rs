@@ -36,16 +36,16 @@
 //! limit) from σ = 0.2 to 0.499, and within the tolerances stated in the
 //! tests against the static and far-field limits and pygrt-kit.
 
-use std::f64::consts::PI;
+use std::f64::consts::{PI, TAU};
 
 use num_complex::Complex64;
 
-use super::ground::Ground;
+use super::ground::{complex_rayleigh_factor, Damping, Ground};
 use super::hankel::h0_2;
 use super::quadrature::gauss_legendre;
 use super::rayleigh_function::{
-    lamb_integrand, rayleigh_cubic_roots, rayleigh_function_derivative, rayleigh_function_terms,
-    rayleigh_ratio,
+    lamb_integrand, rayleigh_cubic_roots, rayleigh_cubic_roots_complex,
+    rayleigh_function_derivative, rayleigh_function_terms, rayleigh_ratio,
 };
 
 /// The cut integrals' panels in s: a geometric grid from START·min(|k_b|, 1/r)
@@ -110,18 +110,79 @@ pub struct LambGreen {
     /// (k/ω): where one comes close to a branch cut the cut's quadrature
     /// is refined around it.
     zeros: [Complex64; 6],
+    /// A constant-Q ground: [`Self::arrivals`] rebuilds these at each ω.
+    dispersive: Option<Ground>,
 }
 
 impl LambGreen {
-    /// For `ground` (its loss factor gives the complex speeds).
+    /// For `ground` (its loss factor gives the complex speeds; for constant
+    /// Q, those at its reference frequency here, and each ω's own in
+    /// [`Self::arrivals`]).
     pub fn new(ground: &Ground) -> Self {
-        let damp = Complex64::new(1.0, ground.loss_factor());
+        match ground.damping() {
+            Damping::LossFactor => Self::with_damping(ground, Complex64::new(1.0, ground.loss_factor())),
+            Damping::ConstantQ { reference_hz, .. } => Self::at_frequency(ground, TAU * reference_hz),
+        }
+    }
+
+    /// The constant-Q `ground` at ω (complex speeds c_l a_p(ω), c_t a_s(ω),
+    /// modulus ρ (c_t a_s)²): the field of a homogeneous half space at that
+    /// one frequency.
+    fn at_frequency(ground: &Ground, omega: f64) -> Self {
+        let (a_p, a_s) = ground.speed_factors(omega);
+        if a_p == a_s {
+            return LambGreen {
+                dispersive: Some(*ground),
+                ..Self::with_damping(ground, a_s)
+            };
+        }
+        let (s_l, s_t) = (
+            1.0 / (ground.longitudinal_speed() * a_p),
+            1.0 / (ground.shear_speed() * a_s),
+        );
+        let y_r = (complex_rayleigh_factor(ground, omega) / a_s).powi(2);
+        let (leaky, zeros) = Self::other_zeros(s_l, s_t, y_r, rayleigh_cubic_roots_complex((s_l / s_t).powi(2)));
+        LambGreen {
+            s_l,
+            s_t,
+            s_p: 1.0 / (ground.shear_speed() * complex_rayleigh_factor(ground, omega)),
+            mu: ground.shear_modulus_pa() * a_s * a_s,
+            leaky,
+            zeros,
+            dispersive: Some(*ground),
+        }
+    }
+
+    /// Every speed c·damp, the modulus μ·damp².
+    fn with_damping(ground: &Ground, damp: Complex64) -> Self {
         let c_t = ground.shear_speed();
         let c_l = ground.longitudinal_speed();
         let c_r = rayleigh_ratio(ground.poisson_ratio()) * c_t;
         let (s_l, s_t) = (1.0 / (c_l * damp), 1.0 / (c_t * damp));
-        // Which roots of the rationalised equation are zeros of F on this
-        // sheet, below the axis (independent of ω: everything scales with it).
+        let y_r = Complex64::new((c_r / c_t).powi(2), 0.0);
+        let (leaky, zeros) =
+            Self::other_zeros(s_l, s_t, y_r, rayleigh_cubic_roots((c_t / c_l).powi(2)));
+        LambGreen {
+            s_l,
+            s_t,
+            s_p: 1.0 / (c_r * damp),
+            mu: ground.shear_modulus_pa() * damp * damp,
+            leaky,
+            zeros,
+            dispersive: None,
+        }
+    }
+
+    /// Which roots y of the rationalised equation (`roots`; y_r is the
+    /// Rayleigh root's) are zeros of F on this sheet, below the axis
+    /// (independent of ω: everything scales with it), and every root as
+    /// k/ω.
+    fn other_zeros(
+        s_l: Complex64,
+        s_t: Complex64,
+        y_r: Complex64,
+        roots: [Complex64; 3],
+    ) -> ([Option<Complex64>; 4], [Complex64; 6]) {
         let (k_l, k_t) = (s_l, s_t);
         let kt2 = k_t * k_t;
         let f = |k: Complex64| {
@@ -131,14 +192,10 @@ impl LambGreen {
         let mut leaky = [None; 4];
         let mut zeros = [Complex64::new(0.0, 0.0); 6];
         let mut n = 0;
-        let y_r = (c_r / c_t).powi(2);
-        for (i, y) in rayleigh_cubic_roots((c_t / c_l).powi(2))
-            .into_iter()
-            .enumerate()
-        {
+        for (i, y) in roots.into_iter().enumerate() {
             zeros[2 * i] = k_t / y.sqrt();
             zeros[2 * i + 1] = -k_t / y.sqrt();
-            if (y - y_r).norm() < ROOT_MATCH * y_r {
+            if (y - y_r).norm() < ROOT_MATCH * y_r.norm() {
                 continue;
             }
             for k in [zeros[2 * i], zeros[2 * i + 1]] {
@@ -149,14 +206,7 @@ impl LambGreen {
                 }
             }
         }
-        LambGreen {
-            s_l,
-            s_t,
-            s_p: 1.0 / (c_r * damp),
-            mu: ground.shear_modulus_pa() * damp * damp,
-            leaky,
-            zeros,
-        }
+        (leaky, zeros)
     }
 
     /// u_z/F at (ω, r), m/N (the integral, by poles and cuts): the sum of
@@ -181,6 +231,13 @@ impl LambGreen {
     /// leaky zero's, and the two branch-cut integrals (the order of
     /// [`Self::arrival_slownesses`]).
     pub fn arrivals(&self, omega: f64, r: f64) -> Vec<Complex64> {
+        if let Some(g) = self.dispersive {
+            let here = LambGreen {
+                dispersive: None,
+                ..Self::at_frequency(&g, omega)
+            };
+            return here.arrivals(omega, r);
+        }
         let (k_l, k_t, k_p) = (self.s_l * omega, self.s_t * omega, self.s_p * omega);
         let kt2 = k_t * k_t;
         let g = |k: Complex64, nl: Complex64, nt: Complex64| lamb_integrand(k, kt2, nl, nt, 1.0);

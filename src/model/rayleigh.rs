@@ -25,12 +25,21 @@
 //! |v_z| is unchanged. [`eq11_as_printed`] keeps the printed form.
 //! This is the far-field Rayleigh pole of Lamb's problem: it does not hold
 //! for layered ground or for k_R ρ ≲ 1.
+//!
+//! **Constant Q** ([`super::ground::Damping::ConstantQ`]): Eq 11 is
+//! evaluated at each ω with the ground's speeds there, c_l,t(ω) = c_l,t ·
+//! Re a_p,s(ω), μ(ω) = ρ c_t(ω)², c_R(ω) = c_t Re(c_R/c_t) of the complex
+//! Rayleigh root ([`super::ground::complex_rayleigh_factor`]; the paper's
+//! 0.92 c_t(ω) in paper mode), and the loss factor of that root,
+//! γ_R(ω) = Im c_R/Re c_R (1/(2Q) at f_ref when Q_p = Q_s): c_R becomes
+//! complex and dispersive, and the amplitude falls as
+//! e^{−γ_R k_R ρ} = e^{−ωρ/(2Q c_R(ω))} to first order in 1/Q.
 
 use std::f64::consts::PI;
 
 use num_complex::Complex64;
 
-use super::ground::{Ground, RayleighSpeed, WaveSpeeds};
+use super::ground::{complex_rayleigh_factor, Ground, RayleighSpeed, WaveSpeeds, PAPER_RAYLEIGH_RATIO};
 use super::phasor::Phasors;
 pub use super::rayleigh_function::{determinant, determinant_derivative};
 
@@ -41,24 +50,66 @@ pub struct RayleighGreen {
     loss_factor: f64,
     /// (2π/s_R)^{1/2} · s_R s_t² ν̂_l / (2π μ F̂′): v_z/F_z = C ω^{3/2} ρ^{−1/2} (−i) …
     constant: f64,
+    /// A constant-Q ground and the c_R mode: Eq 11 rebuilt at every ω
+    /// from the speeds there ([`Self::at_frequency`]); None for a loss factor.
+    dispersive: Option<(Ground, RayleighSpeed)>,
 }
 
 impl RayleighGreen {
-    /// Eq 11 for `ground`, with c_R chosen by `mode`.
+    /// Eq 11 for `ground`, with c_R chosen by `mode` (for constant Q, its
+    /// speeds and loss at the reference frequency; each ω has its own).
     pub fn new(ground: &Ground, mode: RayleighSpeed) -> Self {
-        let speeds = ground.wave_speeds(mode);
+        RayleighGreen {
+            dispersive: ground.is_dispersive().then_some((*ground, mode)),
+            ..Self::elastic(
+                ground.wave_speeds(mode),
+                ground.shear_modulus_pa(),
+                ground.loss_factor(),
+            )
+        }
+    }
+
+    /// Eq 11 for these speeds, shear modulus and loss factor.
+    fn elastic(speeds: WaveSpeeds, shear_modulus_pa: f64, loss_factor: f64) -> Self {
         let (s_r, s_l, s_t) = (1.0 / speeds.c_r, 1.0 / speeds.c_l, 1.0 / speeds.c_t);
         let nu_l = (s_r * s_r - s_l * s_l).sqrt();
         let nu_t = (s_r * s_r - s_t * s_t).sqrt();
         let f_prime = determinant_derivative(s_r, s_l, s_t);
         let constant = (2.0 * PI / s_r).sqrt() * s_r * s_t * s_t * nu_l
-            / (2.0 * PI * ground.shear_modulus_pa() * f_prime);
+            / (2.0 * PI * shear_modulus_pa * f_prime);
         debug_assert!(nu_t.is_finite() && constant.is_finite());
         RayleighGreen {
             speeds,
-            loss_factor: ground.loss_factor(),
+            loss_factor,
             constant,
+            dispersive: None,
         }
+    }
+
+    /// True for a constant-Q ground (c_R complex and dispersive).
+    pub fn is_dispersive(&self) -> bool {
+        self.dispersive.is_some()
+    }
+
+    /// Eq 11 at angular frequency ω > 0: for a constant-Q ground, the
+    /// elastic Eq 11 of its speeds at ω with the loss factor γ_R(ω) of its
+    /// complex Rayleigh speed (module notes); otherwise this one.
+    pub fn at_frequency(&self, omega: f64) -> RayleighGreen {
+        let Some((g, mode)) = self.dispersive else {
+            return *self;
+        };
+        let (a_p, a_s) = g.speed_factors(omega);
+        let (c_l, c_t) = (g.longitudinal_speed() * a_p.re, g.shear_speed() * a_s.re);
+        let a_r = complex_rayleigh_factor(&g, omega);
+        let c_r = match mode {
+            RayleighSpeed::Exact => g.shear_speed() * a_r.re,
+            RayleighSpeed::Paper => PAPER_RAYLEIGH_RATIO * c_t,
+        };
+        Self::elastic(
+            WaveSpeeds { c_l, c_t, c_r },
+            g.density_kg_m3() * c_t * c_t,
+            a_r.im / a_r.re,
+        )
     }
 
     /// The distance-free factor of Eq 11: v_z/F_z = this · ω^{3/2} ρ^{−1/2}
@@ -80,6 +131,12 @@ impl RayleighGreen {
     /// v_z/F_z at angular frequency ω and distance ρ, (m/s)/N (Eq 11, in
     /// Eq 2's time convention: see the module notes).
     pub fn velocity_per_force(&self, omega: f64, range_m: f64) -> Complex64 {
+        if self.dispersive.is_some() {
+            if omega == 0.0 {
+                return Complex64::new(0.0, 0.0);
+            }
+            return self.at_frequency(omega).velocity_per_force(omega, range_m);
+        }
         let k_r = self.k_r(omega);
         let magnitude = self.constant * omega.abs().powf(1.5) / range_m.sqrt()
             * (-self.loss_factor * k_r * range_m).exp();
@@ -94,6 +151,11 @@ impl RayleighGreen {
     /// propagation phase e^{ik_Rρ} advanced as a phasor; equal to
     /// [`Self::velocity_per_force`] at every bin.
     pub fn velocity_per_force_grid(&self, d_omega: f64, n: usize, range_m: f64) -> Vec<Complex64> {
+        if self.dispersive.is_some() {
+            return (0..n)
+                .map(|k| self.velocity_per_force(d_omega * k as f64, range_m))
+                .collect();
+        }
         let s_r = 1.0 / self.speeds.c_r;
         let fixed = Complex64::from_polar(self.constant / range_m.sqrt(), 1.25 * PI);
         Phasors::new(-s_r * range_m, d_omega)
@@ -109,7 +171,8 @@ impl RayleighGreen {
 }
 
 /// Eq 11 term by term in wavenumbers, exactly as printed: the slow oracle
-/// for [`RayleighGreen::velocity_per_force`] (undefined at ω = 0).
+/// for [`RayleighGreen::velocity_per_force`] (undefined at ω = 0; the
+/// ground's loss factor, whatever its damping law).
 pub fn eq11_as_printed(
     ground: &Ground,
     mode: RayleighSpeed,

@@ -160,6 +160,24 @@ const CUBIC_TOLERANCE: f64 = 1e-15;
 /// All three roots y = (c/c_t)² of [`rayleigh_cubic`], complex, by
 /// Durand-Kerner from the standard start (0.4 + 0.9i)^{1,2,3}.
 pub fn rayleigh_cubic_roots(q: f64) -> [Complex64; 3] {
+    durand_kerner(|y| rayleigh_cubic(y, q))
+}
+
+/// The same roots for a complex q = (c_t/c_l)² (P and S speeds with
+/// different complex factors: constant Q with Q_p ≠ Q_s), the cubic's
+/// coefficients complex.
+pub fn rayleigh_cubic_roots_complex(q: Complex64) -> [Complex64; 3] {
+    durand_kerner(|y| rayleigh_cubic_complex(y, q))
+}
+
+/// [`rayleigh_cubic`] with a complex q.
+pub fn rayleigh_cubic_complex(y: Complex64, q: Complex64) -> Complex64 {
+    ((y - 8.0) * y + (24.0 - 16.0 * q)) * y - 16.0 * (1.0 - q)
+}
+
+/// The three roots of the monic cubic `p`, by Durand-Kerner from the
+/// standard start (0.4 + 0.9i)^{1,2,3}.
+fn durand_kerner(p: impl Fn(Complex64) -> Complex64) -> [Complex64; 3] {
     let start = Complex64::new(0.4, 0.9);
     let mut z = [start, start.powu(2), start.powu(3)];
     for _ in 0..CUBIC_MAX_ITERATIONS {
@@ -171,7 +189,7 @@ pub fn rayleigh_cubic_roots(q: f64) -> [Complex64; 3] {
                     d *= z[i] - z[j];
                 }
             }
-            z[i] -= rayleigh_cubic(z[i], q) / d;
+            z[i] -= p(z[i]) / d;
         }
         if (0..3).all(|i| (z[i] - prev[i]).norm() < CUBIC_TOLERANCE * (1.0 + z[i].norm())) {
             break;

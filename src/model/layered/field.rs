@@ -342,7 +342,7 @@ impl LayeredGround {
     /// on the axis and this sum misses them).
     pub fn displacement_direct(&self, omega: f64, r: f64) -> Complex64 {
         let top = self.layers.first().map_or(self.half_space, |l| l.material);
-        let m = LossyMedium::of(&top);
+        let m = LossyMedium::of(&top, omega);
         let (kp2, ks2) = (m.kp2_over_w2 * omega * omega, m.ks2_over_w2 * omega * omega);
         // Large k: K → k_s²/(2(k_p² − k_s²))/(2πμ) · (1/k) in the top material.
         let a_static = ks2 / (2.0 * (kp2 - ks2)) / (2.0 * std::f64::consts::PI * m.mu);
@@ -421,7 +421,7 @@ pub(super) struct HomogeneousKernel {
 
 impl HomogeneousKernel {
     pub(super) fn new(g: &Ground, omega: f64) -> Self {
-        let m = LossyMedium::of(g);
+        let m = LossyMedium::of(g, omega);
         let w2 = omega * omega;
         HomogeneousKernel {
             kl2: m.kp2_over_w2 * w2,

@@ -14,7 +14,9 @@ use super::LayeredGround;
 use crate::model::ground::Ground;
 use crate::model::principal_sqrt;
 
-/// Per-material constants with complex speeds c(1 + iγ) (moduli μ(1 + iγ)²).
+/// Per-material constants with complex speeds c(1 + iγ) (moduli μ(1 + iγ)²),
+/// or, for constant Q, c_p a_p(ω) and c_s a_s(ω) (modulus μ a_s(ω)²:
+/// [`Ground::speed_factors`]).
 pub(super) struct LossyMedium {
     pub(super) rho: f64,
     pub(super) mu: Complex64,
@@ -23,9 +25,9 @@ pub(super) struct LossyMedium {
 }
 
 impl LossyMedium {
-    pub(super) fn of(g: &Ground) -> Self {
-        let d = Complex64::new(1.0, g.loss_factor());
-        let (cp, cs) = (g.longitudinal_speed() * d, g.shear_speed() * d);
+    pub(super) fn of(g: &Ground, omega: f64) -> Self {
+        let (dp, d) = g.speed_factors(omega);
+        let (cp, cs) = (g.longitudinal_speed() * dp, g.shear_speed() * d);
         LossyMedium {
             rho: g.density_kg_m3(),
             mu: g.shear_modulus_pa() * d * d,
@@ -94,9 +96,9 @@ impl SurfaceSystem {
             layers: g
                 .layers
                 .iter()
-                .map(|l| (LossyMedium::of(&l.material), l.thickness_m))
+                .map(|l| (LossyMedium::of(&l.material, omega), l.thickness_m))
                 .collect(),
-            half_space: LossyMedium::of(&g.half_space),
+            half_space: LossyMedium::of(&g.half_space, omega),
             mu_ref: g.half_space.shear_modulus_pa(),
             w2: omega * omega,
             n,
