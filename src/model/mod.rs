@@ -22,7 +22,7 @@ pub mod track_input;
 pub mod vehicle;
 
 pub use axles::Axles;
-pub use ground::{Ground, RayleighSpeed, WaveSpeeds};
+pub use ground::{Damping, Ground, RayleighSpeed, WaveSpeeds};
 pub use note::Note;
 pub use pipeline::{Geometry, GreenFunction, Grid, Scenario, Spectrum, Transform};
 pub use quarter_car::QuarterCar;

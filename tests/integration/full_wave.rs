@@ -212,3 +212,134 @@ fn high_poisson_half_space_matches_pygrt() {
 fn saturated_layer_matches_pygrt() {
     check_case("saturated_layer", PYGRT_LAYERED_REL, 20);
 }
+
+/// One stored constant-Q point (tests/data/full_wave_q_pygrt.csv).
+struct QPoint {
+    case: String,
+    freq_hz: f64,
+    reference_hz: f64,
+    range_m: f64,
+    u: Complex64,
+    change: f64,
+}
+
+fn reference_q() -> Vec<QPoint> {
+    let text = std::fs::read_to_string(data("full_wave_q_pygrt.csv")).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "case,frequency_hz,reference_frequency_hz,range_m,re_u_m_per_n,im_u_m_per_n,abs_v_m_s_per_n,pygrt_change"
+    );
+    lines
+        .map(|line| {
+            let f: Vec<&str> = line.split(',').collect();
+            let num = |i: usize| f[i].parse::<f64>().unwrap();
+            QPoint {
+                case: f[0].to_string(),
+                freq_hz: num(1),
+                reference_hz: num(2),
+                range_m: num(3),
+                u: Complex64::new(num(4), num(5)),
+                change: num(7),
+            }
+        })
+        .collect()
+}
+
+/// `ground` with every material's reference frequency set to `hz` (its
+/// Q_p and Q_s kept); with `as_loss_factor`, each material instead with
+/// the constant loss factor 1/(2 Q_s) (the same loss at f_ref, no
+/// dispersion).
+fn at_reference(g: &LayeredGround, hz: f64, as_loss_factor: bool) -> LayeredGround {
+    use seisig::model::{Damping, Ground};
+    let set = |m: &Ground| match m.damping() {
+        Damping::ConstantQ { q_s, .. } if as_loss_factor => Ground::new(
+            m.density_kg_m3(),
+            m.shear_modulus_pa(),
+            m.poisson_ratio(),
+            0.5 / q_s,
+        )
+        .unwrap(),
+        Damping::ConstantQ { q_p, q_s, .. } => m.with_constant_q(q_p, q_s, hz).unwrap(),
+        Damping::LossFactor => panic!("not a constant-Q ground"),
+    };
+    let mut out = g.clone();
+    for l in &mut out.layers {
+        l.material = set(&l.material);
+    }
+    out.half_space = set(&g.half_space);
+    out
+}
+
+/// Constant Q (`damping = "constant-q"`, pygrt-kit's law c(ω) = c [1 +
+/// ln(ω/ω_ref)/(πQ) + i/(2Q)], Q_p = 2 Q_s): u_z/F (complex) within
+/// `tolerance` of pygrt-kit at every converged point, at ω = ω_ref and at
+/// ω = ω_ref/2; and the same grounds with the constant loss factor
+/// 1/(2 Q_s) (no dispersion, Q_p = Q_s) fail that tolerance at most of the
+/// points at ω_ref/2: the reference does tell the two laws apart.
+fn check_q_case(case: &str, tolerance: f64, min_points_per_range: usize) {
+    let base = load_ground(&data(&format!("{case}.toml")))
+        .unwrap()
+        .0
+        .layered();
+    let mut counts: BTreeMap<u64, usize> = BTreeMap::new();
+    let mut errors = Vec::new();
+    let (mut dispersive_points, mut constant_gamma_fails) = (0, 0);
+    for p in reference_q().iter().filter(|p| p.case == case) {
+        if p.change > PYGRT_CONVERGED {
+            continue;
+        }
+        let omega = TAU * p.freq_hz;
+        let g = at_reference(&base, p.reference_hz, false);
+        let u = g.displacement_per_force(omega, p.range_m);
+        let error = (u - p.u).norm() / p.u.norm();
+        assert!(
+            error < tolerance,
+            "{case}, {} Hz (f_ref {} Hz), {} m: u_z/F {u} vs pygrt-kit {} ({error:.2e})",
+            p.freq_hz,
+            p.reference_hz,
+            p.range_m,
+            p.u
+        );
+        errors.push(error);
+        if p.freq_hz < p.reference_hz {
+            dispersive_points += 1;
+            let plain = at_reference(&base, p.reference_hz, true);
+            let u0 = plain.displacement_per_force(omega, p.range_m);
+            if (u0 - p.u).norm() / p.u.norm() > tolerance {
+                constant_gamma_fails += 1;
+            }
+        }
+        *counts.entry(p.range_m as u64).or_default() += 1;
+    }
+    errors.sort_by(f64::total_cmp);
+    eprintln!(
+        "observed: {case} (constant Q): median {:.2e}, worst {:.2e}; constant γ fails {constant_gamma_fails} of {dispersive_points} points at f_ref/2; points {counts:?}",
+        errors[errors.len() / 2],
+        errors[errors.len() - 1]
+    );
+    assert!(
+        2 * constant_gamma_fails > dispersive_points,
+        "{case}: the constant loss factor fails at only {constant_gamma_fails} of {dispersive_points} points"
+    );
+    for range in [11, 30, 100] {
+        let n = counts.get(&range).copied().unwrap_or(0);
+        assert!(
+            n >= min_points_per_range,
+            "{case}: only {n} converged reference points at {range} m"
+        );
+    }
+}
+
+/// The paper's sand with Q_p = 20, Q_s = 10: Lamb's contour with the
+/// complex Rayleigh root of unequal P and S factors.
+#[test]
+fn constant_q_half_space_matches_pygrt() {
+    check_q_case("q_sand", PYGRT_HALF_SPACE_REL, 20);
+}
+
+/// The three-layer profile with Q_p = 2 Q_s in every layer.
+#[test]
+fn constant_q_layers_match_pygrt() {
+    check_q_case("q_layers", PYGRT_LAYERED_REL, 20);
+}
