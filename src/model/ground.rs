@@ -287,6 +287,7 @@ pub fn complex_rayleigh_factor(ground: &Ground, omega: f64) -> Complex64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::PI;
 
     fn sand() -> Ground {
         Ground::new(1800.0, 4.0e7, 0.25, 0.05).unwrap()
@@ -334,6 +335,59 @@ mod tests {
             }
         }
         assert!((rayleigh_ratio(0.499999) - 0.9553).abs() < 1e-3);
+    }
+
+    /// The constant-Q law (Kramers-Kronig dispersion, Aki & Richards 2002
+    /// §5.5.1): at ω_ref the speed is the reference one with the loss
+    /// 1/(2Q) (the loss-factor ground with γ = 1/(2Q)); at 2ω_ref its real
+    /// part is 1 + ln 2/(πQ); below ω_ref e^{−πQ/2} it is held at 1/2, so
+    /// ω = 0 is finite.
+    #[test]
+    fn constant_q_law() {
+        let q = sand().with_constant_q(20.0, 10.0, 50.0).unwrap();
+        let w_ref = std::f64::consts::TAU * 50.0;
+        let (a_p, a_s) = q.speed_factors(w_ref);
+        assert_eq!((a_p, a_s), (Complex64::new(1.0, 0.025), Complex64::new(1.0, 0.05)));
+        let (a_p, a_s) = q.speed_factors(2.0 * w_ref);
+        let ln2 = 2f64.ln();
+        assert!((a_s.re - (1.0 + ln2 / (PI * 10.0))).abs() < 1e-15);
+        assert!((a_p.re - (1.0 + ln2 / (PI * 20.0))).abs() < 1e-15);
+        for w in [0.0, 1e-300, w_ref * (-0.5 * PI * 10.0).exp() * 0.999] {
+            let (a_p, a_s) = q.speed_factors(w);
+            assert!((a_s.re - 0.5).abs() < 1e-12 && a_p.re >= 0.5, "{w}: {a_s} {a_p}");
+        }
+        assert_eq!(q.loss_factor(), 0.025);
+        assert!(q.is_dispersive() && !sand().is_dispersive());
+        assert_eq!(sand().speed_factors(123.0), (Complex64::new(1.0, 0.05), Complex64::new(1.0, 0.05)));
+        // A loss factor cannot be set on a constant-Q ground.
+        let e = q.with_loss_factor(0.1).unwrap_err().to_string();
+        assert!(e.contains("constant-q") && e.contains("q_p = 20"), "{e}");
+        assert!(sand().with_constant_q(1.0, 10.0, 50.0).is_err());
+        assert!(sand().with_constant_q(20.0, f64::NAN, 50.0).is_err());
+        assert!(sand().with_constant_q(20.0, 10.0, 0.0).is_err());
+    }
+
+    /// The complex Rayleigh speed: with Q_p = Q_s, the elastic ratio times
+    /// the common factor; with Q_p ≠ Q_s, a root of the complex Rayleigh
+    /// equation in its irrational form (2 − ξ²)² = 4(1 − qξ²)^{1/2}(1 − ξ²)^{1/2},
+    /// ξ = c_R/c_t(ω), its loss between those of P and S.
+    #[test]
+    fn complex_rayleigh_speed() {
+        let w = std::f64::consts::TAU * 20.0;
+        let equal = sand().with_constant_q(10.0, 10.0, 50.0).unwrap();
+        let (_, a) = equal.speed_factors(w);
+        let c = complex_rayleigh_factor(&equal, w);
+        assert!((c - rayleigh_ratio(0.25) * a).norm() < 1e-14);
+        let unequal = sand().with_constant_q(20.0, 10.0, 50.0).unwrap();
+        let (a_p, a_s) = unequal.speed_factors(w);
+        let xi = complex_rayleigh_factor(&unequal, w) / a_s;
+        let q = (unequal.shear_speed() * a_s / (unequal.longitudinal_speed() * a_p)).powi(2);
+        let x = xi * xi;
+        let (lhs, rhs) = ((2.0 - x).powi(2), 4.0 * (1.0 - q * x).sqrt() * (1.0 - x).sqrt());
+        assert!((lhs - rhs).norm() < 1e-13, "{lhs} vs {rhs}");
+        let loss = |a: Complex64| a.im / a.re;
+        let g_r = loss(complex_rayleigh_factor(&unequal, w));
+        assert!(g_r > loss(a_p) && g_r < loss(a_s), "{g_r}");
     }
 
     #[test]

@@ -193,7 +193,7 @@ pub fn eq11_as_printed(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::f64::consts::TAU;
+    use std::f64::consts::{PI, TAU};
 
     fn sand() -> Ground {
         Ground::new(1800.0, 4.0e7, 0.25, 0.05).unwrap()
@@ -253,5 +253,65 @@ mod tests {
         let expect = (11.8f64 / 30.0).sqrt() * (-0.05 * g.k_r(w) * (30.0 - 11.8)).exp();
         assert!((ratio - expect).abs() < 1e-12 * expect);
         assert_eq!(g.velocity_per_force(0.0, 11.8).norm(), 0.0);
+    }
+
+    /// Constant Q in Eq 11 (Q_p = Q_s = Q = 10, f_ref = 50 Hz):
+    /// at f_ref it is the loss-factor ground with γ = 1/(2Q); its phase
+    /// velocity, −ω/(∂ arg v_z/∂ρ), is c_R at f_ref and c_R(1 + ln 2/(πQ))
+    /// at 2 f_ref (the Kramers-Kronig dispersion of Aki & Richards 2002,
+    /// §5.5.1); the amplitude over distance falls, relative to the
+    /// undamped ground's, as e^{−ωΔρ/(2Q c_R(ω))} to first order in 1/Q
+    /// (exactly e^{−γ_R k_R Δρ}, γ_R = (1/(2Q))/(1 + L), k_R = ω/c_R(ω),
+    /// c_R(ω) = c_R(1 + L), L = ln(ω/ω_ref)/(πQ)); and Q → ∞ is the
+    /// undamped Eq 11.
+    #[test]
+    fn constant_q_eq11() {
+        let q = 10.0;
+        let f_ref = 50.0;
+        let ground = sand().with_constant_q(q, q, f_ref).unwrap();
+        for mode in [RayleighSpeed::Exact, RayleighSpeed::Paper] {
+            let g = RayleighGreen::new(&ground, mode);
+            let plain = RayleighGreen::new(&sand().with_loss_factor(0.5 / q).unwrap(), mode);
+            let c_ref = plain.speeds().c_r;
+            for rho in [11.8, 100.0] {
+                let (a, b) = (g.velocity_per_force(TAU * f_ref, rho), plain.velocity_per_force(TAU * f_ref, rho));
+                assert!((a - b).norm() < 1e-12 * b.norm(), "{mode:?} {rho} m: {a} vs {b}");
+            }
+            for (f, expect) in [(f_ref, c_ref), (2.0 * f_ref, c_ref * (1.0 + 2f64.ln() / (PI * q)))] {
+                let (w, d) = (TAU * f, 0.01);
+                let turn = (g.velocity_per_force(w, 30.0 + d) / g.velocity_per_force(w, 30.0)).arg();
+                let c = -w * d / turn;
+                assert!((c / expect - 1.0).abs() < 1e-9, "{mode:?} {f} Hz: {c} vs {expect}");
+            }
+            let undamped = sand().with_constant_q(1e15, 1e15, f_ref).unwrap();
+            let lossless = RayleighGreen::new(&undamped, mode);
+            for f in [10.0, 100.0, 200.0] {
+                let w = TAU * f;
+                let (r1, r2) = (11.8, 100.0);
+                let decay = (g.velocity_per_force(w, r2) / g.velocity_per_force(w, r1)).norm()
+                    / (lossless.velocity_per_force(w, r2) / lossless.velocity_per_force(w, r1)).norm();
+                let l = (f / f_ref).ln() / (PI * q);
+                let c = c_ref * (1.0 + l);
+                let exponent = w * (r2 - r1) / (2.0 * q * c);
+                let exact = exponent / (1.0 + l);
+                assert!(
+                    (-decay.ln() / exact - 1.0).abs() < 1e-9,
+                    "{mode:?} {f} Hz: decay {decay}, e^-{exact}"
+                );
+                // First order: the exponents agree to O(L) relative.
+                assert!(
+                    (-decay.ln() / exponent - 1.0).abs() <= 1.1 * l.abs(),
+                    "{mode:?} {f} Hz: decay {decay}, e^-{exponent}"
+                );
+                // Q → ∞: the elastic Eq 11.
+                let elastic = RayleighGreen::new(&sand().with_loss_factor(0.0).unwrap(), mode);
+                let (a, b) = (lossless.velocity_per_force(w, r2), elastic.velocity_per_force(w, r2));
+                assert!((a - b).norm() < 1e-9 * b.norm(), "{mode:?} {f} Hz: {a} vs {b}");
+            }
+            assert_eq!(g.velocity_per_force(0.0, 11.8).norm(), 0.0);
+            let grid = g.velocity_per_force_grid(TAU * 0.5, 401, 11.8);
+            assert!(grid.iter().all(|v| v.is_finite()));
+            assert_eq!(grid[100], g.velocity_per_force(TAU * 50.0, 11.8));
+        }
     }
 }

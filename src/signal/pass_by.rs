@@ -108,6 +108,9 @@ enum Kind {
         c_r: f64,
         loss: f64,
     },
+    /// Eq 11 on a constant-Q ground (c_R complex and dispersive): one
+    /// arrival at the reference 1/c_R, the rest of the phase in the filter.
+    Eq11Dispersive { green: RayleighGreen, c_r: f64 },
     /// The half space's full wave field: the arrivals of
     /// [`LambGreen::arrivals`], one table per ladder distance.
     Lamb(Vec<Table>),
@@ -149,10 +152,14 @@ impl Arrivals {
         if sc.green == GreenFunction::Rayleigh {
             let green = RayleighGreen::new(sc.ground(), sc.rayleigh);
             let c_r = green.speeds().c_r;
-            let kind = Kind::Eq11 {
-                fixed: green.distance_free_factor(),
-                c_r,
-                loss: sc.ground().loss_factor(),
+            let kind = if green.is_dispersive() {
+                Kind::Eq11Dispersive { green, c_r }
+            } else {
+                Kind::Eq11 {
+                    fixed: green.distance_free_factor(),
+                    c_r,
+                    loss: sc.ground().loss_factor(),
+                }
             };
             return Ok(Arrivals {
                 slowness: vec![1.0 / c_r],
@@ -235,6 +242,12 @@ impl Arrivals {
                 .map(|k| {
                     let w = TAU * k as f64 * df;
                     fixed * w.powf(1.5) * (-loss * w * rho / c_r).exp()
+                })
+                .collect(),
+            Kind::Eq11Dispersive { green, c_r } => (0..self.n_bins)
+                .map(|k| {
+                    let w = TAU * k as f64 * df;
+                    green.velocity_per_force(w, rho) * Complex64::from_polar(rho.sqrt(), w * rho / c_r)
                 })
                 .collect(),
             Kind::Lamb(tables) => {
@@ -515,11 +528,14 @@ mod tests {
     /// The full-wave pass-by's arrivals, computed on the coarse grid and
     /// interpolated, put back together (each times e^{−iωsρ}/√ρ) equal the
     /// half space's v_z/F computed at the bin, near and far, to 1e-3 of the
-    /// largest value at that distance, for the paper's sand and for a
-    /// Poisson ratio of 0.45 (a leaky zero among the arrivals).
+    /// largest value at that distance, for the paper's sand, for a
+    /// Poisson ratio of 0.45 (a leaky zero among the arrivals), and for the
+    /// sand with constant Q (Q_p = 20, Q_s = 10, f_ref = 50 Hz: each
+    /// arrival dispersive, reduced by its slowness at f_ref), for Eq 11 as
+    /// well as the full wave field.
     #[test]
     fn arrivals_reassemble_the_wave_field() {
-        for sigma in [0.25, 0.45] {
+        for (sigma, constant_q) in [(0.25, false), (0.45, false), (0.25, true)] {
             let ground = *load_ground("sand").unwrap().0.ground();
             let ground = Ground::new(
                 ground.density_kg_m3(),
@@ -528,6 +544,11 @@ mod tests {
                 ground.loss_factor(),
             )
             .unwrap();
+            let ground = if constant_q {
+                ground.with_constant_q(20.0, 10.0, 50.0).unwrap()
+            } else {
+                ground
+            };
             let sc = Scenario {
                 site: ground.into(),
                 green: GreenFunction::Full,
@@ -557,9 +578,26 @@ mod tests {
                         .sum();
                     assert!(
                         (sum - e).norm() <= 1e-3 * max,
-                        "σ {sigma}, {rho} m, {:.2} Hz: {sum} vs {e}",
+                        "σ {sigma}, constant Q {constant_q}, {rho} m, {:.2} Hz: {sum} vs {e}",
                         k as f64 * df
                     );
+                }
+            }
+            if constant_q {
+                let sc = Scenario {
+                    green: GreenFunction::Rayleigh,
+                    ..sc
+                };
+                let parts = Arrivals::new(&sc, ladder.to_vec(), n, df).unwrap();
+                let eq11 = RayleighGreen::new(sc.ground(), sc.rayleigh);
+                for (m, &rho) in ladder.iter().enumerate() {
+                    let row = parts.row(0, m);
+                    for k in (1..n).step_by(53) {
+                        let w = TAU * k as f64 * df;
+                        let e = eq11.velocity_per_force(w, rho);
+                        let back = row[k] * Complex64::from_polar(1.0 / rho.sqrt(), -w * rho * parts.slowness[0]);
+                        assert!((back - e).norm() <= 1e-12 * e.norm(), "Eq 11, {rho} m, bin {k}");
+                    }
                 }
             }
         }

@@ -343,3 +343,64 @@ fn constant_q_half_space_matches_pygrt() {
 fn constant_q_layers_match_pygrt() {
     check_q_case("q_layers", PYGRT_LAYERED_REL, 20);
 }
+
+/// Constant Q against closed forms and limits, full wave field (half
+/// space by Lamb's contour, and the three-layer profile): with Q_p = Q_s
+/// = Q at ω_ref it is the loss-factor ground with γ = 1/(2Q) (the law's
+/// definition); Q → ∞ (1e15) is the undamped ground (γ = 0) to 1e-9; the
+/// half space's Rayleigh wave (its pole's part of the field: with Q = 10
+/// the P wave, less damped, dominates the sum at 100 m, 100 Hz) travels at
+/// c_R(1 + ln 2/(πQ)) at 2ω_ref (the Kramers-Kronig dispersion, Aki &
+/// Richards 2002 §5.5.1) to first order: within (2Q)^{−2}, the
+/// second-order term of ω/Re k for k = ω/(c_R a); and v_z(0) = 0.
+#[test]
+fn constant_q_limits_of_the_full_wave_field() {
+    use seisig::model::lamb::LambGreen;
+    use seisig::model::Ground;
+    let (q, f_ref) = (10.0, 50.0);
+    let sand = Ground::new(1800.0, 4.0e7, 0.25, 0.05).unwrap();
+    let layered = ground("three_layers");
+    let with = |g: &LayeredGround, f: &dyn Fn(Ground) -> Ground| {
+        let mut out = g.clone();
+        for l in &mut out.layers {
+            l.material = f(l.material);
+        }
+        out.half_space = f(g.half_space);
+        out
+    };
+    let q_of = |qq: f64| move |m: Ground| m.with_loss_factor(0.0).unwrap().with_constant_q(qq, qq, f_ref).unwrap();
+    let gamma_of = |g: f64| move |m: Ground| m.with_loss_factor(g).unwrap();
+    for (f, r) in [(f_ref, 11.8), (f_ref, 100.0), (7.0, 30.0)] {
+        let w = TAU * f;
+        // At ω_ref (and, for γ = 1/(2Q) vs Q, only there).
+        if f == f_ref {
+            let a = LambGreen::new(&q_of(q)(sand)).displacement_per_force(w, r);
+            let b = LambGreen::new(&gamma_of(0.5 / q)(sand)).displacement_per_force(w, r);
+            assert!((a - b).norm() < 1e-12 * b.norm(), "Lamb {f} Hz {r} m: {a} vs {b}");
+            let a = with(&layered, &q_of(q)).displacement_per_force(w, r);
+            let b = with(&layered, &gamma_of(0.5 / q)).displacement_per_force(w, r);
+            assert!((a - b).norm() < 1e-12 * b.norm(), "layers {f} Hz {r} m: {a} vs {b}");
+        }
+        let a = LambGreen::new(&q_of(1e15)(sand)).displacement_per_force(w, r);
+        let b = LambGreen::new(&gamma_of(0.0)(sand)).displacement_per_force(w, r);
+        assert!((a - b).norm() < 1e-9 * b.norm(), "Lamb Q → ∞, {f} Hz {r} m: {a} vs {b}");
+        let a = with(&layered, &q_of(1e15)).displacement_per_force(w, r);
+        let b = with(&layered, &gamma_of(0.0)).displacement_per_force(w, r);
+        assert!((a - b).norm() < 1e-9 * b.norm(), "layers Q → ∞, {f} Hz {r} m: {a} vs {b}");
+    }
+    let lamb = LambGreen::new(&q_of(q)(sand));
+    let c_r = RayleighGreen::new(&sand, RayleighSpeed::Exact).speeds().c_r;
+    let w = TAU * 2.0 * f_ref;
+    let (r, d) = (100.0, 0.05);
+    let turn = (lamb.arrivals(w, r + d)[0] / lamb.arrivals(w, r)[0]).arg();
+    let c = -w * d / turn;
+    let expect = c_r * (1.0 + 2f64.ln() / (std::f64::consts::PI * q));
+    eprintln!("observed: Lamb, constant Q, phase velocity at 2 f_ref {c} vs {expect}");
+    assert!(
+        (c / expect - 1.0).abs() < 1.0 / (2.0 * q).powi(2),
+        "{c} vs {expect} (undispersed {c_r})"
+    );
+    assert_eq!(lamb.velocity_per_force(0.0, 11.8).norm(), 0.0);
+    let grid = with(&layered, &q_of(q)).velocity_per_force_grid(TAU * 0.5, 41, 11.8);
+    assert!(grid[0].norm() == 0.0 && grid.iter().all(|v| v.is_finite()));
+}
