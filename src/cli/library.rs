@@ -139,7 +139,15 @@ pub fn describe_text(args: &DescribeArgs) -> Result<String> {
             "  Rayleigh wavelength at V/a    {:>10.3} m     (c_R / f_tr, exact c_R)",
             exact.c_r / f_tr
         ));
-        let decay = 1.0 / (g.ground().loss_factor() * std::f64::consts::TAU * f_tr / exact.c_r);
+        let w_tr = std::f64::consts::TAU * f_tr;
+        // For constant Q, the Rayleigh wave's own loss at V/a.
+        let gamma = if g.ground().is_dispersive() {
+            let a_r = seisig::model::ground::complex_rayleigh_factor(g.ground(), w_tr);
+            a_r.im / a_r.re
+        } else {
+            g.ground().loss_factor()
+        };
+        let decay = 1.0 / (gamma * w_tr / exact.c_r);
         if decay.is_finite() {
             line(format!(
                 "  1/e distance of loss at V/a   {decay:>10.2} m     (1 / (γ k_R))"
@@ -239,21 +247,26 @@ fn describe_ground(g: &seisig::config::NamedGround, origin: &str) -> String {
         "  c_R (paper, 0.92 c_t)         {:>10.2} m/s",
         paper.c_r
     ));
-    line(format!(
-        "  loss factor γ                 {:>10.3}",
-        g.ground().loss_factor()
-    ));
+    match g.ground().damping_text() {
+        None => line(format!(
+            "  loss factor γ                 {:>10.3}",
+            g.ground().loss_factor()
+        )),
+        Some(text) => line(format!("  damping                       {text} (docs/damping.md)")),
+    }
     if !g.layers().is_empty() {
         line("  (the speeds above are the half space's, below these layers:)".into());
         for (i, l) in g.layers().iter().enumerate() {
             line(format!(
-                "  layer {}: {:>6.2} m thick, c_t {:>7.2} m/s, c_l {:>7.2} m/s, density {} kg/m³, γ {}",
+                "  layer {}: {:>6.2} m thick, c_t {:>7.2} m/s, c_l {:>7.2} m/s, density {} kg/m³, {}",
                 i + 1,
                 l.thickness_m,
                 l.material.shear_speed(),
                 l.material.longitudinal_speed(),
                 l.material.density_kg_m3(),
-                l.material.loss_factor()
+                l.material
+                    .damping_text()
+                    .unwrap_or_else(|| format!("γ {}", l.material.loss_factor()))
             ));
         }
         let freqs = [1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0];

@@ -450,6 +450,7 @@ pub fn report(c: &Computed, gsrc: &Source, ground_name: &str, outputs: Vec<Strin
         speed_m_s: sc.vehicle.speed_m_s(),
         range_m: sc.range_m,
         loss_factor: sc.ground().loss_factor(),
+        damping: sc.ground().damping_text(),
         layers: sc
             .site
             .layers()
@@ -458,6 +459,7 @@ pub fn report(c: &Computed, gsrc: &Source, ground_name: &str, outputs: Vec<Strin
                 thickness_m: l.thickness_m,
                 shear_speed_m_s: l.material.shear_speed(),
                 loss_factor: l.material.loss_factor(),
+                damping: l.material.damping_text(),
             })
             .collect(),
         rayleigh: sc.rayleigh,

@@ -159,6 +159,22 @@ impl Ground {
         self.damping
     }
 
+    /// For constant Q, its parameters in words ("constant Q: Q_p = 20,
+    /// Q_s = 10 at f_ref = 50 Hz") for summaries and plots; None for a
+    /// loss factor (whose reports are as they always were).
+    pub fn damping_text(&self) -> Option<String> {
+        match self.damping {
+            Damping::LossFactor => None,
+            Damping::ConstantQ {
+                q_p,
+                q_s,
+                reference_hz,
+            } => Some(format!(
+                "constant Q: Q_p = {q_p}, Q_s = {q_s} at f_ref = {reference_hz} Hz"
+            )),
+        }
+    }
+
     /// True for constant Q: the complex speeds change with frequency.
     pub fn is_dispersive(&self) -> bool {
         matches!(self.damping, Damping::ConstantQ { .. })

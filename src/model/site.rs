@@ -64,7 +64,13 @@ impl Site {
     }
 
     /// The same site with loss factor γ in the half space only (checked).
+    /// The half space's own γ leaves the site as it is (a sweep without
+    /// `--loss-factor` passes it; on a constant-Q ground any other γ is
+    /// refused).
     pub fn with_half_space_loss_factor(&self, loss_factor: f64) -> Result<Site> {
+        if loss_factor == self.half_space.loss_factor() {
+            return Ok(self.clone());
+        }
         Ok(Site {
             layers: self.layers.clone(),
             half_space: self.half_space.with_loss_factor(loss_factor)?,

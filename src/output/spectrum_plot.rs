@@ -200,7 +200,12 @@ pub fn subtitle(cases: &[Case], ground_name: &str, with_ground: bool) -> String 
             ),
             None => format!("ρ = {} m", sc.range_m),
         });
-        if sc.site.layers().is_empty() {
+        if let Some(text) = sc.ground().damping_text() {
+            parts.push(match sc.site.layers().len() {
+                0 => text,
+                n => format!("{n} layers over the half space, {text} (half space)"),
+            });
+        } else if sc.site.layers().is_empty() {
             parts.push(format!("γ = {}", sc.ground().loss_factor()));
         } else {
             let losses: Vec<String> = sc

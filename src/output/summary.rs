@@ -25,8 +25,12 @@ pub struct Report {
     pub speed_m_s: f64,
     /// ρ, m.
     pub range_m: f64,
-    /// γ (of the half space).
+    /// γ (of the half space; for constant Q, 1/(2 max(Q_p, Q_s))).
     pub loss_factor: f64,
+    /// Constant-Q damping of the half space, in words (absent for the
+    /// paper's loss factor).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub damping: Option<String>,
     /// The layers over the half space, from the surface down (empty for a
     /// homogeneous ground).
     pub layers: Vec<LayerReport>,
@@ -103,6 +107,9 @@ pub struct LayerReport {
     pub shear_speed_m_s: f64,
     /// Loss factor γ.
     pub loss_factor: f64,
+    /// Constant-Q damping, in words (absent for a loss factor).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub damping: Option<String>,
 }
 
 /// A sweep's JSON sidecar (`sweep.json`): every parameter of the run, so
@@ -194,14 +201,16 @@ pub fn human(r: &Report) -> String {
         r.seisig_version, r.vehicle, r.ground
     ));
     line(format!(
-        "  speed V = {} m/s, {}, loss factor = {}{}, window T = {} s, df = {} Hz, 0-{} Hz ({} bins)",
+        "  speed V = {} m/s, {}, {}{}, window T = {} s, df = {} Hz, 0-{} Hz ({} bins)",
         r.speed_m_s,
         match &r.geometry {
             // The axles' distances are on the geometry line below.
             Some(g) => format!("path {} m away", g.offset_m),
             None => format!("range = {} m", r.range_m),
         },
-        r.loss_factor,
+        r.damping
+            .clone()
+            .unwrap_or_else(|| format!("loss factor = {}", r.loss_factor)),
         if r.layers.is_empty() { "" } else { " (half space)" },
         r.grid.window_s, r.grid.df_hz, r.grid.fmax_hz, r.bins
     ));
