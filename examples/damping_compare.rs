@@ -31,7 +31,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     let (a, b) = if eq11 {
                         (
                             RayleighGreen::new(&q, RayleighSpeed::Exact).velocity_per_force(w, r),
-                            RayleighGreen::new(&sand, RayleighSpeed::Exact).velocity_per_force(w, r),
+                            RayleighGreen::new(&sand, RayleighSpeed::Exact)
+                                .velocity_per_force(w, r),
                         )
                     } else {
                         (

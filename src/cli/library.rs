@@ -252,7 +252,9 @@ fn describe_ground(g: &seisig::config::NamedGround, origin: &str) -> String {
             "  loss factor γ                 {:>10.3}",
             g.ground().loss_factor()
         )),
-        Some(text) => line(format!("  damping                       {text} (docs/damping.md)")),
+        Some(text) => line(format!(
+            "  damping                       {text} (docs/damping.md)"
+        )),
     }
     if !g.layers().is_empty() {
         line("  (the speeds above are the half space's, below these layers:)".into());

@@ -476,9 +476,7 @@ pub fn ground_from_str_in(origin: &str, text: &str, base: Option<&Path>) -> Resu
             [l.loss_factor, l.q_p, l.q_s],
             law,
         )?;
-        layers.push(
-            Layer::new(l.thickness_m, material).map_err(|e| prefixed(e, origin, &prefix))?,
-        );
+        layers.push(Layer::new(l.thickness_m, material).map_err(|e| prefixed(e, origin, &prefix))?);
     }
     let roughness = f
         .roughness

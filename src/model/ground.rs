@@ -68,7 +68,9 @@ pub enum Damping {
 /// the logarithm is held at −πQ/2: a speed of half the reference one,
 /// finite down to ω = 0.
 pub fn constant_q_factor(q: f64, omega_ref: f64, omega: f64) -> Complex64 {
-    let log = (omega / omega_ref).ln().max(-0.5 * std::f64::consts::PI * q);
+    let log = (omega / omega_ref)
+        .ln()
+        .max(-0.5 * std::f64::consts::PI * q);
     Complex64::new(1.0 + log / (std::f64::consts::PI * q), 0.5 / q)
 }
 
@@ -363,18 +365,27 @@ mod tests {
         let q = sand().with_constant_q(20.0, 10.0, 50.0).unwrap();
         let w_ref = std::f64::consts::TAU * 50.0;
         let (a_p, a_s) = q.speed_factors(w_ref);
-        assert_eq!((a_p, a_s), (Complex64::new(1.0, 0.025), Complex64::new(1.0, 0.05)));
+        assert_eq!(
+            (a_p, a_s),
+            (Complex64::new(1.0, 0.025), Complex64::new(1.0, 0.05))
+        );
         let (a_p, a_s) = q.speed_factors(2.0 * w_ref);
         let ln2 = 2f64.ln();
         assert!((a_s.re - (1.0 + ln2 / (PI * 10.0))).abs() < 1e-15);
         assert!((a_p.re - (1.0 + ln2 / (PI * 20.0))).abs() < 1e-15);
         for w in [0.0, 1e-300, w_ref * (-0.5 * PI * 10.0).exp() * 0.999] {
             let (a_p, a_s) = q.speed_factors(w);
-            assert!((a_s.re - 0.5).abs() < 1e-12 && a_p.re >= 0.5, "{w}: {a_s} {a_p}");
+            assert!(
+                (a_s.re - 0.5).abs() < 1e-12 && a_p.re >= 0.5,
+                "{w}: {a_s} {a_p}"
+            );
         }
         assert_eq!(q.loss_factor(), 0.025);
         assert!(q.is_dispersive() && !sand().is_dispersive());
-        assert_eq!(sand().speed_factors(123.0), (Complex64::new(1.0, 0.05), Complex64::new(1.0, 0.05)));
+        assert_eq!(
+            sand().speed_factors(123.0),
+            (Complex64::new(1.0, 0.05), Complex64::new(1.0, 0.05))
+        );
         // A loss factor cannot be set on a constant-Q ground.
         let e = q.with_loss_factor(0.1).unwrap_err().to_string();
         assert!(e.contains("constant-q") && e.contains("q_p = 20"), "{e}");
@@ -399,7 +410,10 @@ mod tests {
         let xi = complex_rayleigh_factor(&unequal, w) / a_s;
         let q = (unequal.shear_speed() * a_s / (unequal.longitudinal_speed() * a_p)).powi(2);
         let x = xi * xi;
-        let (lhs, rhs) = ((2.0 - x).powi(2), 4.0 * (1.0 - q * x).sqrt() * (1.0 - x).sqrt());
+        let (lhs, rhs) = (
+            (2.0 - x).powi(2),
+            4.0 * (1.0 - q * x).sqrt() * (1.0 - x).sqrt(),
+        );
         assert!((lhs - rhs).norm() < 1e-13, "{lhs} vs {rhs}");
         let loss = |a: Complex64| a.im / a.re;
         let g_r = loss(complex_rayleigh_factor(&unequal, w));

@@ -120,8 +120,12 @@ impl LambGreen {
     /// [`Self::arrivals`]).
     pub fn new(ground: &Ground) -> Self {
         match ground.damping() {
-            Damping::LossFactor => Self::with_damping(ground, Complex64::new(1.0, ground.loss_factor())),
-            Damping::ConstantQ { reference_hz, .. } => Self::at_frequency(ground, TAU * reference_hz),
+            Damping::LossFactor => {
+                Self::with_damping(ground, Complex64::new(1.0, ground.loss_factor()))
+            }
+            Damping::ConstantQ { reference_hz, .. } => {
+                Self::at_frequency(ground, TAU * reference_hz)
+            }
         }
     }
 
@@ -141,7 +145,12 @@ impl LambGreen {
             1.0 / (ground.shear_speed() * a_s),
         );
         let y_r = (complex_rayleigh_factor(ground, omega) / a_s).powi(2);
-        let (leaky, zeros) = Self::other_zeros(s_l, s_t, y_r, rayleigh_cubic_roots_complex((s_l / s_t).powi(2)));
+        let (leaky, zeros) = Self::other_zeros(
+            s_l,
+            s_t,
+            y_r,
+            rayleigh_cubic_roots_complex((s_l / s_t).powi(2)),
+        );
         LambGreen {
             s_l,
             s_t,

@@ -39,7 +39,9 @@ use std::f64::consts::PI;
 
 use num_complex::Complex64;
 
-use super::ground::{complex_rayleigh_factor, Ground, RayleighSpeed, WaveSpeeds, PAPER_RAYLEIGH_RATIO};
+use super::ground::{
+    complex_rayleigh_factor, Ground, RayleighSpeed, WaveSpeeds, PAPER_RAYLEIGH_RATIO,
+};
 use super::phasor::Phasors;
 pub use super::rayleigh_function::{determinant, determinant_derivative};
 
@@ -274,14 +276,27 @@ mod tests {
             let plain = RayleighGreen::new(&sand().with_loss_factor(0.5 / q).unwrap(), mode);
             let c_ref = plain.speeds().c_r;
             for rho in [11.8, 100.0] {
-                let (a, b) = (g.velocity_per_force(TAU * f_ref, rho), plain.velocity_per_force(TAU * f_ref, rho));
-                assert!((a - b).norm() < 1e-12 * b.norm(), "{mode:?} {rho} m: {a} vs {b}");
+                let (a, b) = (
+                    g.velocity_per_force(TAU * f_ref, rho),
+                    plain.velocity_per_force(TAU * f_ref, rho),
+                );
+                assert!(
+                    (a - b).norm() < 1e-12 * b.norm(),
+                    "{mode:?} {rho} m: {a} vs {b}"
+                );
             }
-            for (f, expect) in [(f_ref, c_ref), (2.0 * f_ref, c_ref * (1.0 + 2f64.ln() / (PI * q)))] {
+            for (f, expect) in [
+                (f_ref, c_ref),
+                (2.0 * f_ref, c_ref * (1.0 + 2f64.ln() / (PI * q))),
+            ] {
                 let (w, d) = (TAU * f, 0.01);
-                let turn = (g.velocity_per_force(w, 30.0 + d) / g.velocity_per_force(w, 30.0)).arg();
+                let turn =
+                    (g.velocity_per_force(w, 30.0 + d) / g.velocity_per_force(w, 30.0)).arg();
                 let c = -w * d / turn;
-                assert!((c / expect - 1.0).abs() < 1e-9, "{mode:?} {f} Hz: {c} vs {expect}");
+                assert!(
+                    (c / expect - 1.0).abs() < 1e-9,
+                    "{mode:?} {f} Hz: {c} vs {expect}"
+                );
             }
             let undamped = sand().with_constant_q(1e15, 1e15, f_ref).unwrap();
             let lossless = RayleighGreen::new(&undamped, mode);
@@ -289,7 +304,8 @@ mod tests {
                 let w = TAU * f;
                 let (r1, r2) = (11.8, 100.0);
                 let decay = (g.velocity_per_force(w, r2) / g.velocity_per_force(w, r1)).norm()
-                    / (lossless.velocity_per_force(w, r2) / lossless.velocity_per_force(w, r1)).norm();
+                    / (lossless.velocity_per_force(w, r2) / lossless.velocity_per_force(w, r1))
+                        .norm();
                 let l = (f / f_ref).ln() / (PI * q);
                 let c = c_ref * (1.0 + l);
                 let exponent = w * (r2 - r1) / (2.0 * q * c);
@@ -305,8 +321,14 @@ mod tests {
                 );
                 // Q → ∞: the elastic Eq 11.
                 let elastic = RayleighGreen::new(&sand().with_loss_factor(0.0).unwrap(), mode);
-                let (a, b) = (lossless.velocity_per_force(w, r2), elastic.velocity_per_force(w, r2));
-                assert!((a - b).norm() < 1e-9 * b.norm(), "{mode:?} {f} Hz: {a} vs {b}");
+                let (a, b) = (
+                    lossless.velocity_per_force(w, r2),
+                    elastic.velocity_per_force(w, r2),
+                );
+                assert!(
+                    (a - b).norm() < 1e-9 * b.norm(),
+                    "{mode:?} {f} Hz: {a} vs {b}"
+                );
             }
             assert_eq!(g.velocity_per_force(0.0, 11.8).norm(), 0.0);
             let grid = g.velocity_per_force_grid(TAU * 0.5, 401, 11.8);

@@ -211,8 +211,15 @@ pub fn human(r: &Report) -> String {
         r.damping
             .clone()
             .unwrap_or_else(|| format!("loss factor = {}", r.loss_factor)),
-        if r.layers.is_empty() { "" } else { " (half space)" },
-        r.grid.window_s, r.grid.df_hz, r.grid.fmax_hz, r.bins
+        if r.layers.is_empty() {
+            ""
+        } else {
+            " (half space)"
+        },
+        r.grid.window_s,
+        r.grid.df_hz,
+        r.grid.fmax_hz,
+        r.bins
     ));
     if let Some(g) = &r.geometry {
         let (lo, hi) = r

@@ -247,7 +247,8 @@ impl Arrivals {
             Kind::Eq11Dispersive { green, c_r } => (0..self.n_bins)
                 .map(|k| {
                     let w = TAU * k as f64 * df;
-                    green.velocity_per_force(w, rho) * Complex64::from_polar(rho.sqrt(), w * rho / c_r)
+                    green.velocity_per_force(w, rho)
+                        * Complex64::from_polar(rho.sqrt(), w * rho / c_r)
                 })
                 .collect(),
             Kind::Lamb(tables) => {
@@ -595,8 +596,12 @@ mod tests {
                     for k in (1..n).step_by(53) {
                         let w = TAU * k as f64 * df;
                         let e = eq11.velocity_per_force(w, rho);
-                        let back = row[k] * Complex64::from_polar(1.0 / rho.sqrt(), -w * rho * parts.slowness[0]);
-                        assert!((back - e).norm() <= 1e-12 * e.norm(), "Eq 11, {rho} m, bin {k}");
+                        let back = row[k]
+                            * Complex64::from_polar(1.0 / rho.sqrt(), -w * rho * parts.slowness[0]);
+                        assert!(
+                            (back - e).norm() <= 1e-12 * e.norm(),
+                            "Eq 11, {rho} m, bin {k}"
+                        );
                     }
                 }
             }

@@ -368,7 +368,14 @@ fn constant_q_limits_of_the_full_wave_field() {
         out.half_space = f(g.half_space);
         out
     };
-    let q_of = |qq: f64| move |m: Ground| m.with_loss_factor(0.0).unwrap().with_constant_q(qq, qq, f_ref).unwrap();
+    let q_of = |qq: f64| {
+        move |m: Ground| {
+            m.with_loss_factor(0.0)
+                .unwrap()
+                .with_constant_q(qq, qq, f_ref)
+                .unwrap()
+        }
+    };
     let gamma_of = |g: f64| move |m: Ground| m.with_loss_factor(g).unwrap();
     for (f, r) in [(f_ref, 11.8), (f_ref, 100.0), (7.0, 30.0)] {
         let w = TAU * f;
@@ -376,17 +383,29 @@ fn constant_q_limits_of_the_full_wave_field() {
         if f == f_ref {
             let a = LambGreen::new(&q_of(q)(sand)).displacement_per_force(w, r);
             let b = LambGreen::new(&gamma_of(0.5 / q)(sand)).displacement_per_force(w, r);
-            assert!((a - b).norm() < 1e-12 * b.norm(), "Lamb {f} Hz {r} m: {a} vs {b}");
+            assert!(
+                (a - b).norm() < 1e-12 * b.norm(),
+                "Lamb {f} Hz {r} m: {a} vs {b}"
+            );
             let a = with(&layered, &q_of(q)).displacement_per_force(w, r);
             let b = with(&layered, &gamma_of(0.5 / q)).displacement_per_force(w, r);
-            assert!((a - b).norm() < 1e-12 * b.norm(), "layers {f} Hz {r} m: {a} vs {b}");
+            assert!(
+                (a - b).norm() < 1e-12 * b.norm(),
+                "layers {f} Hz {r} m: {a} vs {b}"
+            );
         }
         let a = LambGreen::new(&q_of(1e15)(sand)).displacement_per_force(w, r);
         let b = LambGreen::new(&gamma_of(0.0)(sand)).displacement_per_force(w, r);
-        assert!((a - b).norm() < 1e-9 * b.norm(), "Lamb Q → ∞, {f} Hz {r} m: {a} vs {b}");
+        assert!(
+            (a - b).norm() < 1e-9 * b.norm(),
+            "Lamb Q → ∞, {f} Hz {r} m: {a} vs {b}"
+        );
         let a = with(&layered, &q_of(1e15)).displacement_per_force(w, r);
         let b = with(&layered, &gamma_of(0.0)).displacement_per_force(w, r);
-        assert!((a - b).norm() < 1e-9 * b.norm(), "layers Q → ∞, {f} Hz {r} m: {a} vs {b}");
+        assert!(
+            (a - b).norm() < 1e-9 * b.norm(),
+            "layers Q → ∞, {f} Hz {r} m: {a} vs {b}"
+        );
     }
     let lamb = LambGreen::new(&q_of(q)(sand));
     let c_r = RayleighGreen::new(&sand, RayleighSpeed::Exact).speeds().c_r;
