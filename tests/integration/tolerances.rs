@@ -32,13 +32,16 @@ pub const PYGRT_CONVERGED: f64 = 2e-3;
 /// tests/data/full_wave_pygrt.md): the full-wave u_z/F of a half space
 /// (complex, relative; |v_z/F| too), every converged point, 1-200 Hz at
 /// 11.8, 30 and 100 m. Observed: sand γ = 0.05 5.5e-4, sand γ = 0.001
-/// 9.2e-4, wet clay (σ = 0.45) 5.8e-4. 5.5x the worst (and above
+/// 9.2e-4, wet clay (σ = 0.45) 5.8e-4; constant Q (q_sand, Q_p = 20,
+/// Q_s = 10; tests/data/full_wave_q_pygrt.md) median 1.2e-5, worst 7.2e-4.
+/// 5.5x the worst (and above
 /// [`PYGRT_CONVERGED`], the reference's own spread). (Was 2e-2.)
 pub const PYGRT_HALF_SPACE_REL: f64 = 5e-3;
 
 /// pygrt-kit 0.18.0 as [`PYGRT_HALF_SPACE_REL`], for the layered grounds.
 /// Observed: soft_layer 5.4e-4, three_layers 1.5e-3, saturated_layer
-/// (σ = 0.48) 4.2e-3 at 1.5 Hz, 11.8 m. 3.5x the worst. (Was 2e-2.)
+/// (σ = 0.48) 4.2e-3 at 1.5 Hz, 11.8 m; constant Q (q_layers) median
+/// 2.4e-5, worst 1.3e-3. 3.5x the worst. (Was 2e-2.)
 pub const PYGRT_LAYERED_REL: f64 = 1.5e-2;
 
 /// Eq 11's far-field Rayleigh wave against pygrt-kit's full wave field
