@@ -458,3 +458,100 @@ pub fn roughness_figure(
         size: SIZE,
     }
 }
+
+/// Add a curve (on the bins of the panel's first curve) to the figure's
+/// last panel, the velocity's; an unlabelled first curve is named as the
+/// paper's track lines, so the legend tells the two apart.
+pub fn add_curve(fig: &mut Figure, label: &str, y: Vec<f64>, colour: usize, dashed: bool) {
+    let Some(panel) = fig.panels.last_mut() else {
+        return;
+    };
+    let x = panel
+        .curves
+        .first()
+        .map(|c| c.x.clone())
+        .unwrap_or_default();
+    if let Some(first) = panel.curves.first_mut() {
+        if first.label.is_none() {
+            first.label = Some("track lines (paper's model)".into());
+        }
+    }
+    panel.curves.push(Curve {
+        label: Some(label.into()),
+        x,
+        y,
+        dashed,
+        colour: Some(colour),
+        points: false,
+    });
+}
+
+/// `spectrum --explain`: every contribution of `e` as a velocity PSD in
+/// dB re 1 (m/s)²/Hz on one panel (lines as 2|V|²/T: [`crate::model::explain`]),
+/// the ones outside the total dashed, the total first (under the others).
+pub fn explain_figure(
+    e: &crate::model::explain::Explanation,
+    title: &str,
+    subtitle: &str,
+    fmax_hz: f64,
+    log_freq: bool,
+) -> Figure {
+    let curve = |label: String, y: Vec<f64>, colour: usize, dashed: bool| Curve {
+        label: Some(label),
+        x: e.frequency_hz.clone(),
+        y,
+        dashed,
+        colour: Some(colour),
+        points: false,
+    };
+    // The total first, so that each contribution is drawn over it and
+    // shows where it makes the total.
+    let mut curves = vec![curve(
+        "total of the solid curves (PSDs added)".into(),
+        e.total(),
+        0,
+        false,
+    )];
+    curves.extend(e.contributions.iter().enumerate().map(|(i, c)| {
+        let label = if c.in_total {
+            c.label.clone()
+        } else {
+            format!("{} (not in the total)", c.label)
+        };
+        curve(label, c.psd.clone(), i + 1, !c.in_total)
+    }));
+    // Below: each curve's mean square in one-third-octave bands, at the
+    // bands' centres: which mechanism holds a band, at a glance.
+    let bands = crate::model::explain::third_octave_bands(fmax_hz);
+    let centres: Vec<f64> = bands.iter().map(|b| b.1).collect();
+    let band_curves: Vec<Curve> = curves
+        .iter()
+        .map(|c| Curve {
+            label: None,
+            x: centres.clone(),
+            y: bands
+                .iter()
+                .map(|&(lo, _, hi)| e.band_mean_square(&c.y, lo, hi, hi >= fmax_hz))
+                .collect(),
+            points: false,
+            ..c.clone()
+        })
+        .collect();
+    Figure {
+        title: title.into(),
+        subtitle: subtitle.into(),
+        x_label: "Frequency f (Hz)".into(),
+        x_range: (0.0, fmax_hz),
+        log_x: log_freq,
+        panels: vec![
+            Panel::new("Velocity PSD", "(m/s)²/Hz", YScale::DecibelPower, curves),
+            Panel::new(
+                "Mean square, 1/3 octave",
+                "(m/s)²",
+                YScale::DecibelPower,
+                band_curves,
+            ),
+        ],
+        size: (SIZE.0, SIZE.1 + PANEL_HEIGHT),
+    }
+}
