@@ -28,7 +28,7 @@ pub mod vehicle;
 pub use axles::Axles;
 pub use body::Body;
 pub use engine::{Atmosphere, Coupling, Engine, Fundamental};
-pub use ground::{Ground, RayleighSpeed, WaveSpeeds};
+pub use ground::{Damping, Ground, RayleighSpeed, WaveSpeeds};
 pub use link_profile::{FourierSeries, LinkTable};
 pub use note::Note;
 pub use pipeline::{Geometry, GreenFunction, Grid, Scenario, Spectrum, Transform};

@@ -212,3 +212,214 @@ fn high_poisson_half_space_matches_pygrt() {
 fn saturated_layer_matches_pygrt() {
     check_case("saturated_layer", PYGRT_LAYERED_REL, 20);
 }
+
+/// One stored constant-Q point (tests/data/full_wave_q_pygrt.csv).
+struct QPoint {
+    case: String,
+    freq_hz: f64,
+    reference_hz: f64,
+    range_m: f64,
+    u: Complex64,
+    change: f64,
+}
+
+fn reference_q() -> Vec<QPoint> {
+    let text = std::fs::read_to_string(data("full_wave_q_pygrt.csv")).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "case,frequency_hz,reference_frequency_hz,range_m,re_u_m_per_n,im_u_m_per_n,abs_v_m_s_per_n,pygrt_change"
+    );
+    lines
+        .map(|line| {
+            let f: Vec<&str> = line.split(',').collect();
+            let num = |i: usize| f[i].parse::<f64>().unwrap();
+            QPoint {
+                case: f[0].to_string(),
+                freq_hz: num(1),
+                reference_hz: num(2),
+                range_m: num(3),
+                u: Complex64::new(num(4), num(5)),
+                change: num(7),
+            }
+        })
+        .collect()
+}
+
+/// `ground` with every material's reference frequency set to `hz` (its
+/// Q_p and Q_s kept); with `as_loss_factor`, each material instead with
+/// the constant loss factor 1/(2 Q_s) (the same loss at f_ref, no
+/// dispersion).
+fn at_reference(g: &LayeredGround, hz: f64, as_loss_factor: bool) -> LayeredGround {
+    use seisig::model::{Damping, Ground};
+    let set = |m: &Ground| match m.damping() {
+        Damping::ConstantQ { q_s, .. } if as_loss_factor => Ground::new(
+            m.density_kg_m3(),
+            m.shear_modulus_pa(),
+            m.poisson_ratio(),
+            0.5 / q_s,
+        )
+        .unwrap(),
+        Damping::ConstantQ { q_p, q_s, .. } => m.with_constant_q(q_p, q_s, hz).unwrap(),
+        Damping::LossFactor => panic!("not a constant-Q ground"),
+    };
+    let mut out = g.clone();
+    for l in &mut out.layers {
+        l.material = set(&l.material);
+    }
+    out.half_space = set(&g.half_space);
+    out
+}
+
+/// Constant Q (`damping = "constant-q"`, pygrt-kit's law c(ω) = c [1 +
+/// ln(ω/ω_ref)/(πQ) + i/(2Q)], Q_p = 2 Q_s): u_z/F (complex) within
+/// `tolerance` of pygrt-kit at every converged point, at ω = ω_ref and at
+/// ω = ω_ref/2; and the same grounds with the constant loss factor
+/// 1/(2 Q_s) (no dispersion, Q_p = Q_s) fail that tolerance at most of the
+/// points at ω_ref/2: the reference does tell the two laws apart.
+fn check_q_case(case: &str, tolerance: f64, min_points_per_range: usize) {
+    let base = load_ground(&data(&format!("{case}.toml")))
+        .unwrap()
+        .0
+        .layered();
+    let mut counts: BTreeMap<u64, usize> = BTreeMap::new();
+    let mut errors = Vec::new();
+    let (mut dispersive_points, mut constant_gamma_fails) = (0, 0);
+    for p in reference_q().iter().filter(|p| p.case == case) {
+        if p.change > PYGRT_CONVERGED {
+            continue;
+        }
+        let omega = TAU * p.freq_hz;
+        let g = at_reference(&base, p.reference_hz, false);
+        let u = g.displacement_per_force(omega, p.range_m);
+        let error = (u - p.u).norm() / p.u.norm();
+        assert!(
+            error < tolerance,
+            "{case}, {} Hz (f_ref {} Hz), {} m: u_z/F {u} vs pygrt-kit {} ({error:.2e})",
+            p.freq_hz,
+            p.reference_hz,
+            p.range_m,
+            p.u
+        );
+        errors.push(error);
+        if p.freq_hz < p.reference_hz {
+            dispersive_points += 1;
+            let plain = at_reference(&base, p.reference_hz, true);
+            let u0 = plain.displacement_per_force(omega, p.range_m);
+            if (u0 - p.u).norm() / p.u.norm() > tolerance {
+                constant_gamma_fails += 1;
+            }
+        }
+        *counts.entry(p.range_m as u64).or_default() += 1;
+    }
+    errors.sort_by(f64::total_cmp);
+    eprintln!(
+        "observed: {case} (constant Q): median {:.2e}, worst {:.2e}; constant γ fails {constant_gamma_fails} of {dispersive_points} points at f_ref/2; points {counts:?}",
+        errors[errors.len() / 2],
+        errors[errors.len() - 1]
+    );
+    assert!(
+        2 * constant_gamma_fails > dispersive_points,
+        "{case}: the constant loss factor fails at only {constant_gamma_fails} of {dispersive_points} points"
+    );
+    for range in [11, 30, 100] {
+        let n = counts.get(&range).copied().unwrap_or(0);
+        assert!(
+            n >= min_points_per_range,
+            "{case}: only {n} converged reference points at {range} m"
+        );
+    }
+}
+
+/// The paper's sand with Q_p = 20, Q_s = 10: Lamb's contour with the
+/// complex Rayleigh root of unequal P and S factors.
+#[test]
+fn constant_q_half_space_matches_pygrt() {
+    check_q_case("q_sand", PYGRT_HALF_SPACE_REL, 20);
+}
+
+/// The three-layer profile with Q_p = 2 Q_s in every layer.
+#[test]
+fn constant_q_layers_match_pygrt() {
+    check_q_case("q_layers", PYGRT_LAYERED_REL, 20);
+}
+
+/// Constant Q against closed forms and limits, full wave field (half
+/// space by Lamb's contour, and the three-layer profile): with Q_p = Q_s
+/// = Q at ω_ref it is the loss-factor ground with γ = 1/(2Q) (the law's
+/// definition); Q → ∞ (1e15) is the undamped ground (γ = 0) to 1e-9; the
+/// half space's Rayleigh wave (its pole's part of the field: with Q = 10
+/// the P wave, less damped, dominates the sum at 100 m, 100 Hz) travels at
+/// c_R(1 + ln 2/(πQ)) at 2ω_ref (the Kramers-Kronig dispersion, Aki &
+/// Richards 2002 §5.5.1) to first order: within (2Q)^{−2}, the
+/// second-order term of ω/Re k for k = ω/(c_R a); and v_z(0) = 0.
+#[test]
+fn constant_q_limits_of_the_full_wave_field() {
+    use seisig::model::lamb::LambGreen;
+    use seisig::model::Ground;
+    let (q, f_ref) = (10.0, 50.0);
+    let sand = Ground::new(1800.0, 4.0e7, 0.25, 0.05).unwrap();
+    let layered = ground("three_layers");
+    let with = |g: &LayeredGround, f: &dyn Fn(Ground) -> Ground| {
+        let mut out = g.clone();
+        for l in &mut out.layers {
+            l.material = f(l.material);
+        }
+        out.half_space = f(g.half_space);
+        out
+    };
+    let q_of = |qq: f64| {
+        move |m: Ground| {
+            m.with_loss_factor(0.0)
+                .unwrap()
+                .with_constant_q(qq, qq, f_ref)
+                .unwrap()
+        }
+    };
+    let gamma_of = |g: f64| move |m: Ground| m.with_loss_factor(g).unwrap();
+    for (f, r) in [(f_ref, 11.8), (f_ref, 100.0), (7.0, 30.0)] {
+        let w = TAU * f;
+        // At ω_ref (and, for γ = 1/(2Q) vs Q, only there).
+        if f == f_ref {
+            let a = LambGreen::new(&q_of(q)(sand)).displacement_per_force(w, r);
+            let b = LambGreen::new(&gamma_of(0.5 / q)(sand)).displacement_per_force(w, r);
+            assert!(
+                (a - b).norm() < 1e-12 * b.norm(),
+                "Lamb {f} Hz {r} m: {a} vs {b}"
+            );
+            let a = with(&layered, &q_of(q)).displacement_per_force(w, r);
+            let b = with(&layered, &gamma_of(0.5 / q)).displacement_per_force(w, r);
+            assert!(
+                (a - b).norm() < 1e-12 * b.norm(),
+                "layers {f} Hz {r} m: {a} vs {b}"
+            );
+        }
+        let a = LambGreen::new(&q_of(1e15)(sand)).displacement_per_force(w, r);
+        let b = LambGreen::new(&gamma_of(0.0)(sand)).displacement_per_force(w, r);
+        assert!(
+            (a - b).norm() < 1e-9 * b.norm(),
+            "Lamb Q → ∞, {f} Hz {r} m: {a} vs {b}"
+        );
+        let a = with(&layered, &q_of(1e15)).displacement_per_force(w, r);
+        let b = with(&layered, &gamma_of(0.0)).displacement_per_force(w, r);
+        assert!(
+            (a - b).norm() < 1e-9 * b.norm(),
+            "layers Q → ∞, {f} Hz {r} m: {a} vs {b}"
+        );
+    }
+    let lamb = LambGreen::new(&q_of(q)(sand));
+    let c_r = RayleighGreen::new(&sand, RayleighSpeed::Exact).speeds().c_r;
+    let w = TAU * 2.0 * f_ref;
+    let (r, d) = (100.0, 0.05);
+    let turn = (lamb.arrivals(w, r + d)[0] / lamb.arrivals(w, r)[0]).arg();
+    let c = -w * d / turn;
+    let expect = c_r * (1.0 + 2f64.ln() / (std::f64::consts::PI * q));
+    eprintln!("observed: Lamb, constant Q, phase velocity at 2 f_ref {c} vs {expect}");
+    assert!(
+        (c / expect - 1.0).abs() < 1.0 / (2.0 * q).powi(2),
+        "{c} vs {expect} (undispersed {c_r})"
+    );
+    assert_eq!(lamb.velocity_per_force(0.0, 11.8).norm(), 0.0);
+    let grid = with(&layered, &q_of(q)).velocity_per_force_grid(TAU * 0.5, 41, 11.8);
+    assert!(grid[0].norm() == 0.0 && grid.iter().all(|v| v.is_finite()));
+}
