@@ -10,7 +10,10 @@
 //!   determinant and the complex wave field alike) and the complex layer
 //!   system loaded by a unit point force;
 //! * [`field`]: the vertical surface wave field of a point force, the
-//!   integral of that system's kernel over wavenumber.
+//!   integral of that system's kernel over wavenumber;
+//! * [`modal`]: the normal modes (fundamental and higher) of that kernel,
+//!   their poles and residues, and their sum, the modal far field (the
+//!   pass-by on layered ground uses it).
 
 use super::check::{require, Bound};
 use super::ground::Ground;
@@ -19,6 +22,7 @@ use crate::Result;
 pub mod dispersion;
 pub mod field;
 pub mod interpolant;
+pub mod modal;
 pub mod system;
 
 pub use field::GRID_TOLERANCE;
