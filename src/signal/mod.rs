@@ -31,6 +31,7 @@
 pub const SIGNAL: &str = "signal";
 
 pub mod analysis;
+pub mod modal_pass_by;
 pub mod pass_by;
 pub mod record;
 pub mod sensor;

@@ -285,18 +285,44 @@ pub fn pass_by_over(
     roughness: Option<(&crate::model::Roughness, u64)>,
 ) -> Result<Record> {
     require("sample_rate_hz", fs, Bound::Positive).map_err(|e| e.with_origin(SIGNAL))?;
+    if sc.site.is_layered() && sc.green == GreenFunction::Full {
+        if roughness.is_some() {
+            return Err(Error::Usage(
+                "terrain roughness in a pass-by on layered ground is not modelled (the modal pass-by follows \
+                 the track lines only): drop the roughness, or offset_m for the stationary signal"
+                    .into(),
+            ));
+        }
+        return super::modal_pass_by::pass_by(sc, pass, fs);
+    }
     let fir = Decimator::new(OVERSAMPLE);
     let half = fir.half_len();
     let fs_int = OVERSAMPLE as f64 * fs;
     // The internal record: from `half` internal samples before t = 0 to
     // `half` after the last output sample, so that every output sample
     // sees the whole filter.
-    let (n_out, internal) = received(sc, pass, fs, fs_int, half, roughness)?;
+    let (n_out, internal) = received(sc, pass, fs, fs_int, half, roughness, usize::MAX)?;
     let samples = fir.decimate(&internal, n_out);
     Ok(Record {
         sample_rate_hz: fs,
         start_s: 0.0,
         samples,
+        unit: Unit::VelocityMS,
+    })
+}
+
+/// [`pass_by`] on homogeneous ground with the Green's function's first
+/// arrival only (the Rayleigh pole of the full wave field): the oracle of
+/// the modal pass-by's homogeneous limit.
+#[cfg(test)]
+pub(super) fn pass_by_first_arrival(sc: &Scenario, pass: &PassBy, fs: f64) -> Result<Record> {
+    let fir = Decimator::new(OVERSAMPLE);
+    let half = fir.half_len();
+    let (n_out, internal) = received(sc, pass, fs, OVERSAMPLE as f64 * fs, half, None, 1)?;
+    Ok(Record {
+        sample_rate_hz: fs,
+        start_s: 0.0,
+        samples: fir.decimate(&internal, n_out),
         unit: Unit::VelocityMS,
     })
 }
@@ -320,9 +346,43 @@ pub fn rayleigh_speed(sc: &Scenario) -> f64 {
 /// result is filtered and decimated to f_s by [`Decimator`].
 pub const OVERSAMPLE: usize = 4;
 
+/// The raised-cosine fade of the drive's input at emission time τ (0 at
+/// the start of the drive, which lasts `drive_s`): 0 outside the drive,
+/// rising over [`FADE_S`] (or a quarter of the drive if shorter) at both
+/// ends, 1 between.
+pub(super) fn fade(tau: f64, drive_s: f64) -> f64 {
+    let fade = FADE_S.min(0.25 * drive_s);
+    let edge = tau.min(drive_s - tau);
+    if edge <= 0.0 {
+        0.0
+    } else if edge < fade {
+        0.5 * (1.0 - (std::f64::consts::PI * edge / fade).cos())
+    } else {
+        1.0
+    }
+}
+
+/// The input lines under a wheel, z_max c_m for m = 0 … M (the half-sine
+/// train's series of PHYSICS.md, without its mean), every line below the
+/// band edge [`BAND_EDGE`] × `fs_out` (so that nothing folds back).
+pub(super) fn input_lines(sc: &Scenario, fs_out: f64) -> Vec<Complex64> {
+    let f_tr = sc.vehicle.track_hz();
+    let m_max = ((BAND_EDGE * fs_out / f_tr) * (1.0 - COUNT_SLACK)).floor() as usize;
+    let z_max = sc.vehicle.profile().height_m();
+    (0..=m_max)
+        .map(|m| {
+            z_max
+                * half_sine_coefficient(m)
+                    .filter(|_| m > 0)
+                    .unwrap_or_default()
+        })
+        .collect()
+}
+
 /// The pass-by received at `fs_int` (= [`OVERSAMPLE`] × `fs`) on t_k =
 /// (k − `margin`)/fs_int, for the output record of n_out samples at `fs`
-/// plus `margin` internal samples on both sides. The emitted force is
+/// plus `margin` internal samples on both sides, from the first
+/// `arrivals_kept` arrivals of the Green's function. The emitted force is
 /// band-limited below 0.55 `fs` (the decimator's stop band).
 fn received(
     sc: &Scenario,
@@ -331,6 +391,7 @@ fn received(
     fs: f64,
     margin: usize,
     roughness: Option<(&crate::model::Roughness, u64)>,
+    arrivals_kept: usize,
 ) -> Result<(usize, Vec<f64>)> {
     let v = sc.vehicle.speed_m_s();
     let drive_s = (pass.to_m - pass.from_m) / v;
@@ -387,16 +448,7 @@ fn received(
     // the lines themselves by orders of magnitude.
     let df = 1.0 / d;
     let f_tr = sc.vehicle.track_hz();
-    let m_max = ((BAND_EDGE * fs_out / f_tr) * (1.0 - COUNT_SLACK)).floor() as usize;
-    let z_max = sc.vehicle.profile().height_m();
-    let lines: Vec<Complex64> = (0..=m_max)
-        .map(|m| {
-            z_max
-                * half_sine_coefficient(m)
-                    .filter(|_| m > 0)
-                    .unwrap_or_default()
-        })
-        .collect();
+    let lines = input_lines(sc, fs_out);
     // Local time u = τ − drive/2 (the train's phase as in Eq 1 over a
     // window centred on the drive).
     let mut z = sum_of_lines(TAU * f_tr, &lines, tau0 - 0.5 * drive_s, fs, n_emit);
@@ -412,17 +464,8 @@ fn received(
         )?;
         z.iter_mut().zip(&rough).for_each(|(x, y)| *x += y);
     }
-    let fade = FADE_S.min(0.25 * drive_s);
     for (j, x) in z.iter_mut().enumerate() {
-        let tau = tau0 + j as f64 / fs;
-        let edge = tau.min(drive_s - tau);
-        *x *= if edge <= 0.0 {
-            0.0
-        } else if edge < fade {
-            0.5 * (1.0 - (std::f64::consts::PI * edge / fade).cos())
-        } else {
-            1.0
-        };
+        *x *= fade(tau0 + j as f64 / fs, drive_s);
     }
     let zk = real_dft(&z);
     let wheel = sc.vehicle.wheel();
@@ -457,7 +500,7 @@ fn received(
     let mut samples = vec![0.0; n_int];
     let ln_ratio = RANGE_RATIO.ln();
     let arrivals = Arrivals::new(sc, ladder.clone(), force.len(), df)?;
-    for (g, &s) in arrivals.slowness.iter().enumerate() {
+    for (g, &s) in arrivals.slowness.iter().enumerate().take(arrivals_kept) {
         let filtered: Vec<Vec<f64>> = (0..ladder.len())
             .into_par_iter()
             .map(|m| {
