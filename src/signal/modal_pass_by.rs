@@ -281,7 +281,8 @@ pub fn pass_by(sc: &Scenario, pass: &PassBy, fs: f64) -> Result<Record> {
         })
         .collect();
     // Leave out the modes too weak to matter at both ends of the range.
-    let strength = |l: &Line, b: &Branch, r: f64| (l.force * b.velocity_per_force(l.omega, r)).norm();
+    let strength =
+        |l: &Line, b: &Branch, r: f64| (l.force * b.velocity_per_force(l.omega, r)).norm();
     let largest = |r: f64| {
         lines
             .iter()
@@ -301,7 +302,10 @@ pub fn pass_by(sc: &Scenario, pass: &PassBy, fs: f64) -> Result<Record> {
     let slowest = lines
         .iter()
         .flat_map(|l| l.branches.iter())
-        .flat_map(|b| x.iter().map(move |&xj| b.wavenumber(b.omega_l * (1.0 + b.band * xj)).1))
+        .flat_map(|b| {
+            x.iter()
+                .map(move |&xj| b.wavenumber(b.omega_l * (1.0 + b.band * xj)).1)
+        })
         .fold(1.0 / c_min, f64::max);
     if v * slowest >= 0.5 {
         return Err(Error::invalid(
@@ -411,7 +415,10 @@ mod tests {
         let p = Newton::new(Newton::nodes().map(f));
         for x in [-1.0, -0.3, 0.0, 0.7, 1.0] {
             let (a, d) = p.at(x);
-            assert!((a - f(x)).norm() < 1e-13 && (d - df(x)).norm() < 1e-12, "{x}");
+            assert!(
+                (a - f(x)).norm() < 1e-13 && (d - df(x)).norm() < 1e-12,
+                "{x}"
+            );
         }
     }
 

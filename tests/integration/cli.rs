@@ -526,24 +526,4 @@ fn full_wave_green_function() {
     );
     let img = image::open(dir.path().join("g.png")).unwrap();
     assert!(img.height() > 800, "two panels");
-    seisig(dir.path())
-        .args([
-            "signal",
-            "--vehicle",
-            "leopard1",
-            "--offset",
-            "10",
-            "--green",
-            "full",
-            "--ground",
-            concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/soft_layer.toml"),
-            "--csv",
-            "x.csv",
-        ])
-        .assert()
-        .code(2)
-        .stderr(predicate::str::contains(
-            "a pass-by with --green full is for a homogeneous ground",
-        ));
-    assert!(!dir.path().join("x.csv").exists());
 }

@@ -12,6 +12,7 @@ mod geometry;
 mod hardening;
 mod identify;
 mod layered;
+mod layered_pass_by;
 mod levels;
 mod paper;
 mod properties;

@@ -187,10 +187,7 @@ impl LayeredGround {
             // A pole that left the band, or that another root reached too
             // (the iteration jumped), is not followed.
             if let Some(k) = k.filter(|k| k.im <= 0.0 && band.contains(&k.re)) {
-                if found
-                    .iter()
-                    .all(|q| (q - k).norm() > SAME_POLE * k.norm())
-                {
+                if found.iter().all(|q| (q - k).norm() > SAME_POLE * k.norm()) {
                     found.push(k);
                 }
             }
@@ -352,30 +349,35 @@ mod tests {
 
 #[cfg(test)]
 mod explore {
-    use super::*;
     use std::f64::consts::TAU;
     #[test]
     #[ignore]
     fn explore_modal_vs_full() {
-        let scale: f64 = std::env::var("LOSS_SCALE").map(|s| s.parse().unwrap()).unwrap_or(1.0);
+        let gamma: f64 = std::env::var("GAMMA")
+            .map(|s| s.parse().unwrap())
+            .unwrap_or(0.005);
         for name in std::env::var("GROUNDS").unwrap().split(',') {
             let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
                 .join("tests/data")
                 .join(format!("{name}.toml"));
             let (g, _) = crate::config::load_ground(path.to_str().unwrap()).unwrap();
-            let g = g.site.layered_ground().with_losses_scaled(scale);
-            for f in [5.0, 10.0, 20.0, 30.0, 40.0, 60.0, 100.0] {
+            let g = g.site.with_loss_factor(gamma).unwrap().layered_ground();
+            for f in (3..=20).map(|i| i as f64 * 5.0) {
                 let w = TAU * f;
                 let modes = g.modes(w);
                 let el = g.mode_phase_velocities(f);
-                let cs: Vec<f64> = modes.iter().map(|m| w / m.wavenumber.re).collect();
-                eprintln!("{name} {f} Hz: {} modes c = {cs:.1?} elastic {el:.1?}", modes.len());
-                for r in [11.8, 20.0, 30.0, 45.0, 60.0, 100.0, 200.0] {
-                    let a = g.modal_velocity_per_force(w, r);
-                    let b = g.velocity_per_force(w, r);
-                    let kr = w / cs[0] * r;
-                    eprintln!("   r {r}: k0 r {kr:.0} modal/full |{:.4}| err {:.4}", (a / b).norm(), (a / b - 1.0).norm());
-                }
+                let errs: Vec<f64> = [15.0, 30.0, 60.0, 100.0, 200.0]
+                    .iter()
+                    .map(|&r| {
+                        (g.modal_velocity_per_force(w, r) / g.velocity_per_force(w, r) - 1.0).norm()
+                            * 100.0
+                    })
+                    .collect();
+                eprintln!(
+                    "{name} g {gamma} {f} Hz: {}/{} modes, err% at 15,30,60,100,200 m {errs:.2?}",
+                    modes.len(),
+                    el.len()
+                );
             }
         }
     }
