@@ -108,7 +108,7 @@ pub struct LevelsArgs {
     #[arg(long, value_enum, default_value_t = super::args::RayleighArg::Exact)]
     pub rayleigh: super::args::RayleighArg,
     /// Model case: Green's function, Eq 11 or the full wave field (a layered ground needs full;
-    /// a pass-by with the full field: homogeneous ground only).
+    /// a pass-by on layered ground: the modal far field).
     #[arg(long, value_enum, default_value_t = super::args::GreenArg::Rayleigh)]
     pub green: super::args::GreenArg,
     /// Compare with a criterion: din4150-3:commercial|dwellings|sensitive,

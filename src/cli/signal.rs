@@ -79,7 +79,8 @@ pub struct SignalArgs {
     #[arg(long, value_enum, default_value_t = super::args::RayleighArg::Exact)]
     pub rayleigh: super::args::RayleighArg,
     /// Green's function: Eq 11 or the full wave field (a pass-by with the
-    /// full field: homogeneous ground only, each wave with its own Doppler shift).
+    /// full field: each wave with its own Doppler shift; on layered ground
+    /// the modal far field, each mode with its own).
     #[arg(long, value_enum, default_value_t = super::args::GreenArg::Rayleigh)]
     pub green: super::args::GreenArg,
     /// Geophone F0,DAMPING,SENSITIVITY (Hz, ratio, V per m/s): output in volts.
@@ -242,6 +243,24 @@ pub fn record(args: &SignalArgs) -> Result<(Record, String, String, f64, [String
             u = r.unit.symbol()
         );
     }
+    if let (true, Some(offset)) = (
+        sc.site.is_layered() && sc.green == GreenFunction::Full,
+        args.offset,
+    ) {
+        let pass = PassBy::new(offset, args.drive.from, args.drive.to)?;
+        let d = signal::modal_pass_by::closest_approach_difference(&sc, &pass, args.sample_rate);
+        rough_text.push_str(&format!(
+            "  layered ground: the pass-by is the modal far field (normal Rayleigh modes, each with its own Doppler \
+             shift); at the closest distance, {offset} m, it differs from the full layered wave field by {:.1}% rms \
+             over the track lines ({})\n",
+            100.0 * d,
+            if d < 0.05 {
+                "the modes dominate there"
+            } else {
+                "the body waves and leaky modes it leaves out matter there: see docs/layered-pass-by.md"
+            }
+        ));
+    }
     if let (Some(rough), Some(_)) = (&roughness, args.offset) {
         rough_text = format!(
             "  terrain roughness: {}, seed {}: a profile fixed in space under every wheel, laid from --from\n",
@@ -259,6 +278,7 @@ pub fn record(args: &SignalArgs) -> Result<(Record, String, String, f64, [String
     }
     let field = match sc.green {
         seisig::model::pipeline::GreenFunction::Rayleigh => "",
+        GreenFunction::Full if sc.site.is_layered() && args.offset.is_some() => ", modal far field",
         seisig::model::pipeline::GreenFunction::Full => ", full wave field",
     };
     let rough_title = roughness

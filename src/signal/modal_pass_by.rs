@@ -355,6 +355,44 @@ pub fn pass_by(sc: &Scenario, pass: &PassBy, fs: f64) -> Result<Record> {
     })
 }
 
+/// How far the modal far field is from the full layered wave field at
+/// the closest distance of `pass`: the rms over the track lines of the
+/// record at `fs`, weighted by each line's force, of the difference,
+/// relative to the full field's, (Σ|F_l (G_modal − G_full)|² /
+/// Σ|F_l G_full|²)^{1/2} at ω_l and ρ = offset_m (one axle). A number to
+/// print beside a layered pass-by: where it is small the modes dominate
+/// and the pass-by is as close to the full field as the stationary record.
+pub fn closest_approach_difference(sc: &Scenario, pass: &PassBy, fs: f64) -> f64 {
+    let ground = sc.layered();
+    let wheel = sc.vehicle.wheel();
+    let f_tr = sc.vehicle.track_hz();
+    let terms: Vec<(f64, f64)> = input_lines(sc, fs)
+        .iter()
+        .enumerate()
+        .filter(|(_, z)| z.norm() > 0.0)
+        .collect::<Vec<_>>()
+        .par_iter()
+        .map(|&(m, z)| {
+            let w = TAU * f_tr * m as f64;
+            let force = z * wheel.axle_force_per_input(w);
+            let full = ground.velocity_per_force(w, pass.offset_m);
+            let modal = ground.modal_velocity_per_force(w, pass.offset_m);
+            (
+                (force * (modal - full)).norm_sqr(),
+                (force * full).norm_sqr(),
+            )
+        })
+        .collect();
+    let (d, f) = terms
+        .iter()
+        .fold((0.0, 0.0), |(a, b), (x, y)| (a + x, b + y));
+    if f > 0.0 {
+        (d / f).sqrt()
+    } else {
+        0.0
+    }
+}
+
 /// Add one axle's (delayed by `delay`) line `l` through mode `b` to the
 /// samples of `chunk` (from t0, at fs): the stationary point (τ, ω) by
 /// Newton's method, followed from sample to sample, and the mode's field

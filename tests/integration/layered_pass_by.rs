@@ -93,7 +93,7 @@ fn closest_approach_level_is_the_stationary_layered_field() {
 /// receding its frequency is f/(1 ∓ V cos θ/c(f)), c the fundamental's
 /// phase velocity (`fundamental_phase_velocity`, checked against disba),
 /// within 1e-3 (a twentieth of the shift); with the group velocity instead
-/// the shift would be 10% larger.
+/// the shift would be 28% larger (measured; asserted: more than 8%).
 #[test]
 fn each_mode_is_doppler_shifted_at_its_phase_velocity() {
     let mut sc = layered_case("leopard1", "soft_layer", 0.005);
@@ -169,6 +169,10 @@ fn commands_run_the_layered_pass_by() {
     args.extend(case);
     let text = stdout_of(dir.path(), &args);
     assert!(text.contains("pass-by at 15 m"), "{text}");
+    assert!(
+        text.contains("the pass-by is the modal far field"),
+        "{text}"
+    );
     let mut args = vec!["levels", "--offset", "15"];
     args.extend(case);
     let model = stdout_of(dir.path(), &args);
