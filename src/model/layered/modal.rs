@@ -346,39 +346,3 @@ mod tests {
         }
     }
 }
-
-#[cfg(test)]
-mod explore {
-    use std::f64::consts::TAU;
-    #[test]
-    #[ignore]
-    fn explore_modal_vs_full() {
-        let gamma: f64 = std::env::var("GAMMA")
-            .map(|s| s.parse().unwrap())
-            .unwrap_or(0.005);
-        for name in std::env::var("GROUNDS").unwrap().split(',') {
-            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-                .join("tests/data")
-                .join(format!("{name}.toml"));
-            let (g, _) = crate::config::load_ground(path.to_str().unwrap()).unwrap();
-            let g = g.site.with_loss_factor(gamma).unwrap().layered_ground();
-            for f in (3..=20).map(|i| i as f64 * 5.0) {
-                let w = TAU * f;
-                let modes = g.modes(w);
-                let el = g.mode_phase_velocities(f);
-                let errs: Vec<f64> = [15.0, 30.0, 60.0, 100.0, 200.0]
-                    .iter()
-                    .map(|&r| {
-                        (g.modal_velocity_per_force(w, r) / g.velocity_per_force(w, r) - 1.0).norm()
-                            * 100.0
-                    })
-                    .collect();
-                eprintln!(
-                    "{name} g {gamma} {f} Hz: {}/{} modes, err% at 15,30,60,100,200 m {errs:.2?}",
-                    modes.len(),
-                    el.len()
-                );
-            }
-        }
-    }
-}
