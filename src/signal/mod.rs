@@ -11,7 +11,8 @@
 //!   or the half space's full wave field split into its arrivals) is
 //!   evaluated at the instantaneous distance of each emission, and each
 //!   arrival reaches the sensor ρ/c later at its own speed c (so the
-//!   Doppler shifts appear by themselves).
+//!   Doppler shifts appear by themselves); on layered ground each normal
+//!   mode with its own phase and group velocity ([`modal_pass_by`]).
 //! * [`Geophone`]: the standard moving-coil response; [`add_noise`]: a
 //!   reproducible white noise floor.
 //! * [`welch`]: one-sided Welch power spectral density.
@@ -21,7 +22,8 @@
 //!
 //! One module per part: [`record`] (the [`Record`] type and its DFTs),
 //! [`mod@stationary`] (fixed distance, the steady state), [`mod@pass_by`] (a
-//! drive past the sensor), [`sensor`] (geophone, decimator, noise) and
+//! drive past the sensor), [`modal_pass_by`] (the same on layered ground),
+//! [`sensor`] (geophone, decimator, noise) and
 //! [`analysis`] (Welch PSD, spectrogram, dominant frequency).
 
 /// The origin named by the signals' errors (their keys `duration_s`,

@@ -11,8 +11,8 @@
 //! moving-source integral u(t) = ∫ f(τ) g(t − τ; R(τ)) dτ, with one mode's
 //! Green's function G_m(ω, R) = A_m(ω, R) e^{−ik_m(ω)R}, is evaluated by
 //! stationary phase in (ω, τ) (PHYSICS.md, "moving harmonic source"; for a
-//! dispersive mode, Whitham 1974, *Linear and Nonlinear Waves*, §11.2, and
-//! Aki & Richards 2002, §7.3):
+//! dispersive mode, Whitham 1974, *Linear and Nonlinear Waves*, ch. 11, and
+//! Aki & Richards 2002, ch. 7):
 //!
 //! ```text
 //! ω_l = ω (1 + Ṙ/c_m(ω))          the Doppler shift, phase velocity c_m = ω/Re k_m

@@ -3,7 +3,8 @@
 //! or the half space's full wave field split into its arrivals) is
 //! evaluated at the instantaneous distance of each emission, and each
 //! arrival reaches the sensor ρ/c later at its own speed c (so the Doppler
-//! shifts appear by themselves).
+//! shifts appear by themselves). On layered ground the full wave field's
+//! pass-by is the modal far field of [`super::modal_pass_by`] instead.
 
 use std::f64::consts::TAU;
 

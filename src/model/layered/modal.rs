@@ -19,10 +19,11 @@
 //! v_z = −iω u_z                                  (the sign of `lamb`)
 //! ```
 //!
-//! (Aki & Richards 2002, *Quantitative Seismology*, 2nd ed., §7.4, eq 7.148
-//! ff.; Harkrider 1964, BSSA 54, 627-679, for the modal amplitudes of a
-//! layered half space; Kausel 2006, *Fundamental Solutions in
-//! Elastodynamics*, for the residue form). For a homogeneous ground the
+//! (Aki & Richards 2002, *Quantitative Seismology*, 2nd ed., ch. 7, the
+//! surface waves of a layered half space as the residues of its poles;
+//! Harkrider 1964, BSSA 54, 627-679, for the modal amplitudes of a layered
+//! half space; Kausel 2006, *Fundamental Solutions in Elastodynamics*,
+//! Cambridge, for the residue form). For a homogeneous ground the
 //! one mode is the Rayleigh pole of [`crate::model::lamb`], whose far field
 //! is Eq 11.
 //!
