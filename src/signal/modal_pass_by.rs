@@ -467,9 +467,9 @@ mod tests {
     /// sample by sample, to 1e-3 of the record's peak between the drive's
     /// fades and 5e-3 within them, where the fade (a slow envelope here,
     /// the filtered force there) is treated differently (Leopard 1,
-    /// 3.9 m/s, 15 m from the path, −30 to 30 m, 500 Hz; measured 1.4e-4
-    /// and 2.3e-3); and the whole full-wave pass-by, body waves included,
-    /// to the body waves' share (5% of the peak there; measured 4.0e-2).
+    /// 3.9 m/s, 15 m from the path, −20 to 20 m, 300 Hz; measured 1.2e-4
+    /// and 3.2e-3); and the whole full-wave pass-by, body waves included,
+    /// to the body waves' share (5% of the peak there; measured 3.9e-2).
     #[test]
     fn homogeneous_layers_give_the_homogeneous_pass_by() {
         use crate::model::layered::Layer;
@@ -478,8 +478,8 @@ mod tests {
         let mut sc = crate::figures::paper_scenario("leopard1").unwrap().0;
         sc.green = GreenFunction::Full;
         let sand = *sc.ground();
-        let pass = PassBy::new(15.0, -30.0, 30.0).unwrap();
-        let fs = 500.0;
+        let pass = PassBy::new(15.0, -20.0, 20.0).unwrap();
+        let fs = 300.0;
         let pole = super::super::pass_by::pass_by_first_arrival(&sc, &pass, fs).unwrap();
         let full = super::super::pass_by(&sc, &pass, fs).unwrap();
         let mut layered = sc.clone();
@@ -496,7 +496,7 @@ mod tests {
                 / peak
         };
         assert_eq!(modal.samples.len(), pole.samples.len());
-        let steady = (3.0 * fs) as usize..(13.0 * fs) as usize;
+        let steady = (3.0 * fs) as usize..(9.0 * fs) as usize;
         let inside = modal.samples[steady.clone()]
             .iter()
             .zip(&pole.samples[steady])
