@@ -22,7 +22,7 @@ use std::collections::HashMap;
 
 use super::{largest_range, DetectionRange, Detector, Kind};
 use crate::model::Scenario;
-use crate::signal::pass_by::rayleigh_speed;
+use crate::signal::modal_pass_by::arrival_speed;
 use crate::signal::{pass_by, Geophone, PassBy};
 use crate::Result;
 
@@ -90,7 +90,7 @@ pub fn predict_pass(
     if let Some(g) = geophone {
         r = g.apply(&r);
     }
-    let c_r = rayleigh_speed(sc);
+    let c_r = arrival_speed(sc);
     let closest_s = -drive.from_m / sc.vehicle.speed_m_s() + offset_m / c_r;
     let n = det.n;
     // The window centred on t_c, and its neighbours back to the start.

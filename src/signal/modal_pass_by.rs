@@ -355,6 +355,26 @@ pub fn pass_by(sc: &Scenario, pass: &PassBy, fs: f64) -> Result<Record> {
     })
 }
 
+/// The speed at which a pass-by's closest approach reaches the sensor,
+/// m/s: on layered ground with the full wave field the group velocity of
+/// the fundamental mode at the track line V/a (a central difference of
+/// its Re k over ±0.1%), else, or if that mode is not found there, the
+/// Rayleigh speed of [`super::pass_by::rayleigh_speed`].
+pub fn arrival_speed(sc: &Scenario) -> f64 {
+    let fallback = super::pass_by::rayleigh_speed(sc);
+    if !(sc.site.is_layered() && sc.green == crate::model::pipeline::GreenFunction::Full) {
+        return fallback;
+    }
+    let ground = sc.layered();
+    let w = TAU * sc.vehicle.track_hz();
+    let h = 1e-3 * w;
+    let k = |w: f64| ground.modes(w).first().map(|m| m.wavenumber.re);
+    match (k(w - h), k(w + h)) {
+        (Some(a), Some(b)) if b > a => 2.0 * h / (b - a),
+        _ => fallback,
+    }
+}
+
 /// How far the modal far field is from the full layered wave field at
 /// the closest distance of `pass`: the rms over the track lines of the
 /// record at `fs`, weighted by each line's force, of the difference,

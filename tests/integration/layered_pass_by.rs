@@ -147,7 +147,8 @@ const SOFT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/soft_layer.t
 /// `signal --offset --green full` on a layered ground file writes the
 /// modal pass-by (it was refused), and `levels --offset` on the same case
 /// (the same `signal::pass_by`) reports the PPV of that record read back
-/// (to 1e-6: the CSV's digits); `detect --pass-by` runs on it too.
+/// (to 1e-6: the CSV's digits); `detect --pass-by` runs on it too, its
+/// closest approach arriving at the fundamental mode's group velocity.
 #[test]
 fn commands_run_the_layered_pass_by() {
     let dir = tempfile::tempdir().unwrap();
@@ -213,4 +214,19 @@ fn commands_run_the_layered_pass_by() {
         .success();
     let csv = std::fs::read_to_string(dir.path().join("d.csv")).unwrap();
     assert_eq!(csv.lines().count(), 3, "{csv}\n{:?}", out.get_output());
+    // The closest approach arrives 15 m / U after the vehicle is there, U
+    // the fundamental mode's group velocity at V/a (from the elastic
+    // dispersion curve; the losses move it by well under 1%).
+    let row: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
+    let closest: f64 = row[6].parse().unwrap();
+    let (g, _) = seisig::config::load_ground(SOFT).unwrap();
+    let g = g.site.layered_ground();
+    let f = 3.9 / 0.169;
+    let slowness = |f: f64| f / g.fundamental_phase_velocity(f).unwrap();
+    let u = 0.02 / (slowness(f + 0.01) - slowness(f - 0.01));
+    let expect = 10.0 / 3.9 + 15.0 / u;
+    assert!(
+        (closest - expect).abs() < 0.01 * 15.0 / u,
+        "closest_s {closest}, expected {expect}"
+    );
 }
