@@ -3,7 +3,8 @@
 //! or the half space's full wave field split into its arrivals) is
 //! evaluated at the instantaneous distance of each emission, and each
 //! arrival reaches the sensor ρ/c later at its own speed c (so the Doppler
-//! shifts appear by themselves).
+//! shifts appear by themselves). On layered ground the full wave field's
+//! pass-by is the modal far field of [`super::modal_pass_by`] instead.
 
 use std::f64::consts::TAU;
 
@@ -299,39 +300,60 @@ pub fn pass_by_over(
     roughness: Option<(&crate::model::Roughness, u64)>,
 ) -> Result<Record> {
     require("sample_rate_hz", fs, Bound::Positive).map_err(|e| e.with_origin(SIGNAL))?;
+    if sc.site.is_layered() && sc.green == GreenFunction::Full {
+        if roughness.is_some() {
+            return Err(Error::Usage(
+                "terrain roughness in a pass-by on layered ground is not modelled (the modal pass-by follows \
+                 the track lines only): drop the roughness, or offset_m for the stationary signal"
+                    .into(),
+            ));
+        }
+        let layered = sc.layered();
+        let constant_q = layered
+            .layers
+            .iter()
+            .map(|l| &l.material)
+            .chain(std::iter::once(&layered.half_space))
+            .any(|g| matches!(g.damping(), crate::model::Damping::ConstantQ { .. }));
+        if constant_q {
+            return Err(Error::Usage(
+                "a pass-by on layered ground with damping = \"constant-q\" is not modelled (the modal \
+                 pass-by follows the modes' poles with a constant loss factor): give the layers a \
+                 loss_factor, or drop --offset for the stationary signal"
+                    .into(),
+            ));
+        }
+        return super::modal_pass_by::pass_by(sc, pass, fs).map(|r| with_engine(sc, pass, r));
+    }
     let fir = Decimator::new(OVERSAMPLE);
     let half = fir.half_len();
     let fs_int = OVERSAMPLE as f64 * fs;
     // The internal record: from `half` internal samples before t = 0 to
     // `half` after the last output sample, so that every output sample
     // sees the whole filter.
-    let (n_out, internal) = received(sc, pass, fs, fs_int, half, roughness)?;
-    let mut samples = fir.decimate(&internal, n_out);
-    if let Some(engine) = sc.vehicle.engine() {
-        let tones = engine_pass_by(sc, engine, pass, fs, n_out);
-        samples.iter_mut().zip(&tones).for_each(|(x, y)| *x += y);
-    }
-    Ok(Record {
+    let (n_out, internal) = received(sc, pass, fs, fs_int, half, roughness, usize::MAX)?;
+    let samples = fir.decimate(&internal, n_out);
+    let record = Record {
         sample_rate_hz: fs,
         start_s: 0.0,
         samples,
         unit: Unit::VelocityMS,
-    })
+    };
+    Ok(with_engine(sc, pass, record))
 }
 
-/// The raised-cosine fade of the drive at emission time τ (s from the
-/// start of a drive of `drive_s`): 0 outside the drive, 1 inside, rising
-/// and falling over [`FADE_S`] (or a quarter of the drive) at its ends.
-fn drive_fade(tau: f64, drive_s: f64) -> f64 {
-    let fade = FADE_S.min(0.25 * drive_s);
-    let edge = tau.min(drive_s - tau);
-    if edge <= 0.0 {
-        0.0
-    } else if edge < fade {
-        0.5 * (1.0 - (std::f64::consts::PI * edge / fade).cos())
-    } else {
-        1.0
+/// `record` with the vehicle's engine tones added, if it has an engine.
+fn with_engine(sc: &Scenario, pass: &PassBy, mut record: Record) -> Record {
+    if let Some(engine) = sc.vehicle.engine() {
+        let n = record.samples.len();
+        let tones = engine_pass_by(sc, engine, pass, record.sample_rate_hz, n);
+        record
+            .samples
+            .iter_mut()
+            .zip(&tones)
+            .for_each(|(x, y)| *x += y);
     }
+    record
 }
 
 /// The engine's tones in a pass-by ([`crate::model::engine`]), m/s, at
@@ -381,7 +403,7 @@ fn engine_pass_by(
                 let r = x.hypot(side);
                 tau -= (tau + r / c - t) / (1.0 + v * x / (r * c));
             }
-            let fade = drive_fade(tau, drive_s);
+            let fade = fade(tau, drive_s);
             if fade == 0.0 {
                 return 0.0;
             }
@@ -396,6 +418,22 @@ fn engine_pass_by(
                 .sum::<f64>()
         })
         .collect()
+}
+
+/// [`pass_by`] on homogeneous ground with the Green's function's first
+/// arrival only (the Rayleigh pole of the full wave field): the oracle of
+/// the modal pass-by's homogeneous limit.
+#[cfg(test)]
+pub(super) fn pass_by_first_arrival(sc: &Scenario, pass: &PassBy, fs: f64) -> Result<Record> {
+    let fir = Decimator::new(OVERSAMPLE);
+    let half = fir.half_len();
+    let (n_out, internal) = received(sc, pass, fs, OVERSAMPLE as f64 * fs, half, None, 1)?;
+    Ok(Record {
+        sample_rate_hz: fs,
+        start_s: 0.0,
+        samples: fir.decimate(&internal, n_out),
+        unit: Unit::VelocityMS,
+    })
 }
 
 /// The Rayleigh wave's speed a pass-by of `sc` uses, m/s: the scenario's
@@ -417,9 +455,39 @@ pub fn rayleigh_speed(sc: &Scenario) -> f64 {
 /// result is filtered and decimated to f_s by [`Decimator`].
 pub const OVERSAMPLE: usize = 4;
 
+/// The raised-cosine fade of the drive's input at emission time τ (0 at
+/// the start of the drive, which lasts `drive_s`): 0 outside the drive,
+/// rising over [`FADE_S`] (or a quarter of the drive if shorter) at both
+/// ends, 1 between.
+pub(super) fn fade(tau: f64, drive_s: f64) -> f64 {
+    let fade = FADE_S.min(0.25 * drive_s);
+    let edge = tau.min(drive_s - tau);
+    if edge <= 0.0 {
+        0.0
+    } else if edge < fade {
+        0.5 * (1.0 - (std::f64::consts::PI * edge / fade).cos())
+    } else {
+        1.0
+    }
+}
+
+/// The input lines under a wheel, z_max c_m for m = 0 … M (the profile's
+/// series, PHYSICS.md's convention, without its mean), every line below the
+/// band edge [`BAND_EDGE`] × `fs_out` (so that nothing folds back).
+pub(super) fn input_lines(sc: &Scenario, fs_out: f64) -> Vec<Complex64> {
+    let f_tr = sc.vehicle.track_hz();
+    let m_max = ((BAND_EDGE * fs_out / f_tr) * (1.0 - COUNT_SLACK)).floor() as usize;
+    let z_max = sc.vehicle.profile().height_m();
+    let shape = sc.vehicle.profile().shape();
+    (0..=m_max)
+        .map(|m| z_max * shape.coefficient(m).filter(|_| m > 0).unwrap_or_default())
+        .collect()
+}
+
 /// The pass-by received at `fs_int` (= [`OVERSAMPLE`] × `fs`) on t_k =
 /// (k − `margin`)/fs_int, for the output record of n_out samples at `fs`
-/// plus `margin` internal samples on both sides. The emitted force is
+/// plus `margin` internal samples on both sides, from the first
+/// `arrivals_kept` arrivals of the Green's function. The emitted force is
 /// band-limited below 0.55 `fs` (the decimator's stop band).
 fn received(
     sc: &Scenario,
@@ -428,6 +496,7 @@ fn received(
     fs: f64,
     margin: usize,
     roughness: Option<(&crate::model::Roughness, u64)>,
+    arrivals_kept: usize,
 ) -> Result<(usize, Vec<f64>)> {
     let v = sc.vehicle.speed_m_s();
     let drive_s = (pass.to_m - pass.from_m) / v;
@@ -484,12 +553,7 @@ fn received(
     // the lines themselves by orders of magnitude.
     let df = 1.0 / d;
     let f_tr = sc.vehicle.track_hz();
-    let m_max = ((BAND_EDGE * fs_out / f_tr) * (1.0 - COUNT_SLACK)).floor() as usize;
-    let z_max = sc.vehicle.profile().height_m();
-    let shape = sc.vehicle.profile().shape();
-    let lines: Vec<Complex64> = (0..=m_max)
-        .map(|m| z_max * shape.coefficient(m).filter(|_| m > 0).unwrap_or_default())
-        .collect();
+    let lines = input_lines(sc, fs_out);
     // Local time u = τ − drive/2 (the train's phase as in Eq 1 over a
     // window centred on the drive).
     let mut z = sum_of_lines(TAU * f_tr, &lines, tau0 - 0.5 * drive_s, fs, n_emit);
@@ -506,7 +570,7 @@ fn received(
         z.iter_mut().zip(&rough).for_each(|(x, y)| *x += y);
     }
     for (j, x) in z.iter_mut().enumerate() {
-        *x *= drive_fade(tau0 + j as f64 / fs, drive_s);
+        *x *= fade(tau0 + j as f64 / fs, drive_s);
     }
     let zk = real_dft(&z);
     // The axle force spectrum on the DFT grid (through the vehicle's body).
@@ -540,7 +604,7 @@ fn received(
     let mut samples = vec![0.0; n_int];
     let ln_ratio = RANGE_RATIO.ln();
     let arrivals = Arrivals::new(sc, ladder.clone(), force.len(), df)?;
-    for (g, &s) in arrivals.slowness.iter().enumerate() {
+    for (g, &s) in arrivals.slowness.iter().enumerate().take(arrivals_kept) {
         let filtered: Vec<Vec<f64>> = (0..ladder.len())
             .into_par_iter()
             .map(|m| {
