@@ -145,6 +145,13 @@ pub fn summary(id: &Identification, record: &str) -> String {
             pm(&p.pitch_m, 4),
             pm(&p.offset_m, 1)
         ));
+        if let Some(l) = &p.axle_layout {
+            t.push_str(&format!(
+                "  axles: {} about {} m apart (from the harmonics' modulation; modulo the pitch, see docs/identify.md)\n",
+                l.axles,
+                pm(&l.spacing_m, 2)
+            ));
+        }
     }
     if let Some(n) = &id.stationary_note {
         t.push_str(&format!("  {n}\n"));

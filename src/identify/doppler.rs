@@ -129,12 +129,73 @@ pub struct Point {
     pub sigma_hz: f64,
     /// Half the frame's length, s: the model is the frame's mean.
     pub half_s: f64,
+    /// Harmonic order the point was measured on (the axles' phases
+    /// differ by n times the fundamental's).
+    pub order: usize,
+}
+
+/// Nodes of the frame average of the multi-axle model (midpoint rule).
+const AXLE_NODES: usize = 8;
+
+impl Curve {
+    /// What a frame sees of a vehicle whose axles stand `positions` m
+    /// behind the first (E_1n, first 0; `Curve` is the first axle's):
+    /// every axle is the first one delayed by D_n = E_1n/V (it rolls over
+    /// the same track E_1n/V later and passes the sensor E_1n/V later), so
+    /// the analytic signal of harmonic m is
+    /// z(t) = Σ_n ρ_n^{−1/2} e^{i m 2π f₀ τ_n(t − D_n)}, τ the emission
+    /// time. A frame's spectral centroid is the mean of the instantaneous
+    /// frequency weighted by |w z|² (Cohen, "Time-frequency analysis",
+    /// 1995, §1.4: ⟨ω⟩ = ∫ φ′ |s|² dt), and
+    /// |z|² IF = Re(Σ_n a_n f_n e^{iφ_n} z*) with f_n axle n's received
+    /// frequency: the sum of the axles, each with its own retarded time and
+    /// distance, interfering. One axle: [`Curve::model`].
+    pub fn model_axles(&self, p: &Point, c: f64, positions: &[f64]) -> f64 {
+        if positions.len() <= 1 {
+            return self.model(p, c);
+        }
+        let (v, d) = (self.speed_m_s, self.offset_m);
+        let m = p.order.max(1) as f64;
+        let (mut num, mut den) = (0.0, 0.0);
+        for j in 0..AXLE_NODES {
+            let x = -1.0 + (2 * j + 1) as f64 / AXLE_NODES as f64;
+            let hann = (0.5 * std::f64::consts::PI * x).cos().powi(2);
+            let wt = if p.half_s > 0.0 { hann * hann } else { 1.0 };
+            let t = p.t_s + x * p.half_s.max(0.0);
+            let (mut zr, mut zi, mut fr, mut fi) = (0.0, 0.0, 0.0, 0.0);
+            for e in positions {
+                let delay = e / v;
+                let axle = Curve {
+                    tau0_s: self.tau0_s + delay,
+                    ..*self
+                };
+                let tau = axle.emission_time(t, c);
+                let xs = v * (tau - axle.tau0_s);
+                let rho = xs.hypot(d);
+                let f = self.f0_hz / (1.0 + v * xs / (c * rho));
+                let phase = m * std::f64::consts::TAU * self.f0_hz * (tau - delay);
+                let a = rho.powf(-0.5);
+                let (s, co) = phase.sin_cos();
+                zr += a * co;
+                zi += a * s;
+                fr += a * f * co;
+                fi += a * f * s;
+            }
+            num += wt * (fr * zr + fi * zi);
+            den += wt * (zr * zr + zi * zi);
+        }
+        if den > 0.0 {
+            num / den
+        } else {
+            self.model(p, c)
+        }
+    }
 }
 
 /// A fitted curve with its covariance.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Fit {
-    /// The curve.
+    /// The curve (of the first axle).
     pub curve: Curve,
     /// Standard deviations of (τ₀, f₀, V, d).
     pub sigma: [f64; 4],
@@ -142,141 +203,196 @@ pub struct Fit {
     pub reduced_chi2: f64,
     /// Points used.
     pub points: usize,
+    /// The axle positions fitted with, m (E_1n, first 0), after scaling.
+    pub positions_m: Vec<f64>,
+    /// The layout's scale factor and its standard deviation (1 and 0 when
+    /// the layout was held).
+    pub scale: (f64, f64),
 }
 
 impl Fit {
     /// Whether `p` lies within 4σ (widened by √χ²_ν) of the curve.
     pub fn keeps(&self, p: &Point, c: f64) -> bool {
         let s = self.reduced_chi2.max(1.0).sqrt();
-        ((p.f_hz - self.curve.model(p, c)) / p.sigma_hz).abs() <= 4.0 * s
+        ((p.f_hz - self.curve.model_axles(p, c, &self.positions_m)) / p.sigma_hz).abs() <= 4.0 * s
+    }
+
+    /// χ² of the fit.
+    pub fn chi2(&self) -> f64 {
+        self.reduced_chi2 * (self.points as f64 - 4.0 - (self.scale.1 > 0.0) as usize as f64)
     }
 }
 
-fn chi2(points: &[Point], p: [f64; 4], c: f64) -> f64 {
-    let curve = Curve::from_array(p);
-    points
-        .par_iter()
-        .map(|q| ((q.f_hz - curve.model(q, c)) / q.sigma_hz).powi(2))
-        .sum()
+/// What is fitted: the curve, and the layout `base` times a scale
+/// (fitted when `free_scale`).
+#[derive(Debug, Clone, Copy)]
+struct Problem<'a> {
+    c: f64,
+    base: &'a [f64],
+    free_scale: bool,
 }
 
-#[allow(clippy::needless_range_loop)]
-/// Solve the 4×4 system A x = b (Gaussian elimination with partial
+impl Problem<'_> {
+    fn dim(&self) -> usize {
+        4 + self.free_scale as usize
+    }
+
+    fn positions(&self, p: &[f64]) -> Vec<f64> {
+        let s = if self.free_scale { p[4] } else { 1.0 };
+        self.base.iter().map(|e| e * s).collect()
+    }
+
+    fn residuals(&self, points: &[Point], p: &[f64]) -> Vec<f64> {
+        let curve = Curve::from_array([p[0], p[1], p[2], p[3]]);
+        let pos = self.positions(p);
+        points
+            .par_iter()
+            .map(|q| (q.f_hz - curve.model_axles(q, self.c, &pos)) / q.sigma_hz)
+            .collect()
+    }
+
+    fn chi2(&self, points: &[Point], p: &[f64]) -> f64 {
+        self.residuals(points, p).iter().map(|r| r * r).sum()
+    }
+
+    /// Steps of finite differences for the Jacobian, relative to each
+    /// parameter's scale.
+    fn steps(&self, p: &[f64]) -> Vec<f64> {
+        let mut h = vec![
+            1e-4 * (1.0 + p[3] / p[2].abs().max(1e-3)),
+            1e-6 * p[1].abs(),
+            1e-5 * p[2].abs().max(1e-3),
+            1e-5 * p[3].abs().max(1e-3),
+        ];
+        if self.free_scale {
+            h.push(1e-5);
+        }
+        h
+    }
+
+    /// The normal equations JᵀWJ and JᵀW r at `p` (central differences).
+    fn normal(&self, points: &[Point], p: &[f64]) -> (Vec<Vec<f64>>, Vec<f64>) {
+        let n = self.dim();
+        let h = self.steps(p);
+        let r0 = self.residuals(points, p);
+        // Central differences for one axle; forward ones for the axle
+        // sum, whose model costs 8 × axles emission times per point.
+        let central = self.base.len() <= 1;
+        let cols: Vec<Vec<f64>> = (0..n)
+            .map(|k| {
+                let (mut up, mut down) = (p.to_vec(), p.to_vec());
+                up[k] += h[k];
+                down[k] -= h[k];
+                let ru = self.residuals(points, &up);
+                let (rd, span) = if central {
+                    (self.residuals(points, &down), 2.0 * h[k])
+                } else {
+                    (r0.clone(), h[k])
+                };
+                // r = (f − model)/σ: J = ∂model/∂p /σ = −∂r/∂p.
+                ru.iter().zip(&rd).map(|(u, d)| -(u - d) / span).collect()
+            })
+            .collect();
+        let mut a = vec![vec![0.0; n]; n];
+        let mut g = vec![0.0; n];
+        for m in 0..n {
+            g[m] = cols[m].iter().zip(&r0).map(|(j, r)| j * r).sum();
+            for l in 0..n {
+                a[m][l] = cols[m].iter().zip(&cols[l]).map(|(x, y)| x * y).sum();
+            }
+        }
+        (a, g)
+    }
+}
+
+/// Solve the n×n system A x = b (Gaussian elimination with partial
 /// pivoting); None if singular.
-fn solve4(mut a: [[f64; 4]; 4], mut b: [f64; 4]) -> Option<[f64; 4]> {
-    for col in 0..4 {
-        let piv = (col..4).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
+fn solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Option<Vec<f64>> {
+    let n = b.len();
+    for col in 0..n {
+        let piv = (col..n).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
         if a[piv][col].abs() < 1e-300 {
             return None;
         }
         a.swap(col, piv);
         b.swap(col, piv);
-        for row in col + 1..4 {
+        for row in col + 1..n {
             let f = a[row][col] / a[col][col];
-            for k in col..4 {
+            for k in col..n {
                 a[row][k] -= f * a[col][k];
             }
             b[row] -= f * b[col];
         }
     }
-    let mut x = [0.0; 4];
-    for row in (0..4).rev() {
-        let s: f64 = (row + 1..4).map(|k| a[row][k] * x[k]).sum();
+    let mut x = vec![0.0; n];
+    for row in (0..n).rev() {
+        let s: f64 = (row + 1..n).map(|k| a[row][k] * x[k]).sum();
         x[row] = (b[row] - s) / a[row][row];
     }
     x.iter().all(|v| v.is_finite()).then_some(x)
 }
 
-/// Steps of finite differences for the Jacobian, relative to each
-/// parameter's scale.
-fn steps(p: [f64; 4]) -> [f64; 4] {
-    [
-        1e-4 * (1.0 + p[3] / p[2].abs().max(1e-3)),
-        1e-6 * p[1].abs(),
-        1e-5 * p[2].abs().max(1e-3),
-        1e-5 * p[3].abs().max(1e-3),
-    ]
-}
-
-#[allow(clippy::needless_range_loop)]
-/// The normal equations JᵀWJ and JᵀW r at `p`.
-fn normal(points: &[Point], p: [f64; 4], c: f64) -> ([[f64; 4]; 4], [f64; 4]) {
-    let h = steps(p);
-    let curve = Curve::from_array(p);
-    let shifted: Vec<(Curve, Curve)> = (0..4)
-        .map(|k| {
-            let (mut up, mut down) = (p, p);
-            up[k] += h[k];
-            down[k] -= h[k];
-            (Curve::from_array(up), Curve::from_array(down))
-        })
-        .collect();
-    let zero = || ([[0.0; 4]; 4], [0.0; 4]);
-    points
-        .par_iter()
-        .fold(zero, |(mut a, mut g), q| {
-            let w = 1.0 / (q.sigma_hz * q.sigma_hz);
-            let r = q.f_hz - curve.model(q, c);
-            let mut j = [0.0; 4];
-            for k in 0..4 {
-                let (up, down) = &shifted[k];
-                j[k] = (up.model(q, c) - down.model(q, c)) / (2.0 * h[k]);
-            }
-            for m in 0..4 {
-                g[m] += w * j[m] * r;
-                for n in 0..4 {
-                    a[m][n] += w * j[m] * j[n];
-                }
-            }
-            (a, g)
-        })
-        .reduce(zero, |(mut a, mut g), (b, h)| {
-            for m in 0..4 {
-                g[m] += h[m];
-                for n in 0..4 {
-                    a[m][n] += b[m][n];
-                }
-            }
-            (a, g)
-        })
-}
-
-#[allow(clippy::needless_range_loop)]
-/// Levenberg-Marquardt from `start`; V and d kept positive, V below c/2.
+/// Levenberg-Marquardt from `start` with one axle; V and d kept positive,
+/// V below c/2.
 pub fn fit(points: &[Point], start: Curve, c: f64) -> Option<Fit> {
-    if points.len() < 6 {
+    fit_axles(points, start, c, &[0.0], false)
+}
+
+/// Levenberg-Marquardt from `start` with the axles at `positions` m
+/// behind the first ([`Curve::model_axles`]), their common scale fitted
+/// too when `free_scale` (started at 1); V and d kept positive, V below
+/// c/2, the scale within 0.5-2.
+pub fn fit_axles(
+    points: &[Point],
+    start: Curve,
+    c: f64,
+    positions: &[f64],
+    free_scale: bool,
+) -> Option<Fit> {
+    let pr = Problem {
+        c,
+        base: positions,
+        free_scale: free_scale && positions.len() > 1,
+    };
+    let n = pr.dim();
+    if points.len() < n + 2 {
         return None;
     }
-    let mut p = start.to_array();
-    let mut cost = chi2(points, p, c);
+    let mut p = start.to_array().to_vec();
+    if pr.free_scale {
+        p.push(1.0);
+    }
+    let mut cost = pr.chi2(points, &p);
     let mut lambda = 1e-3;
-    for _ in 0..60 {
-        let (a, g) = normal(points, p, c);
+    // The axle sum's model is costly: fewer steps, a looser stop.
+    let (steps, tol) = if positions.len() > 1 { (20, 1e-6) } else { (60, 1e-7) };
+    for _ in 0..steps {
+        let (a, g) = pr.normal(points, &p);
         let mut improved = false;
         for _ in 0..12 {
-            let mut damped = a;
-            for k in 0..4 {
+            let mut damped = a.clone();
+            for k in 0..n {
                 damped[k][k] *= 1.0 + lambda;
             }
-            let Some(dp) = solve4(damped, g) else {
+            let Some(dp) = solve(damped, g.clone()) else {
                 lambda *= 10.0;
                 continue;
             };
-            let mut trial = p;
-            for k in 0..4 {
-                trial[k] += dp[k];
-            }
+            let mut trial: Vec<f64> = p.iter().zip(&dp).map(|(x, d)| x + d).collect();
             trial[2] = trial[2].clamp(1e-3, 0.5 * c);
             trial[3] = trial[3].max(0.1);
-            let new_cost = chi2(points, trial, c);
+            if pr.free_scale {
+                trial[4] = trial[4].clamp(0.5, 2.0);
+            }
+            let new_cost = pr.chi2(points, &trial);
             if new_cost.is_finite() && new_cost < cost {
-                let converged = (cost - new_cost) < 1e-7 * cost;
+                let converged = (cost - new_cost) < tol * cost;
                 p = trial;
                 cost = new_cost;
                 lambda = (lambda * 0.3).max(1e-9);
                 improved = true;
                 if converged {
-                    return finish(points, p, cost, c);
+                    return finish(points, &p, cost, &pr);
                 }
                 break;
             }
@@ -286,26 +402,33 @@ pub fn fit(points: &[Point], start: Curve, c: f64) -> Option<Fit> {
             break;
         }
     }
-    finish(points, p, cost, c)
+    finish(points, &p, cost, &pr)
 }
 
-fn finish(points: &[Point], p: [f64; 4], cost: f64, c: f64) -> Option<Fit> {
-    let (a, _) = normal(points, p, c);
-    let dof = (points.len() - 4) as f64;
+fn finish(points: &[Point], p: &[f64], cost: f64, pr: &Problem) -> Option<Fit> {
+    let n = pr.dim();
+    let (a, _) = pr.normal(points, p);
+    let dof = (points.len() - n) as f64;
     let reduced = cost / dof;
     let scale = reduced.max(1.0);
-    let mut sigma = [0.0; 4];
+    let mut sigma = vec![0.0; n];
     for (k, s) in sigma.iter_mut().enumerate() {
-        let mut e = [0.0; 4];
+        let mut e = vec![0.0; n];
         e[k] = 1.0;
-        let col = solve4(a, e)?;
+        let col = solve(a.clone(), e)?;
         *s = (col[k] * scale).max(0.0).sqrt();
     }
     Some(Fit {
-        curve: Curve::from_array(p),
-        sigma,
+        curve: Curve::from_array([p[0], p[1], p[2], p[3]]),
+        sigma: [sigma[0], sigma[1], sigma[2], sigma[3]],
         reduced_chi2: reduced,
         points: points.len(),
+        positions_m: pr.positions(p),
+        scale: if pr.free_scale {
+            (p[4], sigma[4])
+        } else {
+            (1.0, 0.0)
+        },
     })
 }
 
@@ -332,6 +455,11 @@ pub fn start(points: &[Point], c: f64) -> Option<Curve> {
         .windows(2)
         .find(|w| w[0].f_hz >= f0 && w[1].f_hz < f0)
         .map_or(points[n / 2].t_s, |w| 0.5 * (w[0].t_s + w[1].t_s));
+    let pr = Problem {
+        c,
+        base: &[0.0],
+        free_scale: false,
+    };
     (0..31)
         .map(|k| 10f64.powf(k as f64 * 0.1))
         .map(|d| Curve {
@@ -340,7 +468,10 @@ pub fn start(points: &[Point], c: f64) -> Option<Curve> {
             speed_m_s: v,
             offset_m: d,
         })
-        .min_by(|a, b| chi2(points, a.to_array(), c).total_cmp(&chi2(points, b.to_array(), c)))
+        .min_by(|a, b| {
+            pr.chi2(points, &a.to_array())
+                .total_cmp(&pr.chi2(points, &b.to_array()))
+        })
 }
 
 #[cfg(test)]
@@ -376,6 +507,7 @@ mod tests {
                     f_hz: curve.frequency(t, c),
                     sigma_hz: 0.01,
                     half_s: 0.0,
+                    order: 1,
                 }
             })
             .collect();

@@ -44,6 +44,7 @@
 
 pub mod classify;
 pub mod doppler;
+pub mod layout;
 pub mod spectra;
 
 use crate::model::{Site, Vehicle};
@@ -86,6 +87,10 @@ pub const MIN_SPEED: f64 = 0.2;
 
 /// Points of the first pass that seed the Doppler fit, at most.
 const FIRST_FIT_POINTS: usize = 400;
+
+/// Points the axle sum's Doppler fit uses at most (evenly spread): its
+/// model costs 8 × axles emission times per point.
+const AXLE_FIT_POINTS: usize = 150;
 
 /// Frames of the first stage, s.
 const FRAME_S: f64 = 0.5;
@@ -165,6 +170,19 @@ pub struct PassByEstimate {
     pub reduced_chi2: f64,
     /// Track points fitted.
     pub points: usize,
+    /// The axle layout, when the harmonics' modulation shows one.
+    pub axle_layout: Option<AxleLayout>,
+}
+
+/// An estimated axle layout: N evenly spaced axles.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct AxleLayout {
+    /// Number of axles.
+    pub axles: usize,
+    /// The spacing, m.
+    pub spacing_m: Estimate,
+    /// A single axle's misfit of the amplitudes over this layout's.
+    pub misfit_ratio: f64,
 }
 
 /// Everything `identify` found.
@@ -380,6 +398,31 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
             (points, amps, fit) = (p, a, Some(next));
         }
     }
+    // The axle sum: the layout from the harmonics' modulation along the
+    // one-axle curve, then the curve refitted with every axle at its own
+    // retarded time and distance (`doppler::Curve::model_axles`).
+    let mut layout_est = None;
+    if let Some(f1) = fit.clone().filter(|f| f.curve.speed_m_s >= MIN_SPEED) {
+        let gamma = opts.site.loss_factor();
+        if let Some(l) = layout::estimate(&amps, &f1.curve, c, gamma) {
+            let pts: Vec<Point> = points.iter().map(|q| q.0).collect();
+            let step = pts.len().div_ceil(AXLE_FIT_POINTS).max(1);
+            let thin: Vec<Point> = pts.iter().copied().step_by(step).collect();
+            if let Some(g) = robust_axles(&thin, f1.curve, c, &l.positions_m()) {
+                let spacing = g.positions_m[1];
+                layout_est = Some(AxleLayout {
+                    axles: l.axles,
+                    spacing_m: Estimate::new(
+                        spacing,
+                        l.spacing_m * g.scale.1,
+                        "even layout from the harmonics' modulation across the pass-by (layout::estimate), its scale refitted with the Doppler curve of the axle sum",
+                    ),
+                    misfit_ratio: l.misfit_ratio,
+                });
+                fit = Some(g);
+            }
+        }
+    }
     let kept: Vec<Point> = match &fit {
         Some(f) => points
             .iter()
@@ -418,7 +461,11 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
         .sqrt();
         let a = cv.speed_m_s / cv.f0_hz;
         let da = a * ((sv / cv.speed_m_s).powi(2) + (sf / cv.f0_hz).powi(2)).sqrt();
-        let method = "least-squares fit of the Doppler curve f(t) = f0/(1 + (V/c_R) x/rho) (emission-time geometry) to the tracks of every present harmonic";
+        let method = if layout_est.is_some() {
+            "least-squares fit of the axle sum's Doppler curve (each axle the first delayed by E_1n/V, with its own retarded time and distance; the frames' spectral centroid) to the tracks of every present harmonic"
+        } else {
+            "least-squares fit of the Doppler curve f(t) = f0/(1 + (V/c_R) x/rho) (emission-time geometry) to the tracks of every present harmonic"
+        };
         let pb = PassByEstimate {
             closest_approach_s: Estimate::new(cv.tau0_s, f.sigma[0], method),
             arrival_s: cv.arrival_s(c),
@@ -429,6 +476,7 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
             offset_m: Estimate::new(cv.offset_m, f.sigma[3], "the rate of the Doppler shift through the closest approach, df/dt = -f0 V^2/(c_R d), as the width of the fitted curve"),
             reduced_chi2: f.reduced_chi2,
             points: f.points,
+            axle_layout: layout_est.clone(),
         };
         (
             Estimate::new(cv.f0_hz, sf, "rest frequency f0 of the fitted Doppler curve (the received frequency at the closest approach)"),
@@ -561,6 +609,7 @@ fn harmonic_points(
                         sigma_hz: std::f64::consts::SQRT_2 * spectra::frequency_sigma(t_len, q.snr)
                             / order as f64,
                         half_s: 0.5 * t_len,
+                        order,
                     },
                     2.0 * q.power.sqrt() / (0.5 * len as f64),
                 )
@@ -587,6 +636,27 @@ fn harmonic_points(
     }
     points.sort_by(|a, b| a.0.t_s.total_cmp(&b.0.t_s));
     (points, amps)
+}
+
+fn robust_axles(points: &[Point], start: Curve, c: f64, pos: &[f64]) -> Option<Fit> {
+    use rayon::prelude::*;
+    // Three starts along the valley of equal slope through the closest
+    // approach (df/dt = f0 V²/(c d): V ∝ √d), the best kept: a track that
+    // covers only the closest approach leaves V and d correlated, and one
+    // start may end in a side minimum.
+    let f = [0.8, 1.0, 1.25]
+        .into_par_iter()
+        .filter_map(|k: f64| {
+            let s = Curve {
+                speed_m_s: start.speed_m_s * k.sqrt(),
+                offset_m: start.offset_m * k,
+                ..start
+            };
+            doppler::fit_axles(points, s, c, pos, true)
+        })
+        .min_by(|a, b| a.reduced_chi2.total_cmp(&b.reduced_chi2))?;
+    let kept: Vec<Point> = points.iter().copied().filter(|p| f.keeps(p, c)).collect();
+    doppler::fit_axles(&kept, f.curve, c, &f.positions_m, true).or(Some(f))
 }
 
 /// The fit from `start`, refitted once without the points beyond 4σ.

@@ -404,3 +404,45 @@ fn issue_15_full_campaign() {
     }
     assert!(failures.is_empty(), "below 95 of 100: {failures:?}");
 }
+
+/// Development: `CAMPAIGN_VEHICLE=light_tracked.toml CAMPAIGN_TRIALS=20`
+/// prints each trial's relative errors.
+#[test]
+#[ignore]
+fn campaign_report() {
+    let name = std::env::var("CAMPAIGN_VEHICLE").unwrap();
+    let trials: u64 = std::env::var("CAMPAIGN_TRIALS").unwrap().parse().unwrap();
+    let opts = options();
+    let mut met = [0; 4];
+    for k in 0..trials {
+        let mut rng = ChaCha8Rng::seed_from_u64(15_000 + k);
+        let speed: f64 = rng.gen_range(2.0..15.0);
+        let offset: f64 = rng.gen_range(5.0..50.0);
+        let t = pass_by_trial(&name, speed, offset, k);
+        let start = std::time::Instant::now();
+        let id = identify(&t.record, &opts).unwrap();
+        let c = criteria(&t, &id);
+        for (m, ok) in met.iter_mut().zip(c) {
+            *m += ok as usize;
+        }
+        let rel = |x: f64, y: f64| 100.0 * (x / y - 1.0);
+        match (&id.pass_by, &id.track_hz) {
+            (Some(p), Some(f)) => println!(
+                "{k:3} V {speed:5.2} d {offset:5.1}: dV {:+6.2}% (s {:.2}%) da {:+6.2}% df {:+6.3}% dd {:+6.1}% chi2 {:.1} n {} {:?} {:?} {:.0?}",
+                rel(p.speed_m_s.value, t.speed),
+                100.0 * p.speed_m_s.uncertainty / t.speed,
+                rel(p.pitch_m.value, t.pitch),
+                rel(f.value, t.track_hz),
+                rel(p.offset_m.value, t.offset),
+                p.reduced_chi2,
+                p.points,
+                c,
+                id.class.identified,
+                start.elapsed()
+            ),
+            _ => println!("{k:3} V {speed:5.2} d {offset:5.1}: no pass-by: {}", id.verdict),
+        }
+    }
+    println!("{name}: V {} a {} f {} d {} of {trials}", met[0], met[1], met[2], met[3]);
+}
+
