@@ -365,7 +365,11 @@ pub fn fit_axles(
     let mut cost = pr.chi2(points, &p);
     let mut lambda = 1e-3;
     // The axle sum's model is costly: fewer steps, a looser stop.
-    let (steps, tol) = if positions.len() > 1 { (20, 1e-6) } else { (60, 1e-7) };
+    let (steps, tol) = if positions.len() > 1 {
+        (20, 1e-6)
+    } else {
+        (60, 1e-7)
+    };
     for _ in 0..steps {
         let (a, g) = pr.normal(points, &p);
         let mut improved = false;
@@ -516,5 +520,95 @@ mod tests {
         assert!((f.curve.speed_m_s / 6.0 - 1.0).abs() < 1e-6, "{f:?}");
         assert!((f.curve.offset_m / 15.0 - 1.0).abs() < 1e-6, "{f:?}");
         assert!((f.curve.f0_hz / 30.0 - 1.0).abs() < 1e-9, "{f:?}");
+    }
+
+    /// The axle sum's model against its limits: axles on one spot are one
+    /// axle (the frame's mean over equal phases is the instantaneous
+    /// frequency, here with a zero-length frame); far from the closest
+    /// approach every axle is received at f_a, whatever their phases; and
+    /// an independent slow oracle — the spectral centroid of a
+    /// finely sampled, Hann-windowed analytic signal Σ_n ρ_n^{−1/2}
+    /// e^{i m 2π f₀ τ_n}, summed bin by bin — agrees with the node rule
+    /// through the closest approach to 3% of the axle sum's departure
+    /// from one axle (or 2 mHz).
+    #[test]
+    fn axle_sum_limits_and_oracle() {
+        let c = 137.0;
+        let cv = Curve {
+            tau0_s: 10.0,
+            f0_hz: 40.0,
+            speed_m_s: 6.0,
+            offset_m: 10.0,
+        };
+        let at = |t: f64, half: f64, order: usize| Point {
+            t_s: t,
+            f_hz: 0.0,
+            sigma_hz: 1.0,
+            half_s: half,
+            order,
+        };
+        let p = at(9.5, 0.0, 1);
+        assert!((cv.model_axles(&p, c, &[0.0, 0.0, 0.0]) - cv.frequency(9.5, c)).abs() < 1e-9);
+        let far = at(-1e4, 0.4, 2);
+        let fa = 40.0 / (1.0 - 6.0 / c);
+        assert!((cv.model_axles(&far, c, &[0.0, 0.7, 1.5]) - fa).abs() < 1e-6);
+        let pos = [0.0, 0.72, 1.44, 2.16];
+        for (t, order) in [(9.6, 1), (10.0, 1), (10.3, 2), (11.0, 1)] {
+            let half = 0.4;
+            let q = at(t, half, order);
+            let model = cv.model_axles(&q, c, &pos);
+            // Oracle: 4000 samples of the frame, DFT on a fine grid about
+            // the line, centroid of |Z|².
+            let n = 4000;
+            let z: Vec<(f64, f64)> = (0..n)
+                .map(|j| {
+                    let x = -1.0 + (2 * j + 1) as f64 / n as f64;
+                    let tt = t + x * half;
+                    let w = (0.5 * std::f64::consts::PI * x).cos().powi(2);
+                    let (mut re, mut im) = (0.0, 0.0);
+                    for e in pos {
+                        let d = e / cv.speed_m_s;
+                        let axle = Curve {
+                            tau0_s: cv.tau0_s + d,
+                            ..cv
+                        };
+                        let tau = axle.emission_time(tt, c);
+                        let rho = (cv.speed_m_s * (tau - axle.tau0_s)).hypot(cv.offset_m);
+                        let ph = order as f64 * std::f64::consts::TAU * cv.f0_hz * (tau - d);
+                        re += w * ph.cos() / rho.sqrt();
+                        im += w * ph.sin() / rho.sqrt();
+                    }
+                    (tt, re, im)
+                })
+                .map(|(tt, re, im)| {
+                    // Demodulate by the single axle's mean frequency × order.
+                    let ph = -(order as f64) * std::f64::consts::TAU * 40.0 * tt;
+                    let (s, co) = ph.sin_cos();
+                    (re * co - im * s, re * s + im * co)
+                })
+                .collect();
+            let dt = 2.0 * half / n as f64;
+            let (mut num, mut den) = (0.0, 0.0);
+            for k in -400..=400 {
+                let df = k as f64 * 0.02;
+                let (mut re, mut im) = (0.0, 0.0);
+                for (j, (a, b)) in z.iter().enumerate() {
+                    let ph = -std::f64::consts::TAU * df * (j as f64 * dt);
+                    let (s, co) = ph.sin_cos();
+                    re += a * co - b * s;
+                    im += a * s + b * co;
+                }
+                let pw = re * re + im * im;
+                num += pw * (40.0 + df / order as f64);
+                den += pw;
+            }
+            let oracle = num / den;
+            let one = cv.model(&q, c);
+            let tol = (0.03 * (model - one).abs()).max(2e-3);
+            assert!(
+                (model - oracle).abs() < tol,
+                "t {t}: model {model} oracle {oracle} one axle {one}"
+            );
+        }
     }
 }

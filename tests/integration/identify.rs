@@ -364,16 +364,28 @@ fn leopard_pass_by_is_identified() {
 }
 
 /// The default suite's short campaign (12 seeded trials per tracked test
-/// vehicle): the rates the issue asks of 100 trials are not met (see
-/// `issue_15_full_campaign` and docs/identify.md), so this pins what the
-/// method does today, a floor under the measured rates: f_tr within 0.5%
-/// in at least half the trials and a pass-by found in at least 3 in 4.
+/// vehicle, the first 12 of `issue_15_full_campaign`): the rates the issue
+/// asks of 100 trials are not met (docs/identify.md), so this pins what
+/// the method does today, a floor one trial under the counts measured on
+/// these seeds: V within 2% in at least 4 of 12 and the offset within 10%
+/// in at least 6 (the 100-trial rates are 45-48% and 69-71%: 12 trials
+/// at p = 0.45 give at least 4 with probability 0.87, at p = 0.7 at
+/// least 6 with 0.96); f_tr within 0.5% in at least 8 and a pass-by in
+/// at least 10 (measured: 10-11 and 11-12).
+/// (The one-axle Doppler fit this replaced met V in 3 and d in 5 of 12 on
+/// the light vehicle's seeds.)
 #[test]
 fn tracked_test_vehicles_short_campaign() {
     for name in ["light_tracked.toml", "heavy_tracked.toml"] {
         let (met, found, _) = campaign(name, 12);
-        assert!(met[2] >= 6, "{name}: f_tr within 0.5% in {} of 12", met[2]);
-        assert!(found >= 9, "{name}: pass-by found in {found} of 12");
+        println!(
+            "{name}: V {} a {} f {} d {} found {found} of 12",
+            met[0], met[1], met[2], met[3]
+        );
+        assert!(met[0] >= 4, "{name}: V within 2% in {} of 12", met[0]);
+        assert!(met[3] >= 6, "{name}: d within 10% in {} of 12", met[3]);
+        assert!(met[2] >= 8, "{name}: f_tr within 0.5% in {} of 12", met[2]);
+        assert!(found >= 10, "{name}: pass-by found in {found} of 12");
     }
 }
 
@@ -443,6 +455,8 @@ fn campaign_report() {
             _ => println!("{k:3} V {speed:5.2} d {offset:5.1}: no pass-by: {}", id.verdict),
         }
     }
-    println!("{name}: V {} a {} f {} d {} of {trials}", met[0], met[1], met[2], met[3]);
+    println!(
+        "{name}: V {} a {} f {} d {} of {trials}",
+        met[0], met[1], met[2], met[3]
+    );
 }
-
