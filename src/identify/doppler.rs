@@ -307,6 +307,7 @@ impl Problem<'_> {
 
 /// Solve the n×n system A x = b (Gaussian elimination with partial
 /// pivoting); None if singular.
+#[allow(clippy::needless_range_loop)]
 fn solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Option<Vec<f64>> {
     let n = b.len();
     for col in 0..n {
@@ -375,8 +376,8 @@ pub fn fit_axles(
         let mut improved = false;
         for _ in 0..12 {
             let mut damped = a.clone();
-            for k in 0..n {
-                damped[k][k] *= 1.0 + lambda;
+            for (k, row) in damped.iter_mut().enumerate() {
+                row[k] *= 1.0 + lambda;
             }
             let Some(dp) = solve(damped, g.clone()) else {
                 lambda *= 10.0;

@@ -68,7 +68,7 @@ fn samples(amps: &[(usize, Vec<(f64, f64)>)], curve: &Curve, c: f64, gamma: f64)
     let mut out = Vec::new();
     for (order, pts) in amps {
         for &(t, amp) in pts {
-            if !(amp > 0.0) {
+            if amp.is_nan() || amp <= 0.0 {
                 continue;
             }
             let tau = curve.emission_time(t, c);
