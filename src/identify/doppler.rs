@@ -216,11 +216,6 @@ impl Fit {
         let s = self.reduced_chi2.max(1.0).sqrt();
         ((p.f_hz - self.curve.model_axles(p, c, &self.positions_m)) / p.sigma_hz).abs() <= 4.0 * s
     }
-
-    /// χ² of the fit.
-    pub fn chi2(&self) -> f64 {
-        self.reduced_chi2 * (self.points as f64 - 4.0 - (self.scale.1 > 0.0) as usize as f64)
-    }
 }
 
 /// What is fitted: the curve, and the layout `base` times a scale
