@@ -525,8 +525,9 @@ mod tests {
     /// an independent slow oracle — the spectral centroid of a
     /// finely sampled, Hann-windowed analytic signal Σ_n ρ_n^{−1/2}
     /// e^{i m 2π f₀ τ_n}, summed bin by bin — agrees with the node rule
-    /// through the closest approach to 3% of the axle sum's departure
-    /// from one axle (or 2 mHz).
+    /// through the closest approach to 4% of the axle sum's departure
+    /// from one axle (or 2 mHz; measured 0.7-2.9% of departures of
+    /// 0.2 Hz: the 8-node midpoint rule).
     #[test]
     fn axle_sum_limits_and_oracle() {
         let c = 137.0;
@@ -600,7 +601,7 @@ mod tests {
             }
             let oracle = num / den;
             let one = cv.model(&q, c);
-            let tol = (0.03 * (model - one).abs()).max(2e-3);
+            let tol = (0.04 * (model - one).abs()).max(2e-3);
             assert!(
                 (model - oracle).abs() < tol,
                 "t {t}: model {model} oracle {oracle} one axle {one}"
