@@ -364,16 +364,28 @@ fn leopard_pass_by_is_identified() {
 }
 
 /// The default suite's short campaign (12 seeded trials per tracked test
-/// vehicle): the rates the issue asks of 100 trials are not met (see
-/// `issue_15_full_campaign` and docs/identify.md), so this pins what the
-/// method does today, a floor under the measured rates: f_tr within 0.5%
-/// in at least half the trials and a pass-by found in at least 3 in 4.
+/// vehicle, the first 12 of `issue_15_full_campaign`): the rates the issue
+/// asks of 100 trials are not met (docs/identify.md), so this pins what
+/// the method does today, a floor one trial under the counts measured on
+/// these seeds: V within 2% in at least 4 of 12 and the offset within 10%
+/// in at least 6 (the 100-trial rates are 45-48% and 69-71%: 12 trials
+/// at p = 0.45 give at least 4 with probability 0.87, at p = 0.7 at
+/// least 6 with 0.96); f_tr within 0.5% in at least 8 and a pass-by in
+/// at least 10 (measured: 10-11 and 11-12).
+/// (The one-axle Doppler fit this replaced met V in 3 and d in 5 of 12 on
+/// the light vehicle's seeds.)
 #[test]
 fn tracked_test_vehicles_short_campaign() {
     for name in ["light_tracked.toml", "heavy_tracked.toml"] {
         let (met, found, _) = campaign(name, 12);
-        assert!(met[2] >= 6, "{name}: f_tr within 0.5% in {} of 12", met[2]);
-        assert!(found >= 9, "{name}: pass-by found in {found} of 12");
+        println!(
+            "{name}: V {} a {} f {} d {} found {found} of 12",
+            met[0], met[1], met[2], met[3]
+        );
+        assert!(met[0] >= 4, "{name}: V within 2% in {} of 12", met[0]);
+        assert!(met[3] >= 6, "{name}: d within 10% in {} of 12", met[3]);
+        assert!(met[2] >= 8, "{name}: f_tr within 0.5% in {} of 12", met[2]);
+        assert!(found >= 10, "{name}: pass-by found in {found} of 12");
     }
 }
 
@@ -403,4 +415,48 @@ fn issue_15_full_campaign() {
         }
     }
     assert!(failures.is_empty(), "below 95 of 100: {failures:?}");
+}
+
+/// Development: `CAMPAIGN_VEHICLE=light_tracked.toml CAMPAIGN_TRIALS=20`
+/// prints each trial's relative errors.
+#[test]
+#[ignore]
+fn campaign_report() {
+    let name = std::env::var("CAMPAIGN_VEHICLE").unwrap();
+    let trials: u64 = std::env::var("CAMPAIGN_TRIALS").unwrap().parse().unwrap();
+    let opts = options();
+    let mut met = [0; 4];
+    for k in 0..trials {
+        let mut rng = ChaCha8Rng::seed_from_u64(15_000 + k);
+        let speed: f64 = rng.gen_range(2.0..15.0);
+        let offset: f64 = rng.gen_range(5.0..50.0);
+        let t = pass_by_trial(&name, speed, offset, k);
+        let start = std::time::Instant::now();
+        let id = identify(&t.record, &opts).unwrap();
+        let c = criteria(&t, &id);
+        for (m, ok) in met.iter_mut().zip(c) {
+            *m += ok as usize;
+        }
+        let rel = |x: f64, y: f64| 100.0 * (x / y - 1.0);
+        match (&id.pass_by, &id.track_hz) {
+            (Some(p), Some(f)) => println!(
+                "{k:3} V {speed:5.2} d {offset:5.1}: dV {:+6.2}% (s {:.2}%) da {:+6.2}% df {:+6.3}% dd {:+6.1}% chi2 {:.1} n {} {:?} {:?} {:.0?}",
+                rel(p.speed_m_s.value, t.speed),
+                100.0 * p.speed_m_s.uncertainty / t.speed,
+                rel(p.pitch_m.value, t.pitch),
+                rel(f.value, t.track_hz),
+                rel(p.offset_m.value, t.offset),
+                p.reduced_chi2,
+                p.points,
+                c,
+                id.class.identified,
+                start.elapsed()
+            ),
+            _ => println!("{k:3} V {speed:5.2} d {offset:5.1}: no pass-by: {}", id.verdict),
+        }
+    }
+    println!(
+        "{name}: V {} a {} f {} d {} of {trials}",
+        met[0], met[1], met[2], met[3]
+    );
 }
