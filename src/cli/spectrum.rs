@@ -718,6 +718,14 @@ fn welch(args: &SpectrumArgs) -> Result<Outcome> {
         seisig::model::track_input::auto_sample_rate(sc.vehicle.track_hz(), sc.grid.fmax_hz())
     });
     let record = seisig::signal::stationary(&sc, sc.grid.window_s(), fs, None, None)?;
+    if sc.vehicle.engine().is_some() {
+        eprintln!(
+            "seisig: {}: the record holds the engine's tones beside the track lines, as a \
+             measurement would ({})",
+            sc.vehicle.name(),
+            engine_label(&sc)
+        );
+    }
     let psd = psd_of(&record, &args.welch)?;
     let title = format!(
         "{}   {ground_name}   V = {} m/s   ρ = {} m   T = {} s",

@@ -132,7 +132,16 @@ pub(super) fn profile_from_file(origin: &str, p: &ProfileFile) -> Result<Profile
                                 origin,
                                 key,
                                 value: crate::model::check::fmt_value(x[j]),
-                                allowed: allowed.replace("0 to 1 of the pitch", "0 to pitch_m"),
+                                // The previous node as the user wrote it, in m.
+                                allowed: if allowed.starts_with("must be greater than") && j > 0 {
+                                    format!(
+                                        "must be greater than position_m[{}] = {} (strictly increasing)",
+                                        j - 1,
+                                        crate::model::check::fmt_value(x[j - 1])
+                                    )
+                                } else {
+                                    allowed.replace("0 to 1 of the pitch", "0 to pitch_m")
+                                },
                             }
                         }
                         other => other,

@@ -74,6 +74,45 @@ pub fn constant_q_factor(q: f64, omega_ref: f64, omega: f64) -> Complex64 {
     Complex64::new(1.0 + log / (std::f64::consts::PI * q), 0.5 / q)
 }
 
+/// The highest frequency at which a constant-Q ground's speeds are
+/// checked, Hz (far above any grid's f_max).
+const DISPERSION_CHECK_HZ: f64 = 1e7;
+
+/// Constant Q keeps a solid at every frequency: with Q_p ≠ Q_s the
+/// dispersive speeds' ratio c_l(ω)/c_t(ω) changes with ω, and where it
+/// falls to (4/3)^½ (Poisson's ratio −1) or below the medium is no longer
+/// elastic and Eq 11 has no Rayleigh root. The ratio is monotonic between
+/// the law's floors ([`constant_q_factor`]), so checking it at both floors
+/// and at [`DISPERSION_CHECK_HZ`] covers every frequency.
+fn check_dispersive_solid(g: &Ground, q_p: f64, q_s: f64, reference_hz: f64) -> Result<()> {
+    let w_ref = std::f64::consts::TAU * reference_hz;
+    let ratio0 = g.longitudinal_speed() / g.shear_speed();
+    let floor_hz = |q: f64| reference_hz * (-0.5 * std::f64::consts::PI * q).exp();
+    for f in [floor_hz(q_p), floor_hz(q_s), DISPERSION_CHECK_HZ] {
+        let w = std::f64::consts::TAU * f;
+        let r = ratio0 * constant_q_factor(q_p, w_ref, w).re / constant_q_factor(q_s, w_ref, w).re;
+        if r * r <= 4.0 / 3.0 * (1.0 + 1e-9) {
+            return Err(crate::Error::invalid(
+                super::check::MODEL,
+                "q_p",
+                super::check::fmt_value(q_p),
+                format!(
+                    "with q_s = {} the dispersive speeds give c_l/c_t = {:.4} at {} Hz \
+                     (a solid needs more than (4/3)^1/2 = 1.1547): raise q_p towards q_s",
+                    super::check::fmt_value(q_s),
+                    r,
+                    if f >= 0.01 {
+                        format!("{f:.4}")
+                    } else {
+                        format!("{f:.3e}")
+                    }
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Which Rayleigh wave speed to use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -145,6 +184,7 @@ impl Ground {
             reference_hz,
             REFERENCE_FREQUENCY_BAND,
         )?;
+        check_dispersive_solid(&self, q_p, q_s, reference_hz)?;
         Ok(Ground {
             loss_factor: 0.5 / q_p.max(q_s),
             damping: Damping::ConstantQ {

@@ -519,12 +519,14 @@ impl Scenario {
 
     /// Derived quantities.
     pub fn derived(&self) -> Derived {
+        // The body still: Eq 7's wheel hop; a 2-DOF body: its two modes.
+        let (body_bounce_hz, wheel_hop_hz) = self.vehicle.body().modes_hz(&self.vehicle.wheel());
         Derived {
             track_hz: self.vehicle.track_hz(),
             wheelbase_hz: self.vehicle.wheelbase_hz(),
-            wheel_hop_hz: self.vehicle.wheel().wheel_hop_hz(),
+            wheel_hop_hz,
             tyre_hz: self.vehicle.wheel().tyre_hz(),
-            body_bounce_hz: self.vehicle.body().modes_hz(&self.vehicle.wheel()).0,
+            body_bounce_hz,
             speeds: self.ground().wave_speeds(self.rayleigh),
             axles: self.vehicle.axles().count(),
             green: self.green,

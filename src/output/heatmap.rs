@@ -5,7 +5,7 @@
 use plotters::element::BitMapElement;
 use plotters::prelude::*;
 
-use super::plot::{axis_range, FAMILY};
+use super::plot::{axis_range, fitted_size, FAMILY};
 use crate::{Error, Result};
 
 /// A line drawn over the map, with a label at its upper end.
@@ -84,13 +84,14 @@ fn draw(map: &HeatMap, root: &DrawingArea<BitMapBackend, plotters::coord::Shift>
     use plotters::style::text_anchor::{HPos, Pos, VPos};
     let (w, _) = map.size;
     let centred = Pos::new(HPos::Center, VPos::Top);
+    let title_size = fitted_size(root, &map.title, 30, w);
     root.draw_text(
         &map.title,
-        &TextStyle::from((FAMILY, 30).into_font()).pos(centred),
+        &TextStyle::from((FAMILY, title_size).into_font()).pos(centred),
         (w as i32 / 2, 14),
     )
     .map_err(err)?;
-    let sub = TextStyle::from((FAMILY, 21).into_font())
+    let sub = TextStyle::from((FAMILY, fitted_size(root, &map.subtitle, 21, w)).into_font())
         .pos(centred)
         .color(&RGBColor(60, 60, 60));
     root.draw_text(&map.subtitle, &sub, (w as i32 / 2, 54))

@@ -326,8 +326,9 @@ fn draw<DB: DrawingBackend>(fig: &Figure, root: &DrawingArea<DB, Shift>) -> Resu
     root.fill(&WHITE).map_err(plot_err)?;
     let (w, _) = fig.size;
     let centred = Pos::new(HPos::Center, VPos::Top);
-    let title_style = TextStyle::from((FAMILY, 30).into_font()).pos(centred);
-    let sub_style = TextStyle::from((FAMILY, 21).into_font())
+    let title_style =
+        TextStyle::from((FAMILY, fitted_size(root, &fig.title, 30, w)).into_font()).pos(centred);
+    let sub_style = TextStyle::from((FAMILY, fitted_size(root, &fig.subtitle, 21, w)).into_font())
         .pos(centred)
         .color(&RGBColor(60, 60, 60));
     root.draw_text(&fig.title, &title_style, (w as i32 / 2, 14))
@@ -614,6 +615,23 @@ pub fn nothing_to_draw(panel: &Panel) -> Option<String> {
 
 /// Pixel box (left, top, right, bottom).
 type PixelBox = (i32, i32, i32, i32);
+
+/// The font size for a title line of `text` on a figure `width` pixels
+/// wide: `size`, or smaller (down to 11 px) so that the line keeps a 16 px
+/// margin each side instead of being clipped.
+pub fn fitted_size<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    text: &str,
+    size: i32,
+    width: u32,
+) -> i32 {
+    let room = width as i32 - 32;
+    let mut s = size;
+    while s > 11 && text_width(root, text, s) > room {
+        s -= 1;
+    }
+    s
+}
 
 /// Width in pixels of `text` at `size`, from the embedded font's metrics
 /// (a generous 0.6 em per character if the backend cannot say).

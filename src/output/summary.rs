@@ -312,7 +312,7 @@ pub fn human(r: &Report) -> String {
     ));
     if let Some(f) = d.body_bounce_hz {
         line(format!(
-            "  body bounce (2-DOF body)    {f:>9.3} Hz   (undamped)"
+            "  body bounce (2-DOF body)    {f:>9.3} Hz   (undamped; wheel hop above is the 2-DOF's)"
         ));
     }
     let half = if r.layers.is_empty() {

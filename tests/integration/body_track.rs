@@ -291,6 +291,11 @@ fn cli_body_flag_and_file_errors() {
             "v.toml: profile.phase[2] = 0.3 is not allowed: must be greater than phase[1] = 0.5",
         ),
         (
+            // The earlier node in the user's unit, m (it once printed its phase).
+            table("position_m = [0.0, 0.05, 0.05]\nheights_m = [0.0, -0.01, 0.0]"),
+            "v.toml: profile.position_m[2] = 0.05 is not allowed: must be greater than position_m[1] = 0.05 (strictly increasing)",
+        ),
+        (
             table("position_m = [0.0, 0.1, 0.2]\nheights_m = [0.0, 0.01, 0.0]"),
             "v.toml: profile.position_m[2] = 0.2 is not allowed: must lie within one period (0 to pitch_m)",
         ),
@@ -399,5 +404,43 @@ fn explain_shows_the_paper_s_lines_beside_the_vehicle_s_own() {
     assert!(
         differ > 100,
         "the table and the half-sine should differ: {differ} bins"
+    );
+}
+
+/// The summary of a 2-DOF vehicle gives the 2-DOF's own modes: the body
+/// bounce and the wheel hop are the roots of its undamped characteristic
+/// polynomial, 1.8735 and 15.361 Hz for Leopard 1 (computed independently
+/// by the checker from k_s, k_t, M_w and M_b = 42500/14 − 317 kg), not
+/// Eq 7's body-still wheel hop (15.340 Hz).
+#[test]
+fn two_dof_summary_names_the_two_dof_modes() {
+    let dir = tempfile::tempdir().unwrap();
+    let two_dof = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/leopard1_two_dof.toml"
+    );
+    let text = run_ok(
+        dir.path(),
+        &["spectrum", "--vehicle", two_dof, "--csv", "x.csv"],
+    );
+    let value = |key: &str| -> f64 {
+        let line = text
+            .lines()
+            .find(|l| l.contains(key))
+            .unwrap_or_else(|| panic!("{text}"));
+        line[line.find(key).unwrap() + key.len()..]
+            .split_whitespace()
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    assert!(
+        (value("wheel-hop frequency") - 15.361).abs() < 1.5e-3,
+        "{text}"
+    );
+    assert!(
+        (value("body bounce (2-DOF body)") - 1.8735).abs() < 1e-3,
+        "{text}"
     );
 }
