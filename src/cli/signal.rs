@@ -275,15 +275,30 @@ pub fn record(args: &SignalArgs) -> Result<(Record, String, String, f64, [String
         );
     }
     if let Some(e) = sc.vehicle.engine() {
+        // The tones kept: below f_s/2 (a pass-by's highest, approaching).
+        let top = match args.offset {
+            None => 1.0,
+            Some(_) => 1.0 / (1.0 - sc.vehicle.speed_m_s() / e.atmosphere().speed_of_sound_m_s()),
+        };
+        let kept = (1..=e.levels_db().len())
+            .filter(|&m| m as f64 * e.fundamental_hz() * top < 0.5 * args.sample_rate)
+            .count();
         rough_text.push_str(&format!(
             "  engine through the air: {}; {}\n",
             e.describe(),
-            match args.offset {
-                None => format!(
-                    "its tones at ρ = {} m below f_s/2 are in the record, stationary",
+            match (kept, args.offset) {
+                (0, _) => format!(
+                    "none of its tones lies below f_s/2 = {} Hz: the record has none",
+                    0.5 * args.sample_rate
+                ),
+                (_, None) => format!(
+                    "its {kept} tone(s) at ρ = {} m below f_s/2 are in the record, stationary",
                     args.range
                 ),
-                Some(_) => "its tones are in the record, delayed by r(t)/c_air (Doppler-shifted), from the middle of the axles".into(),
+                (_, Some(_)) => format!(
+                    "its {kept} tone(s) below f_s/2 are in the record, delayed by r(t)/c_air \
+                     (Doppler-shifted), from the middle of the axles"
+                ),
             }
         ));
     }
