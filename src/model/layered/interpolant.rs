@@ -24,6 +24,26 @@ pub const POINTS: usize = 16;
 /// Most halvings of one starting piece.
 const MAX_DEPTH: u32 = 24;
 
+/// The Chebyshev points of the first kind, cos(π(j + ½)/N), and the
+/// discrete cosine transform's cos(π m (j + ½)/N), computed once (the
+/// same expressions as before they were tabulated, so the same values).
+fn cosine_table() -> &'static ([f64; POINTS], [[f64; POINTS]; POINTS]) {
+    static TABLE: std::sync::OnceLock<([f64; POINTS], [[f64; POINTS]; POINTS])> =
+        std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        let n = POINTS as f64;
+        let mut nodes = [0.0; POINTS];
+        let mut cosines = [[0.0; POINTS]; POINTS];
+        for j in 0..POINTS {
+            nodes[j] = (std::f64::consts::PI * (j as f64 + 0.5) / n).cos();
+            for (m, row) in cosines.iter_mut().enumerate() {
+                row[j] = (std::f64::consts::PI * m as f64 * (j as f64 + 0.5) / n).cos();
+            }
+        }
+        (nodes, cosines)
+    })
+}
+
 /// One piece: [a, b] and the Chebyshev coefficients on it.
 #[derive(Debug, Clone)]
 struct Piece {
@@ -35,22 +55,21 @@ struct Piece {
 impl Piece {
     /// The interpolant of `f` on [a, b], and the largest |f| seen.
     fn fit(f: &mut impl FnMut(f64) -> Complex64, a: f64, b: f64) -> (Self, f64) {
-        let n = POINTS as f64;
+        let (nodes, cosines) = cosine_table();
         let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
         let mut v = [Complex64::new(0.0, 0.0); POINTS];
         let mut largest: f64 = 0.0;
-        for (j, vj) in v.iter_mut().enumerate() {
-            let theta = std::f64::consts::PI * (j as f64 + 0.5) / n;
-            *vj = f(mid + half * theta.cos());
+        for (vj, x) in v.iter_mut().zip(nodes) {
+            *vj = f(mid + half * x);
             largest = largest.max(vj.norm());
         }
         let mut c = [Complex64::new(0.0, 0.0); POINTS];
-        for (m, cm) in c.iter_mut().enumerate() {
+        for (cm, row) in c.iter_mut().zip(cosines) {
             let mut s = Complex64::new(0.0, 0.0);
-            for (j, vj) in v.iter().enumerate() {
-                s += vj * (std::f64::consts::PI * m as f64 * (j as f64 + 0.5) / n).cos();
+            for (vj, cos) in v.iter().zip(row) {
+                s += vj * cos;
             }
-            *cm = s * (2.0 / n);
+            *cm = s * (2.0 / POINTS as f64);
         }
         c[0] *= 0.5;
         (Piece { a, b, c }, largest)

@@ -52,16 +52,20 @@ fn lossy_basis(nu2: Complex64, h: f64) -> [[(Complex64, Complex64); 2]; 2] {
     let nu = principal_sqrt(nu2);
     let nh2 = (nu * h).norm_sqr();
     if nh2 < 1.0 {
-        let at = |z: f64| {
-            let c = (nu * z).cosh();
-            let s = if nh2 < SINH_LIMIT {
-                Complex64::new(z, 0.0)
-            } else {
-                (nu * z).sinh() / nu
-            };
-            [(c, nu2 * s), (s, c)]
+        // cosh(νh) and sinh(νh) from one set of real sinh, cosh, sin, cos
+        // (the formulas of num-complex's `cosh` and `sinh`, so the values
+        // are the same bit for bit); at z = 0 they are 1 and 0.
+        let x = nu * h;
+        let (sa, ca) = (x.re.sinh(), x.re.cosh());
+        let (sb, cb) = x.im.sin_cos();
+        let c = Complex64::new(ca * cb, sa * sb);
+        let s = if nh2 < SINH_LIMIT {
+            Complex64::new(h, 0.0)
+        } else {
+            Complex64::new(sa * cb, ca * sb) / nu
         };
-        [at(0.0), at(h)]
+        let (one, zero) = (Complex64::new(1.0, 0.0), Complex64::new(0.0, 0.0));
+        [[(one, zero), (zero, one)], [(c, nu2 * s), (s, c)]]
     } else {
         let decay = (-nu * h).exp();
         let one = Complex64::new(1.0, 0.0);
@@ -74,8 +78,7 @@ fn lossy_basis(nu2: Complex64, h: f64) -> [[(Complex64, Complex64); 2]; 2] {
 }
 
 /// The layer system of the surface kernel at one frequency: the media with
-/// ω folded in, and the matrix and right-hand side, reused from one
-/// wavenumber to the next. Unknowns: four amplitudes per layer (P and S,
+/// ω folded in, reused from one wavenumber to the next. Unknowns: four amplitudes per layer (P and S,
 /// each on the two-function basis of [`lossy_basis`]) and two in the half
 /// space (the decaying P and S); rows: the free surface (σ_zz, σ_xz), then
 /// continuity of (u_x, u_z, σ_zz, σ_xz) at each interface.
@@ -84,14 +87,10 @@ pub(super) struct SurfaceSystem {
     half_space: LossyMedium,
     mu_ref: f64,
     w2: f64,
-    n: usize,
-    a: Vec<Complex64>,
-    b: Vec<Complex64>,
 }
 
 impl SurfaceSystem {
     pub(super) fn new(g: &LayeredGround, omega: f64) -> Self {
-        let n = 4 * g.layers.len() + 2;
         SurfaceSystem {
             layers: g
                 .layers
@@ -101,9 +100,6 @@ impl SurfaceSystem {
             half_space: LossyMedium::of(&g.half_space, omega),
             mu_ref: g.half_space.shear_modulus_pa(),
             w2: omega * omega,
-            n,
-            a: vec![Complex64::new(0.0, 0.0); n * n],
-            b: vec![Complex64::new(0.0, 0.0); n],
         }
     }
 
@@ -125,21 +121,24 @@ impl SurfaceSystem {
         [phi(p[0]), phi(p[1]), psi(s[0]), psi(s[1])]
     }
 
-    /// K(k) at one wavenumber (the system rebuilt and solved in place).
-    pub(super) fn kernel(&mut self, k: Complex64) -> Complex64 {
-        #[cfg(test)]
-        super::tests::KERNEL_CALLS.with(|c| c.set(c.get() + 1));
-        let n = self.n;
-        self.a
-            .iter_mut()
-            .for_each(|v| *v = Complex64::new(0.0, 0.0));
-        self.b
-            .iter_mut()
-            .for_each(|v| *v = Complex64::new(0.0, 0.0));
+    /// The states of layer l's four basis functions at its top face and at
+    /// its bottom face.
+    fn layer_states(&self, l: usize, k: Complex64) -> [[[Complex64; 4]; 4]; 2] {
         let k2 = k * k;
-        // u_z at the surface = Σ weight · amplitude over the top material's columns.
-        let mut top_w = [(0usize, Complex64::new(0.0, 0.0)); 4];
-        let mut n_top = 0;
+        let (m, h) = &self.layers[l];
+        let (bp, bs) = (
+            lossy_basis(k2 - m.kp2_over_w2 * self.w2, *h),
+            lossy_basis(k2 - m.ks2_over_w2 * self.w2, *h),
+        );
+        [
+            self.states(m, k, bp[0], bs[0]),
+            self.states(m, k, bp[1], bs[1]),
+        ]
+    }
+
+    /// The states of the half space's decaying P and S at its top face.
+    fn half_space_states(&self, k: Complex64) -> [[Complex64; 4]; 2] {
+        let k2 = k * k;
         let m = &self.half_space;
         let (np, ns) = (
             principal_sqrt(k2 - m.kp2_over_w2 * self.w2),
@@ -148,35 +147,127 @@ impl SurfaceSystem {
         let one = Complex64::new(1.0, 0.0);
         let zero = (Complex64::new(0.0, 0.0), Complex64::new(0.0, 0.0));
         let st = self.states(m, k, [(one, -np), zero], [(one, -ns), zero]);
-        let below = [st[0], st[2]];
-        let mut a = std::mem::take(&mut self.a);
+        [st[0], st[2]]
+    }
+
+    /// Surface traction of a unit point force, Hankel-transformed (1/(2π)),
+    /// with the sign convention of `lamb` (whose far field is Eq 11's).
+    fn load(&self) -> Complex64 {
+        Complex64::new(1.0 / (2.0 * std::f64::consts::PI * self.mu_ref), 0.0)
+    }
+
+    /// K(k) at one wavenumber: the global matrix of [`place_states`]
+    /// eliminated block by block from the half space up (Gaussian
+    /// elimination with partial pivoting within each block, the same
+    /// equations as [`Self::kernel_global`]). The half space's two
+    /// amplitudes, eliminated from the four continuity equations at the
+    /// last interface, leave two equations on the last layer's four
+    /// amplitudes; those and the four at the interface above, the layer's
+    /// amplitudes eliminated, leave two on the layer above; at the top, the
+    /// two free-surface equations close a 4 × 4 system for the top layer's
+    /// amplitudes, and u_z follows from them. Only the top layer's
+    /// amplitudes are solved for (no back substitution through the
+    /// layers): some 3 times fewer operations than the banded elimination
+    /// of the whole matrix for two layers, the same to rounding (tested).
+    pub(super) fn kernel(&mut self, k: Complex64) -> Complex64 {
+        #[cfg(test)]
+        super::tests::KERNEL_CALLS.with(|c| c.set(c.get() + 1));
+        let zero = Complex64::new(0.0, 0.0);
+        let below = self.half_space_states(k);
+        let Some(last) = self.layers.len().checked_sub(1) else {
+            // The half space alone: σ_zz = load, σ_xz = 0 on its two amplitudes.
+            let mut m = [
+                [below[0][2], below[1][2], self.load()],
+                [below[0][3], below[1][3], zero],
+            ];
+            return match solve_small(&mut m) {
+                Some(x) => below[0][1] * x[0] + below[1][1] * x[1],
+                None => zero,
+            };
+        };
+        // Continuity at the last interface, unknowns (half space's 2 | last
+        // layer's 4): the half space's eliminated, two equations remain.
+        let [mut top, bottom] = self.layer_states(last, k);
+        let mut m = [[zero; 6]; 4];
+        for (i, row) in m.iter_mut().enumerate() {
+            row[0] = -below[0][i];
+            row[1] = -below[1][i];
+            for j in 0..4 {
+                row[2 + j] = bottom[j][i];
+            }
+        }
+        if !eliminate(&mut m, 2) {
+            return zero;
+        }
+        let mut c = [[zero; 4]; 2];
+        for (r, cr) in c.iter_mut().enumerate() {
+            cr.copy_from_slice(&m[2 + r][2..]);
+        }
+        normalise_rows(&mut c);
+        for l in (0..last).rev() {
+            // Continuity at the bottom of layer l and the two equations on
+            // layer l + 1, unknowns (layer l + 1's 4 | layer l's 4).
+            let [top_l, bottom_l] = self.layer_states(l, k);
+            let mut m = [[zero; 8]; 6];
+            for (i, row) in m.iter_mut().take(4).enumerate() {
+                for j in 0..4 {
+                    row[j] = -top[j][i];
+                    row[4 + j] = bottom_l[j][i];
+                }
+            }
+            for r in 0..2 {
+                m[4 + r][..4].copy_from_slice(&c[r]);
+            }
+            if !eliminate(&mut m, 4) {
+                return zero;
+            }
+            for (r, cr) in c.iter_mut().enumerate() {
+                cr.copy_from_slice(&m[4 + r][4..]);
+            }
+            normalise_rows(&mut c);
+            top = top_l;
+        }
+        // The free surface (σ_zz = load, σ_xz = 0) and the two equations on
+        // the top layer.
+        let mut m = [[zero; 5]; 4];
+        for j in 0..4 {
+            m[0][j] = top[j][2];
+            m[1][j] = top[j][3];
+            m[2][j] = c[0][j];
+            m[3][j] = c[1][j];
+        }
+        m[0][4] = self.load();
+        match solve_small(&mut m) {
+            Some(x) => (0..4).map(|j| top[j][1] * x[j]).sum(),
+            None => zero,
+        }
+    }
+
+    /// K(k) at one wavenumber by banded Gaussian elimination of the whole
+    /// layer matrix of [`place_states`] (the system rebuilt and solved in
+    /// place): the oracle of [`Self::kernel`].
+    #[cfg(test)]
+    pub(super) fn kernel_global(&self, k: Complex64) -> Complex64 {
+        let n = 4 * self.layers.len() + 2;
+        let mut a = vec![Complex64::new(0.0, 0.0); n * n];
+        let mut b = vec![Complex64::new(0.0, 0.0); n];
+        // u_z at the surface = Σ weight · amplitude over the top material's columns.
+        let mut top_w = [(0usize, Complex64::new(0.0, 0.0)); 4];
+        let mut n_top = 0;
         place_states(
             &mut a,
             n,
             self.layers.len(),
-            |l| {
-                let (m, h) = &self.layers[l];
-                let (bp, bs) = (
-                    lossy_basis(k2 - m.kp2_over_w2 * self.w2, *h),
-                    lossy_basis(k2 - m.ks2_over_w2 * self.w2, *h),
-                );
-                [
-                    self.states(m, k, bp[0], bs[0]),
-                    self.states(m, k, bp[1], bs[1]),
-                ]
-            },
-            below,
+            |l| self.layer_states(l, k),
+            self.half_space_states(k),
             |column, st| {
                 top_w[n_top] = (column, st[1]);
                 n_top += 1;
             },
         );
-        self.a = a;
-        // Surface traction of a unit point force, Hankel-transformed (1/(2π)),
-        // with the sign convention of `lamb` (whose far field is Eq 11's).
-        self.b[0] = Complex64::new(1.0 / (2.0 * std::f64::consts::PI * self.mu_ref), 0.0);
-        solve_in_place(&mut self.a, &mut self.b, n);
-        top_w[..n_top].iter().map(|&(j, w)| w * self.b[j]).sum()
+        b[0] = self.load();
+        solve_in_place(&mut a, &mut b, n);
+        top_w[..n_top].iter().map(|&(j, w)| w * b[j]).sum()
     }
 }
 
@@ -232,10 +323,68 @@ pub(super) fn place_states<T: Copy + Neg<Output = T>>(
     place_top(a, layers, 4 * layers, &below);
 }
 
+/// Gaussian elimination with partial pivoting of the first `pivots`
+/// columns of m (R rows, C columns): afterwards rows `pivots..R` hold the
+/// equations left on the other columns (zero in the first `pivots`).
+/// False if a pivot is exactly zero (a singular system).
+fn eliminate<const R: usize, const C: usize>(m: &mut [[Complex64; C]; R], pivots: usize) -> bool {
+    for c in 0..pivots {
+        let p = (c..R)
+            .max_by(|&i, &j| m[i][c].l1_norm().total_cmp(&m[j][c].l1_norm()))
+            .unwrap_or(c);
+        if m[p][c].l1_norm() == 0.0 {
+            return false;
+        }
+        m.swap(c, p);
+        let inv_piv = 1.0 / m[c][c];
+        let pivot_row = m[c];
+        for row in m.iter_mut().skip(c + 1) {
+            let f = row[c] * inv_piv;
+            for j in c + 1..C {
+                row[j] -= f * pivot_row[j];
+            }
+            row[c] = Complex64::new(0.0, 0.0);
+        }
+    }
+    true
+}
+
+/// Solve the square system whose augmented matrix is m (R rows, R + 1
+/// columns, the right-hand side last) by [`eliminate`] and back
+/// substitution; `None` if it is singular.
+fn solve_small<const R: usize, const C: usize>(m: &mut [[Complex64; C]; R]) -> Option<[Complex64; R]> {
+    debug_assert_eq!(C, R + 1);
+    if !eliminate(m, R) {
+        return None;
+    }
+    let mut x = [Complex64::new(0.0, 0.0); R];
+    for i in (0..R).rev() {
+        let mut s = m[i][R];
+        for j in i + 1..R {
+            s -= m[i][j] * x[j];
+        }
+        x[i] = s / m[i][i];
+    }
+    Some(x)
+}
+
+/// Scale each row of the equations carried from layer to layer to a
+/// largest entry (l1 norm) of 1, so that no product of pivots over many
+/// layers overflows or underflows (the equations are unchanged).
+fn normalise_rows(c: &mut [[Complex64; 4]; 2]) {
+    for row in c.iter_mut() {
+        let s = row.iter().map(|v| v.l1_norm()).fold(0.0, f64::max);
+        if s > 0.0 {
+            row.iter_mut().for_each(|v| *v /= s);
+        }
+    }
+}
+
 /// Solve a x = b (complex, n × n, row-major) by Gaussian elimination with
 /// partial pivoting, x replacing b; a singular system gives zeros. Rows
 /// are eliminated only as far as the pivot row has entries (the layer
 /// system is banded: each row touches two adjacent layers).
+#[cfg(test)]
 pub(super) fn solve_in_place(a: &mut [Complex64], b: &mut [Complex64], n: usize) {
     let zero = Complex64::new(0.0, 0.0);
     for c in 0..n {
@@ -276,5 +425,83 @@ pub(super) fn solve_in_place(a: &mut [Complex64], b: &mut [Complex64], n: usize)
             s -= a[i * n + j] * b[j];
         }
         b[i] = s / a[i * n + i];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The block elimination of [`SurfaceSystem::kernel`] gives the banded
+    /// elimination of the whole layer matrix ([`SurfaceSystem::kernel_global`],
+    /// the same equations) to 1e-9 relative, on every test profile (0 to 2
+    /// layers), 0.5-200 Hz, along the lifted
+    /// paths of 1-500 m and on the real axis, from k → 0 to far into the
+    /// evanescent tail (k = 50 ω/c_s).
+    #[test]
+    fn block_elimination_equals_the_whole_matrix() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+        let mut worst: f64 = 0.0;
+        let mut profiles = 0;
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().and_then(|e| e.to_str()) != Some("toml") {
+                continue;
+            }
+            let Ok((g, _)) = crate::config::load_ground(path.to_str().unwrap()) else {
+                continue;
+            };
+            let lg = g.site.layered_ground();
+            profiles += 1;
+            for f in [0.5, 7.3, 61.0, 200.0] {
+                let omega = std::f64::consts::TAU * f;
+                let mut sys = SurfaceSystem::new(&lg, omega);
+                let ks = omega / lg.min_shear_speed();
+                for delta in [0.0_f64, 1.5 / 500.0, 1.5] {
+                    for j in 1..=400 {
+                        let t = ks * 50.0 * (j as f64 / 400.0).powi(3);
+                        let k = Complex64::new(t, delta * (1.0 - (-t / delta.max(1e-300)).exp()));
+                        let (fast, slow) = (sys.kernel(k), sys.kernel_global(k));
+                        let err = (fast - slow).norm() / slow.norm();
+                        assert!(
+                            err < 1e-9,
+                            "{}: {f} Hz, k = {k}: {fast} vs {slow} ({err:e})",
+                            path.display()
+                        );
+                        worst = worst.max(err);
+                    }
+                }
+            }
+        }
+        eprintln!("{profiles} profiles: worst {worst:e}");
+        assert!(profiles >= 5, "{profiles} profiles");
+    }
+}
+
+#[cfg(test)]
+mod timing {
+    use super::*;
+    #[test]
+    #[ignore = "timing"]
+    fn kernel_timing() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/three_layers.toml");
+        let (g, _) = crate::config::load_ground(path).unwrap();
+        let lg = g.site.layered_ground();
+        let omega = std::f64::consts::TAU * 100.0;
+        let mut sys = SurfaceSystem::new(&lg, omega);
+        let n = 200_000;
+        let ks: Vec<Complex64> = (0..n).map(|j| Complex64::new(13.0 * j as f64 / n as f64 + 1e-3, 0.015)).collect();
+        for _ in 0..3 {
+            let t = std::time::Instant::now();
+            let s: Complex64 = ks.iter().map(|&k| sys.kernel(k)).sum();
+            let a = t.elapsed().as_secs_f64() / n as f64;
+            let t = std::time::Instant::now();
+            let s2: Complex64 = ks.iter().map(|&k| sys.kernel_global(k)).sum();
+            let b = t.elapsed().as_secs_f64() / n as f64;
+            let t = std::time::Instant::now();
+            let s3: Complex64 = ks.iter().map(|&k| sys.layer_states(0, k)[1][0][0] + sys.layer_states(1, k)[1][0][0] + sys.half_space_states(k)[0][0]).sum();
+            let c = t.elapsed().as_secs_f64() / n as f64;
+            eprintln!("block {a:e} s, global {b:e} s, states only {c:e} s {s} {s2} {s3}");
+        }
     }
 }
