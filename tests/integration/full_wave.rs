@@ -73,6 +73,7 @@ fn check_case(case: &str, tolerance: f64, min_points_per_range: usize) {
     let mut counts: BTreeMap<u64, usize> = BTreeMap::new();
     let mut worst = (0.0_f64, 0.0, 0.0);
     let mut worst_v = 0.0_f64;
+    let mut errors = Vec::new();
     for p in reference().iter().filter(|p| p.case == case) {
         if p.change > PYGRT_CONVERGED {
             continue;
@@ -98,10 +99,13 @@ fn check_case(case: &str, tolerance: f64, min_points_per_range: usize) {
         if complex_error > worst.0 {
             worst = (complex_error, p.freq_hz, p.range_m);
         }
+        errors.push(complex_error);
         *counts.entry(p.range_m as u64).or_default() += 1;
     }
+    errors.sort_by(f64::total_cmp);
     eprintln!(
-        "observed: {case}: worst {:.2e} at {} Hz, {} m (|v_z/F| {worst_v:.2e}); points {counts:?}",
+        "observed: {case}: median {:.2e}, worst {:.2e} at {} Hz, {} m (|v_z/F| {worst_v:.2e}); points {counts:?}",
+        errors.get(errors.len() / 2).copied().unwrap_or(0.0),
         worst.0, worst.1, worst.2
     );
     for range in [11, 30, 100] {

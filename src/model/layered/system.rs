@@ -435,24 +435,35 @@ mod tests {
     /// The block elimination of [`SurfaceSystem::kernel`] gives the banded
     /// elimination of the whole layer matrix ([`SurfaceSystem::kernel_global`],
     /// the same equations) to 1e-9 relative, on every test profile (0 to 2
-    /// layers), 0.5-200 Hz, along the lifted
+    /// layers) and five alternating layers, 0.5-200 Hz, along the lifted
     /// paths of 1-500 m and on the real axis, from k → 0 to far into the
     /// evanescent tail (k = 50 ω/c_s).
     #[test]
     fn block_elimination_equals_the_whole_matrix() {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
         let mut worst: f64 = 0.0;
-        let mut profiles = 0;
+        let mut grounds = Vec::new();
         for entry in std::fs::read_dir(&dir).unwrap() {
             let path = entry.unwrap().path();
             if path.extension().and_then(|e| e.to_str()) != Some("toml") {
                 continue;
             }
-            let Ok((g, _)) = crate::config::load_ground(path.to_str().unwrap()) else {
-                continue;
-            };
-            let lg = g.site.layered_ground();
-            profiles += 1;
+            if let Ok((g, _)) = crate::config::load_ground(path.to_str().unwrap()) {
+                grounds.push((path.display().to_string(), g.site.layered_ground()));
+            }
+        }
+        // Five layers, soft and stiff alternating: the block carried
+        // through several layers.
+        let mut five = grounds
+            .iter()
+            .find(|(p, _)| p.ends_with("three_layers.toml"))
+            .unwrap()
+            .1
+            .clone();
+        five.layers = [0, 1, 0, 1, 0].map(|i| five.layers[i]).to_vec();
+        grounds.push(("five alternating layers".into(), five));
+        let profiles = grounds.len();
+        for (path, lg) in grounds {
             for f in [0.5, 7.3, 61.0, 200.0] {
                 let omega = std::f64::consts::TAU * f;
                 let mut sys = SurfaceSystem::new(&lg, omega);
@@ -465,8 +476,7 @@ mod tests {
                         let err = (fast - slow).norm() / slow.norm();
                         assert!(
                             err < 1e-9,
-                            "{}: {f} Hz, k = {k}: {fast} vs {slow} ({err:e})",
-                            path.display()
+                            "{path}: {f} Hz, k = {k}: {fast} vs {slow} ({err:e})"
                         );
                         worst = worst.max(err);
                     }
