@@ -339,6 +339,9 @@ fn eliminate<const R: usize, const C: usize>(m: &mut [[Complex64; C]; R], pivots
         let inv_piv = 1.0 / m[c][c];
         let pivot_row = m[c];
         for row in m.iter_mut().skip(c + 1) {
+            if row[c] == Complex64::new(0.0, 0.0) {
+                continue;
+            }
             let f = row[c] * inv_piv;
             for j in c + 1..C {
                 row[j] -= f * pivot_row[j];
@@ -352,7 +355,9 @@ fn eliminate<const R: usize, const C: usize>(m: &mut [[Complex64; C]; R], pivots
 /// Solve the square system whose augmented matrix is m (R rows, R + 1
 /// columns, the right-hand side last) by [`eliminate`] and back
 /// substitution; `None` if it is singular.
-fn solve_small<const R: usize, const C: usize>(m: &mut [[Complex64; C]; R]) -> Option<[Complex64; R]> {
+fn solve_small<const R: usize, const C: usize>(
+    m: &mut [[Complex64; C]; R],
+) -> Option<[Complex64; R]> {
     debug_assert_eq!(C, R + 1);
     if !eliminate(m, R) {
         return None;
@@ -485,33 +490,5 @@ mod tests {
         }
         eprintln!("{profiles} profiles: worst {worst:e}");
         assert!(profiles >= 5, "{profiles} profiles");
-    }
-}
-
-#[cfg(test)]
-mod timing {
-    use super::*;
-    #[test]
-    #[ignore = "timing"]
-    fn kernel_timing() {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/three_layers.toml");
-        let (g, _) = crate::config::load_ground(path).unwrap();
-        let lg = g.site.layered_ground();
-        let omega = std::f64::consts::TAU * 100.0;
-        let mut sys = SurfaceSystem::new(&lg, omega);
-        let n = 200_000;
-        let ks: Vec<Complex64> = (0..n).map(|j| Complex64::new(13.0 * j as f64 / n as f64 + 1e-3, 0.015)).collect();
-        for _ in 0..3 {
-            let t = std::time::Instant::now();
-            let s: Complex64 = ks.iter().map(|&k| sys.kernel(k)).sum();
-            let a = t.elapsed().as_secs_f64() / n as f64;
-            let t = std::time::Instant::now();
-            let s2: Complex64 = ks.iter().map(|&k| sys.kernel_global(k)).sum();
-            let b = t.elapsed().as_secs_f64() / n as f64;
-            let t = std::time::Instant::now();
-            let s3: Complex64 = ks.iter().map(|&k| sys.layer_states(0, k)[1][0][0] + sys.layer_states(1, k)[1][0][0] + sys.half_space_states(k)[0][0]).sum();
-            let c = t.elapsed().as_secs_f64() / n as f64;
-            eprintln!("block {a:e} s, global {b:e} s, states only {c:e} s {s} {s2} {s3}");
-        }
     }
 }
