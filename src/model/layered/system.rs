@@ -2,9 +2,10 @@
 //! of (u_x, u_z, σ_zz, σ_xz) at every interface and the free surface give
 //! (`place_states`, shared by the real secular determinant of
 //! [`super::dispersion`] and the complex wave field of [`super::field`]),
-//! and the complex system loaded by a unit point force, solved by banded
-//! Gaussian elimination (a global-matrix formulation after Knopoff 1964,
-//! BSSA 54, 431-438).
+//! and the complex system loaded by a unit point force (a global-matrix
+//! formulation after Knopoff 1964, BSSA 54, 431-438), solved by Gaussian
+//! elimination block by block from the half space up (only the top
+//! layer's amplitudes are solved for; [`SurfaceSystem::kernel`]).
 
 use std::ops::Neg;
 
@@ -167,8 +168,11 @@ impl SurfaceSystem {
     /// two free-surface equations close a 4 × 4 system for the top layer's
     /// amplitudes, and u_z follows from them. Only the top layer's
     /// amplitudes are solved for (no back substitution through the
-    /// layers): some 3 times fewer operations than the banded elimination
-    /// of the whole matrix for two layers, the same to rounding (tested).
+    /// layers, no n × n matrix to clear): on the three-layer profile 1.4
+    /// times faster per evaluation than the banded elimination of the
+    /// whole matrix (0.83-1.24 µs against 1.17-1.73 µs, measured side by
+    /// side 2026-12-18 on the loaded 2-core machine, the layers' states
+    /// included), the same to 2e-11 (tested).
     pub(super) fn kernel(&mut self, k: Complex64) -> Complex64 {
         #[cfg(test)]
         super::tests::KERNEL_CALLS.with(|c| c.set(c.get() + 1));
