@@ -4,10 +4,10 @@
 //! **The wave field** ([`LayeredGround::displacement_per_force`]): the same
 //! layer system in complex arithmetic, with complex speeds c(1 + iγ) per
 //! layer, the free surface loaded by a unit point force (a global-matrix
-//! formulation, after Knopoff 1964, solved by Gaussian elimination
-//! with partial pivoting, block by block from the half space up; each layer on cosh/sinh or, where it is thick
-//! against its decay length, on two one-sided exponentials, so that no
-//! entry grows), gives the kernel K(k) of u_z = ∫ K J_0(kr) k dk. The half
+//! formulation, after Knopoff 1964, solved by Gaussian elimination with
+//! partial pivoting, block by block from the half space up; each layer on
+//! cosh/sinh or, where it is thick against its decay length, on two
+//! one-sided exponentials, so that no entry grows), gives the kernel K(k) of u_z = ∫ K J_0(kr) k dk. The half
 //! space of the top material comes from Lamb's contour solution
 //! ([`crate::model::lamb`]); only K − K_top is integrated, along a path lifted
 //! above the real axis (all poles and branch points lie below it), which
