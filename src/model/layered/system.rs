@@ -5,7 +5,7 @@
 //! and the complex system loaded by a unit point force (a global-matrix
 //! formulation after Knopoff 1964, BSSA 54, 431-438), solved by Gaussian
 //! elimination block by block from the half space up (only the top
-//! layer's amplitudes are solved for; [`SurfaceSystem::kernel`]).
+//! layer's amplitudes are solved for; `SurfaceSystem::kernel`).
 
 use std::ops::Neg;
 
@@ -160,7 +160,7 @@ impl SurfaceSystem {
     /// K(k) at one wavenumber: the global matrix of [`place_states`]
     /// eliminated block by block from the half space up (Gaussian
     /// elimination with partial pivoting within each block, the same
-    /// equations as [`Self::kernel_global`]). The half space's two
+    /// equations as `kernel_global`). The half space's two
     /// amplitudes, eliminated from the four continuity equations at the
     /// last interface, leave two equations on the last layer's four
     /// amplitudes; those and the four at the interface above, the layer's
@@ -249,7 +249,7 @@ impl SurfaceSystem {
 
     /// K(k) at one wavenumber by banded Gaussian elimination of the whole
     /// layer matrix of [`place_states`] (the system rebuilt and solved in
-    /// place): the oracle of [`Self::kernel`].
+    /// place): the oracle of `kernel`.
     #[cfg(test)]
     pub(super) fn kernel_global(&self, k: Complex64) -> Complex64 {
         let n = 4 * self.layers.len() + 2;
@@ -441,8 +441,8 @@ pub(super) fn solve_in_place(a: &mut [Complex64], b: &mut [Complex64], n: usize)
 mod tests {
     use super::*;
 
-    /// The block elimination of [`SurfaceSystem::kernel`] gives the banded
-    /// elimination of the whole layer matrix ([`SurfaceSystem::kernel_global`],
+    /// The block elimination of `SurfaceSystem::kernel` gives the banded
+    /// elimination of the whole layer matrix (`SurfaceSystem::kernel_global`,
     /// the same equations) to 1e-9 relative, on every test profile (0 to 2
     /// layers) and five alternating layers, 0.5-200 Hz, along the lifted
     /// paths of 1-500 m and on the real axis, from k → 0 to far into the
