@@ -157,14 +157,20 @@ pub fn summary(id: &Identification, record: &str) -> String {
         t.push_str(&format!("  {n}\n"));
     }
     if !id.class.candidates.is_empty() {
+        t.push_str(&format!(
+            "  confidence: {:.0}% calibrated (raw posterior {:.3}, raw score {:.2}; docs/identify.md)\n",
+            100.0 * id.class.confidence,
+            id.class.raw_posterior,
+            id.class.raw_score
+        ));
         t.push_str("  library (best first):\n");
         for c in &id.class.candidates {
             if c.misfit.is_finite() {
                 t.push_str(&format!(
-                    "    {:<16} chi2 {:>9}  p {:.3}  at {:.2} m/s, range {:.1} m\n",
+                    "    {:<16} chi2 {:>9}  raw p {:.3}  at {:.2} m/s, range {:.1} m\n",
                     c.name,
                     significant(c.misfit),
-                    c.confidence,
+                    c.raw_posterior,
                     c.speed_m_s,
                     c.range_m
                 ));

@@ -16,11 +16,29 @@
 //! (ρ^{−1/2} goes into G), a linear least-squares problem per member with
 //! each line's scatter [`LINE_SIGMA_DB`]. The misfit is
 //! χ²_k = Σ_n (residual_n/σ)² + (ln(a/a_k))²/(σ_a² + [`PITCH_TOL`]²), the
-//! second term for a pass-by only (its pitch a = V/f_tr). The confidence is
-//! the posterior of equal priors, p_k = e^{−χ²_k/2} / (Σ_j e^{−χ²_j/2} +
+//! second term for a pass-by only (its pitch a = V/f_tr). The raw
+//! posterior of equal priors is p_k = e^{−χ²_k/2} / (Σ_j e^{−χ²_j/2} +
 //! e^{−[`REJECT_CHI2`]/2}), with a "none of these" hypothesis at the
-//! rejection threshold; not identified when the best χ² exceeds it. A
-//! member whose implied speed is outside 1 m/s to 0.3 c_R is rejected.
+//! rejection threshold. A member whose implied speed is outside 1 m/s to
+//! 0.3 c_R is rejected.
+//!
+//! # Calibrated confidence
+//!
+//! The raw posterior is not a probability of being right: the 4 dB line
+//! scatter is a guess, and vehicles outside the library are often fitted
+//! by a member at χ² of a few (raw posterior 0.99). The reported
+//! confidence is the logistic calibration of Platt ("Probabilistic
+//! outputs for support vector machines", in *Advances in Large Margin
+//! Classifiers*, MIT Press, 1999) of the raw score s = ln(p/(1 − p)) of
+//! the best member (its log-odds against all the others and "none"):
+//! P(the best member is the vehicle) = 1/(1 + e^{−(α + β s + γ S)}), S = 1
+//! for a record without a pass-by (no pitch term; a missed pass-by is
+//! where the identifier is most often wrong). [`CALIBRATION`] holds α, β,
+//! γ fitted by maximum likelihood on a seeded campaign (its comment names
+//! it; a record with a pass-by adds δ q, q = ln(σ_a/a) its pitch's
+//! relative uncertainty); `tests/integration/identify.rs` `calibrate_identify` regenerates
+//! them. Identified when the calibrated confidence is at least
+//! [`IDENTIFY_MIN`] and the best χ² is within [`REJECT_CHI2`].
 
 use crate::identify::{Options, PassByEstimate};
 use crate::model::{Scenario, VehicleKind};
@@ -37,6 +55,63 @@ pub const PITCH_TOL: f64 = 0.02;
 
 /// The χ² beyond which no member is taken: 4σ on one degree of freedom.
 pub const REJECT_CHI2: f64 = 16.0;
+
+/// Platt calibration of the raw score: P(right) = 1/(1 + e^{−(α + β s +
+/// γ S)}), s the best member's raw log-odds ([`Class::raw_score`]), S = 1
+/// for a record without a pass-by.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Calibration {
+    /// α, the intercept.
+    pub intercept: f64,
+    /// β, per unit of the raw log-odds.
+    pub slope: f64,
+    /// γ, added for a record without a pass-by.
+    pub stationary: f64,
+    /// δ, per unit of q = ln(σ_a/a), the pitch's relative uncertainty
+    /// (q = 0 without a pass-by).
+    pub pitch: f64,
+}
+
+impl Calibration {
+    /// The calibrated probability that the best member is the vehicle,
+    /// from the raw log-odds s and q = ln(σ_a/a) (None: no pass-by).
+    pub fn probability(&self, raw_score: f64, pitch_log_sigma: Option<f64>) -> f64 {
+        let z = self.intercept
+            + self.slope * raw_score
+            + pitch_log_sigma.map_or(self.stationary, |q| self.pitch * q);
+        1.0 / (1.0 + (-z).exp())
+    }
+}
+
+/// The calibration in use: fitted by `calibrate_identify`
+/// (tests/integration/identify.rs) on the campaign of seeds 30000-30059
+/// for each of leopard1, fuchs and the three test vehicles outside the
+/// library (tests/data/vehicles/), 300 records (every fourth stationary,
+/// 10 s; the others pass-bys at 2-15 m/s, 5-50 m), noise at 10 dB in-band
+/// SNR on sand, of which 151 were ranked; run 2026-12-18 03:04 UTC
+/// (branch `conf`). Weighted so that library and other vehicles each
+/// total half: [`LIBRARY_PRIOR`].
+pub const CALIBRATION: Calibration = Calibration {
+    intercept: -0.6127,
+    slope: 0.0911,
+    stationary: -5.5017,
+    pitch: -0.1387,
+};
+
+/// The prior probability, built into [`CALIBRATION`], that a ranked
+/// record's vehicle is a library member. For another prior π the
+/// calibrated log-odds shift by ln(π/(1 − π)) (Saerens, Latinne &
+/// Decaestecker, "Adjusting the outputs of a classifier to new a priori
+/// probabilities", Neural Computation 14 (2002) 21).
+pub const LIBRARY_PRIOR: f64 = 0.5;
+
+/// A member is identified when its calibrated confidence is at least this
+/// (the best member more likely right than not).
+pub const IDENTIFY_MIN: f64 = 0.5;
+
+/// The raw log-odds are clipped to ±this (a member rejected outright has
+/// −∞).
+pub const RAW_SCORE_CLIP: f64 = 30.0;
 
 /// Track pitch above which an unidentified vehicle is called tracked, m:
 /// track links are 0.1-0.2 m long, tyre tread blocks under 0.06 m.
@@ -64,8 +139,8 @@ pub struct Candidate {
     pub range_m: f64,
     /// Fitted gain: observed over model amplitude at the fitted range, dB.
     pub gain_db: f64,
-    /// Posterior probability.
-    pub confidence: f64,
+    /// Raw posterior of equal priors (not calibrated).
+    pub raw_posterior: f64,
 }
 
 /// The ranking and the decision.
@@ -79,8 +154,20 @@ pub struct Class {
     pub kind: Option<VehicleKind>,
     /// How the kind was decided.
     pub kind_method: String,
-    /// Posterior of the identified member (0 when none).
+    /// Calibrated probability that the best member is the vehicle
+    /// ([`CALIBRATION`] of [`Class::raw_score`]; 0 when no member was
+    /// ranked).
     pub confidence: f64,
+    /// Raw posterior of the best member (equal priors, not calibrated).
+    pub raw_posterior: f64,
+    /// Raw score: the best member's log-odds ln(p/(1 − p)) of its raw
+    /// posterior, clipped to ±[`RAW_SCORE_CLIP`].
+    pub raw_score: f64,
+    /// q = ln(σ_a/a) of the pass-by's pitch (0 without a pass-by), the
+    /// calibration's second input.
+    pub pitch_log_sigma: f64,
+    /// How the confidence was calibrated.
+    pub calibration: String,
     /// Method of the ranking.
     pub method: String,
 }
@@ -94,6 +181,10 @@ impl Class {
             kind: None,
             kind_method: reason.into(),
             confidence: 0.0,
+            raw_posterior: 0.0,
+            raw_score: -RAW_SCORE_CLIP,
+            pitch_log_sigma: 0.0,
+            calibration: reason.into(),
             method: reason.into(),
         }
     }
@@ -122,7 +213,7 @@ pub fn rank(
             speed_m_s: speed,
             range_m: f64::NAN,
             gain_db: f64::NAN,
-            confidence: 0.0,
+            raw_posterior: 0.0,
         };
         if !(MIN_SPEED_M_S..=0.3 * c).contains(&speed) {
             candidates.push(reject(speed));
@@ -178,7 +269,7 @@ pub fn rank(
             speed_m_s: speed,
             range_m: rho,
             gain_db: 20.0 * g / std::f64::consts::LN_10,
-            confidence: 0.0,
+            raw_posterior: 0.0,
         });
     }
     candidates.sort_by(|a, b| a.misfit.total_cmp(&b.misfit));
@@ -186,11 +277,32 @@ pub fn rank(
     let weight = |x: f64| (-(x - best.min(REJECT_CHI2)) / 2.0).exp();
     let total: f64 = candidates.iter().map(|c| weight(c.misfit)).sum::<f64>() + weight(REJECT_CHI2);
     for cand in &mut candidates {
-        cand.confidence = weight(cand.misfit) / total;
+        cand.raw_posterior = weight(cand.misfit) / total;
     }
+    // The best member's log-odds against every other hypothesis, from the
+    // misfit differences (no rounding of a posterior near 1).
+    let raw_score = if best.is_finite() {
+        let others: f64 = candidates
+            .iter()
+            .skip(1)
+            .map(|c| (-(c.misfit - best) / 2.0).exp())
+            .sum::<f64>()
+            + (-(REJECT_CHI2 - best) / 2.0).exp();
+        (-others.ln()).clamp(-RAW_SCORE_CLIP, RAW_SCORE_CLIP)
+    } else {
+        -RAW_SCORE_CLIP
+    };
+    // The pitch's relative σ, floored at 0.1% (a fit's σ can be
+    // unrealistically small, docs/identify.md step 4b).
+    let pitch_log_sigma = pass_by.map(|p| (p.pitch_m.uncertainty / p.pitch_m.value).max(1e-3).ln());
+    let confidence = if candidates.is_empty() {
+        0.0
+    } else {
+        CALIBRATION.probability(raw_score, pitch_log_sigma)
+    };
     let chosen = candidates
         .first()
-        .filter(|b| b.misfit <= REJECT_CHI2)
+        .filter(|b| b.misfit <= REJECT_CHI2 && confidence >= IDENTIFY_MIN)
         .cloned();
     let (kind, kind_method) = match (&chosen, pass_by) {
         (Some(b), _) => (Some(b.kind), format!("the identified member's ({})", b.name)),
@@ -209,7 +321,21 @@ pub fn rank(
     };
     Ok(Class {
         identified: chosen.as_ref().map(|b| b.name.clone()),
-        confidence: chosen.as_ref().map_or(0.0, |b| b.confidence),
+        confidence,
+        raw_posterior: candidates.first().map_or(0.0, |b| b.raw_posterior),
+        raw_score,
+        pitch_log_sigma: pitch_log_sigma.unwrap_or(0.0),
+        calibration: format!(
+            "Platt (1999) logistic map of the raw log-odds s{}: 1/(1 + exp(-({:.3} + {:.3} s + {}))), fitted on the seeded campaign \
+             of docs/identify.md; identified at {IDENTIFY_MIN} or more",
+            if pass_by.is_some() { " and q = ln(sigma_a/a)" } else { "" },
+            CALIBRATION.intercept,
+            CALIBRATION.slope,
+            match pitch_log_sigma {
+                Some(_) => format!("{:.3} q", CALIBRATION.pitch),
+                None => format!("{:.3} (no pass-by)", CALIBRATION.stationary),
+            }
+        ),
         candidates,
         kind,
         kind_method,

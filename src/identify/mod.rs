@@ -526,13 +526,27 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
         })
         .collect();
     let class = classify::rank(&observed, track_hz.value, pass_by.as_ref(), opts, fs)?;
-    let verdict = match (&pass_by, &class.identified) {
-        (_, Some(name)) => format!(
-            "identified: {name} ({:.0}% confidence)",
+    let best = class
+        .candidates
+        .first()
+        .filter(|b| b.misfit <= classify::REJECT_CHI2);
+    let what = if pass_by.is_some() {
+        "track comb and pass-by found"
+    } else {
+        "track comb found (stationary)"
+    };
+    let verdict = match (&class.identified, best) {
+        (Some(name), _) => format!(
+            "identified: {name} ({:.0}% calibrated confidence)",
             100.0 * class.confidence
         ),
-        (Some(_), None) => "track comb and pass-by found; no library vehicle fits".into(),
-        (None, None) => "track comb found (stationary); no library vehicle fits".into(),
+        (None, Some(b)) => format!(
+            "not identified: {what}; the best fit, {}, has a calibrated confidence of {:.0}%, below {:.0}%",
+            b.name,
+            100.0 * class.confidence,
+            100.0 * classify::IDENTIFY_MIN
+        ),
+        (None, None) => format!("not identified: {what}; no library vehicle fits"),
     };
     Ok(Identification {
         detected: true,

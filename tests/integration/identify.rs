@@ -460,3 +460,367 @@ fn campaign_report() {
         met[0], met[1], met[2], met[3]
     );
 }
+
+/// One trial of the confidence's calibration campaign.
+#[derive(Debug, Clone)]
+struct Scored {
+    vehicle: &'static str,
+    seed: u64,
+    /// The best member's raw log-odds (`Class::raw_score`).
+    raw_score: f64,
+    /// Its raw posterior.
+    raw_posterior: f64,
+    /// The calibrated confidence the code reports.
+    confidence: f64,
+    /// No pass-by found.
+    stationary: bool,
+    /// ln(σ_a/a) of the pitch (0 without a pass-by).
+    pitch_log_sigma: f64,
+    /// The best member is the vehicle (never, for one outside the library).
+    right: bool,
+    /// Weight: library and non-library trials each total half the weight
+    /// (the prior `classify::LIBRARY_PRIOR` = 0.5), scaled to a mean of 1.
+    weight: f64,
+}
+
+/// The vehicles of the calibration campaign: the library's two and the
+/// three test vehicles outside it.
+const CALIBRATION_VEHICLES: [&str; 5] = [
+    "leopard1",
+    "fuchs",
+    "light_tracked.toml",
+    "heavy_tracked.toml",
+    "truck6x6.toml",
+];
+
+/// Seeded trials for the confidence's calibration: for each vehicle,
+/// `trials` records with seeds `base + k` (speed uniform 2-15 m/s, offset
+/// or range 5-50 m; every fourth a stationary record of 10 s at the
+/// range, the others pass-bys as `campaign`), noise at 10 dB in-band SNR.
+/// Records in which a ranking was made (a comb found) are scored; the
+/// others are refused before the class and carry no confidence.
+fn calibration_trials(vehicles: &[&'static str], base: u64, trials: u64) -> Vec<Scored> {
+    let opts = options();
+    let jobs: Vec<(&'static str, u64)> = vehicles
+        .iter()
+        .flat_map(|v| (0..trials).map(move |k| (*v, base + k)))
+        .collect();
+    jobs.into_par_iter()
+        .filter_map(|(name, seed)| {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let speed: f64 = rng.gen_range(2.0..15.0);
+            let offset: f64 = rng.gen_range(5.0..50.0);
+            let record = if seed % 4 == 3 {
+                let (v, _) = load_vehicle(&vehicle_path(name)).unwrap();
+                let (g, _) = load_ground("sand").unwrap();
+                let v = v.with_speed(speed).unwrap();
+                let fs = ((6.0 * v.track_hz()).max(250.0) / 50.0).ceil() * 50.0;
+                let sc = Scenario::new(v, g.site.clone(), offset)
+                    .unwrap()
+                    .with_rayleigh_speed(RayleighSpeed::Exact);
+                let mut r = signal::stationary(&sc, 10.0, fs, None, None).unwrap();
+                let n0 = noise_for_10_db(&r);
+                signal::add_noise(&mut r, n0, seed).unwrap();
+                r
+            } else {
+                pass_by_trial(name, speed, offset, seed).record
+            };
+            let id = identify(&record, &opts).unwrap();
+            let best = id.class.candidates.first()?;
+            Some(Scored {
+                vehicle: name,
+                seed,
+                raw_score: id.class.raw_score,
+                raw_posterior: id.class.raw_posterior,
+                confidence: id.class.confidence,
+                stationary: id.pass_by.is_none(),
+                pitch_log_sigma: id.class.pitch_log_sigma,
+                right: best.name == name,
+                weight: 1.0,
+            })
+        })
+        .collect::<Vec<_>>()
+        .balanced()
+}
+
+trait Balanced {
+    fn balanced(self) -> Self;
+}
+
+impl Balanced for Vec<Scored> {
+    /// Weights so that the library's trials and the others each total
+    /// half: a prior of 0.5 that a ranked vehicle is in the library.
+    fn balanced(mut self) -> Self {
+        let n = self.len() as f64;
+        let lib = self
+            .iter()
+            .filter(|t| !t.vehicle.ends_with(".toml"))
+            .count() as f64;
+        for t in &mut self {
+            let share = if t.vehicle.ends_with(".toml") {
+                n - lib
+            } else {
+                lib
+            };
+            t.weight = 0.5 * n / share;
+        }
+        self
+    }
+}
+
+/// Features of a trial for the calibration: 1, the raw score s, S (no
+/// pass-by), and ln of the pitch's relative σ (0 without a pass-by).
+fn features(t: &Scored) -> [f64; 4] {
+    [
+        1.0,
+        t.raw_score,
+        t.stationary as u8 as f64,
+        t.pitch_log_sigma,
+    ]
+}
+
+/// Weighted logistic regression of `right` on [`features`] by Newton's
+/// method (maximum likelihood, Platt 1999, the trials' weights, with a ridge of 1e-2 on every
+/// coefficient so that a separable campaign gives finite ones).
+fn fit_platt(trials: &[Scored]) -> [f64; 4] {
+    let mut w = [0.0; 4];
+    for _ in 0..100 {
+        let mut g = [0.0; 4];
+        let mut h = [[0.0; 4]; 4];
+        for i in 0..4 {
+            g[i] = -1e-2 * w[i];
+            h[i][i] = 1e-2;
+        }
+        for t in trials {
+            let xi = features(t);
+            let z: f64 = (0..4).map(|i| w[i] * xi[i]).sum();
+            let p = 1.0 / (1.0 + (-z).exp());
+            let (y, wt) = (t.right as u8 as f64, t.weight);
+            for i in 0..4 {
+                g[i] += wt * (y - p) * xi[i];
+                for j in 0..4 {
+                    h[i][j] += wt * p * (1.0 - p) * xi[i] * xi[j];
+                }
+            }
+        }
+        let step = solve(h, g);
+        for i in 0..4 {
+            w[i] += step[i];
+        }
+        if step.iter().all(|s| s.abs() < 1e-10) {
+            break;
+        }
+    }
+    w
+}
+
+/// h x = g for a symmetric positive definite h (Gaussian elimination).
+fn solve<const N: usize>(mut h: [[f64; N]; N], mut g: [f64; N]) -> [f64; N] {
+    for k in 0..N {
+        for i in k + 1..N {
+            let f = h[i][k] / h[k][k];
+            for j in k..N {
+                h[i][j] -= f * h[k][j];
+            }
+            g[i] -= f * g[k];
+        }
+    }
+    let mut x = [0.0; N];
+    for k in (0..N).rev() {
+        let s: f64 = (k + 1..N).map(|j| h[k][j] * x[j]).sum();
+        x[k] = (g[k] - s) / h[k][k];
+    }
+    x
+}
+
+/// Weighted Brier score of predictions `p` of the outcomes `right`.
+fn brier(trials: &[Scored], p: impl Fn(&Scored) -> f64) -> f64 {
+    trials
+        .iter()
+        .map(|t| t.weight * (p(t) - t.right as u8 as f64).powi(2))
+        .sum::<f64>()
+        / trials.iter().map(|t| t.weight).sum::<f64>()
+}
+
+/// Reliability: trials binned by the prediction in [0, 0.2, 0.4, 0.6,
+/// 0.8, 1]: (bin's lower edge, trials, weighted mean prediction, weighted
+/// observed rate, effective number of trials (Σw)²/Σw² (Kish 1965)).
+fn reliability(trials: &[Scored], p: impl Fn(&Scored) -> f64) -> Vec<(f64, usize, f64, f64, f64)> {
+    let edges = [0.0, 0.2, 0.4, 0.6, 0.8, 1.0 + 1e-12];
+    edges
+        .windows(2)
+        .map(|e| {
+            let inside: Vec<&Scored> = trials
+                .iter()
+                .filter(|t| (e[0]..e[1]).contains(&p(t)))
+                .collect();
+            let w: f64 = inside.iter().map(|t| t.weight).sum::<f64>().max(1e-300);
+            let w2: f64 = inside
+                .iter()
+                .map(|t| t.weight * t.weight)
+                .sum::<f64>()
+                .max(1e-300);
+            let mean = inside.iter().map(|t| t.weight * p(t)).sum::<f64>() / w;
+            let rate = inside
+                .iter()
+                .filter(|t| t.right)
+                .map(|t| t.weight)
+                .sum::<f64>()
+                / w;
+            (e[0], inside.len(), mean, rate, w * w / w2)
+        })
+        .collect()
+}
+
+fn print_reliability(label: &str, trials: &[Scored], p: &dyn Fn(&Scored) -> f64) {
+    println!(
+        "{label}: Brier {:.4} on {} trials",
+        brier(trials, p),
+        trials.len()
+    );
+    for (lo, n, mean, rate, eff) in reliability(trials, p) {
+        println!("  bin from {lo:.2}: {n:4} trials ({eff:.1} effective), mean prediction {mean:.3}, right {rate:.3}");
+    }
+}
+
+/// Regenerates `classify::CALIBRATION`: the campaign of seeds 30000-30059
+/// per vehicle (60 trials × 5 vehicles), run in release:
+/// `cargo test --release --test integration -- --ignored calibrate_identify --nocapture`.
+/// Deterministic (seeded records; the fit is over the trials in order).
+#[test]
+#[ignore]
+fn calibrate_identify() {
+    let trials = calibration_trials(&CALIBRATION_VEHICLES, CALIBRATION_SEEDS, CALIBRATION_TRIALS);
+    let w = fit_platt(&trials);
+    for v in CALIBRATION_VEHICLES {
+        let mine: Vec<&Scored> = trials.iter().filter(|t| t.vehicle == v).collect();
+        println!(
+            "{v}: {} scored, {} right, {} stationary",
+            mine.len(),
+            mine.iter().filter(|t| t.right).count(),
+            mine.iter().filter(|t| t.stationary).count()
+        );
+    }
+    for t in trials.iter().filter(|t| t.raw_posterior > 0.9 && !t.right) {
+        println!(
+            "  confident and wrong: {} seed {} s {:.2} stationary {}",
+            t.vehicle, t.seed, t.raw_score, t.stationary
+        );
+    }
+    let cal = |t: &Scored| {
+        let x = features(t);
+        1.0 / (1.0 + (-(0..4).map(|i| w[i] * x[i]).sum::<f64>()).exp())
+    };
+    for t in &trials {
+        println!(
+            "  trial {} {}: s {:.2} S {} q {:.2} raw {:.3} right {}",
+            t.vehicle,
+            t.seed,
+            t.raw_score,
+            t.stationary,
+            t.pitch_log_sigma,
+            t.raw_posterior,
+            t.right
+        );
+    }
+    print_reliability("raw posterior", &trials, &|t| t.raw_posterior);
+    print_reliability("fitted map", &trials, &cal);
+    print_reliability("the code's confidence", &trials, &|t| t.confidence);
+    println!(
+        "pub const CALIBRATION: Calibration = Calibration {{ intercept: {:.4}, slope: {:.4}, stationary: {:.4}, pitch: {:.4} }};",
+        w[0], w[1], w[2], w[3]
+    );
+}
+
+/// Seeds and trials per vehicle of the calibration campaign.
+const CALIBRATION_SEEDS: u64 = 30_000;
+const CALIBRATION_TRIALS: u64 = 60;
+
+/// Development: `PROBE_SPEED=14.5 PROBE_OFFSET=9 PROBE_SEEDS=8` prints the
+/// Leopard's verdicts.
+#[test]
+#[ignore]
+fn leopard_fast_close_probe() {
+    let get = |k: &str| std::env::var(k).unwrap().parse::<f64>().unwrap();
+    let opts = options();
+    for seed in 0..get("PROBE_SEEDS") as u64 {
+        let t = pass_by_trial("leopard1", get("PROBE_SPEED"), get("PROBE_OFFSET"), seed);
+        let id = identify(&t.record, &opts).unwrap();
+        println!(
+            "seed {seed}: {} | pass-by {:?} | track points {} | present {:?}",
+            id.verdict,
+            id.pass_by
+                .as_ref()
+                .map(|p| (p.speed_m_s.value, p.offset_m.value)),
+            id.track.len(),
+            id.harmonics
+                .iter()
+                .filter(|h| h.present)
+                .map(|h| h.order)
+                .collect::<Vec<_>>()
+        );
+    }
+}
+
+/// The calibrated confidence on held-out seeds (40000-40007, not the
+/// fitting campaign's 30000-30059), 8 trials of each tracked vehicle
+/// (leopard1, the light and the heavy test vehicles; the Fuchs and the
+/// truck are rarely ranked at all, docs/identify.md, and their records
+/// are the slowest): its Brier score is below the raw posterior's (the
+/// raw posterior gives 0.99 to a test vehicle called leopard1), and in
+/// every bin of predicted confidence holding 5 effective trials or more the
+/// weighted observed rate of right answers is within 3 binomial standard
+/// errors of the bin's weighted mean prediction p̄, 3 (p̄(1 − p̄)/n)^{1/2}
+/// + 1/(2n), n the bin's effective number of trials (Σw)²/Σw² (Kish,
+/// *Survey Sampling*, 1965; the normal approximation with a continuity
+/// correction). Weights as the fit's: library and other trials half each.
+#[test]
+fn calibrated_confidence_on_held_out_seeds() {
+    let trials = calibration_trials(
+        &["leopard1", "light_tracked.toml", "heavy_tracked.toml"],
+        40_000,
+        8,
+    );
+    assert!(trials.len() >= 15, "{} ranked", trials.len());
+    print_reliability("raw posterior", &trials, &|t| t.raw_posterior);
+    print_reliability("calibrated", &trials, &|t| t.confidence);
+    let (raw, cal) = (
+        brier(&trials, |t| t.raw_posterior),
+        brier(&trials, |t| t.confidence),
+    );
+    assert!(cal < raw, "Brier: calibrated {cal:.4}, raw {raw:.4}");
+    for (lo, n, mean, rate, eff) in reliability(&trials, |t| t.confidence) {
+        if eff >= 5.0 {
+            let tol = 3.0 * (mean * (1.0 - mean) / eff).sqrt() + 0.5 / eff;
+            assert!(
+                (rate - mean).abs() <= tol,
+                "bin from {lo}: {n} trials, predicted {mean:.3}, right {rate:.3} (tolerance {tol:.3})"
+            );
+        }
+    }
+}
+
+/// Issue 15's known defect: a Leopard 1 at 14.5 m/s passing at 9 m,
+/// whose pass-by the one-axle Doppler fit misses (the fit runs off to V
+/// near c_R/2 and a closest approach after the record, docs/identify.md),
+/// was reported "identified: fuchs (99% confidence)". The truth is a
+/// Leopard: with the calibrated confidence (a record without a pass-by
+/// weighs γ < 0) it is not called a Fuchs, and whatever is reported
+/// carries less than 50%, in each of 4 seeds.
+#[test]
+fn fast_close_leopard_is_not_a_confident_fuchs() {
+    let opts = options();
+    for seed in 0..4 {
+        let t = pass_by_trial("leopard1", 14.5, 9.0, seed);
+        let id = identify(&t.record, &opts).unwrap();
+        assert_ne!(
+            id.class.identified.as_deref(),
+            Some("fuchs"),
+            "seed {seed}: {}",
+            id.verdict
+        );
+        if id.pass_by.is_none() {
+            assert!(id.class.confidence < 0.5, "seed {seed}: {}", id.verdict);
+        }
+    }
+}
