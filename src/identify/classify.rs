@@ -88,14 +88,14 @@ impl Calibration {
 /// for each of leopard1, fuchs and the three test vehicles outside the
 /// library (tests/data/vehicles/), 300 records (every fourth stationary,
 /// 10 s; the others pass-bys at 2-15 m/s, 5-50 m), noise at 10 dB in-band
-/// SNR on sand, of which 151 were ranked; run 2026-12-18 03:04 UTC
+/// SNR on sand, of which 151 were ranked; run 2026-12-18 03:19 UTC
 /// (branch `conf`). Weighted so that library and other vehicles each
 /// total half: [`LIBRARY_PRIOR`].
 pub const CALIBRATION: Calibration = Calibration {
-    intercept: -0.6127,
+    intercept: -0.6166,
     slope: 0.0911,
-    stationary: -5.5017,
-    pitch: -0.1387,
+    stationary: -5.4984,
+    pitch: -0.1399,
 };
 
 /// The prior probability, built into [`CALIBRATION`], that a ranked
@@ -108,6 +108,11 @@ pub const LIBRARY_PRIOR: f64 = 0.5;
 /// A member is identified when its calibrated confidence is at least this
 /// (the best member more likely right than not).
 pub const IDENTIFY_MIN: f64 = 0.5;
+
+/// Floor of the pitch's relative σ in the calibration's q = ln(σ_a/a):
+/// 1% (the pitch's error is rarely below it, docs/identify.md; the
+/// campaign's q lies above ln 0.01 but for a few records).
+pub const PITCH_SIGMA_FLOOR: f64 = 0.01;
 
 /// The raw log-odds are clipped to ±this (a member rejected outright has
 /// −∞).
@@ -292,9 +297,14 @@ pub fn rank(
     } else {
         -RAW_SCORE_CLIP
     };
-    // The pitch's relative σ, floored at 0.1% (a fit's σ can be
-    // unrealistically small, docs/identify.md step 4b).
-    let pitch_log_sigma = pass_by.map(|p| (p.pitch_m.uncertainty / p.pitch_m.value).max(1e-3).ln());
+    // The pitch's relative σ, floored at PITCH_SIGMA_FLOOR: the axle
+    // sum's σ can be far too small (docs/identify.md step 4b), and the
+    // campaign's records lie above it.
+    let pitch_log_sigma = pass_by.map(|p| {
+        (p.pitch_m.uncertainty / p.pitch_m.value)
+            .max(PITCH_SIGMA_FLOOR)
+            .ln()
+    });
     let confidence = if candidates.is_empty() {
         0.0
     } else {
@@ -326,14 +336,14 @@ pub fn rank(
         raw_score,
         pitch_log_sigma: pitch_log_sigma.unwrap_or(0.0),
         calibration: format!(
-            "Platt (1999) logistic map of the raw log-odds s{}: 1/(1 + exp(-({:.3} + {:.3} s + {}))), fitted on the seeded campaign \
+            "Platt (1999) logistic map of the raw log-odds s{}: 1/(1 + exp(-({:.3} {:+.3} s {}))), fitted on the seeded campaign \
              of docs/identify.md; identified at {IDENTIFY_MIN} or more",
             if pass_by.is_some() { " and q = ln(sigma_a/a)" } else { "" },
             CALIBRATION.intercept,
             CALIBRATION.slope,
             match pitch_log_sigma {
-                Some(_) => format!("{:.3} q", CALIBRATION.pitch),
-                None => format!("{:.3} (no pass-by)", CALIBRATION.stationary),
+                Some(_) => format!("{:+.3} q", CALIBRATION.pitch),
+                None => format!("{:+.3} (no pass-by)", CALIBRATION.stationary),
             }
         ),
         candidates,
