@@ -582,6 +582,7 @@ fn features(t: &Scored) -> [f64; 4] {
 /// Weighted logistic regression of `right` on [`features`] by Newton's
 /// method (maximum likelihood, Platt 1999, the trials' weights, with a ridge of 1e-2 on every
 /// coefficient so that a separable campaign gives finite ones).
+#[allow(clippy::needless_range_loop)]
 fn fit_platt(trials: &[Scored]) -> [f64; 4] {
     let mut w = [0.0; 4];
     for _ in 0..100 {
@@ -615,6 +616,7 @@ fn fit_platt(trials: &[Scored]) -> [f64; 4] {
 }
 
 /// h x = g for a symmetric positive definite h (Gaussian elimination).
+#[allow(clippy::needless_range_loop)]
 fn solve<const N: usize>(mut h: [[f64; N]; N], mut g: [f64; N]) -> [f64; N] {
     for k in 0..N {
         for i in k + 1..N {
@@ -770,8 +772,8 @@ fn leopard_fast_close_probe() {
 /// raw posterior gives 0.99 to a test vehicle called leopard1), and in
 /// every bin of predicted confidence holding 5 effective trials or more the
 /// weighted observed rate of right answers is within 3 binomial standard
-/// errors of the bin's weighted mean prediction p̄, 3 (p̄(1 − p̄)/n)^{1/2}
-/// + 1/(2n), n the bin's effective number of trials (Σw)²/Σw² (Kish,
+/// errors of the bin's weighted mean prediction p̄, that is within
+/// 3 (p̄(1 − p̄)/n)^{1/2} + 1/(2n), n the bin's effective number of trials (Σw)²/Σw² (Kish,
 /// *Survey Sampling*, 1965; the normal approximation with a continuity
 /// correction). Weights as the fit's: library and other trials half each.
 #[test]
