@@ -168,8 +168,9 @@ pub struct Class {
     /// Raw score: the best member's log-odds ln(p/(1 − p)) of its raw
     /// posterior, clipped to ±[`RAW_SCORE_CLIP`].
     pub raw_score: f64,
-    /// q = ln(σ_a/a) of the pass-by's pitch (0 without a pass-by), the
-    /// calibration's second input.
+    /// q = ln(σ_a/a) of the pass-by's pitch, σ_a/a floored at
+    /// [`PITCH_SIGMA_FLOOR`] (0 without a pass-by), the calibration's
+    /// second input.
     pub pitch_log_sigma: f64,
     /// How the confidence was calibrated.
     pub calibration: String,
