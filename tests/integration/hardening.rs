@@ -747,8 +747,9 @@ fn control_characters_in_echoed_paths_are_escaped() {
     assert!(dir.path().join("a\u{1b}[31m.csv").exists());
 }
 
-/// The layered cost estimate was linear in the layers (30 layers: no note
-/// and 66 s; 1000: "some 165 s", really hours), `describe` and
+/// The layered cost estimate was once linear in the layers while the
+/// whole-matrix solve was not (30 layers: no note and 66 s; 1000: "some
+/// 165 s", really hours), `describe` and
 /// `dispersion` had no guard, and a sweep started thousands of wave fields
 /// without a word. Every one of these is now refused or guarded at once.
 #[test]
@@ -771,7 +772,10 @@ fn many_layers_and_layered_sweeps_are_guarded_at_once() {
         ("describe --ground many.toml".to_string(), 0, "fundamental Rayleigh mode: not computed here"),
         ("dispersion --ground many.toml --csv d.csv".into(), 2, "more than the limit of one hour"),
         (
-            "spectrum --vehicle leopard1 --ground many.toml --green full --fmax 20 --csv s.csv".into(),
+            // Since the block elimination (2026-12-18) a kernel evaluation
+            // is linear in the layers: 0-20 Hz at 11.8 m on 1000 layers is
+            // estimated at 35 s and takes 10 s, so the refused case is 3 km.
+            "spectrum --vehicle leopard1 --ground many.toml --green full --fmax 200 --range 3000 --csv s.csv".into(),
             2,
             "more than the limit of one hour",
         ),

@@ -36,36 +36,22 @@ pub const NOTE_SECONDS: f64 = 30.0;
 
 /// Seconds per evaluation of the layered kernel inside
 /// [`LayeredGround::velocity_per_force_grid`] (one thread), for `layers`
-/// layers: 6e-7 + 2e-7 L + 1e-7 L² + 5e-10 L³. The layer system has
-/// n = 4L + 2 unknowns and its elimination touches O(n²) entries; past
-/// some 100 layers the matrix (16 n² bytes) leaves the caches and the
-/// cost grows faster still.
+/// layers: 5e-7 + 4.5e-7 L. The block elimination from the half space up
+/// carries two equations from layer to layer, so its cost is linear in
+/// the layers (the whole (4L + 2)² system it replaced grew as L² to L³).
 ///
-/// Measured 2026-12-15 on the 2-core development machine (optimised
-/// build), seconds per estimated evaluation ([`LayeredGround::kernel_evaluations`],
-/// every bin computed), 1 m layers over a half space:
-///
-/// | layers | range | f | measured | this formula |
-/// |---|---|---|---|---|
-/// | 1 | 11.8 m | 200 Hz | 3.9e-7 | 9.0e-7 |
-/// | 1 | 10 km | 200 Hz | 8.4e-7 | 9.0e-7 |
-/// | 2 | 11.8 m / 100 m / 10 km | 200 / 200 / 50 Hz | 1.1e-6 / 1.2e-6 / 1.4e-6 | 1.4e-6 |
-/// | 30 | 11.8 m / 100 m | 200 / 50 Hz | 6.2e-5 / 1.0e-4 | 1.1e-4 |
-/// | 100 | 11.8 m | 50 Hz | 1.0e-3 | 1.5e-3 |
-/// | 300 | 11.8 m | 5 Hz | 2.5e-2 | 2.3e-2 |
-/// | 1000 | (one `surface_kernel` call, its allocation included) | 20 Hz | 0.50 | 0.61 |
-///
-/// Whole commands (`spectrum --green full`, 2 threads, release build):
-/// 1 layer at 10 km, 0-20 Hz by 0.1 Hz, 2.5e7 evaluations: 5.4 s (the
-/// former estimate, linear in the layers, 4.2 s; this one 11.4 s); 30
-/// layers at 11.8 m, 0-50 Hz by 0.1 Hz, 3.3e5 evaluations: 6.5 s (former
-/// 0.9 s; this one 18 s); 100 layers at 11.8 m, 0-10 Hz by 0.5 Hz, 1.4e4
-/// evaluations: 12.4 s (former 0.1 s; this one 10.6 s). The adaptive
-/// frequency grid computes fewer bins than the bound assumes, so the
-/// estimate is high by up to 3x when the field is smooth.
+/// Measured 2026-12-18 on the 2-core development machine (optimised
+/// build, one `displacement_per_force` at 20 Hz and 11.8 m over its
+/// estimated evaluations, 1 m layers over a half space; the machine
+/// lightly loaded): 4.4e-7 s for 1 layer, 8.9e-7 for 3, 2.5e-6 for 10,
+/// 7.1e-6 for 30, 2.3e-5 for 100, 6.9e-5 for 300, i.e. 2e-7 + 2.25e-7 L
+/// within 3 %. The formula is twice that slope: at long range and high
+/// frequency an evaluation cost up to 2.2x more in the 2026-12-15
+/// measurements (8.4e-7 against 3.9e-7 s for 1 layer at 10 km), so the
+/// estimate stays an upper bound.
 pub fn kernel_seconds(layers: usize) -> f64 {
     let l = layers as f64;
-    6e-7 + 2e-7 * l + 1e-7 * l * l + 5e-10 * l * l * l
+    5e-7 + 4.5e-7 * l
 }
 
 /// Seconds per [`LayeredGround::secular_sign`] (one thread) for `layers`
@@ -232,13 +218,14 @@ mod tests {
     }
 
     /// The calibrated cost formulas keep the measured 30 → 300 layer ratios
-    /// (docs/performance.md: the kernel 2.45e-2 / 6.2e-5 s, about 400; the
-    /// secular determinant 6.9e-2 / 3.1e-4 s, x220) within a factor 2.
+    /// (the kernel's block elimination 6.9e-5 / 7.1e-6 s, x9.7, measured
+    /// 2026-12-18 as [`kernel_seconds`] says; the secular determinant
+    /// 6.9e-2 / 3.1e-4 s, x220) within a factor 2.
     #[test]
     fn cost_formulas_keep_the_measured_layer_ratios() {
         let within_2 = |model: f64, measured: f64| model > measured / 2.0 && model < 2.0 * measured;
         let ratio = kernel_seconds(300) / kernel_seconds(30);
-        assert!(within_2(ratio, 2.45e-2 / 6.2e-5), "{ratio}");
+        assert!(within_2(ratio, 6.9e-5 / 7.1e-6), "{ratio}");
         let ratio = secular_seconds(300) / secular_seconds(30);
         assert!(within_2(ratio, 6.9e-2 / 3.1e-4), "{ratio}");
     }
