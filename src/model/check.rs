@@ -39,9 +39,12 @@ impl Bound {
             Bound::Open(lo, hi) => format!("must be > {lo} and < {hi}"),
             Bound::ClosedOpen(lo, hi) => format!("must be >= {lo} and < {hi}"),
             Bound::Within(lo, hi) => {
+                // As written by hand: 2, 50, 0.01; 1e15 and 1e-12 where
+                // the plain form would be long.
                 let end = |x: f64| {
-                    if x == 0.0 {
-                        "0".to_string()
+                    let plain = format!("{x}");
+                    if plain.len() <= 5 {
+                        plain
                     } else {
                         format!("{x:e}")
                     }
