@@ -340,17 +340,6 @@ fn cli_body_flag_and_file_errors() {
     }
 }
 
-/// Read a CSV of numbers: its header and rows.
-fn read_csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let header = lines.next().unwrap().split(',').map(String::from).collect();
-    let rows = lines
-        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
-        .collect();
-    (header, rows)
-}
-
 /// `--explain` on a vehicle with a link table and a 2-DOF body: the
 /// paper's model (half-sine of the same pitch and peak-to-peak height,
 /// body still: the built-in Leopard 1, whose height is the table's 1 cm) is
@@ -373,7 +362,7 @@ fn explain_shows_the_paper_s_lines_beside_the_vehicle_s_own() {
             "x.png",
         ],
     );
-    let (h, rows) = read_csv(&dir.path().join("x.csv"));
+    let (h, rows) = csv(&dir.path().join("x.csv"));
     assert_eq!(
         h[1..],
         [
@@ -390,8 +379,8 @@ fn explain_shows_the_paper_s_lines_beside_the_vehicle_s_own() {
         dir.path(),
         &["spectrum", "--vehicle", links, "--csv", "own.csv"],
     );
-    let (_, paper) = read_csv(&dir.path().join("paper.csv"));
-    let (_, own) = read_csv(&dir.path().join("own.csv"));
+    let (_, paper) = csv(&dir.path().join("paper.csv"));
+    let (_, own) = csv(&dir.path().join("own.csv"));
     let t = 0.5;
     let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.abs().max(b.abs()).max(1e-300);
     let mut differ = 0;

@@ -8,19 +8,9 @@ use seisig::model::engine::{Atmosphere, Coupling, Engine, Fundamental};
 use seisig::model::Scenario;
 use seisig::signal::{self, PassBy};
 
-use crate::reference::{run_ok, seisig};
+use crate::reference::{csv, run_ok, seisig};
 
 const EXAMPLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/leopard1_engine.toml");
-
-fn csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let header = lines.next().unwrap().split(',').map(String::from).collect();
-    let rows = lines
-        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
-        .collect();
-    (header, rows)
-}
 
 /// The fundamental of the example (19.65 Hz, 100 dB at 10 m, 2 m up, a
 /// rigid ground, 3e-6 (m/s)/Pa) at ρ = 11.8 m, by hand:

@@ -116,3 +116,14 @@ impl Held {
         self.child.wait_with_output().unwrap()
     }
 }
+
+/// A CSV of numbers written by seisig: its header and its rows.
+pub fn csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
