@@ -296,11 +296,124 @@ fn free_bytes(dir: &Path) -> Option<u64> {
     fs4::available_space(&p).ok()
 }
 
-/// One heat map being filled: (range, loss) → pooled dB rows by speed.
+/// One heat map being filled: its range and loss factor, the speed of each
+/// row it keeps with where the row is in the [`Spill`], and the largest
+/// finite level of its rows (the colour scale's top).
 struct MapRows {
     range_m: f64,
     loss_factor: f64,
-    rows: Vec<(f64, Vec<f32>)>,
+    rows: Vec<(f64, u64)>,
+    top: f32,
+}
+
+/// The heat maps' pooled rows, written as they come (f32, little-endian)
+/// to one anonymous temporary file in --out, and read back when the maps
+/// are drawn, one map at a time, a row at a time: what the sweep holds in
+/// memory does not grow with its speeds (a map is up to MAP_ROWS ×
+/// MAP_COLS × 4 bytes = 9.6 MB of the file, 0.96 GB for MAX_MAPS). The file
+/// has no name (`O_TMPFILE`, or unlinked as soon as created), so nothing is
+/// left behind however the run ends, SIGKILL included; the space is freed
+/// when the process closes it.
+struct Spill {
+    out: std::io::BufWriter<std::fs::File>,
+    len: u64,
+    /// Levels a row (every row of a sweep has the same bins).
+    cols: usize,
+    dir: PathBuf,
+}
+
+impl Spill {
+    fn new(dir: &Path, cols: usize) -> Result<Spill> {
+        let file = tempfile::tempfile_in(dir).map_err(|e| spill_error(dir, e))?;
+        Ok(Spill {
+            out: std::io::BufWriter::with_capacity(1 << 16, file),
+            len: 0,
+            cols,
+            dir: dir.to_path_buf(),
+        })
+    }
+
+    /// Append a row; where it starts.
+    fn push(&mut self, row: &[f32]) -> Result<u64> {
+        if row.len() != self.cols {
+            return Err(spill_error(
+                &self.dir,
+                format!("a row of {} levels, not {}", row.len(), self.cols),
+            ));
+        }
+        let at = self.len;
+        for x in row {
+            self.out
+                .write_all(&x.to_le_bytes())
+                .map_err(|e| spill_error(&self.dir, e))?;
+        }
+        self.len += 4 * row.len() as u64;
+        Ok(at)
+    }
+
+    /// Every row written: the file to read them from.
+    fn finish(self) -> Result<SpillFile> {
+        let file = self
+            .out
+            .into_inner()
+            .map_err(|e| spill_error(&self.dir, e.into_error()))?;
+        Ok(SpillFile {
+            file,
+            cols: self.cols,
+            dir: self.dir,
+        })
+    }
+}
+
+/// A [`Spill`] written, to read rows from.
+struct SpillFile {
+    file: std::fs::File,
+    cols: usize,
+    dir: PathBuf,
+}
+
+/// One map's rows in a [`SpillFile`], for the renderer.
+struct SpilledRows<'a> {
+    spill: &'a SpillFile,
+    /// Where each row starts, in the map's row order.
+    at: Vec<u64>,
+    top: f32,
+    bytes: Vec<u8>,
+    row: Vec<f32>,
+}
+
+impl heatmap::LevelRows for SpilledRows<'_> {
+    fn top(&self) -> f32 {
+        self.top
+    }
+
+    fn row(&mut self, i: usize) -> Result<&[f32]> {
+        use std::io::{Read, Seek, SeekFrom};
+        let (cols, dir) = (self.spill.cols, &self.spill.dir);
+        let at = *self
+            .at
+            .get(i)
+            .ok_or_else(|| spill_error(dir, format!("no row {i}")))?;
+        self.bytes.resize(4 * cols, 0);
+        let mut f = &self.spill.file;
+        f.seek(SeekFrom::Start(at))
+            .and_then(|_| f.read_exact(&mut self.bytes))
+            .map_err(|e| spill_error(dir, e))?;
+        self.row.clear();
+        self.row.extend(
+            self.bytes
+                .chunks_exact(4)
+                .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])),
+        );
+        Ok(&self.row)
+    }
+}
+
+fn spill_error(dir: &Path, e: impl std::fmt::Display) -> Error {
+    Error::write(
+        dir,
+        format!("the heat maps' rows, in a temporary file there: {e}"),
+    )
 }
 
 /// Max-pool |v_z| to at most MAP_COLS columns, in dB re 1 (m/s)/Hz.
@@ -408,6 +521,7 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
 
     let combos = p.ranges.len() * p.losses.len();
     let mut maps: Vec<MapRows> = Vec::new();
+    let mut spill: Option<Spill> = None;
     if combos > MAX_MAPS {
         eprintln!(
             "seisig: note: {combos} combinations of --range and --loss-factor: heat maps are drawn for at most \
@@ -420,9 +534,11 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
                     range_m,
                     loss_factor,
                     rows: Vec::new(),
+                    top: f32::MIN,
                 });
             }
         }
+        spill = Some(Spill::new(&args.out, bins.clamp(1, MAP_COLS))?);
     }
     let grid = p.grid();
     // Each map's rows: this run's speeds of its combination (every speed,
@@ -499,8 +615,11 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
                 sweep::spectra_rows(&o, buf);
                 tmp.write_all(buf).map_err(|e| werr(path, e))?;
             }
-            if let (Some(map), Some(row)) = (maps.get_mut(o.case.index % combos), row) {
-                map.rows.push((o.case.speed_m_s, row));
+            if let (Some(map), Some(row), Some(spill)) =
+                (maps.get_mut(o.case.index % combos), row, &mut spill)
+            {
+                map.rows.push((o.case.speed_m_s, spill.push(&row)?));
+                map.top = map.top.max(heatmap::largest_finite(&row));
             }
         }
         bar.inc(batch.len() as u64);
@@ -516,22 +635,38 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
         );
     }
 
-    // Heat maps and JSON, rendered before anything is renamed into place.
+    // Heat maps and JSON, rendered and staged one at a time (each map's
+    // rows read back from the spill) before anything is renamed into place.
     let fmax = p.base.grid.n_bins().saturating_sub(1) as f64 * p.base.grid.df_hz();
     let single = maps.len() == 1;
-    let mut files = Vec::new();
-    for m in &mut maps {
-        if m.rows.is_empty() {
-            continue;
-        }
+    let spill = spill.map(Spill::finish).transpose()?;
+    let mut staged = Vec::new();
+    let mut map_paths = Vec::new();
+    // (No spill, no maps.)
+    for m in maps.iter_mut().filter(|m| !m.rows.is_empty()) {
+        let Some(spill) = &spill else { break };
+        // By speed, as pushed (in case order) where speeds repeat.
         m.rows.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let cols = m.rows[0].1.len();
         let name = map_name(single, p.base.geometry.is_some(), m.range_m, m.loss_factor);
-        let map = heat_map(&p, m, cols, fmax);
-        files.push((args.out.join(name), heatmap::render_png(&map)?));
+        let map = heat_map(&p, m, spill.cols, fmax);
+        let mut rows = SpilledRows {
+            spill,
+            at: m.rows.iter().map(|r| r.1).collect(),
+            top: m.top,
+            bytes: Vec::new(),
+            row: Vec::new(),
+        };
+        let path = args.out.join(name);
+        let png = heatmap::render_png_from(&map, &mut rows)?;
+        staged.push(atomic::stage_file(&path, &png)?);
+        map_paths.push(path);
     }
-    let json = sweep_json(args, &p, &files);
-    files.push((args.out.join("sweep.json"), json.into_bytes()));
+    drop(spill);
+    let json = sweep_json(args, &p, &map_paths);
+    let json_path = args.out.join("sweep.json");
+    staged.push(atomic::stage_file(&json_path, json.as_bytes())?);
+    let mut files = map_paths;
+    files.push(json_path);
 
     // Close the streams, then rename everything into place together.
     let peaks_tmp = peaks_out
@@ -544,8 +679,8 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
     for (tmp, path) in &streams {
         tmp.as_file().sync_all().map_err(|e| werr(path, e))?;
     }
-    atomic::write_all(&files)?;
-    let mut written: Vec<String> = files.iter().map(|(p, _)| p.display().to_string()).collect();
+    atomic::commit(staged)?;
+    let mut written: Vec<String> = files.iter().map(|p| p.display().to_string()).collect();
     for (tmp, path) in streams {
         set_readable(tmp.path());
         tmp.persist(&path).map_err(|e| werr(&path, e.error))?;
@@ -803,7 +938,8 @@ fn heat_map(p: &Plan, m: &MapRows, cols: usize, fmax: f64) -> HeatMap {
             .map(|c| fmax * c as f64 / (cols.max(2) - 1) as f64)
             .collect(),
         speeds: m.rows.iter().map(|r| r.0).collect(),
-        level_db: m.rows.iter().flat_map(|r| r.1.iter().cloned()).collect(),
+        // Read row by row from the spill (render_png_from).
+        level_db: Vec::new(),
         level_label: "|v_z| (dB re 1 (m/s)/Hz)".into(),
         overlays,
         size: (1200, 800),
@@ -814,7 +950,7 @@ fn heat_map(p: &Plan, m: &MapRows, cols: usize, fmax: f64) -> HeatMap {
     }
 }
 
-fn sweep_json(args: &SweepArgs, p: &Plan, maps: &[(PathBuf, Vec<u8>)]) -> String {
+fn sweep_json(args: &SweepArgs, p: &Plan, maps: &[PathBuf]) -> String {
     let placed = p.base.geometry.is_some();
     seisig::output::summary::SweepReport {
         seisig_version: env!("CARGO_PKG_VERSION"),
@@ -856,7 +992,7 @@ fn sweep_json(args: &SweepArgs, p: &Plan, maps: &[(PathBuf, Vec<u8>)]) -> String
         },
         heat_maps: maps
             .iter()
-            .map(|(p, _)| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+            .map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
             .collect(),
     }
     .to_json()

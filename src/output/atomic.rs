@@ -53,10 +53,28 @@ enum Staged {
 pub fn write_all(files: &[(PathBuf, Vec<u8>)]) -> Result<()> {
     let mut staged = Vec::with_capacity(files.len());
     for (path, bytes) in files {
-        staged.push(stage(path, bytes)?);
+        staged.push(stage_file(path, bytes)?);
     }
-    let mut temps = Vec::with_capacity(staged.len());
-    for s in staged {
+    commit(staged)
+}
+
+/// One file of a transaction, staged by [`stage_file`], put in place by
+/// [`commit`]; dropped uncommitted, it leaves no temporary and changes
+/// nothing.
+pub struct StagedFile(Staged);
+
+/// The first half of [`write_all`] for one file, so that a caller can
+/// stage files one at a time as it produces them (and drop each one's
+/// bytes) before committing them together.
+pub fn stage_file(path: &Path, bytes: &[u8]) -> Result<StagedFile> {
+    stage(path, bytes).map(StagedFile)
+}
+
+/// The second half of [`write_all`]: write the devices and pipes in place,
+/// then rename every temporary into place.
+pub fn commit(files: Vec<StagedFile>) -> Result<()> {
+    let mut temps = Vec::with_capacity(files.len());
+    for StagedFile(s) in files {
         match s {
             Staged::Temp(tmp, path, token) => temps.push((tmp, path, token)),
             Staged::Special(path, bytes) => {

@@ -77,10 +77,65 @@ fn err<E: std::fmt::Debug>(e: E) -> Error {
 
 /// Render to PNG bytes.
 pub fn render_png(map: &HeatMap) -> Result<Vec<u8>> {
-    super::plot::bitmap_png(map.size, |root| draw(map, root))
+    let mut rows = InMemory {
+        level_db: &map.level_db,
+        n_bins: map.frequency_hz.len().max(1),
+    };
+    render_png_from(map, &mut rows)
 }
 
-fn draw(map: &HeatMap, root: &DrawingArea<BitMapBackend, plotters::coord::Shift>) -> Result<()> {
+/// Render to PNG bytes with the levels read one row at a time from `rows`
+/// (`map.level_db` is not read): the same bytes as [`render_png`] of the
+/// map holding those levels, without holding them all. The raster reads
+/// only the rows some pixel row shows, each once, from the top down
+/// (descending speed).
+pub fn render_png_from(map: &HeatMap, rows: &mut dyn LevelRows) -> Result<Vec<u8>> {
+    super::plot::bitmap_png(map.size, |root| draw(map, rows, root))
+}
+
+/// A heat map's levels, row by row (rows in the order of `HeatMap::speeds`,
+/// each of `frequency_hz.len()` bins), for [`render_png_from`].
+pub trait LevelRows {
+    /// The largest finite level of all rows; `f32::MIN` when there is none.
+    fn top(&self) -> f32;
+    /// The levels of row `i`; a row shorter than the bins is drawn with
+    /// the missing bins at the floor colour.
+    fn row(&mut self, i: usize) -> Result<&[f32]>;
+}
+
+/// The rows of a map's own `level_db`.
+struct InMemory<'a> {
+    level_db: &'a [f32],
+    n_bins: usize,
+}
+
+impl LevelRows for InMemory<'_> {
+    fn top(&self) -> f32 {
+        largest_finite(self.level_db)
+    }
+
+    fn row(&mut self, i: usize) -> Result<&[f32]> {
+        let start = i.saturating_mul(self.n_bins).min(self.level_db.len());
+        let end = start.saturating_add(self.n_bins).min(self.level_db.len());
+        Ok(&self.level_db[start..end])
+    }
+}
+
+/// The largest finite value, `f32::MIN` when there is none (the colour
+/// scale's top; the fold of any order of the same values gives the same).
+pub fn largest_finite(levels: &[f32]) -> f32 {
+    levels
+        .iter()
+        .cloned()
+        .filter(|x| x.is_finite())
+        .fold(f32::MIN, f32::max)
+}
+
+fn draw(
+    map: &HeatMap,
+    levels: &mut dyn LevelRows,
+    root: &DrawingArea<BitMapBackend, plotters::coord::Shift>,
+) -> Result<()> {
     use plotters::style::text_anchor::{HPos, Pos, VPos};
     let (w, _) = map.size;
     let centred = Pos::new(HPos::Center, VPos::Top);
@@ -117,12 +172,7 @@ fn draw(map: &HeatMap, root: &DrawingArea<BitMapBackend, plotters::coord::Shift>
         _ => 0.0..1.0,
     };
     let (vmin, vmax) = (y_axis.start, y_axis.end);
-    let top = map
-        .level_db
-        .iter()
-        .cloned()
-        .filter(|x| x.is_finite())
-        .fold(f32::MIN, f32::max);
+    let top = levels.top();
     let nothing = top == f32::MIN;
     let (bottom, span) = match map.scale {
         Scale::Decibels if nothing => (-SPAN_DB, SPAN_DB),
@@ -157,31 +207,20 @@ fn draw(map: &HeatMap, root: &DrawingArea<BitMapBackend, plotters::coord::Shift>
         .draw()
         .map_err(err)?;
 
-    // The raster, one pixel at a time: nearest bin across, nearest speed up.
     let (xr, yr) = chart.plotting_area().get_pixel_range();
     let (pw, ph) = (
         (xr.end - xr.start).max(1) as u32,
         (yr.end - yr.start).max(1) as u32,
     );
-    let n_bins = map.frequency_hz.len().max(1);
-    let df = (fmax - x0) / (n_bins.max(2) - 1) as f64;
-    let mut raster = vec![0u8; (pw * ph * 3) as usize];
-    for py in 0..ph {
-        let v = vmax - (py as f64 + 0.5) / ph as f64 * (vmax - vmin);
-        let row = nearest(&rows, v);
-        for px in 0..pw {
-            let f = (px as f64 + 0.5) / pw as f64 * (fmax - x0);
-            let bin = ((f / df).round() as usize).min(n_bins - 1);
-            let level = map
-                .level_db
-                .get(row * n_bins + bin)
-                .copied()
-                .unwrap_or(f32::NEG_INFINITY);
-            let c = viridis((level - bottom) / span);
-            let i = ((py * pw + px) * 3) as usize;
-            raster[i..i + 3].copy_from_slice(&[c.0, c.1, c.2]);
-        }
-    }
+    let raster = raster(
+        (pw, ph),
+        (x0, fmax),
+        (vmin, vmax),
+        map.frequency_hz.len(),
+        &rows,
+        levels,
+        (bottom, span),
+    )?;
     // The buffer is exactly pw × ph × 3 bytes, as the element requires.
     let image = BitMapElement::with_owned_buffer((x0, vmax), (pw, ph), raster)
         .ok_or_else(|| err("raster size"))?;
@@ -282,6 +321,97 @@ fn draw(map: &HeatMap, root: &DrawingArea<BitMapBackend, plotters::coord::Shift>
     )
     .map_err(err)?;
     Ok(())
+}
+
+/// The plot area's pixels, RGB row by row (`pw` × `ph` × 3 bytes): each
+/// pixel the colour of the nearest bin across and the nearest row up
+/// (`rows`, the rows' positions on the axis up, ascending). Where the map
+/// has more rows or bins than the area has pixels, the rows and bins
+/// between two pixels' centres are not drawn (nearest neighbour, no
+/// pooling). A pixel row showing the same map row as the one above is a
+/// copy of it, so each map row's colours are computed once.
+fn raster(
+    (pw, ph): (u32, u32),
+    (x0, fmax): (f64, f64),
+    (vmin, vmax): (f64, f64),
+    n_freq: usize,
+    rows: &[f64],
+    levels: &mut dyn LevelRows,
+    (bottom, span): (f32, f32),
+) -> Result<Vec<u8>> {
+    let (pw, ph) = (pw as usize, ph as usize);
+    let n_bins = n_freq.max(1);
+    let df = (fmax - x0) / (n_bins.max(2) - 1) as f64;
+    // The bin of each pixel column: the same for every pixel row.
+    let bins: Vec<usize> = (0..pw)
+        .map(|px| {
+            let f = (px as f64 + 0.5) / pw as f64 * (fmax - x0);
+            ((f / df).round() as usize).min(n_bins - 1)
+        })
+        .collect();
+    let line = pw * 3;
+    let mut raster = vec![0u8; line * ph];
+    let mut shown: Option<usize> = None;
+    for py in 0..ph {
+        let v = vmax - (py as f64 + 0.5) / ph as f64 * (vmax - vmin);
+        let row = nearest(rows, v);
+        let at = py * line;
+        if shown == Some(row) {
+            raster.copy_within(at - line..at, at);
+            continue;
+        }
+        shown = Some(row);
+        let values = levels.row(row)?;
+        for (px, &bin) in bins.iter().enumerate() {
+            let level = values.get(bin).copied().unwrap_or(f32::NEG_INFINITY);
+            let i = at + px * 3;
+            raster[i..i + 3].copy_from_slice(&viridis_bytes((level - bottom) / span));
+        }
+    }
+    Ok(raster)
+}
+
+/// Viridis's 8 control points, as plotters 0.3.7 has them
+/// (`colormaps::ViridisRGB`).
+const VIRIDIS: [[u8; 3]; 8] = [
+    [68, 1, 84],
+    [70, 50, 127],
+    [54, 92, 141],
+    [39, 127, 143],
+    [31, 162, 136],
+    [74, 194, 110],
+    [160, 219, 57],
+    [254, 232, 37],
+];
+
+/// [`viridis`] computed in place, bit for bit the same bytes: plotters'
+/// interpolation (`(1 − r)·upper + r·lower`, r = ⌈7t⌉ − 7t, in f32, rounded
+/// half away from zero) without its generic casts and libm calls, for the
+/// raster's million pixels.
+#[inline]
+fn viridis_bytes(t: f32) -> [u8; 3] {
+    // As `viridis`: NaN and ±inf are the bottom, the rest clamped to [0, 1].
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let x = t * 7.0;
+    // x in [0, 7]: truncation is the floor, and ceil is one more unless x
+    // is whole.
+    let lower = x as usize;
+    let upper = lower + usize::from(x > lower as f32);
+    let ceil = upper as f32;
+    let r = ceil - x;
+    let (a, b) = (VIRIDIS[upper], VIRIDIS[lower]);
+    let channel = |k: usize| {
+        let y = (1.0 - r) * f32::from(a[k]) + r * f32::from(b[k]);
+        // y in [0, 255]: y minus its truncation is exact, so this is
+        // `f32::round` (half away from zero).
+        let whole = y as u32;
+        (whole + u32::from(y - whole as f32 >= 0.5)) as u8
+    };
+    [channel(0), channel(1), channel(2)]
 }
 
 /// `x` to `digits` significant digits, without trailing zeros (316.2 → "316").
@@ -392,5 +522,189 @@ mod tests {
             ],
             [0, 0, 2, 2]
         );
+    }
+
+    /// plotters' colour of `t` as bytes (the oracle of `viridis_bytes`).
+    fn plotters_bytes(t: f32) -> [u8; 3] {
+        let c = viridis(t);
+        [c.0, c.1, c.2]
+    }
+
+    /// The raster's colours are plotters' viridis byte for byte: every
+    /// 101st f32 from 0 to 1 (10.5 million values, all 7 segments and
+    /// every rounding boundary's neighbourhood many times), the control
+    /// points and their neighbours, and what lies outside [0, 1].
+    /// `every_f32_in_0_1_is_plotters_colour` (ignored: 13 s) checks all
+    /// 1.07e9 of them.
+    #[test]
+    fn fast_colours_are_plotters_colours() {
+        for bits in (0..=1f32.to_bits()).step_by(101) {
+            let t = f32::from_bits(bits);
+            assert_eq!(viridis_bytes(t), plotters_bytes(t), "{t:e}");
+        }
+        for k in 0..=7 {
+            let t = k as f32 / 7.0;
+            for t in [t, t.next_up(), t.next_down()] {
+                assert_eq!(viridis_bytes(t), plotters_bytes(t), "{t:e}");
+            }
+        }
+        for t in [
+            -0.0,
+            -1e-30,
+            -5.0,
+            1.0f32.next_up(),
+            3.0,
+            f32::MAX,
+            f32::MIN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            f32::MIN_POSITIVE / 2.0,
+        ] {
+            assert_eq!(viridis_bytes(t), plotters_bytes(t), "{t:e}");
+        }
+        // Half-way between control points 3 (39, 127, 143) and 4 (31, 162,
+        // 136): 35, 144.5 and 139.5, rounded half away from zero.
+        assert_eq!(viridis_bytes(0.5), [35, 145, 140]);
+    }
+
+    #[test]
+    #[ignore = "13 s in release: every f32 in [0, 1]"]
+    fn every_f32_in_0_1_is_plotters_colour() {
+        for bits in 0..=1f32.to_bits() {
+            let t = f32::from_bits(bits);
+            assert_eq!(viridis_bytes(t), plotters_bytes(t), "{t:e}");
+        }
+    }
+
+    /// The raster as it was drawn before it was made fast: every pixel on
+    /// its own through plotters' colour map.
+    #[allow(clippy::too_many_arguments)]
+    fn raster_pixel_by_pixel(
+        (pw, ph): (u32, u32),
+        (x0, fmax): (f64, f64),
+        (vmin, vmax): (f64, f64),
+        n_freq: usize,
+        rows: &[f64],
+        level_db: &[f32],
+        (bottom, span): (f32, f32),
+    ) -> Vec<u8> {
+        let n_bins = n_freq.max(1);
+        let df = (fmax - x0) / (n_bins.max(2) - 1) as f64;
+        let mut raster = vec![0u8; (pw * ph * 3) as usize];
+        for py in 0..ph {
+            let v = vmax - (py as f64 + 0.5) / ph as f64 * (vmax - vmin);
+            let row = nearest(rows, v);
+            for px in 0..pw {
+                let f = (px as f64 + 0.5) / pw as f64 * (fmax - x0);
+                let bin = ((f / df).round() as usize).min(n_bins - 1);
+                let level = level_db
+                    .get(row * n_bins + bin)
+                    .copied()
+                    .unwrap_or(f32::NEG_INFINITY);
+                let c = viridis((level - bottom) / span);
+                let i = ((py * pw + px) * 3) as usize;
+                raster[i..i + 3].copy_from_slice(&[c.0, c.1, c.2]);
+            }
+        }
+        raster
+    }
+
+    /// Rows that count their reads.
+    struct Counted<'a> {
+        inner: InMemory<'a>,
+        reads: Vec<usize>,
+    }
+
+    impl LevelRows for Counted<'_> {
+        fn top(&self) -> f32 {
+            self.inner.top()
+        }
+        fn row(&mut self, i: usize) -> Result<&[f32]> {
+            self.reads.push(i);
+            self.inner.row(i)
+        }
+    }
+
+    /// The fast raster (column bins once, a pixel row showing the row above
+    /// copied, colours in place) is the pixel-by-pixel raster byte for byte:
+    /// one row and many, more rows and bins than pixels and fewer, repeated
+    /// speeds, levels below the scale, non-finite levels and a level_db
+    /// short of rows × bins; each row is read at most once, top down.
+    #[test]
+    fn fast_raster_is_the_pixel_by_pixel_raster() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(17);
+        for (n_rows, n_bins, short) in [
+            (1, 1, 0),
+            (1, 1200, 0),
+            (2, 2, 0),
+            (3, 201, 0),
+            (10, 1200, 0),
+            (700, 1200, 0),
+            (2000, 1200, 0),
+            (37, 53, 100),
+            (5, 7, 35),
+        ] {
+            let mut rows: Vec<f64> = (0..n_rows).map(|_| rng.gen_range(1.0..15.0)).collect();
+            rows.sort_by(f64::total_cmp);
+            if n_rows > 4 {
+                rows[3] = rows[2];
+            }
+            let level_db: Vec<f32> = (0..(n_rows * n_bins).saturating_sub(short))
+                .map(|_| match rng.gen_range(0..50) {
+                    0 => f32::NEG_INFINITY,
+                    1 => f32::NAN,
+                    2 => f32::INFINITY,
+                    _ => rng.gen_range(-230.0..-100.0),
+                })
+                .collect();
+            let fmax = 200.0;
+            let (vmin, vmax) = match (rows.first(), rows.last()) {
+                (Some(&a), Some(&b)) if b > a => (a, b),
+                (Some(&a), _) => (a * 0.95, a * 1.05),
+                _ => (0.0, 1.0),
+            };
+            for size in [(890, 626), (40, 30), (1500, 2500), (1, 1)] {
+                for scale in [(-190.0, 80.0), (0.0, 1.0)] {
+                    let mut counted = Counted {
+                        inner: InMemory {
+                            level_db: &level_db,
+                            n_bins,
+                        },
+                        reads: Vec::new(),
+                    };
+                    let fast = raster(
+                        size,
+                        (0.0, fmax),
+                        (vmin, vmax),
+                        n_bins,
+                        &rows,
+                        &mut counted,
+                        scale,
+                    )
+                    .unwrap();
+                    let slow = raster_pixel_by_pixel(
+                        size,
+                        (0.0, fmax),
+                        (vmin, vmax),
+                        n_bins,
+                        &rows,
+                        &level_db,
+                        scale,
+                    );
+                    assert!(
+                        fast == slow,
+                        "{n_rows} rows, {n_bins} bins, {size:?}, {scale:?}"
+                    );
+                    assert!(
+                        counted.reads.windows(2).all(|w| w[0] > w[1]),
+                        "{n_rows} rows, {size:?}: reads {:?}",
+                        &counted.reads[..counted.reads.len().min(20)]
+                    );
+                    assert!(counted.reads.len() <= n_rows.min(size.1 as usize));
+                }
+            }
+        }
     }
 }
