@@ -1016,4 +1016,163 @@ mod tests {
         assert_eq!(precomputed_combos(1_000_000, 2001), 0);
         assert_eq!(precomputed_combos(usize::MAX, usize::MAX), 0);
     }
+
+    fn sweep_args(line: &str, out: &Path) -> SweepArgs {
+        use clap::Parser;
+        let words = ["seisig", "sweep"]
+            .into_iter()
+            .map(String::from)
+            .chain(line.split_whitespace().map(String::from))
+            .chain(["--out".to_string(), out.display().to_string()]);
+        match super::super::Cli::try_parse_from(words).unwrap().command {
+            super::super::Command::Sweep(a) => a,
+            _ => unreachable!(),
+        }
+    }
+
+    /// The heat maps of a sweep drawn the way they were before the spill:
+    /// every kept row of a map pooled into memory (the rows the map keeps
+    /// found from their rule: the shard's speeds of its combination, every
+    /// ⌈n / MAP_ROWS⌉-th), sorted by speed, rendered from one HeatMap
+    /// holding all its levels. (File name, PNG bytes.)
+    fn maps_in_memory(args: &SweepArgs) -> Vec<(String, Vec<u8>)> {
+        let p = plan(args).unwrap();
+        let grid = p.grid();
+        let combos = grid.combinations();
+        let fmax = p.base.grid.n_bins().saturating_sub(1) as f64 * p.base.grid.df_hz();
+        let mut maps = Vec::new();
+        for combo in 0..combos {
+            let Some((first, stride, n)) = grid.rows_in(p.shard, combo) else {
+                continue;
+            };
+            let thin = n.div_ceil(MAP_ROWS);
+            let first_case = grid.case(combo);
+            let fixed = sweep::scenario_for(&p.base, &first_case)
+                .unwrap()
+                .fixed_stages();
+            let mut scratch = Scratch::default();
+            let mut rows: Vec<(f64, Vec<f32>)> = (0..n)
+                .step_by(thin)
+                .map(|j| {
+                    let c = grid.case((first + j * stride) * combos + combo);
+                    let o =
+                        run_case_with(&p.base, &c, Some(&fixed), args.peaks, false, &mut scratch)
+                            .unwrap();
+                    (c.speed_m_s, pooled_db(&o.velocity))
+                })
+                .collect();
+            rows.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let m = MapRows {
+                range_m: first_case.range_m,
+                loss_factor: first_case.loss_factor,
+                rows: rows.iter().map(|r| (r.0, 0)).collect(),
+                top: f32::MIN,
+            };
+            let mut map = heat_map(&p, &m, rows[0].1.len(), fmax);
+            map.level_db = rows.iter().flat_map(|r| r.1.iter().copied()).collect();
+            let name = map_name(
+                combos == 1,
+                p.base.geometry.is_some(),
+                m.range_m,
+                m.loss_factor,
+            );
+            maps.push((name, heatmap::render_png(&map).unwrap()));
+        }
+        maps
+    }
+
+    /// A sweep's heat maps, their rows spilled to a temporary file and read
+    /// back a row at a time, are byte for byte the maps drawn from all their
+    /// rows in memory: six maps whose rows interleave in the spill, a shard
+    /// whose maps hold different speeds, repeated and unsorted speeds, and
+    /// one map of 2801 speeds thinned to 1401 rows (more rows than the plot
+    /// area's pixel rows). Nothing but the outputs is left in --out.
+    #[test]
+    fn spilled_heat_maps_are_the_in_memory_maps() {
+        let dir = tempfile::tempdir().unwrap();
+        for (k, line) in [
+            "--vehicle fuchs --speed 2:8:0.25 --range 11.8,30,100 --loss-factor 0.05,0.1 --spectra none",
+            "--vehicle leopard1 --speed 1:15:0.1 --range 11.8,30,50 --shard 2/4 --spectra none",
+            "--vehicle leopard1 --speed 7,5,5,3,9 --range 20,40 --fmax 50 --spectra none",
+            "--vehicle leopard1 --speed 1:15:0.005 --fmax 20 --spectra none",
+        ]
+        .iter()
+        .enumerate()
+        {
+            let out = dir.path().join(format!("s{k}"));
+            let args = sweep_args(line, &out);
+            run(&args).unwrap();
+            let expected = maps_in_memory(&args);
+            assert!(!expected.is_empty(), "{line}");
+            for (name, png) in &expected {
+                let written = std::fs::read(out.join(name)).unwrap();
+                assert!(written == *png, "{line}: {name} differs");
+            }
+            let mut names: Vec<String> = std::fs::read_dir(&out)
+                .unwrap()
+                .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                .collect();
+            names.sort();
+            let mut outputs: Vec<String> = expected.into_iter().map(|(n, _)| n).collect();
+            outputs.extend(["peaks.csv".into(), "sweep.json".into()]);
+            outputs.sort();
+            assert_eq!(names, outputs, "{line}");
+        }
+    }
+
+    /// The spill never has a name in its directory (while written, while
+    /// read, after it is dropped, and when a run stops half-way with an
+    /// error), gives back every row bit for bit, and refuses a row of the
+    /// wrong length or a row it does not hold with an error, not a panic.
+    #[test]
+    fn the_spill_leaves_nothing_behind_and_gives_back_its_rows() {
+        use heatmap::LevelRows;
+        let dir = tempfile::tempdir().unwrap();
+        let listing = || std::fs::read_dir(dir.path()).unwrap().count();
+        let rows: Vec<Vec<f32>> = (0..300)
+            .map(|i| {
+                (0..1200)
+                    .map(|j| match (i + j) % 97 {
+                        0 => f32::NEG_INFINITY,
+                        k => -(i as f32) - k as f32 / 7.0,
+                    })
+                    .collect()
+            })
+            .collect();
+        let mut spill = Spill::new(dir.path(), 1200).unwrap();
+        let at: Vec<u64> = rows.iter().map(|r| spill.push(r).unwrap()).collect();
+        assert_eq!(listing(), 0);
+        let e = spill.push(&[0.0; 3]).unwrap_err().to_string();
+        assert!(e.contains("a row of 3 levels, not 1200"), "{e}");
+        let file = spill.finish().unwrap();
+        // In reverse, as the raster reads them (top down).
+        let mut back = SpilledRows {
+            spill: &file,
+            at: at.clone(),
+            top: f32::MIN,
+            bytes: Vec::new(),
+            row: Vec::new(),
+        };
+        for i in (0..rows.len()).rev() {
+            let got: Vec<u32> = back.row(i).unwrap().iter().map(|x| x.to_bits()).collect();
+            let want: Vec<u32> = rows[i].iter().map(|x| x.to_bits()).collect();
+            assert_eq!(got, want, "row {i}");
+        }
+        let e = back.row(rows.len()).unwrap_err().to_string();
+        assert!(e.contains("no row 300"), "{e}");
+        assert_eq!(listing(), 0);
+        drop(back);
+        drop(file);
+        assert_eq!(listing(), 0);
+        // A run that fails after spilling rows (a write error, a case's
+        // error) drops the spill on its way out.
+        let fails = || -> Result<()> {
+            let mut spill = Spill::new(dir.path(), 2)?;
+            spill.push(&[1.0, 2.0])?;
+            spill.push(&[1.0])?;
+            Ok(())
+        };
+        assert!(fails().is_err());
+        assert_eq!(listing(), 0);
+    }
 }

@@ -636,7 +636,7 @@ mod tests {
         use rand::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(17);
         for (n_rows, n_bins, short) in [
-            (1, 1, 0),
+            (1usize, 1usize, 0usize),
             (1, 1200, 0),
             (2, 2, 0),
             (3, 201, 0),
@@ -665,7 +665,7 @@ mod tests {
                 (Some(&a), _) => (a * 0.95, a * 1.05),
                 _ => (0.0, 1.0),
             };
-            for size in [(890, 626), (40, 30), (1500, 2500), (1, 1)] {
+            for size in [(890, 626), (40, 30), (60, 2500), (1, 1)] {
                 for scale in [(-190.0, 80.0), (0.0, 1.0)] {
                     let mut counted = Counted {
                         inner: InMemory {
