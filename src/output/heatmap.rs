@@ -534,8 +534,9 @@ mod tests {
     /// 101st f32 from 0 to 1 (10.5 million values, all 7 segments and
     /// every rounding boundary's neighbourhood many times), the control
     /// points and their neighbours, and what lies outside [0, 1].
-    /// `every_f32_in_0_1_is_plotters_colour` (ignored: 13 s) checks all
-    /// 1.07e9 of them.
+    /// `every_f32_in_0_1_is_plotters_colour` (ignored: 9.5 min in the test
+    /// profile on the loaded 2-core machine) checks all 1.07e9 of them
+    /// (passed, 2026-12-23).
     #[test]
     fn fast_colours_are_plotters_colours() {
         for bits in (0..=1f32.to_bits()).step_by(101) {
@@ -569,7 +570,7 @@ mod tests {
     }
 
     #[test]
-    #[ignore = "13 s in release: every f32 in [0, 1]"]
+    #[ignore = "every f32 in [0, 1]: 9.5 min in the test profile"]
     fn every_f32_in_0_1_is_plotters_colour() {
         for bits in 0..=1f32.to_bits() {
             let t = f32::from_bits(bits);
