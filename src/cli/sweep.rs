@@ -141,7 +141,7 @@ const BATCH_BYTES: usize = 256 << 20;
 const MAP_COLS: usize = 1200;
 const MAP_ROWS: usize = 2000;
 /// Most heat maps (one per range and loss factor) a sweep draws: each
-/// holds up to MAP_ROWS × MAP_COLS levels in memory.
+/// spills up to MAP_ROWS × MAP_COLS levels to disk ([`Spill`]).
 pub const MAX_MAPS: usize = 100;
 /// Most bytes of speed-independent stages computed ahead of the cases.
 const FIXED_BYTES: usize = 1 << 30;
