@@ -432,6 +432,73 @@ fn finish(points: &[Point], p: &[f64], cost: f64, pr: &Problem) -> Option<Fit> {
     })
 }
 
+/// Longest vehicle the wander of [`widen`] allows for, m: the spread of
+/// its axles' delays is at most this over V.
+pub const MAX_AXLE_SPAN_M: f64 = 10.0;
+
+/// The track points with their σ widened for the axles' wander about the
+/// one-axle curve `fit`.
+///
+/// A vehicle's axles are copies of one source delayed by D_n = E_1n/V, so
+/// at time t the received line is the sum of copies of the Doppler curve
+/// at f(t − D_n); which copy dominates a frame changes as they beat, and
+/// at the nulls of the axle sum the frame's peak jumps between them (the
+/// track "breaks"). The wander is f′(t) times a delay within the spread of
+/// the D_n: a point's variance is modelled as σ_i² + k² f′(t_i)², k (s) the
+/// effective spread of delays, one for the record. k is the root of
+/// Σ_i min(r_i²/(σ_i² + k² f′_i²), 16) = N − 4 (the reduced χ² of the
+/// fit made 1, each term clipped at 4σ so that the null jumps do not set
+/// it), r_i the residuals of `fit`, 0 when the fit needs no widening and
+/// at most [`MAX_AXLE_SPAN_M`]/V. One axle: k = 0, the points unchanged.
+/// The far wings, where f′ → 0 and all copies share f_a or f_r, keep their
+/// Cramér-Rao σ: the asymptotes, which carry V, regain the weight the
+/// beating centre took from them. Returns the points and k.
+pub fn widen(points: &[Point], fit: &Fit, c: f64) -> (Vec<Point>, f64) {
+    let cv = fit.curve;
+    let h = 0.01;
+    let terms: Vec<(f64, f64, f64)> = points
+        .iter()
+        .map(|p| {
+            let r = p.f_hz - cv.model(p, c);
+            let slope = (cv.frequency(p.t_s + h, c) - cv.frequency(p.t_s - h, c)) / (2.0 * h);
+            (r * r, p.sigma_hz * p.sigma_hz, slope * slope)
+        })
+        .collect();
+    let nu = points.len() as f64 - 4.0;
+    let chi2 = |k: f64| -> f64 {
+        terms
+            .iter()
+            .map(|(r2, s2, d2)| (r2 / (s2 + k * k * d2)).min(16.0))
+            .sum()
+    };
+    let k_max = (MAX_AXLE_SPAN_M / cv.speed_m_s.max(0.1)).min(2.0);
+    let k = if nu < 1.0 || chi2(0.0) <= nu {
+        0.0
+    } else if chi2(k_max) >= nu {
+        k_max
+    } else {
+        let (mut lo, mut hi) = (0.0, k_max);
+        for _ in 0..40 {
+            let mid = 0.5 * (lo + hi);
+            if chi2(mid) > nu {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        0.5 * (lo + hi)
+    };
+    let out = points
+        .iter()
+        .zip(&terms)
+        .map(|(p, (_, s2, d2))| Point {
+            sigma_hz: (s2 + k * k * d2).sqrt(),
+            ..*p
+        })
+        .collect();
+    (out, k)
+}
+
 /// A starting curve for [`fit`]: f₀ and V from the medians of the first
 /// and last fifths of the track (f₀ = 2 f_a f_r/(f_a + f_r), V from the
 /// two as if they were the asymptotes, raised by a quarter since they are

@@ -92,6 +92,10 @@ const FIRST_FIT_POINTS: usize = 400;
 /// model costs 8 × axles emission times per point.
 const AXLE_FIT_POINTS: usize = 150;
 
+/// Times the one-axle fit's σ are widened for the axles' wander and the
+/// fit repeated ([`doppler::widen`]).
+const WANDER_PASSES: usize = 2;
+
 /// Frames of the first stage, s.
 const FRAME_S: f64 = 0.5;
 
@@ -369,74 +373,27 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
     } else {
         0.0
     };
-    // First pass: frames of one length per harmonic, from the steepest
-    // sweep of the strongest line; second pass: each frame as long as the
-    // fitted curve's local sweep allows (T = 0.7/√|n df/dt|), so that the
-    // slow wings of a pass-by get long, precise frames.
     let t_max = 4.0f64.min(duration / 4.0);
-    let first =
-        |order: usize, _t: f64| (0.7 / (rate * order as f64).max(1e-9).sqrt()).clamp(0.1, t_max);
-    let pass1 = |order: usize, t: f64| order as f64 * interp(&g_track, t);
-    let (mut points, mut amps) = harmonic_points(r, &present, &pass1, &first);
-    let pts: Vec<Point> = points.iter().map(|p| p.0).collect();
-    // The first fit only seeds the second pass: on at most FIRST_FIT_POINTS
-    // of the first pass's points, evenly spread.
-    let step = pts.len().div_ceil(FIRST_FIT_POINTS).max(1);
-    let thin: Vec<Point> = pts.iter().copied().step_by(step).collect();
-    let mut fit = doppler::start(&thin, c).and_then(|s| robust_fit(&thin, s, c));
-    if let Some(f1) = fit.clone().filter(|f| f.curve.speed_m_s >= MIN_SPEED) {
-        let cv = f1.curve;
-        let sweep = move |order: usize, t: f64| {
-            let h = 0.05;
-            let slope = (cv.frequency(t + h, c) - cv.frequency(t - h, c)) / (2.0 * h);
-            (0.7 / (slope.abs() * order as f64).max(1e-9).sqrt()).clamp(0.1, t_max)
-        };
-        let pred = move |order: usize, t: f64| order as f64 * cv.frequency(t, c);
-        let (p, a) = harmonic_points(r, &present, &pred, &sweep);
-        let pts: Vec<Point> = p.iter().map(|q| q.0).collect();
-        if let Some(next) = robust_fit(&pts, cv, c) {
-            (points, amps, fit) = (p, a, Some(next));
+    // Steps 3-4 with the points' Cramér-Rao σ; a record in which they find
+    // no pass-by is tried again with the σ widened for the axles' wander
+    // (`doppler::widen`): the fine tread line of a wheeled vehicle under a
+    // long wheelbase, whose track breaks at the nulls of the axle sum.
+    let mut tracked = doppler_passes(r, &present, &g_track, rate, t_max, opts, false);
+    if !tracked.is_pass_by(c) {
+        let widened = doppler_passes(r, &present, &g_track, rate, t_max, opts, true);
+        if widened.is_pass_by(c) {
+            tracked = widened;
         }
     }
-    // The axle sum: the layout from the harmonics' modulation along the
-    // one-axle curve, then the curve refitted with every axle at its own
-    // retarded time and distance (`doppler::Curve::model_axles`).
-    let mut layout_est = None;
-    if let Some(f1) = fit.clone().filter(|f| f.curve.speed_m_s >= MIN_SPEED) {
-        let gamma = opts.site.loss_factor();
-        if let Some(l) = layout::estimate(&amps, &f1.curve, c, gamma) {
-            let pts: Vec<Point> = points.iter().map(|q| q.0).collect();
-            let step = pts.len().div_ceil(AXLE_FIT_POINTS).max(1);
-            let thin: Vec<Point> = pts.iter().copied().step_by(step).collect();
-            if let Some(g) = robust_axles(&thin, f1.curve, c, &l.positions_m()) {
-                let spacing = g.positions_m[1];
-                layout_est = Some(AxleLayout {
-                    axles: l.axles,
-                    spacing_m: Estimate::new(
-                        spacing,
-                        l.spacing_m * g.scale.1,
-                        "even layout from the harmonics' modulation across the pass-by (layout::estimate), its scale refitted with the Doppler curve of the axle sum",
-                    ),
-                    misfit_ratio: l.misfit_ratio,
-                });
-                fit = Some(g);
-            }
-        }
-    }
-    let kept: Vec<Point> = match &fit {
-        Some(f) => points
-            .iter()
-            .map(|p| p.0)
-            .filter(|p| f.keeps(p, c))
-            .collect(),
-        None => vec![],
-    };
-    let is_pass_by = fit.as_ref().is_some_and(|f| {
-        let t0 = f.curve.arrival_s(c);
-        let before = kept.iter().filter(|p| p.t_s < t0).count();
-        let after = kept.len() - before;
-        f.curve.speed_m_s >= MIN_SPEED.max(5.0 * f.sigma[2]) && before >= 3 && after >= 3
-    });
+    let is_pass_by = tracked.is_pass_by(c);
+    let Tracked {
+        points,
+        amps,
+        fit,
+        layout: layout_est,
+        wander_s,
+        ..
+    } = tracked;
     if present.len() < 2 && !is_pass_by {
         return Ok(empty(format!(
             "not identified: one line at {:.3} Hz with no harmonics and no Doppler shift: a sine, not a track comb",
@@ -461,8 +418,11 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
         .sqrt();
         let a = cv.speed_m_s / cv.f0_hz;
         let da = a * ((sv / cv.speed_m_s).powi(2) + (sf / cv.f0_hz).powi(2)).sqrt();
+        let widened = format!("least-squares fit of the Doppler curve f(t) = f0/(1 + (V/c_R) x/rho) (emission-time geometry) to the tracks of every present harmonic, each point's variance widened by (k df/dt)^2 for the axles' wander, k = {wander_s:.3} s");
         let method = if layout_est.is_some() {
             "least-squares fit of the axle sum's Doppler curve (each axle the first delayed by E_1n/V, with its own retarded time and distance; the frames' spectral centroid) to the tracks of every present harmonic"
+        } else if wander_s > 0.0 {
+            widened.as_str()
         } else {
             "least-squares fit of the Doppler curve f(t) = f0/(1 + (V/c_R) x/rho) (emission-time geometry) to the tracks of every present harmonic"
         };
@@ -652,6 +612,126 @@ fn harmonic_points(
     (points, amps)
 }
 
+/// What steps 3-4 found: the harmonics' track points and line
+/// amplitudes, the Doppler fit, the points the pass-by test counts, the
+/// axle layout, and the wander k of [`doppler::widen`] (0: not widened).
+struct Tracked {
+    points: Vec<(Point, usize)>,
+    amps: Vec<(usize, Vec<(f64, f64)>)>,
+    fit: Option<Fit>,
+    fit_points: Vec<Point>,
+    layout: Option<AxleLayout>,
+    wander_s: f64,
+}
+
+impl Tracked {
+    /// A pass-by: V ≥ max([`MIN_SPEED`], 5σ_V) and at least 3 points
+    /// within 4σ of the curve either side of the closest approach.
+    fn is_pass_by(&self, c: f64) -> bool {
+        self.fit.as_ref().is_some_and(|f| {
+            let t0 = f.curve.arrival_s(c);
+            let kept = self.fit_points.iter().filter(|p| f.keeps(p, c));
+            let (before, after) = kept.fold((0, 0), |(b, a), p| {
+                if p.t_s < t0 {
+                    (b + 1, a)
+                } else {
+                    (b, a + 1)
+                }
+            });
+            f.curve.speed_m_s >= MIN_SPEED.max(5.0 * f.sigma[2]) && before >= 3 && after >= 3
+        })
+    }
+}
+
+/// Steps 3-4: the tracks of the `present` harmonics, first along the
+/// strongest line's track `g_track` (frames from its steepest sweep
+/// `rate`), then along the first fit's curve with frames matched to its
+/// local sweep (T = 0.7/√|n df/dt|, at most `t_max`), so that the slow
+/// wings of a pass-by get long, precise frames; each fitted with one
+/// axle, the σ widened for the axles' wander when `widen`. Without
+/// `widen`, the axle sum follows (the layout from the harmonics'
+/// modulation, `layout::estimate`, then `robust_axles`).
+fn doppler_passes(
+    r: &Record,
+    present: &[usize],
+    g_track: &[(f64, f64)],
+    rate: f64,
+    t_max: f64,
+    opts: &Options,
+    widen: bool,
+) -> Tracked {
+    let c = opts.rayleigh_speed_m_s;
+    let first =
+        |order: usize, _t: f64| (0.7 / (rate * order as f64).max(1e-9).sqrt()).clamp(0.1, t_max);
+    let pass1 = |order: usize, t: f64| order as f64 * interp(g_track, t);
+    let (mut points, mut amps) = harmonic_points(r, present, &pass1, &first);
+    let pts: Vec<Point> = points.iter().map(|p| p.0).collect();
+    // The first fit only seeds the second pass: on at most FIRST_FIT_POINTS
+    // of the first pass's points, evenly spread.
+    let step = pts.len().div_ceil(FIRST_FIT_POINTS).max(1);
+    let thin: Vec<Point> = pts.iter().copied().step_by(step).collect();
+    let mut fit = doppler::start(&thin, c)
+        .and_then(|s| robust_fit(&thin, s, c, widen))
+        .map(|x| x.0);
+    let mut fit_points: Vec<Point> = vec![];
+    let mut wander_s = 0.0;
+    if let Some(f1) = fit.clone().filter(|f| f.curve.speed_m_s >= MIN_SPEED) {
+        let cv = f1.curve;
+        let sweep = move |order: usize, t: f64| {
+            let h = 0.05;
+            let slope = (cv.frequency(t + h, c) - cv.frequency(t - h, c)) / (2.0 * h);
+            (0.7 / (slope.abs() * order as f64).max(1e-9).sqrt()).clamp(0.1, t_max)
+        };
+        let pred = move |order: usize, t: f64| order as f64 * cv.frequency(t, c);
+        let (p, a) = harmonic_points(r, present, &pred, &sweep);
+        let pts: Vec<Point> = p.iter().map(|q| q.0).collect();
+        if let Some((next, fitted, k)) = robust_fit(&pts, cv, c, widen) {
+            (points, amps, fit, fit_points, wander_s) = (p, a, Some(next), fitted, k);
+        }
+    }
+    // The axle sum: the layout from the harmonics' modulation along the
+    // one-axle curve, then the curve refitted with every axle at its own
+    // retarded time and distance (`doppler::Curve::model_axles`).
+    let mut layout_est = None;
+    if let Some(f1) = fit
+        .clone()
+        .filter(|f| !widen && f.curve.speed_m_s >= MIN_SPEED)
+    {
+        let gamma = opts.site.loss_factor();
+        if let Some(l) = layout::estimate(&amps, &f1.curve, c, gamma) {
+            let pts: Vec<Point> = points.iter().map(|q| q.0).collect();
+            let step = pts.len().div_ceil(AXLE_FIT_POINTS).max(1);
+            let thin: Vec<Point> = pts.iter().copied().step_by(step).collect();
+            if let Some(g) = robust_axles(&thin, f1.curve, c, &l.positions_m()) {
+                let spacing = g.positions_m[1];
+                layout_est = Some(AxleLayout {
+                    axles: l.axles,
+                    spacing_m: Estimate::new(
+                        spacing,
+                        l.spacing_m * g.scale.1,
+                        "even layout from the harmonics' modulation across the pass-by (layout::estimate), its scale refitted with the Doppler curve of the axle sum",
+                    ),
+                    misfit_ratio: l.misfit_ratio,
+                });
+                fit = Some(g);
+                fit_points = pts;
+                wander_s = 0.0;
+            }
+        }
+    }
+    if fit_points.is_empty() {
+        fit_points = points.iter().map(|p| p.0).collect();
+    }
+    Tracked {
+        points,
+        amps,
+        fit,
+        fit_points,
+        layout: layout_est,
+        wander_s,
+    }
+}
+
 fn robust_axles(points: &[Point], start: Curve, c: f64, pos: &[f64]) -> Option<Fit> {
     use rayon::prelude::*;
     // Three starts along the valley of equal slope through the closest
@@ -673,11 +753,33 @@ fn robust_axles(points: &[Point], start: Curve, c: f64, pos: &[f64]) -> Option<F
     doppler::fit_axles(&kept, f.curve, c, &f.positions_m, true).or(Some(f))
 }
 
-/// The fit from `start`, refitted once without the points beyond 4σ.
-fn robust_fit(points: &[Point], start: Curve, c: f64) -> Option<Fit> {
-    let f = doppler::fit(points, start, c)?;
-    let kept: Vec<Point> = points.iter().copied().filter(|p| f.keeps(p, c)).collect();
-    doppler::fit(&kept, f.curve, c).or(Some(f))
+/// The one-axle fit from `start`, refitted once without the points
+/// beyond 4σ. With `widen`, the points' σ are first widened for the
+/// axles' wander ([`doppler::widen`], [`WANDER_PASSES`] times, each from
+/// the last fit). Returns the fit, the points it was fitted to (all of
+/// them, widened or not) and the wander k, s.
+fn robust_fit(
+    points: &[Point],
+    start: Curve,
+    c: f64,
+    widen: bool,
+) -> Option<(Fit, Vec<Point>, f64)> {
+    let mut f = doppler::fit(points, start, c)?;
+    let mut pts = points.to_vec();
+    let mut wander = 0.0;
+    for _ in 0..if widen { WANDER_PASSES } else { 0 } {
+        let (w, k) = doppler::widen(points, &f, c);
+        if k == 0.0 {
+            break;
+        }
+        match doppler::fit(&w, f.curve, c) {
+            Some(g) => (f, pts, wander) = (g, w, k),
+            None => break,
+        }
+    }
+    let kept: Vec<Point> = pts.iter().copied().filter(|p| f.keeps(p, c)).collect();
+    let f = doppler::fit(&kept, f.curve, c).unwrap_or(f);
+    Some((f, pts, wander))
 }
 
 /// The comb stage: the strongest line's track in frames of `seconds`
