@@ -585,6 +585,62 @@ mod tests {
         assert!((f.curve.f0_hz / 30.0 - 1.0).abs() < 1e-9, "{f:?}");
     }
 
+    /// `widen` against its closed form: points on an exact curve (σ
+    /// negligible) displaced by ±k₀ f′(t_i) alternately make every term
+    /// of Σ r_i²/(k² f′_i²) equal k₀²/k², so the root of Σ = N − 4 is
+    /// k = k₀ √(N/(N − 4)); the widened σ is then k |f′|. Points exactly
+    /// on the curve need no widening: k = 0, the points unchanged.
+    #[test]
+    fn widen_recovers_the_wander_in_closed_form() {
+        let c = 137.0;
+        let curve = Curve {
+            tau0_s: 10.0,
+            f0_hz: 200.0,
+            speed_m_s: 9.0,
+            offset_m: 15.0,
+        };
+        let slope = |t: f64| {
+            let h = 1e-4;
+            (curve.frequency(t + h, c) - curve.frequency(t - h, c)) / (2.0 * h)
+        };
+        let k0 = 0.2;
+        let n = 60;
+        let at = |i: usize, shift: f64| {
+            let t = 8.0 + 4.0 * i as f64 / n as f64;
+            let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
+            Point {
+                t_s: t,
+                f_hz: curve.frequency(t, c) + shift * sign * slope(t),
+                sigma_hz: 1e-7,
+                half_s: 0.0,
+                order: 1,
+            }
+        };
+        let fit = Fit {
+            curve,
+            sigma: [0.0; 4],
+            reduced_chi2: 1.0,
+            points: n,
+            positions_m: vec![0.0],
+            scale: (1.0, 0.0),
+        };
+        let points: Vec<Point> = (0..n).map(|i| at(i, k0)).collect();
+        let (wide, k) = widen(&points, &fit, c);
+        let expected = k0 * (n as f64 / (n as f64 - 4.0)).sqrt();
+        assert!(
+            (k / expected - 1.0).abs() < 1e-3,
+            "k {k} expected {expected}"
+        );
+        for (p, q) in points.iter().zip(&wide) {
+            let want = expected * slope(p.t_s).abs();
+            assert!((q.sigma_hz / want - 1.0).abs() < 2e-3, "{q:?} {want}");
+        }
+        let exact: Vec<Point> = (0..n).map(|i| at(i, 0.0)).collect();
+        let (same, k) = widen(&exact, &fit, c);
+        assert_eq!(k, 0.0);
+        assert_eq!(same, exact);
+    }
+
     /// The axle sum's model against its limits: axles on one spot are one
     /// axle (the frame's mean over equal phases is the instantaneous
     /// frequency, here with a zero-length frame); far from the closest

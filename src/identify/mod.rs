@@ -30,7 +30,11 @@
 //!    track by least squares in (τ₀, f₀, V, d): a pass-by when V is
 //!    significant (V ≥ 5σ_V and ≥ [`MIN_SPEED`]) and the closest approach
 //!    lies inside the track. Then f_tr = f₀, a = V/f₀, f_a,r = f₀/(1 ∓ V/c_R).
-//!    Otherwise the record is stationary: f_tr from the whole record's
+//!    A record with no pass-by is fitted again with each point's σ widened
+//!    for the axles' wander, σ² + k² f′(t)² ([`doppler::widen`]): the
+//!    frames' peak jumps between the axles' delayed copies where the track
+//!    of a fine tread under a long wheelbase breaks at the nulls of the
+//!    axle sum. Otherwise the record is stationary: f_tr from the whole record's
 //!    harmonic peaks, f_tr = Σ n f_n w_n / Σ n² w_n (w_n = 1/σ_n²), and V
 //!    and a cannot be separated.
 //! 5. **Class** ([`classify`]): each library vehicle at the estimated speed
@@ -631,13 +635,17 @@ impl Tracked {
         self.fit.as_ref().is_some_and(|f| {
             let t0 = f.curve.arrival_s(c);
             let kept = self.fit_points.iter().filter(|p| f.keeps(p, c));
-            let (before, after) = kept.fold((0, 0), |(b, a), p| {
-                if p.t_s < t0 {
-                    (b + 1, a)
-                } else {
-                    (b, a + 1)
-                }
-            });
+            let (before, after) =
+                kept.fold(
+                    (0, 0),
+                    |(b, a), p| {
+                        if p.t_s < t0 {
+                            (b + 1, a)
+                        } else {
+                            (b, a + 1)
+                        }
+                    },
+                );
             f.curve.speed_m_s >= MIN_SPEED.max(5.0 * f.sigma[2]) && before >= 3 && after >= 3
         })
     }
