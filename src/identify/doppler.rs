@@ -432,6 +432,73 @@ fn finish(points: &[Point], p: &[f64], cost: f64, pr: &Problem) -> Option<Fit> {
     })
 }
 
+/// Longest vehicle the wander of [`widen`] allows for, m: the spread of
+/// its axles' delays is at most this over V.
+pub const MAX_AXLE_SPAN_M: f64 = 10.0;
+
+/// The track points with their σ widened for the axles' wander about the
+/// one-axle curve `fit`.
+///
+/// A vehicle's axles are copies of one source delayed by D_n = E_1n/V, so
+/// at time t the received line is the sum of copies of the Doppler curve
+/// at f(t − D_n); which copy dominates a frame changes as they beat, and
+/// at the nulls of the axle sum the frame's peak jumps between them (the
+/// track "breaks"). The wander is f′(t) times a delay within the spread of
+/// the D_n: a point's variance is modelled as σ_i² + k² f′(t_i)², k (s) the
+/// effective spread of delays, one for the record. k is the root of
+/// Σ_i min(r_i²/(σ_i² + k² f′_i²), 16) = N − 4 (the reduced χ² of the
+/// fit made 1, each term clipped at 4σ so that the null jumps do not set
+/// it), r_i the residuals of `fit`, 0 when the fit needs no widening and
+/// at most [`MAX_AXLE_SPAN_M`]/V. One axle: k = 0, the points unchanged.
+/// The far wings, where f′ → 0 and all copies share f_a or f_r, keep their
+/// Cramér-Rao σ: the asymptotes, which carry V, regain the weight the
+/// beating centre took from them. Returns the points and k.
+pub fn widen(points: &[Point], fit: &Fit, c: f64) -> (Vec<Point>, f64) {
+    let cv = fit.curve;
+    let h = 0.01;
+    let terms: Vec<(f64, f64, f64)> = points
+        .iter()
+        .map(|p| {
+            let r = p.f_hz - cv.model(p, c);
+            let slope = (cv.frequency(p.t_s + h, c) - cv.frequency(p.t_s - h, c)) / (2.0 * h);
+            (r * r, p.sigma_hz * p.sigma_hz, slope * slope)
+        })
+        .collect();
+    let nu = points.len() as f64 - 4.0;
+    let chi2 = |k: f64| -> f64 {
+        terms
+            .iter()
+            .map(|(r2, s2, d2)| (r2 / (s2 + k * k * d2)).min(16.0))
+            .sum()
+    };
+    let k_max = (MAX_AXLE_SPAN_M / cv.speed_m_s.max(0.1)).min(2.0);
+    let k = if nu < 1.0 || chi2(0.0) <= nu {
+        0.0
+    } else if chi2(k_max) >= nu {
+        k_max
+    } else {
+        let (mut lo, mut hi) = (0.0, k_max);
+        for _ in 0..40 {
+            let mid = 0.5 * (lo + hi);
+            if chi2(mid) > nu {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        0.5 * (lo + hi)
+    };
+    let out = points
+        .iter()
+        .zip(&terms)
+        .map(|(p, (_, s2, d2))| Point {
+            sigma_hz: (s2 + k * k * d2).sqrt(),
+            ..*p
+        })
+        .collect();
+    (out, k)
+}
+
 /// A starting curve for [`fit`]: f₀ and V from the medians of the first
 /// and last fifths of the track (f₀ = 2 f_a f_r/(f_a + f_r), V from the
 /// two as if they were the asymptotes, raised by a quarter since they are
@@ -516,6 +583,62 @@ mod tests {
         assert!((f.curve.speed_m_s / 6.0 - 1.0).abs() < 1e-6, "{f:?}");
         assert!((f.curve.offset_m / 15.0 - 1.0).abs() < 1e-6, "{f:?}");
         assert!((f.curve.f0_hz / 30.0 - 1.0).abs() < 1e-9, "{f:?}");
+    }
+
+    /// `widen` against its closed form: points on an exact curve (σ
+    /// negligible) displaced by ±k₀ f′(t_i) alternately make every term
+    /// of Σ r_i²/(k² f′_i²) equal k₀²/k², so the root of Σ = N − 4 is
+    /// k = k₀ √(N/(N − 4)); the widened σ is then k |f′|. Points exactly
+    /// on the curve need no widening: k = 0, the points unchanged.
+    #[test]
+    fn widen_recovers_the_wander_in_closed_form() {
+        let c = 137.0;
+        let curve = Curve {
+            tau0_s: 10.0,
+            f0_hz: 200.0,
+            speed_m_s: 9.0,
+            offset_m: 15.0,
+        };
+        let slope = |t: f64| {
+            let h = 1e-4;
+            (curve.frequency(t + h, c) - curve.frequency(t - h, c)) / (2.0 * h)
+        };
+        let k0 = 0.2;
+        let n = 60;
+        let at = |i: usize, shift: f64| {
+            let t = 8.0 + 4.0 * i as f64 / n as f64;
+            let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
+            Point {
+                t_s: t,
+                f_hz: curve.frequency(t, c) + shift * sign * slope(t),
+                sigma_hz: 1e-7,
+                half_s: 0.0,
+                order: 1,
+            }
+        };
+        let fit = Fit {
+            curve,
+            sigma: [0.0; 4],
+            reduced_chi2: 1.0,
+            points: n,
+            positions_m: vec![0.0],
+            scale: (1.0, 0.0),
+        };
+        let points: Vec<Point> = (0..n).map(|i| at(i, k0)).collect();
+        let (wide, k) = widen(&points, &fit, c);
+        let expected = k0 * (n as f64 / (n as f64 - 4.0)).sqrt();
+        assert!(
+            (k / expected - 1.0).abs() < 1e-3,
+            "k {k} expected {expected}"
+        );
+        for (p, q) in points.iter().zip(&wide) {
+            let want = expected * slope(p.t_s).abs();
+            assert!((q.sigma_hz / want - 1.0).abs() < 2e-3, "{q:?} {want}");
+        }
+        let exact: Vec<Point> = (0..n).map(|i| at(i, 0.0)).collect();
+        let (same, k) = widen(&exact, &fit, c);
+        assert_eq!(k, 0.0);
+        assert_eq!(same, exact);
     }
 
     /// The axle sum's model against its limits: axles on one spot are one
