@@ -181,11 +181,11 @@ pub fn find_peaks(x: &[f64], y: &[f64], min_prominence: f64, limit: usize) -> Ve
     }
     let floor = min_prominence * max;
     let candidates = plateau_maxima(y, floor);
-    let left = tall_bases(y, floor, &mut (0..n), 0, candidates.iter().map(|c| c.0));
+    let left = tall_bases(y, floor, 0..n, 0, candidates.iter().map(|c| c.0));
     let right = tall_bases(
         y,
         floor,
-        &mut (0..n).rev(),
+        (0..n).rev(),
         n - 1,
         candidates.iter().rev().map(|c| c.1),
     );
@@ -253,7 +253,7 @@ fn plateau_maxima(y: &[f64], floor: f64) -> Vec<(usize, usize)> {
 fn tall_bases(
     y: &[f64],
     floor: f64,
-    order: &mut dyn Iterator<Item = usize>,
+    order: impl Iterator<Item = usize>,
     edge: usize,
     wanted: impl Iterator<Item = usize>,
 ) -> Vec<f64> {
