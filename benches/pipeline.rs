@@ -79,13 +79,16 @@ fn sweep_1000_speeds_peaks_only(bencher: divan::Bencher) {
     bencher.bench(|| {
         let fixed = base.fixed_stages();
         pool.install(|| {
+            // As `seisig sweep` groups them: LANES speeds at a time (one
+            // range and loss factor here), computed together where the
+            // processor has AVX2.
             cases
-                .par_iter()
+                .par_chunks(seisig::sweep::LANES)
                 .map_init(seisig::sweep::Scratch::default, |scratch, c| {
-                    seisig::sweep::run_case_with(&base, c, Some(&fixed), 5, false, scratch)
-                        .unwrap()
-                        .peaks
-                        .len()
+                    seisig::sweep::run_cases_with(&base, c, Some(&fixed), 5, false, scratch)
+                        .into_iter()
+                        .map(|o| o.unwrap().peaks.len())
+                        .sum::<usize>()
                 })
                 .sum::<usize>()
         })
@@ -106,6 +109,25 @@ fn sweep_one_case(bencher: divan::Bencher) {
             .unwrap()
             .peaks
             .len()
+    });
+}
+
+/// Four cases of that sweep at once on one thread (7.3 to 7.3 + 3 × 0.014
+/// m/s, one per lane of a vector where the processor has AVX2): divide by 4
+/// for a case.
+#[divan::bench]
+fn sweep_four_cases(bencher: divan::Bencher) {
+    let (mut base, _) = paper_scenario("leopard1").unwrap();
+    base.transform = seisig::sweep::DEFAULT_TRANSFORM;
+    let speeds = [7.3, 7.314, 7.328, 7.342];
+    let cases = seisig::sweep::cases(&speeds, &[11.8], &[0.05], seisig::sweep::Shard::ALL);
+    let fixed = base.fixed_stages();
+    let mut scratch = seisig::sweep::Scratch::default();
+    bencher.bench_local(|| {
+        seisig::sweep::run_cases_with(&base, &cases, Some(&fixed), 5, false, &mut scratch)
+            .into_iter()
+            .map(|o| o.unwrap().peaks.len())
+            .sum::<usize>()
     });
 }
 

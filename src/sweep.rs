@@ -12,6 +12,9 @@ use crate::model::{Scenario, Spectrum};
 use crate::peaks::{principal_peaks, Explainers, Peak};
 use crate::{Error, Result};
 
+mod lanes;
+pub use lanes::LANES;
+
 /// Most values one list or range may expand to.
 pub const MAX_VALUES: usize = 10_000_000;
 
@@ -337,6 +340,25 @@ pub fn run_case_with(
     if let Some(s) = &spectrum {
         velocity = Spectrum::magnitudes(&s.velocity);
     }
+    Ok(finish(
+        &sc,
+        case,
+        spectrum.filter(|_| keep_spectrum),
+        velocity,
+        n_peaks,
+        scratch,
+    ))
+}
+
+/// A case's outcome from its |v_z|: the peaks.
+fn finish(
+    sc: &Scenario,
+    case: &Case,
+    spectrum: Option<Spectrum>,
+    velocity: Vec<f64>,
+    n_peaks: usize,
+    scratch: &mut Scratch,
+) -> Outcome {
     let ex = Explainers::for_vehicle(
         &sc.vehicle,
         sc.grid.window_s,
@@ -345,12 +367,135 @@ pub fn run_case_with(
     );
     let frequency_hz = scratch.frequencies(sc.grid.df_hz, sc.grid.n_bins());
     let peaks = principal_peaks(frequency_hz, &velocity, &ex, n_peaks);
-    Ok(Outcome {
+    Outcome {
         case: *case,
-        spectrum: spectrum.filter(|_| keep_spectrum),
+        spectrum,
         velocity,
         peaks,
-    })
+    }
+}
+
+/// [`run_case_with`] for each of `cases`, in order, the same outcomes: when
+/// they are [`LANES`] peaks-only cases of one range and loss factor on its
+/// `fixed` stages and the processor has AVX2, computed together, one case
+/// per lane of a vector (the same numbers bit for bit: `lanes`); otherwise
+/// one after another.
+pub fn run_cases_with(
+    base: &Scenario,
+    cases: &[Case],
+    fixed: Option<&FixedStages>,
+    n_peaks: usize,
+    keep_spectrum: bool,
+    scratch: &mut Scratch,
+) -> Vec<Result<Outcome>> {
+    let together = lanes::available() && !keep_spectrum;
+    together
+        .then(|| four_at_once(base, cases, fixed?, n_peaks, scratch))
+        .flatten()
+        .unwrap_or_else(|| {
+            cases
+                .iter()
+                .map(|c| run_case_with(base, c, fixed, n_peaks, keep_spectrum, scratch))
+                .collect()
+        })
+}
+
+/// [`LANES`] peaks-only cases by the vector kernel, or None where one of
+/// them would not take the scalar fast path of [`run_case_with`] (or fails):
+/// another range or loss factor than the first, a placed vehicle, the FFT,
+/// less than one whole pulse in the window, a tabulated profile, many axles.
+fn four_at_once(
+    base: &Scenario,
+    cases: &[Case],
+    fixed: &FixedStages,
+    n_peaks: usize,
+    scratch: &mut Scratch,
+) -> Option<Vec<Result<Outcome>>> {
+    let cases: &[Case; LANES] = cases.try_into().ok()?;
+    let first = cases[0];
+    let same = |c: &Case| {
+        c.range_m.to_bits() == first.range_m.to_bits()
+            && c.loss_factor.to_bits() == first.loss_factor.to_bits()
+            && c.every_layer == first.every_layer
+    };
+    if !cases.iter().all(same) || !fixed.green_per_axle.is_empty() {
+        return None;
+    }
+    let scenarios: Vec<Scenario> = cases
+        .iter()
+        .map(|c| scenario_for(base, c).ok())
+        .collect::<Option<_>>()?;
+    let sc0 = &scenarios[0];
+    let n = sc0.grid.n_bins();
+    let fits = |sc: &Scenario| {
+        sc.transform == Transform::Exact
+            && sc.geometry.is_none()
+            && sc.grid == sc0.grid
+            && sc.validate().is_ok()
+    };
+    if fixed.green.len() != n
+        || !scenarios.iter().all(fits)
+        || sc0.vehicle.axles().positions_m().len() > lanes::MAX_AXLES
+    {
+        return None;
+    }
+    let plans: Vec<_> = scenarios
+        .iter()
+        .map(|sc| {
+            crate::model::TrackInput::new(
+                sc.vehicle.profile(),
+                sc.vehicle.speed_m_s(),
+                sc.grid.window_s,
+            )
+            .ok()?
+            .whole_pulses(sc.grid.df_hz)
+        })
+        .collect::<Option<_>>()?;
+    let plans: [_; LANES] = plans.try_into().ok()?;
+    // −E_1n/V, as `Axles::phase_sums_into` has them.
+    let delays: Vec<[f64; LANES]> = sc0
+        .vehicle
+        .axles()
+        .positions_m()
+        .iter()
+        .map(|&e| std::array::from_fn(|l| -e / scenarios[l].vehicle.speed_m_s()))
+        .collect();
+    let mut velocity: [Vec<f64>; LANES] = std::array::from_fn(|_| vec![0.0; n]);
+    let finite = lanes::velocity_magnitudes(&plans, &delays, sc0.grid.df_hz, fixed, &mut velocity);
+    let mut outcomes = Vec::with_capacity(LANES);
+    for (l, v) in velocity.into_iter().enumerate() {
+        let mut v = v;
+        let sc = &scenarios[l];
+        if !finite[l] {
+            // The scalar path, which leaves a non-finite number to compute_with.
+            if let Err(e) = velocity_magnitudes(sc, fixed, scratch, &mut v) {
+                outcomes.push(Err(e));
+                continue;
+            }
+        }
+        outcomes.push(Ok(finish(sc, &cases[l], None, v, n_peaks, scratch)));
+    }
+    Some(outcomes)
+}
+
+/// The positions of `indices` (case indices of a sweep with `combinations`
+/// (range, loss factor) combinations) grouped for [`run_cases_with`]: the
+/// cases of one combination, in order, [`LANES`] to a group (the last of
+/// each combination may hold fewer).
+pub fn lane_groups(indices: &[usize], combinations: usize) -> Vec<Vec<usize>> {
+    let mut open: std::collections::HashMap<usize, Vec<usize>> = Default::default();
+    let mut groups = Vec::with_capacity(indices.len().div_ceil(LANES) + combinations.min(64));
+    for (pos, &i) in indices.iter().enumerate() {
+        let g = open.entry(i % combinations.max(1)).or_default();
+        g.push(pos);
+        if g.len() == LANES {
+            groups.push(std::mem::take(g));
+        }
+    }
+    let mut rest: Vec<Vec<usize>> = open.into_values().filter(|g| !g.is_empty()).collect();
+    rest.sort();
+    groups.extend(rest);
+    groups
 }
 
 /// |v_z| of a validated scenario on its speed-independent stages, into
@@ -600,6 +745,215 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Four cases at once are the scalar path's, bit for bit, |v_z| and
+    /// peaks: both vehicles, three grids, speeds in groups of four that
+    /// straddle a change in the number of whole pulses in the window, that
+    /// put the pulse rate on a bin (the whole pulse's resonance branch) and
+    /// its harmonics on bins (the Dirichlet kernel's), lanes with and without
+    /// edge pulses, near and far, lossy and nearly elastic. Through
+    /// `four_at_once` (AVX2 here when the processor has it) and the kernel
+    /// without AVX2.
+    #[test]
+    fn four_lanes_are_the_scalar_path_bit_for_bit() {
+        let mut scratch = Scratch::default();
+        let (mut resonant, mut taken) = (0, 0);
+        for name in ["leopard1", "fuchs"] {
+            let (mut base, _) = crate::figures::paper_scenario(name).unwrap();
+            base.transform = Transform::Exact;
+            let pitch = base.vehicle.profile().pitch_m();
+            for grid in [
+                base.grid,
+                crate::model::Grid::new(1.3, 0.05, 120.0).unwrap(),
+                crate::model::Grid::new(0.05, 0.5, 200.0).unwrap(),
+            ] {
+                let base = base.clone().with_grid(grid);
+                // f_tr = 23 Hz and 4 Hz on the bins; 0.5 s windows of 5 and
+                // 6 whole pulses, etc.
+                let on_bin = [23.0 * pitch, 4.0 * pitch];
+                let speeds = [
+                    1.0, 1.013, 1.5, 2.2, //
+                    on_bin[0], 3.9, on_bin[1], 7.3, //
+                    11.13, 11.2, 14.9, 15.0,
+                ];
+                let grid_of_cases = CaseGrid {
+                    speeds: &speeds,
+                    ranges: &[3.0, 11.8, 250.0],
+                    loss_factors: &[0.001, 0.3],
+                    every_layer: false,
+                };
+                let combos = grid_of_cases.combinations();
+                for combo in 0..combos {
+                    let c0 = grid_of_cases.case(combo);
+                    let fixed = scenario_for(&base, &c0).unwrap().fixed_stages();
+                    for four in speeds.chunks(LANES) {
+                        let cases: Vec<Case> =
+                            four.iter().map(|&v| Case { speed_m_s: v, ..c0 }).collect();
+                        let scs: Vec<Scenario> = cases
+                            .iter()
+                            .map(|c| scenario_for(&base, c).unwrap())
+                            .collect();
+                        let plans: Vec<_> = scs
+                            .iter()
+                            .filter(|sc| sc.validate().is_ok())
+                            .filter_map(|sc| {
+                                crate::model::TrackInput::new(
+                                    sc.vehicle.profile(),
+                                    sc.vehicle.speed_m_s(),
+                                    grid.window_s,
+                                )
+                                .unwrap()
+                                .whole_pulses(grid.df_hz)
+                            })
+                            .collect();
+                        let together = four_at_once(&base, &cases, &fixed, 5, &mut scratch);
+                        // Taken exactly when every lane has a whole pulse in
+                        // a valid window (a window shorter than a pulse is
+                        // refused, less than one whole pulse is the scalar
+                        // pulse-by-pulse sum).
+                        assert_eq!(together.is_some(), plans.len() == LANES, "{name} {cases:?}");
+                        let (Some(together), Ok(plans)) = (together, <[_; LANES]>::try_from(plans))
+                        else {
+                            continue;
+                        };
+                        taken += 1;
+                        // The kernel compiled without AVX2, on the same plans.
+                        let delays: Vec<[f64; LANES]> = scs[0]
+                            .vehicle
+                            .axles()
+                            .positions_m()
+                            .iter()
+                            .map(|&e| std::array::from_fn(|l| -e / four[l]))
+                            .collect();
+                        let mut plain: [Vec<f64>; LANES] =
+                            std::array::from_fn(|_| vec![0.0; grid.n_bins()]);
+                        let finite = lanes::kernel_without_avx2(
+                            &plans, &delays, grid.df_hz, &fixed, &mut plain,
+                        );
+                        assert_eq!(finite, [true; LANES]);
+                        for (l, (case, got)) in cases.iter().zip(together).enumerate() {
+                            let got = got.unwrap();
+                            let one =
+                                run_case_with(&base, case, Some(&fixed), 5, false, &mut scratch)
+                                    .unwrap();
+                            let bits =
+                                |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                            assert_eq!(bits(&got.velocity), bits(&one.velocity), "{name} {case:?}");
+                            assert_eq!(bits(&plain[l]), bits(&one.velocity), "{name} {case:?}");
+                            assert_eq!(got.peaks, one.peaks, "{name} {case:?}");
+                            assert_eq!(got.case, *case);
+                            let big_omega = std::f64::consts::TAU * case.speed_m_s / pitch;
+                            resonant += (0..grid.n_bins())
+                                .filter(|&k| {
+                                    let omega = std::f64::consts::TAU * grid.df_hz * k as f64;
+                                    (omega - big_omega).abs()
+                                        <= crate::model::track_input::RESONANCE_BAND * big_omega
+                                })
+                                .count();
+                        }
+                    }
+                }
+            }
+        }
+        // The resonance branch was taken (f_tr on a bin), and most groups
+        // (2 vehicles, 3 grids, 6 combinations, 3 groups: 108).
+        assert!(resonant > 0);
+        assert!(taken >= 80, "{taken} groups taken");
+    }
+
+    /// Groups the kernel cannot take (mixed ranges, a case whose window is
+    /// shorter than a pulse, a tabulated link profile, spectra kept, fewer
+    /// than LANES cases) give the scalar path's outcomes one by one, errors
+    /// included.
+    #[test]
+    fn groups_outside_the_kernel_fall_back() {
+        let mut scratch = Scratch::default();
+        let (base, _) = crate::figures::paper_scenario("leopard1").unwrap();
+        let mut table = base.clone();
+        table.vehicle = crate::config::vehicle_from_str(
+            "examples/leopard1_links.toml",
+            include_str!("../examples/leopard1_links.toml"),
+        )
+        .unwrap();
+        let case = |v: f64, r: f64| Case {
+            index: 0,
+            speed_m_s: v,
+            range_m: r,
+            loss_factor: 0.05,
+            every_layer: false,
+        };
+        let fixed = scenario_for(&base, &case(1.0, 11.8))
+            .unwrap()
+            .fixed_stages();
+        let mixed = [
+            case(1.0, 11.8),
+            case(2.0, 30.0),
+            case(3.0, 11.8),
+            case(4.0, 11.8),
+        ];
+        // 0.2 m/s: a pulse of 0.169 m lasts 0.85 s, longer than the window.
+        let slow = [
+            case(0.2, 11.8),
+            case(2.0, 11.8),
+            case(3.0, 11.8),
+            case(4.0, 11.8),
+        ];
+        let usual = [
+            case(1.0, 11.8),
+            case(2.0, 11.8),
+            case(3.0, 11.8),
+            case(4.0, 11.8),
+        ];
+        assert!(four_at_once(&base, &mixed, &fixed, 5, &mut scratch).is_none());
+        assert!(four_at_once(&base, &slow, &fixed, 5, &mut scratch).is_none());
+        assert!(four_at_once(&table, &usual, &fixed, 5, &mut scratch).is_none());
+        assert!(four_at_once(&base, &usual[..3], &fixed, 5, &mut scratch).is_none());
+        assert!(four_at_once(&base, &usual, &fixed, 5, &mut scratch).is_some());
+        for (sc, cases, keep) in [
+            (&base, &mixed[..], false),
+            (&base, &slow[..], false),
+            (&table, &usual[..], false),
+            (&base, &usual[..3], false),
+            (&base, &usual[..], true),
+        ] {
+            let got = run_cases_with(sc, cases, Some(&fixed), 5, keep, &mut scratch);
+            assert_eq!(got.len(), cases.len());
+            for (c, o) in cases.iter().zip(got) {
+                match (o, run_case_with(sc, c, Some(&fixed), 5, keep, &mut scratch)) {
+                    (Ok(o), Ok(one)) => {
+                        assert_eq!(o.velocity, one.velocity);
+                        assert_eq!(o.peaks, one.peaks);
+                        assert_eq!(o.spectrum.is_some(), keep);
+                    }
+                    (Err(e), Err(one)) => assert_eq!(e.to_string(), one.to_string()),
+                    (o, one) => panic!("{c:?}: {:?} against {:?}", o.is_ok(), one.is_ok()),
+                }
+            }
+        }
+    }
+
+    /// Groups hold the positions of one combination's cases, in order, at
+    /// most LANES each, and every position once.
+    #[test]
+    fn lane_groups_partition_by_combination() {
+        let indices: Vec<usize> = (5..40).step_by(3).collect(); // a shard's cases
+        let groups = lane_groups(&indices, 4);
+        let mut seen: Vec<usize> = groups.iter().flatten().copied().collect();
+        seen.sort();
+        assert_eq!(seen, (0..indices.len()).collect::<Vec<_>>());
+        for g in &groups {
+            assert!(!g.is_empty() && g.len() <= LANES);
+            assert!(g.windows(2).all(|w| w[0] < w[1]));
+            assert!(g.iter().all(|&p| indices[p] % 4 == indices[g[0]] % 4));
+        }
+        // 12 positions, combinations 5, 9, ... 37 mod 4 = 1, 0, 3, 2, 1, ...:
+        // three of each, one group each.
+        assert_eq!(groups.len(), 4);
+        assert_eq!(
+            lane_groups(&[0, 1, 2, 3, 4], 1),
+            vec![vec![0, 1, 2, 3], vec![4]]
+        );
     }
 
     /// A case from its index is the case the nested loops list, and a

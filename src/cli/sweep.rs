@@ -15,7 +15,8 @@ use seisig::model::Scenario;
 use seisig::output::heatmap::{self, HeatMap, Overlay};
 use seisig::output::{atomic, guard};
 use seisig::sweep::{
-    self, parse_values, run_case_with, Case, CaseGrid, Scratch, Shard, PEAKS_HEADER, SPECTRA_HEADER,
+    self, parse_values, run_cases_with, Case, CaseGrid, Scratch, Shard, PEAKS_HEADER,
+    SPECTRA_HEADER,
 };
 use seisig::{Error, Result};
 
@@ -462,29 +463,42 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
         }
         // Each case with its heat-map row, if its map keeps it (pooled in
         // the workers: 1200 logarithms a row).
+        // The cases of one combination go LANES to a group (computed
+        // together, sweep::run_cases_with), back in case order after.
         type Done = (Result<sweep::Outcome>, Option<Vec<f32>>);
-        let outcomes: Vec<Done> = pool.install(|| {
-            batch
+        let groups = sweep::lane_groups(&batch, combos);
+        let done: Vec<Vec<(usize, Done)>> = pool.install(|| {
+            groups
                 .par_iter()
-                .map_init(Scratch::default, |scratch, &i| {
-                    let c = grid.case(i);
-                    let o = run_case_with(
+                .map_init(Scratch::default, |scratch, group| {
+                    let cases: Vec<Case> = group.iter().map(|&pos| grid.case(batch[pos])).collect();
+                    let outcomes = run_cases_with(
                         &p.base,
-                        &c,
-                        fixed.get(i % combos),
+                        &cases,
+                        fixed.get(batch[group[0]] % combos),
                         args.peaks,
                         keep_spectra,
                         scratch,
                     );
-                    let row = match &o {
-                        Ok(o) if keeps_row(&c) => Some(pooled_db(&o.velocity)),
-                        _ => None,
-                    };
-                    (o, row)
+                    group
+                        .iter()
+                        .zip(cases.iter().zip(outcomes))
+                        .map(|(&pos, (c, o))| {
+                            let row = match &o {
+                                Ok(o) if keeps_row(c) => Some(pooled_db(&o.velocity)),
+                                _ => None,
+                            };
+                            (pos, (o, row))
+                        })
+                        .collect()
                 })
                 .collect()
         });
-        for (o, row) in outcomes {
+        let mut outcomes: Vec<Option<Done>> = (0..batch.len()).map(|_| None).collect();
+        for (pos, d) in done.into_iter().flatten() {
+            outcomes[pos] = Some(d);
+        }
+        for (o, row) in outcomes.into_iter().flatten() {
             let o = o?;
             if seisig::model::check::significant_max(o.velocity.iter().copied()).is_none() {
                 underflowed += 1;

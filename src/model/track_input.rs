@@ -302,6 +302,40 @@ impl TrackInput {
                 return;
             }
         }
+        let d_omega = 2.0 * PI * df_hz;
+        let Some(mut plan) = self.whole_pulses(df_hz) else {
+            // Less than one whole pulse: the pulse-by-pulse sum is short.
+            for (k, o) in out.iter_mut().enumerate() {
+                *o = self.transform_exact(d_omega * k as f64);
+            }
+            return;
+        };
+        let mut shift = Phasors::new(plan.shift, d_omega);
+        let mut half_step = Phasors::new(plan.half_step, d_omega);
+        let mut n_half_step = Phasors::new(plan.n_half_step, d_omega);
+        for (k, o) in out.iter_mut().enumerate() {
+            let omega = d_omega * k as f64;
+            let h = half_step.next().unwrap_or_default();
+            let (s1, sn) = (h.im, n_half_step.next().unwrap_or_default().im);
+            let j = whole_pulse(omega, plan.big_omega, plan.period, h);
+            let dirichlet = dirichlet(s1, sn, omega, plan.period, plan.n_full);
+            let mut z = j * shift.next().unwrap_or_default() * dirichlet;
+            for seg in plan.segments.iter_mut().flatten() {
+                z += seg.next(omega);
+            }
+            *o = z * self.z_max;
+        }
+    }
+
+    /// The closed form's parameters on the grid of spacing `df_hz` for a
+    /// half-sine input with at least one whole pulse in the window (None
+    /// otherwise): what [`Self::transform_grid_into`] evaluates, shared
+    /// with the sweep's four-speed kernel so that both compute the same
+    /// numbers.
+    pub(crate) fn whole_pulses(&self, df_hz: f64) -> Option<WholePulses> {
+        if self.shape != ProfileShape::HalfSine {
+            return None;
+        }
         let period = 1.0 / self.f_tr;
         let half = 0.5 * self.window_s;
         let k_lo = (-half / period).ceil() as i64;
@@ -309,55 +343,67 @@ impl TrackInput {
         let n_full = k_hi - k_lo + 1;
         let d_omega = 2.0 * PI * df_hz;
         if n_full < 1 {
-            // Less than one whole pulse: the pulse-by-pulse sum is short.
-            for (k, o) in out.iter_mut().enumerate() {
-                *o = self.transform_exact(d_omega * k as f64);
-            }
-            return;
+            return None;
         }
         let big_omega = 2.0 * PI * self.f_tr;
         // Edge pulses clipped by the window (the whole pulse J(ω) has a
-        // closed form of its own, below).
-        let mut segments = Vec::with_capacity(2);
+        // closed form of its own, [`whole_pulse`]).
         let left = ((k_lo - 1) as f64 * period).max(-half)..((k_lo - 1) as f64 + 0.5) * period;
         let right = ((k_hi + 1) as f64 * period)..(((k_hi + 1) as f64 + 0.5) * period).min(half);
-        for r in [left, right] {
-            if r.end > r.start {
-                segments.push(Segment::new(r.start, r.end, big_omega, d_omega));
-            }
-        }
+        let segment = |r: std::ops::Range<f64>| {
+            (r.end > r.start).then(|| Segment::new(r.start, r.end, big_omega, d_omega))
+        };
         let n = n_full as f64;
-        let mut shift = Phasors::new(-0.5 * period * (k_lo + k_hi) as f64, d_omega);
-        let mut half_step = Phasors::new(0.5 * period, d_omega);
-        let mut n_half_step = Phasors::new(0.5 * n * period, d_omega);
-        for (k, o) in out.iter_mut().enumerate() {
-            let omega = d_omega * k as f64;
-            let h = half_step.next().unwrap_or_default();
-            let (s1, sn) = (h.im, n_half_step.next().unwrap_or_default().im);
-            // One whole pulse: J(ω) = ∫_0^{P/2} sin(Ωt) e^{−iωt} dt
-            // = Ω (1 + e^{−iωP/2}) / (Ω² − ω²), 0/0 at ω = Ω: there, the
-            // sinc form.
-            let j = if (omega - big_omega).abs() > RESONANCE_BAND * big_omega {
-                big_omega * (1.0 + h.conj()) / (big_omega * big_omega - omega * omega)
-            } else {
-                (exp_integral(big_omega - omega, 0.0, 0.5 * period)
-                    - exp_integral(-big_omega - omega, 0.0, 0.5 * period))
-                    * Complex64::new(0.0, -0.5)
-            };
-            let dirichlet = dirichlet(s1, sn, omega, period, n_full);
-            let mut z = j * shift.next().unwrap_or_default() * dirichlet;
-            for seg in &mut segments {
-                z += seg.next(omega);
-            }
-            *o = z * self.z_max;
-        }
+        Some(WholePulses {
+            period,
+            big_omega,
+            n_full,
+            z_max: self.z_max,
+            segments: [segment(left), segment(right)],
+            shift: -0.5 * period * (k_lo + k_hi) as f64,
+            half_step: 0.5 * period,
+            n_half_step: 0.5 * n * period,
+        })
+    }
+}
+
+/// Eq 2's closed form for one speed on a grid ([`TrackInput::whole_pulses`]):
+/// the whole pulses k_lo … k_hi and the edge pulses clipped by the window.
+pub(crate) struct WholePulses {
+    /// P = 1/f_tr, s.
+    pub period: f64,
+    /// Ω = 2π f_tr, rad/s.
+    pub big_omega: f64,
+    /// n = k_hi − k_lo + 1 ≥ 1.
+    pub n_full: i64,
+    /// z_max, m.
+    pub z_max: f64,
+    /// The clipped pulses at the left and the right edge, where there are.
+    pub segments: [Option<Segment>; 2],
+    /// The phasors' c (e^{icω}): the centring −P(k_lo + k_hi)/2, P/2, nP/2.
+    pub shift: f64,
+    pub half_step: f64,
+    pub n_half_step: f64,
+}
+
+/// One whole pulse, J(ω) = ∫_0^{P/2} sin(Ωt) e^{−iωt} dt = Ω (1 + e^{−iωP/2})
+/// / (Ω² − ω²) from h = e^{iωP/2}; 0/0 at ω = Ω: there (within
+/// [`RESONANCE_BAND`]), the sinc form.
+#[inline]
+pub(crate) fn whole_pulse(omega: f64, big_omega: f64, period: f64, h: Complex64) -> Complex64 {
+    if (omega - big_omega).abs() > RESONANCE_BAND * big_omega {
+        big_omega * (1.0 + h.conj()) / (big_omega * big_omega - omega * omega)
+    } else {
+        (exp_integral(big_omega - omega, 0.0, 0.5 * period)
+            - exp_integral(-big_omega - omega, 0.0, 0.5 * period))
+            * Complex64::new(0.0, -0.5)
     }
 }
 
 /// sin(nωP/2)/sin(ωP/2) from s1 = sin(ωP/2) and sn = sin(nωP/2), n =
 /// `n_full` pulses of period P: the ratio where |s1| is not small, and near
 /// a harmonic of 1/P, sin(nε)/sin(ε) with ε = ωP/2 − mπ and its sign.
-fn dirichlet(s1: f64, sn: f64, omega: f64, period: f64, n_full: i64) -> f64 {
+pub(crate) fn dirichlet(s1: f64, sn: f64, omega: f64, period: f64, n_full: i64) -> f64 {
     let n = n_full as f64;
     if s1.abs() > DIRICHLET_FROM {
         sn / s1
@@ -392,14 +438,18 @@ pub(crate) fn pulse_train_sum(omega: f64, period: f64, k_lo: i64, k_hi: i64) -> 
 /// ∫_a^b sin(Ωt) e^{−iωt} dt on the grid, one bin after another:
 /// (1/2i)[I(Ω−ω) − I(−Ω−ω)], I(β) = L e^{iβm} sinc(βL/2), m = (a+b)/2,
 /// L = b−a, with e^{−iωm} and e^{−iωL/2} advanced as phasors.
-struct Segment {
-    len: f64,
+pub(crate) struct Segment {
+    /// L = b − a, s.
+    pub len: f64,
     big_omega: f64,
     /// e^{±iΩL/2} and e^{±iΩm}, for +Ω and −Ω.
-    const_half: [Complex64; 2],
-    const_mid: [Complex64; 2],
+    pub const_half: [Complex64; 2],
+    pub const_mid: [Complex64; 2],
     centre: Phasors,
     half_len: Phasors,
+    /// The c of the two phasors: −m and −L/2.
+    pub centre_c: f64,
+    pub half_len_c: f64,
 }
 
 impl Segment {
@@ -413,6 +463,8 @@ impl Segment {
             const_mid: [e(big_omega * mid), e(-big_omega * mid)],
             centre: Phasors::new(-mid, d_omega),
             half_len: Phasors::new(-0.5 * len, d_omega),
+            centre_c: -mid,
+            half_len_c: -0.5 * len,
         }
     }
 
@@ -444,16 +496,16 @@ impl Segment {
 /// Relative distance |ω − Ω|/Ω within which one pulse's integral is taken
 /// in its sinc form, not Ω(1 + e^{−iωP/2})/(Ω² − ω²): that quotient loses
 /// about ε/1e-3 ≈ 2e-13 relative to cancellation at the edge (a bound).
-const RESONANCE_BAND: f64 = 1e-3;
+pub(crate) const RESONANCE_BAND: f64 = 1e-3;
 
 /// |sin ε| above which the pulse train's Dirichlet kernel is the ratio
 /// sin(nε)/sin(ε) of phasors (rounding ε/1e-4 ≈ 2e-12 relative at the edge);
 /// below it, near a harmonic, it is evaluated directly (a bound).
-const DIRICHLET_FROM: f64 = 1e-4;
+pub(crate) const DIRICHLET_FROM: f64 = 1e-4;
 
 /// |x| below which sin(x)/x is 1 − x²/6 + x⁴/120 (the next term, x⁶/5040,
 /// is below 2e-22, under f64's epsilon; a bound).
-const SINC_SERIES_BELOW: f64 = 1e-3;
+pub(crate) const SINC_SERIES_BELOW: f64 = 1e-3;
 
 /// |x| below which sin(x)/x is 1 − x²/6 (the next term below 1e-34).
 const SINC_TWO_TERMS_BELOW: f64 = 1e-8;
