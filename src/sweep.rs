@@ -461,7 +461,15 @@ fn four_at_once(
         .map(|&e| std::array::from_fn(|l| -e / scenarios[l].vehicle.speed_m_s()))
         .collect();
     let mut velocity: [Vec<f64>; LANES] = std::array::from_fn(|_| vec![0.0; n]);
-    let finite = lanes::velocity_magnitudes(&plans, &delays, sc0.grid.df_hz, fixed, &mut velocity);
+    let finite = lanes::velocity_magnitudes(
+        &lanes::Inputs {
+            plans: &plans,
+            delays: &delays,
+            df_hz: sc0.grid.df_hz,
+            fixed,
+        },
+        &mut velocity,
+    );
     let mut outcomes = Vec::with_capacity(LANES);
     for (l, v) in velocity.into_iter().enumerate() {
         let mut v = v;
@@ -829,7 +837,13 @@ mod tests {
                         let mut plain: [Vec<f64>; LANES] =
                             std::array::from_fn(|_| vec![0.0; grid.n_bins()]);
                         let finite = lanes::kernel_without_avx2(
-                            &plans, &delays, grid.df_hz, &fixed, &mut plain,
+                            &lanes::Inputs {
+                                plans: &plans,
+                                delays: &delays,
+                                df_hz: grid.df_hz,
+                                fixed: &fixed,
+                            },
+                            &mut plain,
                         );
                         assert_eq!(finite, [true; LANES]);
                         for (l, (case, got)) in cases.iter().zip(together).enumerate() {

@@ -364,31 +364,35 @@ impl SegmentLanes {
     }
 }
 
-/// |v_z| of four cases into `outs` (each already of the grid's length):
-/// `plans` their Eq 2 ([`crate::model::TrackInput::whole_pulses`]) on a grid
-/// of spacing `df_hz`, `delays[j][l]` = −E_1j/V_l of axle j in lane l, on
-/// the same `fixed` stages. Returns per lane whether every number was
-/// finite; where not, the caller recomputes that lane by the scalar path.
-pub(crate) fn velocity_magnitudes(
-    plans: &[WholePulses; LANES],
-    delays: &[[f64; LANES]],
-    df_hz: f64,
-    fixed: &FixedStages,
-    outs: &mut [Vec<f64>; LANES],
-) -> [bool; LANES] {
+/// What the kernel computes |v_z| from.
+pub(crate) struct Inputs<'a> {
+    /// Each lane's Eq 2 ([`crate::model::TrackInput::whole_pulses`]).
+    pub plans: &'a [WholePulses; LANES],
+    /// `delays[j][l]` = −E_1j/V_l of axle j in lane l.
+    pub delays: &'a [[f64; LANES]],
+    /// The grid's spacing Δf, Hz.
+    pub df_hz: f64,
+    /// The speed-independent stages, the same for every lane.
+    pub fixed: &'a FixedStages,
+}
+
+/// |v_z| of four cases into `outs` (each already of the grid's length).
+/// Returns per lane whether every number was finite; where not, the
+/// caller recomputes that lane by the scalar path.
+pub(crate) fn velocity_magnitudes(input: &Inputs, outs: &mut [Vec<f64>; LANES]) -> [bool; LANES] {
     assert!(
-        delays.len() <= MAX_AXLES,
+        input.delays.len() <= MAX_AXLES,
         "more axles than the kernel holds"
     );
     for o in outs.iter() {
-        assert_eq!(o.len(), fixed.green.len(), "output of another grid");
+        assert_eq!(o.len(), input.fixed.green.len(), "output of another grid");
     }
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: AVX2 is present, checked just above.
-        return unsafe { kernel_avx2(plans, delays, df_hz, fixed, outs) };
+        return unsafe { kernel_avx2(input, outs) };
     }
-    kernel::<Portable>(plans, delays, df_hz, fixed, outs)
+    kernel::<Portable>(input, outs)
 }
 
 /// [`kernel`] compiled for AVX2 (4 lanes a ymm register).
@@ -397,14 +401,8 @@ pub(crate) fn velocity_magnitudes(
 /// The processor must support AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn kernel_avx2(
-    plans: &[WholePulses; LANES],
-    delays: &[[f64; LANES]],
-    df_hz: f64,
-    fixed: &FixedStages,
-    outs: &mut [Vec<f64>; LANES],
-) -> [bool; LANES] {
-    kernel::<Avx2>(plans, delays, df_hz, fixed, outs)
+unsafe fn kernel_avx2(input: &Inputs, outs: &mut [Vec<f64>; LANES]) -> [bool; LANES] {
+    kernel::<Avx2>(input, outs)
 }
 
 /// The four-lane computation, block by block of [`ANCHOR`] bins: Eq 2's
@@ -412,13 +410,13 @@ unsafe fn kernel_avx2(
 /// sum ([`crate::model::phasor::accumulate_many`]), the products and |v_z|
 /// ([`crate::sweep::velocity_magnitudes`]), each in the scalar order.
 #[inline(always)]
-fn kernel<S: Ops>(
-    plans: &[WholePulses; LANES],
-    delays: &[[f64; LANES]],
-    df_hz: f64,
-    fixed: &FixedStages,
-    outs: &mut [Vec<f64>; LANES],
-) -> [bool; LANES] {
+fn kernel<S: Ops>(input: &Inputs, outs: &mut [Vec<f64>; LANES]) -> [bool; LANES] {
+    let Inputs {
+        plans,
+        delays,
+        df_hz,
+        fixed,
+    } = *input;
     let n = fixed.green.len();
     // As the scalar path has them: 2π Δf for Eq 2, τ Δf for the axles (the
     // same number).
@@ -542,12 +540,6 @@ fn kernel<S: Ops>(
 /// [`kernel`] as compiled for any x86-64 (SSE2) or other target, for the
 /// tests to compare with the AVX2 build and the scalar path.
 #[cfg(test)]
-pub(crate) fn kernel_without_avx2(
-    plans: &[WholePulses; LANES],
-    delays: &[[f64; LANES]],
-    df_hz: f64,
-    fixed: &FixedStages,
-    outs: &mut [Vec<f64>; LANES],
-) -> [bool; LANES] {
-    kernel::<Portable>(plans, delays, df_hz, fixed, outs)
+pub(crate) fn kernel_without_avx2(input: &Inputs, outs: &mut [Vec<f64>; LANES]) -> [bool; LANES] {
+    kernel::<Portable>(input, outs)
 }
