@@ -1069,9 +1069,15 @@ mod tests {
                 .step_by(thin)
                 .map(|j| {
                     let c = grid.case((first + j * stride) * combos + combo);
-                    let o =
-                        run_case_with(&p.base, &c, Some(&fixed), args.peaks, false, &mut scratch)
-                            .unwrap();
+                    let o = sweep::run_case_with(
+                        &p.base,
+                        &c,
+                        Some(&fixed),
+                        args.peaks,
+                        false,
+                        &mut scratch,
+                    )
+                    .unwrap();
                     (c.speed_m_s, pooled_db(&o.velocity))
                 })
                 .collect();
