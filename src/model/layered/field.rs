@@ -145,12 +145,14 @@ impl LayeredGround {
         let near = NEAR_WAVENUMBERS * NEAR_STEPS_PER_WAVENUMBER * self.max_longitudinal_speed()
             / self.min_shear_speed();
         let quadrature = k_max * r / PATH_NODE_SPACING + MIN_PATH_STEPS + near;
-        // The interpolant's starting points and its refinement, where it is used.
+        // Each piece's cheaper way: the interpolant's points (with its
+        // refinement) or the nodes on it, and one value a node piece.
         let breaks = self.kernel_breaks(omega, PATH_HEIGHT / r, k_max);
-        let kernels = if interpolant_saves(&breaks, k_max, r) {
-            interpolant_evaluations(&breaks)
-        } else {
+        let plan = self.kernel_plan(omega, r, k_max, &breaks);
+        let kernels = if plan.interpolated.is_empty() {
             quadrature
+        } else {
+            plan.kernel_evaluations
         };
         n as f64 * (kernels + J0_COST * quadrature)
     }
@@ -208,26 +210,37 @@ impl LayeredGround {
         let k_max = self.difference_k_max(omega, first);
         let delta = PATH_HEIGHT / r;
         let breaks = self.kernel_breaks(omega, delta, k_max);
-        if !interpolant_saves(&breaks, k_max, r) {
+        let plan = self.kernel_plan(omega, r, k_max, &breaks);
+        if plan.interpolated.is_empty() {
             return self.displacement_per_force_every_node(omega, r);
         }
         let mut system = SurfaceSystem::new(self, omega);
         let top = HomogeneousKernel::new(&first.material, omega);
+        let mut kernel_at = |k: Complex64| system.kernel(k) - top.at(k);
+        let mut kernel = |t: f64| kernel_at(lifted_path(t, delta).0);
+        // The kernel's size where it is evaluated at the nodes (one value a
+        // piece): the interpolated pieces' tolerance is relative to the
+        // largest anywhere, as when every piece was interpolated.
+        let scale = plan
+            .direct
+            .iter()
+            .map(|&(a, b)| kernel(0.5 * (a + b)).norm())
+            .fold(0.0, f64::max);
         let width = breaks
             .windows(2)
             .map(|w| w[1] - w[0])
             .fold(f64::INFINITY, f64::min);
-        let interp = Interpolant::new(
-            |t| {
-                let (k, _) = lifted_path(t, delta);
-                system.kernel(k) - top.at(k)
-            },
-            &breaks,
+        let interp = Interpolant::on_spans(
+            &mut kernel,
+            &plan.interpolated,
+            scale,
             KERNEL_TOLERANCE,
             MIN_PIECE_FRACTION * width,
         );
         let mut hint = 0;
-        let difference = self.lifted_path_integral(omega, r, k_max, |t, _| interp.at(t, &mut hint));
+        let difference = self.lifted_path_integral(omega, r, k_max, |t, k| {
+            interp.get(t, &mut hint).unwrap_or_else(|| kernel_at(k))
+        });
         crate::model::lamb::LambGreen::new(&first.material).displacement_per_force(omega, r)
             + difference
     }
@@ -280,6 +293,61 @@ impl LayeredGround {
         breaks
     }
 
+    /// Which of the interpolant's starting pieces (between `breaks`) to
+    /// interpolate: those on which its points, with its refinement
+    /// ([`INTERPOLANT_MARGIN`]), are fewer than the lifted path's
+    /// quadrature nodes; on the others the kernel is evaluated at every
+    /// node. Near the source, and at every distance in the band of the
+    /// modes at low frequency (where the poles' distance from the path,
+    /// γk/2 + δ, is about the nodes' spacing), that is every node; in the
+    /// evanescent tail and below the body waves it is the interpolant.
+    fn kernel_plan(&self, omega: f64, r: f64, k_max: f64, breaks: &[f64]) -> KernelPlan {
+        let (t_near, near_step, step) = self.path_steps(omega, r, k_max);
+        // Nodes of the quadrature on [a, b] (the two step sizes' share).
+        let nodes = |a: f64, b: f64| {
+            let near = (b.min(t_near) - a).max(0.0);
+            let far = (b - a.max(t_near)).max(0.0);
+            near / near_step + far / step
+        };
+        let cost = INTERPOLANT_MARGIN * super::interpolant::POINTS as f64;
+        let mut plan = KernelPlan {
+            interpolated: Vec::new(),
+            direct: Vec::new(),
+            kernel_evaluations: 0.0,
+        };
+        for w in breaks.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            let n = nodes(a, b);
+            if cost < n {
+                plan.interpolated.push((a, b));
+                plan.kernel_evaluations += cost;
+            } else {
+                // Consecutive node pieces as one (one value each for the
+                // scale).
+                match plan.direct.last_mut() {
+                    Some(last) if last.1 == a => last.1 = b,
+                    _ => {
+                        plan.direct.push((a, b));
+                        plan.kernel_evaluations += 1.0;
+                    }
+                }
+                plan.kernel_evaluations += n;
+            }
+        }
+        plan
+    }
+
+    /// The lifted path's quadrature steps: up to t_near (returned first)
+    /// the finer near step, then the step 0.8/r (see
+    /// `lifted_path_integral`).
+    fn path_steps(&self, omega: f64, r: f64, k_max: f64) -> (f64, f64, f64) {
+        let delta = PATH_HEIGHT / r;
+        let step = (PATH_NODE_SPACING / r).min(k_max / MIN_PATH_STEPS);
+        let k_small = omega / self.max_longitudinal_speed();
+        let t_near = (NEAR_WAVENUMBERS * omega / self.min_shear_speed() + delta).min(k_max);
+        (t_near, step.min(k_small / NEAR_STEPS_PER_WAVENUMBER), step)
+    }
+
     /// Where the integral of K − K_top stops: max(2 ω/c_min, 10/h_1)
     /// ([`MODAL_K_FACTOR`], [`LAYER_DECAY_LENGTHS`]).
     fn difference_k_max(&self, omega: f64, first: &super::Layer) -> f64 {
@@ -319,15 +387,9 @@ impl LayeredGround {
         // a few times the largest body-wave wavenumber (where the poles and
         // branch points are) the steps also follow the smallest of those
         // wavenumbers, ω/c_max.
-        let step = (PATH_NODE_SPACING / r).min(k_max / MIN_PATH_STEPS);
-        let k_small = omega / self.max_longitudinal_speed();
-        let t_near = (NEAR_WAVENUMBERS * omega / self.min_shear_speed() + delta).min(k_max);
-        gauss_legendre_panels(
-            &mut f,
-            0.0,
-            t_near,
-            step.min(k_small / NEAR_STEPS_PER_WAVENUMBER),
-        ) + gauss_legendre_panels(&mut f, t_near, k_max, step)
+        let (t_near, near_step, step) = self.path_steps(omega, r, k_max);
+        gauss_legendre_panels(&mut f, 0.0, t_near, near_step)
+            + gauss_legendre_panels(&mut f, t_near, k_max, step)
     }
 
     /// u_z/F at (ω, r), m/N, by integrating the kernel along the real k
@@ -389,16 +451,15 @@ impl LayeredGround {
     }
 }
 
-/// The kernel evaluations an interpolant on `breaks` is expected to take:
-/// its starting pieces' points, and [`INTERPOLANT_MARGIN`] for refinement.
-fn interpolant_evaluations(breaks: &[f64]) -> f64 {
-    (breaks.len() * super::interpolant::POINTS) as f64 * INTERPOLANT_MARGIN
-}
-
-/// Interpolate the kernel only where that takes fewer evaluations than the
-/// lifted path's quadrature nodes at distance r.
-fn interpolant_saves(breaks: &[f64], k_max: f64, r: f64) -> bool {
-    interpolant_evaluations(breaks) <= k_max * r / PATH_NODE_SPACING
+/// How the kernel is evaluated along the path at one (ω, r)
+/// ([`LayeredGround::kernel_plan`]).
+struct KernelPlan {
+    /// Spans on the interpolant.
+    interpolated: Vec<(f64, f64)>,
+    /// Spans with the kernel at every node.
+    direct: Vec<(f64, f64)>,
+    /// The kernel evaluations expected.
+    kernel_evaluations: f64,
 }
 
 /// The lifted path k(t) = t + iδ(1 − e^{−t/δ}) and dk/dt.

@@ -106,16 +106,32 @@ impl Interpolant {
     /// halving each until its tail is within `tol` of the largest |f| on
     /// the first pass, or it is narrower than `min_width`.
     pub fn new(
-        mut f: impl FnMut(f64) -> Complex64,
+        f: impl FnMut(f64) -> Complex64,
         breaks: &[f64],
         tol: f64,
         min_width: f64,
     ) -> Self {
+        let spans: Vec<(f64, f64)> = breaks.windows(2).map(|w| (w[0], w[1])).collect();
+        Self::on_spans(f, &spans, 0.0, tol, min_width)
+    }
+
+    /// Fit `f` on the given spans (increasing, not overlapping, gaps
+    /// allowed), halving each until its tail is within `tol` of the
+    /// largest |f| on the first pass or of `scale`, whichever is larger (the
+    /// size of the function where it is not interpolated), or it is
+    /// narrower than `min_width`. [`Self::get`] is `None` in the gaps.
+    pub fn on_spans(
+        mut f: impl FnMut(f64) -> Complex64,
+        spans: &[(f64, f64)],
+        scale: f64,
+        tol: f64,
+        min_width: f64,
+    ) -> Self {
         let mut evaluations = 0;
-        let mut first = Vec::with_capacity(breaks.len());
-        let mut scale: f64 = 0.0;
-        for w in breaks.windows(2) {
-            let (p, largest) = Piece::fit(&mut f, w[0], w[1]);
+        let mut first = Vec::with_capacity(spans.len());
+        let mut scale = scale;
+        for &(a, b) in spans {
+            let (p, largest) = Piece::fit(&mut f, a, b);
             evaluations += POINTS;
             scale = scale.max(largest);
             first.push(p);
@@ -142,6 +158,23 @@ impl Interpolant {
     /// The interpolant at t, for t increasing from call to call (`hint`
     /// keeps the piece last used; any t works, the search is then longer).
     pub fn at(&self, t: f64, hint: &mut usize) -> Complex64 {
+        let i = self.piece(t, hint);
+        self.pieces[i].at(t)
+    }
+
+    /// The interpolant at t if t lies on one of its pieces, else `None`
+    /// (t in a gap between the spans of [`Self::on_spans`], or outside
+    /// them); `hint` as for [`Self::at`].
+    pub fn get(&self, t: f64, hint: &mut usize) -> Option<Complex64> {
+        if self.pieces.is_empty() {
+            return None;
+        }
+        let p = &self.pieces[self.piece(t, hint)];
+        (p.a <= t && t <= p.b).then(|| p.at(t))
+    }
+
+    /// The piece nearest t from `hint` on (moved to it).
+    fn piece(&self, t: f64, hint: &mut usize) -> usize {
         let n = self.pieces.len();
         let mut i = (*hint).min(n - 1);
         while i + 1 < n && t > self.pieces[i].b {
@@ -151,7 +184,7 @@ impl Interpolant {
             i -= 1;
         }
         *hint = i;
-        self.pieces[i].at(t)
+        i
     }
 }
 
