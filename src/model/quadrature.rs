@@ -14,6 +14,18 @@ const GL16: [(f64, f64); 8] = [
     (0.989_400_934_991_649_9, 0.027_152_459_411_754_1),
 ];
 
+/// The 16-point Gauss-Legendre rule's nodes on [a, b] and their weights
+/// (including the half width), in the order [`gauss_legendre`] sums them.
+pub fn gauss_legendre_nodes(a: f64, b: f64) -> [(f64, f64); 16] {
+    let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
+    let mut out = [(0.0, 0.0); 16];
+    for (i, &(x, w)) in GL16.iter().enumerate() {
+        out[2 * i] = (mid - half * x, w * half);
+        out[2 * i + 1] = (mid + half * x, w * half);
+    }
+    out
+}
+
 /// ∫_a^b f by the 16-point Gauss-Legendre rule (one panel).
 pub fn gauss_legendre(mut f: impl FnMut(f64) -> Complex64, a: f64, b: f64) -> Complex64 {
     let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));

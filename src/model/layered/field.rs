@@ -12,10 +12,12 @@
 //! ([`crate::model::lamb`]); only K − K_top is integrated, along a path lifted
 //! above the real axis (all poles and branch points lie below it), which
 //! keeps the integrand smooth whatever γ. Accuracy controls: path height
-//! 1.5/r and Gauss-Legendre nodes 0.8/r apart (finer near the origin),
-//! integration limit
-//! max(2ω/c_min, 10/h_1), and the frequency-sampling tolerance of
-//! [`GRID_TOLERANCE`]. Checked against the direct real-axis integral
+//! 1.5/r and Gauss-Legendre nodes 0.8/r apart (finer near the origin; the
+//! regular panels aligned from the origin, so that a frequency grid shares
+//! their J_0), integration limit
+//! max(2ω/c_min, 10/h_1) (to the next whole panel), the kernel's
+//! interpolant on the pieces where it saves evaluations, and the
+//! frequency-sampling tolerance of [`GRID_TOLERANCE`]. Checked against the direct real-axis integral
 //! ([`LayeredGround::displacement_direct`]) from 0.1 to 500 Hz and 1 to
 //! 500 m, and against pygrt-kit 0.18.0 (generalised reflection-transmission
 //! coefficients, Bouchon's discrete wavenumber method) within 2%
@@ -28,7 +30,7 @@ use super::system::{LossyMedium, SurfaceSystem};
 use super::{kernel_seconds, LayeredGround};
 use crate::model::ground::Ground;
 use crate::model::principal_sqrt;
-use crate::model::quadrature::gauss_legendre_panels;
+use crate::model::quadrature::{gauss_legendre, gauss_legendre_nodes, gauss_legendre_panels};
 use crate::model::rayleigh_function::lamb_integrand;
 
 /// Spacing of the lifted path's quadrature nodes, in units of 1/ρ
@@ -132,23 +134,27 @@ impl LayeredGround {
 
     /// An upper bound on the kernel evaluations of
     /// [`Self::velocity_per_force_grid`] for n bins up to `f_max_hz` at
-    /// distance r (every bin computed; the steps of `lifted_path_integral`,
-    /// or the interpolant's points where it is used), with the J_0 of every
+    /// distance r (every bin computed; on each of the interpolant's
+    /// starting pieces the nodes of `lifted_path_integral` or the
+    /// interpolant's points, whichever it uses), with the J_0 of every
     /// quadrature node at [`J0_COST`] of an evaluation: what a layered wave
-    /// field will cost, before it is computed.
+    /// field will cost, before it is computed. (The grid tabulates the
+    /// regular nodes' J_0 once for all bins, so there it is an upper bound
+    /// by that much more.)
     pub fn kernel_evaluations(&self, f_max_hz: f64, n: usize, r: f64) -> f64 {
         let Some(first) = self.layers.first() else {
             return 0.0;
         };
         let omega = std::f64::consts::TAU * f_max_hz;
-        let k_max = self.difference_k_max(omega, first);
+        let layout = self.path_layout(omega, r, first);
+        let k_max = layout.k_end;
         let near = NEAR_WAVENUMBERS * NEAR_STEPS_PER_WAVENUMBER * self.max_longitudinal_speed()
             / self.min_shear_speed();
         let quadrature = k_max * r / PATH_NODE_SPACING + MIN_PATH_STEPS + near;
         // Each piece's cheaper way: the interpolant's points (with its
         // refinement) or the nodes on it, and one value a node piece.
         let breaks = self.kernel_breaks(omega, PATH_HEIGHT / r, k_max);
-        let plan = self.kernel_plan(omega, r, k_max, &breaks);
+        let plan = self.kernel_plan(&layout, &breaks);
         let kernels = if plan.interpolated.is_empty() {
             quadrature
         } else {
@@ -168,10 +174,39 @@ impl LayeredGround {
     /// v_z/F at ω_k = k Δω, k = 0 … n−1, distance r: [`Self::velocity_per_force`]
     /// computed where [`crate::model::adaptive::sample_smooth`] needs it (to
     /// [`GRID_TOLERANCE`]) and interpolated between, on all cores.
+    ///
+    /// The lifted path's J_0(k(t)r) k dk/dt at its regular nodes (0.8/r
+    /// apart, on panels aligned from the origin: the same nodes at every
+    /// frequency) is tabulated once for the grid ([`PathNodes`]) and shared
+    /// by every bin: J_0 was a third of the cost at 100 m.
     pub fn velocity_per_force_grid(&self, d_omega: f64, n: usize, r: f64) -> Vec<Complex64> {
+        let table = self.path_nodes(d_omega * n.saturating_sub(1) as f64, r);
         crate::model::adaptive::sample_smooth(n, d_omega, GRID_TOLERANCE, |w| {
-            self.velocity_per_force(w, r)
+            if w == 0.0 {
+                return Complex64::new(0.0, 0.0);
+            }
+            -Complex64::new(0.0, w) * self.displacement_with(w, r, table.as_ref())
         })
+    }
+
+    /// The table of the lifted path's regular nodes at distance r up to the
+    /// end of the path at `omega_max` (`None` where the path has no regular
+    /// part: close to the source, or with no layer).
+    fn path_nodes(&self, omega_max: f64, r: f64) -> Option<PathNodes> {
+        let first = self.layers.first()?;
+        let layout = self.path_layout(omega_max, r, first);
+        let h = layout.panel?;
+        let delta = PATH_HEIGHT / r;
+        let panels = (layout.k_end / h).round() as usize;
+        let nodes = (0..panels)
+            .map(|p| {
+                gauss_legendre_nodes(p as f64 * h, (p + 1) as f64 * h).map(|(t, w)| {
+                    let (k, dk_dt) = lifted_path(t, delta);
+                    (t, k, crate::model::hankel::j0(k * r) * k * dk_dt * w)
+                })
+            })
+            .collect();
+        Some(PathNodes { panel: h, nodes })
     }
 
     /// v_z/F at (ω, r), (m/s)/N: iω u_z/F with `lamb`'s sign (zero at ω = 0).
@@ -193,29 +228,40 @@ impl LayeredGround {
     /// The kernel difference is evaluated on a piecewise Chebyshev
     /// interpolant along the path ([`super::interpolant`]; pieces about as
     /// wide as the poles' distance from the path, γk/2 + δ, refined to
-    /// [`KERNEL_TOLERANCE`]) and J_0 at every quadrature node, where that
-    /// needs fewer kernel evaluations than the nodes (far from the source:
-    /// the poles' distance γk/2 + δ is then wide against the nodes'
-    /// spacing 0.8/r; at 100 m on the test profiles it is not, and every
-    /// node is evaluated). Equal to
+    /// [`KERNEL_TOLERANCE`]) and J_0 at every quadrature node, on each
+    /// piece where that needs fewer kernel evaluations than the nodes on it
+    /// (`kernel_plan`: below the body waves, in the evanescent tail, and in
+    /// the band of the modes where γk/2 + δ is wide against the nodes'
+    /// spacing 0.8/r), the kernel at every node on the others. Equal to
     /// [`Self::displacement_per_force_every_node`] to 1e-6 of the field
     /// plus 1e-8 of the largest field at that distance over frequency
     /// (tested; worst seen 4e-12 of the largest), with the kernel evaluated
     /// about 3 times less often at 500 m.
     pub fn displacement_per_force(&self, omega: f64, r: f64) -> Complex64 {
+        self.displacement_with(omega, r, None)
+    }
+
+    /// [`Self::displacement_per_force`] with the regular nodes' J_0 from
+    /// `table` where it has them (the same values).
+    fn displacement_with(&self, omega: f64, r: f64, table: Option<&PathNodes>) -> Complex64 {
         let Some(first) = self.layers.first() else {
             return crate::model::lamb::LambGreen::new(&self.half_space)
                 .displacement_per_force(omega, r);
         };
-        let k_max = self.difference_k_max(omega, first);
+        let layout = self.path_layout(omega, r, first);
+        let k_max = layout.k_end;
         let delta = PATH_HEIGHT / r;
         let breaks = self.kernel_breaks(omega, delta, k_max);
-        let plan = self.kernel_plan(omega, r, k_max, &breaks);
-        if plan.interpolated.is_empty() {
-            return self.displacement_per_force_every_node(omega, r);
-        }
+        let plan = self.kernel_plan(&layout, &breaks);
         let mut system = SurfaceSystem::new(self, omega);
         let top = HomogeneousKernel::new(&first.material, omega);
+        if plan.interpolated.is_empty() {
+            let difference =
+                self.lifted_path_integral(&layout, r, table, |_, k| system.kernel(k) - top.at(k));
+            return crate::model::lamb::LambGreen::new(&first.material)
+                .displacement_per_force(omega, r)
+                + difference;
+        }
         let mut kernel_at = |k: Complex64| system.kernel(k) - top.at(k);
         let mut kernel = |t: f64| kernel_at(lifted_path(t, delta).0);
         // The kernel's size where it is evaluated at the nodes (one value a
@@ -238,7 +284,7 @@ impl LayeredGround {
             MIN_PIECE_FRACTION * width,
         );
         let mut hint = 0;
-        let difference = self.lifted_path_integral(omega, r, k_max, |t, k| {
+        let difference = self.lifted_path_integral(&layout, r, table, |t, k| {
             interp.get(t, &mut hint).unwrap_or_else(|| kernel_at(k))
         });
         crate::model::lamb::LambGreen::new(&first.material).displacement_per_force(omega, r)
@@ -252,11 +298,11 @@ impl LayeredGround {
             return crate::model::lamb::LambGreen::new(&self.half_space)
                 .displacement_per_force(omega, r);
         };
-        let k_max = self.difference_k_max(omega, first);
+        let layout = self.path_layout(omega, r, first);
         let mut system = SurfaceSystem::new(self, omega);
         let top = HomogeneousKernel::new(&first.material, omega);
         let difference =
-            self.lifted_path_integral(omega, r, k_max, |_, k| system.kernel(k) - top.at(k));
+            self.lifted_path_integral(&layout, r, None, |_, k| system.kernel(k) - top.at(k));
         crate::model::lamb::LambGreen::new(&first.material).displacement_per_force(omega, r)
             + difference
     }
@@ -301,8 +347,8 @@ impl LayeredGround {
     /// modes at low frequency (where the poles' distance from the path,
     /// γk/2 + δ, is about the nodes' spacing), that is every node; in the
     /// evanescent tail and below the body waves it is the interpolant.
-    fn kernel_plan(&self, omega: f64, r: f64, k_max: f64, breaks: &[f64]) -> KernelPlan {
-        let (t_near, near_step, step) = self.path_steps(omega, r, k_max);
+    fn kernel_plan(&self, layout: &PathLayout, breaks: &[f64]) -> KernelPlan {
+        let (t_near, near_step, step) = (layout.t_near, layout.near_step, layout.step);
         // Nodes of the quadrature on [a, b] (the two step sizes' share).
         let nodes = |a: f64, b: f64| {
             let near = (b.min(t_near) - a).max(0.0);
@@ -337,15 +383,38 @@ impl LayeredGround {
         plan
     }
 
-    /// The lifted path's quadrature steps: up to t_near (returned first)
-    /// the finer near step, then the step 0.8/r (see
-    /// `lifted_path_integral`).
-    fn path_steps(&self, omega: f64, r: f64, k_max: f64) -> (f64, f64, f64) {
+    /// The lifted path's quadrature at (ω, r): up to t_near the finer near
+    /// step, then the step 0.8/r (see `lifted_path_integral`); where that
+    /// step is 0.8/r (not limited by k_max/400: far enough from the
+    /// source), the panels beyond the near stretch are aligned on whole
+    /// multiples of their width from the origin, the same at every
+    /// frequency, and the path ends on a whole panel (past
+    /// `difference_k_max` by less than one: the kernel difference there is
+    /// below e^{−20} of its size).
+    fn path_layout(&self, omega: f64, r: f64, first: &super::Layer) -> PathLayout {
         let delta = PATH_HEIGHT / r;
-        let step = (PATH_NODE_SPACING / r).min(k_max / MIN_PATH_STEPS);
+        let k_max = self.difference_k_max(omega, first);
+        let regular = PATH_NODE_SPACING / r;
+        let step = regular.min(k_max / MIN_PATH_STEPS);
         let k_small = omega / self.max_longitudinal_speed();
         let t_near = (NEAR_WAVENUMBERS * omega / self.min_shear_speed() + delta).min(k_max);
-        (t_near, step.min(k_small / NEAR_STEPS_PER_WAVENUMBER), step)
+        let near_step = step.min(k_small / NEAR_STEPS_PER_WAVENUMBER);
+        let mut layout = PathLayout {
+            k_end: k_max,
+            t_near,
+            near_step,
+            step,
+            panel: None,
+        };
+        if step == regular {
+            let h = GL_POINTS * step;
+            if near_step == step {
+                layout.t_near = 0.0;
+            }
+            layout.k_end = (k_max / h).ceil().max(1.0) * h;
+            layout.panel = Some(h);
+        }
+        layout
     }
 
     /// Where the integral of K − K_top stops: max(2 ω/c_min, 10/h_1)
@@ -368,13 +437,13 @@ impl LayeredGround {
     /// grows only to e^{δr} = e^{1.5} along the path.
     fn lifted_path_integral(
         &self,
-        omega: f64,
+        layout: &PathLayout,
         r: f64,
-        k_max: f64,
+        table: Option<&PathNodes>,
         mut kernel: impl FnMut(f64, Complex64) -> Complex64,
     ) -> Complex64 {
         let delta = PATH_HEIGHT / r;
-        let mut f = |t: f64| {
+        let f = |t: f64, kernel: &mut dyn FnMut(f64, Complex64) -> Complex64| {
             if t == 0.0 {
                 return Complex64::new(0.0, 0.0);
             }
@@ -387,9 +456,37 @@ impl LayeredGround {
         // a few times the largest body-wave wavenumber (where the poles and
         // branch points are) the steps also follow the smallest of those
         // wavenumbers, ω/c_max.
-        let (t_near, near_step, step) = self.path_steps(omega, r, k_max);
-        gauss_legendre_panels(&mut f, 0.0, t_near, near_step)
-            + gauss_legendre_panels(&mut f, t_near, k_max, step)
+        let near =
+            gauss_legendre_panels(|t| f(t, &mut kernel), 0.0, layout.t_near, layout.near_step);
+        let Some(h) = layout.panel else {
+            return near
+                + gauss_legendre_panels(
+                    |t| f(t, &mut kernel),
+                    layout.t_near,
+                    layout.k_end,
+                    layout.step,
+                );
+        };
+        // The regular panels, whole multiples of h from the origin (the
+        // first one beyond the near stretch shortened to start there).
+        let first = (layout.t_near / h).floor() as usize;
+        let last = (layout.k_end / h).round() as usize;
+        let mut sum = near;
+        for p in first..last {
+            let (a, b) = ((p as f64 * h).max(layout.t_near), (p + 1) as f64 * h);
+            match table
+                .and_then(|tab| tab.panel(p, h))
+                .filter(|_| a == p as f64 * h)
+            {
+                Some(nodes) => {
+                    for &(t, k, c) in nodes {
+                        sum += kernel(t, k) * c;
+                    }
+                }
+                None => sum += gauss_legendre(|t| f(t, &mut kernel), a, b),
+            }
+        }
+        sum
     }
 
     /// u_z/F at (ω, r), m/N, by integrating the kernel along the real k
@@ -451,6 +548,39 @@ impl LayeredGround {
     }
 }
 
+/// Points of the Gauss-Legendre rule a panel.
+const GL_POINTS: f64 = 16.0;
+
+/// The lifted path's quadrature at one (ω, r)
+/// ([`LayeredGround::path_layout`]).
+struct PathLayout {
+    /// Where the path ends (k_max, or past it to a whole panel).
+    k_end: f64,
+    /// The near stretch [0, t_near] and its step.
+    t_near: f64,
+    near_step: f64,
+    /// The step beyond it.
+    step: f64,
+    /// The width of the regular panels, aligned from the origin (`None`
+    /// close to the source, where the step follows k_max).
+    panel: Option<f64>,
+}
+
+/// The lifted path's regular nodes at one distance r: each panel's 16
+/// (t, k(t), w J_0(k r) k dk/dt), w the Gauss-Legendre weight, for the
+/// panels [p h, (p + 1) h] from the origin (the same at every frequency).
+struct PathNodes {
+    panel: f64,
+    nodes: Vec<[(f64, Complex64, Complex64); 16]>,
+}
+
+impl PathNodes {
+    /// Panel p of width h, if tabulated.
+    fn panel(&self, p: usize, h: f64) -> Option<&[(f64, Complex64, Complex64); 16]> {
+        (h == self.panel).then(|| self.nodes.get(p)).flatten()
+    }
+}
+
 /// How the kernel is evaluated along the path at one (ω, r)
 /// ([`LayeredGround::kernel_plan`]).
 struct KernelPlan {
@@ -503,6 +633,44 @@ impl HomogeneousKernel {
 #[cfg(test)]
 mod tests {
     use num_complex::Complex64;
+
+    /// The grid's table of the regular nodes' J_0 gives the field computed
+    /// node by node, to rounding: the same nodes and weights, summed in
+    /// another order, within 1e-10 of the field plus 1e-12 of the largest
+    /// field at that distance (the sum cancels: at 137 Hz and 100 m the
+    /// field is 1e-6 of the largest and the two differ by 5e-10 of it), on
+    /// the three-layer profile from 1 to 200 Hz, 30-500 m (at 11.8 m the
+    /// path has no regular part and no table).
+    #[test]
+    fn tabulated_nodes_give_the_field_node_by_node() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+        let path = dir.join("three_layers.toml");
+        let (g, _) = crate::config::load_ground(path.to_str().unwrap()).unwrap();
+        let lg = g.site.layered_ground();
+        let w_max = std::f64::consts::TAU * 200.0;
+        assert!(lg.path_nodes(w_max, 11.8).is_none());
+        for r in [30.0, 100.0, 500.0] {
+            let table = lg.path_nodes(w_max, r).expect("a regular part");
+            let pairs: Vec<(f64, Complex64, Complex64)> = [1.0, 3.3, 23.1, 61.0, 137.0, 200.0]
+                .iter()
+                .map(|&f| {
+                    let w = std::f64::consts::TAU * f;
+                    (
+                        f,
+                        lg.displacement_with(w, r, Some(&table)),
+                        lg.displacement_with(w, r, None),
+                    )
+                })
+                .collect();
+            let scale = pairs.iter().map(|p| p.2.norm()).fold(0.0, f64::max);
+            for (f, a, b) in pairs {
+                assert!(
+                    (a - b).norm() <= 1e-10 * b.norm() + 1e-12 * scale,
+                    "{f} Hz, {r} m: {a} vs {b}"
+                );
+            }
+        }
+    }
 
     /// The interpolated kernel gives the every-node integral to 1e-7 of
     /// the field on the test profiles (soft, three-layer, strong contrast,

@@ -105,12 +105,7 @@ impl Interpolant {
     /// Fit `f` on the pieces between consecutive `breaks` (increasing),
     /// halving each until its tail is within `tol` of the largest |f| on
     /// the first pass, or it is narrower than `min_width`.
-    pub fn new(
-        f: impl FnMut(f64) -> Complex64,
-        breaks: &[f64],
-        tol: f64,
-        min_width: f64,
-    ) -> Self {
+    pub fn new(f: impl FnMut(f64) -> Complex64, breaks: &[f64], tol: f64, min_width: f64) -> Self {
         let spans: Vec<(f64, f64)> = breaks.windows(2).map(|w| (w[0], w[1])).collect();
         Self::on_spans(f, &spans, 0.0, tol, min_width)
     }
