@@ -453,7 +453,9 @@ fn add_mode(
         }
         let (r, r_dot) = geometry(tau);
         let (_, s_g) = b.wavenumber(omega);
-        let phase = omega * (t - tau) + l.omega * (tau - delay - 0.5 * drive_s);
+        // The links' phase: u = τ − E/V + from/V, zero when this axle is at x = 0
+        // (as in `pass_by`).
+        let phase = omega * (t - tau) + l.omega * (tau - delay + pass.from_m / v);
         let g = b.velocity_per_force(omega, r) * l.force * Complex64::from_polar(1.0, phase);
         *out += 2.0 * a * g.re / (1.0 + s_g * r_dot);
     }

@@ -554,9 +554,11 @@ fn received(
     let df = 1.0 / d;
     let f_tr = sc.vehicle.track_hz();
     let lines = input_lines(sc, fs_out);
-    // Local time u = τ − drive/2 (the train's phase as in Eq 1 over a
-    // window centred on the drive).
-    let mut z = sum_of_lines(TAU * f_tr, &lines, tau0 - 0.5 * drive_s, fs, n_emit);
+    // Local time u = τ + from/V, zero when the first axle is at x = 0,
+    // the closest approach (the train's phase as in Eq 1 over a window
+    // centred there): the links lie where they lie on the ground, whatever
+    // the drive's ends.
+    let mut z = sum_of_lines(TAU * f_tr, &lines, tau0 + pass.from_m / v, fs, n_emit);
     if let Some((r, seed)) = roughness {
         // Band-limited like the lines, so that nothing folds back.
         let rough = r.input_samples(

@@ -471,3 +471,34 @@ fn full_wave_pass_by() {
         early(&full)
     );
 }
+
+/// The links lie where they lie on the ground: two drives with the same
+/// start and different ends (Leopard 1, 10 m from the path, −40 to 40 m and
+/// −40 to 70 m) give the same record until the shorter one's fade-out
+/// (its last second of emission) can arrive, to 1e-6 of the record's
+/// largest sample; the train's phase is referenced to the first axle at
+/// x = 0, the closest approach. Before 2026-12-23 it was referenced to the
+/// drive's midpoint, and the two records differed by tens of percent.
+#[test]
+fn links_do_not_move_with_the_drive_s_end() {
+    let sc = paper_case("leopard1");
+    let v = sc.vehicle.speed_m_s();
+    let fs = 500.0;
+    let short = signal::pass_by(&sc, &PassBy::new(10.0, -40.0, 40.0).unwrap(), fs).unwrap();
+    let long = signal::pass_by(&sc, &PassBy::new(10.0, -40.0, 70.0).unwrap(), fs).unwrap();
+    assert_eq!(short.start_s, long.start_s);
+    // Every emission before the short drive's fade-out began (80 m / V − 1 s).
+    let until = ((80.0 / v - 1.0) * fs) as usize;
+    let max = short.samples[..until]
+        .iter()
+        .fold(0.0f64, |m, x| m.max(x.abs()));
+    let worst = short.samples[..until]
+        .iter()
+        .zip(&long.samples)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        max > 0.0 && worst <= 1e-6 * max,
+        "worst {worst:e} of {max:e}"
+    );
+}

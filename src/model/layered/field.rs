@@ -118,6 +118,16 @@ const SLOWEST_MODE_FACTOR: f64 = 0.8;
 /// about a third; measured on the test profiles).
 const INTERPOLANT_MARGIN: f64 = 1.5;
 
+/// The interpolant's tolerance is relative to at least this fraction of
+/// the top layer's kernel: with [`KERNEL_TOLERANCE`], the difference
+/// K − K_top is resolved to 1e-13 of K_top and no finer (about the
+/// rounding of the layer system's elimination; at 1e-6, 1e-16 of K_top,
+/// it still chased rounding). A layer of the half space's own material
+/// took 65 s a frequency at 2 Hz and 11.8 m without it, each piece halved
+/// to its minimum width; 0.4 ms with it (test
+/// `layered_green_equals_lamb_for_a_homogeneous_ground`).
+const ROUNDING_FLOOR: f64 = 1e-3;
+
 /// An interpolant's piece is not halved below this fraction of the
 /// narrowest starting piece.
 const MIN_PIECE_FRACTION: f64 = 1e-4;
@@ -177,7 +187,7 @@ impl LayeredGround {
     ///
     /// The lifted path's J_0(k(t)r) k dk/dt at its regular nodes (0.8/r
     /// apart, on panels aligned from the origin: the same nodes at every
-    /// frequency) is tabulated once for the grid ([`PathNodes`]) and shared
+    /// frequency) is tabulated once for the grid (`PathNodes`) and shared
     /// by every bin: J_0 was a third of the cost at 100 m.
     pub fn velocity_per_force_grid(&self, d_omega: f64, n: usize, r: f64) -> Vec<Complex64> {
         let table = self.path_nodes(d_omega * n.saturating_sub(1) as f64, r);
@@ -267,11 +277,20 @@ impl LayeredGround {
         // The kernel's size where it is evaluated at the nodes (one value a
         // piece): the interpolated pieces' tolerance is relative to the
         // largest anywhere, as when every piece was interpolated.
+        // Floored at ROUNDING_FLOOR of the top layer's own kernel: a
+        // difference at the rounding of the kernels (a layer of the half
+        // space's own material) is not resolved further, where refining it
+        // would halve every piece down to its minimum width.
+        let floor = breaks
+            .windows(2)
+            .map(|w| top.at(lifted_path(0.5 * (w[0] + w[1]), delta).0).norm())
+            .fold(0.0, f64::max)
+            * ROUNDING_FLOOR;
         let scale = plan
             .direct
             .iter()
             .map(|&(a, b)| kernel(0.5 * (a + b)).norm())
-            .fold(0.0, f64::max);
+            .fold(floor, f64::max);
         let width = breaks
             .windows(2)
             .map(|w| w[1] - w[0])
