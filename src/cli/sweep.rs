@@ -577,10 +577,10 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
         if batch.is_empty() {
             break;
         }
-        // Each case with its heat-map row, if its map keeps it (pooled in
-        // the workers: 1200 logarithms a row).
         // The cases of one combination go LANES to a group (computed
-        // together, sweep::run_cases_with), back in case order after.
+        // together, sweep::run_cases_with), each with its heat-map row if
+        // its map keeps it (pooled in the workers: 1200 logarithms a row),
+        // back in case order after.
         type Done = (Result<sweep::Outcome>, Option<Vec<f32>>);
         let groups = sweep::lane_groups(&batch, combos);
         let done: Vec<Vec<(usize, Done)>> = pool.install(|| {

@@ -71,6 +71,12 @@ impl Curve {
         tau
     }
 
+    /// The received frequency's rate of change at `t`, Hz/s, by a central
+    /// difference of step `h` s.
+    pub fn sweep_rate(&self, t: f64, c: f64, h: f64) -> f64 {
+        (self.frequency(t + h, c) - self.frequency(t - h, c)) / (2.0 * h)
+    }
+
     /// The received frequency at `t`.
     pub fn frequency(&self, t: f64, c: f64) -> f64 {
         let tau = self.emission_time(t, c);
@@ -460,7 +466,7 @@ pub fn widen(points: &[Point], fit: &Fit, c: f64) -> (Vec<Point>, f64) {
         .iter()
         .map(|p| {
             let r = p.f_hz - cv.model(p, c);
-            let slope = (cv.frequency(p.t_s + h, c) - cv.frequency(p.t_s - h, c)) / (2.0 * h);
+            let slope = cv.sweep_rate(p.t_s, c, h);
             (r * r, p.sigma_hz * p.sigma_hz, slope * slope)
         })
         .collect();
@@ -563,7 +569,7 @@ mod tests {
         let t0 = curve.arrival_s(c);
         assert!((curve.frequency(t0, c) - 30.0).abs() < 1e-9);
         let h = 1e-4;
-        let slope = (curve.frequency(t0 + h, c) - curve.frequency(t0 - h, c)) / (2.0 * h);
+        let slope = curve.sweep_rate(t0, c, h);
         let expected = -30.0 * 36.0 / (c * 15.0);
         assert!((slope / expected - 1.0).abs() < 1e-6, "{slope} {expected}");
         let points: Vec<Point> = (0..400)
@@ -599,10 +605,7 @@ mod tests {
             speed_m_s: 9.0,
             offset_m: 15.0,
         };
-        let slope = |t: f64| {
-            let h = 1e-4;
-            (curve.frequency(t + h, c) - curve.frequency(t - h, c)) / (2.0 * h)
-        };
+        let slope = |t: f64| curve.sweep_rate(t, c, 1e-4);
         let k0 = 0.2;
         let n = 60;
         let at = |i: usize, shift: f64| {

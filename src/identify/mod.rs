@@ -382,9 +382,15 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
     // no pass-by is tried again with the σ widened for the axles' wander
     // (`doppler::widen`): the fine tread line of a wheeled vehicle under a
     // long wheelbase, whose track breaks at the nulls of the axle sum.
-    let mut tracked = doppler_passes(r, &present, &g_track, rate, t_max, opts, false);
+    // The first pass's frames follow the strongest line's track, the same
+    // for both fits: computed once.
+    let first =
+        |order: usize, _t: f64| (0.7 / (rate * order as f64).max(1e-9).sqrt()).clamp(0.1, t_max);
+    let pass1 = |order: usize, t: f64| order as f64 * interp(&g_track, t);
+    let first_pass = harmonic_points(r, &present, &pass1, &first);
+    let mut tracked = doppler_passes(r, &present, &first_pass, t_max, opts, false);
     if !tracked.is_pass_by(c) {
-        let widened = doppler_passes(r, &present, &g_track, rate, t_max, opts, true);
+        let widened = doppler_passes(r, &present, &first_pass, t_max, opts, true);
         if widened.is_pass_by(c) {
             tracked = widened;
         }
@@ -531,12 +537,16 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
 /// ±max(1.5/T, 1%) of `pred(n, t)`, kept at [`POINT_SNR`]; and each
 /// harmonic's line amplitude in every frame kept (t, A).
 #[allow(clippy::type_complexity)]
+/// The track points of each harmonic (with its order) and each harmonic's
+/// line amplitudes along the track, as [`harmonic_points`] gives them.
+type HarmonicPoints = (Vec<(Point, usize)>, Vec<(usize, Vec<(f64, f64)>)>);
+
 fn harmonic_points(
     r: &Record,
     orders: &[usize],
     pred: &(dyn Fn(usize, f64) -> f64 + Sync),
     len_at: &(dyn Fn(usize, f64) -> f64 + Sync),
-) -> (Vec<(Point, usize)>, Vec<(usize, Vec<(f64, f64)>)>) {
+) -> HarmonicPoints {
     use rayon::prelude::*;
     let fs = r.sample_rate_hz;
     let n = r.samples.len();
@@ -652,8 +662,8 @@ impl Tracked {
 }
 
 /// Steps 3-4: the tracks of the `present` harmonics, first along the
-/// strongest line's track `g_track` (frames from its steepest sweep
-/// `rate`), then along the first fit's curve with frames matched to its
+/// strongest line's track (`first_pass`: its points and line amplitudes,
+/// frames from its steepest sweep), then along the first fit's curve with frames matched to its
 /// local sweep (T = 0.7/√|n df/dt|, at most `t_max`), so that the slow
 /// wings of a pass-by get long, precise frames; each fitted with one
 /// axle, the σ widened for the axles' wander when `widen`. Without
@@ -662,17 +672,13 @@ impl Tracked {
 fn doppler_passes(
     r: &Record,
     present: &[usize],
-    g_track: &[(f64, f64)],
-    rate: f64,
+    first_pass: &HarmonicPoints,
     t_max: f64,
     opts: &Options,
     widen: bool,
 ) -> Tracked {
     let c = opts.rayleigh_speed_m_s;
-    let first =
-        |order: usize, _t: f64| (0.7 / (rate * order as f64).max(1e-9).sqrt()).clamp(0.1, t_max);
-    let pass1 = |order: usize, t: f64| order as f64 * interp(g_track, t);
-    let (mut points, mut amps) = harmonic_points(r, present, &pass1, &first);
+    let (mut points, mut amps) = first_pass.clone();
     let pts: Vec<Point> = points.iter().map(|p| p.0).collect();
     // The first fit only seeds the second pass: on at most FIRST_FIT_POINTS
     // of the first pass's points, evenly spread.
@@ -686,8 +692,7 @@ fn doppler_passes(
     if let Some(f1) = fit.clone().filter(|f| f.curve.speed_m_s >= MIN_SPEED) {
         let cv = f1.curve;
         let sweep = move |order: usize, t: f64| {
-            let h = 0.05;
-            let slope = (cv.frequency(t + h, c) - cv.frequency(t - h, c)) / (2.0 * h);
+            let slope = cv.sweep_rate(t, c, 0.05);
             (0.7 / (slope.abs() * order as f64).max(1e-9).sqrt()).clamp(0.1, t_max)
         };
         let pred = move |order: usize, t: f64| order as f64 * cv.frequency(t, c);
