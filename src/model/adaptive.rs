@@ -39,6 +39,19 @@ pub fn sample_smooth(
     tol: f64,
     f: impl Fn(f64) -> Complex64 + Sync,
 ) -> Vec<Complex64> {
+    sample_smooth_above(n, d_omega, tol, FLOOR, f)
+}
+
+/// [`sample_smooth`] with values below `floor` times the largest (at the
+/// segments' ends) held to an absolute accuracy, tol · floor of the
+/// largest, instead of `FLOOR`'s.
+pub fn sample_smooth_above(
+    n: usize,
+    d_omega: f64,
+    tol: f64,
+    floor: f64,
+    f: impl Fn(f64) -> Complex64 + Sync,
+) -> Vec<Complex64> {
     if n == 0 {
         return Vec::new();
     }
@@ -51,7 +64,7 @@ pub fn sample_smooth(
     ends.dedup();
     let at_ends: Vec<Complex64> = ends.par_iter().map(|&k| at(k)).collect();
     let scale = at_ends.iter().map(|v| v.norm()).fold(0.0, f64::max);
-    let floor = FLOOR * scale;
+    let floor = floor * scale;
     let filled: Vec<Vec<(usize, Complex64)>> = ends
         .par_windows(2)
         .zip(at_ends.par_windows(2))

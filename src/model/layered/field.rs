@@ -97,6 +97,17 @@ const DIRECT_MIN_LOSS: f64 = 1e-3;
 /// interpolates between the bins it computes (measured as it goes).
 pub const GRID_TOLERANCE: f64 = 1e-3;
 
+/// Values of the grid below this fraction of its largest (−120 dB) are
+/// held to an absolute accuracy of [`GRID_TOLERANCE`] times it, 1e-9 of
+/// the largest, not to a relative one: 40 dB below the 80 dB that the
+/// plots and heat maps span. A layered field far from the source falls
+/// that far at high frequency (the three-layer profile at 100 m: −120 dB
+/// at 150 Hz, −160 dB at 200 Hz), where its bins cost the most (1.4-1.6
+/// thousand kernel evaluations each) and held to 1e-3 of themselves
+/// the grid computed 40-50 of every 100 of them, the rounding of an
+/// integral that cancels by that much failing the interpolation test.
+pub const GRID_FLOOR: f64 = 1e-6;
+
 /// The kernel's interpolant along the path: its pieces' last Chebyshev
 /// coefficients within this fraction of the kernel's largest value.
 pub const KERNEL_TOLERANCE: f64 = 1e-10;
@@ -191,7 +202,7 @@ impl LayeredGround {
     /// by every bin: J_0 was a third of the cost at 100 m.
     pub fn velocity_per_force_grid(&self, d_omega: f64, n: usize, r: f64) -> Vec<Complex64> {
         let table = self.path_nodes(d_omega * n.saturating_sub(1) as f64, r);
-        crate::model::adaptive::sample_smooth(n, d_omega, GRID_TOLERANCE, |w| {
+        crate::model::adaptive::sample_smooth_above(n, d_omega, GRID_TOLERANCE, GRID_FLOOR, |w| {
             if w == 0.0 {
                 return Complex64::new(0.0, 0.0);
             }

@@ -53,17 +53,20 @@ fn lossy_basis(nu2: Complex64, h: f64) -> [[(Complex64, Complex64); 2]; 2] {
     let nu = principal_sqrt(nu2);
     let nh2 = (nu * h).norm_sqr();
     if nh2 < 1.0 {
-        // cosh(νh) and sinh(νh) from one set of real sinh, cosh, sin, cos
-        // (the formulas of num-complex's `cosh` and `sinh`, so the values
-        // are the same bit for bit); at z = 0 they are 1 and 0.
+        // cosh(νh) and sinh(νh) from one real e^x − 1 and one sin, cos
+        // (|x| < 1 here: sinh x = (E + E/(E + 1))/2 and
+        // cosh x = 1 + E²/(2(E + 1)), E = e^x − 1, both free of
+        // cancellation); at z = 0 they are 1 and 0.
         let x = nu * h;
-        let (sa, ca) = (x.re.sinh(), x.re.cosh());
+        let em1 = x.re.exp_m1();
+        let q = em1 / (em1 + 1.0);
+        let (sa, ca) = (0.5 * (em1 + q), 1.0 + 0.5 * em1 * q);
         let (sb, cb) = x.im.sin_cos();
         let c = Complex64::new(ca * cb, sa * sb);
         let s = if nh2 < SINH_LIMIT {
             Complex64::new(h, 0.0)
         } else {
-            Complex64::new(sa * cb, ca * sb) / nu
+            Complex64::new(sa * cb, ca * sb) * recip(nu)
         };
         let (one, zero) = (Complex64::new(1.0, 0.0), Complex64::new(0.0, 0.0));
         [[(one, zero), (zero, one)], [(c, nu2 * s), (s, c)]]
@@ -76,6 +79,24 @@ fn lossy_basis(nu2: Complex64, h: f64) -> [[(Complex64, Complex64); 2]; 2] {
             [(decay, -nu * decay), (one, nu)],
         ]
     }
+}
+
+/// 1/z with one division (z neither tiny nor huge: the pivots and
+/// wavenumbers of the layer system).
+#[inline]
+fn recip(z: Complex64) -> Complex64 {
+    let inv = 1.0 / z.norm_sqr();
+    Complex64::new(z.re * inv, -z.im * inv)
+}
+
+/// A medium's constants in the states of its basis functions at one k
+/// ([`SurfaceSystem::states`]): k, 2μk/μ_ref, (2μk² − ρω²)/μ_ref and
+/// μ(2k² − k_s²)/μ_ref.
+struct StateConstants {
+    k: Complex64,
+    two_mu_k: Complex64,
+    p_zz: Complex64,
+    s_xz: Complex64,
 }
 
 /// The layer system of the surface kernel at one frequency: the media with
@@ -105,21 +126,28 @@ impl SurfaceSystem {
     }
 
     /// The state (u_x, u_z, σ_zz/μ_ref, σ_xz/μ_ref) of a P (φ) basis
-    /// function with value f and slope f′, and of an S (Ψ) one.
+    /// function with value f and slope f′, and of an S (Ψ) one, with the
+    /// medium's constants at k (`StateConstants`).
     fn states(
-        &self,
-        m: &LossyMedium,
-        k: Complex64,
+        c: &StateConstants,
         p: [(Complex64, Complex64); 2],
         s: [(Complex64, Complex64); 2],
     ) -> [[Complex64; 4]; 4] {
-        let inv_mu = 1.0 / self.mu_ref;
-        let two_mu_k = 2.0 * m.mu * k * inv_mu;
-        let p_zz = (2.0 * m.mu * k * k - m.rho * self.w2) * inv_mu;
-        let s_xz = m.mu * (2.0 * k * k - m.ks2_over_w2 * self.w2) * inv_mu;
-        let phi = |(f, fp): (Complex64, Complex64)| [k * f, fp, p_zz * f, two_mu_k * fp];
-        let psi = |(g, gp): (Complex64, Complex64)| [gp, k * g, two_mu_k * gp, s_xz * g];
+        let phi = |(f, fp): (Complex64, Complex64)| [c.k * f, fp, c.p_zz * f, c.two_mu_k * fp];
+        let psi = |(g, gp): (Complex64, Complex64)| [gp, c.k * g, c.two_mu_k * gp, c.s_xz * g];
         [phi(p[0]), phi(p[1]), psi(s[0]), psi(s[1])]
+    }
+
+    /// The constants of [`Self::states`] for medium m at k.
+    fn state_constants(&self, m: &LossyMedium, k: Complex64, k2: Complex64) -> StateConstants {
+        let inv_mu = 1.0 / self.mu_ref;
+        let mu = m.mu * inv_mu;
+        StateConstants {
+            k,
+            two_mu_k: 2.0 * mu * k,
+            p_zz: 2.0 * mu * k2 - m.rho * self.w2 * inv_mu,
+            s_xz: mu * (2.0 * k2 - m.ks2_over_w2 * self.w2),
+        }
     }
 
     /// The states of layer l's four basis functions at its top face and at
@@ -131,9 +159,10 @@ impl SurfaceSystem {
             lossy_basis(k2 - m.kp2_over_w2 * self.w2, *h),
             lossy_basis(k2 - m.ks2_over_w2 * self.w2, *h),
         );
+        let c = self.state_constants(m, k, k2);
         [
-            self.states(m, k, bp[0], bs[0]),
-            self.states(m, k, bp[1], bs[1]),
+            Self::states(&c, bp[0], bs[0]),
+            Self::states(&c, bp[1], bs[1]),
         ]
     }
 
@@ -145,10 +174,12 @@ impl SurfaceSystem {
             principal_sqrt(k2 - m.kp2_over_w2 * self.w2),
             principal_sqrt(k2 - m.ks2_over_w2 * self.w2),
         );
-        let one = Complex64::new(1.0, 0.0);
-        let zero = (Complex64::new(0.0, 0.0), Complex64::new(0.0, 0.0));
-        let st = self.states(m, k, [(one, -np), zero], [(one, -ns), zero]);
-        [st[0], st[2]]
+        let c = self.state_constants(m, k, k2);
+        // φ = e^{−ν_p z} (f = 1, f′ = −ν_p), Ψ = e^{−ν_s z}.
+        [
+            [c.k, -np, c.p_zz, -c.two_mu_k * np],
+            [-ns, c.k, -c.two_mu_k * ns, c.s_xz],
+        ]
     }
 
     /// Surface traction of a unit point force, Hankel-transformed (1/(2π)),
@@ -180,10 +211,12 @@ impl SurfaceSystem {
         let below = self.half_space_states(k);
         let Some(last) = self.layers.len().checked_sub(1) else {
             // The half space alone: σ_zz = load, σ_xz = 0 on its two amplitudes.
-            let mut m = [
-                [below[0][2], below[1][2], self.load()],
-                [below[0][3], below[1][3], zero],
-            ];
+            let mut m = Block::<2, 3>::zero();
+            for j in 0..2 {
+                m.set(0, j, below[j][2]);
+                m.set(1, j, below[j][3]);
+            }
+            m.set(0, 2, self.load());
             return match solve_small(&mut m) {
                 Some(x) => below[0][1] * x[0] + below[1][1] * x[1],
                 None => zero,
@@ -192,55 +225,60 @@ impl SurfaceSystem {
         // Continuity at the last interface, unknowns (half space's 2 | last
         // layer's 4): the half space's eliminated, two equations remain.
         let [mut top, bottom] = self.layer_states(last, k);
-        let mut m = [[zero; 6]; 4];
-        for (i, row) in m.iter_mut().enumerate() {
-            row[0] = -below[0][i];
-            row[1] = -below[1][i];
+        let mut m = Block::<4, 6>::zero();
+        for i in 0..4 {
+            m.set(i, 0, -below[0][i]);
+            m.set(i, 1, -below[1][i]);
             for j in 0..4 {
-                row[2 + j] = bottom[j][i];
+                m.set(i, 2 + j, bottom[j][i]);
             }
         }
-        if !eliminate(&mut m, 2) {
+        if !eliminate::<4, 6, 2>(&mut m) {
             return zero;
         }
-        let mut c = [[zero; 4]; 2];
-        for (r, cr) in c.iter_mut().enumerate() {
-            cr.copy_from_slice(&m[2 + r][2..]);
+        let mut c = Block::<2, 4>::zero();
+        for r in 0..2 {
+            c.re[r].copy_from_slice(&m.re[2 + r][2..]);
+            c.im[r].copy_from_slice(&m.im[2 + r][2..]);
         }
         normalise_rows(&mut c);
         for l in (0..last).rev() {
             // Continuity at the bottom of layer l and the two equations on
             // layer l + 1, unknowns (layer l + 1's 4 | layer l's 4).
             let [top_l, bottom_l] = self.layer_states(l, k);
-            let mut m = [[zero; 8]; 6];
-            for (i, row) in m.iter_mut().take(4).enumerate() {
+            let mut m = Block::<6, 8>::zero();
+            for i in 0..4 {
                 for j in 0..4 {
-                    row[j] = -top[j][i];
-                    row[4 + j] = bottom_l[j][i];
+                    m.set(i, j, -top[j][i]);
+                    m.set(i, 4 + j, bottom_l[j][i]);
                 }
             }
             for r in 0..2 {
-                m[4 + r][..4].copy_from_slice(&c[r]);
+                m.re[4 + r][..4].copy_from_slice(&c.re[r]);
+                m.im[4 + r][..4].copy_from_slice(&c.im[r]);
             }
-            if !eliminate(&mut m, 4) {
+            if !eliminate::<6, 8, 4>(&mut m) {
                 return zero;
             }
-            for (r, cr) in c.iter_mut().enumerate() {
-                cr.copy_from_slice(&m[4 + r][4..]);
+            for r in 0..2 {
+                c.re[r].copy_from_slice(&m.re[4 + r][4..]);
+                c.im[r].copy_from_slice(&m.im[4 + r][4..]);
             }
             normalise_rows(&mut c);
             top = top_l;
         }
         // The free surface (σ_zz = load, σ_xz = 0) and the two equations on
         // the top layer.
-        let mut m = [[zero; 5]; 4];
+        let mut m = Block::<4, 5>::zero();
         for j in 0..4 {
-            m[0][j] = top[j][2];
-            m[1][j] = top[j][3];
-            m[2][j] = c[0][j];
-            m[3][j] = c[1][j];
+            m.set(0, j, top[j][2]);
+            m.set(1, j, top[j][3]);
         }
-        m[0][4] = self.load();
+        for r in 0..2 {
+            m.re[2 + r][..4].copy_from_slice(&c.re[r]);
+            m.im[2 + r][..4].copy_from_slice(&c.im[r]);
+        }
+        m.set(0, 4, self.load());
         match solve_small(&mut m) {
             Some(x) => (0..4).map(|j| top[j][1] * x[j]).sum(),
             None => zero,
@@ -327,30 +365,71 @@ pub(super) fn place_states<T: Copy + Neg<Output = T>>(
     place_top(a, layers, 4 * layers, &below);
 }
 
-/// Gaussian elimination with partial pivoting of the first `pivots`
-/// columns of m (R rows, C columns): afterwards rows `pivots..R` hold the
-/// equations left on the other columns (zero in the first `pivots`).
-/// False if a pivot is exactly zero (a singular system).
-fn eliminate<const R: usize, const C: usize>(m: &mut [[Complex64; C]; R], pivots: usize) -> bool {
-    for c in 0..pivots {
-        let p = (c..R)
-            .max_by(|&i, &j| m[i][c].l1_norm().total_cmp(&m[j][c].l1_norm()))
-            .unwrap_or(c);
-        if m[p][c].l1_norm() == 0.0 {
+/// A small complex matrix of R rows and C columns, its real and
+/// imaginary parts apart (so that a row's update in [`eliminate`] is a
+/// run of like products the compiler can pack: the same products, in the
+/// same order, as `Complex64`'s).
+struct Block<const R: usize, const C: usize> {
+    re: [[f64; C]; R],
+    im: [[f64; C]; R],
+}
+
+impl<const R: usize, const C: usize> Block<R, C> {
+    fn zero() -> Self {
+        Block {
+            re: [[0.0; C]; R],
+            im: [[0.0; C]; R],
+        }
+    }
+
+    #[inline]
+    fn set(&mut self, i: usize, j: usize, z: Complex64) {
+        self.re[i][j] = z.re;
+        self.im[i][j] = z.im;
+    }
+
+    #[inline]
+    fn get(&self, i: usize, j: usize) -> Complex64 {
+        Complex64::new(self.re[i][j], self.im[i][j])
+    }
+}
+
+/// Gaussian elimination with partial pivoting (the largest |re| + |im|,
+/// the last of equals) of the first `P` columns of m: afterwards rows
+/// `P..R` hold the equations left on the other columns (zero in the first
+/// `P`). False if a pivot is exactly zero (a singular system).
+#[inline(always)]
+fn eliminate<const R: usize, const C: usize, const P: usize>(m: &mut Block<R, C>) -> bool {
+    for c in 0..P {
+        let mut p = c;
+        let mut best = m.re[c][c].abs() + m.im[c][c].abs();
+        for i in c + 1..R {
+            let v = m.re[i][c].abs() + m.im[i][c].abs();
+            if v.total_cmp(&best).is_ge() {
+                p = i;
+                best = v;
+            }
+        }
+        if best == 0.0 {
             return false;
         }
-        m.swap(c, p);
-        let inv_piv = 1.0 / m[c][c];
-        let pivot_row = m[c];
-        for row in m.iter_mut().skip(c + 1) {
-            if row[c] == Complex64::new(0.0, 0.0) {
+        m.re.swap(c, p);
+        m.im.swap(c, p);
+        let inv = recip(m.get(c, c));
+        let (pr, pi) = (m.re[c], m.im[c]);
+        for i in c + 1..R {
+            let (xr, xi) = (m.re[i][c], m.im[i][c]);
+            if xr == 0.0 && xi == 0.0 {
                 continue;
             }
-            let f = row[c] * inv_piv;
-            for j in c + 1..C {
-                row[j] -= f * pivot_row[j];
+            let (fr, fi) = (xr * inv.re - xi * inv.im, xr * inv.im + xi * inv.re);
+            // The whole row: the pivot row is zero left of column c.
+            for j in 0..C {
+                m.re[i][j] -= fr * pr[j] - fi * pi[j];
+                m.im[i][j] -= fr * pi[j] + fi * pr[j];
             }
-            row[c] = Complex64::new(0.0, 0.0);
+            m.re[i][c] = 0.0;
+            m.im[i][c] = 0.0;
         }
     }
     true
@@ -359,20 +438,18 @@ fn eliminate<const R: usize, const C: usize>(m: &mut [[Complex64; C]; R], pivots
 /// Solve the square system whose augmented matrix is m (R rows, R + 1
 /// columns, the right-hand side last) by [`eliminate`] and back
 /// substitution; `None` if it is singular.
-fn solve_small<const R: usize, const C: usize>(
-    m: &mut [[Complex64; C]; R],
-) -> Option<[Complex64; R]> {
+fn solve_small<const R: usize, const C: usize>(m: &mut Block<R, C>) -> Option<[Complex64; R]> {
     debug_assert_eq!(C, R + 1);
-    if !eliminate(m, R) {
+    if !eliminate::<R, C, R>(m) {
         return None;
     }
     let mut x = [Complex64::new(0.0, 0.0); R];
     for i in (0..R).rev() {
-        let mut s = m[i][R];
+        let mut s = m.get(i, R);
         for j in i + 1..R {
-            s -= m[i][j] * x[j];
+            s -= m.get(i, j) * x[j];
         }
-        x[i] = s / m[i][i];
+        x[i] = s * recip(m.get(i, i));
     }
     Some(x)
 }
@@ -380,11 +457,17 @@ fn solve_small<const R: usize, const C: usize>(
 /// Scale each row of the equations carried from layer to layer to a
 /// largest entry (l1 norm) of 1, so that no product of pivots over many
 /// layers overflows or underflows (the equations are unchanged).
-fn normalise_rows(c: &mut [[Complex64; 4]; 2]) {
-    for row in c.iter_mut() {
-        let s = row.iter().map(|v| v.l1_norm()).fold(0.0, f64::max);
+fn normalise_rows(c: &mut Block<2, 4>) {
+    for r in 0..2 {
+        let s = (0..4)
+            .map(|j| c.re[r][j].abs() + c.im[r][j].abs())
+            .fold(0.0, f64::max);
         if s > 0.0 {
-            row.iter_mut().for_each(|v| *v /= s);
+            let inv = 1.0 / s;
+            for j in 0..4 {
+                c.re[r][j] *= inv;
+                c.im[r][j] *= inv;
+            }
         }
     }
 }
