@@ -101,11 +101,15 @@ pub const GRID_TOLERANCE: f64 = 1e-3;
 /// held to an absolute accuracy of [`GRID_TOLERANCE`] times it, 1e-9 of
 /// the largest, not to a relative one: 40 dB below the 80 dB that the
 /// plots and heat maps span. A layered field far from the source falls
-/// that far at high frequency (the three-layer profile at 100 m: −120 dB
-/// at 150 Hz, −160 dB at 200 Hz), where its bins cost the most (1.4-1.6
-/// thousand kernel evaluations each) and held to 1e-3 of themselves
-/// the grid computed 40-50 of every 100 of them, the rounding of an
-/// integral that cancels by that much failing the interpolation test.
+/// that far at high frequency (the three-layer profile at 100 m: −125 dB
+/// at 150 Hz, −153 dB at 190 Hz), where its bins cost the most (1.4-1.6
+/// thousand kernel evaluations each), and held to 1e-3 of themselves (at
+/// 1e-8) the grid computed 43-53 of every 100 bins at 180-200 Hz, the
+/// rounding of an integral that cancels by that much failing the
+/// interpolation test. Measured against every bin computed: at 100 m
+/// within 2.2e-4 of the value or 1e-6 of the largest; at 500 m up to
+/// 1.5e-8 of the largest in bins 120-140 dB below it (a fast body wave
+/// aliasing at the test points), far below any plot.
 pub const GRID_FLOOR: f64 = 1e-6;
 
 /// The kernel's interpolant along the path: its pieces' last Chebyshev
@@ -193,8 +197,9 @@ impl LayeredGround {
     }
 
     /// v_z/F at ω_k = k Δω, k = 0 … n−1, distance r: [`Self::velocity_per_force`]
-    /// computed where [`crate::model::adaptive::sample_smooth`] needs it (to
-    /// [`GRID_TOLERANCE`]) and interpolated between, on all cores.
+    /// computed where [`crate::model::adaptive::sample_smooth_high_order`]
+    /// needs it (to [`GRID_TOLERANCE`], or of [`GRID_FLOOR`] times the
+    /// largest) and interpolated between, on all cores.
     ///
     /// The lifted path's J_0(k(t)r) k dk/dt at its regular nodes (0.8/r
     /// apart, on panels aligned from the origin: the same nodes at every
@@ -202,12 +207,18 @@ impl LayeredGround {
     /// by every bin: J_0 was a third of the cost at 100 m.
     pub fn velocity_per_force_grid(&self, d_omega: f64, n: usize, r: f64) -> Vec<Complex64> {
         let table = self.path_nodes(d_omega * n.saturating_sub(1) as f64, r);
-        crate::model::adaptive::sample_smooth_above(n, d_omega, GRID_TOLERANCE, GRID_FLOOR, |w| {
-            if w == 0.0 {
-                return Complex64::new(0.0, 0.0);
-            }
-            -Complex64::new(0.0, w) * self.displacement_with(w, r, table.as_ref())
-        })
+        crate::model::adaptive::sample_smooth_high_order(
+            n,
+            d_omega,
+            GRID_TOLERANCE,
+            GRID_FLOOR,
+            |w| {
+                if w == 0.0 {
+                    return Complex64::new(0.0, 0.0);
+                }
+                -Complex64::new(0.0, w) * self.displacement_with(w, r, table.as_ref())
+            },
+        )
     }
 
     /// The table of the lifted path's regular nodes at distance r up to the

@@ -212,9 +212,9 @@ impl SurfaceSystem {
         let Some(last) = self.layers.len().checked_sub(1) else {
             // The half space alone: σ_zz = load, σ_xz = 0 on its two amplitudes.
             let mut m = Block::<2, 3>::zero();
-            for j in 0..2 {
-                m.set(0, j, below[j][2]);
-                m.set(1, j, below[j][3]);
+            for (j, st) in below.iter().enumerate() {
+                m.set(0, j, st[2]);
+                m.set(1, j, st[3]);
             }
             m.set(0, 2, self.load());
             return match solve_small(&mut m) {
@@ -229,8 +229,8 @@ impl SurfaceSystem {
         for i in 0..4 {
             m.set(i, 0, -below[0][i]);
             m.set(i, 1, -below[1][i]);
-            for j in 0..4 {
-                m.set(i, 2 + j, bottom[j][i]);
+            for (j, st) in bottom.iter().enumerate() {
+                m.set(i, 2 + j, st[i]);
             }
         }
         if !eliminate::<4, 6, 2>(&mut m) {
@@ -270,9 +270,9 @@ impl SurfaceSystem {
         // The free surface (σ_zz = load, σ_xz = 0) and the two equations on
         // the top layer.
         let mut m = Block::<4, 5>::zero();
-        for j in 0..4 {
-            m.set(0, j, top[j][2]);
-            m.set(1, j, top[j][3]);
+        for (j, st) in top.iter().enumerate() {
+            m.set(0, j, st[2]);
+            m.set(1, j, st[3]);
         }
         for r in 0..2 {
             m.re[2 + r][..4].copy_from_slice(&c.re[r]);
@@ -446,8 +446,8 @@ fn solve_small<const R: usize, const C: usize>(m: &mut Block<R, C>) -> Option<[C
     let mut x = [Complex64::new(0.0, 0.0); R];
     for i in (0..R).rev() {
         let mut s = m.get(i, R);
-        for j in i + 1..R {
-            s -= m.get(i, j) * x[j];
+        for (j, xj) in x.iter().enumerate().skip(i + 1) {
+            s -= m.get(i, j) * xj;
         }
         x[i] = s * recip(m.get(i, i));
     }
