@@ -170,31 +170,147 @@ pub const LEAKAGE: &str = "window leakage";
 /// Linear, and cheap where most bins are low: only a maximum at least
 /// `min_prominence` × max(y) high can pass, and only points that high can
 /// end its walk to a base, so the monotonic stack (see `bases`, the oracle)
-/// holds those points alone (`tall_bases`); the others enter as running
-/// minima. The same peaks as the stack over every point
+/// holds those points alone ([`TallPoints`]); the others enter as the
+/// minima of the gaps between them. The same peaks as the stack over every point
 /// (`find_peaks_every_base`, tested).
 pub fn find_peaks(x: &[f64], y: &[f64], min_prominence: f64, limit: usize) -> Vec<Peak> {
+    find_peaks_below(x, y, largest(y), min_prominence, limit)
+}
+
+/// [`find_peaks`] given max(0, y...) (NaN skipped), `max`.
+fn find_peaks_below(
+    x: &[f64],
+    y: &[f64],
+    max: f64,
+    min_prominence: f64,
+    limit: usize,
+) -> Vec<Peak> {
     let n = y.len();
-    let max = largest(y);
     if n == 0 || max <= 0.0 {
         return Vec::new();
     }
     let floor = min_prominence * max;
-    let candidates = plateau_maxima(y, floor);
-    let left = tall_bases(y, floor, 0..n, 0, candidates.iter().map(|c| c.0));
-    let right = tall_bases(
-        y,
-        floor,
-        (0..n).rev(),
-        n - 1,
-        candidates.iter().rev().map(|c| c.1),
-    );
+    let tall = TallPoints::new(y, floor);
+    let candidates = tall.plateau_maxima(y);
+    let left = tall.bases(y, true, candidates.iter().map(|c| c.0));
+    let right = tall.bases(y, false, candidates.iter().rev().map(|c| c.1));
     let prominences = candidates
         .iter()
         .zip(&left)
         .zip(right.iter().rev())
         .map(|((&(i, _), l), r)| (i, y[i] - l.max(*r)));
     strongest(x, y, prominences, floor, limit)
+}
+
+/// The points of y at least `floor` high (the only ones a peak that can
+/// pass, or the walk to its base, stops at), in order, and the minimum of
+/// the lower points in each gap between them (NaN skipped; +∞ for an empty
+/// gap): `gap_min[t]` before `index[t]`, the last one after the last point.
+/// Found four points at a time where all four are low (most of a spectrum
+/// lies far below its peaks), the gap's minimum by a tree of comparisons
+/// (the minimum does not round: any order gives the same number).
+struct TallPoints {
+    index: Vec<usize>,
+    gap_min: Vec<f64>,
+}
+
+impl TallPoints {
+    fn new(y: &[f64], floor: f64) -> Self {
+        // NaN as +∞, so that the tree's order does not matter.
+        let low = |v: f64| if v < f64::INFINITY { v } else { f64::INFINITY };
+        let less = |a: f64, b: f64| if b < a { b } else { a };
+        let mut index = Vec::new();
+        let mut gap_min = Vec::new();
+        let mut between = f64::INFINITY;
+        let mut i = 0;
+        while i < y.len() {
+            if let Some(c) = y.get(i..i + 4) {
+                // `!(v >= floor)`: below it, or NaN.
+                if !(c[0] >= floor) && !(c[1] >= floor) && !(c[2] >= floor) && !(c[3] >= floor) {
+                    let m = less(less(low(c[0]), low(c[1])), less(low(c[2]), low(c[3])));
+                    between = less(between, m);
+                    i += 4;
+                    continue;
+                }
+            }
+            let v = y[i];
+            if v >= floor {
+                index.push(i);
+                gap_min.push(between);
+                between = f64::INFINITY;
+            } else {
+                between = less(between, low(v));
+            }
+            i += 1;
+        }
+        gap_min.push(between);
+        TallPoints { index, gap_min }
+    }
+
+    /// [`plateau_maxima`] of the tall points (a plateau of tall points is
+    /// all tall, and no lower point can be a maximum that passes).
+    fn plateau_maxima(&self, y: &[f64]) -> Vec<(usize, usize)> {
+        let n = y.len();
+        let mut out = Vec::new();
+        // The end of the last plateau seen: its points are not starts.
+        let mut past = 0;
+        for &i in &self.index {
+            if i < past {
+                continue;
+            }
+            let mut j = i;
+            while j + 1 < n && y[j + 1] == y[i] {
+                j += 1;
+            }
+            let left_lower = i == 0 || y[i - 1] < y[i];
+            let right_lower = j + 1 == n || y[j + 1] < y[i];
+            if left_lower && right_lower && y[i] > 0.0 {
+                out.push((i, j));
+            }
+            past = j + 1;
+        }
+        out
+    }
+
+    /// The bases on one side (`forward`: the left bases, in order; else the
+    /// right ones, from the end) at the indices `wanted` (in that order),
+    /// each a tall point: the monotonic stack of the tall points, each gap
+    /// entering as its minimum (as [`bases`], the oracle, over every point).
+    fn bases(&self, y: &[f64], forward: bool, wanted: impl Iterator<Item = usize>) -> Vec<f64> {
+        let mut wanted = wanted.peekable();
+        let mut out = Vec::new();
+        let mut stack: Vec<(f64, f64)> = Vec::new();
+        let m = self.index.len();
+        let edge = if forward { 0 } else { y.len() - 1 };
+        for step in 0..m {
+            let Some(&next) = wanted.peek() else { break };
+            // The point and the gap on the side already walked.
+            let (i, between) = if forward {
+                (self.index[step], self.gap_min[step])
+            } else {
+                (self.index[m - 1 - step], self.gap_min[m - step])
+            };
+            let mut low = y[i].min(between);
+            while let Some(&(h, lm)) = stack.last() {
+                if h > y[i] {
+                    break;
+                }
+                low = low.min(lm);
+                stack.pop();
+            }
+            if i == next {
+                // No higher point on this side: at the very edge the base is 0.
+                out.push(if stack.is_empty() && i == edge {
+                    0.0
+                } else {
+                    low
+                });
+                wanted.next();
+            }
+            stack.push((y[i], low));
+        }
+        out
+    }
 }
 
 /// The peaks at (index, prominence) whose prominence reaches `floor`,
@@ -222,7 +338,9 @@ fn strongest(
 
 /// The plateaus (first, last index) that are local maxima, above 0 and at
 /// least `floor` high: a plateau counts once; an end point is a maximum
-/// when it is higher than its neighbour.
+/// when it is higher than its neighbour (over every point: the oracle of
+/// [`TallPoints::plateau_maxima`]).
+#[cfg(test)]
 fn plateau_maxima(y: &[f64], floor: f64) -> Vec<(usize, usize)> {
     let n = y.len();
     let mut out = Vec::new();
@@ -244,69 +362,48 @@ fn plateau_maxima(y: &[f64], floor: f64) -> Vec<(usize, usize)> {
     out
 }
 
-/// The bases of `bases` on one side (`order`: forward for the left base, backward
-/// for the right; `edge` the first index of `order`) at the indices
-/// `wanted` (in `order`'s order), every one at least `floor` high: the
-/// monotonic stack holds only the points at least `floor` high, since no
-/// lower point can be higher than a wanted one; the points between enter
-/// as the running minimum `low`.
-fn tall_bases(
-    y: &[f64],
-    floor: f64,
-    order: impl Iterator<Item = usize>,
-    edge: usize,
-    wanted: impl Iterator<Item = usize>,
-) -> Vec<f64> {
-    let mut wanted = wanted.peekable();
-    let mut out = Vec::new();
-    let mut stack: Vec<(f64, f64)> = Vec::new();
-    let mut between = f64::INFINITY;
-    for i in order {
-        let Some(&next) = wanted.peek() else { break };
-        if y[i] < floor || y[i].is_nan() {
-            // f64::min's NaN test doubles the chain from point to point; a
-            // NaN is skipped by either.
-            between = if y[i] < between { y[i] } else { between };
-            continue;
-        }
-        let mut low = y[i].min(between);
-        between = f64::INFINITY;
-        while let Some(&(h, m)) = stack.last() {
-            if h > y[i] {
-                break;
-            }
-            low = low.min(m);
-            stack.pop();
-        }
-        if i == next {
-            // No higher point on this side: at the very edge the base is 0.
-            out.push(if stack.is_empty() && i == edge {
-                0.0
-            } else {
-                low
-            });
-            wanted.next();
-        }
-        stack.push((y[i], low));
-    }
-    out
-}
-
 /// max(0, y...) with NaN skipped, as `fold(0.0, f64::max)`, in four
 /// independent chains (the maximum does not round, so any order gives the
 /// same number).
 fn largest(y: &[f64]) -> f64 {
+    largest_and_finite(y).0
+}
+
+/// [`crate::model::check::significant_max`] of a slice, the same number, by
+/// the pass [`principal_peaks`] makes (four chains, not one).
+pub fn significant_max_of(y: &[f64]) -> Option<f64> {
+    let max = largest_and_finite(y).1;
+    (max >= crate::model::check::UNDERFLOW).then_some(max)
+}
+
+/// [`largest`], and max(0, |y|...) over the finite y (as
+/// [`crate::model::check::significant_max`] folds it), in one pass.
+fn largest_and_finite(y: &[f64]) -> (f64, f64) {
     let pick = |m: f64, v: f64| if v > m { v } else { m };
+    // |v| where finite, else 0 (NaN and ±∞ compare false).
+    let finite = |v: f64| {
+        if v.abs() < f64::INFINITY {
+            v.abs()
+        } else {
+            0.0
+        }
+    };
     let mut lanes = [0.0f64; 4];
+    let mut finite_lanes = [0.0f64; 4];
     let chunks = y.chunks_exact(4);
     let rest = chunks.remainder();
     for c in chunks {
-        for (m, &v) in lanes.iter_mut().zip(c) {
-            *m = pick(*m, v);
+        for l in 0..4 {
+            lanes[l] = pick(lanes[l], c[l]);
+            finite_lanes[l] = pick(finite_lanes[l], finite(c[l]));
         }
     }
     let m = rest.iter().fold(0.0, |m, &v| pick(m, v));
-    lanes.into_iter().fold(m, pick)
+    let f = rest.iter().fold(0.0, |m, &v| pick(m, finite(v)));
+    (
+        lanes.into_iter().fold(m, pick),
+        finite_lanes.into_iter().fold(f, pick),
+    )
 }
 
 /// [`find_peaks`] with the bases of every point (`bases`) and the maximum
@@ -329,7 +426,7 @@ fn find_peaks_every_base(x: &[f64], y: &[f64], min_prominence: f64, limit: usize
 /// monotonic stack: each entry holds an index and the minimum of y over the
 /// stretch since the previous (strictly higher) entry; a new point pops the
 /// entries not higher than itself and merges their minima. The oracle of
-/// [`tall_bases`] (and itself tested against the walk, `base`).
+/// [`TallPoints`] (and itself tested against the walk, `base`).
 #[cfg(test)]
 fn bases(y: &[f64]) -> (Vec<f64>, Vec<f64>) {
     let pass = |order: &mut dyn Iterator<Item = usize>, edge: usize| {
@@ -418,12 +515,13 @@ pub const REPORT_PROMINENCE: f64 = 0.02;
 /// as peaks.
 pub fn principal_peaks(x: &[f64], y: &[f64], explain: &Explainers, n: usize) -> Vec<Peak> {
     // An underflowed field has no peaks, only rounding noise (or a DC bin).
-    if crate::model::check::significant_max(y.iter().copied()).is_none() {
+    let (max, finite_max) = largest_and_finite(y);
+    if finite_max < crate::model::check::UNDERFLOW {
         return Vec::new();
     }
     let mut seen = Vec::new();
     let mut out = Vec::new();
-    for mut p in find_peaks(x, y, REPORT_PROMINENCE, usize::MAX) {
+    for mut p in find_peaks_below(x, y, max, REPORT_PROMINENCE, usize::MAX) {
         if out.len() >= n {
             break;
         }
@@ -489,9 +587,20 @@ mod tests {
                 .wrapping_add(1442695040888963407);
             (state >> 60) as f64
         };
-        for len in [1, 2, 3, 10, 200, 2001] {
-            for _ in 0..20 {
-                let y: Vec<f64> = (0..len).map(|_| rand()).collect();
+        for len in [1, 2, 3, 5, 10, 200, 2001] {
+            for trial in 0..40 {
+                // Every other trial mostly low, with rare tall points (a
+                // spectrum's shape: long gaps between the peaks).
+                let y: Vec<f64> = (0..len)
+                    .map(|_| {
+                        let v = rand();
+                        if trial % 2 == 1 && v < 14.0 {
+                            v / 16.0
+                        } else {
+                            v
+                        }
+                    })
+                    .collect();
                 let x: Vec<f64> = (0..len).map(|i| i as f64 * 0.1).collect();
                 for share in [0.0, 0.02, 0.3, 0.6, 0.9, 1.0] {
                     assert_eq!(
@@ -526,9 +635,32 @@ mod tests {
             (0..2001).map(|i| ((i * 7919) % 1013) as f64).collect(),
             vec![f64::NAN; 5],
             vec![-0.0, 0.0, f64::INFINITY],
+            vec![
+                -5.0,
+                2.0,
+                f64::NEG_INFINITY,
+                1e-320,
+                3.0,
+                f64::INFINITY,
+                -7.5,
+            ],
         ] {
             let fold = y.iter().cloned().fold(0.0, f64::max);
             assert_eq!(largest(&y).to_bits(), fold.to_bits(), "{y:?}");
+            // significant_max's fold.
+            let finite = y
+                .iter()
+                .filter(|v| v.is_finite())
+                .fold(0.0_f64, |m, v| m.max(v.abs()));
+            assert_eq!(
+                largest_and_finite(&y).1.to_bits(),
+                finite.to_bits(),
+                "{y:?}"
+            );
+            assert_eq!(
+                significant_max_of(&y),
+                crate::model::check::significant_max(y.iter().copied())
+            );
         }
     }
 

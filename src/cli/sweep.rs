@@ -581,7 +581,8 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
         // together, sweep::run_cases_with), each with its heat-map row if
         // its map keeps it (pooled in the workers: 1200 logarithms a row),
         // back in case order after.
-        type Done = (Result<sweep::Outcome>, Option<Vec<f32>>);
+        // With it, whether |v_z| has underflowed (also in the workers).
+        type Done = (Result<sweep::Outcome>, Option<Vec<f32>>, bool);
         let groups = sweep::lane_groups(&batch, combos);
         let done: Vec<Vec<(usize, Done)>> = pool.install(|| {
             groups
@@ -604,7 +605,10 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
                                 Ok(o) if keeps_row(c) => Some(pooled_db(&o.velocity)),
                                 _ => None,
                             };
-                            (pos, (o, row))
+                            let underflowed = o.as_ref().is_ok_and(|o| {
+                                seisig::peaks::significant_max_of(&o.velocity).is_none()
+                            });
+                            (pos, (o, row, underflowed))
                         })
                         .collect()
                 })
@@ -614,11 +618,9 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
         for (pos, d) in done.into_iter().flatten() {
             outcomes[pos] = Some(d);
         }
-        for (o, row) in outcomes.into_iter().flatten() {
+        for (o, row, low) in outcomes.into_iter().flatten() {
             let o = o?;
-            if seisig::model::check::significant_max(o.velocity.iter().copied()).is_none() {
-                underflowed += 1;
-            }
+            underflowed += usize::from(low);
             peaks_buf.clear();
             sweep::peak_rows(&o, &mut peaks_buf);
             peaks_out

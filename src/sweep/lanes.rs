@@ -12,8 +12,8 @@
 //! takes the same branch: the sinc of the edge pulses by a per-lane select
 //! of the two forms, the whole pulse near resonance and the Dirichlet kernel
 //! near a harmonic (rare bins) by the scalar functions for that lane, the
-//! exact phasor anchors every [`ANCHOR`] bins by the scalar `sin`/`cos` per
-//! lane. The vector type is a plain `[f64; 4]` whose loops LLVM compiles to
+//! exact phasor anchors every [`ANCHOR`] bins by the phasors' own sine and
+//! cosine ([`sin_cos_lanes`]), four lanes at once. The vector type is a plain `[f64; 4]` whose loops LLVM compiles to
 //! ymm instructions inside [`kernel_avx2`], but for the select and the
 //! square root, which it would turn into a branch and a scalar division or
 //! root per lane: those are AVX intrinsics ([`Ops`]). Without AVX2 (or off
@@ -22,7 +22,7 @@
 
 use num_complex::Complex64;
 
-use crate::model::phasor::ANCHOR;
+use crate::model::phasor::{sin_cos_lanes, ANCHOR};
 use crate::model::pipeline::{magnitude, FixedStages};
 use crate::model::track_input::{
     dirichlet, whole_pulse, WholePulses, DIRICHLET_FROM, RESONANCE_BAND, SINC_SERIES_BELOW,
@@ -289,10 +289,15 @@ impl PhasorLanes {
         }
     }
 
-    /// The exact phasor at bin k.
+    /// The exact phasor at bin k ([`crate::model::phasor::unit`]'s, the
+    /// four lanes at once).
     #[inline(always)]
     fn anchor(&self, k: usize) -> C4 {
-        C4::from_fn(|l| Complex64::from_polar(1.0, self.angle_step[l] * k as f64))
+        let (sin, cos) = sin_cos_lanes(self.angle_step.map(|a| a * k as f64));
+        C4 {
+            re: F4(cos),
+            im: F4(sin),
+        }
     }
 }
 
