@@ -420,21 +420,33 @@ fn spill_error(dir: &Path, e: impl std::fmt::Display) -> Error {
 /// Max-pool |v_z| to at most MAP_COLS columns, in dB re 1 (m/s)/Hz.
 fn pooled_db(v: &[f64]) -> Vec<f32> {
     let cols = v.len().clamp(1, MAP_COLS);
-    (0..cols)
-        .map(|c| {
-            let (a, b) = (
-                c * v.len() / cols,
-                ((c + 1) * v.len() / cols).max(c * v.len() / cols + 1),
-            );
-            let m = v[a..b.min(v.len())].iter().cloned().fold(0.0, f64::max);
-            // An underflowed level is no level (drawn at the floor).
-            if m >= seisig::model::check::UNDERFLOW {
-                (20.0 * m.log10()) as f32
-            } else {
-                f32::NEG_INFINITY
+    // Column c pools the bins from ⌊c n / cols⌋ to the next column's start
+    // (at least one bin): the starts by a running quotient and remainder,
+    // not two integer divisions a column.
+    let (step, extra) = (v.len() / cols, v.len() % cols);
+    let (mut start, mut rest) = (0, 0);
+    let pooled: Vec<f64> = (0..cols)
+        .map(|_| {
+            let a = start;
+            start += step;
+            rest += extra;
+            if rest >= cols {
+                rest -= cols;
+                start += 1;
             }
+            let b = start.max(a + 1).min(v.len());
+            v[a..b].iter().cloned().fold(0.0, f64::max)
         })
-        .collect()
+        .collect();
+    let mut levels = vec![0.0; cols];
+    heatmap::levels_db(&pooled, &mut levels);
+    // An underflowed level is no level (drawn at the floor).
+    for (level, &m) in levels.iter_mut().zip(&pooled) {
+        if !(m >= seisig::model::check::UNDERFLOW) {
+            *level = f32::NEG_INFINITY;
+        }
+    }
+    levels
 }
 
 /// Run `seisig sweep`.
@@ -1031,6 +1043,54 @@ mod tests {
         assert_eq!(precomputed_combos(100, 2001), 100);
         assert_eq!(precomputed_combos(1_000_000, 2001), 0);
         assert_eq!(precomputed_combos(usize::MAX, usize::MAX), 0);
+    }
+
+    /// The pooled levels are those of the former code, bit for bit: columns
+    /// by two divisions each, libm's logarithm (the oracle), on rows of
+    /// random levels over 60 decades with zeros and underflowed bins.
+    #[test]
+    fn pooled_levels_are_the_divisions_and_libm_s() {
+        let oracle = |v: &[f64]| -> Vec<f32> {
+            let cols = v.len().clamp(1, MAP_COLS);
+            (0..cols)
+                .map(|c| {
+                    let (a, b) = (
+                        c * v.len() / cols,
+                        ((c + 1) * v.len() / cols).max(c * v.len() / cols + 1),
+                    );
+                    let m = v[a..b.min(v.len())].iter().cloned().fold(0.0, f64::max);
+                    if m >= seisig::model::check::UNDERFLOW {
+                        (20.0 * m.log10()) as f32
+                    } else {
+                        f32::NEG_INFINITY
+                    }
+                })
+                .collect()
+        };
+        let mut state = 11u64;
+        let mut rand = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for n in [0, 1, 2, 5, 7, 1199, 1200, 1201, 2001, 2400, 4001, 10_007] {
+            let v: Vec<f64> = (0..n)
+                .map(|i| match i % 97 {
+                    0 => 0.0,
+                    1 => 1e-305,
+                    _ => 10f64.powf(-50.0 + 60.0 * rand()),
+                })
+                .collect();
+            let (got, want) = (pooled_db(&v), oracle(&v));
+            assert_eq!(got.len(), want.len());
+            assert!(
+                got.iter()
+                    .zip(&want)
+                    .all(|(a, b)| a.to_bits() == b.to_bits()),
+                "{n} bins"
+            );
+        }
     }
 
     fn sweep_args(line: &str, out: &Path) -> SweepArgs {

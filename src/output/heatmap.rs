@@ -121,6 +121,105 @@ impl LevelRows for InMemory<'_> {
     }
 }
 
+/// `(20.0 * m.log10()) as f32`, bit for bit, for the heat maps' 1200
+/// levels a row: 20·log10 m by fdlibm's `log` (its reduction to [√½, √2)
+/// and polynomial, without branches, four values at once in a vector where
+/// the processor has AVX2) times 1/ln 10, within a few ulps of libm's
+/// value; where that is within 1e-12 relative (plus 1e-12 dB) of a point
+/// halfway between two f32, so that the two could round apart (about one
+/// value in 10^5), and for m not a positive normal finite number, libm's
+/// own. `out` as long as `m`.
+pub fn levels_db(m: &[f64], out: &mut [f32]) {
+    assert_eq!(m.len(), out.len(), "levels_db: lengths");
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: AVX2 is present, checked just above.
+        return unsafe { levels_db_avx2(m, out) };
+    }
+    levels_db_lanes(m, out);
+}
+
+/// [`levels_db`] compiled for AVX2.
+///
+/// # Safety
+/// The processor must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn levels_db_avx2(m: &[f64], out: &mut [f32]) {
+    levels_db_lanes(m, out);
+}
+
+/// libm's level. Not inlined: LLVM takes `log10` for a pure function and,
+/// inlined, computed it in every lane and selected.
+#[cold]
+#[inline(never)]
+fn libm_level(m: f64) -> f32 {
+    (20.0 * m.log10()) as f32
+}
+
+#[inline(always)]
+fn levels_db_lanes(m: &[f64], out: &mut [f32]) {
+    let libm = libm_level;
+    let mut chunks = m.chunks_exact(4);
+    let mut outs = out.chunks_exact_mut(4);
+    for (c, o) in (&mut chunks).zip(&mut outs) {
+        let c: [f64; 4] = [c[0], c[1], c[2], c[3]];
+        let (level, sure) = level_db_lanes(c);
+        for l in 0..4 {
+            o[l] = if sure[l] { level[l] } else { libm(c[l]) };
+        }
+    }
+    for (&v, o) in chunks.remainder().iter().zip(outs.into_remainder()) {
+        let (level, sure) = level_db_lanes([v]);
+        *o = if sure[0] { level[0] } else { libm(v) };
+    }
+}
+
+/// The level of each lane by fdlibm's `log` (`e_log.c` without its
+/// branches for zero, subnormals, infinity and NaN), and whether it is
+/// libm's for certain (false also where m is not positive, normal and
+/// finite).
+#[inline(always)]
+fn level_db_lanes<const N: usize>(m: [f64; N]) -> ([f32; N], [bool; N]) {
+    const LN2_HI: f64 = 6.93147180369123816490e-01;
+    const LN2_LO: f64 = 1.90821492927058770002e-10;
+    const LG: [f64; 7] = [
+        6.666666666666735130e-01,
+        3.999999999940941908e-01,
+        2.857142874366239149e-01,
+        2.222219843214978396e-01,
+        1.818357216161805012e-01,
+        1.531383769920937332e-01,
+        1.479819860511658591e-01,
+    ];
+    let mut level = [0.0f32; N];
+    let mut sure = [false; N];
+    for l in 0..N {
+        let bits = m[l].to_bits();
+        let mantissa = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
+        // The mantissa into [√½, √2): halved (and the exponent one up)
+        // above √2, by masks (no branch).
+        let up = 0u64.wrapping_sub(u64::from(mantissa > std::f64::consts::SQRT_2));
+        let x = f64::from_bits((mantissa.to_bits() & !up) | ((0.5 * mantissa).to_bits() & up));
+        let k = ((bits >> 52) as i64 - 1023) as f64 + f64::from_bits(1f64.to_bits() & up);
+        let f = x - 1.0;
+        let s = f / (2.0 + f);
+        let z = s * s;
+        let w = z * z;
+        let t1 = w * (LG[1] + w * (LG[3] + w * LG[5]));
+        let t2 = z * (LG[0] + w * (LG[2] + w * (LG[4] + w * LG[6])));
+        let r = t2 + t1;
+        let hfsq = 0.5 * f * f;
+        let ln = k * LN2_HI - ((hfsq - (s * (hfsq + r) + k * LN2_LO)) - f);
+        let a = 20.0 * ln * std::f64::consts::LOG10_E;
+        let slack = a.abs() * 1e-12 + 1e-12;
+        let (low, high) = ((a - slack) as f32, (a + slack) as f32);
+        level[l] = low;
+        sure[l] = low == high && m[l] >= f64::MIN_POSITIVE && m[l] < f64::INFINITY;
+    }
+    (level, sure)
+}
+
 /// The largest finite value, `f32::MIN` when there is none (the colour
 /// scale's top; the fold of any order of the same values gives the same).
 pub fn largest_finite(levels: &[f32]) -> f32 {
@@ -446,6 +545,76 @@ fn nearest(xs: &[f64], x: f64) -> usize {
 
 #[cfg(test)]
 mod tests {
+    /// One level by [`levels_db`].
+    fn level_db(m: f64) -> f32 {
+        let mut out = [0.0];
+        levels_db(&[m], &mut out);
+        out[0]
+    }
+
+    /// The level of one lane, None where it goes to libm.
+    fn level_db_near(m: f64) -> Option<f32> {
+        let (level, sure) = level_db_lanes([m]);
+        sure[0].then_some(level[0])
+    }
+
+    /// `levels_db` is libm's level rounded to f32, bit for bit: over 22
+    /// decades of |v_z| at random, at whole and half decibels, and at the
+    /// f64 values nearest the midpoints between neighbouring f32 levels
+    /// (where the slack sends it to libm), and at the edges.
+    #[test]
+    fn level_db_is_libm_s_level() {
+        let libm = |m: f64| (20.0 * m.log10()) as f32;
+        let mut state = 3u64;
+        let mut rand = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut ms: Vec<f64> = (0..300_000)
+            .map(|_| 10f64.powf(-300.0 + 310.0 * rand()))
+            .collect();
+        ms.extend((-600..=200).map(|d| 10f64.powf(d as f64 / 40.0)));
+        let random = ms.len();
+        let fallbacks = ms.iter().filter(|&&m| level_db_near(m).is_none()).count();
+        assert!(
+            fallbacks * 10_000 < random,
+            "{fallbacks} of {random} by libm"
+        );
+        let mut at_midpoints = 0;
+        for _ in 0..20_000 {
+            let v = (-400.0 + 500.0 * rand()) as f32;
+            let next = f32::from_bits(v.to_bits() + 1);
+            let m = 10f64.powf(0.5 * (v as f64 + next as f64) / 20.0);
+            for m in [m, m.next_down(), m.next_up()] {
+                at_midpoints += usize::from(level_db_near(m).is_none());
+                ms.push(m);
+            }
+        }
+        // The midpoints do go to libm.
+        assert!(at_midpoints > 50_000, "{at_midpoints}");
+        ms.extend([1.0, 0.5, 2.0, 1e-300, f64::MIN_POSITIVE, 1e300, f64::MAX]);
+        ms.extend([0.0, 1e-310, f64::INFINITY, f64::NAN]);
+        for m in &ms {
+            assert_eq!(level_db(*m).to_bits(), libm(*m).to_bits(), "{m:e}");
+        }
+        // Four at a time (and a remainder), as one at a time.
+        let mut out = vec![0.0; ms.len()];
+        levels_db(&ms, &mut out);
+        assert!(ms
+            .iter()
+            .zip(&out)
+            .all(|(&m, o)| o.to_bits() == libm(m).to_bits()));
+        // The sure levels are those of the true 20·log10 m, to f32's 2^-24.
+        for m in [1e-250, 3.7e-9, 0.9, 1.7, 42.0, 1e200] {
+            let a = level_db_near(m).unwrap() as f64;
+            let b = 20.0 * m.log10();
+            // (a is rounded to f32 here: 2^-24 relative.)
+            assert!((a - b).abs() <= 6e-8 * b.abs(), "{m}: {a} {b}");
+        }
+    }
+
     use super::*;
 
     /// No finite (or non-finite) axis or level can hang the raster, the
