@@ -578,7 +578,6 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
     let fixed: Vec<FixedStages> = (0..precomputed_combos(combos, bins))
         .map(|i| sweep::scenario_for(&p.base, &grid.case(i)).map(|sc| sc.fixed_stages()))
         .collect::<Result<_>>()?;
-    let mut peaks_buf = Vec::new();
     let mut underflowed = 0usize;
     let mut progress = Progress::new(here, !std::io::stderr().is_terminal());
     let mut indices = grid.indices(p.shard);
@@ -593,8 +592,15 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
         // together, sweep::run_cases_with), each with its heat-map row if
         // its map keeps it (pooled in the workers: 1200 logarithms a row),
         // back in case order after.
-        // With it, whether |v_z| has underflowed (also in the workers).
-        type Done = (Result<sweep::Outcome>, Option<Vec<f32>>, bool);
+        // With it (also in the workers) the row's top level, whether |v_z|
+        // has underflowed, and the case's rows of peaks.csv: the thread that
+        // writes, while the workers wait, only writes.
+        type Done = (
+            Result<sweep::Outcome>,
+            Option<(Vec<f32>, f32)>,
+            bool,
+            Vec<u8>,
+        );
         let groups = sweep::lane_groups(&batch, combos);
         let done: Vec<Vec<(usize, Done)>> = pool.install(|| {
             groups
@@ -614,13 +620,21 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
                         .zip(cases.iter().zip(outcomes))
                         .map(|(&pos, (c, o))| {
                             let row = match &o {
-                                Ok(o) if keeps_row(c) => Some(pooled_db(&o.velocity)),
+                                Ok(o) if keeps_row(c) => {
+                                    let row = pooled_db(&o.velocity);
+                                    let top = heatmap::largest_finite(&row);
+                                    Some((row, top))
+                                }
                                 _ => None,
                             };
                             let underflowed = o.as_ref().is_ok_and(|o| {
                                 seisig::peaks::significant_max_of(&o.velocity).is_none()
                             });
-                            (pos, (o, row, underflowed))
+                            let mut peak_bytes = Vec::new();
+                            if let Ok(o) = &o {
+                                sweep::peak_rows(o, &mut peak_bytes);
+                            }
+                            (pos, (o, row, underflowed, peak_bytes))
                         })
                         .collect()
                 })
@@ -630,24 +644,22 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
         for (pos, d) in done.into_iter().flatten() {
             outcomes[pos] = Some(d);
         }
-        for (o, row, low) in outcomes.into_iter().flatten() {
+        for (o, row, low, peak_bytes) in outcomes.into_iter().flatten() {
             let o = o?;
             underflowed += usize::from(low);
-            peaks_buf.clear();
-            sweep::peak_rows(&o, &mut peaks_buf);
             peaks_out
-                .write_all(&peaks_buf)
+                .write_all(&peak_bytes)
                 .map_err(|e| werr(&peaks_path, e))?;
             if let Some(((tmp, path), buf)) = &mut spectra {
                 buf.clear();
                 sweep::spectra_rows(&o, buf);
                 tmp.write_all(buf).map_err(|e| werr(path, e))?;
             }
-            if let (Some(map), Some(row), Some(spill)) =
+            if let (Some(map), Some((row, top)), Some(spill)) =
                 (maps.get_mut(o.case.index % combos), row, &mut spill)
             {
                 map.rows.push((o.case.speed_m_s, spill.push(&row)?));
-                map.top = map.top.max(heatmap::largest_finite(&row));
+                map.top = map.top.max(top);
             }
         }
         bar.inc(batch.len() as u64);
@@ -685,7 +697,8 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
             row: Vec::new(),
         };
         let path = args.out.join(name);
-        let png = heatmap::render_png_from(&map, &mut rows)?;
+        // In the sweep's pool: its raster is coloured in parallel.
+        let png = pool.install(|| heatmap::render_png_from(&map, &mut rows))?;
         staged.push(atomic::stage_file(&path, &png)?);
         map_paths.push(path);
     }

@@ -4,6 +4,7 @@
 
 use plotters::element::BitMapElement;
 use plotters::prelude::*;
+use rayon::prelude::*;
 
 use super::plot::{axis_range, fitted_size, FAMILY};
 use crate::{Error, Result};
@@ -449,22 +450,38 @@ fn raster(
         })
         .collect();
     let line = pw * 3;
-    let mut raster = vec![0u8; line * ph];
+    // The levels of each pixel row that shows another map row than the one
+    // above (read in order, one row at a time); the others copy that one.
     let mut shown: Option<usize> = None;
+    let mut own: Vec<Option<Vec<f32>>> = Vec::with_capacity(ph);
     for py in 0..ph {
         let v = vmax - (py as f64 + 0.5) / ph as f64 * (vmax - vmin);
         let row = nearest(rows, v);
-        let at = py * line;
         if shown == Some(row) {
-            raster.copy_within(at - line..at, at);
+            own.push(None);
             continue;
         }
         shown = Some(row);
         let values = levels.row(row)?;
-        for (px, &bin) in bins.iter().enumerate() {
-            let level = values.get(bin).copied().unwrap_or(f32::NEG_INFINITY);
-            let i = at + px * 3;
-            raster[i..i + 3].copy_from_slice(&viridis_bytes((level - bottom) / span));
+        own.push(Some(
+            bins.iter()
+                .map(|&bin| values.get(bin).copied().unwrap_or(f32::NEG_INFINITY))
+                .collect(),
+        ));
+    }
+    // The colours, pixel rows in parallel (the thread pool in force).
+    let mut raster = vec![0u8; line * ph];
+    raster
+        .par_chunks_mut(line)
+        .zip(own.par_iter())
+        .for_each(|(pixels, levels)| {
+            for (px, &level) in levels.iter().flatten().enumerate() {
+                pixels[px * 3..px * 3 + 3].copy_from_slice(&viridis_bytes((level - bottom) / span));
+            }
+        });
+    for py in 1..ph {
+        if own[py].is_none() {
+            raster.copy_within((py - 1) * line..py * line, py * line);
         }
     }
     Ok(raster)
