@@ -219,14 +219,15 @@ impl TallPoints {
         // NaN as +∞, so that the tree's order does not matter.
         let low = |v: f64| if v < f64::INFINITY { v } else { f64::INFINITY };
         let less = |a: f64, b: f64| if b < a { b } else { a };
+        let tall = |v: f64| v >= floor;
         let mut index = Vec::new();
         let mut gap_min = Vec::new();
         let mut between = f64::INFINITY;
         let mut i = 0;
         while i < y.len() {
             if let Some(c) = y.get(i..i + 4) {
-                // `!(v >= floor)`: below it, or NaN.
-                if !(c[0] >= floor) && !(c[1] >= floor) && !(c[2] >= floor) && !(c[3] >= floor) {
+                // Not tall: below the floor, or NaN.
+                if !tall(c[0]) && !tall(c[1]) && !tall(c[2]) && !tall(c[3]) {
                     let m = less(less(low(c[0]), low(c[1])), less(low(c[2]), low(c[3])));
                     between = less(between, m);
                     i += 4;
@@ -234,7 +235,7 @@ impl TallPoints {
                 }
             }
             let v = y[i];
-            if v >= floor {
+            if tall(v) {
                 index.push(i);
                 gap_min.push(between);
                 between = f64::INFINITY;

@@ -442,7 +442,8 @@ fn pooled_db(v: &[f64]) -> Vec<f32> {
     heatmap::levels_db(&pooled, &mut levels);
     // An underflowed level is no level (drawn at the floor).
     for (level, &m) in levels.iter_mut().zip(&pooled) {
-        if !(m >= seisig::model::check::UNDERFLOW) {
+        // (m is a maximum from 0: never NaN.)
+        if m < seisig::model::check::UNDERFLOW {
             *level = f32::NEG_INFINITY;
         }
     }

@@ -30,6 +30,12 @@ pub struct Phasors {
 /// exact); beyond it, and for NaN or infinity, libm's `sin_cos`.
 pub const REDUCED_BELOW: f64 = 1.0e6;
 
+/// Whether [`sin_cos_lanes`] reduces x itself (false for NaN and ±∞).
+#[inline(always)]
+fn reduced(x: f64) -> bool {
+    x.abs() < REDUCED_BELOW
+}
+
 /// e^{i·angle} = cos + i sin by [`sin_cos_lanes`] (one lane).
 #[inline]
 pub fn unit(angle: f64) -> Complex64 {
@@ -47,9 +53,10 @@ pub fn unit(angle: f64) -> Complex64 {
 /// Rust never contracts a·b + c). Within 1 ulp of the true values plus
 /// 1e-20 absolute (the reduction's π/2 to 86 bits), tested against libm.
 #[inline(always)]
+#[allow(clippy::excessive_precision)] // fdlibm's constants as it prints them
 pub fn sin_cos_lanes<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
     // fdlibm's constants (e_rem_pio2.c, k_sin.c, k_cos.c).
-    const INV_PIO2: f64 = 6.36619772367581382433e-01;
+    const INV_PIO2: f64 = std::f64::consts::FRAC_2_PI;
     const PIO2_1: f64 = 1.57079632673412561417e+00; // first 33 bits of π/2
     const PIO2_1T: f64 = 6.07710050650619224932e-11; // π/2 − PIO2_1
     const S: [f64; 6] = [
@@ -75,7 +82,7 @@ pub fn sin_cos_lanes<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
     let mut far = false;
     for l in 0..N {
         let x = x[l];
-        far |= !(x.abs() < REDUCED_BELOW);
+        far |= !reduced(x);
         let shifted = x * INV_PIO2 + TO_INT;
         let n = shifted - TO_INT;
         let quadrant = shifted.to_bits();
@@ -116,7 +123,7 @@ pub fn sin_cos_lanes<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
 #[inline(never)]
 fn beyond_reduction<const N: usize>(x: &[f64; N], sin: &mut [f64; N], cos: &mut [f64; N]) {
     for l in 0..N {
-        if !(x[l].abs() < REDUCED_BELOW) {
+        if !reduced(x[l]) {
             (sin[l], cos[l]) = x[l].sin_cos();
         }
     }
@@ -254,7 +261,7 @@ mod tests {
             let (s, c) = sin_cos_lanes([x]);
             let (s, c) = (s[0], c[0]);
             let (ls, lc) = x.sin_cos();
-            if !(x.abs() < REDUCED_BELOW) {
+            if !reduced(x) {
                 assert!(
                     s.to_bits() == ls.to_bits() && c.to_bits() == lc.to_bits(),
                     "{x}"

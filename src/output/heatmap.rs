@@ -181,6 +181,7 @@ fn levels_db_lanes(m: &[f64], out: &mut [f32]) {
 /// libm's for certain (false also where m is not positive, normal and
 /// finite).
 #[inline(always)]
+#[allow(clippy::excessive_precision)] // fdlibm's constants as it prints them
 fn level_db_lanes<const N: usize>(m: [f64; N]) -> ([f32; N], [bool; N]) {
     const LN2_HI: f64 = 6.93147180369123816490e-01;
     const LN2_LO: f64 = 1.90821492927058770002e-10;
@@ -479,8 +480,8 @@ fn raster(
                 pixels[px * 3..px * 3 + 3].copy_from_slice(&viridis_bytes((level - bottom) / span));
             }
         });
-    for py in 1..ph {
-        if own[py].is_none() {
+    for (py, levels) in own.iter().enumerate().skip(1) {
+        if levels.is_none() {
             raster.copy_within((py - 1) * line..py * line, py * line);
         }
     }
