@@ -381,13 +381,11 @@ pub fn significant_max_of(y: &[f64]) -> Option<f64> {
 /// [`crate::model::check::significant_max`] folds it), in one pass.
 fn largest_and_finite(y: &[f64]) -> (f64, f64) {
     let pick = |m: f64, v: f64| if v > m { v } else { m };
-    // |v| where finite, else 0 (NaN and ±∞ compare false).
+    // |v| where finite, else NaN (∞ − ∞ is NaN), which `pick` skips: no
+    // select, so that the chains stay vector maxima.
     let finite = |v: f64| {
-        if v.abs() < f64::INFINITY {
-            v.abs()
-        } else {
-            0.0
-        }
+        let a = v.abs();
+        a + (a - a)
     };
     let mut lanes = [0.0f64; 4];
     let mut finite_lanes = [0.0f64; 4];
