@@ -379,6 +379,7 @@ pub fn significant_max_of(y: &[f64]) -> Option<f64> {
 
 /// [`largest`], and max(0, |y|...) over the finite y (as
 /// [`crate::model::check::significant_max`] folds it), in one pass.
+#[allow(clippy::eq_op)] // a − a: 0, or NaN for ∞ (deliberate)
 fn largest_and_finite(y: &[f64]) -> (f64, f64) {
     let pick = |m: f64, v: f64| if v > m { v } else { m };
     // |v| where finite, else NaN (∞ − ∞ is NaN), which `pick` skips: no

@@ -583,68 +583,63 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
     let mut progress = Progress::new(here, !std::io::stderr().is_terminal());
     let mut indices = grid.indices(p.shard);
     let mut batch: Vec<usize> = Vec::with_capacity(batch_len(bins, keep_spectra));
-    loop {
-        batch.clear();
-        batch.extend(indices.by_ref().take(batch_len(bins, keep_spectra)));
-        if batch.is_empty() {
-            break;
-        }
-        // The cases of one combination go LANES to a group (computed
-        // together, sweep::run_cases_with), each with its heat-map row if
-        // its map keeps it (pooled in the workers: 1200 logarithms a row),
-        // back in case order after.
-        // With it (also in the workers) the row's top level, whether |v_z|
-        // has underflowed, and the case's rows of peaks.csv: the thread that
-        // writes, while the workers wait, only writes.
-        type Done = (
-            Result<sweep::Outcome>,
-            Option<(Vec<f32>, f32)>,
-            bool,
-            Vec<u8>,
-        );
-        let groups = sweep::lane_groups(&batch, combos);
-        let done: Vec<Vec<(usize, Done)>> = pool.install(|| {
-            groups
-                .par_iter()
-                .map_init(Scratch::default, |scratch, group| {
-                    let cases: Vec<Case> = group.iter().map(|&pos| grid.case(batch[pos])).collect();
-                    let outcomes = run_cases_with(
-                        &p.base,
-                        &cases,
-                        fixed.get(batch[group[0]] % combos),
-                        args.peaks,
-                        keep_spectra,
-                        scratch,
-                    );
-                    group
-                        .iter()
-                        .zip(cases.iter().zip(outcomes))
-                        .map(|(&pos, (c, o))| {
-                            let row = match &o {
-                                Ok(o) if keeps_row(c) => {
-                                    let row = pooled_db(&o.velocity);
-                                    let top = heatmap::largest_finite(&row);
-                                    Some((row, top))
-                                }
-                                _ => None,
-                            };
-                            let underflowed = o.as_ref().is_ok_and(|o| {
-                                seisig::peaks::significant_max_of(&o.velocity).is_none()
-                            });
-                            let mut peak_bytes = Vec::new();
-                            if let Ok(o) = &o {
-                                sweep::peak_rows(o, &mut peak_bytes);
+    // The cases of one combination go LANES to a group (computed together,
+    // sweep::run_cases_with), each with its heat-map row if its map keeps
+    // it (pooled in the workers: 1200 logarithms a row), the row's top
+    // level, whether |v_z| has underflowed and the case's rows of
+    // peaks.csv, back in case order after.
+    type Done = (
+        Result<sweep::Outcome>,
+        Option<(Vec<f32>, f32)>,
+        bool,
+        Vec<u8>,
+    );
+    let compute = |batch: &[usize]| -> Vec<Option<Done>> {
+        let groups = sweep::lane_groups(batch, combos);
+        let done: Vec<Vec<(usize, Done)>> = groups
+            .par_iter()
+            .map_init(Scratch::default, |scratch, group| {
+                let cases: Vec<Case> = group.iter().map(|&pos| grid.case(batch[pos])).collect();
+                let outcomes = run_cases_with(
+                    &p.base,
+                    &cases,
+                    fixed.get(batch[group[0]] % combos),
+                    args.peaks,
+                    keep_spectra,
+                    scratch,
+                );
+                group
+                    .iter()
+                    .zip(cases.iter().zip(outcomes))
+                    .map(|(&pos, (c, o))| {
+                        let row = match &o {
+                            Ok(o) if keeps_row(c) => {
+                                let row = pooled_db(&o.velocity);
+                                let top = heatmap::largest_finite(&row);
+                                Some((row, top))
                             }
-                            (pos, (o, row, underflowed, peak_bytes))
-                        })
-                        .collect()
-                })
-                .collect()
-        });
+                            _ => None,
+                        };
+                        let underflowed = o.as_ref().is_ok_and(|o| {
+                            seisig::peaks::significant_max_of(&o.velocity).is_none()
+                        });
+                        let mut peak_bytes = Vec::new();
+                        if let Ok(o) = &o {
+                            sweep::peak_rows(o, &mut peak_bytes);
+                        }
+                        (pos, (o, row, underflowed, peak_bytes))
+                    })
+                    .collect()
+            })
+            .collect();
         let mut outcomes: Vec<Option<Done>> = (0..batch.len()).map(|_| None).collect();
         for (pos, d) in done.into_iter().flatten() {
             outcomes[pos] = Some(d);
         }
+        outcomes
+    };
+    // One batch's outcomes into the streams and the spill, in case order.
+    let mut write = |outcomes: Vec<Option<Done>>| -> Result<()> {
         for (o, row, low, peak_bytes) in outcomes.into_iter().flatten() {
             let o = o?;
             underflowed += usize::from(low);
@@ -663,8 +658,42 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
                 map.top = map.top.max(top);
             }
         }
-        bar.inc(batch.len() as u64);
-        progress.done(batch.len());
+        Ok(())
+    };
+    // Without spectra, a batch is written while the next one is computed
+    // (rayon::join: the writing is one task among the workers'), so the
+    // workers do not wait for the writing; with spectra one batch at a
+    // time (a batch of spectra is tens of MB).
+    let mut pending: Option<Vec<Option<Done>>> = None;
+    loop {
+        batch.clear();
+        batch.extend(indices.by_ref().take(batch_len(bins, keep_spectra)));
+        let written = pending.as_ref().map_or(0, |o| o.len());
+        if batch.is_empty() {
+            if let Some(last) = pending.take() {
+                write(last)?;
+            }
+        } else if keep_spectra {
+            let done = pool.install(|| compute(&batch));
+            write(done)?;
+            bar.inc(batch.len() as u64);
+            progress.done(batch.len());
+            continue;
+        } else {
+            let previous = pending.take();
+            let (done, result) = pool.install(|| {
+                rayon::join(|| compute(&batch), || previous.map_or(Ok(()), &mut write))
+            });
+            result?;
+            pending = Some(done);
+        }
+        if written > 0 {
+            bar.inc(written as u64);
+            progress.done(written);
+        }
+        if batch.is_empty() {
+            break;
+        }
     }
     bar.finish_and_clear();
     if underflowed > 0 {
