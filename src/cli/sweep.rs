@@ -420,21 +420,34 @@ fn spill_error(dir: &Path, e: impl std::fmt::Display) -> Error {
 /// Max-pool |v_z| to at most MAP_COLS columns, in dB re 1 (m/s)/Hz.
 fn pooled_db(v: &[f64]) -> Vec<f32> {
     let cols = v.len().clamp(1, MAP_COLS);
-    (0..cols)
-        .map(|c| {
-            let (a, b) = (
-                c * v.len() / cols,
-                ((c + 1) * v.len() / cols).max(c * v.len() / cols + 1),
-            );
-            let m = v[a..b.min(v.len())].iter().cloned().fold(0.0, f64::max);
-            // An underflowed level is no level (drawn at the floor).
-            if m >= seisig::model::check::UNDERFLOW {
-                (20.0 * m.log10()) as f32
-            } else {
-                f32::NEG_INFINITY
+    // Column c pools the bins from ⌊c n / cols⌋ to the next column's start
+    // (at least one bin): the starts by a running quotient and remainder,
+    // not two integer divisions a column.
+    let (step, extra) = (v.len() / cols, v.len() % cols);
+    let (mut start, mut rest) = (0, 0);
+    let pooled: Vec<f64> = (0..cols)
+        .map(|_| {
+            let a = start;
+            start += step;
+            rest += extra;
+            if rest >= cols {
+                rest -= cols;
+                start += 1;
             }
+            let b = start.max(a + 1).min(v.len());
+            v[a..b].iter().cloned().fold(0.0, f64::max)
         })
-        .collect()
+        .collect();
+    let mut levels = vec![0.0; cols];
+    heatmap::levels_db(&pooled, &mut levels);
+    // An underflowed level is no level (drawn at the floor).
+    for (level, &m) in levels.iter_mut().zip(&pooled) {
+        // (m is a maximum from 0: never NaN.)
+        if m < seisig::model::check::UNDERFLOW {
+            *level = f32::NEG_INFINITY;
+        }
+    }
+    levels
 }
 
 /// Run `seisig sweep`.
@@ -566,78 +579,121 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
     let fixed: Vec<FixedStages> = (0..precomputed_combos(combos, bins))
         .map(|i| sweep::scenario_for(&p.base, &grid.case(i)).map(|sc| sc.fixed_stages()))
         .collect::<Result<_>>()?;
-    let mut peaks_buf = Vec::new();
     let mut underflowed = 0usize;
     let mut progress = Progress::new(here, !std::io::stderr().is_terminal());
     let mut indices = grid.indices(p.shard);
     let mut batch: Vec<usize> = Vec::with_capacity(batch_len(bins, keep_spectra));
-    loop {
-        batch.clear();
-        batch.extend(indices.by_ref().take(batch_len(bins, keep_spectra)));
-        if batch.is_empty() {
-            break;
-        }
-        // The cases of one combination go LANES to a group (computed
-        // together, sweep::run_cases_with), each with its heat-map row if
-        // its map keeps it (pooled in the workers: 1200 logarithms a row),
-        // back in case order after.
-        type Done = (Result<sweep::Outcome>, Option<Vec<f32>>);
-        let groups = sweep::lane_groups(&batch, combos);
-        let done: Vec<Vec<(usize, Done)>> = pool.install(|| {
-            groups
-                .par_iter()
-                .map_init(Scratch::default, |scratch, group| {
-                    let cases: Vec<Case> = group.iter().map(|&pos| grid.case(batch[pos])).collect();
-                    let outcomes = run_cases_with(
-                        &p.base,
-                        &cases,
-                        fixed.get(batch[group[0]] % combos),
-                        args.peaks,
-                        keep_spectra,
-                        scratch,
-                    );
-                    group
-                        .iter()
-                        .zip(cases.iter().zip(outcomes))
-                        .map(|(&pos, (c, o))| {
-                            let row = match &o {
-                                Ok(o) if keeps_row(c) => Some(pooled_db(&o.velocity)),
-                                _ => None,
-                            };
-                            (pos, (o, row))
-                        })
-                        .collect()
-                })
-                .collect()
-        });
+    // The cases of one combination go LANES to a group (computed together,
+    // sweep::run_cases_with), each with its heat-map row if its map keeps
+    // it (pooled in the workers: 1200 logarithms a row), the row's top
+    // level, whether |v_z| has underflowed and the case's rows of
+    // peaks.csv, back in case order after.
+    type Done = (
+        Result<sweep::Outcome>,
+        Option<(Vec<f32>, f32)>,
+        bool,
+        Vec<u8>,
+    );
+    let compute = |batch: &[usize]| -> Vec<Option<Done>> {
+        let groups = sweep::lane_groups(batch, combos);
+        let done: Vec<Vec<(usize, Done)>> = groups
+            .par_iter()
+            .map_init(Scratch::default, |scratch, group| {
+                let cases: Vec<Case> = group.iter().map(|&pos| grid.case(batch[pos])).collect();
+                let outcomes = run_cases_with(
+                    &p.base,
+                    &cases,
+                    fixed.get(batch[group[0]] % combos),
+                    args.peaks,
+                    keep_spectra,
+                    scratch,
+                );
+                group
+                    .iter()
+                    .zip(cases.iter().zip(outcomes))
+                    .map(|(&pos, (c, o))| {
+                        let row = match &o {
+                            Ok(o) if keeps_row(c) => {
+                                let row = pooled_db(&o.velocity);
+                                let top = heatmap::largest_finite(&row);
+                                Some((row, top))
+                            }
+                            _ => None,
+                        };
+                        let underflowed = o.as_ref().is_ok_and(|o| {
+                            seisig::peaks::significant_max_of(&o.velocity).is_none()
+                        });
+                        let mut peak_bytes = Vec::new();
+                        if let Ok(o) = &o {
+                            sweep::peak_rows(o, &mut peak_bytes);
+                        }
+                        (pos, (o, row, underflowed, peak_bytes))
+                    })
+                    .collect()
+            })
+            .collect();
         let mut outcomes: Vec<Option<Done>> = (0..batch.len()).map(|_| None).collect();
         for (pos, d) in done.into_iter().flatten() {
             outcomes[pos] = Some(d);
         }
-        for (o, row) in outcomes.into_iter().flatten() {
+        outcomes
+    };
+    // One batch's outcomes into the streams and the spill, in case order.
+    let mut write = |outcomes: Vec<Option<Done>>| -> Result<()> {
+        for (o, row, low, peak_bytes) in outcomes.into_iter().flatten() {
             let o = o?;
-            if seisig::model::check::significant_max(o.velocity.iter().copied()).is_none() {
-                underflowed += 1;
-            }
-            peaks_buf.clear();
-            sweep::peak_rows(&o, &mut peaks_buf);
+            underflowed += usize::from(low);
             peaks_out
-                .write_all(&peaks_buf)
+                .write_all(&peak_bytes)
                 .map_err(|e| werr(&peaks_path, e))?;
             if let Some(((tmp, path), buf)) = &mut spectra {
                 buf.clear();
                 sweep::spectra_rows(&o, buf);
                 tmp.write_all(buf).map_err(|e| werr(path, e))?;
             }
-            if let (Some(map), Some(row), Some(spill)) =
+            if let (Some(map), Some((row, top)), Some(spill)) =
                 (maps.get_mut(o.case.index % combos), row, &mut spill)
             {
                 map.rows.push((o.case.speed_m_s, spill.push(&row)?));
-                map.top = map.top.max(heatmap::largest_finite(&row));
+                map.top = map.top.max(top);
             }
         }
-        bar.inc(batch.len() as u64);
-        progress.done(batch.len());
+        Ok(())
+    };
+    // Without spectra, a batch is written while the next one is computed
+    // (rayon::join: the writing is one task among the workers'), so the
+    // workers do not wait for the writing; with spectra one batch at a
+    // time (a batch of spectra is tens of MB).
+    let mut pending: Option<Vec<Option<Done>>> = None;
+    loop {
+        batch.clear();
+        batch.extend(indices.by_ref().take(batch_len(bins, keep_spectra)));
+        let written = pending.as_ref().map_or(0, |o| o.len());
+        if batch.is_empty() {
+            if let Some(last) = pending.take() {
+                write(last)?;
+            }
+        } else if keep_spectra {
+            let done = pool.install(|| compute(&batch));
+            write(done)?;
+            bar.inc(batch.len() as u64);
+            progress.done(batch.len());
+            continue;
+        } else {
+            let previous = pending.take();
+            let (done, result) = pool.install(|| {
+                rayon::join(|| compute(&batch), || previous.map_or(Ok(()), &mut write))
+            });
+            result?;
+            pending = Some(done);
+        }
+        if written > 0 {
+            bar.inc(written as u64);
+            progress.done(written);
+        }
+        if batch.is_empty() {
+            break;
+        }
     }
     bar.finish_and_clear();
     if underflowed > 0 {
@@ -671,7 +727,8 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
             row: Vec::new(),
         };
         let path = args.out.join(name);
-        let png = heatmap::render_png_from(&map, &mut rows)?;
+        // In the sweep's pool: its raster is coloured in parallel.
+        let png = pool.install(|| heatmap::render_png_from(&map, &mut rows))?;
         staged.push(atomic::stage_file(&path, &png)?);
         map_paths.push(path);
     }
@@ -1029,6 +1086,54 @@ mod tests {
         assert_eq!(precomputed_combos(100, 2001), 100);
         assert_eq!(precomputed_combos(1_000_000, 2001), 0);
         assert_eq!(precomputed_combos(usize::MAX, usize::MAX), 0);
+    }
+
+    /// The pooled levels are those of the former code, bit for bit: columns
+    /// by two divisions each, libm's logarithm (the oracle), on rows of
+    /// random levels over 60 decades with zeros and underflowed bins.
+    #[test]
+    fn pooled_levels_are_the_divisions_and_libm_s() {
+        let oracle = |v: &[f64]| -> Vec<f32> {
+            let cols = v.len().clamp(1, MAP_COLS);
+            (0..cols)
+                .map(|c| {
+                    let (a, b) = (
+                        c * v.len() / cols,
+                        ((c + 1) * v.len() / cols).max(c * v.len() / cols + 1),
+                    );
+                    let m = v[a..b.min(v.len())].iter().cloned().fold(0.0, f64::max);
+                    if m >= seisig::model::check::UNDERFLOW {
+                        (20.0 * m.log10()) as f32
+                    } else {
+                        f32::NEG_INFINITY
+                    }
+                })
+                .collect()
+        };
+        let mut state = 11u64;
+        let mut rand = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for n in [0, 1, 2, 5, 7, 1199, 1200, 1201, 2001, 2400, 4001, 10_007] {
+            let v: Vec<f64> = (0..n)
+                .map(|i| match i % 97 {
+                    0 => 0.0,
+                    1 => 1e-305,
+                    _ => 10f64.powf(-50.0 + 60.0 * rand()),
+                })
+                .collect();
+            let (got, want) = (pooled_db(&v), oracle(&v));
+            assert_eq!(got.len(), want.len());
+            assert!(
+                got.iter()
+                    .zip(&want)
+                    .all(|(a, b)| a.to_bits() == b.to_bits()),
+                "{n} bins"
+            );
+        }
     }
 
     fn sweep_args(line: &str, out: &Path) -> SweepArgs {
