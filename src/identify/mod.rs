@@ -47,6 +47,7 @@
 //! library member fits.
 
 pub mod classify;
+pub mod coherent;
 pub mod doppler;
 pub mod layout;
 pub mod spectra;
@@ -121,6 +122,10 @@ pub struct Options {
     pub site: Site,
     /// The vehicles to rank: (name, vehicle).
     pub library: Vec<(String, Vehicle)>,
+    /// Refine a pass-by's Doppler curve on the record's samples
+    /// ([`coherent`], step 4d); false keeps the fit to the track of
+    /// spectral peaks (steps 4-4c), for comparison.
+    pub coherent: bool,
 }
 
 /// An estimate with its one-sigma uncertainty and how it was made.
@@ -414,7 +419,23 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
         points.iter().map(|(p, n)| (p.t_s, p.f_hz, *n)).collect();
 
     let (track_hz, pass_by, note, curve, t_obs) = if is_pass_by {
-        let f = fit.expect("a pass-by has a fit");
+        let mut f = fit.expect("a pass-by has a fit");
+        // Step 4d: the curve refined on the record's samples, kept when it
+        // explains more of the record than the track's fit did.
+        let refined = opts
+            .coherent
+            .then(|| coherent::refine(r, &f.curve, c, opts.site.loss_factor(), &present))
+            .flatten()
+            .filter(|q| {
+                q.gain > 1.0
+                    && q.curve.speed_m_s >= MIN_SPEED.max(5.0 * q.sigma[2])
+                    && q.curve.speed_m_s <= MAX_MACH * c
+                    && q.sigma.iter().all(|s| s.is_finite())
+            });
+        if let Some(q) = &refined {
+            f.curve = q.curve;
+            f.sigma = q.sigma;
+        }
         let cv = f.curve;
         let m = cv.speed_m_s / c;
         let (sf, sv) = (f.sigma[1], f.sigma[2]);
@@ -429,7 +450,15 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
         let a = cv.speed_m_s / cv.f0_hz;
         let da = a * ((sv / cv.speed_m_s).powi(2) + (sf / cv.f0_hz).powi(2)).sqrt();
         let widened = format!("least-squares fit of the Doppler curve f(t) = f0/(1 + (V/c_R) x/rho) (emission-time geometry) to the tracks of every present harmonic, each point's variance widened by (k df/dt)^2 for the axles' wander, k = {wander_s:.3} s");
-        let method = if layout_est.is_some() {
+        let coherent_method = refined.as_ref().map(|q| {
+            format!(
+                "record-level (phase-coherent) refinement of the Doppler curve: variable-projection least squares of the record's harmonics {:?} at baseband, one complex gain per segment of constant axle interference ({} segments), started from the track's fit",
+                q.orders, q.segments
+            )
+        });
+        let method = if let Some(m) = &coherent_method {
+            m.as_str()
+        } else if layout_est.is_some() {
             "least-squares fit of the axle sum's Doppler curve (each axle the first delayed by E_1n/V, with its own retarded time and distance; the frames' spectral centroid) to the tracks of every present harmonic"
         } else if wander_s > 0.0 {
             widened.as_str()

@@ -11,10 +11,13 @@ use std::cell::RefCell;
 use std::sync::Arc;
 
 use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
+use rustfft::{Fft, FftPlanner};
 
 thread_local! {
     /// Plans cached by size and direction.
     static PLANNER: RefCell<RealFftPlanner<f64>> = RefCell::new(RealFftPlanner::new());
+    /// Complex plans (the identifier's basebands), cached by size.
+    static COMPLEX: RefCell<FftPlanner<f64>> = RefCell::new(FftPlanner::new());
 }
 
 /// This thread's forward real FFT of length n (planned on first use).
@@ -25,4 +28,10 @@ pub fn forward(n: usize) -> Arc<dyn RealToComplex<f64>> {
 /// This thread's inverse real FFT of length n (planned on first use).
 pub fn inverse(n: usize) -> Arc<dyn ComplexToReal<f64>> {
     PLANNER.with(|p| p.borrow_mut().plan_fft_inverse(n))
+}
+
+/// This thread's inverse complex FFT of length n (planned on first use;
+/// unnormalised, x_j = Σ_k X_k e^{2πijk/N}).
+pub fn complex_inverse(n: usize) -> Arc<dyn Fft<f64>> {
+    COMPLEX.with(|p| p.borrow_mut().plan_fft_inverse(n))
 }

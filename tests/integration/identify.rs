@@ -44,6 +44,7 @@ fn options() -> Options {
             .iter()
             .map(|n| (n.to_string(), load_vehicle(n).unwrap().0))
             .collect(),
+        coherent: std::env::var("IDENTIFY_TRACK_ONLY").is_err(),
     }
 }
 
@@ -845,4 +846,59 @@ fn fast_close_leopard_is_not_a_confident_fuchs() {
             assert!(id.class.confidence < 0.5, "seed {seed}: {}", id.verdict);
         }
     }
+}
+
+/// Development: the record-level objective about the truth of one
+/// noise-free trial (`PROBE_VEHICLE`, `PROBE_SPEED`, `PROBE_OFFSET`).
+#[test]
+#[ignore]
+fn coherent_probe() {
+    use seisig::identify::{coherent, Curve};
+    let name = std::env::var("PROBE_VEHICLE").unwrap_or("light_tracked.toml".into());
+    let speed: f64 = std::env::var("PROBE_SPEED").map_or(6.0, |s| s.parse().unwrap());
+    let offset: f64 = std::env::var("PROBE_OFFSET").map_or(15.0, |s| s.parse().unwrap());
+    let path = if name.starts_with('/') { name.clone() } else { vehicle_path(&name) };
+    let (v, _) = load_vehicle(&path).unwrap();
+    let (g, _) = load_ground("sand").unwrap();
+    let v = v.with_speed(speed).unwrap();
+    let f0 = v.track_hz();
+    let fs = ((6.0 * f0).max(250.0) / 50.0).ceil() * 50.0;
+    let x = (3.0 * offset).max(40.0);
+    let lossless = std::env::var("LOSSLESS").is_ok();
+    let site = if lossless { g.site.with_loss_factor(0.0).unwrap() } else { g.site.clone() };
+    let sc = Scenario::new(v, site, offset)
+        .unwrap()
+        .with_rayleigh_speed(RayleighSpeed::Exact);
+    let record = signal::pass_by(&sc, &PassBy::new(offset, -x, x).unwrap(), fs).unwrap();
+    let opts = options();
+    let c = opts.rayleigh_speed_m_s;
+    let gamma = if lossless { 0.0 } else { opts.site.loss_factor() };
+    let truth = Curve {
+        tau0_s: x / speed,
+        f0_hz: f0,
+        speed_m_s: speed,
+        offset_m: offset,
+    };
+    if std::env::var("DUMP").is_ok() {
+        coherent::residual(&record, &truth, &truth, c, gamma, &[1, 2], 1e3);
+        return;
+    }
+    for t_max in [0.5, 4.0, 1e3] {
+        let (s0, total) = coherent::residual(&record, &truth, &truth, c, gamma, &[1, 2], t_max);
+        println!("t_max {t_max}: S(truth)/|y|^2 = {:.3e}", s0 / total);
+        for dv in [-0.02, -0.01, -0.005, 0.005, 0.01, 0.02] {
+            for dd in [-0.1, 0.0, 0.1] {
+                let cv = Curve {
+                    speed_m_s: speed * (1.0 + dv),
+                    offset_m: offset * (1.0 + dd),
+                    ..truth
+                };
+                let (s, _) = coherent::residual(&record, &truth, &cv, c, gamma, &[1, 2], t_max);
+                print!(" dV {dv:+} dd {dd:+}: {:.3e}", s / total);
+            }
+            println!();
+        }
+    }
+    let q = coherent::refine(&record, &Curve { speed_m_s: speed * 1.01, offset_m: offset * 1.05, ..truth }, c, gamma, &[1, 2]);
+    println!("refined from +1%, +5%: {q:?} truth {truth:?}");
 }

@@ -1,0 +1,420 @@
+//! Record-level (phase-coherent) refinement of a pass-by's Doppler curve
+//! (issue 15, step 4d of docs/identify.md): (τ₀, f₀, V, d) refitted to the
+//! record's samples, not to a track of spectral peaks.
+//!
+//! # Model
+//!
+//! The emission-time geometry of [`super::doppler`]: x(τ) = V(τ − τ₀),
+//! ρ = (x² + d²)^{1/2}, t = τ + ρ/c_R, β = dt/dτ = 1 + V x/(c_R ρ). The
+//! first axle's harmonic m has, at the sensor, the analytic signal
+//!
+//! ```text
+//! u_m(t) = ρ^{−1/2} β^{−5/2} e^{−γ ω_m ρ/(β c_R)} · e^{i m 2π f₀ (τ(t) − τ₀)}     (Eq 11, PHYSICS.md's moving source)
+//! ```
+//!
+//! times a constant line amplitude; every other axle is the same signal
+//! delayed by D_n = E_1n/V, so harmonic m of the record is
+//! Σ_n u_m(t − D_n) ≈ H(f_m(t)) u_m(t), H(f) = Σ_n e^{−2πi f D_n} the axle
+//! sum at the received frequency f_m(t) = m f₀/β. The layout is unknown
+//! (and step 4b's even layout is often an alias): instead of modelling
+//! it, the record is cut into segments over which H is constant, and each
+//! segment of each harmonic gets its own complex gain. H moves by
+//! 2π m |f′(t)| T D over a segment of length T, D ≤ [`AXLE_SPAN_M`]/V, so
+//! a segment is at most [`KAPPA`]/(m |f′| D_span) long: long (up to the
+//! whole wing) where the line stands at f_a or f_r, short through the
+//! closest approach. The phase of the record is then followed coherently
+//! across each wing, which is what carries f_a and f_r (hence V and f₀)
+//! to the Cramér-Rao bound's precision (docs/identify-crb.md, set D), while
+//! the interference of the unknown axles costs only the segments' gains.
+//!
+//! # Estimator
+//!
+//! Variable projection (Golub & Pereyra, SIAM J. Numer. Anal. 10 (1973)
+//! 413): the gains g_s = ⟨u, y⟩_s/⟨u, u⟩_s are solved in closed form, and
+//! the residual S(θ) = ‖y‖² − Σ_s |⟨u, y⟩_s|²/⟨u, u⟩_s is minimised over
+//! θ = (τ₀, f₀, V, d) by Levenberg-Marquardt with Kaufman's Jacobian
+//! J_k = −g_s (∂_k u − u ⟨u, ∂_k u⟩_s/⟨u, u⟩_s) (Kaufman, BIT 15 (1975)
+//! 49; the phase's derivatives from dτ/dθ = −(∂ρ/∂θ)/(c_R β), the
+//! amplitude law's neglected). y is each harmonic's band of the record's
+//! DFT, shifted to baseband: a few tens of samples a second, so an
+//! evaluation costs one emission time per baseband sample. The phase
+//! ambiguity of long segments (a start off by Δf in a segment of T is
+//! ΔfT cycles off) is met by continuation: the longest segment is
+//! [`FIRST_SEGMENT_S`] at first and doubled at each level up to the
+//! record's length, each level started from the last. The covariance is
+//! (σ²/2)(Re JᴴJ)^{−1}, σ² = S/(N − segments − 2) the complex samples'
+//! noise variance from the residual (N complex samples, one complex gain
+//! a segment, four parameters).
+
+use std::f64::consts::TAU;
+
+use num_complex::Complex64;
+
+use super::doppler::{solve, Curve};
+use crate::model::fft;
+use crate::signal::{real_dft, Record};
+
+/// Longest span of a vehicle's axles the segments allow for, m (the
+/// campaign's vehicles span 2.9-4.9 m).
+pub const AXLE_SPAN_M: f64 = 5.0;
+
+/// The axle sum's phase change allowed over one segment, cycles:
+/// m |f′(t)| T D_span ≤ KAPPA.
+pub const KAPPA: f64 = 0.1;
+
+/// The longest segment of the first continuation level, s.
+pub const FIRST_SEGMENT_S: f64 = 0.5;
+
+/// The basebands are sampled this many times faster than their band
+/// (zero-padded spectra), so that the short segments through the closest
+/// approach hold samples; their noise is then correlated over this many.
+pub const OVERSAMPLE: usize = 4;
+
+/// Levenberg-Marquardt steps per continuation level at most.
+const STEPS_PER_LEVEL: usize = 8;
+
+/// One harmonic's band of the record at baseband: y_j = z(t_j)
+/// e^{−2πi f_c (t_j − t_start)}, z the analytic signal (the band's bins of
+/// the record's DFT, doubled), t_j = t_start + j Δt.
+#[derive(Debug, Clone)]
+pub struct Baseband {
+    /// Harmonic order m.
+    pub order: usize,
+    /// Demodulation frequency f_c, Hz (a bin of the record's DFT).
+    pub fc_hz: f64,
+    /// Time of the record's first sample, s.
+    pub start_s: f64,
+    /// Sample step Δt, s.
+    pub dt_s: f64,
+    /// The samples.
+    pub y: Vec<Complex64>,
+}
+
+/// The bands of harmonics `orders` about m f₀ of `curve`: ±(1.4 m f₀
+/// (V/c_R)/(1 − V/c_R) + max(1 Hz, 8 bins)), kept when that stays within
+/// 0.45 of the gap to the nearest other order (so that no band holds a
+/// neighbour's sweep) and below the Nyquist frequency.
+pub fn basebands(r: &Record, curve: &Curve, c: f64, orders: &[usize]) -> Vec<Baseband> {
+    let fs = r.sample_rate_hz;
+    let n = r.samples.len();
+    let df = fs / n as f64;
+    let mach = (curve.speed_m_s / c).min(0.4);
+    let spec = real_dft(&r.samples);
+    let mut out = Vec::new();
+    for &m in orders {
+        let f = m as f64 * curve.f0_hz;
+        let half = 1.4 * f * mach / (1.0 - mach) + (8.0 * df).max(1.0);
+        let gap = orders
+            .iter()
+            .filter(|&&o| o != m)
+            .map(|&o| (o as f64 - m as f64).abs())
+            .fold(f64::INFINITY, f64::min)
+            .min(m as f64)
+            * curve.f0_hz;
+        if half > 0.45 * gap || f + half >= 0.5 * fs {
+            continue;
+        }
+        let len = OVERSAMPLE * ((2.0 * half / df).ceil() as usize).next_power_of_two();
+        let kc = (f / df).round() as isize;
+        let mut buf = vec![Complex64::new(0.0, 0.0); len];
+        for q in -(len as isize / 2)..(len as isize / 2) {
+            let k = kc + q;
+            if k <= 0 || k as usize >= spec.len() {
+                continue;
+            }
+            buf[q.rem_euclid(len as isize) as usize] = spec[k as usize] * (2.0 / n as f64);
+        }
+        fft::complex_inverse(len).process(&mut buf);
+        out.push(Baseband {
+            order: m,
+            fc_hz: kc as f64 * df,
+            start_s: r.start_s,
+            dt_s: n as f64 / fs / len as f64,
+            y: buf,
+        });
+    }
+    out
+}
+
+/// Segments [j0, j1) of a baseband for the curve: each at most `t_max` s
+/// and [`KAPPA`]/(m |f′(t)| D_span) long (D_span = [`AXLE_SPAN_M`]/V), at
+/// least 2 samples.
+fn segments(bb: &Baseband, curve: &Curve, c: f64, t_max: f64) -> Vec<(usize, usize)> {
+    let span = AXLE_SPAN_M / curve.speed_m_s.max(0.1);
+    let m = bb.order as f64;
+    let n = bb.y.len();
+    let mut out = Vec::new();
+    let mut j = 0;
+    while j < n {
+        let t = bb.start_s + j as f64 * bb.dt_s;
+        // The last axle sees the sweep up to D_span later than the first.
+        let rate = m * [0.0, 0.5, 1.0]
+            .iter()
+            .map(|k| curve.sweep_rate(t - k * span, c, 0.02).abs())
+            .fold(0.0, f64::max);
+        let kappa: f64 = std::env::var("KAPPA").map_or(KAPPA, |s| s.parse().unwrap());
+        let len_s = (kappa / (rate * span).max(1e-12)).min(t_max);
+        let len = ((len_s / bb.dt_s).round() as usize).max(2);
+        out.push((j, (j + len).min(n)));
+        j += len;
+    }
+    out
+}
+
+/// What one evaluation gives: the residual S, the projected energy, the
+/// Gauss-Newton matrix Re JᴴJ and gradient Re Jᴴr, the samples and
+/// segments counted.
+struct Eval {
+    residual: f64,
+    normal: [[f64; 4]; 4],
+    gradient: [f64; 4],
+    samples: usize,
+    segments: usize,
+}
+
+/// S(θ) and its Gauss-Newton terms over the segmented basebands.
+fn evaluate(
+    bands: &[(Baseband, Vec<(usize, usize)>)],
+    curve: &Curve,
+    c: f64,
+    gamma: f64,
+) -> Eval {
+    let (tau0, f0, v, d) = (curve.tau0_s, curve.f0_hz, curve.speed_m_s, curve.offset_m);
+    let mut e = Eval {
+        residual: 0.0,
+        normal: [[0.0; 4]; 4],
+        gradient: [0.0; 4],
+        samples: 0,
+        segments: 0,
+    };
+    for (bb, segs) in bands {
+        let m = bb.order as f64;
+        let w = TAU * m * f0;
+        let ln_a0 = -0.5 * d.ln() - gamma * w * d / c;
+        for &(j0, j1) in segs {
+            let (mut a, mut b) = (0.0, Complex64::new(0.0, 0.0));
+            let mut ck = [0.0f64; 4]; // c_k = i ck[k]
+            let mut ek = [Complex64::new(0.0, 0.0); 4]; // e_k = −i ek[k]
+            let mut g = [[0.0f64; 4]; 4];
+            let mut yy = 0.0;
+            for j in j0..j1 {
+                let y = bb.y[j];
+                yy += y.norm_sqr();
+                let t = bb.start_s + j as f64 * bb.dt_s;
+                let tau = curve.emission_time(t, c);
+                let x = v * (tau - tau0);
+                let rho = x.hypot(d);
+                let beta = 1.0 + v * x / (c * rho);
+                let ln_a = -0.5 * rho.ln() - 2.5 * beta.ln() - gamma * w * rho / (beta * c) - ln_a0;
+                if ln_a < -40.0 {
+                    continue;
+                }
+                let amp = ln_a.exp();
+                let phase = w * (tau - tau0) - TAU * bb.fc_hz * (t - bb.start_s);
+                let u = Complex64::from_polar(amp, phase);
+                let uu = amp * amp;
+                // dτ/dθ at fixed t: −(∂ρ/∂θ at fixed τ)/(c β).
+                let k = -1.0 / (c * beta);
+                let dtau = [k * (-v * x / rho), 0.0, k * (x * x / (v * rho)), k * (d / rho)];
+                let dphi = [
+                    w * (dtau[0] - 1.0),
+                    TAU * m * (tau - tau0),
+                    w * dtau[2],
+                    w * dtau[3],
+                ];
+                let uy = u.conj() * y;
+                a += uu;
+                b += uy;
+                for p in 0..4 {
+                    ck[p] += dphi[p] * uu;
+                    ek[p] += dphi[p] * uy;
+                    for q in p..4 {
+                        g[p][q] += dphi[p] * dphi[q] * uu;
+                    }
+                }
+                e.samples += 1;
+            }
+            e.residual += yy;
+            if a <= 0.0 {
+                continue;
+            }
+            e.segments += 1;
+            e.residual -= b.norm_sqr() / a;
+            if std::env::var("DUMP").is_ok() {
+                eprintln!("SEG m {} t {:.2}-{:.2} yy {:.3e} res {:.3e}", bb.order, bb.start_s + j0 as f64 * bb.dt_s, bb.start_s + j1 as f64 * bb.dt_s, yy, yy - b.norm_sqr() / a);
+            }
+            let gain = b / a;
+            let g2 = gain.norm_sqr();
+            // c_k = i ck, e_k = −i ek: Re(c̄_k c_l) = ck_k ck_l;
+            // e_k − g c̄_k = −i ek + i g ck.
+            for p in 0..4 {
+                let dev = Complex64::new(0.0, -1.0) * ek[p] + Complex64::new(0.0, 1.0) * gain * ck[p];
+                e.gradient[p] += (-(gain.conj()) * dev).re;
+                for q in p..4 {
+                    let h = g2 * (g[p][q] - ck[p] * ck[q] / a);
+                    e.normal[p][q] += h;
+                    if q != p {
+                        e.normal[q][p] += h;
+                    }
+                }
+            }
+        }
+    }
+    e
+}
+
+/// The residual S(θ) of `curve` on the bands of `orders` about `at`'s
+/// harmonics, segmented for `at` with segments of at most `t_max` s, and
+/// ‖y‖² (for tests and probes: the objective the refinement minimises).
+pub fn residual(
+    r: &Record,
+    at: &Curve,
+    curve: &Curve,
+    c: f64,
+    gamma: f64,
+    orders: &[usize],
+    t_max: f64,
+) -> (f64, f64) {
+    let bands: Vec<_> = basebands(r, at, c, orders)
+        .into_iter()
+        .map(|b| {
+            let s = segments(&b, at, c, t_max);
+            (b, s)
+        })
+        .collect();
+    let total = bands
+        .iter()
+        .map(|(b, _)| b.y.iter().map(|y| y.norm_sqr()).sum::<f64>())
+        .sum();
+    (evaluate(&bands, curve, c, gamma).residual, total)
+}
+
+/// The refined curve, its σ of (τ₀, f₀, V, d), and the residual's
+/// reduction against the start's on the final segments (a fraction of
+/// the start's residual).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Refined {
+    /// The curve.
+    pub curve: Curve,
+    /// Standard deviations of (τ₀, f₀, V, d).
+    pub sigma: [f64; 4],
+    /// Harmonics used.
+    pub orders: Vec<usize>,
+    /// Segments of the last level.
+    pub segments: usize,
+    /// The residual S at the start over S at the end (both on the last
+    /// level's segments): above 1 when the refinement explains more.
+    pub gain: f64,
+}
+
+fn to_curve(p: &[f64; 4]) -> Curve {
+    Curve {
+        tau0_s: p[0],
+        f0_hz: p[1],
+        speed_m_s: p[2],
+        offset_m: p[3],
+    }
+}
+
+/// Levenberg-Marquardt on S over fixed segments from `p`; returns the
+/// new parameters and the last evaluation at them.
+fn descend(
+    bands: &[(Baseband, Vec<(usize, usize)>)],
+    mut p: [f64; 4],
+    c: f64,
+    gamma: f64,
+) -> ([f64; 4], Eval) {
+    let mut cur = evaluate(bands, &to_curve(&p), c, gamma);
+    let mut lambda = 1e-3;
+    for _ in 0..STEPS_PER_LEVEL {
+        let mut improved = false;
+        for _ in 0..8 {
+            let mut a: Vec<Vec<f64>> = cur.normal.iter().map(|r| r.to_vec()).collect();
+            for (k, row) in a.iter_mut().enumerate() {
+                row[k] *= 1.0 + lambda;
+            }
+            // Equilibrated: the parameters' scales differ by orders of magnitude.
+            let s: Vec<f64> = (0..4).map(|k| cur.normal[k][k].max(1e-300).sqrt()).collect();
+            for (i, row) in a.iter_mut().enumerate() {
+                for (j, x) in row.iter_mut().enumerate() {
+                    *x /= s[i] * s[j];
+                }
+            }
+            let rhs: Vec<f64> = (0..4).map(|k| -cur.gradient[k] / s[k]).collect();
+            let Some(step) = solve(a, rhs) else {
+                lambda *= 10.0;
+                continue;
+            };
+            let mut trial = p;
+            for k in 0..4 {
+                trial[k] += step[k] / s[k];
+            }
+            trial[2] = trial[2].clamp(0.1, 0.5 * c);
+            trial[3] = trial[3].max(0.5);
+            let next = evaluate(bands, &to_curve(&trial), c, gamma);
+            if next.residual.is_finite() && next.residual < cur.residual {
+                let done = cur.residual - next.residual < 1e-10 * cur.residual;
+                p = trial;
+                cur = next;
+                lambda = (lambda * 0.3).max(1e-9);
+                improved = !done;
+                break;
+            }
+            lambda *= 10.0;
+        }
+        if !improved {
+            break;
+        }
+    }
+    (p, cur)
+}
+
+/// Refine `start` on the record: the bands of `orders` (those that
+/// [`basebands`] keeps), continuation from [`FIRST_SEGMENT_S`] to the
+/// record's length. None when no band is kept or the covariance is
+/// singular. `gamma` is the ground's loss factor.
+pub fn refine(r: &Record, start: &Curve, c: f64, gamma: f64, orders: &[usize]) -> Option<Refined> {
+    let bbs = basebands(r, start, c, orders);
+    if bbs.is_empty() {
+        return None;
+    }
+    let duration = r.samples.len() as f64 / r.sample_rate_hz;
+    let mut p = [start.tau0_s, start.f0_hz, start.speed_m_s, start.offset_m];
+    let mut t_max = FIRST_SEGMENT_S;
+    let mut bands;
+    loop {
+        let cv = to_curve(&p);
+        bands = bbs
+            .iter()
+            .map(|b| (b.clone(), segments(b, &cv, c, t_max)))
+            .collect::<Vec<_>>();
+        let (q, _) = descend(&bands, p, c, gamma);
+        p = q;
+        if t_max >= duration {
+            break;
+        }
+        t_max *= 2.0;
+    }
+    let last = evaluate(&bands, &to_curve(&p), c, gamma);
+    let first = evaluate(&bands, start, c, gamma);
+    let dof = last.samples as f64 - last.segments as f64 - 2.0;
+    if dof < 1.0 {
+        return None;
+    }
+    let var = last.residual / dof;
+    let mut sigma = [0.0; 4];
+    let a: Vec<Vec<f64>> = last.normal.iter().map(|r| r.to_vec()).collect();
+    for (k, s) in sigma.iter_mut().enumerate() {
+        let mut e = vec![0.0; 4];
+        e[k] = 1.0;
+        let col = solve(a.clone(), e)?;
+        *s = (0.5 * var * col[k]).max(0.0).sqrt();
+    }
+    Some(Refined {
+        curve: to_curve(&p),
+        sigma,
+        orders: bbs.iter().map(|b| b.order).collect(),
+        segments: last.segments,
+        gain: first.residual / last.residual.max(1e-300),
+    })
+}
