@@ -428,13 +428,13 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
             .flatten()
             .filter(|q| {
                 q.gain > 1.0
-                    && q.curve.speed_m_s >= MIN_SPEED.max(5.0 * q.sigma[2])
+                    && q.curve.speed_m_s >= MIN_SPEED.max(5.0 * q.sigma[1])
                     && q.curve.speed_m_s <= MAX_MACH * c
                     && q.sigma.iter().all(|s| s.is_finite())
             });
         if let Some(q) = &refined {
             f.curve = q.curve;
-            f.sigma = q.sigma;
+            f.sigma = [f.sigma[0], q.sigma[0], q.sigma[1], q.sigma[2]];
         }
         let cv = f.curve;
         let m = cv.speed_m_s / c;
@@ -452,8 +452,8 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
         let widened = format!("least-squares fit of the Doppler curve f(t) = f0/(1 + (V/c_R) x/rho) (emission-time geometry) to the tracks of every present harmonic, each point's variance widened by (k df/dt)^2 for the axles' wander, k = {wander_s:.3} s");
         let coherent_method = refined.as_ref().map(|q| {
             format!(
-                "record-level (phase-coherent) refinement of the Doppler curve: variable-projection least squares of the record's harmonics {:?} at baseband, one complex gain per segment of constant axle interference ({} segments), started from the track's fit",
-                q.orders, q.segments
+                "record-level (phase-coherent) refinement of the Doppler curve: variable-projection least squares of the record's harmonics {:?} at baseband through a free filter of the axles' delays ({} complex taps), started from the track's fit",
+                q.orders, q.taps
             )
         });
         let method = if let Some(m) = &coherent_method {

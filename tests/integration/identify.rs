@@ -879,25 +879,19 @@ fn coherent_probe() {
         speed_m_s: speed,
         offset_m: offset,
     };
-    if std::env::var("DUMP").is_ok() {
-        coherent::residual(&record, &truth, &truth, c, gamma, &[1, 2], 1e3);
-        return;
-    }
-    for t_max in [0.5, 4.0, 1e3] {
-        let (s0, total) = coherent::residual(&record, &truth, &truth, c, gamma, &[1, 2], t_max);
-        println!("t_max {t_max}: S(truth)/|y|^2 = {:.3e}", s0 / total);
-        for dv in [-0.02, -0.01, -0.005, 0.005, 0.01, 0.02] {
-            for dd in [-0.1, 0.0, 0.1] {
-                let cv = Curve {
-                    speed_m_s: speed * (1.0 + dv),
-                    offset_m: offset * (1.0 + dd),
-                    ..truth
-                };
-                let (s, _) = coherent::residual(&record, &truth, &cv, c, gamma, &[1, 2], t_max);
-                print!(" dV {dv:+} dd {dd:+}: {:.3e}", s / total);
-            }
-            println!();
+    let (s0, total) = coherent::residual(&record, &truth, &truth, c, gamma, &[1, 2]).unwrap();
+    println!("S(truth)/|y|^2 = {:.3e}", s0 / total);
+    for dv in [-0.02, -0.01, -0.005, 0.005, 0.01, 0.02] {
+        for dd in [-0.1, 0.0, 0.1] {
+            let cv = Curve {
+                speed_m_s: speed * (1.0 + dv),
+                offset_m: offset * (1.0 + dd),
+                ..truth
+            };
+            let (s, _) = coherent::residual(&record, &truth, &cv, c, gamma, &[1, 2]).unwrap();
+            print!(" dV {dv:+} dd {dd:+}: {:.3e}", s / total);
         }
+        println!();
     }
     let q = coherent::refine(&record, &Curve { speed_m_s: speed * 1.01, offset_m: offset * 1.05, ..truth }, c, gamma, &[1, 2]);
     println!("refined from +1%, +5%: {q:?} truth {truth:?}");
