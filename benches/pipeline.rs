@@ -300,7 +300,7 @@ fn identify_60_s_at_2_khz(bencher: divan::Bencher) {
             .iter()
             .map(|n| (n.to_string(), seisig::load_vehicle(n).unwrap().0))
             .collect(),
-        coherent: true,
+        coherent: false,
     };
     bencher.bench(|| {
         seisig::identify::identify(divan::black_box(&r), &opts)

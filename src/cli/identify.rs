@@ -241,7 +241,7 @@ pub fn run(args: &IdentifyArgs) -> Result<Outcome> {
         rayleigh_speed_m_s: c_r,
         site: ground.site.clone(),
         library: lib,
-        coherent: true,
+        coherent: false,
     };
     let id = identify(&r, &opts).map_err(|e| match e {
         Error::Usage(m) => Error::BadRecord {

@@ -37,6 +37,9 @@
 //!    axle sum. Otherwise the record is stationary: f_tr from the whole record's
 //!    harmonic peaks, f_tr = Σ n f_n w_n / Σ n² w_n (w_n = 1/σ_n²), and V
 //!    and a cannot be separated.
+//!    Optionally (step 4d, [`coherent`], `Options::coherent`, off by
+//!    default: measured worse on the noisy campaign) the pass-by's curve is
+//!    refined on the record's samples by variable projection.
 //! 5. **Class** ([`classify`]): each library vehicle at the estimated speed
 //!    (stationary: at V = f_tr a of its own pitch), its line spectrum
 //!    ([`crate::signal::SteadyState`]) against the observed line
@@ -424,17 +427,17 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
         // explains more of the record than the track's fit did.
         let refined = opts
             .coherent
-            .then(|| coherent::refine(r, &f.curve, c, opts.site.loss_factor(), &present))
+            .then(|| coherent::refine(r, &f.curve, c, opts.site.loss_factor(), &spans(&points)))
             .flatten()
             .filter(|q| {
                 q.gain > 1.0
-                    && q.curve.speed_m_s >= MIN_SPEED.max(5.0 * q.sigma[1])
+                    && q.curve.speed_m_s >= MIN_SPEED.max(5.0 * q.sigma[2])
                     && q.curve.speed_m_s <= MAX_MACH * c
                     && q.sigma.iter().all(|s| s.is_finite())
             });
         if let Some(q) = &refined {
             f.curve = q.curve;
-            f.sigma = [f.sigma[0], q.sigma[0], q.sigma[1], q.sigma[2]];
+            f.sigma = q.sigma;
         }
         let cv = f.curve;
         let m = cv.speed_m_s / c;
@@ -452,8 +455,8 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
         let widened = format!("least-squares fit of the Doppler curve f(t) = f0/(1 + (V/c_R) x/rho) (emission-time geometry) to the tracks of every present harmonic, each point's variance widened by (k df/dt)^2 for the axles' wander, k = {wander_s:.3} s");
         let coherent_method = refined.as_ref().map(|q| {
             format!(
-                "record-level (phase-coherent) refinement of the Doppler curve: variable-projection least squares of the record's harmonics {:?} at baseband through a free filter of the axles' delays ({} complex taps), started from the track's fit",
-                q.orders, q.taps
+                "record-level (phase-coherent) refinement of the Doppler curve: variable-projection least squares of the record's harmonics {:?} at baseband, one complex gain per segment of constant axle interference ({} segments), started from the track's fit",
+                q.orders, q.segments
             )
         });
         let method = if let Some(m) = &coherent_method {
@@ -559,6 +562,21 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
         track: track_out,
         curve,
     })
+}
+
+/// Where the track found each harmonic: (order, first frame's start,
+/// last frame's end), s.
+fn spans(points: &[(Point, usize)]) -> Vec<(usize, f64, f64)> {
+    let mut out: Vec<(usize, f64, f64)> = Vec::new();
+    for (p, order) in points {
+        let (lo, hi) = (p.t_s - p.half_s, p.t_s + p.half_s);
+        match out.iter_mut().find(|s| s.0 == *order) {
+            Some(s) => (s.1, s.2) = (s.1.min(lo), s.2.max(hi)),
+            None => out.push((*order, lo, hi)),
+        }
+    }
+    out.sort_by_key(|s| s.0);
+    out
 }
 
 /// Track points of each harmonic in `orders`: frames centred every

@@ -44,7 +44,7 @@ fn options() -> Options {
             .iter()
             .map(|n| (n.to_string(), load_vehicle(n).unwrap().0))
             .collect(),
-        coherent: std::env::var("IDENTIFY_TRACK_ONLY").is_err(),
+        coherent: std::env::var("IDENTIFY_COHERENT").is_ok(),
     }
 }
 
@@ -848,8 +848,70 @@ fn fast_close_leopard_is_not_a_confident_fuchs() {
     }
 }
 
-/// Development: the record-level objective about the truth of one
-/// noise-free trial (`PROBE_VEHICLE`, `PROBE_SPEED`, `PROBE_OFFSET`).
+/// Step 4d where its model is exact: a one-axle tracked vehicle outside
+/// the library (the light test vehicle's wheel and track with its other
+/// four road wheels taken away), noise-free, 6 m/s at 15 m on sand. The
+/// record is then the first axle's signal u_m(t) of `identify::coherent`
+/// (Eq 11 along the emission-time geometry), and the refinement on the
+/// record's samples must recover V to 2e-4, d to 5e-4 and f_tr to 2e-5
+/// (measured 7.6e-5, 1.6e-4, 6.7e-6), with the errors in V and d at most
+/// a fifth of those of the fit to the track of spectral peaks (measured
+/// there 3.4e-3, 1.1e-3, 4.5e-6: the frames' averaging of a curved sweep
+/// and the peaks' quantisation; f_tr is as good either way). Both are
+/// measured here on the same record.
+#[test]
+fn coherent_refinement_is_exact_for_one_axle() {
+    let dir = tempfile::tempdir().unwrap();
+    let toml = std::fs::read_to_string(format!("{DATA}/light_tracked.toml"))
+        .unwrap()
+        .replace(
+            "axle_spacings_m = [0.72, 0.72, 0.72, 0.72]",
+            "axle_spacings_m = []",
+        );
+    let path = dir.path().join("one_axle.toml");
+    std::fs::write(&path, toml).unwrap();
+    let (v, _) = load_vehicle(path.to_str().unwrap()).unwrap();
+    let (g, _) = load_ground("sand").unwrap();
+    let (speed, offset) = (6.0, 15.0);
+    let v = v.with_speed(speed).unwrap();
+    let f_tr = v.track_hz();
+    let sc = Scenario::new(v, g.site.clone(), offset)
+        .unwrap()
+        .with_rayleigh_speed(RayleighSpeed::Exact);
+    let record = signal::pass_by(&sc, &PassBy::new(offset, -45.0, 45.0).unwrap(), 300.0).unwrap();
+    let errors = |coherent: bool| {
+        let opts = Options {
+            coherent,
+            ..options()
+        };
+        let id = identify(&record, &opts).unwrap();
+        let p = id.pass_by.expect("a pass-by");
+        let rel = |x: f64, y: f64| (x / y - 1.0).abs();
+        [
+            rel(p.speed_m_s.value, speed),
+            rel(p.offset_m.value, offset),
+            rel(id.track_hz.unwrap().value, f_tr),
+        ]
+    };
+    let (track, refined) = (errors(false), errors(true));
+    println!("track fit |error| V d f_tr: {track:?}; refined: {refined:?}");
+    assert!(
+        refined[0] < 2e-4 && refined[1] < 5e-4 && refined[2] < 2e-5,
+        "{refined:?}"
+    );
+    for k in 0..2 {
+        assert!(
+            refined[k] <= 0.2 * track[k],
+            "refined {refined:?} against the track's {track:?}"
+        );
+    }
+}
+
+/// Development (step 4d): the record-level objective S(θ)/‖y‖² on a grid
+/// about the truth of one noise-free pass-by (`PROBE_VEHICLE`: a test
+/// vehicle's file name or an absolute path, `PROBE_SPEED`, `PROBE_OFFSET`;
+/// `LOSSLESS` for a ground without loss), and the refinement from V +1%,
+/// d +5%: the grid search that checked the refinement (docs/identify.md).
 #[test]
 #[ignore]
 fn coherent_probe() {
@@ -857,7 +919,11 @@ fn coherent_probe() {
     let name = std::env::var("PROBE_VEHICLE").unwrap_or("light_tracked.toml".into());
     let speed: f64 = std::env::var("PROBE_SPEED").map_or(6.0, |s| s.parse().unwrap());
     let offset: f64 = std::env::var("PROBE_OFFSET").map_or(15.0, |s| s.parse().unwrap());
-    let path = if name.starts_with('/') { name.clone() } else { vehicle_path(&name) };
+    let path = if name.starts_with('/') {
+        name.clone()
+    } else {
+        vehicle_path(&name)
+    };
     let (v, _) = load_vehicle(&path).unwrap();
     let (g, _) = load_ground("sand").unwrap();
     let v = v.with_speed(speed).unwrap();
@@ -865,34 +931,59 @@ fn coherent_probe() {
     let fs = ((6.0 * f0).max(250.0) / 50.0).ceil() * 50.0;
     let x = (3.0 * offset).max(40.0);
     let lossless = std::env::var("LOSSLESS").is_ok();
-    let site = if lossless { g.site.with_loss_factor(0.0).unwrap() } else { g.site.clone() };
+    let site = if lossless {
+        g.site.with_loss_factor(0.0).unwrap()
+    } else {
+        g.site.clone()
+    };
     let sc = Scenario::new(v, site, offset)
         .unwrap()
         .with_rayleigh_speed(RayleighSpeed::Exact);
     let record = signal::pass_by(&sc, &PassBy::new(offset, -x, x).unwrap(), fs).unwrap();
     let opts = options();
     let c = opts.rayleigh_speed_m_s;
-    let gamma = if lossless { 0.0 } else { opts.site.loss_factor() };
+    let gamma = if lossless {
+        0.0
+    } else {
+        opts.site.loss_factor()
+    };
     let truth = Curve {
         tau0_s: x / speed,
         f0_hz: f0,
         speed_m_s: speed,
         offset_m: offset,
     };
-    let (s0, total) = coherent::residual(&record, &truth, &truth, c, gamma, &[1, 2]).unwrap();
-    println!("S(truth)/|y|^2 = {:.3e}", s0 / total);
-    for dv in [-0.02, -0.01, -0.005, 0.005, 0.01, 0.02] {
-        for dd in [-0.1, 0.0, 0.1] {
-            let cv = Curve {
-                speed_m_s: speed * (1.0 + dv),
-                offset_m: offset * (1.0 + dd),
-                ..truth
-            };
-            let (s, _) = coherent::residual(&record, &truth, &cv, c, gamma, &[1, 2]).unwrap();
-            print!(" dV {dv:+} dd {dd:+}: {:.3e}", s / total);
+    let spans = [(1, 0.0, 1e9), (2, 0.0, 1e9)];
+    let objective =
+        |cv: &Curve, t_max: f64| coherent::residual(&record, &truth, cv, c, gamma, &spans, t_max);
+    for t_max in [0.5, 4.0, 1e3] {
+        let (s0, total) = objective(&truth, t_max);
+        println!("t_max {t_max}: S(truth)/|y|^2 = {:.3e}", s0 / total);
+        for dv in [-0.02, -0.01, -0.005, 0.005, 0.01, 0.02] {
+            for dd in [-0.1, 0.0, 0.1] {
+                let cv = Curve {
+                    speed_m_s: speed * (1.0 + dv),
+                    offset_m: offset * (1.0 + dd),
+                    ..truth
+                };
+                print!(
+                    " dV {dv:+} dd {dd:+}: {:.3e}",
+                    objective(&cv, t_max).0 / total
+                );
+            }
+            println!();
         }
-        println!();
     }
-    let q = coherent::refine(&record, &Curve { speed_m_s: speed * 1.01, offset_m: offset * 1.05, ..truth }, c, gamma, &[1, 2]);
+    let q = coherent::refine(
+        &record,
+        &Curve {
+            speed_m_s: speed * 1.01,
+            offset_m: offset * 1.05,
+            ..truth
+        },
+        c,
+        gamma,
+        &spans,
+    );
     println!("refined from +1%, +5%: {q:?} truth {truth:?}");
 }
