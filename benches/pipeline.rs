@@ -285,9 +285,10 @@ fn detect_map_100_speeds_200_ranges(bencher: divan::Bencher) {
 
 /// `seisig identify` on a 60 s record at 2 kHz: the Leopard 1 pass-by of
 /// `pass_by_60_s` with seeded white noise (1e-14 (m/s)²/Hz), ranked
-/// against the built-in library (issue 15: under 1 s).
-#[divan::bench(sample_count = 5)]
-fn identify_60_s_at_2_khz(bencher: divan::Bencher) {
+/// against the built-in library (issue 15: under 1 s); `coherent`: with
+/// the record-level refinement of step 4d (off by default).
+#[divan::bench(sample_count = 5, args = [false, true])]
+fn identify_60_s_at_2_khz(bencher: divan::Bencher, coherent: bool) {
     let (sc, _) = paper_scenario("leopard1").unwrap();
     let pass = seisig::signal::PassBy::new(20.0, -117.0, 117.0).unwrap();
     let mut r = seisig::signal::pass_by(&sc, &pass, 2000.0).unwrap();
@@ -300,7 +301,7 @@ fn identify_60_s_at_2_khz(bencher: divan::Bencher) {
             .iter()
             .map(|n| (n.to_string(), seisig::load_vehicle(n).unwrap().0))
             .collect(),
-        coherent: false,
+        coherent,
     };
     bencher.bench(|| {
         seisig::identify::identify(divan::black_box(&r), &opts)
