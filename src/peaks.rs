@@ -170,7 +170,7 @@ pub const LEAKAGE: &str = "window leakage";
 /// Linear, and cheap where most bins are low: only a maximum at least
 /// `min_prominence` × max(y) high can pass, and only points that high can
 /// end its walk to a base, so the monotonic stack (see `bases`, the oracle)
-/// holds those points alone ([`TallPoints`]); the others enter as the
+/// holds those points alone (`TallPoints`); the others enter as the
 /// minima of the gaps between them. The same peaks as the stack over every point
 /// (`find_peaks_every_base`, tested).
 pub fn find_peaks(x: &[f64], y: &[f64], min_prominence: f64, limit: usize) -> Vec<Peak> {

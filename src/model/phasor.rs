@@ -5,7 +5,7 @@
 //! about 1e-14 plus what rounding the angle itself costs (an ulp of the
 //! angle: 1e-13 at 500 rad), far under any tolerance in seisig.
 //!
-//! The anchors' sine and cosine are [`unit`]'s ([`sin_cos_lanes`]): one
+//! The anchors' sine and cosine are [`unit()`]'s ([`sin_cos_lanes`]): one
 //! sequence of IEEE operations, the same for one angle or four, so that a
 //! sweep's four-lane kernel ([`crate::sweep`]) computes each anchor bit for
 //! bit as the scalar path does, four at a time in a vector, where libm's
