@@ -1110,13 +1110,9 @@ mod tests {
                 })
                 .collect()
         };
-        let mut state = 11u64;
-        let mut rand = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let mut rand = || rng.gen::<f64>();
         for n in [0, 1, 2, 5, 7, 1199, 1200, 1201, 2001, 2400, 4001, 10_007] {
             let v: Vec<f64> = (0..n)
                 .map(|i| match i % 97 {

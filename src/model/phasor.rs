@@ -219,13 +219,9 @@ mod tests {
     /// signs, next to multiples of π/2 (the reduction's cancellation),
     /// the limits of the own reduction, and the special values.
     fn test_angles() -> Vec<f64> {
-        let mut state = 7u64;
-        let mut rand = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut rand = || rng.gen::<f64>();
         let mut xs = Vec::new();
         for _ in 0..200_000 {
             let (u, v) = (rand(), rand());

@@ -583,13 +583,9 @@ mod tests {
     #[test]
     fn level_db_is_libm_s_level() {
         let libm = |m: f64| (20.0 * m.log10()) as f32;
-        let mut state = 3u64;
-        let mut rand = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut rand = || rng.gen::<f64>();
         let mut ms: Vec<f64> = (0..300_000)
             .map(|_| 10f64.powf(-300.0 + 310.0 * rand()))
             .collect();
