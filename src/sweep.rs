@@ -448,7 +448,7 @@ fn four_at_once(
                 sc.grid.window_s,
             )
             .ok()?
-            .whole_pulses(sc.grid.df_hz)
+            .whole_pulses()
         })
         .collect::<Option<_>>()?;
     let plans: [_; LANES] = plans.try_into().ok()?;
@@ -812,7 +812,7 @@ mod tests {
                                     grid.window_s,
                                 )
                                 .unwrap()
-                                .whole_pulses(grid.df_hz)
+                                .whole_pulses()
                             })
                             .collect();
                         let together = four_at_once(&base, &cases, &fixed, 5, &mut scratch);

@@ -9,14 +9,14 @@
 //! correctly rounded in both, and no product is fused with a sum (Rust never
 //! contracts a·b + c, and only `avx2` is enabled, not `fma`), so every number
 //! is the scalar path's bit for bit. Where the scalar path branches, a lane
-//! takes the same branch: the sinc of the edge pulses by a per-lane select
-//! of the two forms, the whole pulse near resonance and the Dirichlet kernel
-//! near a harmonic (rare bins) by the scalar functions for that lane, the
-//! exact phasor anchors every [`ANCHOR`] bins by the phasors' own sine and
-//! cosine ([`sin_cos_lanes`]), four lanes at once. The vector type is a plain `[f64; 4]` whose loops LLVM compiles to
-//! ymm instructions inside [`kernel_avx2`], but for the select and the
-//! square root, which it would turn into a branch and a scalar division or
-//! root per lane: those are AVX intrinsics ([`Ops`]). Without AVX2 (or off
+//! takes the same branch: near the resonance and the even harmonics (rare
+//! bins) Eq 2 by the scalar pulse-by-pulse form for that lane
+//! (`WholePulses::special`), the exact phasor anchors every [`ANCHOR`] bins
+//! by the phasors' own sine and cosine ([`sin_cos_lanes`]), four lanes at
+//! once. The vector type is a plain `[f64; 4]` whose loops LLVM compiles to
+//! ymm instructions inside [`kernel_avx2`], but for the square root, which
+//! it would turn into a branch and a scalar root per lane: that is an AVX
+//! intrinsic ([`Ops`]). Without AVX2 (or off
 //! x86-64) the sweep uses the scalar path, which stays the oracle the tests
 //! compare with (and the kernel's portable build too).
 
@@ -24,9 +24,7 @@ use num_complex::Complex64;
 
 use crate::model::phasor::{sin_cos_lanes, ANCHOR};
 use crate::model::pipeline::{magnitude, FixedStages};
-use crate::model::track_input::{
-    dirichlet, whole_pulse, WholePulses, DIRICHLET_FROM, RESONANCE_BAND, SINC_SERIES_BELOW,
-};
+use crate::model::track_input::{WholePulses, RESONANCE_BAND, SERIES_FROM};
 
 /// Cases computed together.
 pub const LANES: usize = 4;
@@ -70,12 +68,6 @@ impl F4 {
     fn abs(self) -> Self {
         F4::from_fn(|l| self.0[l].abs())
     }
-
-    /// `mask[l] ? a[l] : b[l]`.
-    #[inline(always)]
-    fn select(mask: [bool; LANES], a: F4, b: F4) -> F4 {
-        F4::from_fn(|l| if mask[l] { a.0[l] } else { b.0[l] })
-    }
 }
 
 macro_rules! lanewise {
@@ -107,17 +99,12 @@ impl std::ops::Neg for F4 {
     }
 }
 
-/// The two lane operations that LLVM, left to itself, turns back into one
-/// branch and one scalar division or root per lane: a select between two
-/// computed values and the square root. [`Portable`] in plain Rust,
-/// [`Avx2`] by AVX instructions (the same IEEE operations).
+/// The lane operation that LLVM, left to itself, turns back into one
+/// branch and one scalar root per lane: the square root. [`Portable`] in
+/// plain Rust, [`Avx2`] by AVX's instruction (the same IEEE operation).
 trait Ops {
-    /// `x[l] < bound ? a[l] : b[l]`.
-    fn select_lt(x: F4, bound: f64, a: F4, b: F4) -> F4;
     /// √x per lane, correctly rounded.
     fn sqrt(x: F4) -> F4;
-    /// Whether `x[l] < bound` in some lane.
-    fn any_lt(x: F4, bound: f64) -> bool;
 }
 
 /// [`Ops`] in plain Rust, for any target.
@@ -125,48 +112,22 @@ struct Portable;
 
 impl Ops for Portable {
     #[inline(always)]
-    fn select_lt(x: F4, bound: f64, a: F4, b: F4) -> F4 {
-        F4::from_fn(|l| if x.0[l] < bound { a.0[l] } else { b.0[l] })
-    }
-
-    #[inline(always)]
     fn sqrt(x: F4) -> F4 {
         F4::from_fn(|l| x.0[l].sqrt())
     }
-
-    #[inline(always)]
-    fn any_lt(x: F4, bound: f64) -> bool {
-        x.0.iter().any(|&v| v < bound)
-    }
 }
 
-/// [`Ops`] by AVX's `vcmppd`, `vblendvpd` and `vsqrtpd`: used only inside
-/// [`kernel_avx2`].
+/// [`Ops`] by AVX's `vsqrtpd`: used only inside [`kernel_avx2`].
 #[cfg(target_arch = "x86_64")]
 struct Avx2;
 
 #[cfg(target_arch = "x86_64")]
 impl Ops for Avx2 {
     #[inline(always)]
-    fn select_lt(x: F4, bound: f64, a: F4, b: F4) -> F4 {
-        use std::arch::x86_64::*;
-        // SAFETY: only called from kernel_avx2, run where AVX2 is present;
-        // the loads and stores are of [f64; 4].
-        unsafe {
-            let (x, bound) = (_mm256_loadu_pd(x.0.as_ptr()), _mm256_set1_pd(bound));
-            let (a, b) = (_mm256_loadu_pd(a.0.as_ptr()), _mm256_loadu_pd(b.0.as_ptr()));
-            // Ordered, non-signalling: false for NaN, as `<` is.
-            let mask = _mm256_cmp_pd::<_CMP_LT_OQ>(x, bound);
-            let mut out = [0.0; LANES];
-            _mm256_storeu_pd(out.as_mut_ptr(), _mm256_blendv_pd(b, a, mask));
-            F4(out)
-        }
-    }
-
-    #[inline(always)]
     fn sqrt(x: F4) -> F4 {
         use std::arch::x86_64::*;
-        // SAFETY: as above.
+        // SAFETY: only called from kernel_avx2, run where AVX2 is present;
+        // the load and the store are of [f64; 4].
         unsafe {
             let mut out = [0.0; LANES];
             _mm256_storeu_pd(
@@ -174,17 +135,6 @@ impl Ops for Avx2 {
                 _mm256_sqrt_pd(_mm256_loadu_pd(x.0.as_ptr())),
             );
             F4(out)
-        }
-    }
-
-    #[inline(always)]
-    fn any_lt(x: F4, bound: f64) -> bool {
-        use std::arch::x86_64::*;
-        // SAFETY: as above.
-        unsafe {
-            let mask =
-                _mm256_cmp_pd::<_CMP_LT_OQ>(_mm256_loadu_pd(x.0.as_ptr()), _mm256_set1_pd(bound));
-            _mm256_movemask_pd(mask) != 0
         }
     }
 }
@@ -236,14 +186,6 @@ impl C4 {
         C4 {
             re: self.re * r,
             im: self.im * r,
-        }
-    }
-
-    #[inline(always)]
-    fn select(mask: [bool; LANES], a: C4, b: C4) -> C4 {
-        C4 {
-            re: F4::select(mask, a.re, b.re),
-            im: F4::select(mask, a.im, b.im),
         }
     }
 }
@@ -298,74 +240,6 @@ impl PhasorLanes {
             re: F4(cos),
             im: F4(sin),
         }
-    }
-}
-
-/// A clipped edge pulse of each lane ([`crate::model::track_input::Segment`]),
-/// with a mask of the lanes that have one.
-struct SegmentLanes {
-    present: [bool; LANES],
-    len: F4,
-    const_half: [C4; 2],
-    const_mid: [C4; 2],
-    centre: PhasorLanes,
-    half_len: PhasorLanes,
-}
-
-impl SegmentLanes {
-    /// Slot `slot` (0 the left edge, 1 the right) of every lane; a lane
-    /// without one gets a harmless stand-in whose value is never used.
-    fn new(plans: &[WholePulses; LANES], slot: usize, d_omega: f64) -> Self {
-        let seg = |l: usize| plans[l].segments[slot].as_ref();
-        let one = Complex64::new(1.0, 0.0);
-        let konst = |i: usize, mid: bool| {
-            C4::from_fn(|l| {
-                seg(l).map_or(one, |s| if mid { s.const_mid[i] } else { s.const_half[i] })
-            })
-        };
-        SegmentLanes {
-            present: std::array::from_fn(|l| seg(l).is_some()),
-            len: F4::from_fn(|l| seg(l).map_or(1.0, |s| s.len)),
-            const_half: [konst(0, false), konst(1, false)],
-            const_mid: [konst(0, true), konst(1, true)],
-            centre: PhasorLanes::new(
-                std::array::from_fn(|l| seg(l).map_or(0.0, |s| s.centre_c)),
-                d_omega,
-            ),
-            half_len: PhasorLanes::new(
-                std::array::from_fn(|l| seg(l).map_or(0.0, |s| s.half_len_c)),
-                d_omega,
-            ),
-        }
-    }
-
-    /// The pulse's integral at ω (`Segment::next`'s operations), from its
-    /// phasors c = e^{−iωm}, h = e^{−iωL/2}.
-    #[inline(always)]
-    fn value<S: Ops>(&self, omega: F4, big_omega: F4, c: C4, h: C4) -> C4 {
-        let mut total = C4::ZERO;
-        for (i, (sign, s)) in [(1.0, big_omega), (-1.0, -big_omega)]
-            .into_iter()
-            .enumerate()
-        {
-            let beta = s - omega;
-            let x = F4::splat(0.5) * beta * self.len;
-            // (const_half · h).im
-            let k = self.const_half[i];
-            let ratio = (k.re * h.im + k.im * h.re) / x;
-            // The series only in the rare bins where a lane needs it (two
-            // divisions saved where none does).
-            let sinc = if S::any_lt(x.abs(), SINC_SERIES_BELOW) {
-                let x2 = x * x;
-                let series = F4::splat(1.0) - x2 / F4::splat(6.0) + x2 * x2 / F4::splat(120.0);
-                S::select_lt(x.abs(), SINC_SERIES_BELOW, series, ratio)
-            } else {
-                ratio
-            };
-            let phase = self.const_mid[i] * c;
-            total = total + phase.scale(F4::splat(sign) * self.len * sinc);
-        }
-        total * C4::splat(Complex64::new(0.0, -0.5))
     }
 }
 
@@ -429,15 +303,19 @@ fn kernel<S: Ops>(input: &Inputs, outs: &mut [Vec<f64>; LANES]) -> [bool; LANES]
     let d_omega_axles = std::f64::consts::TAU * df_hz;
     let lane = |f: fn(&WholePulses) -> f64| F4::from_fn(|l| f(&plans[l]));
     let big_omega = lane(|p| p.big_omega);
-    let big_omega_sq = big_omega * big_omega;
     let band = lane(|p| RESONANCE_BAND * p.big_omega);
     let z_max = lane(|p| p.z_max);
+    let (edge_sin, edge_cos) = (lane(|p| p.edge_sin), lane(|p| p.edge_cos));
+    let (edge_lambda, edge_mu) = (lane(|p| p.edge_lambda), lane(|p| p.edge_mu));
     let ph = |f: fn(&WholePulses) -> f64| {
         PhasorLanes::new(std::array::from_fn(|l| f(&plans[l])), d_omega_track)
     };
-    let (half_ph, n_half_ph, shift_ph) =
-        (ph(|p| p.half_step), ph(|p| p.n_half_step), ph(|p| p.shift));
-    let segments = [0, 1].map(|slot| SegmentLanes::new(plans, slot, d_omega_track));
+    let (centre_ph, quarter_ph, m_quarter_ph, edge_ph) = (
+        ph(|p| p.centre),
+        ph(|p| p.quarter),
+        ph(|p| p.m_quarter),
+        ph(|p| p.half_window),
+    );
     let n_axles = delays.len();
     let mut axle_ph = [PhasorLanes::new([0.0; LANES], 0.0); MAX_AXLES];
     for (a, d) in axle_ph.iter_mut().zip(delays) {
@@ -451,53 +329,44 @@ fn kernel<S: Ops>(input: &Inputs, outs: &mut [Vec<f64>; LANES]) -> [bool; LANES]
     let mut p = [C4::ZERO; MAX_AXLES];
     for k0 in (0..n).step_by(ANCHOR) {
         let len = ANCHOR.min(n - k0);
-        // Eq 2: the whole pulses' J(ω) · e^{−iωP(k_lo+k_hi)/2} · Dirichlet
-        // kernel, plus the edge pulses, times z_max.
-        let (mut half, mut n_half, mut shift) = (
-            half_ph.anchor(k0),
-            n_half_ph.anchor(k0),
-            shift_ph.anchor(k0),
+        // Eq 2 as (Ω Σ + W)/q (`WholePulses::value`), times z_max.
+        let (mut centre, mut quarter, mut m_quarter, mut edge) = (
+            centre_ph.anchor(k0),
+            quarter_ph.anchor(k0),
+            m_quarter_ph.anchor(k0),
+            edge_ph.anchor(k0),
         );
-        let mut seg_c = [segments[0].centre.anchor(k0), segments[1].centre.anchor(k0)];
-        let mut seg_h = [
-            segments[0].half_len.anchor(k0),
-            segments[1].half_len.anchor(k0),
-        ];
         for (i, zi) in z[..len].iter_mut().enumerate() {
             let omega = d_omega_track * (k0 + i) as f64;
             let w = F4::splat(omega);
-            let den = big_omega_sq - w * w;
-            let mut j = C4 {
-                re: big_omega * (one + half.re) / den,
-                im: big_omega * -half.im / den,
+            let (below, above) = (big_omega - w, big_omega + w);
+            let q = below * above;
+            let r2 = one / (q * quarter.im);
+            let g = big_omega * (m_quarter.im * r2);
+            let u = w * edge_sin;
+            let a = edge_cos * edge.re + u * edge.im;
+            let b = edge_cos * edge.im - u * edge.re;
+            let wv = C4 {
+                re: edge_lambda * a,
+                im: edge_mu * b,
             };
-            let mut d = n_half.im / half.im;
-            let off = (w - big_omega).abs();
-            let s1 = half.im.abs();
-            // Off resonance and off the harmonics in every lane (NaN
-            // compares false: the scalar functions then decide).
+            let inv_q = quarter.im * r2;
+            let mut zz = centre.scale(g) + wv.scale(inv_q);
+            // Off resonance and off the even harmonics in every lane (NaN
+            // compares false: the scalar function then decides).
+            let (off, s1) = (below.abs(), quarter.im.abs());
             let plain: [bool; LANES] =
-                std::array::from_fn(|l| off.0[l] > band.0[l] && s1.0[l] > DIRICHLET_FROM);
+                std::array::from_fn(|l| off.0[l] > band.0[l] && s1.0[l] > SERIES_FROM);
             if plain != [true; LANES] {
                 for l in (0..LANES).filter(|&l| !plain[l]) {
-                    let (pl, hl) = (&plans[l], half.lane(l));
-                    j.set(l, whole_pulse(omega, pl.big_omega, pl.period, hl));
-                    d.0[l] = dirichlet(hl.im, n_half.im.0[l], omega, pl.period, pl.n_full);
+                    zz.set(l, plans[l].special(omega));
                 }
-            }
-            let mut zz = (j * shift).scale(d);
-            for (s, seg) in segments.iter().enumerate() {
-                if seg.present.iter().any(|&x| x) {
-                    let v = seg.value::<S>(w, big_omega, seg_c[s], seg_h[s]);
-                    zz = C4::select(seg.present, zz + v, zz);
-                }
-                seg_c[s] = seg_c[s] * seg.centre.step;
-                seg_h[s] = seg_h[s] * seg.half_len.step;
             }
             *zi = zz.scale(z_max);
-            half = half * half_ph.step;
-            n_half = n_half * n_half_ph.step;
-            shift = shift * shift_ph.step;
+            centre = centre * centre_ph.step;
+            quarter = quarter * quarter_ph.step;
+            m_quarter = m_quarter * m_quarter_ph.step;
+            edge = edge * edge_ph.step;
         }
         // Eq 10: Σ_n e^{−iωE_1n/V}, the axles' phasors side by side.
         for (pj, a) in p.iter_mut().zip(axle_ph) {
