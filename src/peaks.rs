@@ -202,11 +202,14 @@ fn find_peaks_below(
     strongest(x, y, prominences, floor, limit)
 }
 
+/// Points [`TallPoints`] looks at together (two AVX2 registers).
+const CHUNK: usize = 8;
+
 /// The points of y at least `floor` high (the only ones a peak that can
 /// pass, or the walk to its base, stops at), in order, and the minimum of
 /// the lower points in each gap between them (NaN skipped; +∞ for an empty
 /// gap): `gap_min[t]` before `index[t]`, the last one after the last point.
-/// Found four points at a time where all four are low (most of a spectrum
+/// Found [`CHUNK`] points at a time where all are low (most of a spectrum
 /// lies far below its peaks), the gap's minimum by a tree of comparisons
 /// (the minimum does not round: any order gives the same number).
 struct TallPoints {
@@ -220,17 +223,29 @@ impl TallPoints {
         let low = |v: f64| if v < f64::INFINITY { v } else { f64::INFINITY };
         let less = |a: f64, b: f64| if b < a { b } else { a };
         let tall = |v: f64| v >= floor;
-        let mut index = Vec::new();
-        let mut gap_min = Vec::new();
+        // Room for the tall points of a spectrum (5-8% of its bins) without
+        // growing.
+        let mut index = Vec::with_capacity(y.len() / 8 + 4);
+        let mut gap_min = Vec::with_capacity(y.len() / 8 + 5);
         let mut between = f64::INFINITY;
         let mut i = 0;
         while i < y.len() {
-            if let Some(c) = y.get(i..i + 4) {
-                // Not tall: below the floor, or NaN.
-                if !tall(c[0]) && !tall(c[1]) && !tall(c[2]) && !tall(c[3]) {
-                    let m = less(less(low(c[0]), low(c[1])), less(low(c[2]), low(c[3])));
-                    between = less(between, m);
-                    i += 4;
+            if let Some(c) = y.get(i..i + CHUNK) {
+                // Not tall: below the floor, or NaN. Every comparison and the
+                // tree of minima without a branch, so that they are vector
+                // instructions.
+                let c: &[f64; CHUNK] = c.try_into().expect("a chunk");
+                if !c.iter().fold(false, |any, &v| any | tall(v)) {
+                    let mut m = c.map(low);
+                    let mut width = CHUNK;
+                    while width > 1 {
+                        width /= 2;
+                        for k in 0..width {
+                            m[k] = less(m[k], m[k + width]);
+                        }
+                    }
+                    between = less(between, m[0]);
+                    i += CHUNK;
                     continue;
                 }
             }
@@ -380,7 +395,7 @@ pub fn significant_max_of(y: &[f64]) -> Option<f64> {
 /// [`largest`], and max(0, |y|...) over the finite y (as
 /// [`crate::model::check::significant_max`] folds it), in one pass.
 #[allow(clippy::eq_op)] // a − a: 0, or NaN for ∞ (deliberate)
-fn largest_and_finite(y: &[f64]) -> (f64, f64) {
+pub(crate) fn largest_and_finite(y: &[f64]) -> (f64, f64) {
     let pick = |m: f64, v: f64| if v > m { v } else { m };
     // |v| where finite, else NaN (∞ − ∞ is NaN), which `pick` skips: no
     // select, so that the chains stay vector maxima.
@@ -514,8 +529,19 @@ pub const REPORT_PROMINENCE: f64 = 0.02;
 /// main lobe); the mean's main lobe and window leakage are never reported
 /// as peaks.
 pub fn principal_peaks(x: &[f64], y: &[f64], explain: &Explainers, n: usize) -> Vec<Peak> {
+    principal_peaks_given(x, y, largest_and_finite(y), explain, n)
+}
+
+/// [`principal_peaks`] given `largest_and_finite(y)` (a sweep's kernel
+/// finds the maximum as it computes y).
+pub(crate) fn principal_peaks_given(
+    x: &[f64],
+    y: &[f64],
+    (max, finite_max): (f64, f64),
+    explain: &Explainers,
+    n: usize,
+) -> Vec<Peak> {
     // An underflowed field has no peaks, only rounding noise (or a DC bin).
-    let (max, finite_max) = largest_and_finite(y);
     if finite_max < crate::model::check::UNDERFLOW {
         return Vec::new();
     }

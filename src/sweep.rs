@@ -9,7 +9,7 @@ use num_complex::Complex64;
 
 use crate::model::pipeline::{FixedStages, Transform};
 use crate::model::{Scenario, Spectrum};
-use crate::peaks::{principal_peaks, Explainers, Peak};
+use crate::peaks::{largest_and_finite, principal_peaks_given, Explainers, Peak};
 use crate::{Error, Result};
 
 mod lanes;
@@ -257,6 +257,10 @@ pub struct Outcome {
     pub spectrum: Option<Spectrum>,
     /// |v_z| on the grid (kept for heat maps).
     pub velocity: Vec<f64>,
+    /// The largest finite |v_z|, None where it is below
+    /// [`crate::model::check::UNDERFLOW`] (an underflowed field):
+    /// [`crate::peaks::significant_max_of`] of `velocity`.
+    pub significant_max: Option<f64>,
     /// Its strongest explained peaks.
     pub peaks: Vec<Peak>,
 }
@@ -291,9 +295,29 @@ pub struct Scratch {
     axle_sum: Vec<Complex64>,
     /// −E_1n/V per axle.
     delays: Vec<f64>,
+    /// |v_z| buffers handed back ([`Scratch::recycle`]), reused by the next
+    /// cases instead of new zeroed allocations.
+    spare: Vec<Vec<f64>>,
 }
 
 impl Scratch {
+    /// Keep `buffer` (an outcome's |v_z| that is no longer needed) for a
+    /// later case of this thread.
+    pub fn recycle(&mut self, buffer: Vec<f64>) {
+        if self.spare.len() < 2 * LANES {
+            self.spare.push(buffer);
+        }
+    }
+
+    /// A buffer of `n` numbers, each to be overwritten: a recycled one, or
+    /// new.
+    fn buffer(&mut self, n: usize) -> Vec<f64> {
+        let mut b = self.spare.pop().unwrap_or_default();
+        b.resize(n, 0.0);
+        b.truncate(n);
+        b
+    }
+
     /// The bins 0, Δf, …, as [`Scenario::compute_with`] lists them.
     fn frequencies(&mut self, df_hz: f64, n: usize) -> &[f64] {
         if self.grid != Some((df_hz.to_bits(), n)) {
@@ -345,6 +369,7 @@ pub fn run_case_with(
         case,
         spectrum.filter(|_| keep_spectrum),
         velocity,
+        None,
         n_peaks,
         scratch,
     ))
@@ -356,6 +381,7 @@ fn finish(
     case: &Case,
     spectrum: Option<Spectrum>,
     velocity: Vec<f64>,
+    largest: Option<f64>,
     n_peaks: usize,
     scratch: &mut Scratch,
 ) -> Outcome {
@@ -365,11 +391,14 @@ fn finish(
         sc.grid.df_hz,
         sc.grid.fmax_hz,
     );
+    // The kernel's maximum, where it has one, is that of finite numbers.
+    let maxima = largest.map_or_else(|| largest_and_finite(&velocity), |m| (m, m));
     let frequency_hz = scratch.frequencies(sc.grid.df_hz, sc.grid.n_bins());
-    let peaks = principal_peaks(frequency_hz, &velocity, &ex, n_peaks);
+    let peaks = principal_peaks_given(frequency_hz, &velocity, maxima, &ex, n_peaks);
     Outcome {
         case: *case,
         spectrum,
+        significant_max: (maxima.1 >= crate::model::check::UNDERFLOW).then_some(maxima.1),
         velocity,
         peaks,
     }
@@ -460,8 +489,8 @@ fn four_at_once(
         .iter()
         .map(|&e| std::array::from_fn(|l| -e / scenarios[l].vehicle.speed_m_s()))
         .collect();
-    let mut velocity: [Vec<f64>; LANES] = std::array::from_fn(|_| vec![0.0; n]);
-    let finite = lanes::velocity_magnitudes(
+    let mut velocity: [Vec<f64>; LANES] = std::array::from_fn(|_| scratch.buffer(n));
+    let (finite, largest) = lanes::velocity_magnitudes(
         &lanes::Inputs {
             plans: &plans,
             delays: &delays,
@@ -481,7 +510,10 @@ fn four_at_once(
                 continue;
             }
         }
-        outcomes.push(Ok(finish(sc, &cases[l], None, v, n_peaks, scratch)));
+        let largest = finite[l].then_some(largest[l]);
+        outcomes.push(Ok(finish(
+            sc, &cases[l], None, v, largest, n_peaks, scratch,
+        )));
     }
     Some(outcomes)
 }
@@ -747,7 +779,7 @@ mod tests {
                     );
                     assert_eq!(
                         fast.peaks,
-                        principal_peaks(&full.frequency_hz, &slow, &ex, 5),
+                        crate::peaks::principal_peaks(&full.frequency_hz, &slow, &ex, 5),
                         "{name} {case:?}"
                     );
                 }
@@ -836,7 +868,7 @@ mod tests {
                             .collect();
                         let mut plain: [Vec<f64>; LANES] =
                             std::array::from_fn(|_| vec![0.0; grid.n_bins()]);
-                        let finite = lanes::kernel_without_avx2(
+                        let (finite, largest) = lanes::kernel_without_avx2(
                             &lanes::Inputs {
                                 plans: &plans,
                                 delays: &delays,
@@ -857,6 +889,15 @@ mod tests {
                             assert_eq!(bits(&plain[l]), bits(&one.velocity), "{name} {case:?}");
                             assert_eq!(got.peaks, one.peaks, "{name} {case:?}");
                             assert_eq!(got.case, *case);
+                            // The kernel's maximum is the pass over |v_z|'s.
+                            let (max, finite_max) = largest_and_finite(&one.velocity);
+                            assert_eq!(largest[l].to_bits(), max.to_bits());
+                            assert_eq!(max.to_bits(), finite_max.to_bits());
+                            assert_eq!(got.significant_max, one.significant_max);
+                            assert_eq!(
+                                one.significant_max,
+                                crate::peaks::significant_max_of(&one.velocity)
+                            );
                             let big_omega = std::f64::consts::TAU * case.speed_m_s / pitch;
                             resonant += (0..grid.n_bins())
                                 .filter(|&k| {

@@ -611,7 +611,7 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
                 group
                     .iter()
                     .zip(cases.iter().zip(outcomes))
-                    .map(|(&pos, (c, o))| {
+                    .map(|(&pos, (c, mut o))| {
                         let row = match &o {
                             Ok(o) if keeps_row(c) => {
                                 let row = pooled_db(&o.velocity);
@@ -620,12 +620,16 @@ pub fn run(args: &SweepArgs) -> Result<Outcome> {
                             }
                             _ => None,
                         };
-                        let underflowed = o.as_ref().is_ok_and(|o| {
-                            seisig::peaks::significant_max_of(&o.velocity).is_none()
-                        });
+                        let underflowed = o.as_ref().is_ok_and(|o| o.significant_max.is_none());
                         let mut peak_bytes = Vec::new();
-                        if let Ok(o) = &o {
+                        if let Ok(o) = &mut o {
                             sweep::peak_rows(o, &mut peak_bytes);
+                            // Written from the row, the peaks and (with
+                            // spectra) the spectrum: |v_z| goes back to this
+                            // thread's next cases.
+                            if !keep_spectra {
+                                scratch.recycle(std::mem::take(&mut o.velocity));
+                            }
                         }
                         (pos, (o, row, underflowed, peak_bytes))
                     })

@@ -255,10 +255,14 @@ pub(crate) struct Inputs<'a> {
     pub fixed: &'a FixedStages,
 }
 
+/// Per lane: whether every number was finite, and the largest |v_z|
+/// (max(0, |v_z|…), as [`crate::peaks::largest_and_finite`] folds it).
+pub(crate) type Lanes = ([bool; LANES], [f64; LANES]);
+
 /// |v_z| of four cases into `outs` (each already of the grid's length).
 /// Returns per lane whether every number was finite; where not, the
 /// caller recomputes that lane by the scalar path.
-pub(crate) fn velocity_magnitudes(input: &Inputs, outs: &mut [Vec<f64>; LANES]) -> [bool; LANES] {
+pub(crate) fn velocity_magnitudes(input: &Inputs, outs: &mut [Vec<f64>; LANES]) -> Lanes {
     assert!(
         input.delays.len() <= MAX_AXLES,
         "more axles than the kernel holds"
@@ -280,7 +284,7 @@ pub(crate) fn velocity_magnitudes(input: &Inputs, outs: &mut [Vec<f64>; LANES]) 
 /// The processor must support AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn kernel_avx2(input: &Inputs, outs: &mut [Vec<f64>; LANES]) -> [bool; LANES] {
+unsafe fn kernel_avx2(input: &Inputs, outs: &mut [Vec<f64>; LANES]) -> Lanes {
     kernel::<Avx2>(input, outs)
 }
 
@@ -289,7 +293,7 @@ unsafe fn kernel_avx2(input: &Inputs, outs: &mut [Vec<f64>; LANES]) -> [bool; LA
 /// sum ([`crate::model::phasor::accumulate_many`]), the products and |v_z|
 /// ([`crate::sweep::velocity_magnitudes`]), each in the scalar order.
 #[inline(always)]
-fn kernel<S: Ops>(input: &Inputs, outs: &mut [Vec<f64>; LANES]) -> [bool; LANES] {
+fn kernel<S: Ops>(input: &Inputs, outs: &mut [Vec<f64>; LANES]) -> Lanes {
     let Inputs {
         plans,
         delays,
@@ -324,6 +328,7 @@ fn kernel<S: Ops>(input: &Inputs, outs: &mut [Vec<f64>; LANES]) -> [bool; LANES]
     let axle_ph = &axle_ph[..n_axles];
     let one = F4::splat(1.0);
     let mut not_finite = F4::splat(0.0);
+    let mut largest = F4::splat(0.0);
     let mut z = [C4::ZERO; ANCHOR];
     let mut axles = [C4::ZERO; ANCHOR];
     let mut p = [C4::ZERO; MAX_AXLES];
@@ -395,25 +400,30 @@ fn kernel<S: Ops>(input: &Inputs, outs: &mut [Vec<f64>; LANES]) -> [bool; LANES]
                     + (force_vehicle.re + force_vehicle.im + v.re + v.im) * zero);
             // `magnitude`: the root of the sum of squares where neither
             // part is tiny or huge, else the scalar function.
-            let root = S::sqrt(v.re * v.re + v.im * v.im);
-            for (l, out) in outs.iter_mut().enumerate() {
-                out[k] = root.0[l];
-            }
+            let mut root = S::sqrt(v.re * v.re + v.im * v.im);
             let m = F4::from_fn(|l| v.re.0[l].abs().max(v.im.0[l].abs()));
             let usual: [bool; LANES] = std::array::from_fn(|l| m.0[l] > 1e-150 && m.0[l] < 1e150);
             if usual != [true; LANES] {
-                for (l, out) in outs.iter_mut().enumerate() {
-                    out[k] = magnitude(v.lane(l));
-                }
+                root = F4::from_fn(|l| magnitude(v.lane(l)));
             }
+            for (l, out) in outs.iter_mut().enumerate() {
+                out[k] = root.0[l];
+            }
+            largest = F4::from_fn(|l| {
+                if root.0[l] > largest.0[l] {
+                    root.0[l]
+                } else {
+                    largest.0[l]
+                }
+            });
         }
     }
-    std::array::from_fn(|l| not_finite.0[l] == 0.0)
+    (std::array::from_fn(|l| not_finite.0[l] == 0.0), largest.0)
 }
 
 /// [`kernel`] as compiled for any x86-64 (SSE2) or other target, for the
 /// tests to compare with the AVX2 build and the scalar path.
 #[cfg(test)]
-pub(crate) fn kernel_without_avx2(input: &Inputs, outs: &mut [Vec<f64>; LANES]) -> [bool; LANES] {
+pub(crate) fn kernel_without_avx2(input: &Inputs, outs: &mut [Vec<f64>; LANES]) -> Lanes {
     kernel::<Portable>(input, outs)
 }
