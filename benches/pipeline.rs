@@ -124,22 +124,28 @@ fn sweep_four_cases(bencher: divan::Bencher) {
     let fixed = base.fixed_stages();
     let mut scratch = seisig::sweep::Scratch::default();
     bencher.bench_local(|| {
-        seisig::sweep::run_cases_with(&base, &cases, Some(&fixed), 5, false, &mut scratch)
-            .into_iter()
-            .map(|o| o.unwrap().peaks.len())
-            .sum::<usize>()
+        let outcomes =
+            seisig::sweep::run_cases_with(&base, &cases, Some(&fixed), 5, false, &mut scratch);
+        let mut peaks = 0;
+        for o in outcomes {
+            // As the sweep's workers do: |v_z| back to the thread's buffers.
+            let o = o.unwrap();
+            peaks += o.peaks.len();
+            scratch.recycle(o.velocity);
+        }
+        peaks
     });
 }
 
 /// The arithmetic floor of a sweep case (docs/performance.md derives it):
-/// per bin of one speed, the closed form of Eq 2 for the whole pulses
-/// (J(ω) = Ω(1 + e^{iωP/2})/(Ω² − ω²) times the pulse train's Dirichlet
-/// kernel sin(nωP/2)/sin(ωP/2) and its centring phasor), the 7-axle phasor
-/// sum of Eq 10, one product with the speed-independent stages (quarter car
-/// times Green's function, precomputed as one vector) and a modulus, every
-/// phasor advanced by one complex product, none re-anchored, no branch, no
-/// edge pulses, no check: about 15 complex multiplies and 3 divisions a
-/// bin, 2001 bins, one thread. Not a usable spectrum (a lower bound).
+/// per bin of one speed, the closed form of Eq 2 as the half-period series
+/// (Ω/q times e^{−iω(j0+j1)P/4} sin(MωP/4)/sin(ωP/4), q = Ω² − ω², one
+/// division), the 7-axle phasor sum of Eq 10, one product with the
+/// speed-independent stages (quarter car times Green's function,
+/// precomputed as one vector) and a modulus, every phasor advanced by one
+/// complex product, none re-anchored, no branch, no window-edge terms, no
+/// check: about 12 complex multiplies and one division a bin, 2001 bins,
+/// one thread. Not a usable spectrum (a lower bound).
 #[divan::bench]
 fn sweep_floor(bencher: divan::Bencher) {
     use num_complex::Complex64;
@@ -162,20 +168,21 @@ fn sweep_floor(bencher: divan::Bencher) {
         let speed: f64 = divan::black_box(7.3);
         let period = pitch / speed;
         let big_omega = TAU / period;
-        let n_full = (0.5 / period).floor();
+        let m = 2.0 * (10.0 / period).floor();
         let e = |c: f64| Complex64::from_polar(1.0, c * d_omega);
-        let (s_half, s_n_half, s_shift) = (e(0.5 * period), e(0.5 * n_full * period), e(-0.1));
+        let (s_centre, s_quarter, s_m) = (e(-0.1), e(-0.25 * period), e(-0.25 * m * period));
         let mut steps = [Complex64::new(1.0, 0.0); 7];
         for (s, x) in steps.iter_mut().zip(&positions) {
             *s = e(-x / speed);
         }
         let one = Complex64::new(1.0, 0.0);
-        let (mut half, mut n_half, mut shift) = (one, one, one);
+        let (mut centre, mut quarter, mut m_quarter) = (one, e(0.37), e(0.21));
         let mut axle = [one; 7];
         let mut omega = 0.0;
         for (o, t) in out.iter_mut().zip(&transfer) {
-            let j = big_omega * (1.0 + half.conj()) / (big_omega * big_omega - omega * omega);
-            let z = j * shift * (z_max * n_half.im / half.im);
+            let q = (big_omega - omega) * (big_omega + omega);
+            let g = z_max * big_omega * m_quarter.im / (q * quarter.im);
+            let z = centre * g;
             let mut sum = Complex64::new(0.0, 0.0);
             for (p, s) in axle.iter_mut().zip(&steps) {
                 sum += *p;
@@ -183,9 +190,9 @@ fn sweep_floor(bencher: divan::Bencher) {
             }
             let v = z * sum * t;
             *o = (v.re * v.re + v.im * v.im).sqrt();
-            half *= s_half;
-            n_half *= s_n_half;
-            shift *= s_shift;
+            centre *= s_centre;
+            quarter *= s_quarter;
+            m_quarter *= s_m;
             omega += d_omega;
         }
         divan::black_box(&out);

@@ -893,22 +893,26 @@ mod tests {
 
     /// The half-period series (`WholePulses::value`) against the pulse sum
     /// (`transform_exact`) over a sweep's speeds (Leopard 1's pitch, 1 to
-    /// 14.7 m/s, the 10 s window of a 0.1 Hz grid), and the pulse-by-pulse
-    /// closed form it replaces on the plain bins (`WholePulses::special`)
-    /// against the same sum. Measured, of each spectrum's maximum: plain
-    /// bins 1.6e-13 (`special` there: 9.8e-14; over 200 speeds 1.74e-13
-    /// against 1.67e-13); every bin 1.2e-12 (a special bin, the line at
-    /// 2 f_tr, where the pulse sum's own rounding is of that size).
+    /// 14.7 m/s) in the paper's 0.5 s window and a 10 s one (up to 870
+    /// pulses), and the pulse-by-pulse closed form it replaces on the plain
+    /// bins (`WholePulses::special`) against the same sum. Measured, of
+    /// each spectrum's maximum, on the plain bins: 0.5 s 2.6e-13 (`special`
+    /// there 1.1e-13), 10 s 1.6e-13 (9.8e-14; over 200 speeds 1.74e-13
+    /// against 1.67e-13). Every bin: 1.9e-12 and 1.2e-12, at special bins
+    /// (the line at 2 f_tr, where the pulse sum's own rounding is of that
+    /// size). An independent check in 30 digits (mpmath, the pulses'
+    /// antiderivative summed, 0.5 s, 12 speeds, every 7th bin of a sweep's
+    /// spectra.csv): the old form 2.5e-13 of the maximum, this one 6.2e-14.
     #[test]
     fn half_period_series_equals_pulse_sum() {
         let (mut plain_worst, mut worst, mut special_worst) = (0.0f64, 0.0f64, 0.0f64);
-        for i in 0..25 {
+        for (i, window_s) in (0..25).flat_map(|i| [(i, 0.5), (i, 10.0)]) {
             let speed = 1.0 + 0.5704 * i as f64;
             let t = TrackInput {
                 shape: ProfileShape::HalfSine,
                 f_tr: speed / 0.169,
                 z_max: 0.01,
-                window_s: 10.0,
+                window_s,
             };
             let plan = t.whole_pulses().unwrap();
             let fast = t.transform_grid(0.1, 2001);
@@ -926,7 +930,7 @@ mod tests {
             }
         }
         assert!(
-            plain_worst <= 2.0 * special_worst.max(1e-13),
+            plain_worst <= 5e-13,
             "plain bins {plain_worst:e}, the pulse-by-pulse form {special_worst:e}"
         );
         assert!(worst <= 3e-12, "all bins {worst:e}");
