@@ -285,10 +285,11 @@ fn detect_map_100_speeds_200_ranges(bencher: divan::Bencher) {
 
 /// `seisig identify` on a 60 s record at 2 kHz: the Leopard 1 pass-by of
 /// `pass_by_60_s` with seeded white noise (1e-14 (m/s)²/Hz), ranked
-/// against the built-in library (issue 15: under 1 s); `coherent`: with
-/// the record-level refinement of step 4d (off by default).
-#[divan::bench(sample_count = 5, args = [false, true])]
-fn identify_60_s_at_2_khz(bencher: divan::Bencher, coherent: bool) {
+/// against the built-in library (issue 15: under 1 s); `path`: the
+/// default steps 4-4c ("track"), with the record-level refinement of step
+/// 4d ("coherent"), or with step 4e's layout fit ("layout").
+#[divan::bench(sample_count = 5, args = ["track", "coherent", "layout"])]
+fn identify_60_s_at_2_khz(bencher: divan::Bencher, path: &str) {
     let (sc, _) = paper_scenario("leopard1").unwrap();
     let pass = seisig::signal::PassBy::new(20.0, -117.0, 117.0).unwrap();
     let mut r = seisig::signal::pass_by(&sc, &pass, 2000.0).unwrap();
@@ -301,7 +302,8 @@ fn identify_60_s_at_2_khz(bencher: divan::Bencher, coherent: bool) {
             .iter()
             .map(|n| (n.to_string(), seisig::load_vehicle(n).unwrap().0))
             .collect(),
-        coherent,
+        coherent: path == "coherent",
+        layout: path == "layout",
     };
     bencher.bench(|| {
         seisig::identify::identify(divan::black_box(&r), &opts)

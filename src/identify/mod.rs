@@ -49,6 +49,7 @@
 //! single line that does not move — a sine is not a track comb), or no
 //! library member fits.
 
+pub mod axlefit;
 pub mod classify;
 pub mod coherent;
 pub mod doppler;
@@ -129,6 +130,10 @@ pub struct Options {
     /// ([`coherent`], step 4d); false keeps the fit to the track of
     /// spectral peaks (steps 4-4c), for comparison.
     pub coherent: bool,
+    /// Refit a pass-by with the axle layout as unknowns of the
+    /// record-level model ([`axlefit`], step 4e), started from step 4d's
+    /// refinement; false keeps steps 4-4d.
+    pub layout: bool,
 }
 
 /// An estimate with its one-sigma uncertainty and how it was made.
@@ -439,6 +444,34 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
             f.curve = q.curve;
             f.sigma = q.sigma;
         }
+        // Step 4e: the layout as unknowns, one gain per harmonic, started
+        // from step 4d's refinement (its first continuation level) and
+        // from the track's fit.
+        let layout_fit = opts
+            .layout
+            .then(|| {
+                let gamma = opts.site.loss_factor();
+                let sp = spans(&points);
+                let mut starts = vec![];
+                if let Some(q) = refined
+                    .clone()
+                    .or_else(|| coherent::refine(r, &f.curve, c, gamma, &sp))
+                {
+                    starts.push(q.curve);
+                }
+                starts.push(f.curve);
+                axlefit::fit(r, &starts, c, gamma, &sp)
+            })
+            .flatten()
+            .filter(|q| {
+                q.curve.speed_m_s >= MIN_SPEED.max(5.0 * q.sigma[2])
+                    && q.curve.speed_m_s <= MAX_MACH * c
+                    && q.sigma.iter().all(|s| s.is_finite())
+            });
+        if let Some(q) = &layout_fit {
+            f.curve = q.curve;
+            f.sigma = q.sigma;
+        }
         let cv = f.curve;
         let m = cv.speed_m_s / c;
         let (sf, sv) = (f.sigma[1], f.sigma[2]);
@@ -459,7 +492,17 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
                 q.orders, q.segments
             )
         });
-        let method = if let Some(m) = &coherent_method {
+        let layout_method = layout_fit.as_ref().map(|q| {
+            format!(
+                "record-level fit with the axle layout as unknowns: variable-projection least squares of the record's harmonics {:?} at baseband as N delayed copies of the first axle's signal, one complex gain per harmonic ({} axles at {:?} m behind the first, N by BIC), started from the segment-gain refinement",
+                q.orders,
+                q.delays_s.len(),
+                q.positions_m().iter().map(|x| (x * 100.0).round() / 100.0).collect::<Vec<_>>()
+            )
+        });
+        let method = if let Some(m) = &layout_method {
+            m.as_str()
+        } else if let Some(m) = &coherent_method {
             m.as_str()
         } else if layout_est.is_some() {
             "least-squares fit of the axle sum's Doppler curve (each axle the first delayed by E_1n/V, with its own retarded time and distance; the frames' spectral centroid) to the tracks of every present harmonic"

@@ -45,6 +45,7 @@ fn options() -> Options {
             .map(|n| (n.to_string(), load_vehicle(n).unwrap().0))
             .collect(),
         coherent: std::env::var("IDENTIFY_COHERENT").is_ok(),
+        layout: std::env::var("IDENTIFY_LAYOUT").is_ok(),
     }
 }
 
@@ -986,4 +987,49 @@ fn coherent_probe() {
         &spans,
     );
     println!("refined from +1%, +5%: {q:?} truth {truth:?}");
+}
+
+/// Development (step 4e): one pass-by (`PROBE_VEHICLE`, `PROBE_SPEED`,
+/// `PROBE_OFFSET`; `PROBE_SEED` adds the campaign's 10 dB noise with that
+/// seed), identified by the default path and with the layout fit; prints
+/// the errors and the method.
+#[test]
+#[ignore]
+fn layout_probe() {
+    let name = std::env::var("PROBE_VEHICLE").unwrap_or("light_tracked.toml".into());
+    let speed: f64 = std::env::var("PROBE_SPEED").map_or(6.0, |s| s.parse().unwrap());
+    let offset: f64 = std::env::var("PROBE_OFFSET").map_or(15.0, |s| s.parse().unwrap());
+    let (v, _) = load_vehicle(&vehicle_path(&name)).unwrap();
+    let (g, _) = load_ground("sand").unwrap();
+    let v = v.with_speed(speed).unwrap();
+    let f0 = v.track_hz();
+    let fs = ((6.0 * f0).max(250.0) / 50.0).ceil() * 50.0;
+    let x = (3.0 * offset).max(40.0);
+    let sc = Scenario::new(v, g.site.clone(), offset)
+        .unwrap()
+        .with_rayleigh_speed(RayleighSpeed::Exact);
+    let mut record = signal::pass_by(&sc, &PassBy::new(offset, -x, x).unwrap(), fs).unwrap();
+    if let Ok(seed) = std::env::var("PROBE_SEED") {
+        let n0 = noise_for_10_db(&record);
+        signal::add_noise(&mut record, n0, seed.parse().unwrap()).unwrap();
+    }
+    for layout in [false, true] {
+        let opts = Options {
+            layout,
+            ..options()
+        };
+        let start = std::time::Instant::now();
+        let id = identify(&record, &opts).unwrap();
+        let p = id.pass_by.expect("a pass-by");
+        let rel = |a: f64, b: f64| a / b - 1.0;
+        println!(
+            "layout {layout}: dV {:+.2e} (s {:.1e}) dd {:+.2e} df {:+.2e} {:.0?}\n  {}",
+            rel(p.speed_m_s.value, speed),
+            p.speed_m_s.uncertainty / speed,
+            rel(p.offset_m.value, offset),
+            rel(id.track_hz.unwrap().value, f0),
+            start.elapsed(),
+            p.closest_approach_s.method
+        );
+    }
 }

@@ -1,0 +1,628 @@
+//! The axle layout as unknowns of the record-level fit (issue 15, step 4e
+//! of docs/identify.md).
+//!
+//! # Model
+//!
+//! Every axle is the first one delayed by D_n = E_1n/V (`signal::pass_by`
+//! adds exactly those copies), so harmonic m of the record is, at baseband,
+//!
+//! ```text
+//! w_m(t) = Σ_{n=1..N} ũ_m(t − D_n) e^{−2πi f_c D_n},   y_m ≈ g_m w_m
+//! ```
+//!
+//! ũ_m the first axle's analytic signal of [`super::coherent`] (the
+//! emission-time geometry, Eq 11's amplitude and the ground's loss)
+//! demodulated at the band's f_c, with ONE complex gain g_m per harmonic.
+//! The unknowns are θ = (τ₀, f₀, V, d, D_2 … D_N) (D_1 = 0 the reference
+//! axle; the delays are re-referenced to the first axle at the end).
+//!
+//! # Estimator
+//!
+//! Variable projection (Golub & Pereyra 1973): g_m = ⟨w, y⟩/⟨w, w⟩ in
+//! closed form, S(θ) = Σ_m ‖y_m‖² − |⟨w, y⟩|²/⟨w, w⟩ minimised by
+//! Levenberg-Marquardt with Kaufman's Jacobian (the phase derivatives in
+//! closed form, ∂/∂D_n of axle n's phase = −ω_m/β_n). The layout is
+//! started by a greedy search on S over the delays, with (τ₀, f₀, V, d)
+//! held at the start: the cross-correlation c(D) = Σ_j ũ*(t_j − D) y_j and
+//! the autocorrelation R(D) = Σ_j ũ*(t_j − D) ũ(t_j) of each band are
+//! tabulated at half the baseband's step (cubic interpolation between),
+//! so that S of any layout is Σ_m ‖y‖² − |Σ_n e^{2πi f_c D_n} c(D_n)|² /
+//! (Σ_a E(D_a) + 2 Re Σ_{a<b} e^{2πi f_c (D_a − D_b)} R(D_a − D_b)) (R
+//! taken as a function of the difference: the windows' edges are
+//! neglected in the search only). Axles are added one at a time at the
+//! delay of least S within ±[`SPAN_M`]/V, each pass followed by one
+//! rescan of every other axle's delay, for N = 1 … [`MAX_AXLES`]; the N of
+//! least BIC (n ln(S/n) + k ln n, n the independent real samples, k the
+//! parameters: four, N − 1 delays, two per gain) is then refined by
+//! Levenberg-Marquardt on the exact S, and the BIC of the refined fits
+//! picks among the starts.
+
+use std::f64::consts::TAU;
+
+use num_complex::Complex64;
+use rayon::prelude::*;
+
+use super::coherent::{basebands, Baseband, OVERSAMPLE};
+use super::doppler::{solve, Curve};
+use crate::signal::Record;
+
+/// Most axles tried.
+pub const MAX_AXLES: usize = 8;
+
+/// The delays are searched within ±SPAN_M/V of the reference axle, m.
+pub const SPAN_M: f64 = 6.0;
+
+/// Two axles are at least this far apart, m (road wheels and axles are
+/// 0.5 m apart or more).
+pub const MIN_GAP_M: f64 = 0.35;
+
+/// Levenberg-Marquardt steps at most.
+const STEPS: usize = 30;
+
+/// The fitted layout and curve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LayoutFit {
+    /// The curve; τ₀ is the first axle's closest approach.
+    pub curve: Curve,
+    /// σ of (τ₀, f₀, V, d) from the curvature.
+    pub sigma: [f64; 4],
+    /// Delays of every axle behind the first, s (sorted, the first 0).
+    pub delays_s: Vec<f64>,
+    /// The residual S over Σ‖y‖².
+    pub residual: f64,
+    /// The BIC of the fit.
+    pub bic: f64,
+    /// Harmonics used.
+    pub orders: Vec<usize>,
+}
+
+impl LayoutFit {
+    /// Axle positions behind the first, m (D_n V).
+    pub fn positions_m(&self) -> Vec<f64> {
+        self.delays_s
+            .iter()
+            .map(|d| d * self.curve.speed_m_s)
+            .collect()
+    }
+}
+
+/// The first axle's baseband signal of `bb` at `t` for `cv`: its value,
+/// the phase's derivatives in (τ₀, f₀, V, d) and −ω/β (the derivative in
+/// a delay of the axle), relative to the amplitude at the closest approach.
+#[inline]
+fn first_axle(
+    bb: &Baseband,
+    cv: &Curve,
+    c: f64,
+    gamma: f64,
+    t_model: f64,
+    t_demod: f64,
+    ln_a0: f64,
+) -> Option<(Complex64, [f64; 5])> {
+    let (tau0, v, d) = (cv.tau0_s, cv.speed_m_s, cv.offset_m);
+    let m = bb.order as f64;
+    let w = TAU * m * cv.f0_hz;
+    let tau = cv.emission_time(t_model, c);
+    let x = v * (tau - tau0);
+    let rho = x.hypot(d);
+    let beta = 1.0 + v * x / (c * rho);
+    let ln_a = -0.5 * rho.ln() - 2.5 * beta.ln() - gamma * w * rho / (beta * c) - ln_a0;
+    if ln_a < -40.0 {
+        return None;
+    }
+    let phase = w * (tau - tau0) - TAU * bb.fc_hz * (t_demod - bb.start_s);
+    let k = -1.0 / (c * beta);
+    let dphi = [
+        w * (k * (-v * x / rho) - 1.0),
+        TAU * m * (tau - tau0),
+        w * k * (x * x / (v * rho)),
+        w * k * (d / rho),
+        -w / beta,
+    ];
+    Some((Complex64::from_polar(ln_a.exp(), phase), dphi))
+}
+
+fn ln_a0(bb: &Baseband, cv: &Curve, c: f64, gamma: f64) -> f64 {
+    let w = TAU * bb.order as f64 * cv.f0_hz;
+    -0.5 * cv.offset_m.ln() - gamma * w * cv.offset_m / c
+}
+
+/// One exact evaluation: S, Re JᴴJ, Re Jᴴr, samples.
+struct Eval {
+    residual: f64,
+    normal: Vec<Vec<f64>>,
+    gradient: Vec<f64>,
+    samples: usize,
+}
+
+fn params_curve(p: &[f64]) -> Curve {
+    Curve {
+        tau0_s: p[0],
+        f0_hz: p[1],
+        speed_m_s: p[2],
+        offset_m: p[3],
+    }
+}
+
+/// S(θ) with θ = (τ₀, f₀, V, d, D_2 …), one gain per band.
+fn evaluate(bands: &[Baseband], p: &[f64], c: f64, gamma: f64) -> Eval {
+    let cv = params_curve(p);
+    let np = p.len();
+    let delays: Vec<f64> = std::iter::once(0.0).chain(p[4..].iter().copied()).collect();
+    let mut e = Eval {
+        residual: 0.0,
+        normal: vec![vec![0.0; np]; np],
+        gradient: vec![0.0; np],
+        samples: 0,
+    };
+    let zero = Complex64::new(0.0, 0.0);
+    let mut dw = vec![zero; np];
+    for bb in bands {
+        let a0 = ln_a0(bb, &cv, c, gamma);
+        let (mut a, mut b, mut yy) = (0.0, zero, 0.0);
+        let mut cvec = vec![zero; np];
+        let mut evec = vec![zero; np];
+        let mut g = vec![vec![zero; np]; np];
+        for j in bb.lo..bb.hi {
+            let y = bb.y[j];
+            yy += y.norm_sqr();
+            let t = bb.start_s + j as f64 * bb.dt_s;
+            let mut w = zero;
+            dw.iter_mut().for_each(|x| *x = zero);
+            for (n, dn) in delays.iter().enumerate() {
+                let Some((u, dphi)) = first_axle(bb, &cv, c, gamma, t - dn, t, a0) else {
+                    continue;
+                };
+                let iu = Complex64::new(0.0, 1.0) * u;
+                w += u;
+                for k in 0..4 {
+                    dw[k] += iu * dphi[k];
+                }
+                if n > 0 {
+                    dw[3 + n] += iu * dphi[4];
+                }
+            }
+            e.samples += 1;
+            a += w.norm_sqr();
+            b += w.conj() * y;
+            for k in 0..np {
+                cvec[k] += w.conj() * dw[k];
+                evec[k] += dw[k].conj() * y;
+                for l in k..np {
+                    g[k][l] += dw[k].conj() * dw[l];
+                }
+            }
+        }
+        e.residual += yy;
+        if a <= 0.0 {
+            continue;
+        }
+        e.residual -= b.norm_sqr() / a;
+        let gain = b / a;
+        let g2 = gain.norm_sqr();
+        for k in 0..np {
+            e.gradient[k] += (-gain.conj() * (evec[k] - gain * cvec[k].conj())).re;
+            for l in k..np {
+                let h = g2 * (g[k][l] - cvec[k].conj() * cvec[l] / a).re;
+                e.normal[k][l] += h;
+                if l != k {
+                    e.normal[l][k] += h;
+                }
+            }
+        }
+    }
+    e
+}
+
+/// Levenberg-Marquardt on the exact S from `p`.
+fn descend(
+    bands: &[Baseband],
+    mut p: Vec<f64>,
+    c: f64,
+    gamma: f64,
+    steps: usize,
+) -> (Vec<f64>, Eval) {
+    let np = p.len();
+    let mut cur = evaluate(bands, &p, c, gamma);
+    let mut lambda = 1e-3;
+    for _ in 0..steps {
+        let mut improved = false;
+        for _ in 0..8 {
+            let s: Vec<f64> = (0..np)
+                .map(|k| cur.normal[k][k].max(1e-300).sqrt())
+                .collect();
+            let a: Vec<Vec<f64>> = (0..np)
+                .map(|i| {
+                    (0..np)
+                        .map(|j| {
+                            let x = cur.normal[i][j] / (s[i] * s[j]);
+                            if i == j {
+                                x * (1.0 + lambda)
+                            } else {
+                                x
+                            }
+                        })
+                        .collect()
+                })
+                .collect();
+            let rhs: Vec<f64> = (0..np).map(|k| -cur.gradient[k] / s[k]).collect();
+            let Some(step) = solve(a, rhs) else {
+                lambda *= 10.0;
+                continue;
+            };
+            let mut trial = p.clone();
+            for k in 0..np {
+                trial[k] += step[k] / s[k];
+            }
+            trial[2] = trial[2].clamp(0.1, 0.5 * c);
+            trial[3] = trial[3].max(0.5);
+            let next = evaluate(bands, &trial, c, gamma);
+            if next.residual.is_finite() && next.residual < cur.residual {
+                let done = cur.residual - next.residual < 1e-10 * cur.residual;
+                p = trial;
+                cur = next;
+                lambda = (lambda * 0.3).max(1e-9);
+                improved = !done;
+                break;
+            }
+            lambda *= 10.0;
+        }
+        if !improved {
+            break;
+        }
+    }
+    (p, cur)
+}
+
+/// One band's tables for the layout search: c(D), R(D) and E(D) =
+/// Σ_j |ũ(t_j − D)|² at D = k h.
+struct Tables {
+    fc: f64,
+    h: f64,
+    /// c(k h), k = −kc … kc.
+    corr: Vec<Complex64>,
+    kc: usize,
+    /// R(k h), k = −2 kc … 2 kc.
+    auto: Vec<Complex64>,
+    /// E(k h), k = −kc … kc.
+    energy: Vec<f64>,
+}
+
+/// Catmull-Rom interpolation of `v` at fractional index `x`.
+fn cubic<T>(v: &[T], x: f64) -> T
+where
+    T: Copy + std::ops::Mul<f64, Output = T> + std::ops::Add<Output = T>,
+{
+    let i = (x.floor() as isize).clamp(1, v.len() as isize - 3) as usize;
+    let s = x - i as f64;
+    let (p0, p1, p2, p3) = (v[i - 1], v[i], v[i + 1], v[i + 2]);
+    let s2 = s * s;
+    let s3 = s2 * s;
+    p0 * (-0.5 * s3 + s2 - 0.5 * s)
+        + p1 * (1.5 * s3 - 2.5 * s2 + 1.0)
+        + p2 * (-1.5 * s3 + 2.0 * s2 + 0.5 * s)
+        + p3 * (0.5 * s3 - 0.5 * s2)
+}
+
+impl Tables {
+    fn new(bb: &Baseband, cv: &Curve, c: f64, gamma: f64, dmax: f64) -> Self {
+        let h = 0.5 * bb.dt_s;
+        let kc = (dmax / h).ceil() as usize + 2;
+        // ũ on the fine grid t_lo − 2 kc h … t_hi + 2 kc h.
+        let a0 = ln_a0(bb, cv, c, gamma);
+        let t_lo = bb.start_s + bb.lo as f64 * bb.dt_s;
+        let nj = bb.hi - bb.lo;
+        let nf = 2 * nj + 4 * kc + 2;
+        let origin = t_lo - (2 * kc) as f64 * h;
+        let fine: Vec<Complex64> = (0..nf)
+            .into_par_iter()
+            .map(|i| {
+                let t = origin + i as f64 * h;
+                first_axle(bb, cv, c, gamma, t, t, a0).map_or(Complex64::new(0.0, 0.0), |x| x.0)
+            })
+            .collect();
+        // Sample j of the fit sits at fine index 2 kc + 2 (j − lo); D = k h
+        // at index 2 kc + 2 (j − lo) − k.
+        let at = |j: usize, k: isize| {
+            let i = (2 * kc + 2 * (j - bb.lo)) as isize - k;
+            fine[i as usize]
+        };
+        let corr: Vec<Complex64> = (-(kc as isize)..=kc as isize)
+            .into_par_iter()
+            .map(|k| (bb.lo..bb.hi).map(|j| at(j, k).conj() * bb.y[j]).sum())
+            .collect();
+        let energy: Vec<f64> = (-(kc as isize)..=kc as isize)
+            .into_par_iter()
+            .map(|k| (bb.lo..bb.hi).map(|j| at(j, k).norm_sqr()).sum())
+            .collect();
+        let auto: Vec<Complex64> = (-(2 * kc as isize)..=2 * kc as isize)
+            .into_par_iter()
+            .map(|k| (bb.lo..bb.hi).map(|j| at(j, k).conj() * at(j, 0)).sum())
+            .collect();
+        Tables {
+            fc: bb.fc_hz,
+            h,
+            corr,
+            kc,
+            auto,
+            energy,
+        }
+    }
+
+    fn corr(&self, d: f64) -> Complex64 {
+        cubic(&self.corr, d / self.h + self.kc as f64) * Complex64::from_polar(1.0, TAU * self.fc * d)
+    }
+
+    fn energy(&self, d: f64) -> f64 {
+        cubic(&self.energy, d / self.h + self.kc as f64)
+    }
+
+    fn pair(&self, da: f64, db: f64) -> f64 {
+        let x = da - db;
+        (cubic(&self.auto, x / self.h + 2.0 * self.kc as f64)
+            * Complex64::from_polar(1.0, TAU * self.fc * x))
+        .re
+    }
+}
+
+/// The projected energy Σ_m |⟨w, y⟩|²/⟨w, w⟩ of a layout (the search's
+/// approximation).
+fn projected(tables: &[Tables], delays: &[f64]) -> f64 {
+    tables
+        .iter()
+        .map(|t| {
+            let b: Complex64 = delays.iter().map(|&d| t.corr(d)).sum();
+            let mut a: f64 = delays.iter().map(|&d| t.energy(d)).sum();
+            for i in 0..delays.len() {
+                for k in 0..i {
+                    a += 2.0 * t.pair(delays[i], delays[k]);
+                }
+            }
+            if a > 0.0 {
+                b.norm_sqr() / a
+            } else {
+                0.0
+            }
+        })
+        .sum()
+}
+
+/// The best delay for one more (or a moved) axle: the scan of `others`
+/// plus one axle over ±dmax at `step`, at least `gap` from the others.
+fn best_delay(tables: &[Tables], others: &[f64], dmax: f64, step: f64, gap: f64) -> Option<(f64, f64)> {
+    let n = (2.0 * dmax / step).ceil() as usize;
+    // Per band: b and a of the others, and the candidate's increments.
+    let base: Vec<(Complex64, f64)> = tables
+        .iter()
+        .map(|t| {
+            let b: Complex64 = others.iter().map(|&d| t.corr(d)).sum();
+            let mut a: f64 = others.iter().map(|&d| t.energy(d)).sum();
+            for i in 0..others.len() {
+                for k in 0..i {
+                    a += 2.0 * t.pair(others[i], others[k]);
+                }
+            }
+            (b, a)
+        })
+        .collect();
+    (0..=n)
+        .into_par_iter()
+        .map(|i| -dmax + i as f64 * step)
+        .filter(|d| others.iter().all(|o| (d - o).abs() >= gap))
+        .map(|d| {
+            let s: f64 = tables
+                .iter()
+                .zip(&base)
+                .map(|(t, (b, a))| {
+                    let b = b + t.corr(d);
+                    let a = a
+                        + t.energy(d)
+                        + others.iter().map(|&o| 2.0 * t.pair(d, o)).sum::<f64>();
+                    if a > 0.0 {
+                        b.norm_sqr() / a
+                    } else {
+                        0.0
+                    }
+                })
+                .sum();
+            (d, s)
+        })
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+}
+
+/// The greedy layouts of 1 … [`MAX_AXLES`] axles about `cv` (delays,
+/// the reference axle at 0) and each one's projected energy.
+fn greedy(tables: &[Tables], cv: &Curve, f_top: f64) -> Vec<(Vec<f64>, f64)> {
+    let v = cv.speed_m_s.max(0.1);
+    let dmax = SPAN_M / v;
+    let gap = MIN_GAP_M / v;
+    let step = 0.04 / f_top;
+    let mut delays = vec![0.0];
+    let mut out = vec![(delays.clone(), projected(tables, &delays))];
+    for _ in 1..MAX_AXLES {
+        let Some((d, _)) = best_delay(tables, &delays, dmax, step, gap) else {
+            break;
+        };
+        delays.push(d);
+        // One rescan of every axle but the reference, the others held.
+        rescan(tables, &mut delays, cv, f_top);
+        out.push((delays.clone(), projected(tables, &delays)));
+    }
+    out
+}
+
+fn debug() -> bool {
+    std::env::var("AXLEFIT_DEBUG").is_ok()
+}
+
+/// Hops of one axle by ±1/f₀ tried, at most, and the steps each.
+const HOPS: usize = 4;
+const HOP_STEPS: usize = 4;
+
+/// Rounds of alias hopping after the first refinement, at most.
+const ROUNDS: usize = 4;
+
+/// One rescan of every axle's delay but the reference's over the whole
+/// span, the others held.
+fn rescan(tables: &[Tables], delays: &mut [f64], cv: &Curve, f_top: f64) {
+    let v = cv.speed_m_s.max(0.1);
+    let (dmax, gap, step) = (SPAN_M / v, MIN_GAP_M / v, 0.04 / f_top);
+    for i in 1..delays.len() {
+        let others: Vec<f64> = delays
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| *k != i)
+            .map(|(_, d)| *d)
+            .collect();
+        if let Some((d, _)) = best_delay(tables, &others, dmax, step, gap) {
+            delays[i] = d;
+        }
+    }
+}
+
+/// BIC of a residual `s` with `samples` complex samples, `k` parameters.
+fn bic(s: f64, samples: usize, k: usize) -> f64 {
+    let n = 2.0 * samples as f64 / OVERSAMPLE as f64;
+    n * (s.max(1e-300) / n).ln() + k as f64 * n.ln()
+}
+
+/// The layout fit from each of `starts` (the bands taken about the first),
+/// the one of least BIC. None when no band is kept or no covariance.
+pub fn fit(
+    r: &Record,
+    starts: &[Curve],
+    c: f64,
+    gamma: f64,
+    spans: &[(usize, f64, f64)],
+) -> Option<LayoutFit> {
+    let first = starts.first()?;
+    let bands = basebands(r, first, c, spans);
+    if bands.is_empty() {
+        return None;
+    }
+    let total: f64 = bands
+        .iter()
+        .map(|b| b.y[b.lo..b.hi].iter().map(|y| y.norm_sqr()).sum::<f64>())
+        .sum();
+    let samples: usize = bands.iter().map(|b| b.hi - b.lo).sum();
+    let f_top = bands.iter().map(|b| b.order).max()? as f64 * first.f0_hz;
+    starts
+        .par_iter()
+        .filter_map(|cv| {
+            let dmax = SPAN_M / cv.speed_m_s.max(0.1);
+            let tables: Vec<Tables> = bands
+                .iter()
+                .map(|b| Tables::new(b, cv, c, gamma, dmax))
+                .collect();
+            let layouts = greedy(&tables, cv, f_top);
+            if debug() {
+                for (n, (d, e)) in layouts.iter().enumerate() {
+                    eprintln!("greedy N {}: S {:.3e} delays {:?}", n + 1, 1.0 - e / total, d);
+                }
+            }
+            let (delays, _) = layouts
+                .iter()
+                .enumerate()
+                .min_by(|a, b| {
+                    let k = |n: usize| 4 + n + 2 * bands.len();
+                    bic(total - a.1 .1, samples, k(a.0))
+                        .total_cmp(&bic(total - b.1 .1, samples, k(b.0)))
+                })
+                .map(|(_, l)| l.clone())?;
+            let p: Vec<f64> = [cv.tau0_s, cv.f0_hz, cv.speed_m_s, cv.offset_m]
+                .into_iter()
+                .chain(delays[1..].iter().copied())
+                .collect();
+            let (mut p, mut last) = descend(&bands, p, c, gamma, STEPS);
+            // Alias hopping: the delays rescanned over the whole span about
+            // the refined curve (each with the others held), and refined
+            // again while that lowers S.
+            for _ in 0..ROUNDS {
+                let cv = params_curve(&p);
+                let dmax = SPAN_M / cv.speed_m_s.max(0.1);
+                let tables: Vec<Tables> = bands
+                    .iter()
+                    .map(|b| Tables::new(b, &cv, c, gamma, dmax))
+                    .collect();
+                let mut delays: Vec<f64> =
+                    std::iter::once(0.0).chain(p[4..].iter().copied()).collect();
+                let before = delays.clone();
+                rescan(&tables, &mut delays, &cv, f_top);
+                if debug() {
+                    eprintln!("round: S {:.3e} delays {:?} -> {:?}", last.residual / total, before, delays);
+                }
+                if delays == before {
+                    break;
+                }
+                let q: Vec<f64> = p[..4].iter().chain(&delays[1..]).copied().collect();
+                let (q, next) = descend(&bands, q, c, gamma, STEPS);
+                if next.residual >= last.residual {
+                    break;
+                }
+                (p, last) = (q, next);
+            }
+            // Alias hops of one axle by ±1/f₀ (the reference's: τ₀ moved
+            // and every other delay the other way), each followed by a few
+            // steps; the best kept when it lowers S, then refined.
+            for _ in 0..HOPS {
+                let per = 1.0 / p[1];
+                let axles = p.len() - 3;
+                let cands: Vec<(usize, f64)> = (0..axles)
+                    .flat_map(|i| [-1.0, 1.0].map(|k| (i, k * per)))
+                    .collect();
+                let best = cands
+                    .par_iter()
+                    .map(|&(i, dk)| {
+                        let mut q = p.clone();
+                        if i == 0 {
+                            q[0] += dk;
+                            q[4..].iter_mut().for_each(|x| *x -= dk);
+                        } else {
+                            q[3 + i] += dk;
+                        }
+                        descend(&bands, q, c, gamma, HOP_STEPS)
+                    })
+                    .min_by(|a, b| a.1.residual.total_cmp(&b.1.residual));
+                let Some((q, next)) = best else { break };
+                if debug() {
+                    eprintln!("hop: S {:.3e} -> {:.3e}", last.residual / total, next.residual / total);
+                }
+                if next.residual >= last.residual * (1.0 - 1e-6) {
+                    break;
+                }
+                (p, last) = descend(&bands, q, c, gamma, STEPS);
+            }
+            if debug() {
+                eprintln!("final: S {:.3e} p {:?}", last.residual / total, p);
+            }
+            let np = p.len();
+            let q = OVERSAMPLE as f64;
+            let dof = last.samples as f64 - q * (np as f64 + 2.0 * bands.len() as f64) / 2.0;
+            if dof < q {
+                return None;
+            }
+            let var = q * last.residual / dof;
+            let mut sigma = [0.0; 4];
+            for (k, s) in sigma.iter_mut().enumerate() {
+                let mut e = vec![0.0; np];
+                e[k] = 1.0;
+                let col = solve(last.normal.clone(), e)?;
+                *s = (0.5 * var * col[k]).max(0.0).sqrt();
+            }
+            // Re-referenced to the first axle.
+            let mut d: Vec<f64> = std::iter::once(0.0).chain(p[4..].iter().copied()).collect();
+            d.sort_by(f64::total_cmp);
+            let front = d[0];
+            let mut curve = params_curve(&p);
+            curve.tau0_s += front;
+            Some(LayoutFit {
+                curve,
+                sigma,
+                delays_s: d.iter().map(|x| x - front).collect(),
+                residual: last.residual / total,
+                bic: bic(last.residual, last.samples, np + 2 * bands.len()),
+                orders: bands.iter().map(|b| b.order).collect(),
+            })
+        })
+        .min_by(|a, b| a.bic.total_cmp(&b.bic))
+}
