@@ -56,8 +56,17 @@ pub const SPAN_M: f64 = 6.0;
 /// 0.5 m apart or more).
 pub const MIN_GAP_M: f64 = 0.35;
 
+/// The exact fit takes every STRIDE-th baseband sample: the bands are
+/// sampled [`OVERSAMPLE`] times faster than their width, so every second
+/// sample still holds the band without aliasing (half the cost).
+const STRIDE: usize = 2;
+
+/// The delays' scan step, periods of the highest harmonic (refined
+/// eightfold about the best).
+const SCAN_STEP: f64 = 0.1;
+
 /// Levenberg-Marquardt steps at most.
-const STEPS: usize = 30;
+const STEPS: usize = 20;
 
 /// The fitted layout and curve.
 #[derive(Debug, Clone, PartialEq)]
@@ -163,7 +172,7 @@ fn evaluate(bands: &[Baseband], p: &[f64], c: f64, gamma: f64) -> Eval {
         let mut cvec = vec![zero; np];
         let mut evec = vec![zero; np];
         let mut g = vec![vec![zero; np]; np];
-        for j in bb.lo..bb.hi {
+        for j in (bb.lo..bb.hi).step_by(STRIDE) {
             let y = bb.y[j];
             yy += y.norm_sqr();
             let t = bb.start_s + j as f64 * bb.dt_s;
@@ -350,7 +359,8 @@ impl Tables {
     }
 
     fn corr(&self, d: f64) -> Complex64 {
-        cubic(&self.corr, d / self.h + self.kc as f64) * Complex64::from_polar(1.0, TAU * self.fc * d)
+        cubic(&self.corr, d / self.h + self.kc as f64)
+            * Complex64::from_polar(1.0, TAU * self.fc * d)
     }
 
     fn energy(&self, d: f64) -> f64 {
@@ -389,10 +399,16 @@ fn projected(tables: &[Tables], delays: &[f64]) -> f64 {
 
 /// The best delay for one more (or a moved) axle: the scan of `others`
 /// plus one axle over ±dmax at `step`, at least `gap` from the others.
-fn best_delay(tables: &[Tables], others: &[f64], dmax: f64, step: f64, gap: f64) -> Option<(f64, f64)> {
+fn best_delay(
+    tables: &[Tables],
+    others: &[f64],
+    dmax: f64,
+    step: f64,
+    gap: f64,
+) -> Option<(f64, f64)> {
     let n = (2.0 * dmax / step).ceil() as usize;
-    // Per band: b and a of the others, and the candidate's increments.
-    let base: Vec<(Complex64, f64)> = tables
+    // Per band: b and a of the others, and e^{−2πi f_c o} of each other o.
+    let base: Vec<(Complex64, f64, Vec<Complex64>)> = tables
         .iter()
         .map(|t| {
             let b: Complex64 = others.iter().map(|&d| t.corr(d)).sum();
@@ -402,31 +418,50 @@ fn best_delay(tables: &[Tables], others: &[f64], dmax: f64, step: f64, gap: f64)
                     a += 2.0 * t.pair(others[i], others[k]);
                 }
             }
-            (b, a)
+            let rot = others
+                .iter()
+                .map(|&o| Complex64::from_polar(1.0, -TAU * t.fc * o))
+                .collect();
+            (b, a, rot)
         })
         .collect();
-    (0..=n)
+    let score = |d: f64| -> f64 {
+        if others.iter().any(|o| (d - o).abs() < gap) {
+            return f64::NEG_INFINITY;
+        }
+        tables
+            .iter()
+            .zip(&base)
+            .map(|(t, (b, a, rot))| {
+                let e = Complex64::from_polar(1.0, TAU * t.fc * d);
+                let b = b + cubic(&t.corr, d / t.h + t.kc as f64) * e;
+                let mut a = a + t.energy(d);
+                for (&o, r) in others.iter().zip(rot) {
+                    let x = (d - o) / t.h + 2.0 * t.kc as f64;
+                    a += 2.0 * (cubic(&t.auto, x) * e * r).re;
+                }
+                if a > 0.0 {
+                    b.norm_sqr() / a
+                } else {
+                    0.0
+                }
+            })
+            .sum()
+    };
+    let (d, _) = (0..=n)
         .into_par_iter()
-        .map(|i| -dmax + i as f64 * step)
-        .filter(|d| others.iter().all(|o| (d - o).abs() >= gap))
-        .map(|d| {
-            let s: f64 = tables
-                .iter()
-                .zip(&base)
-                .map(|(t, (b, a))| {
-                    let b = b + t.corr(d);
-                    let a = a
-                        + t.energy(d)
-                        + others.iter().map(|&o| 2.0 * t.pair(d, o)).sum::<f64>();
-                    if a > 0.0 {
-                        b.norm_sqr() / a
-                    } else {
-                        0.0
-                    }
-                })
-                .sum();
-            (d, s)
+        .map(|i| {
+            let d = -dmax + i as f64 * step;
+            (d, score(d))
         })
+        .max_by(|a, b| a.1.total_cmp(&b.1))?;
+    // Refined on a grid eight times finer about the best.
+    (-8..=8)
+        .map(|k| {
+            let x = d + k as f64 * step / 8.0;
+            (x, score(x))
+        })
+        .filter(|x| x.1.is_finite())
         .max_by(|a, b| a.1.total_cmp(&b.1))
 }
 
@@ -436,7 +471,7 @@ fn greedy(tables: &[Tables], cv: &Curve, f_top: f64) -> Vec<(Vec<f64>, f64)> {
     let v = cv.speed_m_s.max(0.1);
     let dmax = SPAN_M / v;
     let gap = MIN_GAP_M / v;
-    let step = 0.04 / f_top;
+    let step = SCAN_STEP / f_top;
     let mut delays = vec![0.0];
     let mut out = vec![(delays.clone(), projected(tables, &delays))];
     for _ in 1..MAX_AXLES {
@@ -456,17 +491,17 @@ fn debug() -> bool {
 }
 
 /// Hops of one axle by ±1/f₀ tried, at most, and the steps each.
-const HOPS: usize = 4;
-const HOP_STEPS: usize = 4;
+const HOPS: usize = 3;
+const HOP_STEPS: usize = 3;
 
 /// Rounds of alias hopping after the first refinement, at most.
-const ROUNDS: usize = 4;
+const ROUNDS: usize = 2;
 
 /// One rescan of every axle's delay but the reference's over the whole
 /// span, the others held.
 fn rescan(tables: &[Tables], delays: &mut [f64], cv: &Curve, f_top: f64) {
     let v = cv.speed_m_s.max(0.1);
-    let (dmax, gap, step) = (SPAN_M / v, MIN_GAP_M / v, 0.04 / f_top);
+    let (dmax, gap, step) = (SPAN_M / v, MIN_GAP_M / v, SCAN_STEP / f_top);
     for i in 1..delays.len() {
         let others: Vec<f64> = delays
             .iter()
@@ -480,9 +515,12 @@ fn rescan(tables: &[Tables], delays: &mut [f64], cv: &Curve, f_top: f64) {
     }
 }
 
-/// BIC of a residual `s` with `samples` complex samples, `k` parameters.
-fn bic(s: f64, samples: usize, k: usize) -> f64 {
-    let n = 2.0 * samples as f64 / OVERSAMPLE as f64;
+/// BIC of a residual `s` of `samples` complex samples taken every
+/// `stride` of the baseband, `k` parameters: n = 2 samples stride/q
+/// independent real samples (the bands are oversampled q = [`OVERSAMPLE`]
+/// times).
+fn bic(s: f64, samples: usize, stride: usize, k: usize) -> f64 {
+    let n = 2.0 * (samples * stride) as f64 / OVERSAMPLE as f64;
     n * (s.max(1e-300) / n).ln() + k as f64 * n.ln()
 }
 
@@ -505,19 +543,48 @@ pub fn fit(
         .map(|b| b.y[b.lo..b.hi].iter().map(|y| y.norm_sqr()).sum::<f64>())
         .sum();
     let samples: usize = bands.iter().map(|b| b.hi - b.lo).sum();
+    let strided_total: f64 = bands
+        .iter()
+        .map(|b| {
+            b.y[b.lo..b.hi]
+                .iter()
+                .step_by(STRIDE)
+                .map(|y| y.norm_sqr())
+                .sum::<f64>()
+        })
+        .sum();
     let f_top = bands.iter().map(|b| b.order).max()? as f64 * first.f0_hz;
-    starts
+    let (mut p, mut last, _) = starts
         .par_iter()
         .filter_map(|cv| {
+            let clock = std::time::Instant::now();
             let dmax = SPAN_M / cv.speed_m_s.max(0.1);
             let tables: Vec<Tables> = bands
                 .iter()
                 .map(|b| Tables::new(b, cv, c, gamma, dmax))
                 .collect();
+            if debug() {
+                eprintln!(
+                    "tables {:?} samples {samples} bands {:?}",
+                    clock.elapsed(),
+                    bands
+                        .iter()
+                        .map(|b| (b.order, b.hi - b.lo, b.dt_s))
+                        .collect::<Vec<_>>()
+                );
+            }
             let layouts = greedy(&tables, cv, f_top);
             if debug() {
+                eprintln!("greedy {:?}", clock.elapsed());
+            }
+            if debug() {
                 for (n, (d, e)) in layouts.iter().enumerate() {
-                    eprintln!("greedy N {}: S {:.3e} delays {:?}", n + 1, 1.0 - e / total, d);
+                    eprintln!(
+                        "greedy N {}: S {:.3e} delays {:?}",
+                        n + 1,
+                        1.0 - e / total,
+                        d
+                    );
                 }
             }
             let (delays, _) = layouts
@@ -525,8 +592,12 @@ pub fn fit(
                 .enumerate()
                 .min_by(|a, b| {
                     let k = |n: usize| 4 + n + 2 * bands.len();
-                    bic(total - a.1 .1, samples, k(a.0))
-                        .total_cmp(&bic(total - b.1 .1, samples, k(b.0)))
+                    bic(total - a.1 .1, samples, 1, k(a.0)).total_cmp(&bic(
+                        total - b.1 .1,
+                        samples,
+                        1,
+                        k(b.0),
+                    ))
                 })
                 .map(|(_, l)| l.clone())?;
             let p: Vec<f64> = [cv.tau0_s, cv.f0_hz, cv.speed_m_s, cv.offset_m]
@@ -534,6 +605,9 @@ pub fn fit(
                 .chain(delays[1..].iter().copied())
                 .collect();
             let (mut p, mut last) = descend(&bands, p, c, gamma, STEPS);
+            if debug() {
+                eprintln!("descend {:?}", clock.elapsed());
+            }
             // Alias hopping: the delays rescanned over the whole span about
             // the refined curve (each with the others held), and refined
             // again while that lowers S.
@@ -549,7 +623,12 @@ pub fn fit(
                 let before = delays.clone();
                 rescan(&tables, &mut delays, &cv, f_top);
                 if debug() {
-                    eprintln!("round: S {:.3e} delays {:?} -> {:?}", last.residual / total, before, delays);
+                    eprintln!(
+                        "round: S {:.3e} delays {:?} -> {:?}",
+                        last.residual / strided_total,
+                        before,
+                        delays
+                    );
                 }
                 if delays == before {
                     break;
@@ -561,68 +640,167 @@ pub fn fit(
                 }
                 (p, last) = (q, next);
             }
-            // Alias hops of one axle by ±1/f₀ (the reference's: τ₀ moved
-            // and every other delay the other way), each followed by a few
-            // steps; the best kept when it lowers S, then refined.
-            for _ in 0..HOPS {
-                let per = 1.0 / p[1];
-                let axles = p.len() - 3;
-                let cands: Vec<(usize, f64)> = (0..axles)
-                    .flat_map(|i| [-1.0, 1.0].map(|k| (i, k * per)))
-                    .collect();
-                let best = cands
-                    .par_iter()
-                    .map(|&(i, dk)| {
-                        let mut q = p.clone();
-                        if i == 0 {
-                            q[0] += dk;
-                            q[4..].iter_mut().for_each(|x| *x -= dk);
-                        } else {
-                            q[3 + i] += dk;
-                        }
-                        descend(&bands, q, c, gamma, HOP_STEPS)
-                    })
-                    .min_by(|a, b| a.1.residual.total_cmp(&b.1.residual));
-                let Some((q, next)) = best else { break };
-                if debug() {
-                    eprintln!("hop: S {:.3e} -> {:.3e}", last.residual / total, next.residual / total);
-                }
-                if next.residual >= last.residual * (1.0 - 1e-6) {
-                    break;
-                }
-                (p, last) = descend(&bands, q, c, gamma, STEPS);
-            }
             if debug() {
-                eprintln!("final: S {:.3e} p {:?}", last.residual / total, p);
+                eprintln!("rounds {:?}", clock.elapsed());
             }
-            let np = p.len();
-            let q = OVERSAMPLE as f64;
-            let dof = last.samples as f64 - q * (np as f64 + 2.0 * bands.len() as f64) / 2.0;
-            if dof < q {
-                return None;
-            }
-            let var = q * last.residual / dof;
-            let mut sigma = [0.0; 4];
-            for (k, s) in sigma.iter_mut().enumerate() {
-                let mut e = vec![0.0; np];
-                e[k] = 1.0;
-                let col = solve(last.normal.clone(), e)?;
-                *s = (0.5 * var * col[k]).max(0.0).sqrt();
-            }
-            // Re-referenced to the first axle.
-            let mut d: Vec<f64> = std::iter::once(0.0).chain(p[4..].iter().copied()).collect();
-            d.sort_by(f64::total_cmp);
-            let front = d[0];
-            let mut curve = params_curve(&p);
-            curve.tau0_s += front;
-            Some(LayoutFit {
-                curve,
-                sigma,
-                delays_s: d.iter().map(|x| x - front).collect(),
-                residual: last.residual / total,
-                bic: bic(last.residual, last.samples, np + 2 * bands.len()),
-                orders: bands.iter().map(|b| b.order).collect(),
-            })
+            let k = p.len() + 2 * bands.len();
+            let score = bic(last.residual, last.samples, STRIDE, k);
+            Some((p, last, score))
         })
-        .min_by(|a, b| a.bic.total_cmp(&b.bic))
+        .min_by(|a, b| a.2.total_cmp(&b.2))?;
+    let clock = std::time::Instant::now();
+    // Alias hops of one axle by ±1/f₀ (the reference's: τ₀ moved
+    // and every other delay the other way), each followed by a few
+    // steps; the best kept when it lowers S, then refined.
+    for _ in 0..HOPS {
+        let per = 1.0 / p[1];
+        let axles = p.len() - 3;
+        let cands: Vec<(usize, f64)> = (0..axles)
+            .flat_map(|i| [-1.0, 1.0].map(|k| (i, k * per)))
+            .collect();
+        let best = cands
+            .par_iter()
+            .map(|&(i, dk)| {
+                let mut q = p.clone();
+                if i == 0 {
+                    q[0] += dk;
+                    q[4..].iter_mut().for_each(|x| *x -= dk);
+                } else {
+                    q[3 + i] += dk;
+                }
+                descend(&bands, q, c, gamma, HOP_STEPS)
+            })
+            .min_by(|a, b| a.1.residual.total_cmp(&b.1.residual));
+        let Some((q, next)) = best else { break };
+        if debug() {
+            eprintln!(
+                "hop: S {:.3e} -> {:.3e}",
+                last.residual / strided_total,
+                next.residual / strided_total
+            );
+        }
+        if next.residual >= last.residual * (1.0 - 1e-6) {
+            break;
+        }
+        (p, last) = descend(&bands, q, c, gamma, STEPS);
+    }
+    if debug() {
+        eprintln!(
+            "final: S {:.3e} p {:?} {:?}",
+            last.residual / strided_total,
+            p,
+            clock.elapsed()
+        );
+    }
+    let np = p.len();
+    // Samples every STRIDE: the noise is correlated over q of them.
+    let q = OVERSAMPLE as f64 / STRIDE as f64;
+    let dof = last.samples as f64 - q * (np as f64 + 2.0 * bands.len() as f64) / 2.0;
+    if dof < q {
+        return None;
+    }
+    let var = q * last.residual / dof;
+    let mut sigma = [0.0; 4];
+    for (k, s) in sigma.iter_mut().enumerate() {
+        let mut e = vec![0.0; np];
+        e[k] = 1.0;
+        let col = solve(last.normal.clone(), e)?;
+        *s = (0.5 * var * col[k]).max(0.0).sqrt();
+    }
+    // Re-referenced to the first axle.
+    let mut d: Vec<f64> = std::iter::once(0.0).chain(p[4..].iter().copied()).collect();
+    d.sort_by(f64::total_cmp);
+    let front = d[0];
+    let mut curve = params_curve(&p);
+    curve.tau0_s += front;
+    Some(LayoutFit {
+        curve,
+        sigma,
+        delays_s: d.iter().map(|x| x - front).collect(),
+        residual: last.residual / strided_total,
+        bic: bic(last.residual, last.samples, STRIDE, np + 2 * bands.len()),
+        orders: bands.iter().map(|b| b.order).collect(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::signal::Unit;
+
+    /// A record made from the module's formula itself: `delays` copies of
+    /// the first axle's harmonics 1 and 2 (their own complex amplitudes,
+    /// the loss law of γ), 250 Hz, a drive of ±150 m (the ends 1e-6 of the
+    /// closest approach, so the DFT's band extraction needs no taper).
+    fn axles(curve: &Curve, c: f64, gamma: f64, delays: &[f64]) -> Record {
+        let fs = 250.0;
+        let n = (2.0 * 150.0 / curve.speed_m_s * fs) as usize;
+        let amps = [
+            (1usize, Complex64::new(1.0, 0.0)),
+            (2, Complex64::from_polar(0.5, 0.7)),
+        ];
+        let first = |t: f64| -> f64 {
+            let tau = curve.emission_time(t, c);
+            let x = curve.speed_m_s * (tau - curve.tau0_s);
+            let rho = x.hypot(curve.offset_m);
+            let beta = 1.0 + curve.speed_m_s * x / (c * rho);
+            amps.into_iter()
+                .map(|(m, a)| {
+                    let w = TAU * m as f64 * curve.f0_hz;
+                    let amp =
+                        rho.powf(-0.5) * beta.powf(-2.5) * (-gamma * w * rho / (beta * c)).exp();
+                    (a * Complex64::from_polar(amp, w * (tau - curve.tau0_s))).re
+                })
+                .sum()
+        };
+        Record {
+            unit: Unit::VelocityMS,
+            start_s: 0.0,
+            sample_rate_hz: fs,
+            samples: (0..n)
+                .map(|j| delays.iter().map(|d| first(j as f64 / fs - d)).sum())
+                .collect(),
+        }
+    }
+
+    /// Closed form: three uneven axles (0, 0.9 and 2.3 m behind the first
+    /// at 8 m/s: delays 0, 0.1125 and 0.2875 s), a record of the model
+    /// itself. Started with V +0.3%, d +3% and f₀ +2e-5 and no layout, the
+    /// fit finds three axles (N by BIC among 1-8) at the true delays
+    /// within 1e-7 s, V and d within 1e-7 and f₀ within 1e-9 of the truth,
+    /// and S/‖y‖² below 1e-10 (measured: delays and τ₀ 1e-12 s, V 6e-12,
+    /// d 2e-11, f₀ 7e-14, S 8e-14: the model is exact; what is left is the
+    /// band extraction's leakage). The greedy search alone put the axles at
+    /// 0.11223 and 0.28722 s (its tabulated S 4e-3 of ‖y‖²).
+    #[test]
+    fn three_uneven_axles_closed_form() {
+        let c = 137.0;
+        let gamma = 0.05;
+        let truth = Curve {
+            tau0_s: 150.0 / 8.0,
+            f0_hz: 40.0,
+            speed_m_s: 8.0,
+            offset_m: 12.0,
+        };
+        let delays = [0.0, 0.9 / 8.0, 2.3 / 8.0];
+        let r = axles(&truth, c, gamma, &delays);
+        let spans = [(1, 0.0, 1e9), (2, 0.0, 1e9)];
+        let start = Curve {
+            f0_hz: truth.f0_hz * (1.0 + 2e-5),
+            speed_m_s: truth.speed_m_s * 1.003,
+            offset_m: truth.offset_m * 1.03,
+            ..truth
+        };
+        let q = fit(&r, &[start], c, gamma, &spans).expect("a fit");
+        let rel = |a: f64, b: f64| (a / b - 1.0).abs();
+        assert_eq!(q.delays_s.len(), 3, "{q:?}");
+        for (d, t) in q.delays_s.iter().zip(delays) {
+            assert!((d - t).abs() < 1e-7, "{q:?}");
+        }
+        assert!(rel(q.curve.speed_m_s, 8.0) < 1e-7, "{q:?}");
+        assert!(rel(q.curve.offset_m, 12.0) < 1e-7, "{q:?}");
+        assert!(rel(q.curve.f0_hz, 40.0) < 1e-9, "{q:?}");
+        assert!((q.curve.tau0_s - truth.tau0_s).abs() < 1e-7, "{q:?}");
+        assert!(q.residual < 1e-10, "{q:?}");
+    }
 }
