@@ -472,18 +472,31 @@ fn greedy(tables: &[Tables], cv: &Curve, f_top: f64) -> Vec<(Vec<f64>, f64)> {
     let dmax = SPAN_M / v;
     let gap = MIN_GAP_M / v;
     let step = SCAN_STEP / f_top;
-    let mut delays = vec![0.0];
-    let mut out = vec![(delays.clone(), projected(tables, &delays))];
-    for _ in 1..MAX_AXLES {
+    // The start's τ₀ need not be an axle's (the segment-gain fit settles
+    // on the vehicle's middle): the first axle is searched too.
+    let mut delays = vec![];
+    let mut out = vec![];
+    for _ in 0..MAX_AXLES {
         let Some((d, _)) = best_delay(tables, &delays, dmax, step, gap) else {
             break;
         };
         delays.push(d);
-        // One rescan of every axle but the reference, the others held.
+        // One rescan of every axle, the others held.
         rescan(tables, &mut delays, cv, f_top);
         out.push((delays.clone(), projected(tables, &delays)));
     }
     out
+}
+
+/// The parameters (τ₀, f₀, V, d, D_2 …) of a layout whose delays
+/// `delays` are about the τ₀ of `curve` (τ₀, f₀, V, d): axle 1 the
+/// reference (τ₀ + D_1, the other delays less D_1).
+fn rereferenced(curve: &[f64], delays: &[f64]) -> Vec<f64> {
+    let d0 = delays[0];
+    let mut p = curve.to_vec();
+    p[0] += d0;
+    p.extend(delays[1..].iter().map(|d| d - d0));
+    p
 }
 
 fn debug() -> bool {
@@ -497,12 +510,11 @@ const HOP_STEPS: usize = 3;
 /// Rounds of alias hopping after the first refinement, at most.
 const ROUNDS: usize = 2;
 
-/// One rescan of every axle's delay but the reference's over the whole
-/// span, the others held.
+/// One rescan of every axle's delay over the whole span, the others held.
 fn rescan(tables: &[Tables], delays: &mut [f64], cv: &Curve, f_top: f64) {
     let v = cv.speed_m_s.max(0.1);
     let (dmax, gap, step) = (SPAN_M / v, MIN_GAP_M / v, SCAN_STEP / f_top);
-    for i in 1..delays.len() {
+    for i in 0..delays.len() {
         let others: Vec<f64> = delays
             .iter()
             .enumerate()
@@ -600,10 +612,7 @@ pub fn fit(
                     ))
                 })
                 .map(|(_, l)| l.clone())?;
-            let p: Vec<f64> = [cv.tau0_s, cv.f0_hz, cv.speed_m_s, cv.offset_m]
-                .into_iter()
-                .chain(delays[1..].iter().copied())
-                .collect();
+            let p = rereferenced(&[cv.tau0_s, cv.f0_hz, cv.speed_m_s, cv.offset_m], &delays);
             let (mut p, mut last) = descend(&bands, p, c, gamma, STEPS);
             if debug() {
                 eprintln!("descend {:?}", clock.elapsed());
@@ -633,7 +642,7 @@ pub fn fit(
                 if delays == before {
                     break;
                 }
-                let q: Vec<f64> = p[..4].iter().chain(&delays[1..]).copied().collect();
+                let q = rereferenced(&p[..4], &delays);
                 let (q, next) = descend(&bands, q, c, gamma, STEPS);
                 if next.residual >= last.residual {
                     break;

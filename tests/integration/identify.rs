@@ -1033,3 +1033,52 @@ fn layout_probe() {
         );
     }
 }
+
+/// Step 4e on a noise-free pass-by of a tracked vehicle outside the
+/// library with three unevenly spaced road wheels (the light test
+/// vehicle's wheel and track, axles 0.6 and 0.95 m apart), 6 m/s at 15 m
+/// on sand (`signal::pass_by`, what `seisig signal` writes). Every axle
+/// of the record is the first one's signal delayed by E_1n/V, which is
+/// the layout fit's model: it must find the three axles (within 2 cm) and
+/// V within 1e-3, d within 5e-3 (measured below, printed), and do better in
+/// both than the default path's axle-sum fit to the track of peaks.
+#[test]
+fn layout_fit_recovers_an_uneven_three_axle_vehicle() {
+    let dir = tempfile::tempdir().unwrap();
+    let toml = std::fs::read_to_string(format!("{DATA}/light_tracked.toml"))
+        .unwrap()
+        .replace(
+            "axle_spacings_m = [0.72, 0.72, 0.72, 0.72]",
+            "axle_spacings_m = [0.6, 0.95]",
+        );
+    let path = dir.path().join("three_axles.toml");
+    std::fs::write(&path, toml).unwrap();
+    let (v, _) = load_vehicle(path.to_str().unwrap()).unwrap();
+    let (g, _) = load_ground("sand").unwrap();
+    let (speed, offset) = (6.0, 15.0);
+    let v = v.with_speed(speed).unwrap();
+    let sc = Scenario::new(v, g.site.clone(), offset)
+        .unwrap()
+        .with_rayleigh_speed(RayleighSpeed::Exact);
+    let record = signal::pass_by(&sc, &PassBy::new(offset, -45.0, 45.0).unwrap(), 300.0).unwrap();
+    let run = |layout: bool| {
+        let opts = Options {
+            layout,
+            ..options()
+        };
+        let id = identify(&record, &opts).unwrap();
+        let p = id.pass_by.expect("a pass-by");
+        let rel = |x: f64, y: f64| (x / y - 1.0).abs();
+        (
+            [rel(p.speed_m_s.value, speed), rel(p.offset_m.value, offset)],
+            p.closest_approach_s.method,
+        )
+    };
+    let ((track, _), (fitted, method)) = (run(false), run(true));
+    println!("default |error| V d: {track:?}; layout fit: {fitted:?}; {method}");
+    assert!(fitted[0] < 1e-3 && fitted[1] < 5e-3, "{fitted:?} {method}");
+    assert!(method.contains("3 axles at [0.0, 0.6, 1.55] m"), "{method}");
+    for k in 0..2 {
+        assert!(fitted[k] < track[k], "{fitted:?} against {track:?}");
+    }
+}
