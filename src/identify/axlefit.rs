@@ -30,12 +30,19 @@
 //! (Σ_a E(D_a) + 2 Re Σ_{a<b} e^{2πi f_c (D_a − D_b)} R(D_a − D_b)) (R
 //! taken as a function of the difference: the windows' edges are
 //! neglected in the search only). Axles are added one at a time at the
-//! delay of least S within ±[`SPAN_M`]/V, each pass followed by one
-//! rescan of every other axle's delay, for N = 1 … [`MAX_AXLES`]; the N of
-//! least BIC (n ln(S/n) + k ln n, n the independent real samples, k the
-//! parameters: four, N − 1 delays, two per gain) is then refined by
-//! Levenberg-Marquardt on the exact S, and the BIC of the refined fits
-//! picks among the starts.
+//! delay of least S within ±[`SPAN_M`]/V of the start's τ₀ (the first
+//! one too: the segment-gain fit's τ₀ is the vehicle's middle, not an
+//! axle), each addition followed by one rescan of every axle's delay with
+//! the others held, for N = 1 … [`MAX_AXLES`]; the N of least BIC
+//! (n ln(S/n) + k ln n, n the independent real samples, k the parameters:
+//! four, N − 1 delays, two per gain) is refined by Levenberg-Marquardt on
+//! the exact S (every second baseband sample), then the delays are
+//! rescanned about the refined curve and refined again while S falls
+//! (twice at most). The start of least BIC is kept, and on it single axles
+//! are hopped by ±1/f₀ (the alias that keeps every harmonic's phase at
+//! f₀), each hop followed by a few steps, while that lowers S (three times at most).
+//! The σ are the curvature's, q (σ²/2)(Re JᴴJ)^{−1} with σ² from the
+//! residual, as in [`super::coherent`].
 
 use std::f64::consts::TAU;
 

@@ -40,6 +40,10 @@
 //!    Optionally (step 4d, [`coherent`], `Options::coherent`, off by
 //!    default: measured worse on the noisy campaign) the pass-by's curve is
 //!    refined on the record's samples by variable projection.
+//!    Optionally (step 4e, [`axlefit`], `Options::layout`, off by
+//!    default) the pass-by is refitted to the record's harmonics with the
+//!    axle layout as unknowns: N delayed copies of the first axle's signal,
+//!    one complex gain per harmonic, started from step 4d's refinement.
 //! 5. **Class** ([`classify`]): each library vehicle at the estimated speed
 //!    (stationary: at V = f_tr a of its own pitch), its line spectrum
 //!    ([`crate::signal::SteadyState`]) against the observed line
@@ -446,9 +450,12 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
         }
         // Step 4e: the layout as unknowns, one gain per harmonic, started
         // from step 4d's refinement (its first continuation level) and
-        // from the track's fit.
-        let layout_fit = opts
-            .layout
+        // from the track's fit. Only for a track pitch (a ≥
+        // `classify::TRACKED_PITCH_M`): under a fine tyre tread E/a is
+        // about 70 and the aliases of every axle are too dense (measured on
+        // the campaign: the wheeled vehicles lost V, d and classifications).
+        let tracked_pitch = f.curve.speed_m_s / f.curve.f0_hz >= classify::TRACKED_PITCH_M;
+        let layout_fit = (opts.layout && tracked_pitch)
             .then(|| {
                 let gamma = opts.site.loss_factor();
                 let sp = spans(&points);
