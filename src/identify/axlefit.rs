@@ -474,22 +474,28 @@ fn best_delay(
 
 /// The greedy layouts of 1 … [`MAX_AXLES`] axles about `cv` (delays,
 /// the reference axle at 0) and each one's projected energy.
-fn greedy(tables: &[Tables], cv: &Curve, f_top: f64) -> Vec<(Vec<f64>, f64)> {
+fn greedy(tables: &[Tables], cv: &Curve, f_top: f64, pinned: bool) -> Vec<(Vec<f64>, f64)> {
     let v = cv.speed_m_s.max(0.1);
     let dmax = SPAN_M / v;
     let gap = MIN_GAP_M / v;
     let step = SCAN_STEP / f_top;
-    // The start's τ₀ need not be an axle's (the segment-gain fit settles
-    // on the vehicle's middle): the first axle is searched too.
-    let mut delays = vec![];
-    let mut out = vec![];
-    for _ in 0..MAX_AXLES {
+    // Pinned: the first axle at the start's τ₀. Free: the start's τ₀ need
+    // not be an axle's (the segment-gain fit settles on the vehicle's
+    // middle), and the first axle is searched too.
+    let from = usize::from(pinned);
+    let mut delays = if pinned { vec![0.0] } else { vec![] };
+    let mut out = if pinned {
+        vec![(delays.clone(), projected(tables, &delays))]
+    } else {
+        vec![]
+    };
+    while delays.len() < MAX_AXLES {
         let Some((d, _)) = best_delay(tables, &delays, dmax, step, gap) else {
             break;
         };
         delays.push(d);
-        // One rescan of every axle, the others held.
-        rescan(tables, &mut delays, cv, f_top);
+        // One rescan of every axle (but a pinned one), the others held.
+        rescan(tables, &mut delays, cv, f_top, from);
         out.push((delays.clone(), projected(tables, &delays)));
     }
     out
@@ -517,11 +523,12 @@ const HOP_STEPS: usize = 3;
 /// Rounds of alias hopping after the first refinement, at most.
 const ROUNDS: usize = 2;
 
-/// One rescan of every axle's delay over the whole span, the others held.
-fn rescan(tables: &[Tables], delays: &mut [f64], cv: &Curve, f_top: f64) {
+/// One rescan of every axle's delay from `from` on over the whole span,
+/// the others held.
+fn rescan(tables: &[Tables], delays: &mut [f64], cv: &Curve, f_top: f64, from: usize) {
     let v = cv.speed_m_s.max(0.1);
     let (dmax, gap, step) = (SPAN_M / v, MIN_GAP_M / v, SCAN_STEP / f_top);
-    for i in 0..delays.len() {
+    for i in from..delays.len() {
         let others: Vec<f64> = delays
             .iter()
             .enumerate()
@@ -573,9 +580,13 @@ pub fn fit(
         })
         .sum();
     let f_top = bands.iter().map(|b| b.order).max()? as f64 * first.f0_hz;
-    let (mut p, mut last, _) = starts
+    let jobs: Vec<(&Curve, bool)> = starts
+        .iter()
+        .flat_map(|cv| [(cv, true), (cv, false)])
+        .collect();
+    let (mut p, mut last, _) = jobs
         .par_iter()
-        .filter_map(|cv| {
+        .filter_map(|&(cv, pinned)| {
             let clock = std::time::Instant::now();
             let dmax = SPAN_M / cv.speed_m_s.max(0.1);
             let tables: Vec<Tables> = bands
@@ -592,7 +603,7 @@ pub fn fit(
                         .collect::<Vec<_>>()
                 );
             }
-            let layouts = greedy(&tables, cv, f_top);
+            let layouts = greedy(&tables, cv, f_top, pinned);
             if debug() {
                 eprintln!("greedy {:?}", clock.elapsed());
             }
@@ -637,7 +648,8 @@ pub fn fit(
                 let mut delays: Vec<f64> =
                     std::iter::once(0.0).chain(p[4..].iter().copied()).collect();
                 let before = delays.clone();
-                rescan(&tables, &mut delays, &cv, f_top);
+                // The reference is a fitted axle now: held.
+                rescan(&tables, &mut delays, &cv, f_top, 1);
                 if debug() {
                     eprintln!(
                         "round: S {:.3e} delays {:?} -> {:?}",
