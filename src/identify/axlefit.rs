@@ -42,7 +42,9 @@
 //! are hopped by ±1/f₀ (the alias that keeps every harmonic's phase at
 //! f₀), each hop followed by a few steps, while that lowers S (three times at most).
 //! The σ are the curvature's, q (σ²/2)(Re JᴴJ)^{−1} with σ² from the
-//! residual, as in [`super::coherent`].
+//! residual, as in [`super::coherent`]. With the environment variable
+//! `AXLEFIT_DEBUG` set, each stage's layout, S and time go to stderr
+//! (development only).
 
 use std::f64::consts::TAU;
 
