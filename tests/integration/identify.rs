@@ -45,6 +45,7 @@ fn options() -> Options {
             .map(|n| (n.to_string(), load_vehicle(n).unwrap().0))
             .collect(),
         coherent: std::env::var("IDENTIFY_COHERENT").is_ok(),
+        layout: std::env::var("IDENTIFY_LAYOUT").is_ok(),
     }
 }
 
@@ -986,4 +987,98 @@ fn coherent_probe() {
         &spans,
     );
     println!("refined from +1%, +5%: {q:?} truth {truth:?}");
+}
+
+/// Development (step 4e): one pass-by (`PROBE_VEHICLE`, `PROBE_SPEED`,
+/// `PROBE_OFFSET`; `PROBE_SEED` adds the campaign's 10 dB noise with that
+/// seed), identified by the default path and with the layout fit; prints
+/// the errors and the method.
+#[test]
+#[ignore]
+fn layout_probe() {
+    let name = std::env::var("PROBE_VEHICLE").unwrap_or("light_tracked.toml".into());
+    let speed: f64 = std::env::var("PROBE_SPEED").map_or(6.0, |s| s.parse().unwrap());
+    let offset: f64 = std::env::var("PROBE_OFFSET").map_or(15.0, |s| s.parse().unwrap());
+    let (v, _) = load_vehicle(&vehicle_path(&name)).unwrap();
+    let (g, _) = load_ground("sand").unwrap();
+    let v = v.with_speed(speed).unwrap();
+    let f0 = v.track_hz();
+    let fs = ((6.0 * f0).max(250.0) / 50.0).ceil() * 50.0;
+    let x = (3.0 * offset).max(40.0);
+    let sc = Scenario::new(v, g.site.clone(), offset)
+        .unwrap()
+        .with_rayleigh_speed(RayleighSpeed::Exact);
+    let mut record = signal::pass_by(&sc, &PassBy::new(offset, -x, x).unwrap(), fs).unwrap();
+    if let Ok(seed) = std::env::var("PROBE_SEED") {
+        let n0 = noise_for_10_db(&record);
+        signal::add_noise(&mut record, n0, seed.parse().unwrap()).unwrap();
+    }
+    for layout in [false, true] {
+        let opts = Options {
+            layout,
+            ..options()
+        };
+        let start = std::time::Instant::now();
+        let id = identify(&record, &opts).unwrap();
+        let p = id.pass_by.expect("a pass-by");
+        let rel = |a: f64, b: f64| a / b - 1.0;
+        println!(
+            "layout {layout}: dV {:+.2e} (s {:.1e}) dd {:+.2e} df {:+.2e} {:.0?}\n  {}",
+            rel(p.speed_m_s.value, speed),
+            p.speed_m_s.uncertainty / speed,
+            rel(p.offset_m.value, offset),
+            rel(id.track_hz.unwrap().value, f0),
+            start.elapsed(),
+            p.closest_approach_s.method
+        );
+    }
+}
+
+/// Step 4e on a noise-free pass-by of a tracked vehicle outside the
+/// library with three unevenly spaced road wheels (the light test
+/// vehicle's wheel and track, axles 0.6 and 0.95 m apart), 6 m/s at 15 m
+/// on sand (`signal::pass_by`, what `seisig signal` writes). Every axle
+/// of the record is the first one's signal delayed by E_1n/V, which is
+/// the layout fit's model: it must find the three axles (within 2 cm) and
+/// V within 1e-3, d within 5e-3 (measured below, printed), and do better in
+/// both than the default path's axle-sum fit to the track of peaks.
+#[test]
+fn layout_fit_recovers_an_uneven_three_axle_vehicle() {
+    let dir = tempfile::tempdir().unwrap();
+    let toml = std::fs::read_to_string(format!("{DATA}/light_tracked.toml"))
+        .unwrap()
+        .replace(
+            "axle_spacings_m = [0.72, 0.72, 0.72, 0.72]",
+            "axle_spacings_m = [0.6, 0.95]",
+        );
+    let path = dir.path().join("three_axles.toml");
+    std::fs::write(&path, toml).unwrap();
+    let (v, _) = load_vehicle(path.to_str().unwrap()).unwrap();
+    let (g, _) = load_ground("sand").unwrap();
+    let (speed, offset) = (6.0, 15.0);
+    let v = v.with_speed(speed).unwrap();
+    let sc = Scenario::new(v, g.site.clone(), offset)
+        .unwrap()
+        .with_rayleigh_speed(RayleighSpeed::Exact);
+    let record = signal::pass_by(&sc, &PassBy::new(offset, -45.0, 45.0).unwrap(), 300.0).unwrap();
+    let run = |layout: bool| {
+        let opts = Options {
+            layout,
+            ..options()
+        };
+        let id = identify(&record, &opts).unwrap();
+        let p = id.pass_by.expect("a pass-by");
+        let rel = |x: f64, y: f64| (x / y - 1.0).abs();
+        (
+            [rel(p.speed_m_s.value, speed), rel(p.offset_m.value, offset)],
+            p.closest_approach_s.method,
+        )
+    };
+    let ((track, _), (fitted, method)) = (run(false), run(true));
+    println!("default |error| V d: {track:?}; layout fit: {fitted:?}; {method}");
+    assert!(fitted[0] < 1e-3 && fitted[1] < 5e-3, "{fitted:?} {method}");
+    assert!(method.contains("3 axles at [0.0, 0.6, 1.55] m"), "{method}");
+    for k in 0..2 {
+        assert!(fitted[k] < track[k], "{fitted:?} against {track:?}");
+    }
 }

@@ -1,0 +1,836 @@
+//! The axle layout as unknowns of the record-level fit (issue 15, step 4e
+//! of docs/identify.md).
+//!
+//! # Model
+//!
+//! Every axle is the first one delayed by D_n = E_1n/V (`signal::pass_by`
+//! adds exactly those copies), so harmonic m of the record is, at baseband,
+//!
+//! ```text
+//! w_m(t) = Σ_{n=1..N} ũ_m(t − D_n) e^{−2πi f_c D_n},   y_m ≈ g_m w_m
+//! ```
+//!
+//! ũ_m the first axle's analytic signal of [`super::coherent`] (the
+//! emission-time geometry, Eq 11's amplitude and the ground's loss)
+//! demodulated at the band's f_c, with ONE complex gain g_m per harmonic.
+//! The unknowns are θ = (τ₀, f₀, V, d, D_2 … D_N) (D_1 = 0 the reference
+//! axle; the delays are re-referenced to the first axle at the end).
+//!
+//! # Estimator
+//!
+//! Variable projection (Golub & Pereyra 1973): g_m = ⟨w, y⟩/⟨w, w⟩ in
+//! closed form, S(θ) = Σ_m ‖y_m‖² − |⟨w, y⟩|²/⟨w, w⟩ minimised by
+//! Levenberg-Marquardt with Kaufman's Jacobian (the phase derivatives in
+//! closed form, ∂/∂D_n of axle n's phase = −ω_m/β_n). The layout is
+//! started by a greedy search on S over the delays, with (τ₀, f₀, V, d)
+//! held at the start: the cross-correlation c(D) = Σ_j ũ*(t_j − D) y_j and
+//! the autocorrelation R(D) = Σ_j ũ*(t_j − D) ũ(t_j) of each band are
+//! tabulated at half the baseband's step (cubic interpolation between),
+//! so that S of any layout is Σ_m ‖y‖² − |Σ_n e^{2πi f_c D_n} c(D_n)|² /
+//! (Σ_a E(D_a) + 2 Re Σ_{a<b} e^{2πi f_c (D_a − D_b)} R(D_a − D_b)) (R
+//! taken as a function of the difference: the windows' edges are
+//! neglected in the search only). Axles are added one at a time at the
+//! delay of least S within ±[`SPAN_M`]/V of the start's τ₀ (the first
+//! one too: the segment-gain fit's τ₀ is the vehicle's middle, not an
+//! axle), each addition followed by one rescan of every axle's delay with
+//! the others held, for N = 1 … [`MAX_AXLES`]; the N of least BIC
+//! (n ln(S/n) + k ln n, n the independent real samples, k the parameters:
+//! four, N − 1 delays, two per gain) is refined by Levenberg-Marquardt on
+//! the exact S (every second baseband sample), then the delays are
+//! rescanned about the refined curve and refined again while S falls
+//! (twice at most). The start of least BIC is kept, and on it single axles
+//! are hopped by ±1/f₀ (the alias that keeps every harmonic's phase at
+//! f₀), each hop followed by a few steps, while that lowers S (three times at most).
+//! The σ are the curvature's, q (σ²/2)(Re JᴴJ)^{−1} with σ² from the
+//! residual, as in [`super::coherent`]. With the environment variable
+//! `AXLEFIT_DEBUG` set, each stage's layout, S and time go to stderr
+//! (development only).
+
+use std::f64::consts::TAU;
+
+use num_complex::Complex64;
+use rayon::prelude::*;
+
+use super::coherent::{basebands, Baseband, OVERSAMPLE};
+use super::doppler::{solve, Curve};
+use crate::signal::Record;
+
+/// Most axles tried.
+pub const MAX_AXLES: usize = 8;
+
+/// The delays are searched within ±SPAN_M/V of the reference axle, m.
+pub const SPAN_M: f64 = 6.0;
+
+/// Two axles are at least this far apart, m (road wheels and axles are
+/// 0.5 m apart or more).
+pub const MIN_GAP_M: f64 = 0.35;
+
+/// The exact fit takes every STRIDE-th baseband sample: the bands are
+/// sampled [`OVERSAMPLE`] times faster than their width, so every second
+/// sample still holds the band without aliasing (half the cost).
+const STRIDE: usize = 2;
+
+/// The delays' scan step, periods of the highest harmonic (refined
+/// eightfold about the best).
+const SCAN_STEP: f64 = 0.1;
+
+/// Levenberg-Marquardt steps at most.
+const STEPS: usize = 20;
+
+/// The fitted layout and curve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LayoutFit {
+    /// The curve; τ₀ is the first axle's closest approach.
+    pub curve: Curve,
+    /// σ of (τ₀, f₀, V, d) from the curvature.
+    pub sigma: [f64; 4],
+    /// Delays of every axle behind the first, s (sorted, the first 0).
+    pub delays_s: Vec<f64>,
+    /// The residual S over Σ‖y‖².
+    pub residual: f64,
+    /// The BIC of the fit.
+    pub bic: f64,
+    /// Harmonics used.
+    pub orders: Vec<usize>,
+}
+
+impl LayoutFit {
+    /// Axle positions behind the first, m (D_n V).
+    pub fn positions_m(&self) -> Vec<f64> {
+        self.delays_s
+            .iter()
+            .map(|d| d * self.curve.speed_m_s)
+            .collect()
+    }
+}
+
+/// The first axle's baseband signal of `bb` at `t` for `cv`: its value,
+/// the phase's derivatives in (τ₀, f₀, V, d) and −ω/β (the derivative in
+/// a delay of the axle), relative to the amplitude at the closest approach.
+#[inline]
+fn first_axle(
+    bb: &Baseband,
+    cv: &Curve,
+    c: f64,
+    gamma: f64,
+    t_model: f64,
+    t_demod: f64,
+    ln_a0: f64,
+) -> Option<(Complex64, [f64; 5])> {
+    let (tau0, v, d) = (cv.tau0_s, cv.speed_m_s, cv.offset_m);
+    let m = bb.order as f64;
+    let w = TAU * m * cv.f0_hz;
+    let tau = cv.emission_time(t_model, c);
+    let x = v * (tau - tau0);
+    let rho = x.hypot(d);
+    let beta = 1.0 + v * x / (c * rho);
+    let ln_a = -0.5 * rho.ln() - 2.5 * beta.ln() - gamma * w * rho / (beta * c) - ln_a0;
+    if ln_a < -40.0 {
+        return None;
+    }
+    let phase = w * (tau - tau0) - TAU * bb.fc_hz * (t_demod - bb.start_s);
+    let k = -1.0 / (c * beta);
+    let dphi = [
+        w * (k * (-v * x / rho) - 1.0),
+        TAU * m * (tau - tau0),
+        w * k * (x * x / (v * rho)),
+        w * k * (d / rho),
+        -w / beta,
+    ];
+    Some((Complex64::from_polar(ln_a.exp(), phase), dphi))
+}
+
+fn ln_a0(bb: &Baseband, cv: &Curve, c: f64, gamma: f64) -> f64 {
+    let w = TAU * bb.order as f64 * cv.f0_hz;
+    -0.5 * cv.offset_m.ln() - gamma * w * cv.offset_m / c
+}
+
+/// One exact evaluation: S, Re JᴴJ, Re Jᴴr, samples.
+struct Eval {
+    residual: f64,
+    normal: Vec<Vec<f64>>,
+    gradient: Vec<f64>,
+    samples: usize,
+}
+
+fn params_curve(p: &[f64]) -> Curve {
+    Curve {
+        tau0_s: p[0],
+        f0_hz: p[1],
+        speed_m_s: p[2],
+        offset_m: p[3],
+    }
+}
+
+/// S(θ) with θ = (τ₀, f₀, V, d, D_2 …), one gain per band.
+fn evaluate(bands: &[Baseband], p: &[f64], c: f64, gamma: f64) -> Eval {
+    let cv = params_curve(p);
+    let np = p.len();
+    let delays: Vec<f64> = std::iter::once(0.0).chain(p[4..].iter().copied()).collect();
+    let mut e = Eval {
+        residual: 0.0,
+        normal: vec![vec![0.0; np]; np],
+        gradient: vec![0.0; np],
+        samples: 0,
+    };
+    let zero = Complex64::new(0.0, 0.0);
+    let mut dw = vec![zero; np];
+    for bb in bands {
+        let a0 = ln_a0(bb, &cv, c, gamma);
+        let (mut a, mut b, mut yy) = (0.0, zero, 0.0);
+        let mut cvec = vec![zero; np];
+        let mut evec = vec![zero; np];
+        let mut g = vec![vec![zero; np]; np];
+        for j in (bb.lo..bb.hi).step_by(STRIDE) {
+            let y = bb.y[j];
+            yy += y.norm_sqr();
+            let t = bb.start_s + j as f64 * bb.dt_s;
+            let mut w = zero;
+            dw.iter_mut().for_each(|x| *x = zero);
+            for (n, dn) in delays.iter().enumerate() {
+                let Some((u, dphi)) = first_axle(bb, &cv, c, gamma, t - dn, t, a0) else {
+                    continue;
+                };
+                let iu = Complex64::new(0.0, 1.0) * u;
+                w += u;
+                for k in 0..4 {
+                    dw[k] += iu * dphi[k];
+                }
+                if n > 0 {
+                    dw[3 + n] += iu * dphi[4];
+                }
+            }
+            e.samples += 1;
+            a += w.norm_sqr();
+            b += w.conj() * y;
+            for k in 0..np {
+                cvec[k] += w.conj() * dw[k];
+                evec[k] += dw[k].conj() * y;
+                for l in k..np {
+                    g[k][l] += dw[k].conj() * dw[l];
+                }
+            }
+        }
+        e.residual += yy;
+        if a <= 0.0 {
+            continue;
+        }
+        e.residual -= b.norm_sqr() / a;
+        let gain = b / a;
+        let g2 = gain.norm_sqr();
+        for k in 0..np {
+            e.gradient[k] += (-gain.conj() * (evec[k] - gain * cvec[k].conj())).re;
+            for l in k..np {
+                let h = g2 * (g[k][l] - cvec[k].conj() * cvec[l] / a).re;
+                e.normal[k][l] += h;
+                if l != k {
+                    e.normal[l][k] += h;
+                }
+            }
+        }
+    }
+    e
+}
+
+/// Levenberg-Marquardt on the exact S from `p`.
+fn descend(
+    bands: &[Baseband],
+    mut p: Vec<f64>,
+    c: f64,
+    gamma: f64,
+    steps: usize,
+) -> (Vec<f64>, Eval) {
+    let np = p.len();
+    let mut cur = evaluate(bands, &p, c, gamma);
+    let mut lambda = 1e-3;
+    for _ in 0..steps {
+        let mut improved = false;
+        for _ in 0..8 {
+            let s: Vec<f64> = (0..np)
+                .map(|k| cur.normal[k][k].max(1e-300).sqrt())
+                .collect();
+            let a: Vec<Vec<f64>> = (0..np)
+                .map(|i| {
+                    (0..np)
+                        .map(|j| {
+                            let x = cur.normal[i][j] / (s[i] * s[j]);
+                            if i == j {
+                                x * (1.0 + lambda)
+                            } else {
+                                x
+                            }
+                        })
+                        .collect()
+                })
+                .collect();
+            let rhs: Vec<f64> = (0..np).map(|k| -cur.gradient[k] / s[k]).collect();
+            let Some(step) = solve(a, rhs) else {
+                lambda *= 10.0;
+                continue;
+            };
+            let mut trial = p.clone();
+            for k in 0..np {
+                trial[k] += step[k] / s[k];
+            }
+            trial[2] = trial[2].clamp(0.1, 0.5 * c);
+            trial[3] = trial[3].max(0.5);
+            let next = evaluate(bands, &trial, c, gamma);
+            if next.residual.is_finite() && next.residual < cur.residual {
+                let done = cur.residual - next.residual < 1e-10 * cur.residual;
+                p = trial;
+                cur = next;
+                lambda = (lambda * 0.3).max(1e-9);
+                improved = !done;
+                break;
+            }
+            lambda *= 10.0;
+        }
+        if !improved {
+            break;
+        }
+    }
+    (p, cur)
+}
+
+/// One band's tables for the layout search: c(D), R(D) and E(D) =
+/// Σ_j |ũ(t_j − D)|² at D = k h.
+struct Tables {
+    fc: f64,
+    h: f64,
+    /// c(k h), k = −kc … kc.
+    corr: Vec<Complex64>,
+    kc: usize,
+    /// R(k h), k = −2 kc … 2 kc.
+    auto: Vec<Complex64>,
+    /// E(k h), k = −kc … kc.
+    energy: Vec<f64>,
+}
+
+/// Catmull-Rom interpolation of `v` at fractional index `x`.
+fn cubic<T>(v: &[T], x: f64) -> T
+where
+    T: Copy + std::ops::Mul<f64, Output = T> + std::ops::Add<Output = T>,
+{
+    let i = (x.floor() as isize).clamp(1, v.len() as isize - 3) as usize;
+    let s = x - i as f64;
+    let (p0, p1, p2, p3) = (v[i - 1], v[i], v[i + 1], v[i + 2]);
+    let s2 = s * s;
+    let s3 = s2 * s;
+    p0 * (-0.5 * s3 + s2 - 0.5 * s)
+        + p1 * (1.5 * s3 - 2.5 * s2 + 1.0)
+        + p2 * (-1.5 * s3 + 2.0 * s2 + 0.5 * s)
+        + p3 * (0.5 * s3 - 0.5 * s2)
+}
+
+impl Tables {
+    fn new(bb: &Baseband, cv: &Curve, c: f64, gamma: f64, dmax: f64) -> Self {
+        let h = 0.5 * bb.dt_s;
+        let kc = (dmax / h).ceil() as usize + 2;
+        // ũ on the fine grid t_lo − 2 kc h … t_hi + 2 kc h.
+        let a0 = ln_a0(bb, cv, c, gamma);
+        let t_lo = bb.start_s + bb.lo as f64 * bb.dt_s;
+        let nj = bb.hi - bb.lo;
+        let nf = 2 * nj + 4 * kc + 2;
+        let origin = t_lo - (2 * kc) as f64 * h;
+        let fine: Vec<Complex64> = (0..nf)
+            .into_par_iter()
+            .map(|i| {
+                let t = origin + i as f64 * h;
+                first_axle(bb, cv, c, gamma, t, t, a0).map_or(Complex64::new(0.0, 0.0), |x| x.0)
+            })
+            .collect();
+        // Sample j of the fit sits at fine index 2 kc + 2 (j − lo); D = k h
+        // at index 2 kc + 2 (j − lo) − k.
+        let at = |j: usize, k: isize| {
+            let i = (2 * kc + 2 * (j - bb.lo)) as isize - k;
+            fine[i as usize]
+        };
+        let corr: Vec<Complex64> = (-(kc as isize)..=kc as isize)
+            .into_par_iter()
+            .map(|k| (bb.lo..bb.hi).map(|j| at(j, k).conj() * bb.y[j]).sum())
+            .collect();
+        let energy: Vec<f64> = (-(kc as isize)..=kc as isize)
+            .into_par_iter()
+            .map(|k| (bb.lo..bb.hi).map(|j| at(j, k).norm_sqr()).sum())
+            .collect();
+        let auto: Vec<Complex64> = (-(2 * kc as isize)..=2 * kc as isize)
+            .into_par_iter()
+            .map(|k| (bb.lo..bb.hi).map(|j| at(j, k).conj() * at(j, 0)).sum())
+            .collect();
+        Tables {
+            fc: bb.fc_hz,
+            h,
+            corr,
+            kc,
+            auto,
+            energy,
+        }
+    }
+
+    fn corr(&self, d: f64) -> Complex64 {
+        cubic(&self.corr, d / self.h + self.kc as f64)
+            * Complex64::from_polar(1.0, TAU * self.fc * d)
+    }
+
+    fn energy(&self, d: f64) -> f64 {
+        cubic(&self.energy, d / self.h + self.kc as f64)
+    }
+
+    fn pair(&self, da: f64, db: f64) -> f64 {
+        let x = da - db;
+        (cubic(&self.auto, x / self.h + 2.0 * self.kc as f64)
+            * Complex64::from_polar(1.0, TAU * self.fc * x))
+        .re
+    }
+}
+
+/// The projected energy Σ_m |⟨w, y⟩|²/⟨w, w⟩ of a layout (the search's
+/// approximation).
+fn projected(tables: &[Tables], delays: &[f64]) -> f64 {
+    tables
+        .iter()
+        .map(|t| {
+            let b: Complex64 = delays.iter().map(|&d| t.corr(d)).sum();
+            let mut a: f64 = delays.iter().map(|&d| t.energy(d)).sum();
+            for i in 0..delays.len() {
+                for k in 0..i {
+                    a += 2.0 * t.pair(delays[i], delays[k]);
+                }
+            }
+            if a > 0.0 {
+                b.norm_sqr() / a
+            } else {
+                0.0
+            }
+        })
+        .sum()
+}
+
+/// The best delay for one more (or a moved) axle: the scan of `others`
+/// plus one axle over ±dmax at `step`, at least `gap` from the others.
+fn best_delay(
+    tables: &[Tables],
+    others: &[f64],
+    dmax: f64,
+    step: f64,
+    gap: f64,
+) -> Option<(f64, f64)> {
+    let n = (2.0 * dmax / step).ceil() as usize;
+    // Per band: b and a of the others, and e^{−2πi f_c o} of each other o.
+    let base: Vec<(Complex64, f64, Vec<Complex64>)> = tables
+        .iter()
+        .map(|t| {
+            let b: Complex64 = others.iter().map(|&d| t.corr(d)).sum();
+            let mut a: f64 = others.iter().map(|&d| t.energy(d)).sum();
+            for i in 0..others.len() {
+                for k in 0..i {
+                    a += 2.0 * t.pair(others[i], others[k]);
+                }
+            }
+            let rot = others
+                .iter()
+                .map(|&o| Complex64::from_polar(1.0, -TAU * t.fc * o))
+                .collect();
+            (b, a, rot)
+        })
+        .collect();
+    let score = |d: f64| -> f64 {
+        if others.iter().any(|o| (d - o).abs() < gap) {
+            return f64::NEG_INFINITY;
+        }
+        tables
+            .iter()
+            .zip(&base)
+            .map(|(t, (b, a, rot))| {
+                let e = Complex64::from_polar(1.0, TAU * t.fc * d);
+                let b = b + cubic(&t.corr, d / t.h + t.kc as f64) * e;
+                let mut a = a + t.energy(d);
+                for (&o, r) in others.iter().zip(rot) {
+                    let x = (d - o) / t.h + 2.0 * t.kc as f64;
+                    a += 2.0 * (cubic(&t.auto, x) * e * r).re;
+                }
+                if a > 0.0 {
+                    b.norm_sqr() / a
+                } else {
+                    0.0
+                }
+            })
+            .sum()
+    };
+    let (d, _) = (0..=n)
+        .into_par_iter()
+        .map(|i| {
+            let d = -dmax + i as f64 * step;
+            (d, score(d))
+        })
+        .max_by(|a, b| a.1.total_cmp(&b.1))?;
+    // Refined on a grid eight times finer about the best.
+    (-8..=8)
+        .map(|k| {
+            let x = d + k as f64 * step / 8.0;
+            (x, score(x))
+        })
+        .filter(|x| x.1.is_finite())
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+}
+
+/// The greedy layouts of 1 … [`MAX_AXLES`] axles about `cv` (delays,
+/// the reference axle at 0) and each one's projected energy.
+fn greedy(tables: &[Tables], cv: &Curve, f_top: f64, pinned: bool) -> Vec<(Vec<f64>, f64)> {
+    let v = cv.speed_m_s.max(0.1);
+    let dmax = SPAN_M / v;
+    let gap = MIN_GAP_M / v;
+    let step = SCAN_STEP / f_top;
+    // Pinned: the first axle at the start's τ₀. Free: the start's τ₀ need
+    // not be an axle's (the segment-gain fit settles on the vehicle's
+    // middle), and the first axle is searched too.
+    let from = usize::from(pinned);
+    let mut delays = if pinned { vec![0.0] } else { vec![] };
+    let mut out = if pinned {
+        vec![(delays.clone(), projected(tables, &delays))]
+    } else {
+        vec![]
+    };
+    while delays.len() < MAX_AXLES {
+        let Some((d, _)) = best_delay(tables, &delays, dmax, step, gap) else {
+            break;
+        };
+        delays.push(d);
+        // One rescan of every axle (but a pinned one), the others held.
+        rescan(tables, &mut delays, cv, f_top, from);
+        out.push((delays.clone(), projected(tables, &delays)));
+    }
+    out
+}
+
+/// The parameters (τ₀, f₀, V, d, D_2 …) of a layout whose delays
+/// `delays` are about the τ₀ of `curve` (τ₀, f₀, V, d): axle 1 the
+/// reference (τ₀ + D_1, the other delays less D_1).
+fn rereferenced(curve: &[f64], delays: &[f64]) -> Vec<f64> {
+    let d0 = delays[0];
+    let mut p = curve.to_vec();
+    p[0] += d0;
+    p.extend(delays[1..].iter().map(|d| d - d0));
+    p
+}
+
+fn debug() -> bool {
+    std::env::var("AXLEFIT_DEBUG").is_ok()
+}
+
+/// Hops of one axle by ±1/f₀ tried, at most, and the steps each.
+const HOPS: usize = 3;
+const HOP_STEPS: usize = 3;
+
+/// Rounds of alias hopping after the first refinement, at most.
+const ROUNDS: usize = 2;
+
+/// One rescan of every axle's delay from `from` on over the whole span,
+/// the others held.
+fn rescan(tables: &[Tables], delays: &mut [f64], cv: &Curve, f_top: f64, from: usize) {
+    let v = cv.speed_m_s.max(0.1);
+    let (dmax, gap, step) = (SPAN_M / v, MIN_GAP_M / v, SCAN_STEP / f_top);
+    for i in from..delays.len() {
+        let others: Vec<f64> = delays
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| *k != i)
+            .map(|(_, d)| *d)
+            .collect();
+        if let Some((d, _)) = best_delay(tables, &others, dmax, step, gap) {
+            delays[i] = d;
+        }
+    }
+}
+
+/// BIC of a residual `s` of `samples` complex samples taken every
+/// `stride` of the baseband, `k` parameters: n = 2 samples stride/q
+/// independent real samples (the bands are oversampled q = [`OVERSAMPLE`]
+/// times).
+fn bic(s: f64, samples: usize, stride: usize, k: usize) -> f64 {
+    let n = 2.0 * (samples * stride) as f64 / OVERSAMPLE as f64;
+    n * (s.max(1e-300) / n).ln() + k as f64 * n.ln()
+}
+
+/// The layout fit from each of `starts` (the bands taken about the first),
+/// the one of least BIC. None when no band is kept or no covariance.
+pub fn fit(
+    r: &Record,
+    starts: &[Curve],
+    c: f64,
+    gamma: f64,
+    spans: &[(usize, f64, f64)],
+) -> Option<LayoutFit> {
+    let first = starts.first()?;
+    let bands = basebands(r, first, c, spans);
+    if bands.is_empty() {
+        return None;
+    }
+    let total: f64 = bands
+        .iter()
+        .map(|b| b.y[b.lo..b.hi].iter().map(|y| y.norm_sqr()).sum::<f64>())
+        .sum();
+    let samples: usize = bands.iter().map(|b| b.hi - b.lo).sum();
+    let strided_total: f64 = bands
+        .iter()
+        .map(|b| {
+            b.y[b.lo..b.hi]
+                .iter()
+                .step_by(STRIDE)
+                .map(|y| y.norm_sqr())
+                .sum::<f64>()
+        })
+        .sum();
+    let f_top = bands.iter().map(|b| b.order).max()? as f64 * first.f0_hz;
+    let jobs: Vec<(&Curve, bool)> = starts
+        .iter()
+        .flat_map(|cv| [(cv, true), (cv, false)])
+        .collect();
+    let (mut p, mut last, _) = jobs
+        .par_iter()
+        .filter_map(|&(cv, pinned)| {
+            let clock = std::time::Instant::now();
+            let dmax = SPAN_M / cv.speed_m_s.max(0.1);
+            let tables: Vec<Tables> = bands
+                .iter()
+                .map(|b| Tables::new(b, cv, c, gamma, dmax))
+                .collect();
+            if debug() {
+                eprintln!(
+                    "tables {:?} samples {samples} bands {:?}",
+                    clock.elapsed(),
+                    bands
+                        .iter()
+                        .map(|b| (b.order, b.hi - b.lo, b.dt_s))
+                        .collect::<Vec<_>>()
+                );
+            }
+            let layouts = greedy(&tables, cv, f_top, pinned);
+            if debug() {
+                eprintln!("greedy {:?}", clock.elapsed());
+            }
+            if debug() {
+                for (n, (d, e)) in layouts.iter().enumerate() {
+                    eprintln!(
+                        "greedy N {}: S {:.3e} delays {:?}",
+                        n + 1,
+                        1.0 - e / total,
+                        d
+                    );
+                }
+            }
+            let (delays, _) = layouts
+                .iter()
+                .enumerate()
+                .min_by(|a, b| {
+                    let k = |n: usize| 4 + n + 2 * bands.len();
+                    bic(total - a.1 .1, samples, 1, k(a.0)).total_cmp(&bic(
+                        total - b.1 .1,
+                        samples,
+                        1,
+                        k(b.0),
+                    ))
+                })
+                .map(|(_, l)| l.clone())?;
+            let p = rereferenced(&[cv.tau0_s, cv.f0_hz, cv.speed_m_s, cv.offset_m], &delays);
+            let (mut p, mut last) = descend(&bands, p, c, gamma, STEPS);
+            if debug() {
+                eprintln!("descend {:?}", clock.elapsed());
+            }
+            // Alias hopping: the delays rescanned over the whole span about
+            // the refined curve (each with the others held), and refined
+            // again while that lowers S.
+            for _ in 0..ROUNDS {
+                let cv = params_curve(&p);
+                let dmax = SPAN_M / cv.speed_m_s.max(0.1);
+                let tables: Vec<Tables> = bands
+                    .iter()
+                    .map(|b| Tables::new(b, &cv, c, gamma, dmax))
+                    .collect();
+                let mut delays: Vec<f64> =
+                    std::iter::once(0.0).chain(p[4..].iter().copied()).collect();
+                let before = delays.clone();
+                // The reference is a fitted axle now: held.
+                rescan(&tables, &mut delays, &cv, f_top, 1);
+                if debug() {
+                    eprintln!(
+                        "round: S {:.3e} delays {:?} -> {:?}",
+                        last.residual / strided_total,
+                        before,
+                        delays
+                    );
+                }
+                if delays == before {
+                    break;
+                }
+                let q = rereferenced(&p[..4], &delays);
+                let (q, next) = descend(&bands, q, c, gamma, STEPS);
+                if next.residual >= last.residual {
+                    break;
+                }
+                (p, last) = (q, next);
+            }
+            if debug() {
+                eprintln!("rounds {:?}", clock.elapsed());
+            }
+            let k = p.len() + 2 * bands.len();
+            let score = bic(last.residual, last.samples, STRIDE, k);
+            Some((p, last, score))
+        })
+        .min_by(|a, b| a.2.total_cmp(&b.2))?;
+    let clock = std::time::Instant::now();
+    // Alias hops of one axle by ±1/f₀ (the reference's: τ₀ moved
+    // and every other delay the other way), each followed by a few
+    // steps; the best kept when it lowers S, then refined.
+    for _ in 0..HOPS {
+        let per = 1.0 / p[1];
+        let axles = p.len() - 3;
+        let cands: Vec<(usize, f64)> = (0..axles)
+            .flat_map(|i| [-1.0, 1.0].map(|k| (i, k * per)))
+            .collect();
+        let best = cands
+            .par_iter()
+            .map(|&(i, dk)| {
+                let mut q = p.clone();
+                if i == 0 {
+                    q[0] += dk;
+                    q[4..].iter_mut().for_each(|x| *x -= dk);
+                } else {
+                    q[3 + i] += dk;
+                }
+                descend(&bands, q, c, gamma, HOP_STEPS)
+            })
+            .min_by(|a, b| a.1.residual.total_cmp(&b.1.residual));
+        let Some((q, next)) = best else { break };
+        if debug() {
+            eprintln!(
+                "hop: S {:.3e} -> {:.3e}",
+                last.residual / strided_total,
+                next.residual / strided_total
+            );
+        }
+        if next.residual >= last.residual * (1.0 - 1e-6) {
+            break;
+        }
+        (p, last) = descend(&bands, q, c, gamma, STEPS);
+    }
+    if debug() {
+        eprintln!(
+            "final: S {:.3e} p {:?} {:?}",
+            last.residual / strided_total,
+            p,
+            clock.elapsed()
+        );
+    }
+    let np = p.len();
+    // Samples every STRIDE: the noise is correlated over q of them.
+    let q = OVERSAMPLE as f64 / STRIDE as f64;
+    let dof = last.samples as f64 - q * (np as f64 + 2.0 * bands.len() as f64) / 2.0;
+    if dof < q {
+        return None;
+    }
+    let var = q * last.residual / dof;
+    let mut sigma = [0.0; 4];
+    for (k, s) in sigma.iter_mut().enumerate() {
+        let mut e = vec![0.0; np];
+        e[k] = 1.0;
+        let col = solve(last.normal.clone(), e)?;
+        *s = (0.5 * var * col[k]).max(0.0).sqrt();
+    }
+    // Re-referenced to the first axle.
+    let mut d: Vec<f64> = std::iter::once(0.0).chain(p[4..].iter().copied()).collect();
+    d.sort_by(f64::total_cmp);
+    let front = d[0];
+    let mut curve = params_curve(&p);
+    curve.tau0_s += front;
+    Some(LayoutFit {
+        curve,
+        sigma,
+        delays_s: d.iter().map(|x| x - front).collect(),
+        residual: last.residual / strided_total,
+        bic: bic(last.residual, last.samples, STRIDE, np + 2 * bands.len()),
+        orders: bands.iter().map(|b| b.order).collect(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::signal::Unit;
+
+    /// A record made from the module's formula itself: `delays` copies of
+    /// the first axle's harmonics 1 and 2 (their own complex amplitudes,
+    /// the loss law of γ), 250 Hz, a drive of ±150 m (the ends 1e-6 of the
+    /// closest approach, so the DFT's band extraction needs no taper).
+    fn axles(curve: &Curve, c: f64, gamma: f64, delays: &[f64]) -> Record {
+        let fs = 250.0;
+        let n = (2.0 * 150.0 / curve.speed_m_s * fs) as usize;
+        let amps = [
+            (1usize, Complex64::new(1.0, 0.0)),
+            (2, Complex64::from_polar(0.5, 0.7)),
+        ];
+        let first = |t: f64| -> f64 {
+            let tau = curve.emission_time(t, c);
+            let x = curve.speed_m_s * (tau - curve.tau0_s);
+            let rho = x.hypot(curve.offset_m);
+            let beta = 1.0 + curve.speed_m_s * x / (c * rho);
+            amps.into_iter()
+                .map(|(m, a)| {
+                    let w = TAU * m as f64 * curve.f0_hz;
+                    let amp =
+                        rho.powf(-0.5) * beta.powf(-2.5) * (-gamma * w * rho / (beta * c)).exp();
+                    (a * Complex64::from_polar(amp, w * (tau - curve.tau0_s))).re
+                })
+                .sum()
+        };
+        Record {
+            unit: Unit::VelocityMS,
+            start_s: 0.0,
+            sample_rate_hz: fs,
+            samples: (0..n)
+                .map(|j| delays.iter().map(|d| first(j as f64 / fs - d)).sum())
+                .collect(),
+        }
+    }
+
+    /// Closed form: three uneven axles (0, 0.9 and 2.3 m behind the first
+    /// at 8 m/s: delays 0, 0.1125 and 0.2875 s), a record of the model
+    /// itself. Started with V +0.3%, d +3% and f₀ +2e-5 and no layout, the
+    /// fit finds three axles (N by BIC among 1-8) at the true delays
+    /// within 1e-7 s, V and d within 1e-7 and f₀ within 1e-9 of the truth,
+    /// and S/‖y‖² below 1e-10 (measured: delays and τ₀ 1e-12 s, V 6e-12,
+    /// d 2e-11, f₀ 7e-14, S 8e-14: the model is exact; what is left is the
+    /// band extraction's leakage). The greedy search alone put the axles at
+    /// 0.11223 and 0.28722 s (its tabulated S 4e-3 of ‖y‖²).
+    #[test]
+    fn three_uneven_axles_closed_form() {
+        let c = 137.0;
+        let gamma = 0.05;
+        let truth = Curve {
+            tau0_s: 150.0 / 8.0,
+            f0_hz: 40.0,
+            speed_m_s: 8.0,
+            offset_m: 12.0,
+        };
+        let delays = [0.0, 0.9 / 8.0, 2.3 / 8.0];
+        let r = axles(&truth, c, gamma, &delays);
+        let spans = [(1, 0.0, 1e9), (2, 0.0, 1e9)];
+        let start = Curve {
+            f0_hz: truth.f0_hz * (1.0 + 2e-5),
+            speed_m_s: truth.speed_m_s * 1.003,
+            offset_m: truth.offset_m * 1.03,
+            ..truth
+        };
+        let q = fit(&r, &[start], c, gamma, &spans).expect("a fit");
+        let rel = |a: f64, b: f64| (a / b - 1.0).abs();
+        assert_eq!(q.delays_s.len(), 3, "{q:?}");
+        for (d, t) in q.delays_s.iter().zip(delays) {
+            assert!((d - t).abs() < 1e-7, "{q:?}");
+        }
+        assert!(rel(q.curve.speed_m_s, 8.0) < 1e-7, "{q:?}");
+        assert!(rel(q.curve.offset_m, 12.0) < 1e-7, "{q:?}");
+        assert!(rel(q.curve.f0_hz, 40.0) < 1e-9, "{q:?}");
+        assert!((q.curve.tau0_s - truth.tau0_s).abs() < 1e-7, "{q:?}");
+        assert!(q.residual < 1e-10, "{q:?}");
+    }
+}
