@@ -351,6 +351,26 @@ pub fn fit_axles(
     positions: &[f64],
     free_scale: bool,
 ) -> Option<Fit> {
+    fit_axles_below(points, start, c, positions, free_scale, 0.5 * c)
+}
+
+/// [`fit`] with V kept below `v_max` (the start's V too).
+pub fn fit_below(points: &[Point], start: Curve, c: f64, v_max: f64) -> Option<Fit> {
+    let start = Curve {
+        speed_m_s: start.speed_m_s.min(v_max),
+        ..start
+    };
+    fit_axles_below(points, start, c, &[0.0], false, v_max)
+}
+
+fn fit_axles_below(
+    points: &[Point],
+    start: Curve,
+    c: f64,
+    positions: &[f64],
+    free_scale: bool,
+    v_max: f64,
+) -> Option<Fit> {
     let pr = Problem {
         c,
         base: positions,
@@ -385,7 +405,7 @@ pub fn fit_axles(
                 continue;
             };
             let mut trial: Vec<f64> = p.iter().zip(&dp).map(|(x, d)| x + d).collect();
-            trial[2] = trial[2].clamp(1e-3, 0.5 * c);
+            trial[2] = trial[2].clamp(1e-3, v_max);
             trial[3] = trial[3].max(0.1);
             if pr.free_scale {
                 trial[4] = trial[4].clamp(0.5, 2.0);
@@ -436,6 +456,52 @@ fn finish(points: &[Point], p: &[f64], cost: f64, pr: &Problem) -> Option<Fit> {
             (1.0, 0.0)
         },
     })
+}
+
+/// The one-axle curve's sweep over `points` (sorted by time): the fitted
+/// frequency at the first point less that at the last, S = f(t₁) − f(t_N)
+/// (Hz, positive for a pass-by), and its standard deviation from the
+/// fit's covariance (the one-axle Jacobian at `fit`, scaled by the
+/// reduced χ² when above 1; delta method on S's gradient by central
+/// differences).
+///
+/// S is what a track through the closest approach determines even when
+/// V and d are not separately determined: a short track (a fine tread
+/// line that the ground's loss confines to x/d within about ±0.6 of the
+/// closest approach) constrains the slope f₀V²/(c_R d) and the swing
+/// across it, not V and d along the valley of equal slope. A stationary
+/// line has S = 0 within its σ.
+pub fn sweep(points: &[Point], fit: &Fit, c: f64) -> (f64, f64) {
+    let (Some(first), Some(last)) = (points.first(), points.last()) else {
+        return (0.0, f64::INFINITY);
+    };
+    let (t1, t2) = (first.t_s, last.t_s);
+    let pr = Problem {
+        c,
+        base: &[0.0],
+        free_scale: false,
+    };
+    let p = fit.curve.to_array();
+    let s_of = |p: &[f64]| {
+        let cv = Curve::from_array([p[0], p[1], p[2], p[3]]);
+        cv.frequency(t1, c) - cv.frequency(t2, c)
+    };
+    let h = pr.steps(&p);
+    let grad: Vec<f64> = (0..4)
+        .map(|k| {
+            let (mut up, mut down) = (p.to_vec(), p.to_vec());
+            up[k] += h[k];
+            down[k] -= h[k];
+            (s_of(&up) - s_of(&down)) / (2.0 * h[k])
+        })
+        .collect();
+    let (a, _) = pr.normal(points, &p);
+    let Some(x) = solve(a, grad.clone()) else {
+        return (s_of(&p), f64::INFINITY);
+    };
+    let var: f64 = grad.iter().zip(&x).map(|(g, y)| g * y).sum();
+    let sigma = (var.max(0.0) * fit.reduced_chi2.max(1.0)).sqrt();
+    (s_of(&p), sigma)
 }
 
 /// Longest vehicle the wander of [`widen`] allows for, m: the spread of

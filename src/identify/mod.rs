@@ -401,15 +401,18 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
         let widened = doppler_passes(r, &present, &first_pass, t_max, opts, true);
         if widened.is_pass_by(c) {
             tracked = widened;
+        } else if let Some(swept) = widened.swept(c) {
+            tracked = swept;
         }
     }
-    let is_pass_by = tracked.is_pass_by(c);
+    let is_pass_by = tracked.is_pass_by(c) || tracked.sweep.is_some();
     let Tracked {
         points,
         amps,
         fit,
         layout: layout_est,
         wander_s,
+        sweep,
         ..
     } = tracked;
     if present.len() < 2 && !is_pass_by {
@@ -459,7 +462,10 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
                 q.orders, q.segments
             )
         });
+        let swept = sweep.map(|(s, ss)| format!("{widened}; a pass-by from the sweep across the track, {s:.3} +- {ss:.3} Hz (V within the tracked band, V <= {MAX_MACH} c_R): V and d are correlated along the valley of equal slope f0 V^2/(c_R d), see their sigma"));
         let method = if let Some(m) = &coherent_method {
+            m.as_str()
+        } else if let Some(m) = &swept {
             m.as_str()
         } else if layout_est.is_some() {
             "least-squares fit of the axle sum's Doppler curve (each axle the first delayed by E_1n/V, with its own retarded time and distance; the frames' spectral centroid) to the tracks of every present harmonic"
@@ -676,6 +682,7 @@ fn harmonic_points(
 /// What steps 3-4 found: the harmonics' track points and line
 /// amplitudes, the Doppler fit, the points the pass-by test counts, the
 /// axle layout, and the wander k of [`doppler::widen`] (0: not widened).
+#[derive(Clone)]
 struct Tracked {
     points: Vec<(Point, usize)>,
     amps: Vec<(usize, Vec<(f64, f64)>)>,
@@ -683,28 +690,115 @@ struct Tracked {
     fit_points: Vec<Point>,
     layout: Option<AxleLayout>,
     wander_s: f64,
+    /// The sweep S and its σ ([`doppler::sweep`]) when the pass-by was
+    /// declared from it ([`Tracked::swept`]).
+    sweep: Option<(f64, f64)>,
 }
 
 impl Tracked {
+    /// At least 3 points within 4σ of the fit's curve either side of its
+    /// closest approach.
+    fn brackets(&self, f: &Fit, c: f64) -> bool {
+        let t0 = f.curve.arrival_s(c);
+        let kept = self.fit_points.iter().filter(|p| f.keeps(p, c));
+        let (before, after) = kept.fold(
+            (0, 0),
+            |(b, a), p| {
+                if p.t_s < t0 {
+                    (b + 1, a)
+                } else {
+                    (b, a + 1)
+                }
+            },
+        );
+        before >= 3 && after >= 3
+    }
+
     /// A pass-by: V ≥ max([`MIN_SPEED`], 5σ_V) and at least 3 points
     /// within 4σ of the curve either side of the closest approach.
     fn is_pass_by(&self, c: f64) -> bool {
         self.fit.as_ref().is_some_and(|f| {
-            let t0 = f.curve.arrival_s(c);
-            let kept = self.fit_points.iter().filter(|p| f.keeps(p, c));
-            let (before, after) =
-                kept.fold(
-                    (0, 0),
-                    |(b, a), p| {
-                        if p.t_s < t0 {
-                            (b + 1, a)
-                        } else {
-                            (b, a + 1)
-                        }
-                    },
-                );
-            f.curve.speed_m_s >= MIN_SPEED.max(5.0 * f.sigma[2]) && before >= 3 && after >= 3
+            f.curve.speed_m_s >= MIN_SPEED.max(5.0 * f.sigma[2]) && self.brackets(f, c)
         })
+    }
+
+    /// The mean of the track's frequencies (each point divided by its
+    /// order; the points within 4σ of `fit`) and its standard error.
+    /// Every axle's copy of the line is at f₀ at its own closest approach,
+    /// and the track's extent is set by the line's amplitude
+    /// ρ^{−1/2} e^{−γωρ/c_R}, even in the emission time τ − τ₀ (the record
+    /// is the emitted wave resampled at t = τ + ρ/c_R), while f − f₀ is
+    /// odd in it to first order in V/c_R. On frames uniform in t,
+    /// Σ f dt = f₀ ∫ dτ and Σ dt = ∫ β dτ with β = 1 + (V/c_R) x/ρ odd
+    /// about 1, so the mean is f₀ whatever V, d and the layout: the one-axle
+    /// curve's own f₀ is biased by up to |f′| E_1N/(2V) where the dominant
+    /// copy switches from the front axle to the rear one through the
+    /// closest approach. Measured on the truck's first 24 campaign trials:
+    /// uniform weights or the lines' amplitudes A, 16 within 0.5%; A², 14;
+    /// A⁴, 13; the curve's f₀, 13 (every one biased low by 0.1-0.9% on the
+    /// fast passes: the track's approaching side is cut sooner).
+    fn track_mean(&self, fit: &Fit, c: f64) -> Option<(f64, f64)> {
+        let f: Vec<f64> = self
+            .fit_points
+            .iter()
+            .filter(|q| fit.keeps(q, c))
+            .map(|q| q.f_hz)
+            .collect();
+        if f.len() < MIN_TRACK_FRAMES {
+            return None;
+        }
+        let n = f.len() as f64;
+        let mean = f.iter().sum::<f64>() / n;
+        let var = f.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+        // Frames overlap by 3/4: about every second one is independent.
+        Some((mean, (2.0 * var / n).sqrt()))
+    }
+
+    /// Step 4c's last test, for a widened fit whose V is not significant:
+    /// refitted with V within the band the tracker searched
+    /// (V ≤ [`MAX_MACH`] c_R), a pass-by when the fitted curve's sweep
+    /// across the track, S = f(t₁) − f(t_N) ([`doppler::sweep`]), is at
+    /// least 5σ_S and at least that of a pass at [`MIN_SPEED`]
+    /// (2 f₀ V/c_R), and the closest approach is bracketed. A fine tread
+    /// line under the ground's loss is seen only near the closest approach,
+    /// where the track fixes the sweep and f₀ but not V and d apart (the
+    /// valley of equal slope f₀V²/(c_R d)): the pass-by and f_tr are
+    /// reported, V and d with the fit's (large) σ.
+    fn swept(&self, c: f64) -> Option<Tracked> {
+        let f = self.fit.as_ref()?;
+        let v_max = MAX_MACH * c;
+        let start = Curve {
+            speed_m_s: f.curve.speed_m_s.min(v_max),
+            // Along the valley of equal slope: d ∝ V².
+            offset_m: f.curve.offset_m * (f.curve.speed_m_s.min(v_max) / f.curve.speed_m_s).powi(2),
+            ..f.curve
+        };
+        let g = doppler::fit_below(&self.fit_points, start, c, v_max)?;
+        let kept: Vec<Point> = self
+            .fit_points
+            .iter()
+            .copied()
+            .filter(|p| g.keeps(p, c))
+            .collect();
+        let mut g = doppler::fit_below(&kept, g.curve, c, v_max).unwrap_or(g);
+        let (s, sigma) = doppler::sweep(&self.fit_points, &g, c);
+        let mut swept = Tracked {
+            fit: Some(g.clone()),
+            sweep: Some((s, sigma)),
+            ..self.clone()
+        };
+        let ok = s >= 5.0 * sigma
+            && s >= 2.0 * g.curve.f0_hz * MIN_SPEED / c
+            && g.curve.speed_m_s >= MIN_SPEED
+            && swept.brackets(&g, c);
+        if !ok {
+            return None;
+        }
+        if let Some((f0, sf)) = self.track_mean(&g, c) {
+            (g.curve.f0_hz, g.sigma[1]) = (f0, sf);
+            swept.fit = Some(g);
+        }
+        Some(swept)
     }
 }
 
@@ -789,6 +883,7 @@ fn doppler_passes(
         fit_points,
         layout: layout_est,
         wander_s,
+        sweep: None,
     }
 }
 
