@@ -662,6 +662,74 @@ mod tests {
     /// of Σ r_i²/(k² f′_i²) equal k₀²/k², so the root of Σ = N − 4 is
     /// k = k₀ √(N/(N − 4)); the widened σ is then k |f′|. Points exactly
     /// on the curve need no widening: k = 0, the points unchanged.
+    /// The sweep of a short track through the closest approach (the
+    /// truck's fast pass: x/d within ±0.6) against the closed form, and its
+    /// σ against the spread of 200 seeded noisy fits: S is determined to a
+    /// fraction of a percent while V along the valley of equal slope is not.
+    #[test]
+    fn sweep_closed_form_and_monte_carlo_sigma() {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, Normal};
+        let c = 137.0;
+        let (tau0, f0, v, d) = (5.0, 318.0, 14.3, 29.9);
+        let curve = Curve {
+            tau0_s: tau0,
+            f0_hz: f0,
+            speed_m_s: v,
+            offset_m: d,
+        };
+        // Points at emission times τ₀ ± 0.6 d/V, received at τ + ρ/c with
+        // f₀/(1 + (V/c) x/ρ): the closed form, not `Curve::frequency`.
+        let exact: Vec<(f64, f64)> = (0..=48)
+            .map(|i| {
+                let x = d * (-0.6 + 1.2 * i as f64 / 48.0);
+                let rho = x.hypot(d);
+                (tau0 + x / v + rho / c, f0 / (1.0 + v * x / (c * rho)))
+            })
+            .collect();
+        let sigma = 1.0;
+        let point = |(t, f): (f64, f64)| Point {
+            t_s: t,
+            f_hz: f,
+            sigma_hz: sigma,
+            half_s: 0.0,
+            order: 1,
+        };
+        let points: Vec<Point> = exact.iter().copied().map(point).collect();
+        let f = fit(&points, curve, c).unwrap();
+        let (s, s_sigma) = sweep(&points, &f, c);
+        let closed = exact[0].1 - exact[48].1;
+        assert!((s - closed).abs() < 1e-6 * closed, "{s} {closed}");
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(15);
+        let noise = Normal::new(0.0, sigma).unwrap();
+        let (mut sum, mut sum2, mut n, mut v_big) = (0.0, 0.0, 0.0, 0);
+        for _ in 0..200 {
+            let noisy: Vec<Point> = exact
+                .iter()
+                .map(|&(t, f)| point((t, f + noise.sample(&mut rng))))
+                .collect();
+            if let Some(g) = fit_below(&noisy, curve, c, 0.15 * c) {
+                let (si, _) = sweep(&noisy, &g, c);
+                sum += si;
+                sum2 += si * si;
+                n += 1.0;
+                v_big += ((g.curve.speed_m_s / v - 1.0).abs() > 0.02) as usize;
+            }
+        }
+        let spread = (sum2 / n - (sum / n).powi(2)).sqrt();
+        assert!(n >= 195.0, "{n} fits of 200");
+        // The delta method's σ against the seeded spread: within 20% (the
+        // spread of 200 samples is itself uncertain by 5%).
+        assert!(
+            (spread / s_sigma - 1.0).abs() < 0.2,
+            "spread {spread} σ {s_sigma}"
+        );
+        // S/σ_S = 45 here (1 Hz on 49 points): the 5σ test 9 times over.
+        assert!(closed > 40.0 * s_sigma, "S {closed} σ {s_sigma}");
+        // V itself misses 2% in most of the same fits.
+        assert!(v_big > 100, "V off by more than 2% in {v_big} of 200");
+    }
+
     #[test]
     fn widen_recovers_the_wander_in_closed_form() {
         let c = 137.0;

@@ -1119,3 +1119,72 @@ fn stationary_track(r: &Record, g_track: &[(f64, f64)], present: &[usize]) -> Re
         "harmonic peaks of the whole record's spectrum (Hann, parabolic refinement), f_tr = sum n f_n w_n / sum n^2 w_n",
     ))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The track's mean is f₀ for the truck's dominant-copy track (its
+    /// three axles 0, 3.3 and 4.75 m behind the first, each copy heard
+    /// while its closest approach's arrival is the nearest, as the
+    /// ground's loss has it; the track's ends where the heard copy is
+    /// 6 m farther than at its closest approach, symmetric in its emission
+    /// time). By the symmetry argument of [`Tracked::track_mean`] the mean
+    /// is f₀ up to the frames' discreteness; the one-axle curve fitted to
+    /// the same points has its f₀ where the copies switch.
+    #[test]
+    fn track_mean_of_the_dominant_copies_is_f0() {
+        let c = 137.0;
+        let (tau0, f0, v, d) = (5.0, 318.0, 14.3, 29.9);
+        let copies = [0.0, 3.3 / v, 4.75 / v];
+        let axle = |k: usize| Curve {
+            tau0_s: tau0 + copies[k],
+            f0_hz: f0,
+            speed_m_s: v,
+            offset_m: d,
+        };
+        let arrivals: Vec<f64> = (0..3).map(|k| axle(k).arrival_s(c)).collect();
+        let mut pts = Vec::new();
+        let mut t = tau0 - 3.0;
+        while t < tau0 + 4.0 {
+            let k = (0..3)
+                .min_by(|&a, &b| (t - arrivals[a]).abs().total_cmp(&(t - arrivals[b]).abs()))
+                .unwrap();
+            let cv = axle(k);
+            let x = v * (cv.emission_time(t, c) - cv.tau0_s);
+            if x.hypot(d) - d <= 6.0 {
+                pts.push(Point {
+                    t_s: t,
+                    f_hz: cv.frequency(t, c),
+                    sigma_hz: 0.5,
+                    half_s: 0.0,
+                    order: 1,
+                });
+            }
+            t += 0.025;
+        }
+        let one = doppler::fit(&pts, axle(0), c).unwrap();
+        let tracked = Tracked {
+            points: pts.iter().map(|p| (*p, 1)).collect(),
+            amps: vec![],
+            fit: Some(one.clone()),
+            fit_points: pts.clone(),
+            layout: None,
+            wander_s: 0.0,
+            sweep: None,
+        };
+        // Every point is kept: the 4σ test is against the fit with χ²_ν.
+        let (mean, sigma) = tracked.track_mean(&one, c).unwrap();
+        let err = mean / f0 - 1.0;
+        let fit_err = one.curve.f0_hz / f0 - 1.0;
+        assert!(
+            err.abs() < 5e-4,
+            "mean {mean} ({err:+.2e}), fit {fit_err:+.2e}"
+        );
+        assert!(sigma > 0.0 && sigma.is_finite());
+        assert!(
+            fit_err.abs() > err.abs(),
+            "mean {err:+.2e}, fit {fit_err:+.2e}"
+        );
+    }
+}

@@ -395,10 +395,12 @@ fn tracked_test_vehicles_short_campaign() {
 /// Cramér-Rao σ alone the Doppler fit found a pass-by in 2 of these 12
 /// seeds (f_tr within 0.5% in 2; docs/identify.md, "The wheeled truck").
 /// Refitted with the σ widened for the axles' wander (`doppler::widen`)
-/// it finds 6 and f_tr in 6 (measured, 2026-12-23); asserted: at least 5
-/// of each. The seeds are fixed, so the counts are deterministic: the bar
-/// is one under the measured count, and the code before the widening
-/// (2 and 2) fails it. The 100-trial rates are in docs/identify.md.
+/// it found 6 and f_tr in 6; with the sweep test and the track's mean for
+/// f_tr (step 4c's last test, `Tracked::swept`) it finds 12 and f_tr in 10
+/// (measured, 2026-12-23 15:50 UTC); asserted: at least 11 and 9. The
+/// seeds are fixed, so the counts are deterministic: the bar is one under
+/// the measured count, and the code before the sweep test (6 and 6) fails
+/// it. The 100-trial rates are in docs/identify.md.
 #[test]
 fn wheeled_truck_short_campaign() {
     let (met, found, _) = campaign("truck6x6.toml", 12);
@@ -406,8 +408,8 @@ fn wheeled_truck_short_campaign() {
         "truck6x6: V {} a {} f {} d {} found {found} of 12",
         met[0], met[1], met[2], met[3]
     );
-    assert!(found >= 5, "pass-by found in {found} of 12");
-    assert!(met[2] >= 5, "f_tr within 0.5% in {} of 12", met[2]);
+    assert!(found >= 11, "pass-by found in {found} of 12");
+    assert!(met[2] >= 9, "f_tr within 0.5% in {} of 12", met[2]);
 }
 
 /// The campaign: 100 seeded trials per test vehicle, each
