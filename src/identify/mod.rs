@@ -34,7 +34,9 @@
 //!    for the axles' wander, σ² + k² f′(t)² ([`doppler::widen`]): the
 //!    frames' peak jumps between the axles' delayed copies where the track
 //!    of a fine tread under a long wheelbase breaks at the nulls of the
-//!    axle sum. Otherwise the record is stationary: f_tr from the whole record's
+//!    axle sum. If V is still not significant, the record is a pass-by
+//!    when the fitted sweep across the track is (`Tracked::swept`, V held
+//!    within ±[`MAX_MACH`]), f_tr then the track's mean frequency. Otherwise the record is stationary: f_tr from the whole record's
 //!    harmonic peaks, f_tr = Σ n f_n w_n / Σ n² w_n (w_n = 1/σ_n²), and V
 //!    and a cannot be separated.
 //!    Optionally (step 4d, [`coherent`], `Options::coherent`, off by
