@@ -412,6 +412,38 @@ fn wheeled_truck_short_campaign() {
     assert!(met[2] >= 9, "f_tr within 0.5% in {} of 12", met[2]);
 }
 
+/// Noise-free 6x6 truck pass-bys (what `seisig signal --vehicle
+/// tests/data/vehicles/truck6x6.toml --speed V --offset D --from -X --to X
+/// --sample-rate FS` writes): the truth is the record's parameters. Step 4
+/// finds both (measured 2026-12-23: 8 m/s at 20 m f_tr −0.06%, V +5.8%,
+/// d +33%; 12 m/s at 15 m f_tr −0.03%, V +7.4%, d +46%: the heard axle
+/// switches from the front one to the rear ones through the closest
+/// approach, which stretches the sweep, docs/identify.md). Asserted: a
+/// pass-by, f_tr within the 0.5%, V within 10% and d within 60%
+/// (the bias, bounded, so that a change that loses the line or the curve
+/// fails).
+#[test]
+fn noise_free_truck_pass_bys() {
+    let opts = options();
+    for (speed, offset, x, fs) in [(8.0, 20.0, 60.0, 1100.0), (12.0, 15.0, 45.0, 1600.0)] {
+        let (v, _) = load_vehicle(&vehicle_path("truck6x6.toml")).unwrap();
+        let (g, _) = load_ground("sand").unwrap();
+        let v = v.with_speed(speed).unwrap();
+        let track_hz = v.track_hz();
+        let sc = Scenario::new(v, g.site.clone(), offset)
+            .unwrap()
+            .with_rayleigh_speed(RayleighSpeed::Exact);
+        let record = signal::pass_by(&sc, &PassBy::new(offset, -x, x).unwrap(), fs).unwrap();
+        let id = identify(&record, &opts).unwrap();
+        let p = id.pass_by.as_ref().expect("a pass-by");
+        let rel = |a: f64, b: f64| (a / b - 1.0).abs();
+        let f = id.track_hz.as_ref().unwrap().value;
+        assert!(rel(f, track_hz) <= TRACK_TOL, "f_tr {f} against {track_hz}");
+        assert!(rel(p.speed_m_s.value, speed) <= 0.10, "V {:?}", p.speed_m_s);
+        assert!(rel(p.offset_m.value, offset) <= 0.60, "d {:?}", p.offset_m);
+    }
+}
+
 /// The campaign: 100 seeded trials per test vehicle, each
 /// criterion in at least 95. Not met today (docs/identify.md records the
 /// last run); ignored in the default suite, run with
