@@ -351,6 +351,26 @@ pub fn fit_axles(
     positions: &[f64],
     free_scale: bool,
 ) -> Option<Fit> {
+    fit_axles_below(points, start, c, positions, free_scale, 0.5 * c)
+}
+
+/// [`fit`] with V kept below `v_max` (the start's V too).
+pub fn fit_below(points: &[Point], start: Curve, c: f64, v_max: f64) -> Option<Fit> {
+    let start = Curve {
+        speed_m_s: start.speed_m_s.min(v_max),
+        ..start
+    };
+    fit_axles_below(points, start, c, &[0.0], false, v_max)
+}
+
+fn fit_axles_below(
+    points: &[Point],
+    start: Curve,
+    c: f64,
+    positions: &[f64],
+    free_scale: bool,
+    v_max: f64,
+) -> Option<Fit> {
     let pr = Problem {
         c,
         base: positions,
@@ -385,7 +405,7 @@ pub fn fit_axles(
                 continue;
             };
             let mut trial: Vec<f64> = p.iter().zip(&dp).map(|(x, d)| x + d).collect();
-            trial[2] = trial[2].clamp(1e-3, 0.5 * c);
+            trial[2] = trial[2].clamp(1e-3, v_max);
             trial[3] = trial[3].max(0.1);
             if pr.free_scale {
                 trial[4] = trial[4].clamp(0.5, 2.0);
@@ -436,6 +456,52 @@ fn finish(points: &[Point], p: &[f64], cost: f64, pr: &Problem) -> Option<Fit> {
             (1.0, 0.0)
         },
     })
+}
+
+/// The one-axle curve's sweep over `points` (sorted by time): the fitted
+/// frequency at the first point less that at the last, S = f(t₁) − f(t_N)
+/// (Hz, positive for a pass-by), and its standard deviation from the
+/// fit's covariance (the one-axle Jacobian at `fit`, scaled by the
+/// reduced χ² when above 1; delta method on S's gradient by central
+/// differences).
+///
+/// S is what a track through the closest approach determines even when
+/// V and d are not separately determined: a short track (a fine tread
+/// line that the ground's loss confines to x/d within about ±0.6 of the
+/// closest approach) constrains the slope f₀V²/(c_R d) and the swing
+/// across it, not V and d along the valley of equal slope. A stationary
+/// line has S = 0 within its σ.
+pub fn sweep(points: &[Point], fit: &Fit, c: f64) -> (f64, f64) {
+    let (Some(first), Some(last)) = (points.first(), points.last()) else {
+        return (0.0, f64::INFINITY);
+    };
+    let (t1, t2) = (first.t_s, last.t_s);
+    let pr = Problem {
+        c,
+        base: &[0.0],
+        free_scale: false,
+    };
+    let p = fit.curve.to_array();
+    let s_of = |p: &[f64]| {
+        let cv = Curve::from_array([p[0], p[1], p[2], p[3]]);
+        cv.frequency(t1, c) - cv.frequency(t2, c)
+    };
+    let h = pr.steps(&p);
+    let grad: Vec<f64> = (0..4)
+        .map(|k| {
+            let (mut up, mut down) = (p.to_vec(), p.to_vec());
+            up[k] += h[k];
+            down[k] -= h[k];
+            (s_of(&up) - s_of(&down)) / (2.0 * h[k])
+        })
+        .collect();
+    let (a, _) = pr.normal(points, &p);
+    let Some(x) = solve(a, grad.clone()) else {
+        return (s_of(&p), f64::INFINITY);
+    };
+    let var: f64 = grad.iter().zip(&x).map(|(g, y)| g * y).sum();
+    let sigma = (var.max(0.0) * fit.reduced_chi2.max(1.0)).sqrt();
+    (s_of(&p), sigma)
 }
 
 /// Longest vehicle the wander of [`widen`] allows for, m: the spread of
@@ -596,6 +662,74 @@ mod tests {
     /// of Σ r_i²/(k² f′_i²) equal k₀²/k², so the root of Σ = N − 4 is
     /// k = k₀ √(N/(N − 4)); the widened σ is then k |f′|. Points exactly
     /// on the curve need no widening: k = 0, the points unchanged.
+    /// The sweep of a short track through the closest approach (the
+    /// truck's fast pass: x/d within ±0.6) against the closed form, and its
+    /// σ against the spread of 200 seeded noisy fits: S is determined to a
+    /// fraction of a percent while V along the valley of equal slope is not.
+    #[test]
+    fn sweep_closed_form_and_monte_carlo_sigma() {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, Normal};
+        let c = 137.0;
+        let (tau0, f0, v, d) = (5.0, 318.0, 14.3, 29.9);
+        let curve = Curve {
+            tau0_s: tau0,
+            f0_hz: f0,
+            speed_m_s: v,
+            offset_m: d,
+        };
+        // Points at emission times τ₀ ± 0.6 d/V, received at τ + ρ/c with
+        // f₀/(1 + (V/c) x/ρ): the closed form, not `Curve::frequency`.
+        let exact: Vec<(f64, f64)> = (0..=48)
+            .map(|i| {
+                let x = d * (-0.6 + 1.2 * i as f64 / 48.0);
+                let rho = x.hypot(d);
+                (tau0 + x / v + rho / c, f0 / (1.0 + v * x / (c * rho)))
+            })
+            .collect();
+        let sigma = 1.0;
+        let point = |(t, f): (f64, f64)| Point {
+            t_s: t,
+            f_hz: f,
+            sigma_hz: sigma,
+            half_s: 0.0,
+            order: 1,
+        };
+        let points: Vec<Point> = exact.iter().copied().map(point).collect();
+        let f = fit(&points, curve, c).unwrap();
+        let (s, s_sigma) = sweep(&points, &f, c);
+        let closed = exact[0].1 - exact[48].1;
+        assert!((s - closed).abs() < 1e-6 * closed, "{s} {closed}");
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(15);
+        let noise = Normal::new(0.0, sigma).unwrap();
+        let (mut sum, mut sum2, mut n, mut v_big) = (0.0, 0.0, 0.0, 0);
+        for _ in 0..200 {
+            let noisy: Vec<Point> = exact
+                .iter()
+                .map(|&(t, f)| point((t, f + noise.sample(&mut rng))))
+                .collect();
+            if let Some(g) = fit_below(&noisy, curve, c, 0.15 * c) {
+                let (si, _) = sweep(&noisy, &g, c);
+                sum += si;
+                sum2 += si * si;
+                n += 1.0;
+                v_big += ((g.curve.speed_m_s / v - 1.0).abs() > 0.02) as usize;
+            }
+        }
+        let spread = (sum2 / n - (sum / n).powi(2)).sqrt();
+        assert!(n >= 195.0, "{n} fits of 200");
+        // The delta method's σ against the seeded spread: within 20% (the
+        // spread of 200 samples is itself uncertain by 5%).
+        assert!(
+            (spread / s_sigma - 1.0).abs() < 0.2,
+            "spread {spread} σ {s_sigma}"
+        );
+        // S/σ_S = 45 here (1 Hz on 49 points): the 5σ test 9 times over.
+        assert!(closed > 40.0 * s_sigma, "S {closed} σ {s_sigma}");
+        // V itself misses 2% in most of the same fits.
+        assert!(v_big > 100, "V off by more than 2% in {v_big} of 200");
+    }
+
     #[test]
     fn widen_recovers_the_wander_in_closed_form() {
         let c = 137.0;

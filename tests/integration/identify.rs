@@ -396,10 +396,12 @@ fn tracked_test_vehicles_short_campaign() {
 /// Cramér-Rao σ alone the Doppler fit found a pass-by in 2 of these 12
 /// seeds (f_tr within 0.5% in 2; docs/identify.md, "The wheeled truck").
 /// Refitted with the σ widened for the axles' wander (`doppler::widen`)
-/// it finds 6 and f_tr in 6 (measured, 2026-12-23); asserted: at least 5
-/// of each. The seeds are fixed, so the counts are deterministic: the bar
-/// is one under the measured count, and the code before the widening
-/// (2 and 2) fails it. The 100-trial rates are in docs/identify.md.
+/// it found 6 and f_tr in 6; with the sweep test and the track's mean for
+/// f_tr (step 4c's last test, `Tracked::swept`) it finds 12 and f_tr in 10
+/// (measured, 2026-12-23 15:50 UTC); asserted: at least 11 and 9. The
+/// seeds are fixed, so the counts are deterministic: the bar is one under
+/// the measured count, and the code before the sweep test (6 and 6) fails
+/// it. The 100-trial rates are in docs/identify.md.
 #[test]
 fn wheeled_truck_short_campaign() {
     let (met, found, _) = campaign("truck6x6.toml", 12);
@@ -407,8 +409,40 @@ fn wheeled_truck_short_campaign() {
         "truck6x6: V {} a {} f {} d {} found {found} of 12",
         met[0], met[1], met[2], met[3]
     );
-    assert!(found >= 5, "pass-by found in {found} of 12");
-    assert!(met[2] >= 5, "f_tr within 0.5% in {} of 12", met[2]);
+    assert!(found >= 11, "pass-by found in {found} of 12");
+    assert!(met[2] >= 9, "f_tr within 0.5% in {} of 12", met[2]);
+}
+
+/// Noise-free 6x6 truck pass-bys (what `seisig signal --vehicle
+/// tests/data/vehicles/truck6x6.toml --speed V --offset D --from -X --to X
+/// --sample-rate FS` writes): the truth is the record's parameters. Step 4
+/// finds both (measured 2026-12-23: 8 m/s at 20 m f_tr −0.06%, V +5.8%,
+/// d +33%; 12 m/s at 15 m f_tr −0.03%, V +7.4%, d +46%: the heard axle
+/// switches from the front one to the rear ones through the closest
+/// approach, which stretches the sweep, docs/identify.md). Asserted: a
+/// pass-by, f_tr within the 0.5%, V within 10% and d within 60%
+/// (the bias, bounded, so that a change that loses the line or the curve
+/// fails).
+#[test]
+fn noise_free_truck_pass_bys() {
+    let opts = options();
+    for (speed, offset, x, fs) in [(8.0, 20.0, 60.0, 1100.0), (12.0, 15.0, 45.0, 1600.0)] {
+        let (v, _) = load_vehicle(&vehicle_path("truck6x6.toml")).unwrap();
+        let (g, _) = load_ground("sand").unwrap();
+        let v = v.with_speed(speed).unwrap();
+        let track_hz = v.track_hz();
+        let sc = Scenario::new(v, g.site.clone(), offset)
+            .unwrap()
+            .with_rayleigh_speed(RayleighSpeed::Exact);
+        let record = signal::pass_by(&sc, &PassBy::new(offset, -x, x).unwrap(), fs).unwrap();
+        let id = identify(&record, &opts).unwrap();
+        let p = id.pass_by.as_ref().expect("a pass-by");
+        let rel = |a: f64, b: f64| (a / b - 1.0).abs();
+        let f = id.track_hz.as_ref().unwrap().value;
+        assert!(rel(f, track_hz) <= TRACK_TOL, "f_tr {f} against {track_hz}");
+        assert!(rel(p.speed_m_s.value, speed) <= 0.10, "V {:?}", p.speed_m_s);
+        assert!(rel(p.offset_m.value, offset) <= 0.60, "d {:?}", p.offset_m);
+    }
 }
 
 /// The campaign: 100 seeded trials per test vehicle, each
