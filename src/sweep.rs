@@ -314,7 +314,6 @@ impl Scratch {
     fn buffer(&mut self, n: usize) -> Vec<f64> {
         let mut b = self.spare.pop().unwrap_or_default();
         b.resize(n, 0.0);
-        b.truncate(n);
         b
     }
 

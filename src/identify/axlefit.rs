@@ -52,7 +52,7 @@ use num_complex::Complex64;
 use rayon::prelude::*;
 
 use super::coherent::{basebands, Baseband, OVERSAMPLE};
-use super::doppler::{solve, Curve};
+use super::doppler::{descend_equilibrated, solve, Curve, GaussNewton};
 use crate::signal::Record;
 
 /// Most axles tried.
@@ -153,6 +153,18 @@ struct Eval {
     samples: usize,
 }
 
+impl GaussNewton for Eval {
+    fn residual(&self) -> f64 {
+        self.residual
+    }
+    fn normal(&self, i: usize, j: usize) -> f64 {
+        self.normal[i][j]
+    }
+    fn gradient(&self, k: usize) -> f64 {
+        self.gradient[k]
+    }
+}
+
 fn params_curve(p: &[f64]) -> Curve {
     Curve {
         tau0_s: p[0],
@@ -233,63 +245,8 @@ fn evaluate(bands: &[Baseband], p: &[f64], c: f64, gamma: f64) -> Eval {
 }
 
 /// Levenberg-Marquardt on the exact S from `p`.
-fn descend(
-    bands: &[Baseband],
-    mut p: Vec<f64>,
-    c: f64,
-    gamma: f64,
-    steps: usize,
-) -> (Vec<f64>, Eval) {
-    let np = p.len();
-    let mut cur = evaluate(bands, &p, c, gamma);
-    let mut lambda = 1e-3;
-    for _ in 0..steps {
-        let mut improved = false;
-        for _ in 0..8 {
-            let s: Vec<f64> = (0..np)
-                .map(|k| cur.normal[k][k].max(1e-300).sqrt())
-                .collect();
-            let a: Vec<Vec<f64>> = (0..np)
-                .map(|i| {
-                    (0..np)
-                        .map(|j| {
-                            let x = cur.normal[i][j] / (s[i] * s[j]);
-                            if i == j {
-                                x * (1.0 + lambda)
-                            } else {
-                                x
-                            }
-                        })
-                        .collect()
-                })
-                .collect();
-            let rhs: Vec<f64> = (0..np).map(|k| -cur.gradient[k] / s[k]).collect();
-            let Some(step) = solve(a, rhs) else {
-                lambda *= 10.0;
-                continue;
-            };
-            let mut trial = p.clone();
-            for k in 0..np {
-                trial[k] += step[k] / s[k];
-            }
-            trial[2] = trial[2].clamp(0.1, 0.5 * c);
-            trial[3] = trial[3].max(0.5);
-            let next = evaluate(bands, &trial, c, gamma);
-            if next.residual.is_finite() && next.residual < cur.residual {
-                let done = cur.residual - next.residual < 1e-10 * cur.residual;
-                p = trial;
-                cur = next;
-                lambda = (lambda * 0.3).max(1e-9);
-                improved = !done;
-                break;
-            }
-            lambda *= 10.0;
-        }
-        if !improved {
-            break;
-        }
-    }
-    (p, cur)
+fn descend(bands: &[Baseband], p: Vec<f64>, c: f64, gamma: f64, steps: usize) -> (Vec<f64>, Eval) {
+    descend_equilibrated(p, c, steps, |q| evaluate(bands, q, c, gamma))
 }
 
 /// One band's tables for the layout search: c(D), R(D) and E(D) =

@@ -58,7 +58,7 @@ use std::f64::consts::TAU;
 
 use num_complex::Complex64;
 
-use super::doppler::{solve, Curve};
+use super::doppler::{descend_equilibrated, solve, Curve, GaussNewton};
 use crate::model::fft;
 use crate::signal::{real_dft, Record};
 
@@ -192,6 +192,18 @@ struct Eval {
 }
 
 /// S(θ) and its Gauss-Newton terms over the segmented basebands.
+impl GaussNewton for Eval {
+    fn residual(&self) -> f64 {
+        self.residual
+    }
+    fn normal(&self, i: usize, j: usize) -> f64 {
+        self.normal[i][j]
+    }
+    fn gradient(&self, k: usize) -> f64 {
+        self.gradient[k]
+    }
+}
+
 fn evaluate(bands: &[(Baseband, Vec<(usize, usize)>)], curve: &Curve, c: f64, gamma: f64) -> Eval {
     let (tau0, f0, v, d) = (curve.tau0_s, curve.f0_hz, curve.speed_m_s, curve.offset_m);
     let mut e = Eval {
@@ -337,55 +349,14 @@ fn to_curve(p: &[f64; 4]) -> Curve {
 /// new parameters and the last evaluation at them.
 fn descend(
     bands: &[(Baseband, Vec<(usize, usize)>)],
-    mut p: [f64; 4],
+    p: [f64; 4],
     c: f64,
     gamma: f64,
 ) -> ([f64; 4], Eval) {
-    let mut cur = evaluate(bands, &to_curve(&p), c, gamma);
-    let mut lambda = 1e-3;
-    for _ in 0..STEPS_PER_LEVEL {
-        let mut improved = false;
-        for _ in 0..8 {
-            let mut a: Vec<Vec<f64>> = cur.normal.iter().map(|r| r.to_vec()).collect();
-            for (k, row) in a.iter_mut().enumerate() {
-                row[k] *= 1.0 + lambda;
-            }
-            // Equilibrated: the parameters' scales differ by orders of magnitude.
-            let s: Vec<f64> = (0..4)
-                .map(|k| cur.normal[k][k].max(1e-300).sqrt())
-                .collect();
-            for (i, row) in a.iter_mut().enumerate() {
-                for (j, x) in row.iter_mut().enumerate() {
-                    *x /= s[i] * s[j];
-                }
-            }
-            let rhs: Vec<f64> = (0..4).map(|k| -cur.gradient[k] / s[k]).collect();
-            let Some(step) = solve(a, rhs) else {
-                lambda *= 10.0;
-                continue;
-            };
-            let mut trial = p;
-            for k in 0..4 {
-                trial[k] += step[k] / s[k];
-            }
-            trial[2] = trial[2].clamp(0.1, 0.5 * c);
-            trial[3] = trial[3].max(0.5);
-            let next = evaluate(bands, &to_curve(&trial), c, gamma);
-            if next.residual.is_finite() && next.residual < cur.residual {
-                let done = cur.residual - next.residual < 1e-10 * cur.residual;
-                p = trial;
-                cur = next;
-                lambda = (lambda * 0.3).max(1e-9);
-                improved = !done;
-                break;
-            }
-            lambda *= 10.0;
-        }
-        if !improved {
-            break;
-        }
-    }
-    (p, cur)
+    let (q, e) = descend_equilibrated(p.to_vec(), c, STEPS_PER_LEVEL, |q| {
+        evaluate(bands, &to_curve(&[q[0], q[1], q[2], q[3]]), c, gamma)
+    });
+    ([q[0], q[1], q[2], q[3]], e)
 }
 
 /// Refine `start` on the record: the bands of `orders` (those that

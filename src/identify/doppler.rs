@@ -306,6 +306,78 @@ impl Problem<'_> {
     }
 }
 
+/// A least-squares objective at one point: S and its Gauss-Newton normal
+/// matrix and gradient, for [`descend_equilibrated`].
+pub(super) trait GaussNewton {
+    fn residual(&self) -> f64;
+    fn normal(&self, i: usize, j: usize) -> f64;
+    fn gradient(&self, k: usize) -> f64;
+}
+
+/// Levenberg-Marquardt (Numerical Recipes 3rd ed. §15.5.2) from `p` over
+/// parameters (τ₀, f₀, V, d, …), the normal matrix equilibrated by its
+/// diagonal (the scales differ by orders of magnitude), at most `steps`
+/// accepted steps, each trial V held within 0.1 m/s … c/2 and d ≥ 0.5 m;
+/// stops when S falls by less than 1e-10 of itself. The record-level fits'
+/// descent ([`super::coherent`], [`super::axlefit`]).
+pub(super) fn descend_equilibrated<E: GaussNewton>(
+    mut p: Vec<f64>,
+    c: f64,
+    steps: usize,
+    evaluate: impl Fn(&[f64]) -> E,
+) -> (Vec<f64>, E) {
+    let np = p.len();
+    let mut cur = evaluate(&p);
+    let mut lambda = 1e-3;
+    for _ in 0..steps {
+        let mut improved = false;
+        for _ in 0..8 {
+            let s: Vec<f64> = (0..np)
+                .map(|k| cur.normal(k, k).max(1e-300).sqrt())
+                .collect();
+            let a: Vec<Vec<f64>> = (0..np)
+                .map(|i| {
+                    (0..np)
+                        .map(|j| {
+                            let x = cur.normal(i, j) / (s[i] * s[j]);
+                            if i == j {
+                                x * (1.0 + lambda)
+                            } else {
+                                x
+                            }
+                        })
+                        .collect()
+                })
+                .collect();
+            let rhs: Vec<f64> = (0..np).map(|k| -cur.gradient(k) / s[k]).collect();
+            let Some(step) = solve(a, rhs) else {
+                lambda *= 10.0;
+                continue;
+            };
+            let mut trial = p.clone();
+            for k in 0..np {
+                trial[k] += step[k] / s[k];
+            }
+            trial[2] = trial[2].clamp(0.1, 0.5 * c);
+            trial[3] = trial[3].max(0.5);
+            let next = evaluate(&trial);
+            if next.residual().is_finite() && next.residual() < cur.residual() {
+                let done = cur.residual() - next.residual() < 1e-10 * cur.residual();
+                p = trial;
+                cur = next;
+                lambda = (lambda * 0.3).max(1e-9);
+                improved = !done;
+                break;
+            }
+            lambda *= 10.0;
+        }
+        if !improved {
+            break;
+        }
+    }
+    (p, cur)
+}
+
 /// Solve the n×n system A x = b (Gaussian elimination with partial
 /// pivoting); None if singular.
 #[allow(clippy::needless_range_loop)]
