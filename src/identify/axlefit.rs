@@ -52,7 +52,7 @@ use num_complex::Complex64;
 use rayon::prelude::*;
 
 use super::coherent::{basebands, Baseband, OVERSAMPLE};
-use super::doppler::{descend_equilibrated, solve, Curve, GaussNewton};
+use super::doppler::{descend_equilibrated, solve, Curve, GaussNewton, NEGLIGIBLE};
 use crate::signal::Record;
 
 /// Most axles tried.
@@ -120,12 +120,11 @@ fn first_axle(
     let (tau0, v, d) = (cv.tau0_s, cv.speed_m_s, cv.offset_m);
     let m = bb.order as f64;
     let w = TAU * m * cv.f0_hz;
-    let tau = cv.emission_time(t_model, c);
-    let x = v * (tau - tau0);
-    let rho = x.hypot(d);
-    let beta = 1.0 + v * x / (c * rho);
-    let ln_a = -0.5 * rho.ln() - 2.5 * beta.ln() - gamma * w * rho / (beta * c) - ln_a0;
-    if ln_a < -40.0 {
+    let (tau, x, rho, beta) = cv.geometry(t_model, c);
+    // e^{ln A − ln A₀}, ln A = −ln ρ/2 − 5 ln β/2 − γωρ/(βc): one exp.
+    let loss = -gamma * w * rho / (beta * c) - ln_a0;
+    let amp = loss.exp() / (rho.sqrt() * beta * beta * beta.sqrt());
+    if amp.is_nan() || amp < NEGLIGIBLE {
         return None;
     }
     let phase = w * (tau - tau0) - TAU * bb.fc_hz * (t_demod - bb.start_s);
@@ -137,7 +136,7 @@ fn first_axle(
         w * k * (d / rho),
         -w / beta,
     ];
-    Some((Complex64::from_polar(ln_a.exp(), phase), dphi))
+    Some((Complex64::from_polar(amp, phase), dphi))
 }
 
 fn ln_a0(bb: &Baseband, cv: &Curve, c: f64, gamma: f64) -> f64 {

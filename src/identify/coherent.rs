@@ -58,7 +58,7 @@ use std::f64::consts::TAU;
 
 use num_complex::Complex64;
 
-use super::doppler::{descend_equilibrated, solve, Curve, GaussNewton};
+use super::doppler::{descend_equilibrated, solve, Curve, GaussNewton, NEGLIGIBLE};
 use crate::model::fft;
 use crate::signal::{real_dft, Record};
 
@@ -227,15 +227,12 @@ fn evaluate(bands: &[(Baseband, Vec<(usize, usize)>)], curve: &Curve, c: f64, ga
                 let y = bb.y[j];
                 yy += y.norm_sqr();
                 let t = bb.start_s + j as f64 * bb.dt_s;
-                let tau = curve.emission_time(t, c);
-                let x = v * (tau - tau0);
-                let rho = x.hypot(d);
-                let beta = 1.0 + v * x / (c * rho);
-                let ln_a = -0.5 * rho.ln() - 2.5 * beta.ln() - gamma * w * rho / (beta * c) - ln_a0;
-                if ln_a < -40.0 {
+                let (tau, x, rho, beta) = curve.geometry(t, c);
+                let loss = -gamma * w * rho / (beta * c) - ln_a0;
+                let amp = loss.exp() / (rho.sqrt() * beta * beta * beta.sqrt());
+                if amp.is_nan() || amp < NEGLIGIBLE {
                     continue;
                 }
-                let amp = ln_a.exp();
                 let phase = w * (tau - tau0) - TAU * bb.fc_hz * (t - bb.start_s);
                 let u = Complex64::from_polar(amp, phase);
                 let uu = amp * amp;

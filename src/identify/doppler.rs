@@ -23,6 +23,10 @@
 
 use rayon::prelude::*;
 
+/// An amplitude below e^{−40} of the closest approach's: the record-level
+/// fits (steps 4d and 4e) skip the sample, nothing of the axle is left.
+pub const NEGLIGIBLE: f64 = 4.248_354_255_291_589e-18;
+
 /// Parameters of a Doppler curve.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Curve {
@@ -50,9 +54,51 @@ impl Curve {
         }
     }
 
-    /// The emission time τ of the wave received at `t` (Newton on
-    /// g(τ) = τ + ρ(τ)/c − t, g′ = β > 0 for V < c).
+    /// The emission time τ of the wave received at `t`: the root τ < t of
+    /// c (t − τ) = ρ(τ), in closed form. With T = t − τ₀ and s = τ − τ₀,
+    /// c²(T − s)² = V² s² + d² is the quadratic (c² − V²) s² − 2c²T s +
+    /// c²T² − d² = 0, whose smaller root is
+    ///
+    /// ```text
+    /// s = (c²T − √Δ)/(c² − V²) = (c²T² − d²)/(c²T + √Δ),   Δ = c²V²T² + (c² − V²) d²
+    /// ```
+    ///
+    /// the first form taken for T ≤ 0 and the second for T > 0, so that
+    /// neither subtracts nearly equal numbers (one square root, against
+    /// the two or three Newton steps of [`Curve::emission_time_newton`],
+    /// each with a `hypot`). For |V| ≥ c (no single emission time) the
+    /// Newton iteration is used.
     pub fn emission_time(&self, t: f64, c: f64) -> f64 {
+        let (v, d) = (self.speed_m_s, self.offset_m);
+        let (c2, v2) = (c * c, v * v);
+        if v2 >= c2 {
+            return self.emission_time_newton(t, c);
+        }
+        let big_t = t - self.tau0_s;
+        let root = (c2 * v2 * big_t * big_t + (c2 - v2) * d * d).sqrt();
+        let s = if big_t <= 0.0 {
+            (c2 * big_t - root) / (c2 - v2)
+        } else {
+            (c2 * big_t * big_t - d * d) / (c2 * big_t + root)
+        };
+        self.tau0_s + s
+    }
+
+    /// The geometry at the emission of what is received at `t`: (τ, x, ρ,
+    /// β) with x = V (τ − τ₀), ρ = (x² + d²)^{1/2} (no `hypot`: metres
+    /// cannot overflow) and β = 1 + V x/(c ρ) = dt/dτ.
+    #[inline]
+    pub fn geometry(&self, t: f64, c: f64) -> (f64, f64, f64, f64) {
+        let tau = self.emission_time(t, c);
+        let x = self.speed_m_s * (tau - self.tau0_s);
+        let rho = (x * x + self.offset_m * self.offset_m).sqrt();
+        (tau, x, rho, 1.0 + self.speed_m_s * x / (c * rho))
+    }
+
+    /// The emission time by Newton's method on g(τ) = τ + ρ(τ)/c − t
+    /// (g′ = β > 0 for V < c): the slow, obvious form, the oracle of the
+    /// closed form's test and its fallback for |V| ≥ c.
+    pub fn emission_time_newton(&self, t: f64, c: f64) -> f64 {
         let (v, d) = (self.speed_m_s, self.offset_m);
         // Start from the distance the source has at t − d/c (within
         // (V/c) of the answer): Newton then converges in two or three steps.
@@ -79,10 +125,7 @@ impl Curve {
 
     /// The received frequency at `t`.
     pub fn frequency(&self, t: f64, c: f64) -> f64 {
-        let tau = self.emission_time(t, c);
-        let x = self.speed_m_s * (tau - self.tau0_s);
-        let rho = x.hypot(self.offset_m);
-        self.f0_hz / (1.0 + self.speed_m_s * x / (c * rho))
+        self.f0_hz / self.geometry(t, c).3
     }
 
     /// What a frame centred at `p.t_s`, `2 p.half_s` long, sees: the
@@ -160,7 +203,7 @@ impl Curve {
         if positions.len() <= 1 {
             return self.model(p, c);
         }
-        let (v, d) = (self.speed_m_s, self.offset_m);
+        let v = self.speed_m_s;
         let m = p.order.max(1) as f64;
         let (mut num, mut den) = (0.0, 0.0);
         for j in 0..AXLE_NODES {
@@ -175,12 +218,10 @@ impl Curve {
                     tau0_s: self.tau0_s + delay,
                     ..*self
                 };
-                let tau = axle.emission_time(t, c);
-                let xs = v * (tau - axle.tau0_s);
-                let rho = xs.hypot(d);
-                let f = self.f0_hz / (1.0 + v * xs / (c * rho));
+                let (tau, _, rho, beta) = axle.geometry(t, c);
+                let f = self.f0_hz / beta;
                 let phase = m * std::f64::consts::TAU * self.f0_hz * (tau - delay);
-                let a = rho.powf(-0.5);
+                let a = 1.0 / rho.sqrt();
                 let (s, co) = phase.sin_cos();
                 zr += a * co;
                 zi += a * s;
@@ -688,6 +729,51 @@ pub fn start(points: &[Point], c: f64) -> Option<Curve> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The closed-form emission time against its definition and the
+    /// Newton oracle: for V/c from 0 to 0.6, offsets 0.5-80 m and arrival
+    /// times from 40 s before the closest approach to 40 s after (through
+    /// T = d/c, where the second form's numerator cancels to zero), the
+    /// defining equation c (t − τ) = ρ(τ) holds to 1e-12 of ρ (plus c
+    /// times a few ulps of |t| + |τ₀|, τ's own rounding), and τ
+    /// equals Newton's within 1e-11 s (Newton's own stopping tolerance,
+    /// 1e-11 (1 + |t|)). V = 0 is τ = t − d/c exactly (to 1e-12 s).
+    #[test]
+    fn emission_time_closed_form_and_oracle() {
+        let c = 137.0;
+        for ratio in [0.0, 0.01, 0.1, 0.3, 0.5, 0.6] {
+            for d in [0.5, 5.0, 20.0, 80.0] {
+                let cv = Curve {
+                    tau0_s: 30.0,
+                    f0_hz: 40.0,
+                    speed_m_s: ratio * c,
+                    offset_m: d,
+                };
+                for i in 0..=800 {
+                    let t = cv.tau0_s - 40.0 + 0.1 * i as f64 + d / c * (i % 3) as f64;
+                    let (tau, x, rho, beta) = cv.geometry(t, c);
+                    assert!(tau < t, "{cv:?} t {t}");
+                    // τ = τ₀ + s is good to a few ulps of |t| + |τ₀|: c of them
+                    // is the floor.
+                    let ulps = 4e-16 * c * (1.0 + t.abs() + cv.tau0_s.abs());
+                    assert!(
+                        ((t - tau) * c - rho).abs() < 1e-12 * rho + ulps,
+                        "{cv:?} t {t}"
+                    );
+                    assert!((rho - x.hypot(d)).abs() < 1e-12 * rho);
+                    assert!((beta - 1.0 - cv.speed_m_s * x / (c * rho)).abs() < 1e-15);
+                    let newton = cv.emission_time_newton(t, c);
+                    assert!(
+                        (tau - newton).abs() < 1e-11 * (1.0 + t.abs()),
+                        "{cv:?} t {t}"
+                    );
+                    if ratio == 0.0 {
+                        assert!((tau - (t - d / c)).abs() < 1e-12, "{cv:?} t {t}");
+                    }
+                }
+            }
+        }
+    }
 
     /// The curve's limits and slope are the closed forms of the module's
     /// formula block, and the fit recovers the parameters of an exact
