@@ -242,7 +242,7 @@ pub fn run(args: &IdentifyArgs) -> Result<Outcome> {
         site: ground.site.clone(),
         library: lib,
         coherent: false,
-        layout: false,
+        layout: true,
     };
     let id = identify(&r, &opts).map_err(|e| match e {
         Error::Usage(m) => Error::BadRecord {

@@ -88,14 +88,16 @@ impl Calibration {
 /// for each of leopard1, fuchs and the three test vehicles outside the
 /// library (tests/data/vehicles/), 300 records (every fourth stationary,
 /// 10 s; the others pass-bys at 2-15 m/s, 5-50 m), noise at 10 dB in-band
-/// SNR on sand, of which 151 were ranked; run 2026-12-18 03:19 UTC
-/// (branch `conf`). Weighted so that library and other vehicles each
-/// total half: [`LIBRARY_PRIOR`].
+/// SNR on sand, of which 205 were ranked; run 2026-12-23 17:25 UTC with
+/// step 4e (the layout fit) on, as it is by default (Brier 0.109; the
+/// previous calibration, fitted without step 4e, scored 0.149 on the same
+/// trials). Weighted so that library and other vehicles each total half:
+/// [`LIBRARY_PRIOR`].
 pub const CALIBRATION: Calibration = Calibration {
-    intercept: -0.6166,
-    slope: 0.0911,
-    stationary: -5.4984,
-    pitch: -0.1399,
+    intercept: 0.0155,
+    slope: 0.1839,
+    stationary: -6.3750,
+    pitch: -0.1002,
 };
 
 /// The prior probability, built into [`CALIBRATION`], that a ranked

@@ -42,10 +42,12 @@
 //!    Optionally (step 4d, [`coherent`], `Options::coherent`, off by
 //!    default: measured worse on the noisy campaign) the pass-by's curve is
 //!    refined on the record's samples by variable projection.
-//!    Optionally (step 4e, [`axlefit`], `Options::layout`, off by
-//!    default) the pass-by is refitted to the record's harmonics with the
-//!    axle layout as unknowns: N delayed copies of the first axle's signal,
-//!    one complex gain per harmonic, started from step 4d's refinement.
+//!    Then (step 4e, [`axlefit`], `Options::layout`, on by default since
+//!    2026-12-23 and in `seisig identify`; only for a track pitch, V/f₀ ≥
+//!    `classify::TRACKED_PITCH_M`) the pass-by is refitted to the record's
+//!    harmonics with the axle layout as unknowns: N delayed copies of the
+//!    first axle's signal, one complex gain per harmonic, started from
+//!    step 4d's refinement and from the track's fit.
 //! 5. **Class** ([`classify`]): each library vehicle at the estimated speed
 //!    (stationary: at V = f_tr a of its own pitch), its line spectrum
 //!    ([`crate::signal::SteadyState`]) against the observed line
@@ -138,7 +140,8 @@ pub struct Options {
     pub coherent: bool,
     /// Refit a pass-by with the axle layout as unknowns of the
     /// record-level model ([`axlefit`], step 4e), started from step 4d's
-    /// refinement; false keeps steps 4-4d.
+    /// refinement; `seisig identify` sets it (the default path); false
+    /// keeps steps 4-4d, for comparison.
     pub layout: bool,
 }
 

@@ -45,7 +45,8 @@ fn options() -> Options {
             .map(|n| (n.to_string(), load_vehicle(n).unwrap().0))
             .collect(),
         coherent: std::env::var("IDENTIFY_COHERENT").is_ok(),
-        layout: std::env::var("IDENTIFY_LAYOUT").is_ok(),
+        // Step 4e is the CLI's default; IDENTIFY_LAYOUT=0 turns it off.
+        layout: std::env::var("IDENTIFY_LAYOUT").map_or(true, |v| v != "0"),
     }
 }
 
@@ -820,12 +821,13 @@ fn leopard_fast_close_probe() {
     }
 }
 
-/// The calibrated confidence on held-out seeds (40000-40007, not the
-/// fitting campaign's 30000-30059), 8 trials of each tracked vehicle
-/// (leopard1, the light and the heavy test vehicles; the Fuchs and the
-/// truck are rarely ranked at all, docs/identify.md, and their records
-/// are the slowest): its Brier score is below the raw posterior's (the
-/// raw posterior gives 0.99 to a test vehicle called leopard1), and in
+/// The calibrated confidence on held-out seeds (40000-40015, not the
+/// fitting campaign's 30000-30059), 16 trials of each tracked vehicle
+/// (leopard1, the light and the heavy test vehicles; the wheeled
+/// vehicles' records are the slowest, and with them the lowest bin fails,
+/// docs/identify.md): its Brier score is below the raw posterior's (the
+/// raw posterior gives 0.99 to a test vehicle called leopard1; measured
+/// with step 4e, 39 ranked: 0.046 against 0.074), and in
 /// every bin of predicted confidence holding 5 effective trials or more the
 /// weighted observed rate of right answers is within 3 binomial standard
 /// errors of the bin's weighted mean prediction p̄, that is within
@@ -837,9 +839,9 @@ fn calibrated_confidence_on_held_out_seeds() {
     let trials = calibration_trials(
         &["leopard1", "light_tracked.toml", "heavy_tracked.toml"],
         40_000,
-        8,
+        16,
     );
-    assert!(trials.len() >= 15, "{} ranked", trials.len());
+    assert!(trials.len() >= 30, "{} ranked", trials.len());
     print_reliability("raw posterior", &trials, &|t| t.raw_posterior);
     print_reliability("calibrated", &trials, &|t| t.confidence);
     let (raw, cal) = (
@@ -915,8 +917,10 @@ fn coherent_refinement_is_exact_for_one_axle() {
         .with_rayleigh_speed(RayleighSpeed::Exact);
     let record = signal::pass_by(&sc, &PassBy::new(offset, -45.0, 45.0).unwrap(), 300.0).unwrap();
     let errors = |coherent: bool| {
+        // Step 4d alone against steps 4-4c: step 4e off in both.
         let opts = Options {
             coherent,
+            layout: false,
             ..options()
         };
         let id = identify(&record, &opts).unwrap();
