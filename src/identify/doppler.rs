@@ -66,22 +66,12 @@ impl Curve {
     /// the first form taken for T ≤ 0 and the second for T > 0, so that
     /// neither subtracts nearly equal numbers (one square root, against
     /// the two or three Newton steps of [`Curve::emission_time_newton`],
-    /// each with a `hypot`). For |V| ≥ c (no single emission time) the
-    /// Newton iteration is used.
+    /// each with a `hypot`; `signal::pass_by::emission_delay`, the form the
+    /// pass-by synthesis solves too). For |V| ≥ c (no single emission
+    /// time) the Newton iteration is used.
     pub fn emission_time(&self, t: f64, c: f64) -> f64 {
-        let (v, d) = (self.speed_m_s, self.offset_m);
-        let (c2, v2) = (c * c, v * v);
-        if v2 >= c2 {
-            return self.emission_time_newton(t, c);
-        }
-        let big_t = t - self.tau0_s;
-        let root = (c2 * v2 * big_t * big_t + (c2 - v2) * d * d).sqrt();
-        let s = if big_t <= 0.0 {
-            (c2 * big_t - root) / (c2 - v2)
-        } else {
-            (c2 * big_t * big_t - d * d) / (c2 * big_t + root)
-        };
-        self.tau0_s + s
+        crate::signal::pass_by::emission_delay(t - self.tau0_s, self.speed_m_s, self.offset_m, c)
+            .map_or_else(|| self.emission_time_newton(t, c), |s| self.tau0_s + s)
     }
 
     /// The geometry at the emission of what is received at `t`: (τ, x, ρ,

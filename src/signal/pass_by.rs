@@ -57,8 +57,11 @@ impl PassBy {
 }
 
 /// Distances from the sensor at which the attenuation filter is
-/// precomputed per factor of this ratio (interpolated between, in log ρ).
-const RANGE_RATIO: f64 = 1.05;
+/// precomputed per factor of this ratio (interpolated between, cubically in
+/// log ρ: `ladder_weights`). 3%: the loss e^{−γωρ/c_R} of a 327 Hz tread
+/// line at 30 m on sand is then interpolated within 0.05 dB (0.48 dB
+/// linearly; 1.35 dB linearly at the former 5%).
+const RANGE_RATIO: f64 = 1.03;
 /// Time padded on both sides of the drive for the filters' tails, s.
 const PAD_S: f64 = 1.0;
 
@@ -85,6 +88,52 @@ fn cubic(y: &[f64], x: f64) -> f64 {
     }
     let i = x.floor() as usize;
     catmull_rom([y[i - 1], y[i], y[i + 1], y[i + 2]], x - i as f64)
+}
+
+/// The emission time, after the closest approach's, of what a source on a
+/// straight path at speed `v` and offset `d` sends to arrive `t` after
+/// that closest approach's emission, at wave speed `c`: the smaller root
+/// s of c²(t − s)² = v²s² + d², in closed form,
+///
+/// ```text
+/// s = (c²t − √Δ)/(c² − v²) (t ≤ 0),  s = (c²t² − d²)/(c²t + √Δ) (t > 0),  Δ = c²v²t² + (c² − v²)d²
+/// ```
+///
+/// (the forms that do not cancel). None for |v| ≥ c.
+pub fn emission_delay(t: f64, v: f64, d: f64, c: f64) -> Option<f64> {
+    let (c2, v2) = (c * c, v * v);
+    (v2 < c2).then(|| {
+        let root = (c2 * v2 * t * t + (c2 - v2) * d * d).sqrt();
+        if t <= 0.0 {
+            (c2 * t - root) / (c2 - v2)
+        } else {
+            (c2 * t * t - d * d) / (c2 * t + root)
+        }
+    })
+}
+
+/// The four-point Lagrange interpolation across the distance ladder at
+/// fractional index `pos` (log ρ in steps of the ladder's ratio) of a
+/// ladder of `len` distances: the first row m − 1 of the four and their
+/// weights. The reduced response varies with ρ as e^{−γωρ/c_R} (Eq 11),
+/// which linear interpolation overshoots by about (γωΔρ/c_R)²/8 Np
+/// midway between distances (1.35 dB at 11 m/s, 30 m on sand, measured
+/// against the moving-source rule); the cubic's error is below
+/// (γωΔρ/c_R)⁴ × 0.0234 (the largest of |(s + 1)s(s − 1)(s − 2)|/24 on
+/// [0, 1]). Clamped to the ladder's inner intervals.
+fn ladder_weights(pos: f64, len: usize) -> (usize, [f64; 4]) {
+    let pos = pos.clamp(1.0, (len - 2) as f64);
+    let m = (pos.floor() as usize).min(len - 3);
+    let s = pos - m as f64;
+    (
+        m,
+        [
+            -s * (s - 1.0) * (s - 2.0) / 6.0,
+            (s + 1.0) * (s - 1.0) * (s - 2.0) / 2.0,
+            -(s + 1.0) * s * (s - 2.0) / 2.0,
+            (s + 1.0) * s * (s - 1.0) / 6.0,
+        ],
+    )
 }
 
 /// The pass-by's Green's function as arrivals: each the waves that travel
@@ -143,10 +192,11 @@ impl Arrivals {
         let values = (ladder.len() * n_bins) as f64 * 2.0;
         if values > MAX_PASS_BY_VALUES {
             return Err(Error::Usage(format!(
-                "the pass-by's filtered signals would hold {values:.2e} values ({} distances 5% apart from offset_m \
+                "the pass-by's filtered signals would hold {values:.2e} values ({} distances {:.0}% apart from offset_m \
                  to the farthest point x {} samples at {OVERSAMPLE} x sample_rate_hz), more than {MAX_PASS_BY_VALUES:.0e}: \
                  shorten the drive, raise offset_m or lower sample_rate_hz",
                 ladder.len(),
+                100.0 * (RANGE_RATIO - 1.0),
                 2 * n_bins
             )));
         }
@@ -242,7 +292,7 @@ impl Arrivals {
             Kind::Eq11 { fixed, c_r, loss } => (0..self.n_bins)
                 .map(|k| {
                     let w = TAU * k as f64 * df;
-                    fixed * w.powf(1.5) * (-loss * w * rho / c_r).exp()
+                    fixed * (w * w.sqrt()) * (-loss * w * rho / c_r).exp()
                 })
                 .collect(),
             Kind::Eq11Dispersive { green, c_r } => (0..self.n_bins)
@@ -276,10 +326,10 @@ impl Arrivals {
 ///
 /// Method: the axle force f(τ) (Eqs 1, 2, 7 for a steady input over the
 /// drive) is filtered once per arrival of the Green's function and per
-/// distance ρ_m of a ladder (5% apart) by that arrival's reduced response
+/// distance ρ_m of a ladder (3% apart) by that arrival's reduced response
 /// (`Arrival`: for Eq 11 C ω^{3/2} e^{−γωρ/c_R}); axle n, at
 /// x_n(τ) = from + V(τ − E_1n/V), contributes ρ^{−1/2} × that signal
-/// (interpolated in log ρ and, cubically, in time) at its emission time τ,
+/// (interpolated cubically in log ρ and in time) at its emission time τ,
 /// arriving at t = τ + s ρ_n(τ) with the arrival's slowness s — so each
 /// wave (Rayleigh, P, S) carries its own Doppler shift. The Green's
 /// function is that of a fixed source at the instantaneous distance (the
@@ -595,9 +645,12 @@ fn received(
             format!("a pass-by needs V < c_R/2 = {:.2} m/s (the moving-source factor is far from 1 beyond)", 0.5 * c_r),
         ));
     }
-    let rho_min = pass.offset_m / (1.0 + mach);
+    // One distance more on either side than the span needs: the
+    // four-point interpolation between them (`ladder_weights`) takes
+    // the neighbours of the interval too.
+    let rho_min = pass.offset_m / (1.0 + mach) / RANGE_RATIO;
     let rho_max = rho_max / (1.0 - mach);
-    let steps = ((rho_max / rho_min).ln() / RANGE_RATIO.ln()).ceil() as usize + 1;
+    let steps = ((rho_max / rho_min).ln() / RANGE_RATIO.ln()).ceil() as usize + 2;
     let ladder: Vec<f64> = (0..=steps)
         .map(|m| rho_min * RANGE_RATIO.powi(m as i32))
         .collect();
@@ -615,20 +668,19 @@ fn received(
             })
             .collect();
         // Receive: for each output time and axle, solve t = τ + s ρ_n(τ).
+        let side = pass.offset_m;
         for &delay in &delays {
-            let x_of = |tau: f64| pass.from_m + v * (tau - delay);
-            let mut tau = delay;
+            // The emission time at which the axle is at x = 0.
+            let closest = delay - pass.from_m / v;
             for (k, out) in samples.iter_mut().enumerate() {
                 let t = (k as f64 - margin as f64) / fs;
-                // Newton on g(τ) = τ + s ρ(τ) − t; g′ = 1 + s V x/ρ > 0.
-                for _ in 0..3 {
-                    let x = x_of(tau);
-                    let rho = dist(x);
-                    let g = tau + s * rho - t;
-                    tau -= g / (1.0 + s * v * x / rho);
-                }
-                let x = x_of(tau);
-                let rho = dist(x);
+                // t = τ + s ρ(τ), solved in closed form (V < c_R/2 < 1/s).
+                let Some(after) = emission_delay(t - closest, v, side, 1.0 / s) else {
+                    continue;
+                };
+                let tau = closest + after;
+                let x = v * after;
+                let rho = (x * x + side * side).sqrt();
                 // The moving source (PHYSICS.md): the emission at τ reaches
                 // the sensor compressed in time by β = dt/dτ = 1 + s V x/ρ,
                 // so it arrives at the received frequency ω/β and with the
@@ -640,15 +692,15 @@ fn received(
                 // times that at ω at the distance ρ/β: a factor β^{−5/2},
                 // the filtered signal of ρ/β.
                 let beta = 1.0 + s * v * x / rho;
-                let (look, gain) = (rho / beta, beta.powf(-2.5));
-                let pos = ((look / rho_min).ln() / ln_ratio).clamp(0.0, (ladder.len() - 1) as f64);
-                let m = (pos.floor() as usize).min(ladder.len() - 2);
-                let w = pos - m as f64;
+                let (look, gain) = (rho / beta, 1.0 / (beta * beta * beta.sqrt()));
+                let pos = (look / rho_min).ln() / ln_ratio;
+                let (m, w) = ladder_weights(pos, ladder.len());
                 // Axle n's force is axle 1's delayed by E_1n/V.
                 let idx = (tau - delay - tau0) * fs;
-                let a = cubic(&filtered[m], idx);
-                let b = cubic(&filtered[m + 1], idx);
-                *out += gain * ((1.0 - w) * a + w * b) / rho.sqrt();
+                let near: f64 = (0..4)
+                    .map(|k| w[k] * cubic(&filtered[m - 1 + k], idx))
+                    .sum();
+                *out += gain * near / rho.sqrt();
             }
         }
     }
@@ -660,6 +712,99 @@ mod tests {
     use super::*;
     use crate::config::load_ground;
     use crate::model::Ground;
+
+    /// The ladder's interpolation against the closed form it interpolates:
+    /// Eq 11's reduced response varies with ρ as e^{−γωρ/c_R}. On a ladder
+    /// of [`RANGE_RATIO`] from 4 m, for the tread and track lines of sand
+    /// (γ = 0.05 and 0.15, c_R = 137 m/s, 20-700 Hz) at every ρ of 5-60 m
+    /// where x = (γω/c_R) ρ ln r ≤ 1.5 (about γωΔρ/c_R, Δρ the ladder's
+    /// step there), the interpolated value is within the cubic's remainder
+    /// bound (0.0234 |g⁗| in the ladder's index, `ladder_weights`: about
+    /// x⁴ × 0.0234, with the terms of the geometric spacing and the
+    /// stencil's e^{2x}) plus 1e-12 of the exact one. At
+    /// the independent checker's worst case (a 327 Hz tread line at 30 m
+    /// on γ = 0.05, where the former linear interpolation on a 5% ladder
+    /// overshot by 1.35 dB) the error is below 0.05 dB, and the linear
+    /// interpolation on this same ladder would be off by more than 0.15 dB
+    /// (so the test tells the two apart).
+    #[test]
+    fn ladder_interpolation_of_the_loss() {
+        let c = 137.0;
+        let ladder: Vec<f64> = (0..100).map(|m| 4.0 * RANGE_RATIO.powi(m)).collect();
+        let ln_r = RANGE_RATIO.ln();
+        let interp = |a: f64, rho: f64| {
+            let (m, w) = ladder_weights((rho / ladder[0]).ln() / ln_r, ladder.len());
+            (0..4)
+                .map(|k| w[k] * (-a * ladder[m - 1 + k]).exp())
+                .sum::<f64>()
+        };
+        let linear = |a: f64, rho: f64| {
+            let pos = (rho / ladder[0]).ln() / ln_r;
+            let m = pos.floor() as usize;
+            let s = pos - m as f64;
+            (1.0 - s) * (-a * ladder[m]).exp() + s * (-a * ladder[m + 1]).exp()
+        };
+        for gamma in [0.05, 0.15] {
+            for f in [20.0, 50.0, 100.0, 327.0, 500.0, 700.0] {
+                let a = gamma * TAU * f / c;
+                for i in 0..=2200 {
+                    let rho = 5.0 + 0.025 * i as f64;
+                    let x = a * rho * ln_r;
+                    if x > 1.5 {
+                        continue;
+                    }
+                    // g(u) = e^{−aρ₀ r^u}: g⁗ = ln⁴r (y⁴ − 6y³ + 7y² − y) g,
+                    // y = aρ, taken at most e^{2x} larger over the stencil.
+                    let fourth = x.powi(4)
+                        + 6.0 * ln_r * x.powi(3)
+                        + 7.0 * ln_r.powi(2) * x * x
+                        + ln_r.powi(3) * x;
+                    let bound = 0.0234 * fourth * (2.0 * x).exp();
+                    let exact = (-a * rho).exp();
+                    let err = (interp(a, rho) / exact - 1.0).abs();
+                    assert!(
+                        err <= 1.05 * bound + 1e-12,
+                        "γ {gamma} f {f} ρ {rho}: {err:e} (aρ ln r {x}, bound {bound:e})"
+                    );
+                }
+            }
+        }
+        let a = 0.05 * TAU * 327.0 / c;
+        let db = |v: f64| 20.0 * v.log10();
+        let (mut cubic_worst, mut linear_worst) = (0.0f64, 0.0f64);
+        for i in 0..=400 {
+            let rho = 28.0 + 0.01 * i as f64;
+            let exact = (-a * rho).exp();
+            cubic_worst = cubic_worst.max(db(interp(a, rho) / exact).abs());
+            linear_worst = linear_worst.max(db(linear(a, rho) / exact).abs());
+        }
+        assert!(cubic_worst < 0.05, "{cubic_worst} dB");
+        assert!(linear_worst > 0.15, "{linear_worst} dB");
+    }
+
+    /// The closed-form emission delay against its definition: c (t − s) =
+    /// ρ(s), ρ = (v²s² + d²)^{1/2}, s < t, for v/c from 0 to 0.9 and t
+    /// from −60 s to 60 s through t = d/c (to 1e-12 of ρ plus c ulps of t);
+    /// None from v = c on.
+    #[test]
+    fn emission_delay_solves_the_retarded_time() {
+        let c = 137.0;
+        for ratio in [0.0, 0.05, 0.3, 0.5, 0.9] {
+            for d in [0.3, 9.7, 50.0] {
+                let v = ratio * c;
+                for i in 0..=1200 {
+                    let t = -60.0 + 0.1 * i as f64 + d / c * (i % 2) as f64;
+                    let s = emission_delay(t, v, d, c).unwrap();
+                    let rho = (v * v * s * s + d * d).sqrt();
+                    assert!(s < t);
+                    let tol = 1e-12 * rho + 4e-16 * c * (1.0 + t.abs());
+                    assert!((c * (t - s) - rho).abs() < tol, "v {v} d {d} t {t}");
+                }
+            }
+        }
+        assert!(emission_delay(1.0, c, 5.0, c).is_none());
+        assert!(emission_delay(1.0, 2.0 * c, 5.0, c).is_none());
+    }
 
     /// The full-wave pass-by's arrivals, computed on the coarse grid and
     /// interpolated, put back together (each times e^{−iωsρ}/√ρ) equal the

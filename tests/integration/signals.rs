@@ -350,7 +350,7 @@ fn signal_and_analyse_commands() {
                 "--sample-rate",
                 "20000",
             ][..],
-            "filtered signals would hold 9.95e9 values",
+            "filtered signals would hold 1.64e10 values",
         ),
     ] {
         let mut args = vec!["signal", "--vehicle", "leopard1", "--csv", "never.csv"];

@@ -240,10 +240,11 @@ fn decimator_meets_its_specification() {
 /// and 0.36 receding. At 15 m/s on the paper's sand the 89 Hz line loses
 /// γωR/c_R ≈ 11 nepers over 54 m, and the first-order (stationary-phase)
 /// moving-source factor of PHYSICS.md, with the loss interpolated between
-/// distances 5% apart, is within 1% only near the closest approach
-/// (|x| ≤ 10 m, measured: 0.1-0.6%); at x = ±30 m it is within 4%, at ±50 m
-/// 11-19% high (one axle) and 36% low (seven axles, near a cancellation of
-/// their sum): README states it.
+/// distances 3% apart (cubically), is within 1% only near the closest
+/// approach (|x| ≤ 10 m, measured: 0.03-0.16%); at x = ±30 m it is within
+/// 2.6% (4% with the former 5% ladder, linear), at ±50 m 8-16% high (one
+/// axle) and 37% low (seven axles, near a cancellation of their sum):
+/// README states it.
 #[test]
 fn pass_by_moving_source_matches_the_retarded_time_superposition() {
     use crate::exact::{axle_force_per_input, green};
