@@ -201,7 +201,7 @@ pub fn record(args: &SignalArgs) -> Result<(Record, String, String, f64, [String
                 args.sample_rate,
                 roughness.as_ref().map(|r| (r, args.seed)),
             )
-            .map_err(|e| e.with_origin("--roughness"))?;
+            .map_err(|e| pass_by_error(e, args, &vsrc, roughness.is_some()))?;
             (
                 match &geophone {
                     Some(g) => g.apply(&r),
@@ -546,4 +546,28 @@ pub fn run(args: &SignalArgs) -> Result<Outcome> {
         text.push_str("  nothing written: give --csv, --wav, --sac, --png or --spectrogram\n");
     }
     super::finish(&text, stdout_csv.as_deref())
+}
+
+/// A pass-by's error under the name the user gave it: the speed under
+/// --speed (or the vehicle file's key), the rate under --sample-rate, the
+/// rest under --roughness when a roughness was given.
+fn pass_by_error(
+    e: Error,
+    args: &SignalArgs,
+    vehicle: &seisig::config::Source,
+    rough: bool,
+) -> Error {
+    let key = match &e {
+        Error::Invalid { key, .. } => key.as_str(),
+        _ => "",
+    };
+    match key {
+        "sample_rate_hz" => e.with_origin("command line").renamed("--sample-rate"),
+        "speed_m_s" if args.overrides.speed.is_some() => {
+            e.with_origin("command line").renamed("--speed")
+        }
+        "speed_m_s" => e.with_origin(&vehicle.origin),
+        _ if rough => e.with_origin("--roughness"),
+        _ => e,
+    }
 }
