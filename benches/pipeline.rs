@@ -311,6 +311,7 @@ fn identify_60_s_at_2_khz(bencher: divan::Bencher, path: &str) {
             .collect(),
         coherent: path == "coherent",
         layout: path == "layout",
+        wheeled: false,
     };
     bencher.bench(|| {
         seisig::identify::identify(divan::black_box(&r), &opts)

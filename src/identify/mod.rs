@@ -63,6 +63,7 @@ pub mod coherent;
 pub mod doppler;
 pub mod layout;
 pub mod spectra;
+pub mod wheeled;
 
 use crate::model::{Site, Vehicle};
 use crate::signal::Record;
@@ -143,6 +144,11 @@ pub struct Options {
     /// refinement; `seisig identify` sets it (the default path); false
     /// keeps steps 4-4d, for comparison.
     pub layout: bool,
+    /// Refit a wheeled vehicle's pass-by (a pitch under
+    /// `classify::TRACKED_PITCH_M`, or one found only with the widened σ
+    /// or the sweep test of step 4c) with every axle's burst its own
+    /// complex gain per harmonic ([`wheeled`], step 4f); off by default.
+    pub wheeled: bool,
 }
 
 /// An estimate with its one-sigma uncertainty and how it was made.
@@ -462,6 +468,31 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
         // `classify::TRACKED_PITCH_M`): under a fine tyre tread E/a is
         // about 70 and the aliases of every axle are too dense (measured on
         // the campaign: the wheeled vehicles lost V, d and classifications).
+        // Step 4f: a wheeled vehicle's bursts, each with its own gains
+        // (the tread's pitch, or a pass-by that only step 4c found).
+        let wheeled_fit = (opts.wheeled
+            && (f.curve.speed_m_s / f.curve.f0_hz < classify::TRACKED_PITCH_M
+                || wander_s > 0.0
+                || sweep.is_some()))
+        .then(|| {
+            wheeled::fit(
+                r,
+                &f.curve,
+                c,
+                opts.site.loss_factor(),
+                &spans(&points),
+            )
+        })
+        .flatten()
+        .filter(|q| {
+            q.curve.speed_m_s >= MIN_SPEED.max(5.0 * q.sigma[2])
+                && q.curve.speed_m_s <= MAX_MACH * c
+                && q.sigma.iter().all(|s| s.is_finite())
+        });
+        if let Some(q) = &wheeled_fit {
+            f.curve = q.curve;
+            f.sigma = q.sigma;
+        }
         let tracked_pitch = f.curve.speed_m_s / f.curve.f0_hz >= classify::TRACKED_PITCH_M;
         let layout_fit = (opts.layout && tracked_pitch)
             .then(|| {
@@ -516,7 +547,17 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
                 q.positions_m().iter().map(|x| (x * 100.0).round() / 100.0).collect::<Vec<_>>()
             )
         });
+        let wheeled_method = wheeled_fit.as_ref().map(|q| {
+            format!(
+                "record-level fit of a wheeled vehicle's bursts: variable-projection least squares of the record's harmonics {:?} at baseband as N delayed copies of the first axle's signal, each axle its own complex gain per harmonic ({} axles at {:?} m behind the first, N by BIC), V laid on a ladder along the valley of equal slope from the track's fit",
+                q.orders,
+                q.delays_s.len(),
+                q.positions_m().iter().map(|x| (x * 100.0).round() / 100.0).collect::<Vec<_>>()
+            )
+        });
         let method = if let Some(m) = &layout_method {
+            m.as_str()
+        } else if let Some(m) = &wheeled_method {
             m.as_str()
         } else if let Some(m) = &coherent_method {
             m.as_str()

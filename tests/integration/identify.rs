@@ -47,6 +47,8 @@ fn options() -> Options {
         coherent: std::env::var("IDENTIFY_COHERENT").is_ok(),
         // Step 4e is the CLI's default; IDENTIFY_LAYOUT=0 turns it off.
         layout: std::env::var("IDENTIFY_LAYOUT").map_or(true, |v| v != "0"),
+        // Step 4f (off by default): IDENTIFY_WHEELED=1 turns it on.
+        wheeled: std::env::var("IDENTIFY_WHEELED").is_ok_and(|v| v == "1"),
     }
 }
 
@@ -921,6 +923,7 @@ fn coherent_refinement_is_exact_for_one_axle() {
         let opts = Options {
             coherent,
             layout: false,
+            wheeled: false,
             ..options()
         };
         let id = identify(&record, &opts).unwrap();

@@ -1,0 +1,743 @@
+//! The wheeled vehicles' record-level fit (issue 15, step 4f of
+//! docs/identify.md): every axle's burst with its own complex gain.
+//!
+//! # Why
+//!
+//! A tyre tread's line (a ≈ 45 mm, 200-600 Hz) loses 0.5-1.4 nepers per
+//! metre of range in sand, so each axle is heard only within a few metres
+//! of its closest approach: the record is a train of short chirps, one an
+//! axle, each the first axle's signal delayed by D_n = E_1n/V. A track of
+//! spectral peaks fixes only f₀ and the slope f₀V²/(c_R d) there (step
+//! 4c). Step 4e's one gain per harmonic ties the bursts' phases to ω D_n,
+//! and with a pitch of 45 mm the aliases D_n ± k/f₀ are a few cm apart
+//! in E: the search cannot choose among them.
+//!
+//! # Model
+//!
+//! Harmonic m of the record, at baseband, is
+//!
+//! ```text
+//! y_m(t) ≈ Σ_{n=1..N} g_{m,n} ũ_m(t − D_n)
+//! ```
+//!
+//! ũ_m the first axle's analytic signal of [`super::coherent`] (the
+//! emission-time geometry of `doppler::Curve::geometry`, Eq 11's
+//! amplitude ρ^{−1/2} β^{−5/2} and the ground's loss e^{−γωρ/(βc_R)}),
+//! and a free complex gain g_{m,n} for each axle and harmonic. The gain
+//! absorbs each burst's phase, so a delay is no longer ambiguous modulo
+//! 1/f₀: it is fixed by where the burst's chirp passes f₀ and by its
+//! envelope. (τ₀, f₀, V, d) are shared by the bursts. V and d are then
+//! separated within one burst by the chirp's shape beyond its slope. With
+//! T = d/V, M = V/c_R and u = x/d, the arrival is
+//! t − τ₀ = T (u + M(√(1 + u²) − 1)) and the phase ω₀ T u, so the burst
+//! is a function of (ω₀, T, M): the slope ω₀ M/T is the track's
+//! combination, and the phase's departure from a quadratic (of order
+//! ω₀ (d/c_R) M u³ and ω₀ (d/c_R) u⁴/8, tens of radians at 300 Hz, 30 m,
+//! M = 0.1, |u| ≤ 0.6) gives M itself, hence V = M c_R and d = V T.
+//!
+//! # Estimator
+//!
+//! Variable projection (Golub & Pereyra, SIAM J. Numer. Anal. 10 (1973)
+//! 413): the gains are the least-squares solution for given θ = (τ₀, f₀,
+//! V, d, D_2 … D_N), and the projected residual S(θ) = Σ_m ‖y_m − U_m g_m‖²
+//! is minimised by Levenberg-Marquardt (`doppler::descend_equilibrated`),
+//! its Jacobian the projected residual's forward differences (the full
+//! Golub-Pereyra derivative, no Kaufman approximation). The start is the
+//! track's curve (steps 4-4c), whose slope is right and whose V and d are
+//! not: V is laid on a ladder along the valley of equal slope (d ∝ V²,
+//! [`LADDER_RATIO`] from [`V_LOW`] to 0.15 c_R); at each rung the axles
+//! are placed greedily (N = 1 … [`MAX_AXLES`], each at the shift of the
+//! baseband's step that most raises the projected energy, at least
+//! [`MIN_GAP_M`]/V from the others; N by BIC, Schwarz 1978), then refined
+//! by a few steps; the best rungs (least BIC) are refined to convergence,
+//! and the least BIC is kept. The σ are the curvature's,
+//! q (σ²/2)(Re JᴴJ)^{−1}, σ² from the residual (as [`super::axlefit`]).
+
+use std::f64::consts::TAU;
+
+use num_complex::Complex64;
+use rayon::prelude::*;
+
+use super::coherent::{basebands, Baseband, OVERSAMPLE};
+use super::doppler::{descend_equilibrated, solve, Curve, GaussNewton, NEGLIGIBLE};
+use crate::model::fft;
+use crate::signal::Record;
+
+/// Most axles (bursts) tried: wheeled vehicles have 2-4 axles.
+pub const MAX_AXLES: usize = 4;
+
+/// Two axles are at least this far apart, m (a tandem pair is 1.3 m or
+/// more apart).
+pub const MIN_GAP_M: f64 = 0.9;
+
+/// The bursts are searched within ±SPAN_M/V of the start's τ₀, m.
+pub const SPAN_M: f64 = 7.0;
+
+/// Lowest speed of the ladder, m/s.
+pub const V_LOW: f64 = 1.5;
+
+/// Ratio of the ladder's rungs.
+pub const LADDER_RATIO: f64 = 1.06;
+
+/// Rungs refined to convergence.
+const BEST_RUNGS: usize = 3;
+
+/// Levenberg-Marquardt steps on each rung, and in the final refinement.
+const RUNG_STEPS: usize = 6;
+const FINAL_STEPS: usize = 40;
+
+/// The fit takes every STRIDE-th baseband sample (oversampled
+/// [`OVERSAMPLE`] times: every second still holds the band).
+const STRIDE: usize = 2;
+
+/// The fitted bursts and curve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WheeledFit {
+    /// The curve; τ₀ is the first axle's closest approach.
+    pub curve: Curve,
+    /// σ of (τ₀, f₀, V, d).
+    pub sigma: [f64; 4],
+    /// Delays of every axle behind the first, s (sorted, the first 0).
+    pub delays_s: Vec<f64>,
+    /// S over Σ‖y‖² (the fitted samples).
+    pub residual: f64,
+    /// Harmonics used.
+    pub orders: Vec<usize>,
+}
+
+impl WheeledFit {
+    /// Axle positions behind the first, m (D_n V).
+    pub fn positions_m(&self) -> Vec<f64> {
+        self.delays_s
+            .iter()
+            .map(|d| d * self.curve.speed_m_s)
+            .collect()
+    }
+}
+
+fn to_curve(p: &[f64]) -> Curve {
+    Curve {
+        tau0_s: p[0],
+        f0_hz: p[1],
+        speed_m_s: p[2],
+        offset_m: p[3],
+    }
+}
+
+/// The first axle's baseband signal of `bb` at `t − delay` for `cv`,
+/// relative to the closest approach's amplitude; zero where negligible.
+#[inline]
+fn axle(bb: &Baseband, cv: &Curve, c: f64, gamma: f64, t: f64, delay: f64, ln_a0: f64) -> Complex64 {
+    let w = TAU * bb.order as f64 * cv.f0_hz;
+    let (tau, _, rho, beta) = cv.geometry(t - delay, c);
+    let loss = -gamma * w * rho / (beta * c) - ln_a0;
+    let amp = loss.exp() / (rho.sqrt() * beta * beta * beta.sqrt());
+    if !amp.is_finite() || amp < NEGLIGIBLE {
+        return Complex64::new(0.0, 0.0);
+    }
+    Complex64::from_polar(amp, w * (tau - cv.tau0_s) - TAU * bb.fc_hz * (t - bb.start_s))
+}
+
+fn ln_a0(bb: &Baseband, cv: &Curve, c: f64, gamma: f64) -> f64 {
+    let w = TAU * bb.order as f64 * cv.f0_hz;
+    -0.5 * cv.offset_m.ln() - gamma * w * cv.offset_m / c
+}
+
+/// Solve the small Hermitian system G g = b (Gaussian elimination with
+/// partial pivoting, a ridge of 1e-12 of the trace); None if singular.
+fn solve_complex(mut a: Vec<Vec<Complex64>>, mut b: Vec<Complex64>) -> Option<Vec<Complex64>> {
+    let n = b.len();
+    let ridge = 1e-12 * (0..n).map(|i| a[i][i].re).sum::<f64>();
+    for (i, row) in a.iter_mut().enumerate() {
+        row[i] += ridge;
+    }
+    for col in 0..n {
+        let piv = (col..n).max_by(|&i, &j| a[i][col].norm().total_cmp(&a[j][col].norm()))?;
+        if a[piv][col].norm() < 1e-300 {
+            return None;
+        }
+        a.swap(col, piv);
+        b.swap(col, piv);
+        for row in col + 1..n {
+            let f = a[row][col] / a[col][col];
+            for k in col..n {
+                let x = a[col][k];
+                a[row][k] -= f * x;
+            }
+            let x = b[col];
+            b[row] -= f * x;
+        }
+    }
+    let mut x = vec![Complex64::new(0.0, 0.0); n];
+    for row in (0..n).rev() {
+        let s: Complex64 = (row + 1..n).map(|k| a[row][k] * x[k]).sum();
+        x[row] = (b[row] - s) / a[row][row];
+    }
+    Some(x)
+}
+
+/// The projected residual vector of θ = (τ₀, f₀, V, d, D_2 …) over the
+/// bands' strided samples: y − U g with g the least-squares gains.
+fn residuals(bands: &[Baseband], p: &[f64], c: f64, gamma: f64) -> Vec<Complex64> {
+    let cv = to_curve(p);
+    let delays: Vec<f64> = std::iter::once(0.0).chain(p[4..].iter().copied()).collect();
+    let na = delays.len();
+    let mut out = Vec::new();
+    for bb in bands {
+        let a0 = ln_a0(bb, &cv, c, gamma);
+        let idx: Vec<usize> = (bb.lo..bb.hi).step_by(STRIDE).collect();
+        let cols: Vec<Vec<Complex64>> = delays
+            .iter()
+            .map(|&dn| {
+                idx.iter()
+                    .map(|&j| axle(bb, &cv, c, gamma, bb.start_s + j as f64 * bb.dt_s, dn, a0))
+                    .collect()
+            })
+            .collect();
+        let mut g = vec![vec![Complex64::new(0.0, 0.0); na]; na];
+        let mut b = vec![Complex64::new(0.0, 0.0); na];
+        for k in 0..na {
+            b[k] = cols[k].iter().zip(&idx).map(|(u, &j)| u.conj() * bb.y[j]).sum();
+            for l in k..na {
+                g[k][l] = cols[k].iter().zip(&cols[l]).map(|(u, v)| u.conj() * v).sum();
+                if l != k {
+                    g[l][k] = g[k][l].conj();
+                }
+            }
+        }
+        let gains = if g.iter().enumerate().all(|(i, r)| r[i].re > 0.0) {
+            solve_complex(g, b)
+        } else {
+            None
+        };
+        for (s, &j) in idx.iter().enumerate() {
+            let fit: Complex64 = match &gains {
+                Some(gs) => (0..na).map(|k| gs[k] * cols[k][s]).sum(),
+                None => Complex64::new(0.0, 0.0),
+            };
+            out.push(bb.y[j] - fit);
+        }
+    }
+    out
+}
+
+/// S, Re JᴴJ and Re Jᴴr of the projected residual, J by forward
+/// differences.
+struct Eval {
+    residual: f64,
+    normal: Vec<Vec<f64>>,
+    gradient: Vec<f64>,
+    samples: usize,
+}
+
+impl GaussNewton for Eval {
+    fn residual(&self) -> f64 {
+        self.residual
+    }
+    fn normal(&self, i: usize, j: usize) -> f64 {
+        self.normal[i][j]
+    }
+    fn gradient(&self, k: usize) -> f64 {
+        self.gradient[k]
+    }
+}
+
+/// Forward-difference steps: τ₀ and the delays 1e-6 s, f₀, V and d 1e-7
+/// of their value (the phase ω T moves by about 1e-3 rad).
+fn step(p: &[f64], k: usize) -> f64 {
+    match k {
+        0 => 1e-6,
+        1..=3 => 1e-7 * p[k].abs().max(1e-3),
+        _ => 1e-6,
+    }
+}
+
+fn evaluate(bands: &[Baseband], p: &[f64], c: f64, gamma: f64) -> Eval {
+    let np = p.len();
+    let r0 = residuals(bands, p, c, gamma);
+    let jac: Vec<Vec<Complex64>> = (0..np)
+        .map(|k| {
+            let h = step(p, k);
+            let mut q = p.to_vec();
+            q[k] += h;
+            residuals(bands, &q, c, gamma)
+                .iter()
+                .zip(&r0)
+                .map(|(a, b)| (a - b) / h)
+                .collect()
+        })
+        .collect();
+    let mut normal = vec![vec![0.0; np]; np];
+    let mut gradient = vec![0.0; np];
+    for k in 0..np {
+        gradient[k] = jac[k].iter().zip(&r0).map(|(j, r)| (j.conj() * r).re).sum();
+        for l in k..np {
+            let h: f64 = jac[k].iter().zip(&jac[l]).map(|(a, b)| (a.conj() * b).re).sum();
+            normal[k][l] = h;
+            normal[l][k] = h;
+        }
+    }
+    Eval {
+        residual: r0.iter().map(|r| r.norm_sqr()).sum(),
+        normal,
+        gradient,
+        samples: r0.len(),
+    }
+}
+
+/// S alone (no Jacobian).
+fn residual_only(bands: &[Baseband], p: &[f64], c: f64, gamma: f64) -> f64 {
+    residuals(bands, p, c, gamma).iter().map(|r| r.norm_sqr()).sum()
+}
+
+/// BIC of S over `samples` strided complex samples with `k` real
+/// parameters: n = 2 samples STRIDE/q independent real samples.
+fn bic(s: f64, samples: usize, k: usize) -> f64 {
+    bic_n(s, samples * STRIDE, k)
+}
+
+/// BIC of S over `samples` complex samples of the oversampled basebands.
+fn bic_n(s: f64, samples: usize, k: usize) -> f64 {
+    let n = 2.0 * samples as f64 / OVERSAMPLE as f64;
+    n * (s.max(1e-300) / n).ln() + k as f64 * n.ln()
+}
+
+/// Real parameters of N axles on `bands` bands: four, N − 1 delays, two
+/// per gain.
+fn params(axles: usize, bands: usize) -> usize {
+    4 + (axles - 1) + 2 * axles * bands
+}
+
+/// One band's tables for the burst search at a curve: the template ũ on
+/// the band's grid extended by ±k samples, its spectrum, and c(m) =
+/// Σ_i ũ*(t_i + (m − k) Δt) y_i and E(m) = Σ_i |ũ(t_i + (m − k) Δt)|² for
+/// m = 0 … 2k (the template delayed by s = k − m samples).
+struct Tab {
+    dt: f64,
+    k: isize,
+    n: usize,
+    size: usize,
+    /// FFT of the template, zero-padded to `size`.
+    spec_u: Vec<Complex64>,
+    u: Vec<Complex64>,
+    corr: Vec<Complex64>,
+    energy: Vec<f64>,
+}
+
+/// Forward complex FFT through the crate's inverse plan:
+/// F(x) = conj(F⁻¹(conj x)).
+fn forward(mut x: Vec<Complex64>) -> Vec<Complex64> {
+    x.iter_mut().for_each(|z| *z = z.conj());
+    fft::complex_inverse(x.len()).process(&mut x);
+    x.iter_mut().for_each(|z| *z = z.conj());
+    x
+}
+
+impl Tab {
+    fn new(bb: &Baseband, cv: &Curve, c: f64, gamma: f64, span_s: f64) -> Self {
+        let k = (span_s / bb.dt_s).ceil() as isize;
+        let a0 = ln_a0(bb, cv, c, gamma);
+        let lo = bb.lo as isize - k;
+        let u: Vec<Complex64> = (lo..bb.hi as isize + k)
+            .map(|j| axle(bb, cv, c, gamma, bb.start_s + j as f64 * bb.dt_s, 0.0, a0))
+            .collect();
+        let n = bb.hi - bb.lo;
+        let size = (u.len() + n).next_power_of_two();
+        let mut pu = u.clone();
+        pu.resize(size, Complex64::new(0.0, 0.0));
+        let spec_u = forward(pu);
+        let mut t = Tab {
+            dt: bb.dt_s,
+            k,
+            n,
+            size,
+            spec_u,
+            u,
+            corr: vec![],
+            energy: vec![],
+        };
+        t.corr = t.correlate(&bb.y[bb.lo..bb.hi]);
+        // Sliding sums of |ũ|² over n samples.
+        let mut acc = vec![0.0; t.u.len() + 1];
+        for (i, z) in t.u.iter().enumerate() {
+            acc[i + 1] = acc[i] + z.norm_sqr();
+        }
+        t.energy = (0..=(2 * k) as usize).map(|m| acc[m + n] - acc[m]).collect();
+        t
+    }
+
+    /// Σ_i ũ*(i + m) x_i for m = 0 … 2k (x of n samples), by FFT:
+    /// F⁻¹(F(ũ) · conj F(x)) at m is Σ_i ũ(i + m) x*_i.
+    fn correlate(&self, x: &[Complex64]) -> Vec<Complex64> {
+        let mut px = x.to_vec();
+        px.resize(self.size, Complex64::new(0.0, 0.0));
+        let sx = forward(px);
+        let mut z: Vec<Complex64> = self
+            .spec_u
+            .iter()
+            .zip(&sx)
+            .map(|(a, b)| a * b.conj())
+            .collect();
+        fft::complex_inverse(self.size).process(&mut z);
+        (0..=(2 * self.k) as usize)
+            .map(|m| z[m].conj() / self.size as f64)
+            .collect()
+    }
+
+    /// The index m of a delay of `d` s.
+    fn index(&self, d: f64) -> Option<usize> {
+        let m = self.k - (d / self.dt).round() as isize;
+        (m >= 0 && m <= 2 * self.k).then_some(m as usize)
+    }
+
+    /// The template delayed by `d` over the fitted window.
+    fn window(&self, d: f64) -> Option<Vec<Complex64>> {
+        let m = self.index(d)?;
+        Some(self.u[m..m + self.n].to_vec())
+    }
+}
+
+/// The greedy bursts about `cv`: delays (relative to τ₀) of N = 1 …
+/// [`MAX_AXLES`] axles, each added at the delay (a step of the finest
+/// band's grid) that most raises the projected energy Σ_m bᴴG⁻¹b with
+/// the others held, then every earlier one re-placed once. Each N's
+/// delays and its residual Σ‖y‖² − energy.
+fn greedy(bands: &[Baseband], cv: &Curve, c: f64, gamma: f64) -> Vec<(Vec<f64>, f64)> {
+    let v = cv.speed_m_s.max(0.1);
+    let span = SPAN_M / v;
+    let tabs: Vec<Tab> = bands.iter().map(|b| Tab::new(b, cv, c, gamma, span)).collect();
+    let total: f64 = bands
+        .iter()
+        .map(|b| b.y[b.lo..b.hi].iter().map(|y| y.norm_sqr()).sum::<f64>())
+        .sum();
+    let dt = tabs.iter().map(|t| t.dt).fold(f64::INFINITY, f64::min);
+    let kmax = (span / dt).floor() as isize;
+    let gap = MIN_GAP_M / v;
+    // The projected energy of `others` plus a candidate, for every
+    // candidate: per band, the others' windows correlated with the
+    // template (their cross terms with every candidate).
+    let scan = |others: &[f64]| -> Option<f64> {
+        let pre: Vec<_> = tabs
+            .iter()
+            .map(|t| {
+                let wins: Vec<Vec<Complex64>> =
+                    others.iter().filter_map(|&d| t.window(d)).collect();
+                let cross: Vec<Vec<Complex64>> = wins.iter().map(|w| t.correlate(w)).collect();
+                let n = wins.len();
+                let mut g = vec![vec![Complex64::new(0.0, 0.0); n + 1]; n + 1];
+                let mut b = vec![Complex64::new(0.0, 0.0); n + 1];
+                for a in 0..n {
+                    b[a] = t.index(others[a]).map_or(Complex64::new(0.0, 0.0), |m| t.corr[m]);
+                    for q in a..n {
+                        g[a][q] = wins[a].iter().zip(&wins[q]).map(|(x, y)| x.conj() * y).sum();
+                        g[q][a] = g[a][q].conj();
+                    }
+                }
+                (wins, cross, g, b)
+            })
+            .collect();
+        (-kmax..=kmax)
+            .into_par_iter()
+            .map(|s| s as f64 * dt)
+            .filter(|d| others.iter().all(|o| (d - o).abs() >= gap))
+            .filter_map(|d| {
+                let mut e = 0.0;
+                for (t, (wins, cross, g0, b0)) in tabs.iter().zip(&pre) {
+                    if wins.len() != others.len() {
+                        return None;
+                    }
+                    let m = t.index(d)?;
+                    let n = others.len() + 1;
+                    let mut g = g0.clone();
+                    let mut b = b0.clone();
+                    for a in 0..n - 1 {
+                        // ⟨ũ_cand, ũ_a⟩ = Σ ũ*(i + m) w_a(i).
+                        g[n - 1][a] = cross[a][m];
+                        g[a][n - 1] = cross[a][m].conj();
+                    }
+                    b[n - 1] = t.corr[m];
+                    g[n - 1][n - 1] = Complex64::new(t.energy[m], 0.0);
+                    if g.iter().enumerate().any(|(i, r)| r[i].re <= 0.0) {
+                        return None;
+                    }
+                    let x = solve_complex(g, b.clone())?;
+                    e += b.iter().zip(&x).map(|(b, x)| (b.conj() * x).re).sum::<f64>();
+                }
+                Some((d, e))
+            })
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|x| x.0)
+    };
+    let energy_of = |set: &[f64]| -> f64 {
+        tabs.iter()
+            .map(|t| {
+                let wins: Vec<Vec<Complex64>> = set.iter().filter_map(|&d| t.window(d)).collect();
+                let n = wins.len();
+                let mut g = vec![vec![Complex64::new(0.0, 0.0); n]; n];
+                let mut b = vec![Complex64::new(0.0, 0.0); n];
+                for a in 0..n {
+                    b[a] = t.corr[t.index(set[a]).unwrap_or(0)];
+                    for q in a..n {
+                        g[a][q] = wins[a].iter().zip(&wins[q]).map(|(x, y)| x.conj() * y).sum();
+                        g[q][a] = g[a][q].conj();
+                    }
+                }
+                if n == 0 || g.iter().enumerate().any(|(i, r)| r[i].re <= 0.0) {
+                    return 0.0;
+                }
+                solve_complex(g, b.clone())
+                    .map_or(0.0, |x| b.iter().zip(&x).map(|(b, x)| (b.conj() * x).re).sum())
+            })
+            .sum()
+    };
+    let mut delays: Vec<f64> = Vec::new();
+    let mut out = Vec::new();
+    while delays.len() < MAX_AXLES {
+        let Some(d) = scan(&delays) else { break };
+        delays.push(d);
+        for i in 0..delays.len().saturating_sub(1) {
+            let others: Vec<f64> = delays
+                .iter()
+                .enumerate()
+                .filter(|(k, _)| *k != i)
+                .map(|(_, x)| *x)
+                .collect();
+            if let Some(x) = scan(&others) {
+                delays[i] = x;
+            }
+        }
+        out.push((delays.clone(), total - energy_of(&delays)));
+    }
+    out
+}
+
+/// θ of a curve and delays about its τ₀: the first delay made the
+/// reference (τ₀ + D_1, the others less D_1).
+fn rereferenced(cv: &Curve, delays: &[f64]) -> Vec<f64> {
+    let d0 = delays[0];
+    let mut p = vec![cv.tau0_s + d0, cv.f0_hz, cv.speed_m_s, cv.offset_m];
+    p.extend(delays[1..].iter().map(|d| d - d0));
+    p
+}
+
+fn debug() -> bool {
+    std::env::var("WHEELED_DEBUG").is_ok()
+}
+
+/// The fit from `start` (the track's curve: its f₀ and slope are used, its
+/// V and d only as the valley's direction). None when no band is kept or
+/// no covariance.
+pub fn fit(
+    r: &Record,
+    start: &Curve,
+    c: f64,
+    gamma: f64,
+    spans: &[(usize, f64, f64)],
+) -> Option<WheeledFit> {
+    let v_high = super::MAX_MACH * c;
+    // The bands must hold the sweep of the fastest rung.
+    let wide = Curve {
+        speed_m_s: start.speed_m_s.max(v_high),
+        ..*start
+    };
+    let bands = basebands(r, &wide, c, spans);
+    if bands.is_empty() {
+        return None;
+    }
+    let total: f64 = bands
+        .iter()
+        .map(|b| {
+            b.y[b.lo..b.hi]
+                .iter()
+                .step_by(STRIDE)
+                .map(|y| y.norm_sqr())
+                .sum::<f64>()
+        })
+        .sum();
+    let slope = start.f0_hz * start.speed_m_s.powi(2) / (c * start.offset_m);
+    let arrival = start.arrival_s(c);
+    let mut rungs = Vec::new();
+    let mut v = V_LOW;
+    while v <= v_high {
+        rungs.push(v);
+        v *= LADDER_RATIO;
+    }
+    let nb = bands.len();
+    let tried: Vec<(Vec<f64>, f64, usize)> = rungs
+        .par_iter()
+        .filter_map(|&v| {
+            // Along the valley: the slope and the closest approach's
+            // arrival τ₀ + d/c_R held (both are what the track fixes).
+            let d = start.f0_hz * v * v / (c * slope);
+            let cv = Curve {
+                tau0_s: arrival - d / c,
+                speed_m_s: v,
+                offset_m: d,
+                ..*start
+            };
+            let layouts = greedy(&bands, &cv, c, gamma);
+            // N by the greedy residual's BIC (every sample: n = 2 samples/q).
+            let n_all: usize = bands.iter().map(|b| b.hi - b.lo).sum();
+            let delays = layouts
+                .iter()
+                .min_by(|a, b| {
+                    let k = |d: &Vec<f64>| params(d.len(), nb);
+                    bic_n(a.1, n_all, k(&a.0)).total_cmp(&bic_n(b.1, n_all, k(&b.0)))
+                })?
+                .0
+                .clone();
+            let p = rereferenced(&cv, &delays);
+            let (p, e) = descend_equilibrated(p, c, RUNG_STEPS, |q| evaluate(&bands, q, c, gamma));
+            let best = Some((p, bic(e.residual, e.samples, params(delays.len(), nb)), e.samples));
+            if debug() {
+                if let Some(b) = &best {
+                    eprintln!(
+                        "rung V {v:.2}: -> V {:.3} d {:.2} f0 {:.3} N {} BIC {:.1} S {:.4}",
+                        b.0[2],
+                        b.0[3],
+                        b.0[1],
+                        b.0.len() - 3,
+                        b.1,
+                        residual_only(&bands, &b.0, c, gamma) / total
+                    );
+                }
+            }
+            best
+        })
+        .collect();
+    let mut order: Vec<usize> = (0..tried.len()).collect();
+    order.sort_by(|&a, &b| tried[a].1.total_cmp(&tried[b].1));
+    let (p, last) = order
+        .iter()
+        .take(BEST_RUNGS)
+        .collect::<Vec<_>>()
+        .par_iter()
+        .map(|&&i| {
+            descend_equilibrated(tried[i].0.clone(), c, FINAL_STEPS, |q| {
+                evaluate(&bands, q, c, gamma)
+            })
+        })
+        .min_by(|a, b| {
+            let na = a.0.len() - 3;
+            let nb_ = b.0.len() - 3;
+            bic(a.1.residual, a.1.samples, params(na, nb))
+                .total_cmp(&bic(b.1.residual, b.1.samples, params(nb_, nb)))
+        })?;
+    if debug() {
+        eprintln!(
+            "final: V {:.4} d {:.3} f0 {:.4} delays {:?} S {:.5}",
+            p[2],
+            p[3],
+            p[1],
+            &p[4..],
+            last.residual / total
+        );
+    }
+    let np = p.len();
+    let axles = np - 3;
+    let q = OVERSAMPLE as f64 / STRIDE as f64;
+    let dof = last.samples as f64 - q * params(axles, nb) as f64 / 2.0;
+    if dof < q {
+        return None;
+    }
+    let var = q * last.residual / dof;
+    let mut sigma = [0.0; 4];
+    for (k, s) in sigma.iter_mut().enumerate() {
+        let mut e = vec![0.0; np];
+        e[k] = 1.0;
+        let col = solve(last.normal.clone(), e)?;
+        *s = (0.5 * var * col[k]).max(0.0).sqrt();
+    }
+    let mut d: Vec<f64> = std::iter::once(0.0).chain(p[4..].iter().copied()).collect();
+    d.sort_by(f64::total_cmp);
+    let front = d[0];
+    let mut curve = to_curve(&p);
+    curve.tau0_s += front;
+    Some(WheeledFit {
+        curve,
+        sigma,
+        delays_s: d.iter().map(|x| x - front).collect(),
+        residual: last.residual / total,
+        orders: bands.iter().map(|b| b.order).collect(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::signal::Unit;
+
+    /// A record made from the module's formula itself: axles at `delays`,
+    /// each with its own complex amplitude of harmonic 1 (`gains`), the
+    /// loss law of γ, 1 kHz, a drive of ±60 m.
+    fn bursts(curve: &Curve, c: f64, gamma: f64, delays: &[f64], gains: &[Complex64]) -> Record {
+        let fs = 1000.0;
+        let n = (2.0 * 60.0 / curve.speed_m_s * fs) as usize;
+        let first = |t: f64, g: Complex64| -> f64 {
+            let tau = curve.emission_time(t, c);
+            let x = curve.speed_m_s * (tau - curve.tau0_s);
+            let rho = x.hypot(curve.offset_m);
+            let beta = 1.0 + curve.speed_m_s * x / (c * rho);
+            let w = TAU * curve.f0_hz;
+            let amp = rho.powf(-0.5) * beta.powf(-2.5) * (-gamma * w * rho / (beta * c)).exp();
+            (g * Complex64::from_polar(amp, w * (tau - curve.tau0_s))).re
+        };
+        Record {
+            unit: Unit::VelocityMS,
+            start_s: 0.0,
+            sample_rate_hz: fs,
+            samples: (0..n)
+                .map(|j| {
+                    let t = j as f64 / fs;
+                    delays.iter().zip(gains).map(|(d, g)| first(t - d, *g)).sum()
+                })
+                .collect(),
+        }
+    }
+
+    /// Closed form: a truck-like record of the model itself (three axles
+    /// 0, 3.3 and 4.75 m behind the first at 9 m/s, 12 m off, a 200 Hz
+    /// tread line, each axle's burst with its own amplitude and phase,
+    /// sand's loss γ = 0.05 so that each burst is a few metres long).
+    /// Started from V +35% with d along the valley of equal slope (d ∝ V²:
+    /// the track's fit's kind of error), the fit finds three axles at the
+    /// true delays within 1e-6 s, V and d within 1e-6 and f₀ within 1e-8
+    /// (S/‖y‖² below 1e-8: the model is exact, what is left is the band
+    /// extraction's leakage).
+    #[test]
+    fn three_bursts_with_their_own_gains_closed_form() {
+        let c = 137.0;
+        let gamma = 0.05;
+        let truth = Curve {
+            tau0_s: 60.0 / 9.0,
+            f0_hz: 200.0,
+            speed_m_s: 9.0,
+            offset_m: 12.0,
+        };
+        let delays = [0.0, 3.3 / 9.0, 4.75 / 9.0];
+        let gains = [
+            Complex64::new(1.0, 0.0),
+            Complex64::from_polar(0.6, 2.0),
+            Complex64::from_polar(0.8, -1.0),
+        ];
+        let r = bursts(&truth, c, gamma, &delays, &gains);
+        let k = 1.35;
+        let start = Curve {
+            speed_m_s: truth.speed_m_s * k,
+            offset_m: truth.offset_m * k * k,
+            ..truth
+        };
+        let a = truth.arrival_s(c);
+        let spans = [(1, a - 1.5, a + 2.0)];
+        let q = fit(&r, &start, c, gamma, &spans).expect("a fit");
+        let rel = |a: f64, b: f64| (a / b - 1.0).abs();
+        assert_eq!(q.delays_s.len(), 3, "{q:?}");
+        for (d, t) in q.delays_s.iter().zip(delays) {
+            assert!((d - t).abs() < 1e-6, "{q:?}");
+        }
+        assert!(rel(q.curve.speed_m_s, truth.speed_m_s) < 1e-6, "{q:?}");
+        assert!(rel(q.curve.offset_m, truth.offset_m) < 1e-6, "{q:?}");
+        assert!(rel(q.curve.f0_hz, truth.f0_hz) < 1e-8, "{q:?}");
+        assert!(q.residual < 1e-8, "{q:?}");
+    }
+}
