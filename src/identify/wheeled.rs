@@ -70,8 +70,15 @@ pub const MAX_AXLES: usize = 4;
 /// more apart).
 pub const MIN_GAP_M: f64 = 0.9;
 
-/// The bursts are searched within ±SPAN_M/V of the start's τ₀, m.
+/// The bursts are searched within ±(SPAN_M/V + [`SLACK_S`]) of the
+/// start's τ₀, m.
 pub const SPAN_M: f64 = 7.0;
+
+/// The search reaches this much further, s: the track's closest
+/// approach (a one-axle curve through the copies, its f₀ replaced by the
+/// track's mean in step 4c) is off the axles' by up to a few tenths of a
+/// second (0.4-0.7 s measured on a 14 m/s truck pass).
+pub const SLACK_S: f64 = 0.8;
 
 /// Lowest speed of the ladder, m/s.
 pub const V_LOW: f64 = 1.5;
@@ -89,6 +96,15 @@ const FINAL_STEPS: usize = 40;
 /// The fit takes every STRIDE-th baseband sample (oversampled
 /// [`OVERSAMPLE`] times: every second still holds the band).
 const STRIDE: usize = 2;
+
+/// The ladder's rungs take every RUNG_STRIDE-th sample (the band's
+/// Nyquist rate: the rungs only rank the valley).
+const RUNG_STRIDE: usize = 4;
+
+/// The burst search's delays are on a grid of this many of the finest
+/// band's steps (a few ms: a burst's chirp of 20-40 Hz correlates over
+/// 25-50 ms; the descent then refines the delays).
+const SEARCH_STEP: usize = 4;
 
 /// The fitted bursts and curve.
 #[derive(Debug, Clone, PartialEq)]
@@ -176,53 +192,41 @@ fn solve_complex(mut a: Vec<Vec<Complex64>>, mut b: Vec<Complex64>) -> Option<Ve
     Some(x)
 }
 
-/// The projected residual vector of θ = (τ₀, f₀, V, d, D_2 …) over the
-/// bands' strided samples: y − U g with g the least-squares gains.
-fn residuals(bands: &[Baseband], p: &[f64], c: f64, gamma: f64) -> Vec<Complex64> {
-    let cv = to_curve(p);
-    let delays: Vec<f64> = std::iter::once(0.0).chain(p[4..].iter().copied()).collect();
-    let na = delays.len();
-    let mut out = Vec::new();
-    for bb in bands {
-        let a0 = ln_a0(bb, &cv, c, gamma);
-        let idx: Vec<usize> = (bb.lo..bb.hi).step_by(STRIDE).collect();
-        let cols: Vec<Vec<Complex64>> = delays
-            .iter()
-            .map(|&dn| {
-                idx.iter()
-                    .map(|&j| axle(bb, &cv, c, gamma, bb.start_s + j as f64 * bb.dt_s, dn, a0))
-                    .collect()
-            })
-            .collect();
-        let mut g = vec![vec![Complex64::new(0.0, 0.0); na]; na];
-        let mut b = vec![Complex64::new(0.0, 0.0); na];
-        for k in 0..na {
-            b[k] = cols[k].iter().zip(&idx).map(|(u, &j)| u.conj() * bb.y[j]).sum();
-            for l in k..na {
-                g[k][l] = cols[k].iter().zip(&cols[l]).map(|(u, v)| u.conj() * v).sum();
-                if l != k {
-                    g[l][k] = g[k][l].conj();
-                }
-            }
-        }
-        let gains = if g.iter().enumerate().all(|(i, r)| r[i].re > 0.0) {
-            solve_complex(g, b)
-        } else {
-            None
-        };
-        for (s, &j) in idx.iter().enumerate() {
-            let fit: Complex64 = match &gains {
-                Some(gs) => (0..na).map(|k| gs[k] * cols[k][s]).sum(),
-                None => Complex64::new(0.0, 0.0),
-            };
-            out.push(bb.y[j] - fit);
-        }
+/// The first axle's baseband signal at `t − delay` with its phase's
+/// derivatives in (τ₀, f₀, V, d) and in the delay (−ω/β), as
+/// `axlefit`'s; None where negligible.
+#[inline]
+fn axle_d(
+    bb: &Baseband,
+    cv: &Curve,
+    c: f64,
+    gamma: f64,
+    t: f64,
+    delay: f64,
+    ln_a0: f64,
+) -> Option<(Complex64, [f64; 5])> {
+    let (tau0, v, d) = (cv.tau0_s, cv.speed_m_s, cv.offset_m);
+    let m = bb.order as f64;
+    let w = TAU * m * cv.f0_hz;
+    let (tau, x, rho, beta) = cv.geometry(t - delay, c);
+    let loss = -gamma * w * rho / (beta * c) - ln_a0;
+    let amp = loss.exp() / (rho.sqrt() * beta * beta * beta.sqrt());
+    if !amp.is_finite() || amp < NEGLIGIBLE {
+        return None;
     }
-    out
+    let k = -1.0 / (c * beta);
+    let dphi = [
+        w * (k * (-v * x / rho) - 1.0),
+        TAU * m * (tau - tau0),
+        w * k * (x * x / (v * rho)),
+        w * k * (d / rho),
+        -w / beta,
+    ];
+    let phase = w * (tau - tau0) - TAU * bb.fc_hz * (t - bb.start_s);
+    Some((Complex64::from_polar(amp, phase), dphi))
 }
 
-/// S, Re JᴴJ and Re Jᴴr of the projected residual, J by forward
-/// differences.
+/// S, Re JᴴJ and Re Jᴴr of the projected residual.
 struct Eval {
     residual: f64,
     normal: Vec<Vec<f64>>,
@@ -242,52 +246,124 @@ impl GaussNewton for Eval {
     }
 }
 
-/// Forward-difference steps: τ₀ and the delays 1e-6 s, f₀, V and d 1e-7
-/// of their value (the phase ω T moves by about 1e-3 rad).
-fn step(p: &[f64], k: usize) -> f64 {
-    match k {
-        0 => 1e-6,
-        1..=3 => 1e-7 * p[k].abs().max(1e-3),
-        _ => 1e-6,
-    }
-}
-
-fn evaluate(bands: &[Baseband], p: &[f64], c: f64, gamma: f64) -> Eval {
+/// S(θ), θ = (τ₀, f₀, V, d, D_2 …), over every `stride`-th sample, with
+/// Kaufman's Jacobian for several linear parameters (Kaufman, BIT 15
+/// (1975) 49): with the gains g = G⁻¹Uᴴy (G = UᴴU) and v_k = ∂(U g)/∂θ_k
+/// at fixed g, J_k = −P⊥ v_k, P⊥ = 1 − U G⁻¹ Uᴴ; since r = y − U g is
+/// orthogonal to U, Jᴴ_k r = −v_kᴴ r and Re Jᴴ_k J_l = Re(v_kᴴ v_l −
+/// (Uᴴ v_k)ᴴ G⁻¹ (Uᴴ v_l)). The phase derivatives are in closed form,
+/// the amplitude law's neglected (as [`super::coherent`]'s).
+fn evaluate(bands: &[Baseband], p: &[f64], c: f64, gamma: f64, stride: usize) -> Eval {
+    let cv = to_curve(p);
     let np = p.len();
-    let r0 = residuals(bands, p, c, gamma);
-    let jac: Vec<Vec<Complex64>> = (0..np)
-        .map(|k| {
-            let h = step(p, k);
-            let mut q = p.to_vec();
-            q[k] += h;
-            residuals(bands, &q, c, gamma)
-                .iter()
-                .zip(&r0)
-                .map(|(a, b)| (a - b) / h)
-                .collect()
-        })
-        .collect();
-    let mut normal = vec![vec![0.0; np]; np];
-    let mut gradient = vec![0.0; np];
-    for k in 0..np {
-        gradient[k] = jac[k].iter().zip(&r0).map(|(j, r)| (j.conj() * r).re).sum();
-        for l in k..np {
-            let h: f64 = jac[k].iter().zip(&jac[l]).map(|(a, b)| (a.conj() * b).re).sum();
-            normal[k][l] = h;
-            normal[l][k] = h;
+    let delays: Vec<f64> = std::iter::once(0.0).chain(p[4..].iter().copied()).collect();
+    let na = delays.len();
+    let zero = Complex64::new(0.0, 0.0);
+    let mut e = Eval {
+        residual: 0.0,
+        normal: vec![vec![0.0; np]; np],
+        gradient: vec![0.0; np],
+        samples: 0,
+    };
+    for bb in bands {
+        let a0 = ln_a0(bb, &cv, c, gamma);
+        let idx: Vec<usize> = (bb.lo..bb.hi).step_by(stride).collect();
+        // Columns and phase derivatives, sample by sample.
+        let cols: Vec<Vec<Option<(Complex64, [f64; 5])>>> = idx
+            .iter()
+            .map(|&j| {
+                let t = bb.start_s + j as f64 * bb.dt_s;
+                delays
+                    .iter()
+                    .map(|&dn| axle_d(bb, &cv, c, gamma, t, dn, a0))
+                    .collect()
+            })
+            .collect();
+        let u = |s: usize, n: usize| cols[s][n].map_or(zero, |x| x.0);
+        let mut g = vec![vec![zero; na]; na];
+        let mut b = vec![zero; na];
+        for (s, &j) in idx.iter().enumerate() {
+            for k in 0..na {
+                let uk = u(s, k).conj();
+                b[k] += uk * bb.y[j];
+                for l in k..na {
+                    g[k][l] += uk * u(s, l);
+                }
+            }
+        }
+        for k in 0..na {
+            for l in 0..k {
+                g[k][l] = g[l][k].conj();
+            }
+        }
+        e.samples += idx.len();
+        let yy: f64 = idx.iter().map(|&j| bb.y[j].norm_sqr()).sum();
+        let ok = (0..na).all(|i| g[i][i].re > 0.0);
+        let Some(gains) = ok.then(|| solve_complex(g.clone(), b.clone())).flatten() else {
+            e.residual += yy;
+            continue;
+        };
+        let mut vv = vec![vec![zero; np]; np];
+        let mut vr = vec![zero; np];
+        let mut uv = vec![vec![zero; np]; na];
+        let mut rr = 0.0;
+        let mut v = vec![zero; np];
+        for (s, &j) in idx.iter().enumerate() {
+            let mut fit = zero;
+            v.iter_mut().for_each(|x| *x = zero);
+            for n in 0..na {
+                let Some((un, dphi)) = cols[s][n] else { continue };
+                let gu = gains[n] * un;
+                fit += gu;
+                let igu = Complex64::new(0.0, 1.0) * gu;
+                for k in 0..4 {
+                    v[k] += igu * dphi[k];
+                }
+                if n > 0 {
+                    v[3 + n] += igu * dphi[4];
+                }
+            }
+            let r = bb.y[j] - fit;
+            rr += r.norm_sqr();
+            for k in 0..np {
+                vr[k] += v[k].conj() * r;
+                for l in k..np {
+                    vv[k][l] += v[k].conj() * v[l];
+                }
+            }
+            for n in 0..na {
+                let un = u(s, n).conj();
+                for k in 0..np {
+                    uv[n][k] += un * v[k];
+                }
+            }
+        }
+        e.residual += rr;
+        // G⁻¹ (Uᴴ v_l) for every l.
+        let ginv: Vec<Vec<Complex64>> = (0..np)
+            .map(|l| {
+                let col: Vec<Complex64> = (0..na).map(|n| uv[n][l]).collect();
+                solve_complex(g.clone(), col).unwrap_or_else(|| vec![zero; na])
+            })
+            .collect();
+        for k in 0..np {
+            e.gradient[k] += -vr[k].re;
+            for l in k..np {
+                let proj: Complex64 = (0..na).map(|n| uv[n][k].conj() * ginv[l][n]).sum();
+                let h = (vv[k][l] - proj).re;
+                e.normal[k][l] += h;
+                if l != k {
+                    e.normal[l][k] += h;
+                }
+            }
         }
     }
-    Eval {
-        residual: r0.iter().map(|r| r.norm_sqr()).sum(),
-        normal,
-        gradient,
-        samples: r0.len(),
-    }
+    e
 }
 
-/// S alone (no Jacobian).
+/// S alone at θ over every [`STRIDE`]-th sample.
 fn residual_only(bands: &[Baseband], p: &[f64], c: f64, gamma: f64) -> f64 {
-    residuals(bands, p, c, gamma).iter().map(|r| r.norm_sqr()).sum()
+    evaluate(bands, p, c, gamma, STRIDE).residual
 }
 
 /// BIC of S over `samples` strided complex samples with `k` real
@@ -404,13 +480,13 @@ impl Tab {
 /// delays and its residual Σ‖y‖² − energy.
 fn greedy(bands: &[Baseband], cv: &Curve, c: f64, gamma: f64) -> Vec<(Vec<f64>, f64)> {
     let v = cv.speed_m_s.max(0.1);
-    let span = SPAN_M / v;
+    let span = SPAN_M / v + SLACK_S;
     let tabs: Vec<Tab> = bands.iter().map(|b| Tab::new(b, cv, c, gamma, span)).collect();
     let total: f64 = bands
         .iter()
         .map(|b| b.y[b.lo..b.hi].iter().map(|y| y.norm_sqr()).sum::<f64>())
         .sum();
-    let dt = tabs.iter().map(|t| t.dt).fold(f64::INFINITY, f64::min);
+    let dt = SEARCH_STEP as f64 * tabs.iter().map(|t| t.dt).fold(f64::INFINITY, f64::min);
     let kmax = (span / dt).floor() as isize;
     let gap = MIN_GAP_M / v;
     // The projected energy of `others` plus a candidate, for every
@@ -576,6 +652,15 @@ pub fn fit(
                 ..*start
             };
             let layouts = greedy(&bands, &cv, c, gamma);
+            if debug() {
+                let tot: f64 = bands
+                    .iter()
+                    .map(|b| b.y[b.lo..b.hi].iter().map(|y| y.norm_sqr()).sum::<f64>())
+                    .sum();
+                for (d, s) in &layouts {
+                    eprintln!("greedy V {v:.2}: S {:.4} delays {d:?}", s / tot);
+                }
+            }
             // N by the greedy residual's BIC (every sample: n = 2 samples/q).
             let n_all: usize = bands.iter().map(|b| b.hi - b.lo).sum();
             let delays = layouts
@@ -587,8 +672,14 @@ pub fn fit(
                 .0
                 .clone();
             let p = rereferenced(&cv, &delays);
-            let (p, e) = descend_equilibrated(p, c, RUNG_STEPS, |q| evaluate(&bands, q, c, gamma));
-            let best = Some((p, bic(e.residual, e.samples, params(delays.len(), nb)), e.samples));
+            let (p, e) = descend_equilibrated(p, c, RUNG_STEPS, |q| {
+                evaluate(&bands, q, c, gamma, RUNG_STRIDE)
+            });
+            let best = Some((
+                p,
+                bic_n(e.residual, e.samples * RUNG_STRIDE, params(delays.len(), nb)),
+                e.samples,
+            ));
             if debug() {
                 if let Some(b) = &best {
                     eprintln!(
@@ -614,7 +705,7 @@ pub fn fit(
         .par_iter()
         .map(|&&i| {
             descend_equilibrated(tried[i].0.clone(), c, FINAL_STEPS, |q| {
-                evaluate(&bands, q, c, gamma)
+                evaluate(&bands, q, c, gamma, STRIDE)
             })
         })
         .min_by(|a, b| {
