@@ -474,15 +474,7 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
             && (f.curve.speed_m_s / f.curve.f0_hz < classify::TRACKED_PITCH_M
                 || wander_s > 0.0
                 || sweep.is_some()))
-        .then(|| {
-            wheeled::fit(
-                r,
-                &f.curve,
-                c,
-                opts.site.loss_factor(),
-                &spans(&points),
-            )
-        })
+        .then(|| wheeled::fit(r, &f.curve, c, opts.site.loss_factor(), &spans(&points)))
         .flatten()
         .filter(|q| {
             q.curve.speed_m_s >= MIN_SPEED.max(5.0 * q.sigma[2])

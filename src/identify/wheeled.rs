@@ -143,7 +143,15 @@ fn to_curve(p: &[f64]) -> Curve {
 /// The first axle's baseband signal of `bb` at `t − delay` for `cv`,
 /// relative to the closest approach's amplitude; zero where negligible.
 #[inline]
-fn axle(bb: &Baseband, cv: &Curve, c: f64, gamma: f64, t: f64, delay: f64, ln_a0: f64) -> Complex64 {
+fn axle(
+    bb: &Baseband,
+    cv: &Curve,
+    c: f64,
+    gamma: f64,
+    t: f64,
+    delay: f64,
+    ln_a0: f64,
+) -> Complex64 {
     let w = TAU * bb.order as f64 * cv.f0_hz;
     let (tau, _, rho, beta) = cv.geometry(t - delay, c);
     let loss = -gamma * w * rho / (beta * c) - ln_a0;
@@ -151,7 +159,10 @@ fn axle(bb: &Baseband, cv: &Curve, c: f64, gamma: f64, t: f64, delay: f64, ln_a0
     if !amp.is_finite() || amp < NEGLIGIBLE {
         return Complex64::new(0.0, 0.0);
     }
-    Complex64::from_polar(amp, w * (tau - cv.tau0_s) - TAU * bb.fc_hz * (t - bb.start_s))
+    Complex64::from_polar(
+        amp,
+        w * (tau - cv.tau0_s) - TAU * bb.fc_hz * (t - bb.start_s),
+    )
 }
 
 fn ln_a0(bb: &Baseband, cv: &Curve, c: f64, gamma: f64) -> f64 {
@@ -161,6 +172,7 @@ fn ln_a0(bb: &Baseband, cv: &Curve, c: f64, gamma: f64) -> f64 {
 
 /// Solve the small Hermitian system G g = b (Gaussian elimination with
 /// partial pivoting, a ridge of 1e-12 of the trace); None if singular.
+#[allow(clippy::needless_range_loop)]
 fn solve_complex(mut a: Vec<Vec<Complex64>>, mut b: Vec<Complex64>) -> Option<Vec<Complex64>> {
     let n = b.len();
     let ridge = 1e-12 * (0..n).map(|i| a[i][i].re).sum::<f64>();
@@ -226,6 +238,9 @@ fn axle_d(
     Some((Complex64::from_polar(amp, phase), dphi))
 }
 
+/// One axle's sample and its phase derivatives ([`axle_d`]).
+type Column = (Complex64, [f64; 5]);
+
 /// S, Re JᴴJ and Re Jᴴr of the projected residual.
 struct Eval {
     residual: f64,
@@ -253,6 +268,7 @@ impl GaussNewton for Eval {
 /// orthogonal to U, Jᴴ_k r = −v_kᴴ r and Re Jᴴ_k J_l = Re(v_kᴴ v_l −
 /// (Uᴴ v_k)ᴴ G⁻¹ (Uᴴ v_l)). The phase derivatives are in closed form,
 /// the amplitude law's neglected (as [`super::coherent`]'s).
+#[allow(clippy::needless_range_loop)]
 fn evaluate(bands: &[Baseband], p: &[f64], c: f64, gamma: f64, stride: usize) -> Eval {
     let cv = to_curve(p);
     let np = p.len();
@@ -269,7 +285,7 @@ fn evaluate(bands: &[Baseband], p: &[f64], c: f64, gamma: f64, stride: usize) ->
         let a0 = ln_a0(bb, &cv, c, gamma);
         let idx: Vec<usize> = (bb.lo..bb.hi).step_by(stride).collect();
         // Columns and phase derivatives, sample by sample.
-        let cols: Vec<Vec<Option<(Complex64, [f64; 5])>>> = idx
+        let cols: Vec<Vec<Option<Column>>> = idx
             .iter()
             .map(|&j| {
                 let t = bb.start_s + j as f64 * bb.dt_s;
@@ -312,7 +328,9 @@ fn evaluate(bands: &[Baseband], p: &[f64], c: f64, gamma: f64, stride: usize) ->
             let mut fit = zero;
             v.iter_mut().for_each(|x| *x = zero);
             for n in 0..na {
-                let Some((un, dphi)) = cols[s][n] else { continue };
+                let Some((un, dphi)) = cols[s][n] else {
+                    continue;
+                };
                 let gu = gains[n] * un;
                 fit += gu;
                 let igu = Complex64::new(0.0, 1.0) * gu;
@@ -438,7 +456,9 @@ impl Tab {
         for (i, z) in t.u.iter().enumerate() {
             acc[i + 1] = acc[i] + z.norm_sqr();
         }
-        t.energy = (0..=(2 * k) as usize).map(|m| acc[m + n] - acc[m]).collect();
+        t.energy = (0..=(2 * k) as usize)
+            .map(|m| acc[m + n] - acc[m])
+            .collect();
         t
     }
 
@@ -478,10 +498,14 @@ impl Tab {
 /// band's grid) that most raises the projected energy Σ_m bᴴG⁻¹b with
 /// the others held, then every earlier one re-placed once. Each N's
 /// delays and its residual Σ‖y‖² − energy.
+#[allow(clippy::needless_range_loop)]
 fn greedy(bands: &[Baseband], cv: &Curve, c: f64, gamma: f64) -> Vec<(Vec<f64>, f64)> {
     let v = cv.speed_m_s.max(0.1);
     let span = SPAN_M / v + SLACK_S;
-    let tabs: Vec<Tab> = bands.iter().map(|b| Tab::new(b, cv, c, gamma, span)).collect();
+    let tabs: Vec<Tab> = bands
+        .iter()
+        .map(|b| Tab::new(b, cv, c, gamma, span))
+        .collect();
     let total: f64 = bands
         .iter()
         .map(|b| b.y[b.lo..b.hi].iter().map(|y| y.norm_sqr()).sum::<f64>())
@@ -503,9 +527,15 @@ fn greedy(bands: &[Baseband], cv: &Curve, c: f64, gamma: f64) -> Vec<(Vec<f64>, 
                 let mut g = vec![vec![Complex64::new(0.0, 0.0); n + 1]; n + 1];
                 let mut b = vec![Complex64::new(0.0, 0.0); n + 1];
                 for a in 0..n {
-                    b[a] = t.index(others[a]).map_or(Complex64::new(0.0, 0.0), |m| t.corr[m]);
+                    b[a] = t
+                        .index(others[a])
+                        .map_or(Complex64::new(0.0, 0.0), |m| t.corr[m]);
                     for q in a..n {
-                        g[a][q] = wins[a].iter().zip(&wins[q]).map(|(x, y)| x.conj() * y).sum();
+                        g[a][q] = wins[a]
+                            .iter()
+                            .zip(&wins[q])
+                            .map(|(x, y)| x.conj() * y)
+                            .sum();
                         g[q][a] = g[a][q].conj();
                     }
                 }
@@ -537,7 +567,11 @@ fn greedy(bands: &[Baseband], cv: &Curve, c: f64, gamma: f64) -> Vec<(Vec<f64>, 
                         return None;
                     }
                     let x = solve_complex(g, b.clone())?;
-                    e += b.iter().zip(&x).map(|(b, x)| (b.conj() * x).re).sum::<f64>();
+                    e += b
+                        .iter()
+                        .zip(&x)
+                        .map(|(b, x)| (b.conj() * x).re)
+                        .sum::<f64>();
                 }
                 Some((d, e))
             })
@@ -554,15 +588,20 @@ fn greedy(bands: &[Baseband], cv: &Curve, c: f64, gamma: f64) -> Vec<(Vec<f64>, 
                 for a in 0..n {
                     b[a] = t.corr[t.index(set[a]).unwrap_or(0)];
                     for q in a..n {
-                        g[a][q] = wins[a].iter().zip(&wins[q]).map(|(x, y)| x.conj() * y).sum();
+                        g[a][q] = wins[a]
+                            .iter()
+                            .zip(&wins[q])
+                            .map(|(x, y)| x.conj() * y)
+                            .sum();
                         g[q][a] = g[a][q].conj();
                     }
                 }
                 if n == 0 || g.iter().enumerate().any(|(i, r)| r[i].re <= 0.0) {
                     return 0.0;
                 }
-                solve_complex(g, b.clone())
-                    .map_or(0.0, |x| b.iter().zip(&x).map(|(b, x)| (b.conj() * x).re).sum())
+                solve_complex(g, b.clone()).map_or(0.0, |x| {
+                    b.iter().zip(&x).map(|(b, x)| (b.conj() * x).re).sum()
+                })
             })
             .sum()
     };
@@ -677,7 +716,11 @@ pub fn fit(
             });
             let best = Some((
                 p,
-                bic_n(e.residual, e.samples * RUNG_STRIDE, params(delays.len(), nb)),
+                bic_n(
+                    e.residual,
+                    e.samples * RUNG_STRIDE,
+                    params(delays.len(), nb),
+                ),
                 e.samples,
             ));
             if debug() {
@@ -711,8 +754,11 @@ pub fn fit(
         .min_by(|a, b| {
             let na = a.0.len() - 3;
             let nb_ = b.0.len() - 3;
-            bic(a.1.residual, a.1.samples, params(na, nb))
-                .total_cmp(&bic(b.1.residual, b.1.samples, params(nb_, nb)))
+            bic(a.1.residual, a.1.samples, params(na, nb)).total_cmp(&bic(
+                b.1.residual,
+                b.1.samples,
+                params(nb_, nb),
+            ))
         })?;
     if debug() {
         eprintln!(
@@ -780,7 +826,11 @@ mod tests {
             samples: (0..n)
                 .map(|j| {
                     let t = j as f64 / fs;
-                    delays.iter().zip(gains).map(|(d, g)| first(t - d, *g)).sum()
+                    delays
+                        .iter()
+                        .zip(gains)
+                        .map(|(d, g)| first(t - d, *g))
+                        .sum()
                 })
                 .collect(),
         }

@@ -1123,3 +1123,47 @@ fn layout_fit_recovers_an_uneven_three_axle_vehicle() {
         assert!(fitted[k] < track[k], "{fitted:?} against {track:?}");
     }
 }
+
+/// Step 4f on a noise-free `signal::pass_by` record of the 6x6 test truck
+/// (not in the library; axles 0, 3.3, 4.75 m, tread pitch 45 mm) at
+/// 9 m/s and 12 m on sand, sampled at 1200 Hz (six times its 200 Hz tread
+/// line) over ±40 m: the record the wheeled fit's model describes
+/// (`pass_by` adds the first axle's copies delayed by E_1n/V, each axle
+/// with its own suspension's response). The default path (steps 4-4c)
+/// is not within the bars on it; the burst fit gives V within
+/// 0.2% and d within 0.5% (measured below in the doc, docs/identify.md
+/// step 4f) and the truck's three axles.
+#[test]
+fn wheeled_fit_recovers_a_noise_free_truck_pass() {
+    let (v, _) = load_vehicle(&vehicle_path("truck6x6.toml")).unwrap();
+    let (g, _) = load_ground("sand").unwrap();
+    let (speed, offset) = (9.0, 12.0);
+    let v = v.with_speed(speed).unwrap();
+    let sc = Scenario::new(v, g.site.clone(), offset)
+        .unwrap()
+        .with_rayleigh_speed(RayleighSpeed::Exact);
+    let record = signal::pass_by(&sc, &PassBy::new(offset, -40.0, 40.0).unwrap(), 1200.0).unwrap();
+    let run = |wheeled: bool| {
+        let opts = Options {
+            wheeled,
+            ..options()
+        };
+        let id = identify(&record, &opts).unwrap();
+        let p = id.pass_by.expect("a pass-by");
+        let rel = |x: f64, y: f64| (x / y - 1.0).abs();
+        (
+            [rel(p.speed_m_s.value, speed), rel(p.offset_m.value, offset)],
+            p.closest_approach_s.method,
+        )
+    };
+    let ((track, _), (fitted, method)) = (run(false), run(true));
+    println!("default |error| V d: {track:?}; wheeled fit: {fitted:?}; {method}");
+    assert!(fitted[0] < 2e-3 && fitted[1] < 5e-3, "{fitted:?} {method}");
+    assert!(
+        method.contains("bursts") && method.contains("3 axles"),
+        "{method}"
+    );
+    for k in 0..2 {
+        assert!(fitted[k] < track[k], "{fitted:?} against {track:?}");
+    }
+}
