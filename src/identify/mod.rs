@@ -47,7 +47,11 @@
 //!    `classify::TRACKED_PITCH_M`) the pass-by is refitted to the record's
 //!    harmonics with the axle layout as unknowns: N delayed copies of the
 //!    first axle's signal, one complex gain per harmonic, started from
-//!    step 4d's refinement and from the track's fit.
+//!    step 4d's refinement and from the track's fit. Before it, for a
+//!    wheeled pass-by (step 4f, [`wheeled`], `Options::wheeled`, off by
+//!    default), every axle's burst gets its own complex gain per harmonic
+//!    (no sub-period alias of the delays), V on a ladder along the valley
+//!    of equal slope.
 //! 5. **Class** ([`classify`]): each library vehicle at the estimated speed
 //!    (stationary: at V = f_tr a of its own pitch), its line spectrum
 //!    ([`crate::signal::SteadyState`]) against the observed line
