@@ -41,8 +41,10 @@
 //! 413): the gains are the least-squares solution for given θ = (τ₀, f₀,
 //! V, d, D_2 … D_N), and the projected residual S(θ) = Σ_m ‖y_m − U_m g_m‖²
 //! is minimised by Levenberg-Marquardt (`doppler::descend_equilibrated`),
-//! its Jacobian the projected residual's forward differences (the full
-//! Golub-Pereyra derivative, no Kaufman approximation). The start is the
+//! its Jacobian Kaufman's (BIT 15 (1975) 49) in closed form, the phase
+//! derivatives as [`super::axlefit`]'s (the first version's forward
+//! differences of the projected residual gave the same campaign counts,
+//! 2.6 times slower). The start is the
 //! track's curve (steps 4-4c), whose slope is right and whose V and d are
 //! not: V is laid on a ladder along the valley of equal slope (d ∝ V²,
 //! [`LADDER_RATIO`] from [`V_LOW`] to 0.15 c_R); at each rung the axles
