@@ -248,16 +248,19 @@ fn descend(bands: &[Baseband], p: Vec<f64>, c: f64, gamma: f64, steps: usize) ->
     descend_equilibrated(p, c, steps, |q| evaluate(bands, q, c, gamma))
 }
 
-/// One band's tables for the layout search: c(D), R(D) and E(D) =
-/// Σ_j |ũ(t_j − D)|² at D = k h.
+/// One band's tables for the layout search: c(D), the Gram table G and
+/// E(D) = Σ_j |ũ(t_j − D)|² at D = k h.
 struct Tables {
     fc: f64,
     h: f64,
     /// c(k h), k = −kc … kc.
     corr: Vec<Complex64>,
     kc: usize,
-    /// R(k h), k = −2 kc … 2 kc.
-    auto: Vec<Complex64>,
+    /// G(D_b, x) = Σ_j ũ*(t_j − D_b − x) ũ(t_j − D_b) over the fitted
+    /// window, D_b = k_b h (k_b = −kc … kc, the rows) and x = k h
+    /// (k = −2 kc … 2 kc, 4 kc + 1 a row): the exact Gram term of two
+    /// axles, window edges included.
+    gram: Vec<Complex64>,
     /// E(k h), k = −kc … kc.
     energy: Vec<f64>,
 }
@@ -309,18 +312,67 @@ impl Tables {
             .into_par_iter()
             .map(|k| (bb.lo..bb.hi).map(|j| at(j, k).norm_sqr()).sum())
             .collect();
-        let auto: Vec<Complex64> = (-(2 * kc as isize)..=2 * kc as isize)
+        // G(k_b, x) for each x by a sliding sum over k_b (same parity:
+        // k_b + 2 moves the window by one sample; the two parities each
+        // started by a full sum). Fine indices outside the grid count zero
+        // (only |k_b + x| > 2 kc, which the search never asks for).
+        let get = |i: isize| {
+            if i >= 0 && (i as usize) < nf {
+                fine[i as usize]
+            } else {
+                Complex64::new(0.0, 0.0)
+            }
+        };
+        let (kci, nji) = (kc as isize, nj as isize);
+        let rows = 2 * kc + 1;
+        let cols: Vec<Vec<Complex64>> = (-2 * kci..=2 * kci)
             .into_par_iter()
-            .map(|k| (bb.lo..bb.hi).map(|j| at(j, k).conj() * at(j, 0)).sum())
+            .map(|x| {
+                let mut col = vec![Complex64::new(0.0, 0.0); rows];
+                for start in [-kci, -kci + 1] {
+                    // p = 2 kc − k_b: the window's first fine index.
+                    let mut p = 2 * kci - start;
+                    let mut acc: Complex64 =
+                        (0..nji).map(|m| get(p - x + 2 * m).conj() * get(p + 2 * m)).sum();
+                    let mut kb = start;
+                    while kb <= kci {
+                        col[(kb + kci) as usize] = acc;
+                        let end = p + 2 * (nji - 1);
+                        acc += get(p - 2 - x).conj() * get(p - 2) - get(end - x).conj() * get(end);
+                        p -= 2;
+                        kb += 2;
+                    }
+                }
+                col
+            })
             .collect();
+        let width = 4 * kc + 1;
+        let mut gram = vec![Complex64::new(0.0, 0.0); rows * width];
+        for (xi, col) in cols.iter().enumerate() {
+            for (r, g) in col.iter().enumerate() {
+                gram[r * width + xi] = *g;
+            }
+        }
         Tables {
             fc: bb.fc_hz,
             h,
             corr,
             kc,
-            auto,
+            gram,
             energy,
         }
+    }
+
+    /// G(D_b, x) (without the carrier's e^{2πi f_c x}): bicubic in the
+    /// row (D_b) and the lag (x).
+    fn gram(&self, db: f64, x: f64) -> Complex64 {
+        let width = 4 * self.kc + 1;
+        let (r, c) = (db / self.h + self.kc as f64, x / self.h + 2.0 * self.kc as f64);
+        let rows = 2 * self.kc + 1;
+        let i = (r.floor() as isize).clamp(1, rows as isize - 3) as usize;
+        let row = |k: usize| cubic(&self.gram[k * width..(k + 1) * width], c);
+        let v = [row(i - 1), row(i), row(i + 1), row(i + 2)];
+        cubic(&v, r - i as f64 + 1.0)
     }
 
     fn corr(&self, d: f64) -> Complex64 {
@@ -334,9 +386,7 @@ impl Tables {
 
     fn pair(&self, da: f64, db: f64) -> f64 {
         let x = da - db;
-        (cubic(&self.auto, x / self.h + 2.0 * self.kc as f64)
-            * Complex64::from_polar(1.0, TAU * self.fc * x))
-        .re
+        (self.gram(db, x) * Complex64::from_polar(1.0, TAU * self.fc * x)).re
     }
 }
 
@@ -402,8 +452,7 @@ fn best_delay(
                 let b = b + cubic(&t.corr, d / t.h + t.kc as f64) * e;
                 let mut a = a + t.energy(d);
                 for (&o, r) in others.iter().zip(rot) {
-                    let x = (d - o) / t.h + 2.0 * t.kc as f64;
-                    a += 2.0 * (cubic(&t.auto, x) * e * r).re;
+                    a += 2.0 * (t.gram(o, d - o) * e * r).re;
                 }
                 if a > 0.0 {
                     b.norm_sqr() / a
@@ -497,6 +546,54 @@ fn rescan(tables: &[Tables], delays: &mut [f64], cv: &Curve, f_top: f64, from: u
             delays[i] = d;
         }
     }
+}
+
+/// The evenly spaced layout (N = 2 … [`MAX_AXLES`] axles, N − 1 equal
+/// gaps) of least search BIC about the fit `p`: its front and rear axles
+/// at the fitted front and rear, each also moved by ±1/f₀ (the alias that
+/// keeps every harmonic's phase), S from the search's tables about `p`'s
+/// curve. Delays about `p`'s τ₀, front first.
+fn even_start(
+    bands: &[Baseband],
+    p: &[f64],
+    c: f64,
+    gamma: f64,
+    total: f64,
+    samples: usize,
+) -> Option<Vec<f64>> {
+    let cv = params_curve(p);
+    let dmax = SPAN_M / cv.speed_m_s.max(0.1);
+    let gap = MIN_GAP_M / cv.speed_m_s.max(0.1);
+    let tables: Vec<Tables> = bands
+        .iter()
+        .map(|b| Tables::new(b, &cv, c, gamma, dmax))
+        .collect();
+    let fitted = std::iter::once(0.0).chain(p[4..].iter().copied());
+    let front = fitted.clone().fold(f64::INFINITY, f64::min);
+    let rear = fitted.fold(f64::NEG_INFINITY, f64::max);
+    let per = 1.0 / cv.f0_hz;
+    let mut cands = vec![];
+    for n in 2..=MAX_AXLES {
+        for df in [-per, 0.0, per] {
+            for dr in [-per, 0.0, per] {
+                let (a, b) = (front + df, rear + dr);
+                let g = (b - a) / (n - 1) as f64;
+                if g < gap || a < -dmax || b > dmax {
+                    continue;
+                }
+                cands.push((0..n).map(|i| a + i as f64 * g).collect::<Vec<f64>>());
+            }
+        }
+    }
+    cands
+        .into_par_iter()
+        .map(|d| {
+            let k = 4 + d.len() - 1 + 2 * bands.len();
+            let score = bic(total - projected(&tables, &d), samples, 1, k);
+            (d, score)
+        })
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|x| x.0)
 }
 
 /// BIC of a residual `s` of `samples` complex samples taken every
@@ -635,6 +732,30 @@ pub fn fit(
         })
         .min_by(|a, b| a.2.total_cmp(&b.2))?;
     let clock = std::time::Instant::now();
+    // Evenly spaced road wheels as further starts (the fitted front and
+    // rear axles, each ± one alias, N − 1 equal gaps between): kept when
+    // the refined fit's BIC is lower.
+    if let Some(delays) = even_start(&bands, &p, c, gamma, total, samples) {
+        let q = rereferenced(&p[..4], &delays);
+        let (q, next) = descend(&bands, q, c, gamma, STEPS);
+        let k = |p: &[f64]| p.len() + 2 * bands.len();
+        let (old, new) = (
+            bic(last.residual, last.samples, STRIDE, k(&p)),
+            bic(next.residual, next.samples, STRIDE, k(&q)),
+        );
+        if debug() {
+            eprintln!(
+                "even: S {:.3e} -> {:.3e}, BIC {old:.1} -> {new:.1}, {} axles {:?}",
+                last.residual / strided_total,
+                next.residual / strided_total,
+                q.len() - 3,
+                clock.elapsed()
+            );
+        }
+        if new < old {
+            (p, last) = (q, next);
+        }
+    }
     // Alias hops of one axle by ±1/f₀ (the reference's: τ₀ moved
     // and every other delay the other way), each followed by a few
     // steps; the best kept when it lowers S, then refined.

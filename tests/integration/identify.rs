@@ -482,8 +482,13 @@ fn campaign_report() {
     let name = std::env::var("CAMPAIGN_VEHICLE").unwrap();
     let trials: u64 = std::env::var("CAMPAIGN_TRIALS").unwrap().parse().unwrap();
     let opts = options();
+    // CAMPAIGN_ONLY=k: that trial alone (with AXLEFIT_DEBUG, its stages).
+    let only: Option<u64> = std::env::var("CAMPAIGN_ONLY").ok().map(|s| s.parse().unwrap());
     let mut met = [0; 4];
     for k in 0..trials {
+        if only.is_some_and(|o| o != k) {
+            continue;
+        }
         let mut rng = ChaCha8Rng::seed_from_u64(15_000 + k);
         let speed: f64 = rng.gen_range(2.0..15.0);
         let offset: f64 = rng.gen_range(5.0..50.0);
