@@ -24,12 +24,15 @@
 //! closed form, ∂/∂D_n of axle n's phase = −ω_m/β_n). The layout is
 //! started by a greedy search on S over the delays, with (τ₀, f₀, V, d)
 //! held at the start: the cross-correlation c(D) = Σ_j ũ*(t_j − D) y_j and
-//! the autocorrelation R(D) = Σ_j ũ*(t_j − D) ũ(t_j) of each band are
-//! tabulated at half the baseband's step (cubic interpolation between),
-//! so that S of any layout is Σ_m ‖y‖² − |Σ_n e^{2πi f_c D_n} c(D_n)|² /
-//! (Σ_a E(D_a) + 2 Re Σ_{a<b} e^{2πi f_c (D_a − D_b)} R(D_a − D_b)) (R
-//! taken as a function of the difference: the windows' edges are
-//! neglected in the search only). Axles are added one at a time at the
+//! the Gram term G(D_b, x) = Σ_j ũ*(t_j − D_b − x) ũ(t_j − D_b) of each
+//! band over its fitted window are tabulated at half the baseband's step
+//! (cubic interpolation between; G by sliding sums, bicubic), so that S of
+//! any layout is Σ_m ‖y‖² − |Σ_n e^{2πi f_c D_n} c(D_n)|² /
+//! (Σ_a E(D_a) + 2 Re Σ_{a<b} e^{2πi f_c (D_a − D_b)} G(D_b, D_a − D_b)),
+//! the exact S but for the interpolation. (G was first taken as a function
+//! of the difference alone, R(D_a − D_b), neglecting where the window cuts
+//! each copy: on short windows that made the Gram matrix indefinite, S
+//! negative, and BIC chose N = 8 on it.) Axles are added one at a time at the
 //! delay of least S within ±[`SPAN_M`]/V of the start's τ₀ (the first
 //! one too: the segment-gain fit's τ₀ is the vehicle's middle, not an
 //! axle), each addition followed by one rescan of every axle's delay with
@@ -38,7 +41,12 @@
 //! four, N − 1 delays, two per gain) is refined by Levenberg-Marquardt on
 //! the exact S (every second baseband sample), then the delays are
 //! rescanned about the refined curve and refined again while S falls
-//! (twice at most). The start of least BIC is kept, and on it single axles
+//! (twice at most). The start of least BIC is kept. Evenly spaced layouts
+//! (N = 2 … 8 axles between the fitted front and rear axles, each also
+//! moved by ±1/f₀) are scored by the search's S about the kept curve, the
+//! one of least BIC refined, and kept when its BIC after refinement is
+//! lower (tracked vehicles' road wheels are often evenly spaced, and the
+//! greedy search places single axles at aliases). On it single axles
 //! are hopped by ±1/f₀ (the alias that keeps every harmonic's phase at
 //! f₀), each hop followed by a few steps, while that lowers S (three times at most).
 //! The σ are the curvature's, q (σ²/2)(Re JᴴJ)^{−1} with σ² from the
@@ -73,6 +81,12 @@ const STRIDE: usize = 2;
 /// The delays' scan step, periods of the highest harmonic (refined
 /// eightfold about the best).
 const SCAN_STEP: f64 = 0.1;
+
+/// The Gram table's largest size, entries (16 MB a band): kc ≤ 353
+/// table steps each side. Larger spans (a start's V far too small, or a
+/// wide band) take the shift-invariant form, one row (a campaign record
+/// asked for 24 GB without this bound).
+const GRAM_ENTRIES: usize = 1 << 20;
 
 /// Levenberg-Marquardt steps at most.
 const STEPS: usize = 20;
@@ -259,8 +273,11 @@ struct Tables {
     /// G(D_b, x) = Σ_j ũ*(t_j − D_b − x) ũ(t_j − D_b) over the fitted
     /// window, D_b = k_b h (k_b = −kc … kc, the rows) and x = k h
     /// (k = −2 kc … 2 kc, 4 kc + 1 a row): the exact Gram term of two
-    /// axles, window edges included.
+    /// axles, window edges included. One row (D_b = 0 only) when the
+    /// table would exceed [`GRAM_ENTRIES`].
     gram: Vec<Complex64>,
+    /// Rows of `gram`: 2 kc + 1, or 1.
+    rows: usize,
     /// E(k h), k = −kc … kc.
     energy: Vec<f64>,
 }
@@ -324,11 +341,25 @@ impl Tables {
             }
         };
         let (kci, nji) = (kc as isize, nj as isize);
-        let rows = 2 * kc + 1;
+        // The exact table's rows when it stays within GRAM_ENTRIES; else
+        // the one row D_b = 0 (the shift-invariant R(D_a − D_b)).
+        let rows = if (2 * kc + 1) * (4 * kc + 1) <= GRAM_ENTRIES {
+            2 * kc + 1
+        } else {
+            1
+        };
+        if rows == 1 && debug() {
+            eprintln!("gram: kc {kc}, one row");
+        }
         let cols: Vec<Vec<Complex64>> = (-2 * kci..=2 * kci)
             .into_par_iter()
             .map(|x| {
                 let mut col = vec![Complex64::new(0.0, 0.0); rows];
+                if rows == 1 {
+                    let p = 2 * kci;
+                    col[0] = (0..nji).map(|m| get(p - x + 2 * m).conj() * get(p + 2 * m)).sum();
+                    return col;
+                }
                 for start in [-kci, -kci + 1] {
                     // p = 2 kc − k_b: the window's first fine index.
                     let mut p = 2 * kci - start;
@@ -358,6 +389,7 @@ impl Tables {
             h,
             corr,
             kc,
+            rows,
             gram,
             energy,
         }
@@ -368,7 +400,10 @@ impl Tables {
     fn gram(&self, db: f64, x: f64) -> Complex64 {
         let width = 4 * self.kc + 1;
         let (r, c) = (db / self.h + self.kc as f64, x / self.h + 2.0 * self.kc as f64);
-        let rows = 2 * self.kc + 1;
+        let rows = self.rows;
+        if rows == 1 {
+            return cubic(&self.gram[..width], c);
+        }
         let i = (r.floor() as isize).clamp(1, rows as isize - 3) as usize;
         let row = |k: usize| cubic(&self.gram[k * width..(k + 1) * width], c);
         let v = [row(i - 1), row(i), row(i + 1), row(i + 2)];
@@ -909,5 +944,105 @@ mod tests {
         assert!(rel(q.curve.f0_hz, 40.0) < 1e-9, "{q:?}");
         assert!((q.curve.tau0_s - truth.tau0_s).abs() < 1e-7, "{q:?}");
         assert!(q.residual < 1e-10, "{q:?}");
+    }
+
+    /// The search's S of a layout against the exact S of [`evaluate`]
+    /// (the fit's own objective, the oracle) on a window cut where the
+    /// signal is strong (±2 s about the closest approach of the record of
+    /// `three_uneven_axles_closed_form`): the Gram term of two axles over
+    /// the window is tabulated exactly (edges included), so the two agree
+    /// but for the interpolation and the fit's every-second sample. The
+    /// shift-invariant R(D_a − D_b) the search used before gave negative
+    /// S on the campaign's records (down to −5.7 of ‖y‖², leopard1 seed
+    /// 15011), because it ignored that the window cuts each copy at
+    /// another place. Measured here: largest |ΔS|/‖y‖² 3.1e-4 over the
+    /// layouts below (the fit's every-second sample and the interpolation),
+    /// the shift-invariant form's 3.0e-3; the Gram table at its grid points
+    /// equals the direct sum within 1e-9 of the window's energy.
+    #[test]
+    fn search_s_is_the_exact_s_on_a_cut_window() {
+        let (c, gamma) = (137.0, 0.05);
+        let truth = Curve {
+            tau0_s: 150.0 / 8.0,
+            f0_hz: 40.0,
+            speed_m_s: 8.0,
+            offset_m: 12.0,
+        };
+        let r = axles(&truth, c, gamma, &[0.0, 0.9 / 8.0, 2.3 / 8.0]);
+        let (t0, t1) = (truth.tau0_s - 2.0, truth.tau0_s + 2.0);
+        let bands = basebands(&r, &truth, c, &[(1, t0, t1), (2, t0, t1)]);
+        assert_eq!(bands.len(), 2);
+        let dmax = SPAN_M / truth.speed_m_s;
+        let tables: Vec<Tables> = bands
+            .iter()
+            .map(|b| Tables::new(b, &truth, c, gamma, dmax))
+            .collect();
+        // The Gram table at grid points against the direct sum.
+        for (bb, t) in bands.iter().zip(&tables) {
+            let a0 = ln_a0(bb, &truth, c, gamma);
+            let u = |x: f64| {
+                first_axle(bb, &truth, c, gamma, x, x, a0).map_or(Complex64::new(0.0, 0.0), |v| v.0)
+            };
+            let energy: f64 = (bb.lo..bb.hi)
+                .map(|j| u(bb.start_s + j as f64 * bb.dt_s).norm_sqr())
+                .sum();
+            for (kb, k) in [(0i32, 7i32), (-20, 31), (15, -40), (3, 0), (-9, -2)] {
+                let (db, x) = (kb as f64 * t.h, k as f64 * t.h);
+                let direct: Complex64 = (bb.lo..bb.hi)
+                    .map(|j| {
+                        let tj = bb.start_s + j as f64 * bb.dt_s;
+                        u(tj - db - x).conj() * u(tj - db)
+                    })
+                    .sum();
+                let err = (t.gram(db, x) - direct).norm() / energy;
+                assert!(err < 1e-9, "G({db}, {x}) off by {err:e} of the energy");
+            }
+        }
+        let total: f64 = bands
+            .iter()
+            .map(|b| b.y[b.lo..b.hi].iter().map(|y| y.norm_sqr()).sum::<f64>())
+            .sum();
+        let strided: f64 = bands
+            .iter()
+            .map(|b| b.y[b.lo..b.hi].iter().step_by(STRIDE).map(|y| y.norm_sqr()).sum::<f64>())
+            .sum();
+        let (mut worst, mut worst_shifted): (f64, f64) = (0.0, 0.0);
+        for layout in [
+            vec![0.0, 0.1125, 0.2875],
+            vec![0.0, 0.1, 0.3, 0.45],
+            vec![-0.4, 0.05, 0.5],
+            vec![-0.6, -0.2, 0.2, 0.6, 0.7],
+        ] {
+            let search = 1.0 - projected(&tables, &layout) / total;
+            let p = rereferenced(
+                &[truth.tau0_s, truth.f0_hz, truth.speed_m_s, truth.offset_m],
+                &layout,
+            );
+            let exact = evaluate(&bands, &p, c, gamma).residual / strided;
+            // The former search: the pair terms R(D_a − D_b) = G(0, ·).
+            let shifted: f64 = tables
+                .iter()
+                .map(|t| {
+                    let b: Complex64 = layout.iter().map(|&d| t.corr(d)).sum();
+                    let mut a: f64 = layout.iter().map(|&d| t.energy(d)).sum();
+                    for i in 0..layout.len() {
+                        for k in 0..i {
+                            let x = layout[i] - layout[k];
+                            a += 2.0 * (t.gram(0.0, x) * Complex64::from_polar(1.0, TAU * t.fc * x)).re;
+                        }
+                    }
+                    b.norm_sqr() / a
+                })
+                .sum();
+            let shifted = 1.0 - shifted / total;
+            println!("{layout:?}: search S {search:.6e}, exact {exact:.6e}, shift-invariant {shifted:.6e}");
+            worst_shifted = worst_shifted.max((shifted - exact).abs());
+            assert!(search >= 0.0, "{layout:?}: search S {search}");
+            worst = worst.max((search - exact).abs());
+        }
+        println!("worst {worst:e}, shift-invariant {worst_shifted:e}");
+        assert!(worst < 1e-3, "search and exact S differ by {worst:e}");
+        // Measured: 3.1e-4 against the shift-invariant form's 3.0e-3.
+        assert!(worst_shifted > 5.0 * worst, "{worst_shifted:e} against {worst:e}");
     }
 }

@@ -493,6 +493,9 @@ fn campaign_report() {
         let speed: f64 = rng.gen_range(2.0..15.0);
         let offset: f64 = rng.gen_range(5.0..50.0);
         let t = pass_by_trial(&name, speed, offset, k);
+        if only.is_some() {
+            println!("trial {k}: V {speed} d {offset}");
+        }
         let start = std::time::Instant::now();
         let id = identify(&t.record, &opts).unwrap();
         let c = criteria(&t, &id);
