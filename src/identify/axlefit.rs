@@ -45,7 +45,7 @@
 //! (N = 2 … 8 axles between the fitted front and rear axles, each also
 //! moved by ±1/f₀) are scored by the search's S about the kept curve, the
 //! one of least BIC refined, and kept when its BIC after refinement is
-//! lower (tracked vehicles' road wheels are often evenly spaced, and the
+//! lower by [`EVEN_MARGIN`] (tracked vehicles' road wheels are often evenly spaced, and the
 //! greedy search places single axles at aliases). On it single axles
 //! are hopped by ±1/f₀ (the alias that keeps every harmonic's phase at
 //! f₀), each hop followed by a few steps, while that lowers S (three times at most).
@@ -87,6 +87,12 @@ const SCAN_STEP: f64 = 0.1;
 /// wide band) take the shift-invariant form, one row (a campaign record
 /// asked for 24 GB without this bound).
 const GRAM_ENTRIES: usize = 1 << 20;
+
+/// The BIC by which the even start must beat the kept fit: 2, "positive"
+/// evidence on the scale of Kass & Raftery (JASA 90, 1995, 773). On the
+/// heavy test vehicle's seed 15008 (uneven wheels) an even start tied it
+/// (ΔBIC below 0.1) and moved V from −1.7% to −2.5%.
+const EVEN_MARGIN: f64 = 2.0;
 
 /// Levenberg-Marquardt steps at most.
 const STEPS: usize = 20;
@@ -357,14 +363,17 @@ impl Tables {
                 let mut col = vec![Complex64::new(0.0, 0.0); rows];
                 if rows == 1 {
                     let p = 2 * kci;
-                    col[0] = (0..nji).map(|m| get(p - x + 2 * m).conj() * get(p + 2 * m)).sum();
+                    col[0] = (0..nji)
+                        .map(|m| get(p - x + 2 * m).conj() * get(p + 2 * m))
+                        .sum();
                     return col;
                 }
                 for start in [-kci, -kci + 1] {
                     // p = 2 kc − k_b: the window's first fine index.
                     let mut p = 2 * kci - start;
-                    let mut acc: Complex64 =
-                        (0..nji).map(|m| get(p - x + 2 * m).conj() * get(p + 2 * m)).sum();
+                    let mut acc: Complex64 = (0..nji)
+                        .map(|m| get(p - x + 2 * m).conj() * get(p + 2 * m))
+                        .sum();
                     let mut kb = start;
                     while kb <= kci {
                         col[(kb + kci) as usize] = acc;
@@ -399,7 +408,10 @@ impl Tables {
     /// row (D_b) and the lag (x).
     fn gram(&self, db: f64, x: f64) -> Complex64 {
         let width = 4 * self.kc + 1;
-        let (r, c) = (db / self.h + self.kc as f64, x / self.h + 2.0 * self.kc as f64);
+        let (r, c) = (
+            db / self.h + self.kc as f64,
+            x / self.h + 2.0 * self.kc as f64,
+        );
         let rows = self.rows;
         if rows == 1 {
             return cubic(&self.gram[..width], c);
@@ -408,6 +420,33 @@ impl Tables {
         let row = |k: usize| cubic(&self.gram[k * width..(k + 1) * width], c);
         let v = [row(i - 1), row(i), row(i + 1), row(i + 2)];
         cubic(&v, r - i as f64 + 1.0)
+    }
+
+    /// The row of G at `db` (cubic across the rows), for a scan of x
+    /// with D_b held: `cubic(&row, x / h + 2 kc)` is `gram(db, x)`.
+    fn gram_row(&self, db: f64) -> Vec<Complex64> {
+        let width = 4 * self.kc + 1;
+        if self.rows == 1 {
+            return self.gram[..width].to_vec();
+        }
+        let r = db / self.h + self.kc as f64;
+        let i = (r.floor() as isize).clamp(1, self.rows as isize - 3) as usize;
+        let s = r - i as f64;
+        let s2 = s * s;
+        let s3 = s2 * s;
+        let w = [
+            -0.5 * s3 + s2 - 0.5 * s,
+            1.5 * s3 - 2.5 * s2 + 1.0,
+            -1.5 * s3 + 2.0 * s2 + 0.5 * s,
+            0.5 * s3 - 0.5 * s2,
+        ];
+        (0..width)
+            .map(|x| {
+                (0..4)
+                    .map(|k| self.gram[(i - 1 + k) * width + x] * w[k])
+                    .sum()
+            })
+            .collect()
     }
 
     fn corr(&self, d: f64) -> Complex64 {
@@ -458,7 +497,8 @@ fn best_delay(
 ) -> Option<(f64, f64)> {
     let n = (2.0 * dmax / step).ceil() as usize;
     // Per band: b and a of the others, and e^{−2πi f_c o} of each other o.
-    let base: Vec<(Complex64, f64, Vec<Complex64>)> = tables
+    type Base = (Complex64, f64, Vec<(Complex64, Vec<Complex64>)>);
+    let base: Vec<Base> = tables
         .iter()
         .map(|t| {
             let b: Complex64 = others.iter().map(|&d| t.corr(d)).sum();
@@ -470,7 +510,7 @@ fn best_delay(
             }
             let rot = others
                 .iter()
-                .map(|&o| Complex64::from_polar(1.0, -TAU * t.fc * o))
+                .map(|&o| (Complex64::from_polar(1.0, -TAU * t.fc * o), t.gram_row(o)))
                 .collect();
             (b, a, rot)
         })
@@ -486,8 +526,9 @@ fn best_delay(
                 let e = Complex64::from_polar(1.0, TAU * t.fc * d);
                 let b = b + cubic(&t.corr, d / t.h + t.kc as f64) * e;
                 let mut a = a + t.energy(d);
-                for (&o, r) in others.iter().zip(rot) {
-                    a += 2.0 * (t.gram(o, d - o) * e * r).re;
+                for (&o, (r, row)) in others.iter().zip(rot) {
+                    let x = (d - o) / t.h + 2.0 * t.kc as f64;
+                    a += 2.0 * (cubic(row, x) * e * r).re;
                 }
                 if a > 0.0 {
                     b.norm_sqr() / a
@@ -631,6 +672,20 @@ fn even_start(
         .map(|x| x.0)
 }
 
+/// Σ‖y‖² of the bands' fitted windows, every `stride`-th sample.
+fn window_energy(bands: &[Baseband], stride: usize) -> f64 {
+    bands
+        .iter()
+        .map(|b| {
+            b.y[b.lo..b.hi]
+                .iter()
+                .step_by(stride)
+                .map(|y| y.norm_sqr())
+                .sum::<f64>()
+        })
+        .sum()
+}
+
 /// BIC of a residual `s` of `samples` complex samples taken every
 /// `stride` of the baseband, `k` parameters: n = 2 samples stride/q
 /// independent real samples (the bands are oversampled q = [`OVERSAMPLE`]
@@ -659,16 +714,7 @@ pub fn fit(
         .map(|b| b.y[b.lo..b.hi].iter().map(|y| y.norm_sqr()).sum::<f64>())
         .sum();
     let samples: usize = bands.iter().map(|b| b.hi - b.lo).sum();
-    let strided_total: f64 = bands
-        .iter()
-        .map(|b| {
-            b.y[b.lo..b.hi]
-                .iter()
-                .step_by(STRIDE)
-                .map(|y| y.norm_sqr())
-                .sum::<f64>()
-        })
-        .sum();
+    let strided_total = window_energy(&bands, STRIDE);
     let f_top = bands.iter().map(|b| b.order).max()? as f64 * first.f0_hz;
     let jobs: Vec<(&Curve, bool)> = starts
         .iter()
@@ -787,7 +833,7 @@ pub fn fit(
                 clock.elapsed()
             );
         }
-        if new < old {
+        if new < old - EVEN_MARGIN {
             (p, last) = (q, next);
         }
     }
@@ -1002,10 +1048,7 @@ mod tests {
             .iter()
             .map(|b| b.y[b.lo..b.hi].iter().map(|y| y.norm_sqr()).sum::<f64>())
             .sum();
-        let strided: f64 = bands
-            .iter()
-            .map(|b| b.y[b.lo..b.hi].iter().step_by(STRIDE).map(|y| y.norm_sqr()).sum::<f64>())
-            .sum();
+        let strided = window_energy(&bands, STRIDE);
         let (mut worst, mut worst_shifted): (f64, f64) = (0.0, 0.0);
         for layout in [
             vec![0.0, 0.1125, 0.2875],
@@ -1028,7 +1071,8 @@ mod tests {
                     for i in 0..layout.len() {
                         for k in 0..i {
                             let x = layout[i] - layout[k];
-                            a += 2.0 * (t.gram(0.0, x) * Complex64::from_polar(1.0, TAU * t.fc * x)).re;
+                            a += 2.0
+                                * (t.gram(0.0, x) * Complex64::from_polar(1.0, TAU * t.fc * x)).re;
                         }
                     }
                     b.norm_sqr() / a
@@ -1043,6 +1087,9 @@ mod tests {
         println!("worst {worst:e}, shift-invariant {worst_shifted:e}");
         assert!(worst < 1e-3, "search and exact S differ by {worst:e}");
         // Measured: 3.1e-4 against the shift-invariant form's 3.0e-3.
-        assert!(worst_shifted > 5.0 * worst, "{worst_shifted:e} against {worst:e}");
+        assert!(
+            worst_shifted > 5.0 * worst,
+            "{worst_shifted:e} against {worst:e}"
+        );
     }
 }

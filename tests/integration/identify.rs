@@ -483,7 +483,9 @@ fn campaign_report() {
     let trials: u64 = std::env::var("CAMPAIGN_TRIALS").unwrap().parse().unwrap();
     let opts = options();
     // CAMPAIGN_ONLY=k: that trial alone (with AXLEFIT_DEBUG, its stages).
-    let only: Option<u64> = std::env::var("CAMPAIGN_ONLY").ok().map(|s| s.parse().unwrap());
+    let only: Option<u64> = std::env::var("CAMPAIGN_ONLY")
+        .ok()
+        .map(|s| s.parse().unwrap());
     let mut met = [0; 4];
     for k in 0..trials {
         if only.is_some_and(|o| o != k) {
