@@ -24,12 +24,15 @@
 //! closed form, ∂/∂D_n of axle n's phase = −ω_m/β_n). The layout is
 //! started by a greedy search on S over the delays, with (τ₀, f₀, V, d)
 //! held at the start: the cross-correlation c(D) = Σ_j ũ*(t_j − D) y_j and
-//! the autocorrelation R(D) = Σ_j ũ*(t_j − D) ũ(t_j) of each band are
-//! tabulated at half the baseband's step (cubic interpolation between),
-//! so that S of any layout is Σ_m ‖y‖² − |Σ_n e^{2πi f_c D_n} c(D_n)|² /
-//! (Σ_a E(D_a) + 2 Re Σ_{a<b} e^{2πi f_c (D_a − D_b)} R(D_a − D_b)) (R
-//! taken as a function of the difference: the windows' edges are
-//! neglected in the search only). Axles are added one at a time at the
+//! the Gram term G(D_b, x) = Σ_j ũ*(t_j − D_b − x) ũ(t_j − D_b) of each
+//! band over its fitted window are tabulated at half the baseband's step
+//! (cubic interpolation between; G by sliding sums, bicubic), so that S of
+//! any layout is Σ_m ‖y‖² − |Σ_n e^{2πi f_c D_n} c(D_n)|² /
+//! (Σ_a E(D_a) + 2 Re Σ_{a<b} e^{2πi f_c (D_a − D_b)} G(D_b, D_a − D_b)),
+//! the exact S but for the interpolation. (G was first taken as a function
+//! of the difference alone, R(D_a − D_b), neglecting where the window cuts
+//! each copy: on short windows that made the Gram matrix indefinite, S
+//! negative, and BIC chose N = 8 on it.) Axles are added one at a time at the
 //! delay of least S within ±[`SPAN_M`]/V of the start's τ₀ (the first
 //! one too: the segment-gain fit's τ₀ is the vehicle's middle, not an
 //! axle), each addition followed by one rescan of every axle's delay with
@@ -38,7 +41,12 @@
 //! four, N − 1 delays, two per gain) is refined by Levenberg-Marquardt on
 //! the exact S (every second baseband sample), then the delays are
 //! rescanned about the refined curve and refined again while S falls
-//! (twice at most). The start of least BIC is kept, and on it single axles
+//! (twice at most). The start of least BIC is kept. Evenly spaced layouts
+//! (N = 2 … 8 axles between the fitted front and rear axles, each also
+//! moved by ±1/f₀) are scored by the search's S about the kept curve, the
+//! one of least BIC refined, and kept when its BIC after refinement is
+//! lower by [`EVEN_MARGIN`] (tracked vehicles' road wheels are often evenly spaced, and the
+//! greedy search places single axles at aliases). On it single axles
 //! are hopped by ±1/f₀ (the alias that keeps every harmonic's phase at
 //! f₀), each hop followed by a few steps, while that lowers S (three times at most).
 //! The σ are the curvature's, q (σ²/2)(Re JᴴJ)^{−1} with σ² from the
@@ -73,6 +81,18 @@ const STRIDE: usize = 2;
 /// The delays' scan step, periods of the highest harmonic (refined
 /// eightfold about the best).
 const SCAN_STEP: f64 = 0.1;
+
+/// The Gram table's largest size, entries (16 MB a band): kc ≤ 353
+/// table steps each side. Larger spans (a start's V far too small, or a
+/// wide band) take the shift-invariant form, one row (a campaign record
+/// asked for 24 GB without this bound).
+const GRAM_ENTRIES: usize = 1 << 20;
+
+/// The BIC by which the even start must beat the kept fit: 2, "positive"
+/// evidence on the scale of Kass & Raftery (JASA 90, 1995, 773). On the
+/// heavy test vehicle's seed 15008 (uneven wheels) an even start tied it
+/// (ΔBIC below 0.1) and moved V from −1.7% to −2.5%.
+const EVEN_MARGIN: f64 = 2.0;
 
 /// Levenberg-Marquardt steps at most.
 const STEPS: usize = 20;
@@ -248,16 +268,22 @@ fn descend(bands: &[Baseband], p: Vec<f64>, c: f64, gamma: f64, steps: usize) ->
     descend_equilibrated(p, c, steps, |q| evaluate(bands, q, c, gamma))
 }
 
-/// One band's tables for the layout search: c(D), R(D) and E(D) =
-/// Σ_j |ũ(t_j − D)|² at D = k h.
+/// One band's tables for the layout search: c(D), the Gram table G and
+/// E(D) = Σ_j |ũ(t_j − D)|² at D = k h.
 struct Tables {
     fc: f64,
     h: f64,
     /// c(k h), k = −kc … kc.
     corr: Vec<Complex64>,
     kc: usize,
-    /// R(k h), k = −2 kc … 2 kc.
-    auto: Vec<Complex64>,
+    /// G(D_b, x) = Σ_j ũ*(t_j − D_b − x) ũ(t_j − D_b) over the fitted
+    /// window, D_b = k_b h (k_b = −kc … kc, the rows) and x = k h
+    /// (k = −2 kc … 2 kc, 4 kc + 1 a row): the exact Gram term of two
+    /// axles, window edges included. One row (D_b = 0 only) when the
+    /// table would exceed [`GRAM_ENTRIES`].
+    gram: Vec<Complex64>,
+    /// Rows of `gram`: 2 kc + 1, or 1.
+    rows: usize,
     /// E(k h), k = −kc … kc.
     energy: Vec<f64>,
 }
@@ -309,18 +335,118 @@ impl Tables {
             .into_par_iter()
             .map(|k| (bb.lo..bb.hi).map(|j| at(j, k).norm_sqr()).sum())
             .collect();
-        let auto: Vec<Complex64> = (-(2 * kc as isize)..=2 * kc as isize)
+        // G(k_b, x) for each x by a sliding sum over k_b (same parity:
+        // k_b + 2 moves the window by one sample; the two parities each
+        // started by a full sum). Fine indices outside the grid count zero
+        // (only |k_b + x| > 2 kc, which the search never asks for).
+        let get = |i: isize| {
+            if i >= 0 && (i as usize) < nf {
+                fine[i as usize]
+            } else {
+                Complex64::new(0.0, 0.0)
+            }
+        };
+        let (kci, nji) = (kc as isize, nj as isize);
+        // The exact table's rows when it stays within GRAM_ENTRIES; else
+        // the one row D_b = 0 (the shift-invariant R(D_a − D_b)).
+        let rows = if (2 * kc + 1) * (4 * kc + 1) <= GRAM_ENTRIES {
+            2 * kc + 1
+        } else {
+            1
+        };
+        if rows == 1 && debug() {
+            eprintln!("gram: kc {kc}, one row");
+        }
+        let cols: Vec<Vec<Complex64>> = (-2 * kci..=2 * kci)
             .into_par_iter()
-            .map(|k| (bb.lo..bb.hi).map(|j| at(j, k).conj() * at(j, 0)).sum())
+            .map(|x| {
+                let mut col = vec![Complex64::new(0.0, 0.0); rows];
+                if rows == 1 {
+                    let p = 2 * kci;
+                    col[0] = (0..nji)
+                        .map(|m| get(p - x + 2 * m).conj() * get(p + 2 * m))
+                        .sum();
+                    return col;
+                }
+                for start in [-kci, -kci + 1] {
+                    // p = 2 kc − k_b: the window's first fine index.
+                    let mut p = 2 * kci - start;
+                    let mut acc: Complex64 = (0..nji)
+                        .map(|m| get(p - x + 2 * m).conj() * get(p + 2 * m))
+                        .sum();
+                    let mut kb = start;
+                    while kb <= kci {
+                        col[(kb + kci) as usize] = acc;
+                        let end = p + 2 * (nji - 1);
+                        acc += get(p - 2 - x).conj() * get(p - 2) - get(end - x).conj() * get(end);
+                        p -= 2;
+                        kb += 2;
+                    }
+                }
+                col
+            })
             .collect();
+        let width = 4 * kc + 1;
+        let mut gram = vec![Complex64::new(0.0, 0.0); rows * width];
+        for (xi, col) in cols.iter().enumerate() {
+            for (r, g) in col.iter().enumerate() {
+                gram[r * width + xi] = *g;
+            }
+        }
         Tables {
             fc: bb.fc_hz,
             h,
             corr,
             kc,
-            auto,
+            rows,
+            gram,
             energy,
         }
+    }
+
+    /// G(D_b, x) (without the carrier's e^{2πi f_c x}): bicubic in the
+    /// row (D_b) and the lag (x).
+    fn gram(&self, db: f64, x: f64) -> Complex64 {
+        let width = 4 * self.kc + 1;
+        let (r, c) = (
+            db / self.h + self.kc as f64,
+            x / self.h + 2.0 * self.kc as f64,
+        );
+        let rows = self.rows;
+        if rows == 1 {
+            return cubic(&self.gram[..width], c);
+        }
+        let i = (r.floor() as isize).clamp(1, rows as isize - 3) as usize;
+        let row = |k: usize| cubic(&self.gram[k * width..(k + 1) * width], c);
+        let v = [row(i - 1), row(i), row(i + 1), row(i + 2)];
+        cubic(&v, r - i as f64 + 1.0)
+    }
+
+    /// The row of G at `db` (cubic across the rows), for a scan of x
+    /// with D_b held: `cubic(&row, x / h + 2 kc)` is `gram(db, x)`.
+    fn gram_row(&self, db: f64) -> Vec<Complex64> {
+        let width = 4 * self.kc + 1;
+        if self.rows == 1 {
+            return self.gram[..width].to_vec();
+        }
+        let r = db / self.h + self.kc as f64;
+        let i = (r.floor() as isize).clamp(1, self.rows as isize - 3) as usize;
+        let s = r - i as f64;
+        let s2 = s * s;
+        let s3 = s2 * s;
+        let w = [
+            -0.5 * s3 + s2 - 0.5 * s,
+            1.5 * s3 - 2.5 * s2 + 1.0,
+            -1.5 * s3 + 2.0 * s2 + 0.5 * s,
+            0.5 * s3 - 0.5 * s2,
+        ];
+        (0..width)
+            .map(|x| {
+                (0..4)
+                    .map(|k| self.gram[(i - 1 + k) * width + x] * w[k])
+                    .sum()
+            })
+            .collect()
     }
 
     fn corr(&self, d: f64) -> Complex64 {
@@ -334,9 +460,7 @@ impl Tables {
 
     fn pair(&self, da: f64, db: f64) -> f64 {
         let x = da - db;
-        (cubic(&self.auto, x / self.h + 2.0 * self.kc as f64)
-            * Complex64::from_polar(1.0, TAU * self.fc * x))
-        .re
+        (self.gram(db, x) * Complex64::from_polar(1.0, TAU * self.fc * x)).re
     }
 }
 
@@ -373,7 +497,8 @@ fn best_delay(
 ) -> Option<(f64, f64)> {
     let n = (2.0 * dmax / step).ceil() as usize;
     // Per band: b and a of the others, and e^{−2πi f_c o} of each other o.
-    let base: Vec<(Complex64, f64, Vec<Complex64>)> = tables
+    type Base = (Complex64, f64, Vec<(Complex64, Vec<Complex64>)>);
+    let base: Vec<Base> = tables
         .iter()
         .map(|t| {
             let b: Complex64 = others.iter().map(|&d| t.corr(d)).sum();
@@ -385,7 +510,7 @@ fn best_delay(
             }
             let rot = others
                 .iter()
-                .map(|&o| Complex64::from_polar(1.0, -TAU * t.fc * o))
+                .map(|&o| (Complex64::from_polar(1.0, -TAU * t.fc * o), t.gram_row(o)))
                 .collect();
             (b, a, rot)
         })
@@ -401,9 +526,9 @@ fn best_delay(
                 let e = Complex64::from_polar(1.0, TAU * t.fc * d);
                 let b = b + cubic(&t.corr, d / t.h + t.kc as f64) * e;
                 let mut a = a + t.energy(d);
-                for (&o, r) in others.iter().zip(rot) {
+                for (&o, (r, row)) in others.iter().zip(rot) {
                     let x = (d - o) / t.h + 2.0 * t.kc as f64;
-                    a += 2.0 * (cubic(&t.auto, x) * e * r).re;
+                    a += 2.0 * (cubic(row, x) * e * r).re;
                 }
                 if a > 0.0 {
                     b.norm_sqr() / a
@@ -499,6 +624,68 @@ fn rescan(tables: &[Tables], delays: &mut [f64], cv: &Curve, f_top: f64, from: u
     }
 }
 
+/// The evenly spaced layout (N = 2 … [`MAX_AXLES`] axles, N − 1 equal
+/// gaps) of least search BIC about the fit `p`: its front and rear axles
+/// at the fitted front and rear, each also moved by ±1/f₀ (the alias that
+/// keeps every harmonic's phase), S from the search's tables about `p`'s
+/// curve. Delays about `p`'s τ₀, front first.
+fn even_start(
+    bands: &[Baseband],
+    p: &[f64],
+    c: f64,
+    gamma: f64,
+    total: f64,
+    samples: usize,
+) -> Option<Vec<f64>> {
+    let cv = params_curve(p);
+    let dmax = SPAN_M / cv.speed_m_s.max(0.1);
+    let gap = MIN_GAP_M / cv.speed_m_s.max(0.1);
+    let tables: Vec<Tables> = bands
+        .iter()
+        .map(|b| Tables::new(b, &cv, c, gamma, dmax))
+        .collect();
+    let fitted = std::iter::once(0.0).chain(p[4..].iter().copied());
+    let front = fitted.clone().fold(f64::INFINITY, f64::min);
+    let rear = fitted.fold(f64::NEG_INFINITY, f64::max);
+    let per = 1.0 / cv.f0_hz;
+    let mut cands = vec![];
+    for n in 2..=MAX_AXLES {
+        for df in [-per, 0.0, per] {
+            for dr in [-per, 0.0, per] {
+                let (a, b) = (front + df, rear + dr);
+                let g = (b - a) / (n - 1) as f64;
+                if g < gap || a < -dmax || b > dmax {
+                    continue;
+                }
+                cands.push((0..n).map(|i| a + i as f64 * g).collect::<Vec<f64>>());
+            }
+        }
+    }
+    cands
+        .into_par_iter()
+        .map(|d| {
+            let k = 4 + d.len() - 1 + 2 * bands.len();
+            let score = bic(total - projected(&tables, &d), samples, 1, k);
+            (d, score)
+        })
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|x| x.0)
+}
+
+/// Σ‖y‖² of the bands' fitted windows, every `stride`-th sample.
+fn window_energy(bands: &[Baseband], stride: usize) -> f64 {
+    bands
+        .iter()
+        .map(|b| {
+            b.y[b.lo..b.hi]
+                .iter()
+                .step_by(stride)
+                .map(|y| y.norm_sqr())
+                .sum::<f64>()
+        })
+        .sum()
+}
+
 /// BIC of a residual `s` of `samples` complex samples taken every
 /// `stride` of the baseband, `k` parameters: n = 2 samples stride/q
 /// independent real samples (the bands are oversampled q = [`OVERSAMPLE`]
@@ -527,16 +714,7 @@ pub fn fit(
         .map(|b| b.y[b.lo..b.hi].iter().map(|y| y.norm_sqr()).sum::<f64>())
         .sum();
     let samples: usize = bands.iter().map(|b| b.hi - b.lo).sum();
-    let strided_total: f64 = bands
-        .iter()
-        .map(|b| {
-            b.y[b.lo..b.hi]
-                .iter()
-                .step_by(STRIDE)
-                .map(|y| y.norm_sqr())
-                .sum::<f64>()
-        })
-        .sum();
+    let strided_total = window_energy(&bands, STRIDE);
     let f_top = bands.iter().map(|b| b.order).max()? as f64 * first.f0_hz;
     let jobs: Vec<(&Curve, bool)> = starts
         .iter()
@@ -635,6 +813,30 @@ pub fn fit(
         })
         .min_by(|a, b| a.2.total_cmp(&b.2))?;
     let clock = std::time::Instant::now();
+    // Evenly spaced road wheels as further starts (the fitted front and
+    // rear axles, each ± one alias, N − 1 equal gaps between): kept when
+    // the refined fit's BIC is lower.
+    if let Some(delays) = even_start(&bands, &p, c, gamma, total, samples) {
+        let q = rereferenced(&p[..4], &delays);
+        let (q, next) = descend(&bands, q, c, gamma, STEPS);
+        let k = |p: &[f64]| p.len() + 2 * bands.len();
+        let (old, new) = (
+            bic(last.residual, last.samples, STRIDE, k(&p)),
+            bic(next.residual, next.samples, STRIDE, k(&q)),
+        );
+        if debug() {
+            eprintln!(
+                "even: S {:.3e} -> {:.3e}, BIC {old:.1} -> {new:.1}, {} axles {:?}",
+                last.residual / strided_total,
+                next.residual / strided_total,
+                q.len() - 3,
+                clock.elapsed()
+            );
+        }
+        if new < old - EVEN_MARGIN {
+            (p, last) = (q, next);
+        }
+    }
     // Alias hops of one axle by ±1/f₀ (the reference's: τ₀ moved
     // and every other delay the other way), each followed by a few
     // steps; the best kept when it lowers S, then refined.
@@ -788,5 +990,106 @@ mod tests {
         assert!(rel(q.curve.f0_hz, 40.0) < 1e-9, "{q:?}");
         assert!((q.curve.tau0_s - truth.tau0_s).abs() < 1e-7, "{q:?}");
         assert!(q.residual < 1e-10, "{q:?}");
+    }
+
+    /// The search's S of a layout against the exact S of [`evaluate`]
+    /// (the fit's own objective, the oracle) on a window cut where the
+    /// signal is strong (±2 s about the closest approach of the record of
+    /// `three_uneven_axles_closed_form`): the Gram term of two axles over
+    /// the window is tabulated exactly (edges included), so the two agree
+    /// but for the interpolation and the fit's every-second sample. The
+    /// shift-invariant R(D_a − D_b) the search used before gave negative
+    /// S on the campaign's records (down to −5.7 of ‖y‖², leopard1 seed
+    /// 15011), because it ignored that the window cuts each copy at
+    /// another place. Measured here: largest |ΔS|/‖y‖² 3.1e-4 over the
+    /// layouts below (the fit's every-second sample and the interpolation),
+    /// the shift-invariant form's 3.0e-3; the Gram table at its grid points
+    /// equals the direct sum within 1e-9 of the window's energy.
+    #[test]
+    fn search_s_is_the_exact_s_on_a_cut_window() {
+        let (c, gamma) = (137.0, 0.05);
+        let truth = Curve {
+            tau0_s: 150.0 / 8.0,
+            f0_hz: 40.0,
+            speed_m_s: 8.0,
+            offset_m: 12.0,
+        };
+        let r = axles(&truth, c, gamma, &[0.0, 0.9 / 8.0, 2.3 / 8.0]);
+        let (t0, t1) = (truth.tau0_s - 2.0, truth.tau0_s + 2.0);
+        let bands = basebands(&r, &truth, c, &[(1, t0, t1), (2, t0, t1)]);
+        assert_eq!(bands.len(), 2);
+        let dmax = SPAN_M / truth.speed_m_s;
+        let tables: Vec<Tables> = bands
+            .iter()
+            .map(|b| Tables::new(b, &truth, c, gamma, dmax))
+            .collect();
+        // The Gram table at grid points against the direct sum.
+        for (bb, t) in bands.iter().zip(&tables) {
+            let a0 = ln_a0(bb, &truth, c, gamma);
+            let u = |x: f64| {
+                first_axle(bb, &truth, c, gamma, x, x, a0).map_or(Complex64::new(0.0, 0.0), |v| v.0)
+            };
+            let energy: f64 = (bb.lo..bb.hi)
+                .map(|j| u(bb.start_s + j as f64 * bb.dt_s).norm_sqr())
+                .sum();
+            for (kb, k) in [(0i32, 7i32), (-20, 31), (15, -40), (3, 0), (-9, -2)] {
+                let (db, x) = (kb as f64 * t.h, k as f64 * t.h);
+                let direct: Complex64 = (bb.lo..bb.hi)
+                    .map(|j| {
+                        let tj = bb.start_s + j as f64 * bb.dt_s;
+                        u(tj - db - x).conj() * u(tj - db)
+                    })
+                    .sum();
+                let err = (t.gram(db, x) - direct).norm() / energy;
+                assert!(err < 1e-9, "G({db}, {x}) off by {err:e} of the energy");
+            }
+        }
+        let total: f64 = bands
+            .iter()
+            .map(|b| b.y[b.lo..b.hi].iter().map(|y| y.norm_sqr()).sum::<f64>())
+            .sum();
+        let strided = window_energy(&bands, STRIDE);
+        let (mut worst, mut worst_shifted): (f64, f64) = (0.0, 0.0);
+        for layout in [
+            vec![0.0, 0.1125, 0.2875],
+            vec![0.0, 0.1, 0.3, 0.45],
+            vec![-0.4, 0.05, 0.5],
+            vec![-0.6, -0.2, 0.2, 0.6, 0.7],
+        ] {
+            let search = 1.0 - projected(&tables, &layout) / total;
+            let p = rereferenced(
+                &[truth.tau0_s, truth.f0_hz, truth.speed_m_s, truth.offset_m],
+                &layout,
+            );
+            let exact = evaluate(&bands, &p, c, gamma).residual / strided;
+            // The former search: the pair terms R(D_a − D_b) = G(0, ·).
+            let shifted: f64 = tables
+                .iter()
+                .map(|t| {
+                    let b: Complex64 = layout.iter().map(|&d| t.corr(d)).sum();
+                    let mut a: f64 = layout.iter().map(|&d| t.energy(d)).sum();
+                    for i in 0..layout.len() {
+                        for k in 0..i {
+                            let x = layout[i] - layout[k];
+                            a += 2.0
+                                * (t.gram(0.0, x) * Complex64::from_polar(1.0, TAU * t.fc * x)).re;
+                        }
+                    }
+                    b.norm_sqr() / a
+                })
+                .sum();
+            let shifted = 1.0 - shifted / total;
+            println!("{layout:?}: search S {search:.6e}, exact {exact:.6e}, shift-invariant {shifted:.6e}");
+            worst_shifted = worst_shifted.max((shifted - exact).abs());
+            assert!(search >= 0.0, "{layout:?}: search S {search}");
+            worst = worst.max((search - exact).abs());
+        }
+        println!("worst {worst:e}, shift-invariant {worst_shifted:e}");
+        assert!(worst < 1e-3, "search and exact S differ by {worst:e}");
+        // Measured: 3.1e-4 against the shift-invariant form's 3.0e-3.
+        assert!(
+            worst_shifted > 5.0 * worst,
+            "{worst_shifted:e} against {worst:e}"
+        );
     }
 }
