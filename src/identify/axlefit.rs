@@ -92,7 +92,7 @@ const GRAM_ENTRIES: usize = 1 << 20;
 /// evidence on the scale of Kass & Raftery (JASA 90, 1995, 773). On the
 /// heavy test vehicle's seed 15008 (uneven wheels) an even start tied it
 /// (ΔBIC below 0.1) and moved V from −1.7% to −2.5%.
-const EVEN_MARGIN: f64 = 2.0;
+pub const EVEN_MARGIN: f64 = 2.0;
 
 /// Levenberg-Marquardt steps at most.
 const STEPS: usize = 20;
