@@ -60,7 +60,7 @@ use num_complex::Complex64;
 use rayon::prelude::*;
 
 use super::coherent::{basebands, Baseband, OVERSAMPLE};
-use super::doppler::{descend_equilibrated, solve, Curve, GaussNewton, NEGLIGIBLE};
+use super::doppler::{descend_equilibrated, solve, Curve, Eval, NEGLIGIBLE};
 use crate::signal::Record;
 
 /// Most axles tried.
@@ -162,26 +162,6 @@ fn first_axle(
 fn ln_a0(bb: &Baseband, cv: &Curve, c: f64, gamma: f64) -> f64 {
     let w = TAU * bb.order as f64 * cv.f0_hz;
     -0.5 * cv.offset_m.ln() - gamma * w * cv.offset_m / c
-}
-
-/// One exact evaluation: S, Re JᴴJ, Re Jᴴr, samples.
-struct Eval {
-    residual: f64,
-    normal: Vec<Vec<f64>>,
-    gradient: Vec<f64>,
-    samples: usize,
-}
-
-impl GaussNewton for Eval {
-    fn residual(&self) -> f64 {
-        self.residual
-    }
-    fn normal(&self, i: usize, j: usize) -> f64 {
-        self.normal[i][j]
-    }
-    fn gradient(&self, k: usize) -> f64 {
-        self.gradient[k]
-    }
 }
 
 fn params_curve(p: &[f64]) -> Curve {

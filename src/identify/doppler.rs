@@ -345,6 +345,27 @@ pub(super) trait GaussNewton {
     fn gradient(&self, k: usize) -> f64;
 }
 
+/// One evaluation of a record-level fit with any number of parameters
+/// (steps 4e and 4f): S, Re JᴴJ, Re Jᴴr and the samples used.
+pub(super) struct Eval {
+    pub(super) residual: f64,
+    pub(super) normal: Vec<Vec<f64>>,
+    pub(super) gradient: Vec<f64>,
+    pub(super) samples: usize,
+}
+
+impl GaussNewton for Eval {
+    fn residual(&self) -> f64 {
+        self.residual
+    }
+    fn normal(&self, i: usize, j: usize) -> f64 {
+        self.normal[i][j]
+    }
+    fn gradient(&self, k: usize) -> f64 {
+        self.gradient[k]
+    }
+}
+
 /// Levenberg-Marquardt (Numerical Recipes 3rd ed. §15.5.2) from `p` over
 /// parameters (τ₀, f₀, V, d, …), the normal matrix equilibrated by its
 /// diagonal (the scales differ by orders of magnitude), at most `steps`

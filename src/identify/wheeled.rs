@@ -61,7 +61,7 @@ use num_complex::Complex64;
 use rayon::prelude::*;
 
 use super::coherent::{basebands, Baseband, OVERSAMPLE};
-use super::doppler::{descend_equilibrated, solve, Curve, GaussNewton, NEGLIGIBLE};
+use super::doppler::{descend_equilibrated, solve, Curve, Eval, NEGLIGIBLE};
 use crate::model::fft;
 use crate::signal::Record;
 
@@ -242,26 +242,6 @@ fn axle_d(
 
 /// One axle's sample and its phase derivatives ([`axle_d`]).
 type Column = (Complex64, [f64; 5]);
-
-/// S, Re JᴴJ and Re Jᴴr of the projected residual.
-struct Eval {
-    residual: f64,
-    normal: Vec<Vec<f64>>,
-    gradient: Vec<f64>,
-    samples: usize,
-}
-
-impl GaussNewton for Eval {
-    fn residual(&self) -> f64 {
-        self.residual
-    }
-    fn normal(&self, i: usize, j: usize) -> f64 {
-        self.normal[i][j]
-    }
-    fn gradient(&self, k: usize) -> f64 {
-        self.gradient[k]
-    }
-}
 
 /// S(θ), θ = (τ₀, f₀, V, d, D_2 …), over every `stride`-th sample, with
 /// Kaufman's Jacobian for several linear parameters (Kaufman, BIT 15
