@@ -94,6 +94,15 @@ const GRAM_ENTRIES: usize = 1 << 20;
 /// (ΔBIC below 0.1) and moved V from −1.7% to −2.5%.
 pub const EVEN_MARGIN: f64 = 2.0;
 
+/// Each harmonic's fitted window reaches this many times its tracked
+/// span beyond it on either side (within the record): the coherent fit
+/// takes information from samples whose frames were below the track's
+/// threshold. Measured on the campaign with the even model (100 trials
+/// each, V within 2%): 0 → 1 took the light tracked vehicle 74 → 83, the
+/// Leopard 48 → 63, the heavy 77 → 76; the whole record (100) gave the
+/// same fits on the light vehicle's first 24 and cost 5-10% more time.
+pub const WINDOW_EXTENSION: f64 = 1.0;
+
 /// Levenberg-Marquardt steps at most.
 const STEPS: usize = 20;
 
@@ -110,6 +119,9 @@ pub struct LayoutFit {
     pub residual: f64,
     /// The BIC of the fit.
     pub bic: f64,
+    /// The spacing when the even model (one spacing for every gap) was
+    /// kept, s; None for a free layout.
+    pub even_spacing_s: Option<f64>,
     /// Harmonics used.
     pub orders: Vec<usize>,
 }
@@ -246,6 +258,68 @@ fn evaluate(bands: &[Baseband], p: &[f64], c: f64, gamma: f64) -> Eval {
 /// Levenberg-Marquardt on the exact S from `p`.
 fn descend(bands: &[Baseband], p: Vec<f64>, c: f64, gamma: f64, steps: usize) -> (Vec<f64>, Eval) {
     descend_equilibrated(p, c, steps, |q| evaluate(bands, q, c, gamma))
+}
+
+/// The delays of `axles` evenly spaced axles behind the reference, `g`
+/// apart: θ = (τ₀, f₀, V, d, g) expanded to (τ₀, f₀, V, d, g, 2g, …).
+fn even_params(q: &[f64], axles: usize) -> Vec<f64> {
+    let mut p = q[..4].to_vec();
+    p.extend((1..axles).map(|i| i as f64 * q[4]));
+    p
+}
+
+/// S and its Gauss-Newton terms for the evenly spaced layout
+/// θ = (τ₀, f₀, V, d, g): the free layout's, through the chain rule
+/// ∂D_n/∂g = n − 1 (the normal matrix Mᵀ(Re JᴴJ)M and gradient Mᵀ(Re Jᴴr),
+/// M = ∂(τ₀, f₀, V, d, D_2 …)/∂θ).
+fn evaluate_even(bands: &[Baseband], q: &[f64], axles: usize, c: f64, gamma: f64) -> Eval {
+    let full = evaluate(bands, &even_params(q, axles), c, gamma);
+    // Row i of M: the unit vector for i < 4; ∂D_n/∂g = n − 1 below.
+    let rows: Vec<[f64; 5]> = (0..full.gradient.len())
+        .map(|i| {
+            let mut r = [0.0; 5];
+            if i < 4 {
+                r[i] = 1.0;
+            } else {
+                r[4] = (i - 3) as f64;
+            }
+            r
+        })
+        .collect();
+    let gradient: Vec<f64> = (0..5)
+        .map(|a| rows.iter().zip(&full.gradient).map(|(r, g)| r[a] * g).sum())
+        .collect();
+    let normal: Vec<Vec<f64>> = (0..5)
+        .map(|a| {
+            (0..5)
+                .map(|b| {
+                    rows.iter()
+                        .zip(&full.normal)
+                        .map(|(ra, ni)| {
+                            ra[a] * ni.iter().zip(&rows).map(|(x, rb)| x * rb[b]).sum::<f64>()
+                        })
+                        .sum()
+                })
+                .collect()
+        })
+        .collect();
+    Eval {
+        residual: full.residual,
+        normal,
+        gradient,
+        samples: full.samples,
+    }
+}
+
+fn descend_even(
+    bands: &[Baseband],
+    q: Vec<f64>,
+    axles: usize,
+    c: f64,
+    gamma: f64,
+    steps: usize,
+) -> (Vec<f64>, Eval) {
+    descend_equilibrated(q, c, steps, |q| evaluate_even(bands, q, axles, c, gamma))
 }
 
 /// One band's tables for the layout search: c(D), the Gram table G and
@@ -579,6 +653,9 @@ fn debug() -> bool {
     std::env::var("AXLEFIT_DEBUG").is_ok()
 }
 
+/// The even layouts of least search S refined as the even model.
+const EVEN_REFINED: usize = 3;
+
 /// Hops of one axle by ±1/f₀ tried, at most, and the steps each.
 const HOPS: usize = 3;
 const HOP_STEPS: usize = 3;
@@ -609,14 +686,16 @@ fn rescan(tables: &[Tables], delays: &mut [f64], cv: &Curve, f_top: f64, from: u
 /// at the fitted front and rear, each also moved by ±1/f₀ (the alias that
 /// keeps every harmonic's phase), S from the search's tables about `p`'s
 /// curve. Delays about `p`'s τ₀, front first.
-fn even_start(
+/// Evenly spaced layouts about the fit `p` (N = 2 … [`MAX_AXLES`] axles
+/// between its front and rear axles, each also moved by ±1/f₀), with the
+/// search's S of each.
+fn even_layouts(
     bands: &[Baseband],
     p: &[f64],
     c: f64,
     gamma: f64,
     total: f64,
-    samples: usize,
-) -> Option<Vec<f64>> {
+) -> Vec<(Vec<f64>, f64)> {
     let cv = params_curve(p);
     let dmax = SPAN_M / cv.speed_m_s.max(0.1);
     let gap = MIN_GAP_M / cv.speed_m_s.max(0.1);
@@ -644,8 +723,27 @@ fn even_start(
     cands
         .into_par_iter()
         .map(|d| {
+            let s = total - projected(&tables, &d);
+            (d, s)
+        })
+        .collect()
+}
+
+/// The evenly spaced start of least BIC with its delays free (N − 1 of
+/// them counted), from [`even_layouts`].
+fn even_start(
+    bands: &[Baseband],
+    p: &[f64],
+    c: f64,
+    gamma: f64,
+    total: f64,
+    samples: usize,
+) -> Option<Vec<f64>> {
+    even_layouts(bands, p, c, gamma, total)
+        .into_iter()
+        .map(|(d, s)| {
             let k = 4 + d.len() - 1 + 2 * bands.len();
-            let score = bic(total - projected(&tables, &d), samples, 1, k);
+            let score = bic(s, samples, 1, k);
             (d, score)
         })
         .min_by(|a, b| a.1.total_cmp(&b.1))
@@ -685,7 +783,15 @@ pub fn fit(
     spans: &[(usize, f64, f64)],
 ) -> Option<LayoutFit> {
     let first = starts.first()?;
-    let bands = basebands(r, first, c, spans);
+    let end = r.start_s + r.samples.len() as f64 / r.sample_rate_hz;
+    let spans: Vec<(usize, f64, f64)> = spans
+        .iter()
+        .map(|&(m, lo, hi)| {
+            let w = WINDOW_EXTENSION * (hi - lo);
+            (m, (lo - w).max(r.start_s), (hi + w).min(end))
+        })
+        .collect();
+    let bands = basebands(r, first, c, &spans);
     if bands.is_empty() {
         return None;
     }
@@ -860,7 +966,47 @@ pub fn fit(
             clock.elapsed()
         );
     }
-    let np = p.len();
+    // Evenly spaced road wheels as a model of their own (θ = τ₀, f₀, V,
+    // d and one spacing g): the best few layouts of the search refined
+    // with the spacing as the only unknown of the layout, kept when their
+    // BIC (five parameters and the gains) is below the free layout's.
+    let mut even = None;
+    {
+        let free = bic(
+            last.residual,
+            last.samples,
+            STRIDE,
+            p.len() + 2 * bands.len(),
+        );
+        let mut layouts = even_layouts(&bands, &p, c, gamma, total);
+        layouts.sort_by(|a, b| a.1.total_cmp(&b.1));
+        let best = layouts
+            .par_iter()
+            .take(EVEN_REFINED)
+            .map(|(d, _)| {
+                let q = vec![p[0] + d[0], p[1], p[2], p[3], d[1] - d[0]];
+                let (q, e) = descend_even(&bands, q, d.len(), c, gamma, STEPS);
+                (q, e, d.len())
+            })
+            .min_by(|a, b| a.1.residual.total_cmp(&b.1.residual));
+        if let Some((q, e, n)) = best {
+            let score = bic(e.residual, e.samples, STRIDE, 5 + 2 * bands.len());
+            if debug() {
+                eprintln!(
+                    "even model: {n} axles {:.3} m apart, S {:.3e} BIC {score:.1} against the free layout's {:.3e} {free:.1}",
+                    q[4] * q[2],
+                    e.residual / strided_total,
+                    last.residual / strided_total
+                );
+            }
+            if score < free {
+                p = even_params(&q, n);
+                last = e;
+                even = Some(q[4].abs());
+            }
+        }
+    }
+    let np = last.gradient.len();
     // Samples every STRIDE: the noise is correlated over q of them.
     let q = OVERSAMPLE as f64 / STRIDE as f64;
     let dof = last.samples as f64 - q * (np as f64 + 2.0 * bands.len() as f64) / 2.0;
@@ -887,6 +1033,7 @@ pub fn fit(
         delays_s: d.iter().map(|x| x - front).collect(),
         residual: last.residual / strided_total,
         bic: bic(last.residual, last.samples, STRIDE, np + 2 * bands.len()),
+        even_spacing_s: even,
         orders: bands.iter().map(|b| b.order).collect(),
     })
 }
@@ -969,6 +1116,49 @@ mod tests {
         assert!(rel(q.curve.offset_m, 12.0) < 1e-7, "{q:?}");
         assert!(rel(q.curve.f0_hz, 40.0) < 1e-9, "{q:?}");
         assert!((q.curve.tau0_s - truth.tau0_s).abs() < 1e-7, "{q:?}");
+        assert!(q.residual < 1e-10, "{q:?}");
+        // Uneven: the free layout is kept, not the even model.
+        assert_eq!(q.even_spacing_s, None, "{q:?}");
+    }
+
+    /// Closed form: seven evenly spaced road wheels (a Leopard 1's 0.665 m
+    /// at 9 m/s: delays k 0.0739 s), a record of the module's model. From
+    /// V +0.3%, d +3%, f₀ +2e-5 and no layout the fit keeps the even model
+    /// (one spacing, BIC against the free layout's six delays) with seven
+    /// axles at the true spacing within 1e-9 s, V and d within 1e-7 and S
+    /// below 1e-10 of ‖y‖² (measured: spacing 1e-14 s, V 2e-11, d 5e-11,
+    /// |S| 4e-15).
+    #[test]
+    fn seven_even_axles_closed_form() {
+        let (c, gamma) = (137.0, 0.05);
+        let v = 9.0;
+        let truth = Curve {
+            tau0_s: 150.0 / v,
+            f0_hz: v / 0.169,
+            speed_m_s: v,
+            offset_m: 20.0,
+        };
+        let gap = 0.665 / v;
+        let delays: Vec<f64> = (0..7).map(|k| k as f64 * gap).collect();
+        let r = axles(&truth, c, gamma, &delays);
+        let spans = [(1, 0.0, 1e9), (2, 0.0, 1e9)];
+        let start = Curve {
+            f0_hz: truth.f0_hz * (1.0 + 2e-5),
+            speed_m_s: v * 1.003,
+            offset_m: truth.offset_m * 1.03,
+            ..truth
+        };
+        let q = fit(&r, &[start], c, gamma, &spans).expect("a fit");
+        println!("{q:?}");
+        let rel = |a: f64, b: f64| (a / b - 1.0).abs();
+        assert_eq!(q.delays_s.len(), 7, "{q:?}");
+        let g = q.even_spacing_s.expect("the even model kept");
+        assert!((g - gap).abs() < 1e-9, "spacing {g} s against {gap} s");
+        for (d, t) in q.delays_s.iter().zip(&delays) {
+            assert!((d - t).abs() < 1e-8, "{q:?}");
+        }
+        assert!(rel(q.curve.speed_m_s, v) < 1e-7, "{q:?}");
+        assert!(rel(q.curve.offset_m, 20.0) < 1e-7, "{q:?}");
         assert!(q.residual < 1e-10, "{q:?}");
     }
 

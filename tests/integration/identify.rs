@@ -98,8 +98,14 @@ fn pass_by_trial(name: &str, speed: f64, offset: f64, seed: u64) -> Trial {
         .unwrap()
         .with_rayleigh_speed(RayleighSpeed::Exact);
     let mut record = signal::pass_by(&sc, &PassBy::new(offset, -x, x).unwrap(), fs).unwrap();
-    let n0 = noise_for_10_db(&record);
-    signal::add_noise(&mut record, n0, seed).unwrap();
+    // Development: CAMPAIGN_NOISE scales the noise's PSD (0: none).
+    let scale: f64 = std::env::var("CAMPAIGN_NOISE")
+        .ok()
+        .map_or(1.0, |s| s.parse().unwrap());
+    let n0 = noise_for_10_db(&record) * scale;
+    if n0 > 0.0 {
+        signal::add_noise(&mut record, n0, seed).unwrap();
+    }
     Trial {
         speed,
         offset,
