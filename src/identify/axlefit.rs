@@ -656,8 +656,13 @@ fn debug() -> bool {
 /// The even layouts of least search S refined as the even model.
 const EVEN_REFINED: usize = 3;
 
-/// Hops of one axle by ±1/f₀ tried, at most, and the steps each.
-const HOPS: usize = 3;
+/// Hops of one axle by ±1/f₀ tried, at most, and the steps each. Ten,
+/// not three: on the heavy test vehicle's uneven wheels the fit from a
+/// biased start hops axle by axle towards the true layout (noise-free,
+/// 14.2 m/s at 45 m: S 1.9e-3 → 2.2e-4 of ‖y‖² in three hops, V still
+/// +4.5%). Measured on the campaign (100 trials, V within 2%): heavy 76 →
+/// 83, light 83 → 84, Leopard 63 → 62; twenty hops gave the same counts.
+const HOPS: usize = 10;
 const HOP_STEPS: usize = 3;
 
 /// Rounds of alias hopping after the first refinement, at most.
