@@ -48,8 +48,13 @@
 //! lower by [`EVEN_MARGIN`] (tracked vehicles' road wheels are often evenly spaced, and the
 //! greedy search places single axles at aliases). On it single axles
 //! are hopped by ±1/f₀ (the alias that keeps every harmonic's phase at
-//! f₀), each hop followed by a few steps, while that lowers S (three times at most).
-//! The σ are the curvature's, q (σ²/2)(Re JᴴJ)^{−1} with σ² from the
+//! f₀), each hop followed by a few steps, while that lowers S ([`HOPS`]
+//! times at most). Last, the even model: the three even layouts of least
+//! search S refined with one spacing g as the layout's only unknown
+//! (θ = τ₀, f₀, V, d, g; the normal matrix through the chain rule
+//! ∂D_n/∂g = n − 1), kept when its BIC (k = 5 + two per gain) is below the
+//! free layout's. Each harmonic's window is its tracked span widened by
+//! [`WINDOW_EXTENSION`] times its length each side. The σ are the curvature's, q (σ²/2)(Re JᴴJ)^{−1} with σ² from the
 //! residual, as in [`super::coherent`]. With the environment variable
 //! `AXLEFIT_DEBUG` set, each stage's layout, S and time go to stderr
 //! (development only).
@@ -662,7 +667,7 @@ const EVEN_REFINED: usize = 3;
 /// 14.2 m/s at 45 m: S 1.9e-3 → 2.2e-4 of ‖y‖² in three hops, V still
 /// +4.5%). Measured on the campaign (100 trials, V within 2%): heavy 76 →
 /// 83, light 83 → 84, Leopard 63 → 62; twenty hops gave the same counts.
-const HOPS: usize = 10;
+pub const HOPS: usize = 10;
 const HOP_STEPS: usize = 3;
 
 /// Rounds of alias hopping after the first refinement, at most.
