@@ -91,6 +91,10 @@ pub const LADDER_RATIO: f64 = 1.06;
 /// Rungs refined to convergence.
 const BEST_RUNGS: usize = 3;
 
+/// Relays at most: the ladder laid again from the best minimum's delays
+/// and arrival, until its best minimum no longer changes.
+const RELAYS: usize = 3;
+
 /// Levenberg-Marquardt steps on each rung, and in the final refinement.
 const RUNG_STEPS: usize = 6;
 const FINAL_STEPS: usize = 40;
@@ -651,8 +655,6 @@ pub fn fit(
                 .sum::<f64>()
         })
         .sum();
-    let slope = start.f0_hz * start.speed_m_s.powi(2) / (c * start.offset_m);
-    let arrival = start.arrival_s(c);
     let mut rungs = Vec::new();
     let mut v = V_LOW;
     while v <= v_high {
@@ -660,6 +662,8 @@ pub fn fit(
         v *= LADDER_RATIO;
     }
     let nb = bands.len();
+    let slope = start.f0_hz * start.speed_m_s.powi(2) / (c * start.offset_m);
+    let arrival = start.arrival_s(c);
     let tried: Vec<(Vec<f64>, f64, usize)> = rungs
         .par_iter()
         .filter_map(|&v| {
@@ -721,56 +725,98 @@ pub fn fit(
             best
         })
         .collect();
-    let mut order: Vec<usize> = (0..tried.len()).collect();
-    order.sort_by(|&a, &b| tried[a].1.total_cmp(&tried[b].1));
-    let (p, last) = order
-        .iter()
-        .take(BEST_RUNGS)
-        .collect::<Vec<_>>()
-        .par_iter()
-        .map(|&&i| {
-            descend_equilibrated(tried[i].0.clone(), c, FINAL_STEPS, |q| {
-                evaluate(&bands, q, c, gamma, STRIDE)
+    // The best rungs descended to convergence; every converged minimum
+    // is kept for the σ (`mixture_sigma`).
+    let refine_best = |tried: &[(Vec<f64>, f64, usize)]| -> Vec<(Vec<f64>, Eval)> {
+        let mut order: Vec<usize> = (0..tried.len()).collect();
+        order.sort_by(|&a, &b| tried[a].1.total_cmp(&tried[b].1));
+        let done = order
+            .iter()
+            .take(BEST_RUNGS)
+            .collect::<Vec<_>>()
+            .par_iter()
+            .map(|&&i| {
+                descend_equilibrated(tried[i].0.clone(), c, FINAL_STEPS, |q| {
+                    evaluate(&bands, q, c, gamma, STRIDE)
+                })
             })
-        })
-        .min_by(|a, b| {
-            let na = a.0.len() - 3;
-            let nb_ = b.0.len() - 3;
-            bic(a.1.residual, a.1.samples, params(na, nb)).total_cmp(&bic(
-                b.1.residual,
-                b.1.samples,
-                params(nb_, nb),
-            ))
-        })?;
+            .collect();
+        done
+    };
+    let bic_of = |p: &[f64], e: &Eval| bic(e.residual, e.samples, params(p.len() - 3, nb));
+    let best_of = |m: &[(Vec<f64>, Eval)]| {
+        m.iter()
+            .min_by(|a, b| bic_of(&a.0, &a.1).total_cmp(&bic_of(&b.0, &b.1)))
+            .map(|x| x.0.clone())
+    };
+    let mut minima = refine_best(&tried);
+    let mut p = best_of(&minima)?;
+    for _ in 0..RELAYS {
+        // The relay: the best minimum's delays (s: what the bursts fix)
+        // and its closest approach's arrival held, V laid on the ladder
+        // again along its own valley of equal slope.
+        let (a, f0, sl) = (p[0] + p[3] / c, p[1], p[1] * p[2] * p[2] / (c * p[3]));
+        let relay: Vec<(Vec<f64>, f64, usize)> = rungs
+            .par_iter()
+            .map(|&v| {
+                let d = f0 * v * v / (c * sl);
+                let mut q = vec![a - d / c, f0, v, d];
+                q.extend(&p[4..]);
+                let (q, e) = descend_equilibrated(q, c, RUNG_STEPS, |x| {
+                    evaluate(&bands, x, c, gamma, RUNG_STRIDE)
+                });
+                let b = bic_n(e.residual, e.samples * RUNG_STRIDE, params(q.len() - 3, nb));
+                if debug() {
+                    eprintln!("relay V {v:.2}: -> V {:.3} d {:.2} BIC {b:.1}", q[2], q[3]);
+                }
+                (q, b, e.samples)
+            })
+            .collect();
+        minima.extend(refine_best(&relay));
+        let next = best_of(&minima)?;
+        let bic_at = |p: &[f64]| minima.iter().find(|m| m.0 == p).map(|m| bic_of(&m.0, &m.1));
+        let gain = bic_at(&p).zip(bic_at(&next)).map_or(0.0, |(a, b)| a - b);
+        p = next;
+        if gain < 1.0 {
+            break;
+        }
+    }
+    let (p, last) = minima.iter().find(|m| m.0 == p)?;
+    let nm = |p: &[f64], e: &Eval| -> Option<([f64; 4], [f64; 4], f64)> {
+        let mut theta = [p[0], p[1], p[2], p[3]];
+        // τ₀ of the front axle, as reported.
+        theta[0] += p[4..].iter().fold(0.0f64, |m, x| m.min(*x));
+        Some((theta, curvature_sigma(p, e, nb)?, bic_of(p, e)))
+    };
+    let own = nm(p, last)?;
+    let others: Vec<_> = minima.iter().filter_map(|m| nm(&m.0, &m.1)).collect();
+    let sigma = mixture_sigma(&own, &others);
     if debug() {
         eprintln!(
-            "final: V {:.4} d {:.3} f0 {:.4} delays {:?} S {:.5}",
+            "final: V {:.4} d {:.3} f0 {:.4} tau0 {:.4} delays {:?} S {:.5} BIC {:.1} sigma {:?} (curvature {:?})",
             p[2],
             p[3],
             p[1],
+            p[0],
             &p[4..],
-            last.residual / total
+            last.residual / total,
+            own.2,
+            sigma,
+            own.1
         );
-    }
-    let np = p.len();
-    let axles = np - 3;
-    let q = OVERSAMPLE as f64 / STRIDE as f64;
-    let dof = last.samples as f64 - q * params(axles, nb) as f64 / 2.0;
-    if dof < q {
-        return None;
-    }
-    let var = q * last.residual / dof;
-    let mut sigma = [0.0; 4];
-    for (k, s) in sigma.iter_mut().enumerate() {
-        let mut e = vec![0.0; np];
-        e[k] = 1.0;
-        let col = solve(last.normal.clone(), e)?;
-        *s = (0.5 * var * col[k]).max(0.0).sqrt();
+        for m in &others {
+            eprintln!(
+                "  minimum: V {:.4} d {:.3} dBIC {:.1}",
+                m.0[2],
+                m.0[3],
+                m.2 - own.2
+            );
+        }
     }
     let mut d: Vec<f64> = std::iter::once(0.0).chain(p[4..].iter().copied()).collect();
     d.sort_by(f64::total_cmp);
     let front = d[0];
-    let mut curve = to_curve(&p);
+    let mut curve = to_curve(p);
     curve.tau0_s += front;
     Some(WheeledFit {
         curve,
@@ -781,10 +827,98 @@ pub fn fit(
     })
 }
 
+/// The curvature's σ of (τ₀, f₀, V, d) at a minimum: q (σ²/2)(Re JᴴJ)⁻¹,
+/// σ² from the residual over its degrees of freedom (as
+/// [`super::axlefit`]); None when the normal matrix is singular or too
+/// few samples.
+fn curvature_sigma(p: &[f64], e: &Eval, bands: usize) -> Option<[f64; 4]> {
+    let np = p.len();
+    let q = OVERSAMPLE as f64 / STRIDE as f64;
+    let dof = e.samples as f64 - q * params(np - 3, bands) as f64 / 2.0;
+    if dof < q {
+        return None;
+    }
+    let var = q * e.residual / dof;
+    let mut sigma = [0.0; 4];
+    for (k, s) in sigma.iter_mut().enumerate() {
+        let mut u = vec![0.0; np];
+        u[k] = 1.0;
+        let col = solve(e.normal.clone(), u)?;
+        *s = (0.5 * var * col[k]).max(0.0).sqrt();
+    }
+    Some(sigma)
+}
+
+/// σ of the reported minimum θ̂ when the ladder found others: each
+/// distinct minimum i (θ_i, its curvature σ_i, BIC_i) weighted by
+/// w_i ∝ exp(−(BIC_i − BIC_min)/2), the BIC's approximation of its
+/// posterior probability (Schwarz 1978; Raftery, Sociological
+/// Methodology 25 (1995) 111, Eq. 14), and
+/// σ̂² = Σ_i w_i (σ_i² + (θ_i − θ̂)²), the mixture's mean square error
+/// about θ̂: its variance as in Bayesian model averaging (Hoeting,
+/// Madigan, Raftery & Volinsky, Statist. Sci. 14 (1999) 382, Eq. 2-3)
+/// plus the squared distance of θ̂ from the mixture's mean (θ̂ is the
+/// most probable minimum, not the mean: the minima are far apart and the
+/// mean between them is no solution). A minimum is the same as one
+/// already counted (θ̂ first, then by BIC) when its V is within the
+/// larger of their σ_V: the same basin reached from two rungs.
+pub fn mixture_sigma(
+    own: &([f64; 4], [f64; 4], f64),
+    others: &[([f64; 4], [f64; 4], f64)],
+) -> [f64; 4] {
+    let mut sorted: Vec<&([f64; 4], [f64; 4], f64)> = others.iter().collect();
+    sorted.sort_by(|a, b| a.2.total_cmp(&b.2));
+    let mut kept = vec![own];
+    for m in sorted {
+        if kept
+            .iter()
+            .all(|k| (k.0[2] - m.0[2]).abs() > k.1[2].max(m.1[2]))
+        {
+            kept.push(m);
+        }
+    }
+    let low = kept.iter().map(|m| m.2).fold(f64::INFINITY, f64::min);
+    let w: Vec<f64> = kept.iter().map(|m| (-(m.2 - low) / 2.0).exp()).collect();
+    let total: f64 = w.iter().sum();
+    let mut sigma = [0.0; 4];
+    for (k, s) in sigma.iter_mut().enumerate() {
+        let ms: f64 = kept
+            .iter()
+            .zip(&w)
+            .map(|(m, w)| w * (m.1[k].powi(2) + (m.0[k] - own.0[k]).powi(2)))
+            .sum();
+        *s = (ms / total).sqrt();
+    }
+    sigma
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::signal::Unit;
+
+    /// The mixture's σ in closed form: two minima 2 ln 3 apart in BIC
+    /// have weights 3/4 and 1/4; θ̂ = 10 (the better, σ 1) and 12 (σ 1)
+    /// give σ̂² = (3/4)·1 + (1/4)(1 + 2²) = 2. A minimum 1000 higher in
+    /// BIC adds e^{−500}: σ̂ is the curvature's. A second copy of θ̂'s
+    /// basin (V within σ_V) is not counted twice: with it σ̂² is still 2.
+    #[test]
+    fn mixture_sigma_closed_form() {
+        let at = |v: f64, b: f64| ([v, v, v, v], [1.0; 4], b);
+        let two = mixture_sigma(&at(10.0, 0.0), &[at(12.0, 2.0 * 3f64.ln())]);
+        for s in two {
+            assert!((s - 2f64.sqrt()).abs() < 1e-12, "{two:?}");
+        }
+        let far = mixture_sigma(&at(10.0, 0.0), &[at(12.0, 1000.0)]);
+        assert_eq!(far, [1.0; 4]);
+        let copy = mixture_sigma(
+            &at(10.0, 0.0),
+            &[at(10.0, 0.0), at(10.5, 0.1), at(12.0, 2.0 * 3f64.ln())],
+        );
+        for s in copy {
+            assert!((s - 2f64.sqrt()).abs() < 1e-12, "{copy:?}");
+        }
+    }
 
     /// A record made from the module's formula itself: axles at `delays`,
     /// each with its own complex amplitude of harmonic 1 (`gains`), the

@@ -1134,6 +1134,45 @@ fn layout_fit_recovers_an_uneven_three_axle_vehicle() {
     }
 }
 
+/// Step 4f's relay on the campaign's Fuchs trial 3 (seed 15 003: 9.96 m/s
+/// at 8.09 m, noise seed 3, 10 dB in-band SNR; the truth is the
+/// generator's). The first ladder's best minimum is a slow, close one
+/// (V 3.11 m/s, d 0.63 m, S/‖y‖² 0.31, σ_V 0.54%: V −69%, d −92%, 127 σ
+/// off, before the relay, 2026-12-23); its delays in seconds are right
+/// (0.184 and 0.384 s against 1.75/V and 3.8/V = 0.176 and 0.381 s), and
+/// the ladder laid again from them and its arrival finds the true
+/// minimum (S/‖y‖² 0.011, BIC lower by 3186). Asserted: V within 2%, d
+/// within 10% (the bars) and |V − V_true| within 3 σ_V
+/// (measured: V −0.47%, σ_V 0.59%, d −0.9%).
+#[test]
+fn wheeled_relay_leaves_the_slow_close_minimum_of_a_fuchs_pass() {
+    let mut rng = ChaCha8Rng::seed_from_u64(15_003);
+    let speed: f64 = rng.gen_range(2.0..15.0);
+    let offset: f64 = rng.gen_range(5.0..50.0);
+    assert!((speed - 9.962).abs() < 1e-3 && (offset - 8.094).abs() < 1e-3);
+    let t = pass_by_trial("fuchs", speed, offset, 3);
+    let opts = Options {
+        wheeled: true,
+        ..options()
+    };
+    let id = identify(&t.record, &opts).unwrap();
+    let p = id.pass_by.expect("a pass-by");
+    let v = &p.speed_m_s;
+    let rel = |x: f64, y: f64| (x / y - 1.0).abs();
+    println!(
+        "V {:.4} +- {:.4} (true {speed:.4}), d {:.3} (true {offset:.3}); {}",
+        v.value, v.uncertainty, p.offset_m.value, p.closest_approach_s.method
+    );
+    assert!(p.closest_approach_s.method.contains("bursts"));
+    assert!(rel(v.value, speed) < SPEED_TOL, "{v:?}");
+    assert!(
+        rel(p.offset_m.value, offset) < OFFSET_TOL,
+        "{:?}",
+        p.offset_m
+    );
+    assert!((v.value - speed).abs() < 3.0 * v.uncertainty, "{v:?}");
+}
+
 /// Step 4f on noise-free `signal::pass_by` records of the 6x6 test truck
 /// (not in the library; axles 0, 3.3, 4.75 m, tread pitch 45 mm) on sand,
 /// at the geometries of the campaign's trials 1, 2 and 4 (6.6 m/s at
