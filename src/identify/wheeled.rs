@@ -781,6 +781,28 @@ pub fn fit(
             break;
         }
     }
+    // N again: the ladder's N is the greedy search's, fixed in the
+    // descents; each axle of the best minimum is dropped in turn (the
+    // first's removal makes the next the reference) and the rest
+    // descended to convergence, the least BIC kept, while it falls.
+    while p.len() > 4 {
+        let dropped: Vec<(Vec<f64>, Eval)> = (0..p.len() - 3)
+            .into_par_iter()
+            .map(|j| {
+                let mut delays: Vec<f64> =
+                    std::iter::once(0.0).chain(p[4..].iter().copied()).collect();
+                delays.remove(j);
+                let q = rereferenced(&to_curve(&p), &delays);
+                descend_equilibrated(q, c, FINAL_STEPS, |x| evaluate(&bands, x, c, gamma, STRIDE))
+            })
+            .collect();
+        minima.extend(dropped);
+        let next = best_of(&minima)?;
+        if next.len() == p.len() {
+            break;
+        }
+        p = next;
+    }
     let (p, last) = minima.iter().find(|m| m.0 == p)?;
     let nm = |p: &[f64], e: &Eval| -> Option<([f64; 4], [f64; 4], f64)> {
         let mut theta = [p[0], p[1], p[2], p[3]];

@@ -1171,6 +1171,20 @@ fn wheeled_relay_leaves_the_slow_close_minimum_of_a_fuchs_pass() {
         p.offset_m
     );
     assert!((v.value - speed).abs() < 3.0 * v.uncertainty, "{v:?}");
+    // The Fuchs's axles, 1.75 and 3.8 m behind the first (vehicles/fuchs.toml),
+    // within the speed's tolerance (the positions are D_n V); measured
+    // [0.0, 1.74, 3.78] m, N = 3 after the last step's axle drop (the
+    // ladder's greedy N was 4, a spurious axle 2.73 m ahead).
+    let method = &p.closest_approach_s.method;
+    let head = "3 axles at [0.0, ";
+    let at = method.find(head).expect(method) + head.len();
+    let pos: Vec<f64> = method[at..method[at..].find(']').unwrap() + at]
+        .split(", ")
+        .map(|x| x.parse().unwrap())
+        .collect();
+    for (x, e) in pos.iter().zip([1.75, 3.8]) {
+        assert!(rel(*x, e) < SPEED_TOL, "{pos:?}");
+    }
 }
 
 /// Step 4f on noise-free `signal::pass_by` records of the 6x6 test truck
@@ -1181,9 +1195,9 @@ fn wheeled_relay_leaves_the_slow_close_minimum_of_a_fuchs_pass() {
 /// wheeled fit's model describes (`pass_by` adds the first axle's copies
 /// delayed by E_1n/V, each through its own wheel's response: a gain per
 /// axle). With the flag V is within 0.5% and d within 2% and the method
-/// is the burst fit's (measured: V 2.2e-5, 2.6e-6, 2.6e-3 and d 4.0e-5,
-/// 1.8e-5, 5.2e-3, against the default path's V 1.9%, 4.5%, 5.2% and d
-/// 30%, 38%, 25%; docs/identify.md, step 4f).
+/// is the burst fit's (measured with the relay and the axle drop: V
+/// 2.4e-6, 3.9e-5, 2.8e-5 and d 6.3e-6, 9.4e-5, 5.9e-5, against the default
+/// path's V 2.8%, 3.3%, 2.4% and d 32%, 34%, 17%; docs/identify.md, step 4f).
 #[test]
 fn wheeled_fit_recovers_a_noise_free_truck_pass() {
     let (g, _) = load_ground("sand").unwrap();
@@ -1215,5 +1229,15 @@ fn wheeled_fit_recovers_a_noise_free_truck_pass() {
         );
         assert!(fitted[0] < 5e-3 && fitted[1] < 2e-2, "{fitted:?} {method}");
         assert!(method.contains("bursts"), "{method}");
+        // The truck's axles (0, 3.3, 4.75 m): all three found in every
+        // geometry; N = 3 exactly in the first two (the axle drop of
+        // step 4f), the third keeps a spurious fourth at 1.91 m (its BIC
+        // is lower: noise-free, any model error is significant).
+        let layout = if offset < 30.0 {
+            "3 axles at [0.0, 3.3, 4.75] m"
+        } else {
+            "3.3, 4.75] m"
+        };
+        assert!(method.contains(layout), "{method}");
     }
 }
