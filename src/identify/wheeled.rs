@@ -51,9 +51,15 @@
 //! are placed greedily (N = 1 … [`MAX_AXLES`], each at the shift of the
 //! baseband's step that most raises the projected energy, at least
 //! [`MIN_GAP_M`]/V from the others; N by BIC, Schwarz 1978), then refined
-//! by a few steps; the best rungs (least BIC) are refined to convergence,
-//! and the least BIC is kept. The σ are the curvature's,
-//! q (σ²/2)(Re JᴴJ)^{−1}, σ² from the residual (as [`super::axlefit`]).
+//! by a few steps; the best rungs (least BIC) are refined to convergence.
+//! The greedy layouts at the rungs are often wrong where the best
+//! minimum's delays in seconds are right (the bursts fix their times, not
+//! V), so the ladder is laid again from the best minimum's delays and
+//! arrival (the relay, at most [`RELAYS`] times, while the least BIC
+//! falls); then each axle is dropped in turn while the BIC falls (the
+//! greedy N is fixed through the descents). The σ are the curvature's,
+//! q (σ²/2)(Re JᴴJ)^{−1}, σ² from the residual (as [`super::axlefit`]),
+//! widened by the other converged minima ([`mixture_sigma`]).
 
 use std::f64::consts::TAU;
 
@@ -93,7 +99,7 @@ const BEST_RUNGS: usize = 3;
 
 /// Relays at most: the ladder laid again from the best minimum's delays
 /// and arrival, until its best minimum no longer changes.
-const RELAYS: usize = 3;
+pub const RELAYS: usize = 3;
 
 /// Levenberg-Marquardt steps on each rung, and in the final refinement.
 const RUNG_STEPS: usize = 6;
@@ -730,7 +736,7 @@ pub fn fit(
     let refine_best = |tried: &[(Vec<f64>, f64, usize)]| -> Vec<(Vec<f64>, Eval)> {
         let mut order: Vec<usize> = (0..tried.len()).collect();
         order.sort_by(|&a, &b| tried[a].1.total_cmp(&tried[b].1));
-        let done = order
+        order
             .iter()
             .take(BEST_RUNGS)
             .collect::<Vec<_>>()
@@ -740,8 +746,7 @@ pub fn fit(
                     evaluate(&bands, q, c, gamma, STRIDE)
                 })
             })
-            .collect();
-        done
+            .collect()
     };
     let bic_of = |p: &[f64], e: &Eval| bic(e.residual, e.samples, params(p.len() - 3, nb));
     let best_of = |m: &[(Vec<f64>, Eval)]| {
