@@ -94,8 +94,12 @@ pub const V_LOW: f64 = 1.5;
 /// Ratio of the ladder's rungs.
 pub const LADDER_RATIO: f64 = 1.06;
 
-/// Rungs refined to convergence.
+/// Rungs refined to convergence: the best, each more than
+/// [`DISTINCT_V`] in ln V from every better one.
 const BEST_RUNGS: usize = 3;
+
+/// Rungs (after their steps) closer than this in ln V are one minimum.
+pub const DISTINCT_V: f64 = 0.1;
 
 /// Relays at most: the ladder laid again from the best minimum's delays
 /// and arrival, until its best minimum no longer changes.
@@ -736,8 +740,18 @@ pub fn fit(
     let refine_best = |tried: &[(Vec<f64>, f64, usize)]| -> Vec<(Vec<f64>, Eval)> {
         let mut order: Vec<usize> = (0..tried.len()).collect();
         order.sort_by(|&a, &b| tried[a].1.total_cmp(&tried[b].1));
-        order
-            .iter()
+        // Distinct rungs: each more than DISTINCT_V in ln V (after its
+        // steps) from every better one.
+        let mut kept: Vec<usize> = Vec::new();
+        for &i in &order {
+            if kept
+                .iter()
+                .all(|&k| (tried[k].0[2] / tried[i].0[2]).ln().abs() > DISTINCT_V)
+            {
+                kept.push(i);
+            }
+        }
+        kept.iter()
             .take(BEST_RUNGS)
             .collect::<Vec<_>>()
             .par_iter()
@@ -754,14 +768,12 @@ pub fn fit(
             .min_by(|a, b| bic_of(&a.0, &a.1).total_cmp(&bic_of(&b.0, &b.1)))
             .map(|x| x.0.clone())
     };
-    let mut minima = refine_best(&tried);
-    let mut p = best_of(&minima)?;
-    for _ in 0..RELAYS {
-        // The relay: the best minimum's delays (s: what the bursts fix)
-        // and its closest approach's arrival held, V laid on the ladder
-        // again along its own valley of equal slope.
+    // The relay from a minimum: its delays (s: what the bursts fix) and
+    // its closest approach's arrival held, V laid on the ladder again
+    // along its own valley of equal slope, the best rungs converged.
+    let relay = |p: &[f64]| -> Vec<(Vec<f64>, Eval)> {
         let (a, f0, sl) = (p[0] + p[3] / c, p[1], p[1] * p[2] * p[2] / (c * p[3]));
-        let relay: Vec<(Vec<f64>, f64, usize)> = rungs
+        let rung: Vec<(Vec<f64>, f64, usize)> = rungs
             .par_iter()
             .map(|&v| {
                 let d = f0 * v * v / (c * sl);
@@ -777,7 +789,18 @@ pub fn fit(
                 (q, b, e.samples)
             })
             .collect();
-        minima.extend(refine_best(&relay));
+        refine_best(&rung)
+    };
+    // Relayed from every converged minimum of the ladder, then from the
+    // best again while the least BIC falls by 1 or more.
+    let mut minima = refine_best(&tried);
+    let seeds: Vec<Vec<f64>> = minima.iter().map(|m| m.0.clone()).collect();
+    for q in &seeds {
+        minima.extend(relay(q));
+    }
+    let mut p = best_of(&minima)?;
+    for _ in 0..RELAYS {
+        minima.extend(relay(&p));
         let next = best_of(&minima)?;
         let bic_at = |p: &[f64]| minima.iter().find(|m| m.0 == p).map(|m| bic_of(&m.0, &m.1));
         let gain = bic_at(&p).zip(bic_at(&next)).map_or(0.0, |(a, b)| a - b);
