@@ -1140,6 +1140,59 @@ fn layout_fit_recovers_an_uneven_three_axle_vehicle() {
     }
 }
 
+/// Step 4f's relay on the campaign's Fuchs trial 3 (seed 15 003: 9.96 m/s
+/// at 8.09 m, noise seed 3, 10 dB in-band SNR; the truth is the
+/// generator's). The first ladder's best minimum is a slow, close one
+/// (V 3.11 m/s, d 0.63 m, S/‖y‖² 0.31, σ_V 0.54%: V −69%, d −92%, 127 σ
+/// off, before the relay, 2026-12-23); its delays in seconds are right
+/// (0.184 and 0.384 s against 1.75/V and 3.8/V = 0.176 and 0.381 s), and
+/// the ladder laid again from them and its arrival finds the true
+/// minimum (S/‖y‖² 0.011, BIC lower by 3186). Asserted: V within 2%, d
+/// within 10% (the bars) and |V − V_true| within 3 σ_V
+/// (measured: V −0.47%, σ_V 0.59%, d −0.9%).
+#[test]
+fn wheeled_relay_leaves_the_slow_close_minimum_of_a_fuchs_pass() {
+    let mut rng = ChaCha8Rng::seed_from_u64(15_003);
+    let speed: f64 = rng.gen_range(2.0..15.0);
+    let offset: f64 = rng.gen_range(5.0..50.0);
+    assert!((speed - 9.962).abs() < 1e-3 && (offset - 8.094).abs() < 1e-3);
+    let t = pass_by_trial("fuchs", speed, offset, 3);
+    let opts = Options {
+        wheeled: true,
+        ..options()
+    };
+    let id = identify(&t.record, &opts).unwrap();
+    let p = id.pass_by.expect("a pass-by");
+    let v = &p.speed_m_s;
+    let rel = |x: f64, y: f64| (x / y - 1.0).abs();
+    println!(
+        "V {:.4} +- {:.4} (true {speed:.4}), d {:.3} (true {offset:.3}); {}",
+        v.value, v.uncertainty, p.offset_m.value, p.closest_approach_s.method
+    );
+    assert!(p.closest_approach_s.method.contains("bursts"));
+    assert!(rel(v.value, speed) < SPEED_TOL, "{v:?}");
+    assert!(
+        rel(p.offset_m.value, offset) < OFFSET_TOL,
+        "{:?}",
+        p.offset_m
+    );
+    assert!((v.value - speed).abs() < 3.0 * v.uncertainty, "{v:?}");
+    // The Fuchs's axles, 1.75 and 3.8 m behind the first (vehicles/fuchs.toml),
+    // within the speed's tolerance (the positions are D_n V); measured
+    // [0.0, 1.74, 3.78] m, N = 3 after the last step's axle drop (the
+    // ladder's greedy N was 4, a spurious axle 2.73 m ahead).
+    let method = &p.closest_approach_s.method;
+    let head = "3 axles at [0.0, ";
+    let at = method.find(head).expect(method) + head.len();
+    let pos: Vec<f64> = method[at..method[at..].find(']').unwrap() + at]
+        .split(", ")
+        .map(|x| x.parse().unwrap())
+        .collect();
+    for (x, e) in pos.iter().zip([1.75, 3.8]) {
+        assert!(rel(*x, e) < SPEED_TOL, "{pos:?}");
+    }
+}
+
 /// Step 4f on noise-free `signal::pass_by` records of the 6x6 test truck
 /// (not in the library; axles 0, 3.3, 4.75 m, tread pitch 45 mm) on sand,
 /// at the geometries of the campaign's trials 1, 2 and 4 (6.6 m/s at
@@ -1148,9 +1201,9 @@ fn layout_fit_recovers_an_uneven_three_axle_vehicle() {
 /// wheeled fit's model describes (`pass_by` adds the first axle's copies
 /// delayed by E_1n/V, each through its own wheel's response: a gain per
 /// axle). With the flag V is within 0.5% and d within 2% and the method
-/// is the burst fit's (measured: V 2.2e-5, 2.6e-6, 2.6e-3 and d 4.0e-5,
-/// 1.8e-5, 5.2e-3, against the default path's V 1.9%, 4.5%, 5.2% and d
-/// 30%, 38%, 25%; docs/identify.md, step 4f).
+/// is the burst fit's (measured with the relay and the axle drop: V
+/// 2.4e-6, 3.9e-5, 2.8e-5 and d 6.3e-6, 9.4e-5, 5.9e-5, against the default
+/// path's V 2.8%, 3.3%, 2.4% and d 32%, 34%, 17%; docs/identify.md, step 4f).
 #[test]
 fn wheeled_fit_recovers_a_noise_free_truck_pass() {
     let (g, _) = load_ground("sand").unwrap();
@@ -1182,5 +1235,15 @@ fn wheeled_fit_recovers_a_noise_free_truck_pass() {
         );
         assert!(fitted[0] < 5e-3 && fitted[1] < 2e-2, "{fitted:?} {method}");
         assert!(method.contains("bursts"), "{method}");
+        // The truck's axles (0, 3.3, 4.75 m): all three found in every
+        // geometry; N = 3 exactly in the first two (the axle drop of
+        // step 4f), the third keeps a spurious fourth at 1.91 m (its BIC
+        // is lower: noise-free, any model error is significant).
+        let layout = if offset < 30.0 {
+            "3 axles at [0.0, 3.3, 4.75] m"
+        } else {
+            "3.3, 4.75] m"
+        };
+        assert!(method.contains(layout), "{method}");
     }
 }
