@@ -485,6 +485,9 @@ fn campaign_report() {
     let trials: u64 = std::env::var("CAMPAIGN_TRIALS").unwrap().parse().unwrap();
     let opts = options();
     // CAMPAIGN_ONLY=k: that trial alone (with AXLEFIT_DEBUG, its stages).
+    // CAMPAIGN_HASH=1: each record's checksum Σ x_i √(i+1), to compare a
+    // trial alone with the same trial after the others (docs/identify.md,
+    // step 4f: they differ in the 15th digit).
     let only: Option<u64> = std::env::var("CAMPAIGN_ONLY")
         .ok()
         .map(|s| s.parse().unwrap());
@@ -497,6 +500,19 @@ fn campaign_report() {
         let speed: f64 = rng.gen_range(2.0..15.0);
         let offset: f64 = rng.gen_range(5.0..50.0);
         let t = pass_by_trial(&name, speed, offset, k);
+        if std::env::var("CAMPAIGN_HASH").is_ok() {
+            let h: f64 = t
+                .record
+                .samples
+                .iter()
+                .enumerate()
+                .map(|(i, x)| x * (1.0 + i as f64).sqrt())
+                .sum();
+            println!(
+                "trial {k}: record {} samples, checksum {h:e}",
+                t.record.samples.len()
+            );
+        }
         if only.is_some() {
             println!("trial {k}: V {speed} d {offset}");
         }
@@ -1196,7 +1212,7 @@ fn wheeled_relay_leaves_the_slow_close_minimum_of_a_fuchs_pass() {
 /// delayed by E_1n/V, each through its own wheel's response: a gain per
 /// axle). With the flag V is within 0.5% and d within 2% and the method
 /// is the burst fit's (measured with the relay and the axle drop: V
-/// 2.4e-6, 3.9e-5, 2.8e-5 and d 6.3e-6, 9.4e-5, 5.9e-5, against the default
+/// 2.2e-6, 3.9e-5, 2.7e-5 and d 6.0e-6, 9.4e-5, 5.8e-5, against the default
 /// path's V 2.8%, 3.3%, 2.4% and d 32%, 34%, 17%; docs/identify.md, step 4f).
 #[test]
 fn wheeled_fit_recovers_a_noise_free_truck_pass() {
