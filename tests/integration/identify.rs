@@ -539,6 +539,16 @@ fn campaign_report() {
             ),
             _ => println!("{k:3} V {speed:5.2} d {offset:5.1}: no pass-by: {}", id.verdict),
         }
+        // CAMPAIGN_LAYOUT=1: the fitted axles (steps 4e, 4f), from the method.
+        if let (Ok(_), Some(p)) = (std::env::var("CAMPAIGN_LAYOUT"), &id.pass_by) {
+            let m = &p.closest_approach_s.method;
+            if let Some(i) = m.find(" axles at [") {
+                println!(
+                    "    layout: {}",
+                    &m[i - 1..i + m[i..].find(']').unwrap_or(0) + 1]
+                );
+            }
+        }
     }
     println!(
         "{name}: V {} a {} f {} d {} of {trials}",
