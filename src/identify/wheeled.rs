@@ -51,12 +51,13 @@
 //! are placed greedily (N = 1 … [`MAX_AXLES`], each at the shift of the
 //! baseband's step that most raises the projected energy, at least
 //! [`MIN_GAP_M`]/V from the others; N by BIC, Schwarz 1978), then refined
-//! by a few steps; the best rungs (least BIC) are refined to convergence.
-//! The greedy layouts at the rungs are often wrong where the best
-//! minimum's delays in seconds are right (the bursts fix their times, not
-//! V), so the ladder is laid again from the best minimum's delays and
-//! arrival (the relay, at most [`RELAYS`] times, while the least BIC
-//! falls); then each axle is dropped in turn while the BIC falls (the
+//! by a few steps; the best distinct rungs (least BIC, more than
+//! [`DISTINCT_V`] apart in ln V) are refined to convergence. The greedy
+//! layouts at the rungs are often wrong where a minimum's delays in
+//! seconds are right (the bursts fix their times, not V), so the ladder
+//! is laid again from each converged minimum's delays and arrival (the
+//! relay), then from the best one (at most [`RELAYS`] times, while the
+//! least BIC falls); then each axle is dropped in turn while the BIC falls (the
 //! greedy N is fixed through the descents). The σ are the curvature's,
 //! q (σ²/2)(Re JᴴJ)^{−1}, σ² from the residual (as [`super::axlefit`]),
 //! widened by the other converged minima ([`mixture_sigma`]).
