@@ -311,7 +311,8 @@ fn identify_60_s_at_2_khz(bencher: divan::Bencher, path: &str) {
             .collect(),
         coherent: path == "coherent",
         layout: path == "layout",
-        wheeled: false,
+        // The default path (`seisig identify`): steps 4e and 4f.
+        wheeled: path == "layout",
     };
     bencher.bench(|| {
         seisig::identify::identify(divan::black_box(&r), &opts)

@@ -243,7 +243,7 @@ pub fn run(args: &IdentifyArgs) -> Result<Outcome> {
         library: lib,
         coherent: false,
         layout: true,
-        wheeled: false,
+        wheeled: true,
     };
     let id = identify(&r, &opts).map_err(|e| match e {
         Error::Usage(m) => Error::BadRecord {

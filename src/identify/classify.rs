@@ -88,16 +88,19 @@ impl Calibration {
 /// for each of leopard1, fuchs and the three test vehicles outside the
 /// library (tests/data/vehicles/), 300 records (every fourth stationary,
 /// 10 s; the others pass-bys at 2-15 m/s, 5-50 m), noise at 10 dB in-band
-/// SNR on sand, of which 205 were ranked; run 2026-12-23 17:25 UTC with
-/// step 4e (the layout fit) on, as it is by default (Brier 0.109; the
-/// previous calibration, fitted without step 4e, scored 0.149 on the same
-/// trials). Weighted so that library and other vehicles each total half:
-/// [`LIBRARY_PRIOR`].
+/// SNR on sand, of which 203 were ranked; run 2026-12-23 21:20 UTC with
+/// the default path of that evening (step 4e's even model and extended
+/// window, step 4f on): Brier 0.017 (the previous constants, fitted at
+/// 17:25 on the path before, scored 0.037 on the same trials, 0.109 on
+/// their own). δ came out positive: a small σ_a/a is now less, not more,
+/// evidence that the member is right (the wrong members' fits end on
+/// their own confident minima). Weighted so that library and other
+/// vehicles each total half: [`LIBRARY_PRIOR`].
 pub const CALIBRATION: Calibration = Calibration {
-    intercept: 0.0155,
-    slope: 0.1839,
-    stationary: -6.3750,
-    pitch: -0.1002,
+    intercept: 3.5744,
+    slope: 0.3644,
+    stationary: -10.5372,
+    pitch: 0.6394,
 };
 
 /// The prior probability, built into [`CALIBRATION`], that a ranked

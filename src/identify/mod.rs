@@ -151,7 +151,8 @@ pub struct Options {
     /// Refit a wheeled vehicle's pass-by (a pitch under
     /// `classify::TRACKED_PITCH_M`, or one found only with the widened σ
     /// or the sweep test of step 4c) with every axle's burst its own
-    /// complex gain per harmonic ([`wheeled`], step 4f); off by default.
+    /// complex gain per harmonic ([`wheeled`], step 4f); `seisig identify`
+    /// sets it (the default path since the evening of 2026-12-23).
     pub wheeled: bool,
 }
 

@@ -47,8 +47,8 @@ fn options() -> Options {
         coherent: std::env::var("IDENTIFY_COHERENT").is_ok(),
         // Step 4e is the CLI's default; IDENTIFY_LAYOUT=0 turns it off.
         layout: std::env::var("IDENTIFY_LAYOUT").map_or(true, |v| v != "0"),
-        // Step 4f (off by default): IDENTIFY_WHEELED=1 turns it on.
-        wheeled: std::env::var("IDENTIFY_WHEELED").is_ok_and(|v| v == "1"),
+        // Step 4f is the CLI's default too; IDENTIFY_WHEELED=0 turns it off.
+        wheeled: std::env::var("IDENTIFY_WHEELED").map_or(true, |v| v != "0"),
     }
 }
 
