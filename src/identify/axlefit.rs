@@ -54,7 +54,8 @@
 //! (θ = τ₀, f₀, V, d, g; the normal matrix through the chain rule
 //! ∂D_n/∂g = n − 1), kept when its BIC (k = 5 + two per gain) is below the
 //! free layout's. Each harmonic's window is its tracked span widened by
-//! [`WINDOW_EXTENSION`] times its length each side. The σ are the curvature's, q (σ²/2)(Re JᴴJ)^{−1} with σ² from the
+//! [`WINDOW_EXTENSION`] times its length each side (at most
+//! [`WINDOW_EXTENSION_MAX_S`]). The σ are the curvature's, q (σ²/2)(Re JᴴJ)^{−1} with σ² from the
 //! residual, as in [`super::coherent`]. With the environment variable
 //! `AXLEFIT_DEBUG` set, each stage's layout, S and time go to stderr
 //! (development only).
@@ -107,6 +108,14 @@ pub const EVEN_MARGIN: f64 = 2.0;
 /// Leopard 48 → 63, the heavy 77 → 76; the whole record (100) gave the
 /// same fits on the light vehicle's first 24 and cost 5-10% more time.
 pub const WINDOW_EXTENSION: f64 = 1.0;
+
+/// The extension is at most this long, s: the slow passes' tracks are
+/// long already, and the benchmark's 60 s Leopard record spent a third of
+/// its time in the widened windows. Measured (100 trials, V within 2%):
+/// at 6 s the light vehicle and the Leopard as without the bound (84,
+/// 66); at 3 s, 80 and 61. Benchmark mean 775-861 ms against 934 ms
+/// without it (load 1.7-2).
+pub const WINDOW_EXTENSION_MAX_S: f64 = 6.0;
 
 /// Levenberg-Marquardt steps at most.
 const STEPS: usize = 20;
@@ -797,7 +806,7 @@ pub fn fit(
     let spans: Vec<(usize, f64, f64)> = spans
         .iter()
         .map(|&(m, lo, hi)| {
-            let w = WINDOW_EXTENSION * (hi - lo);
+            let w = (WINDOW_EXTENSION * (hi - lo)).min(WINDOW_EXTENSION_MAX_S);
             (m, (lo - w).max(r.start_s), (hi + w).min(end))
         })
         .collect();
