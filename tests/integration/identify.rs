@@ -52,6 +52,18 @@ fn options() -> Options {
     }
 }
 
+/// |relative error| of V and d of the pass-by `identify` finds in
+/// `record` (true `speed`, `offset`), and its closest approach's method.
+fn pass_by_errors(record: &Record, speed: f64, offset: f64, opts: &Options) -> ([f64; 2], String) {
+    let id = identify(record, opts).unwrap();
+    let p = id.pass_by.expect("a pass-by");
+    let rel = |x: f64, y: f64| (x / y - 1.0).abs();
+    (
+        [rel(p.speed_m_s.value, speed), rel(p.offset_m.value, offset)],
+        p.closest_approach_s.method,
+    )
+}
+
 /// One-sided white-noise PSD for an in-band SNR of 10 dB on `r`.
 fn noise_for_10_db(r: &Record) -> f64 {
     let fs = r.sample_rate_hz;
@@ -1145,16 +1157,14 @@ fn layout_fit_recovers_an_uneven_three_axle_vehicle() {
         .with_rayleigh_speed(RayleighSpeed::Exact);
     let record = signal::pass_by(&sc, &PassBy::new(offset, -45.0, 45.0).unwrap(), 300.0).unwrap();
     let run = |layout: bool| {
-        let opts = Options {
-            layout,
-            ..options()
-        };
-        let id = identify(&record, &opts).unwrap();
-        let p = id.pass_by.expect("a pass-by");
-        let rel = |x: f64, y: f64| (x / y - 1.0).abs();
-        (
-            [rel(p.speed_m_s.value, speed), rel(p.offset_m.value, offset)],
-            p.closest_approach_s.method,
+        pass_by_errors(
+            &record,
+            speed,
+            offset,
+            &Options {
+                layout,
+                ..options()
+            },
         )
     };
     let ((track, _), (fitted, method)) = (run(false), run(true));
@@ -1243,16 +1253,14 @@ fn wheeled_fit_recovers_a_noise_free_truck_pass() {
             .with_rayleigh_speed(RayleighSpeed::Exact);
         let record = signal::pass_by(&sc, &PassBy::new(offset, -x, x).unwrap(), fs).unwrap();
         let run = |wheeled: bool| {
-            let opts = Options {
-                wheeled,
-                ..options()
-            };
-            let id = identify(&record, &opts).unwrap();
-            let p = id.pass_by.expect("a pass-by");
-            let rel = |x: f64, y: f64| (x / y - 1.0).abs();
-            (
-                [rel(p.speed_m_s.value, speed), rel(p.offset_m.value, offset)],
-                p.closest_approach_s.method,
+            pass_by_errors(
+                &record,
+                speed,
+                offset,
+                &Options {
+                    wheeled,
+                    ..options()
+                },
             )
         };
         let ((track, _), (fitted, method)) = (run(false), run(true));
