@@ -505,12 +505,17 @@ pub fn rayleigh_speed(sc: &Scenario) -> f64 {
 /// result is filtered and decimated to f_s by [`Decimator`].
 pub const OVERSAMPLE: usize = 4;
 
+/// How long each end of a drive of `drive_s` fades: [`FADE_S`], or a
+/// quarter of the drive if shorter, s.
+fn fade_s(drive_s: f64) -> f64 {
+    FADE_S.min(0.25 * drive_s)
+}
+
 /// The raised-cosine fade of the drive's input at emission time τ (0 at
 /// the start of the drive, which lasts `drive_s`): 0 outside the drive,
-/// rising over [`FADE_S`] (or a quarter of the drive if shorter) at both
-/// ends, 1 between.
+/// rising over [`fade_s`] at both ends, 1 between.
 pub(super) fn fade(tau: f64, drive_s: f64) -> f64 {
-    let fade = FADE_S.min(0.25 * drive_s);
+    let fade = fade_s(drive_s);
     let edge = tau.min(drive_s - tau);
     if edge <= 0.0 {
         0.0
@@ -520,6 +525,23 @@ pub(super) fn fade(tau: f64, drive_s: f64) -> f64 {
         1.0
     }
 }
+
+/// Half-width of the band about each line that the pass-by keeps of the
+/// faded input's spectrum, Hz: 100 Hz for a 1 s fade, as 1/F for a
+/// fade F ([`fade_s`]). The raised cosine's rise is a half-sine pulse in
+/// its derivative, so a faded line leaks about 1/(8π f³ F²) of itself at f
+/// from the line (4e-8 at 100 Hz for F = 1 s). That leakage and the DFT's
+/// rounding (1e-16 of the lines) are all the input holds away from its
+/// lines, and the ground passes them almost unattenuated at low frequency
+/// while it attenuates a tread line by tens of e-folds: a fast Fuchs 30 m
+/// from the path (572 Hz, e^{−39}) gave a record whose power was 99.9999%
+/// a 7-16 Hz hump from the fades and the rounding, the line 1e-9 of it.
+pub(super) fn line_band_hz(drive_s: f64) -> f64 {
+    LINE_BAND_HZ_S / fade_s(drive_s)
+}
+
+/// [`line_band_hz`] times the fade's length, Hz s.
+const LINE_BAND_HZ_S: f64 = 100.0;
 
 /// The input lines under a wheel, z_max c_m for m = 0 … M (the profile's
 /// series, PHYSICS.md's convention, without its mean), every line below the
@@ -532,6 +554,26 @@ pub(super) fn input_lines(sc: &Scenario, fs_out: f64) -> Vec<Complex64> {
     (0..=m_max)
         .map(|m| z_max * shape.coefficient(m).filter(|_| m > 0).unwrap_or_default())
         .collect()
+}
+
+/// Zeroes the bins of `spectrum` (bin k at k `df` Hz) farther than `band`
+/// Hz from every line m `f_tr` whose coefficient `lines[m]` is not zero.
+fn keep_line_bands(spectrum: &mut [Complex64], lines: &[Complex64], f_tr: f64, df: f64, band: f64) {
+    let mut keep = vec![false; spectrum.len()];
+    for (m, _) in lines.iter().enumerate().filter(|(_, c)| c.norm() > 0.0) {
+        let f = m as f64 * f_tr;
+        let lo = ((f - band) / df).floor().max(0.0) as usize;
+        let hi = (((f + band) / df).ceil() as usize).min(spectrum.len() - 1);
+        keep.iter_mut()
+            .take(hi + 1)
+            .skip(lo)
+            .for_each(|k| *k = true);
+    }
+    for (x, k) in spectrum.iter_mut().zip(keep) {
+        if !k {
+            *x = Complex64::new(0.0, 0.0);
+        }
+    }
 }
 
 /// The pass-by received at `fs_int` (= [`OVERSAMPLE`] × `fs`) on t_k =
@@ -624,7 +666,13 @@ fn received(
     for (j, x) in z.iter_mut().enumerate() {
         *x *= fade(tau0 + j as f64 / fs, drive_s);
     }
-    let zk = real_dft(&z);
+    let mut zk = real_dft(&z);
+    if roughness.is_none() {
+        // Only the lines' bands (`line_band_hz`: beyond them the input is
+        // its fades' leakage and the DFT's rounding, which the ground would
+        // pass where it attenuates a tread line by tens of e-folds).
+        keep_line_bands(&mut zk, &lines, f_tr, df, line_band_hz(drive_s));
+    }
     // The axle force spectrum on the DFT grid (through the vehicle's body).
     let force: Vec<Complex64> = zk
         .iter()

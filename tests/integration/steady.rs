@@ -443,3 +443,53 @@ fn pass_by_has_no_switch_on_burst() {
         "ends {ends:.3e} against the peak {peak:.3e}"
     );
 }
+
+/// A fast Fuchs far from the path: the ground attenuates its tread line
+/// (V/a = 572 Hz at 14.31 m/s) by e^{−γωρ/c_R} = e^{−39} at the closest
+/// approach, 30 m, and by e^{−123} at the drive's ends, 94 m (Eq 11,
+/// γ = 0.05). Whatever the input holds away from its lines, the ground
+/// passes far better: before the pass-by kept only the lines' bands, the
+/// fades' leakage and the DFT's rounding made a 7-16 Hz hump that was
+/// 99.9999% of the record's power and the line 1e-9 of it (an independent
+/// check found the same for fast, distant truck passes). Now the lines'
+/// Doppler bands, n V/a (1 ± V/c_R) ± 10 Hz, hold all but 1e-4 of the
+/// power (a Welch PSD of 1 s Hann segments), and the first and last 3 s,
+/// where the line has died away, stay below 1e-12 of the largest sample.
+#[test]
+fn distant_tread_line_is_not_buried_by_the_fades() {
+    use seisig::signal::PassBy;
+    let mut sc = paper_exact("fuchs");
+    sc.vehicle = sc.vehicle.clone().with_speed(14.31).unwrap();
+    let f_tr = sc.vehicle.track_hz();
+    let c_r = crate::exact::speeds(&sc).2;
+    let fs = 3450.0;
+    let r = signal::pass_by(&sc, &PassBy::new(29.9, -89.7, 89.7).unwrap(), fs).unwrap();
+    let psd = signal::welch(&r, fs as usize, 0.5, Taper::Hann, true).unwrap();
+    let mach = 14.31 / c_r;
+    let in_band = |f: f64| {
+        (1..=3).any(|n| {
+            let line = n as f64 * f_tr;
+            f > line * (1.0 - mach) - 10.0 && f < line * (1.0 + mach) + 10.0
+        })
+    };
+    let total: f64 = psd.psd.iter().sum();
+    let lines: f64 = psd
+        .frequency_hz
+        .iter()
+        .zip(&psd.psd)
+        .filter(|(f, _)| in_band(**f))
+        .map(|(_, p)| p)
+        .sum();
+    assert!(
+        lines > (1.0 - 1e-4) * total,
+        "the lines' bands hold {:.3e} of the power",
+        lines / total
+    );
+    let peak = max_abs(&r.samples);
+    let (n, k) = (r.samples.len(), (3.0 * fs) as usize);
+    let ends = max_abs(&r.samples[..k]).max(max_abs(&r.samples[n - k..]));
+    assert!(
+        ends < 1e-12 * peak,
+        "ends {ends:.3e} against the peak {peak:.3e}"
+    );
+}
