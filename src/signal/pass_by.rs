@@ -526,22 +526,28 @@ pub(super) fn fade(tau: f64, drive_s: f64) -> f64 {
     }
 }
 
-/// Half-width of the band about each line that the pass-by keeps of the
-/// faded input's spectrum, Hz: 100 Hz for a 1 s fade, as 1/F for a
-/// fade F ([`fade_s`]). The raised cosine's rise is a half-sine pulse in
-/// its derivative, so a faded line leaks about 1/(8π f³ F²) of itself at f
-/// from the line (4e-8 at 100 Hz for F = 1 s). That leakage and the DFT's
-/// rounding (1e-16 of the lines) are all the input holds away from its
-/// lines, and the ground passes them almost unattenuated at low frequency
-/// while it attenuates a tread line by tens of e-folds: a fast Fuchs 30 m
-/// from the path (572 Hz, e^{−39}) gave a record whose power was 99.9999%
-/// a 7-16 Hz hump from the fades and the rounding, the line 1e-9 of it.
+/// How far below its lowest line the pass-by keeps the faded input's
+/// spectrum (tapered over the outer half: `keep_line_bands`), Hz: 50 Hz
+/// for a 1 s fade, as 1/F for a fade F ([`fade_s`]). The raised cosine's
+/// rise is a half-sine pulse in its derivative, so a faded line leaks
+/// about 1/(8π f³ F²) of itself at f from the line (3e-7 at 50 Hz for
+/// F = 1 s). That leakage and the DFT's rounding (1e-16 of the lines) are
+/// all the input holds away from its lines, and below them the ground
+/// passes both far better than a tread line it attenuates by tens of
+/// e-folds: a fast Fuchs 30 m from the path (572 Hz, e^{−39}) gave a
+/// record whose power was 99.9999% a 7-16 Hz hump from the fades and the
+/// rounding, the line 1e-9 of it. The band is narrow because the leakage
+/// it keeps is boosted too, by e^{γ 2π Δf ρ/c_R} against the line: with
+/// 100 Hz, a noise-free 200 Hz truck tread 32.5 m away carried leakage at
+/// 100 Hz, 100 dB down, that the comb took for f_tr/2. It is no narrower
+/// because a track line below it (a light tracked vehicle's 43 Hz) then
+/// keeps its record as it was.
 pub(super) fn line_band_hz(drive_s: f64) -> f64 {
     LINE_BAND_HZ_S / fade_s(drive_s)
 }
 
 /// [`line_band_hz`] times the fade's length, Hz s.
-const LINE_BAND_HZ_S: f64 = 100.0;
+const LINE_BAND_HZ_S: f64 = 50.0;
 
 /// The input lines under a wheel, z_max c_m for m = 0 … M (the profile's
 /// series, PHYSICS.md's convention, without its mean), every line below the
@@ -556,23 +562,33 @@ pub(super) fn input_lines(sc: &Scenario, fs_out: f64) -> Vec<Complex64> {
         .collect()
 }
 
-/// Zeroes the bins of `spectrum` (bin k at k `df` Hz) farther than `band`
-/// Hz from every line m `f_tr` whose coefficient `lines[m]` is not zero.
+/// Weights the bins of `spectrum` (bin k at k `df` Hz) below the lowest
+/// line f_lo and above the highest f_hi whose coefficients `lines[m]`
+/// (line m at m `f_tr`) are not zero, by their distance Δ from that line:
+/// 1 within `band`/2, a raised cosine down to 0 at `band`, 0 beyond; the
+/// bins from f_lo to f_hi are kept whole. Below the lowest line the ground
+/// boosts the leakage against the lines; between them it attenuates it
+/// against the line below, so only the ends need cutting. A sharp cut
+/// would put a spectral edge at f_lo − band, which in a noise-free record
+/// reads as a faint line there (a truck's 200 Hz tread: a "harmonic" at
+/// 100 Hz, 114 dB down, that made the comb take f_tr/2).
 fn keep_line_bands(spectrum: &mut [Complex64], lines: &[Complex64], f_tr: f64, df: f64, band: f64) {
-    let mut keep = vec![false; spectrum.len()];
-    for (m, _) in lines.iter().enumerate().filter(|(_, c)| c.norm() > 0.0) {
-        let f = m as f64 * f_tr;
-        let lo = ((f - band) / df).floor().max(0.0) as usize;
-        let hi = (((f + band) / df).ceil() as usize).min(spectrum.len() - 1);
-        keep.iter_mut()
-            .take(hi + 1)
-            .skip(lo)
-            .for_each(|k| *k = true);
-    }
-    for (x, k) in spectrum.iter_mut().zip(keep) {
-        if !k {
-            *x = Complex64::new(0.0, 0.0);
-        }
+    let Some(first) = lines.iter().position(|c| c.norm() > 0.0) else {
+        return;
+    };
+    let f_lo = first as f64 * f_tr;
+    let half = 0.5 * band;
+    for (k, x) in spectrum.iter_mut().enumerate() {
+        let f = k as f64 * df;
+        let delta = f_lo - f;
+        let weight = if delta <= half {
+            1.0
+        } else if delta < band {
+            0.5 * (1.0 + (std::f64::consts::PI * (delta - half) / half).cos())
+        } else {
+            0.0
+        };
+        *x *= weight;
     }
 }
 
