@@ -421,12 +421,15 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
         |order: usize, _t: f64| (0.7 / (rate * order as f64).max(1e-9).sqrt()).clamp(0.1, t_max);
     let pass1 = |order: usize, t: f64| order as f64 * interp(&g_track, t);
     let first_pass = harmonic_points(r, &present, &pass1, &first);
-    let mut tracked = doppler_passes(r, &present, &first_pass, t_max, opts, false);
-    if !tracked.is_pass_by(c) {
-        let widened = doppler_passes(r, &present, &first_pass, t_max, opts, true);
-        if widened.is_pass_by(c) {
-            tracked = widened;
-        } else if let Some(swept) = widened.swept(c) {
+    let mut tracked = doppler_passes(r, &present, &first_pass, t_max, opts, Pass::Plain);
+    for pass in [Pass::Widened, Pass::Floored] {
+        if tracked.is_pass_by(c) || tracked.sweep.is_some() {
+            break;
+        }
+        let next = doppler_passes(r, &present, &first_pass, t_max, opts, pass);
+        if next.is_pass_by(c) {
+            tracked = next;
+        } else if let Some(swept) = next.swept(c) {
             tracked = swept;
         }
     }
@@ -904,23 +907,40 @@ impl Tracked {
 /// axle, the σ widened for the axles' wander when `widen`. Without
 /// `widen`, the axle sum follows (the layout from the harmonics'
 /// modulation, `layout::estimate`, then `robust_axles`).
+/// Which of step 4's fits of the one-axle curve [`doppler_passes`] makes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Pass {
+    /// The points' Cramér-Rao σ.
+    Plain,
+    /// The σ widened for the axles' wander ([`doppler::widen`]).
+    Widened,
+    /// The σ floored at the points' scatter about a cubic
+    /// ([`scatter_floored`]) and V held below [`MAX_MACH`] c_R
+    /// ([`within_mach`]), for a record in which neither of the others
+    /// found a pass-by.
+    Floored,
+}
+
 fn doppler_passes(
     r: &Record,
     present: &[usize],
     first_pass: &HarmonicPoints,
     t_max: f64,
     opts: &Options,
-    widen: bool,
+    pass: Pass,
 ) -> Tracked {
     let c = opts.rayleigh_speed_m_s;
+    let floored = pass == Pass::Floored;
+    let widen = pass != Pass::Plain;
+    let prepare = |p: Vec<Point>| if floored { scatter_floored(&p) } else { p };
     let (mut points, mut amps) = first_pass.clone();
     let pts: Vec<Point> = points.iter().map(|p| p.0).collect();
     // The first fit only seeds the second pass: on at most FIRST_FIT_POINTS
     // of the first pass's points, evenly spread.
     let step = pts.len().div_ceil(FIRST_FIT_POINTS).max(1);
-    let thin: Vec<Point> = pts.iter().copied().step_by(step).collect();
+    let thin = prepare(pts.iter().copied().step_by(step).collect());
     let mut fit = doppler::start(&thin, c)
-        .and_then(|s| robust_fit(&thin, s, c, widen))
+        .and_then(|s| robust_fit(&thin, s, c, widen, floored))
         .map(|x| x.0);
     let mut fit_points: Vec<Point> = vec![];
     let mut wander_s = 0.0;
@@ -933,7 +953,7 @@ fn doppler_passes(
         let pred = move |order: usize, t: f64| order as f64 * cv.frequency(t, c);
         let (p, a) = harmonic_points(r, present, &pred, &sweep);
         let pts: Vec<Point> = p.iter().map(|q| q.0).collect();
-        if let Some((next, fitted, k)) = robust_fit(&pts, cv, c, widen) {
+        if let Some((next, fitted, k)) = robust_fit(&pts, cv, c, widen, floored) {
             (points, amps, fit, fit_points, wander_s) = (p, a, Some(next), fitted, k);
         }
     }
@@ -943,7 +963,7 @@ fn doppler_passes(
     let mut layout_est = None;
     if let Some(f1) = fit
         .clone()
-        .filter(|f| !widen && f.curve.speed_m_s >= MIN_SPEED)
+        .filter(|f| pass == Pass::Plain && f.curve.speed_m_s >= MIN_SPEED)
     {
         let gamma = opts.site.loss_factor();
         if let Some(l) = layout::estimate(&amps, &f1.curve, c, gamma) {
@@ -981,6 +1001,89 @@ fn doppler_passes(
     }
 }
 
+/// `points` with each σ_i replaced by (σ_i² + s²)^{1/2}, s the RMS
+/// residual of the least-squares cubic in t through them (unweighted, t
+/// centred and scaled to ±1). The Cramér-Rao σ of a track point is often
+/// a hundredth of the wander of a wheeled vehicle's line, whose axles'
+/// copies beat (a Fuchs at 6.6 m/s, 9 m: points' σ 0.03-0.8 Hz, wander
+/// ±1.5 Hz); fitted with those σ the one-axle curve follows the wander and
+/// slides to any speed. The cubic takes the sweep through the closest
+/// approach, the residual is the wander. Unchanged with fewer than 8
+/// points.
+fn scatter_floored(points: &[Point]) -> Vec<Point> {
+    let n = points.len();
+    if n < 8 {
+        return points.to_vec();
+    }
+    let (t0, t1) = (points[0].t_s, points[n - 1].t_s);
+    let (mid, half) = (0.5 * (t0 + t1), (0.5 * (t1 - t0)).max(1e-9));
+    let basis = |t: f64| {
+        let u = (t - mid) / half;
+        [1.0, u, u * u, u * u * u]
+    };
+    let mut a = vec![vec![0.0; 4]; 4];
+    let mut b = vec![0.0; 4];
+    for p in points {
+        let x = basis(p.t_s);
+        for i in 0..4 {
+            b[i] += x[i] * p.f_hz;
+            for j in 0..4 {
+                a[i][j] += x[i] * x[j];
+            }
+        }
+    }
+    let Some(coef) = doppler::solve(a, b) else {
+        return points.to_vec();
+    };
+    let ss: f64 = points
+        .iter()
+        .map(|p| {
+            let x = basis(p.t_s);
+            p.f_hz - (0..4).map(|i| coef[i] * x[i]).sum::<f64>()
+        })
+        .map(|r| r * r)
+        .sum();
+    let s2 = ss / (n - 4) as f64;
+    points
+        .iter()
+        .map(|p| Point {
+            sigma_hz: (p.sigma_hz * p.sigma_hz + s2).sqrt(),
+            ..*p
+        })
+        .collect()
+}
+
+/// `fit`, or when its V exceeds [`MAX_MACH`] c_R (beyond what the track
+/// followed, step 1) the least-χ² fit held below that speed from starts
+/// along the valley of equal slope through the closest approach
+/// (df/dt = f₀V²/(c_R d): d ∝ V², the arrival kept). A short track, the
+/// close pass of a line the ground attenuates within metres, shows the
+/// slope but little of the asymptotes, and its fit can slide along that
+/// valley to any speed.
+fn within_mach(points: &[Point], fit: Fit, c: f64) -> Fit {
+    let v_max = MAX_MACH * c;
+    let cv = fit.curve;
+    if cv.speed_m_s <= v_max {
+        return fit;
+    }
+    let arrival = cv.arrival_s(c);
+    [0.25, 0.5, 1.0]
+        .iter()
+        .filter_map(|k| {
+            let v = k * v_max;
+            let d = cv.offset_m * (v / cv.speed_m_s).powi(2);
+            let start = Curve {
+                tau0_s: arrival - d / c,
+                speed_m_s: v,
+                offset_m: d,
+                ..cv
+            };
+            doppler::fit_below(points, start, c, v_max)
+        })
+        .min_by(|a, b| a.reduced_chi2.total_cmp(&b.reduced_chi2))
+        .unwrap_or(fit)
+}
+
 fn robust_axles(points: &[Point], start: Curve, c: f64, pos: &[f64]) -> Option<Fit> {
     use rayon::prelude::*;
     // Three starts along the valley of equal slope through the closest
@@ -1012,6 +1115,7 @@ fn robust_fit(
     start: Curve,
     c: f64,
     widen: bool,
+    bounded: bool,
 ) -> Option<(Fit, Vec<Point>, f64)> {
     let mut f = doppler::fit(points, start, c)?;
     let mut pts = points.to_vec();
@@ -1026,8 +1130,13 @@ fn robust_fit(
             None => break,
         }
     }
+    // Bounded: V held below what the track followed (`within_mach`), the
+    // refit on the kept points too.
+    let f = if bounded { within_mach(&pts, f, c) } else { f };
     let kept: Vec<Point> = pts.iter().copied().filter(|p| f.keeps(p, c)).collect();
-    let f = doppler::fit(&kept, f.curve, c).unwrap_or(f);
+    let f = doppler::fit(&kept, f.curve, c)
+        .filter(|g| !bounded || g.curve.speed_m_s <= MAX_MACH * c)
+        .unwrap_or(f);
     Some((f, pts, wander))
 }
 
@@ -1280,5 +1389,90 @@ mod tests {
             fit_err.abs() > err.abs(),
             "mean {err:+.2e}, fit {fit_err:+.2e}"
         );
+    }
+
+    /// [`scatter_floored`] against its closed form: points on a cubic in t
+    /// plus an alternating ±w, whose least-squares cubic is the cubic
+    /// itself up to the alternation's small projection on the smooth
+    /// basis. The residual's mean square is then w² n/(n − 4) to within
+    /// that projection, so each σ becomes (σ² + w²)^{1/2} within 3%; a
+    /// pure cubic keeps its σ to 1e-9.
+    #[test]
+    fn scatter_floor_is_the_wander_about_a_cubic() {
+        let (n, w, sigma) = (60, 1.5, 0.04);
+        let cubic = |t: f64| 264.0 - 4.0 * (t - 6.0) + 0.3 * (t - 6.0).powi(3);
+        let pts = |wiggle: f64| -> Vec<Point> {
+            (0..n)
+                .map(|i| {
+                    let t = 4.0 + 4.0 * i as f64 / (n - 1) as f64;
+                    Point {
+                        t_s: t,
+                        f_hz: cubic(t) + wiggle * if i % 2 == 0 { 1.0 } else { -1.0 },
+                        sigma_hz: sigma,
+                        half_s: 0.0,
+                        order: 1,
+                    }
+                })
+                .collect()
+        };
+        let expect = (sigma * sigma + w * w * n as f64 / (n - 4) as f64).sqrt();
+        for p in scatter_floored(&pts(w)) {
+            assert!(
+                (p.sigma_hz / expect - 1.0).abs() < 0.03,
+                "{} vs {expect}",
+                p.sigma_hz
+            );
+        }
+        for p in scatter_floored(&pts(0.0)) {
+            assert!((p.sigma_hz / sigma - 1.0).abs() < 1e-9, "{}", p.sigma_hz);
+        }
+    }
+
+    /// [`within_mach`] on a close pass whose track shows the sweep through
+    /// the closest approach but not the asymptotes (V 8 m/s, d 20 m,
+    /// ±1 s: ±22°, noise-free points on the exact curve): a fit that slid
+    /// along the valley of equal slope to V = 60 m/s (d ∝ V², beyond
+    /// MAX_MACH c_R = 20.6 m/s) is replaced by the bounded fit from starts
+    /// on that valley, which finds the truth (V within 1e-3); a fit within
+    /// the bound is returned as it is.
+    #[test]
+    fn within_mach_leaves_the_valley_of_equal_slope() {
+        let c = 137.0;
+        let truth = Curve {
+            tau0_s: 6.0 - 20.0 / c,
+            f0_hz: 264.0,
+            speed_m_s: 8.0,
+            offset_m: 20.0,
+        };
+        let pts: Vec<Point> = (0..41)
+            .map(|i| {
+                let t = truth.arrival_s(c) - 1.0 + 0.05 * i as f64;
+                Point {
+                    t_s: t,
+                    f_hz: truth.frequency(t, c),
+                    sigma_hz: 0.05,
+                    half_s: 0.0,
+                    order: 1,
+                }
+            })
+            .collect();
+        let slid = Curve {
+            speed_m_s: 60.0,
+            offset_m: 20.0 * (60.0f64 / 8.0).powi(2),
+            tau0_s: truth.arrival_s(c) - 20.0 * (60.0f64 / 8.0).powi(2) / c,
+            ..truth
+        };
+        let far = Fit {
+            curve: slid,
+            ..doppler::fit_below(&pts, truth, c, 30.0).unwrap()
+        };
+        let fixed = within_mach(&pts, far, c);
+        assert!(
+            (fixed.curve.speed_m_s / 8.0 - 1.0).abs() < 1e-3,
+            "{:?}",
+            fixed.curve
+        );
+        let near = doppler::fit_below(&pts, truth, c, 30.0).unwrap();
+        assert_eq!(within_mach(&pts, near.clone(), c).curve, near.curve);
     }
 }

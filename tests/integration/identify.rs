@@ -1176,6 +1176,44 @@ fn layout_fit_recovers_an_uneven_three_axle_vehicle() {
     }
 }
 
+/// Step 4's third fit on the campaign's Fuchs trial 1 (seed 15 001:
+/// 6.61 m/s at 9.37 m, noise seed 1, 10 dB in-band SNR). The 264 Hz
+/// tread line is heard for some 4 s about the closest approach, where the
+/// three axles' copies beat: the track's points wander ±1.5 Hz with
+/// Cramér-Rao σ of 0.03-0.8 Hz. Fitted with those σ, plain or widened for
+/// the wander, the one-axle curve slid along the valley of equal slope to
+/// V = 56 m/s, d = 690 m, and the record was "a sine, not a track comb"
+/// (2026-12-23). With the σ floored at the points' scatter about a cubic
+/// and V held below MAX_MACH c_R (`Pass::Floored`) the curve starts at
+/// V 9.7 m/s, d 30 m, and steps 4d-4f take it to the truth. Asserted: a
+/// pass-by, V within 2%, d within 10% (measured V +1.47%, σ_V 0.53%,
+/// d +3.2%).
+#[test]
+fn floored_pass_finds_a_close_fuchs_pass_the_others_miss() {
+    let mut rng = ChaCha8Rng::seed_from_u64(15_001);
+    let speed: f64 = rng.gen_range(2.0..15.0);
+    let offset: f64 = rng.gen_range(5.0..50.0);
+    assert!((speed - 6.612).abs() < 1e-3 && (offset - 9.367).abs() < 1e-3);
+    let t = pass_by_trial("fuchs", speed, offset, 1);
+    let id = identify(&t.record, &options()).unwrap();
+    let p = id.pass_by.expect("a pass-by");
+    let rel = |x: f64, y: f64| (x / y - 1.0).abs();
+    println!(
+        "V {:.4} +- {:.4} (true {speed:.4}), d {:.3} (true {offset:.3}); {}",
+        p.speed_m_s.value, p.speed_m_s.uncertainty, p.offset_m.value, p.closest_approach_s.method
+    );
+    assert!(
+        rel(p.speed_m_s.value, speed) < SPEED_TOL,
+        "{:?}",
+        p.speed_m_s
+    );
+    assert!(
+        rel(p.offset_m.value, offset) < OFFSET_TOL,
+        "{:?}",
+        p.offset_m
+    );
+}
+
 /// Step 4f's relay on the campaign's Fuchs trial 3 (seed 15 003: 9.96 m/s
 /// at 8.09 m, noise seed 3, 10 dB in-band SNR; the truth is the
 /// generator's). The first ladder's best minimum is a slow, close one
