@@ -233,6 +233,7 @@ fn noise_and_sines_are_not_identified() {
         })
         .collect();
     let count = refused.iter().filter(|x| **x).count();
+    println!("{count} of 200 refused");
     assert!(count >= 198, "{count} of 200 refused");
 }
 
