@@ -899,14 +899,6 @@ impl Tracked {
     }
 }
 
-/// Steps 3-4: the tracks of the `present` harmonics, first along the
-/// strongest line's track (`first_pass`: its points and line amplitudes,
-/// frames from its steepest sweep), then along the first fit's curve with frames matched to its
-/// local sweep (T = 0.7/√|n df/dt|, at most `t_max`), so that the slow
-/// wings of a pass-by get long, precise frames; each fitted with one
-/// axle, the σ widened for the axles' wander when `widen`. Without
-/// `widen`, the axle sum follows (the layout from the harmonics'
-/// modulation, `layout::estimate`, then `robust_axles`).
 /// Which of step 4's fits of the one-axle curve [`doppler_passes`] makes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Pass {
@@ -914,13 +906,21 @@ enum Pass {
     Plain,
     /// The σ widened for the axles' wander ([`doppler::widen`]).
     Widened,
-    /// The σ floored at the points' scatter about a cubic
-    /// ([`scatter_floored`]) and V held below [`MAX_MACH`] c_R
-    /// ([`within_mach`]), for a record in which neither of the others
-    /// found a pass-by.
+    /// Widened, with the seeding fit's points' σ floored at their scatter
+    /// about a cubic ([`scatter_floored`]) and V held below [`MAX_MACH`]
+    /// c_R in every fit ([`within_mach`]), for a record in which neither of
+    /// the others found a pass-by.
     Floored,
 }
 
+/// Steps 3-4: the tracks of the `present` harmonics, first along the
+/// strongest line's track (`first_pass`: its points and line amplitudes,
+/// frames from its steepest sweep), then along the first fit's curve with frames matched to its
+/// local sweep (T = 0.7/√|n df/dt|, at most `t_max`), so that the slow
+/// wings of a pass-by get long, precise frames; each fitted with one
+/// axle as `pass` says ([`Pass`]). After the plain pass the axle sum
+/// follows (the layout from the harmonics' modulation,
+/// `layout::estimate`, then `robust_axles`).
 fn doppler_passes(
     r: &Record,
     present: &[usize],

@@ -527,7 +527,7 @@ pub(super) fn fade(tau: f64, drive_s: f64) -> f64 {
 }
 
 /// How far below its lowest line the pass-by keeps the faded input's
-/// spectrum (tapered over the outer half: `keep_line_bands`), Hz: 50 Hz
+/// spectrum (tapered over the outer half: `cut_below`), Hz: 50 Hz
 /// for a 1 s fade, as 1/F for a fade F ([`fade_s`]). The raised cosine's
 /// rise is a half-sine pulse in its derivative, so a faded line leaks
 /// about 1/(8π f³ F²) of itself at f from the line (3e-7 at 50 Hz for
@@ -562,33 +562,24 @@ pub(super) fn input_lines(sc: &Scenario, fs_out: f64) -> Vec<Complex64> {
         .collect()
 }
 
-/// Weights the bins of `spectrum` (bin k at k `df` Hz) below the lowest
-/// line f_lo and above the highest f_hi whose coefficients `lines[m]`
-/// (line m at m `f_tr`) are not zero, by their distance Δ from that line:
-/// 1 within `band`/2, a raised cosine down to 0 at `band`, 0 beyond; the
-/// bins from f_lo to f_hi are kept whole. Below the lowest line the ground
-/// boosts the leakage against the lines; between them it attenuates it
-/// against the line below, so only the ends need cutting. A sharp cut
-/// would put a spectral edge at f_lo − band, which in a noise-free record
-/// reads as a faint line there (a truck's 200 Hz tread: a "harmonic" at
-/// 100 Hz, 114 dB down, that made the comb take f_tr/2).
-fn keep_line_bands(spectrum: &mut [Complex64], lines: &[Complex64], f_tr: f64, df: f64, band: f64) {
-    let Some(first) = lines.iter().position(|c| c.norm() > 0.0) else {
-        return;
-    };
-    let f_lo = first as f64 * f_tr;
+/// Weights the bins of `spectrum` (bin k at k `df` Hz) by a raised cosine
+/// in their distance below `f_lo` (the lowest line): 1 down to `band`/2
+/// below it, 0 from `band` below, and every bin above `f_lo` kept whole.
+/// Below the lowest line the ground boosts the fades' leakage against the
+/// lines; above it, it attenuates the leakage against the line below, so
+/// only that end is cut. A sharp cut would put a spectral edge there,
+/// which in a noise-free record reads as a faint line (a truck's 200 Hz
+/// tread cut 100 Hz below: a "harmonic" at 100 Hz, 114 dB down, that made
+/// the comb take f_tr/2).
+fn cut_below(spectrum: &mut [Complex64], f_lo: f64, df: f64, band: f64) {
     let half = 0.5 * band;
     for (k, x) in spectrum.iter_mut().enumerate() {
-        let f = k as f64 * df;
-        let delta = f_lo - f;
-        let weight = if delta <= half {
-            1.0
-        } else if delta < band {
-            0.5 * (1.0 + (std::f64::consts::PI * (delta - half) / half).cos())
-        } else {
-            0.0
-        };
-        *x *= weight;
+        let delta = f_lo - k as f64 * df;
+        if delta >= band {
+            *x = Complex64::new(0.0, 0.0);
+        } else if delta > half {
+            *x *= 0.5 * (1.0 + (std::f64::consts::PI * (delta - half) / half).cos());
+        }
     }
 }
 
@@ -683,11 +674,13 @@ fn received(
         *x *= fade(tau0 + j as f64 / fs, drive_s);
     }
     let mut zk = real_dft(&z);
-    if roughness.is_none() {
-        // Only the lines' bands (`line_band_hz`: beyond them the input is
-        // its fades' leakage and the DFT's rounding, which the ground would
-        // pass where it attenuates a tread line by tens of e-folds).
-        keep_line_bands(&mut zk, &lines, f_tr, df, line_band_hz(drive_s));
+    let lowest = lines.iter().position(|c| c.norm() > 0.0);
+    if let (None, Some(m)) = (roughness, lowest) {
+        // Nothing far below the lowest line (`line_band_hz`: there the
+        // input is its fades' leakage and the DFT's rounding, which the
+        // ground would pass where it attenuates a tread line by tens of
+        // e-folds).
+        cut_below(&mut zk, m as f64 * f_tr, df, line_band_hz(drive_s));
     }
     // The axle force spectrum on the DFT grid (through the vehicle's body).
     let force: Vec<Complex64> = zk

@@ -127,6 +127,15 @@ fn pass_by_trial(name: &str, speed: f64, offset: f64, seed: u64) -> Trial {
     }
 }
 
+/// Trial `k` of the campaign for `name`: speed and offset drawn
+/// from seed 15 000 + k (2-15 m/s, 5-50 m), noise seed k.
+fn campaign_trial(name: &str, k: u64) -> Trial {
+    let mut rng = ChaCha8Rng::seed_from_u64(15_000 + k);
+    let speed: f64 = rng.gen_range(2.0..15.0);
+    let offset: f64 = rng.gen_range(5.0..50.0);
+    pass_by_trial(name, speed, offset, k)
+}
+
 /// `seisig signal` of a Leopard 1 pass-by at `offset` m from x = −`x` to
 /// `x` m, 250 Hz, white noise of PSD `noise` (seed 1), to `outputs`.
 fn leopard_signal(dir: &std::path::Path, offset: f64, x: f64, noise: f64, outputs: &[&str]) {
@@ -176,10 +185,7 @@ fn campaign(name: &str, trials: u64) -> ([usize; 4], usize, usize) {
     let results: Vec<([bool; 4], bool, bool)> = (0..trials)
         .into_par_iter()
         .map(|k| {
-            let mut rng = ChaCha8Rng::seed_from_u64(15_000 + k);
-            let speed: f64 = rng.gen_range(2.0..15.0);
-            let offset: f64 = rng.gen_range(5.0..50.0);
-            let t = pass_by_trial(name, speed, offset, k);
+            let t = campaign_trial(name, k);
             let id = identify(&t.record, &opts).unwrap();
             let class = id.class.identified.as_deref() == Some(name);
             (criteria(&t, &id), id.pass_by.is_some(), class)
@@ -515,10 +521,8 @@ fn campaign_report() {
         if only.is_some_and(|o| o != k) {
             continue;
         }
-        let mut rng = ChaCha8Rng::seed_from_u64(15_000 + k);
-        let speed: f64 = rng.gen_range(2.0..15.0);
-        let offset: f64 = rng.gen_range(5.0..50.0);
-        let t = pass_by_trial(&name, speed, offset, k);
+        let t = campaign_trial(&name, k);
+        let (speed, offset) = (t.speed, t.offset);
         if std::env::var("CAMPAIGN_HASH").is_ok() {
             let h: f64 = t
                 .record
@@ -1191,11 +1195,9 @@ fn layout_fit_recovers_an_uneven_three_axle_vehicle() {
 /// d +3.2%).
 #[test]
 fn floored_pass_finds_a_close_fuchs_pass_the_others_miss() {
-    let mut rng = ChaCha8Rng::seed_from_u64(15_001);
-    let speed: f64 = rng.gen_range(2.0..15.0);
-    let offset: f64 = rng.gen_range(5.0..50.0);
+    let t = campaign_trial("fuchs", 1);
+    let (speed, offset) = (t.speed, t.offset);
     assert!((speed - 6.612).abs() < 1e-3 && (offset - 9.367).abs() < 1e-3);
-    let t = pass_by_trial("fuchs", speed, offset, 1);
     let id = identify(&t.record, &options()).unwrap();
     let p = id.pass_by.expect("a pass-by");
     let rel = |x: f64, y: f64| (x / y - 1.0).abs();
@@ -1227,11 +1229,9 @@ fn floored_pass_finds_a_close_fuchs_pass_the_others_miss() {
 /// (measured: V −0.47%, σ_V 0.59%, d −0.9%).
 #[test]
 fn wheeled_relay_leaves_the_slow_close_minimum_of_a_fuchs_pass() {
-    let mut rng = ChaCha8Rng::seed_from_u64(15_003);
-    let speed: f64 = rng.gen_range(2.0..15.0);
-    let offset: f64 = rng.gen_range(5.0..50.0);
+    let t = campaign_trial("fuchs", 3);
+    let (speed, offset) = (t.speed, t.offset);
     assert!((speed - 9.962).abs() < 1e-3 && (offset - 8.094).abs() < 1e-3);
-    let t = pass_by_trial("fuchs", speed, offset, 3);
     let opts = Options {
         wheeled: true,
         ..options()
