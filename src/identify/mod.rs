@@ -286,11 +286,15 @@ fn strongest_track(
     f_lo: f64,
     f_hi: f64,
 ) -> Option<(f64, Vec<(f64, f64)>)> {
+    // The strongest against floors of the record's dynamic range: in a
+    // noise-free record an artefact (a fade's 2 Hz transient) can stand
+    // higher over its own floor than the line does over its.
+    let least = spectra::least_floor(&fr.power);
     let best = fr
         .power
         .iter()
         .zip(floors)
-        .filter_map(|(p, fl)| spectra::peak(p, &|k| fl[k], fr.df, f_lo, f_hi))
+        .filter_map(|(p, fl)| spectra::peak(p, &|k| fl[k].max(least), fr.df, f_lo, f_hi))
         .max_by(|a, b| a.snr.total_cmp(&b.snr))?;
     let g = best.frequency_hz;
     let raw: Vec<(f64, f64)> = fr
@@ -1204,7 +1208,11 @@ fn comb_stage(
             10.0 * DETECT_MIN.log10()
         ));
     }
-    // Step 2: the comb hypotheses.
+    // Step 2: the comb hypotheses, against floors of the record's dynamic
+    // range (a noise-free record's own artefacts are not its noise).
+    let mut floors = floors;
+    spectra::limit_dynamic_range(&mut floors, &fr.power);
+    let own = strength(&fr, &floors, &loo, tol(g_star));
     let comb = |ns: usize| -> (f64, Vec<Harmonic>) {
         let mut score = 0.0;
         let mut lines = Vec::new();

@@ -105,6 +105,33 @@ pub fn floor(p: &[f64], pad: usize) -> Vec<f64> {
         .collect()
 }
 
+/// The dynamic range of a record, dB: no whitening floor is put lower
+/// than this under the strongest bin of the record's frames. A recorder's
+/// own range is 100-140 dB (a 24-bit converter) and a field record's
+/// noise is far above it; a noise-free synthetic record's floor is its
+/// DFT rounding and the leakage of the drive's fades, 85-300 dB under its
+/// line, against which the comb (step 2) read that leakage at f_tr/2 as
+/// a line and took the sub-harmonic (noise-free campaign geometries,
+/// 2026-12-24: f_tr right in 83 of 100 light tracked, 75 of 100 Leopard
+/// and 30 of 40 truck records; 100, 100 and 40 with this floor). A record
+/// with noise keeps its floors: the campaign at 10 dB in band
+/// gave the same counts in every cell.
+pub const DYNAMIC_RANGE_DB: f64 = 70.0;
+
+/// The least floor of a record's frames `power`: [`DYNAMIC_RANGE_DB`]
+/// under their largest bin.
+pub fn least_floor(power: &[Vec<f64>]) -> f64 {
+    let top = power.iter().flatten().copied().fold(0.0, f64::max);
+    top * 10f64.powf(-DYNAMIC_RANGE_DB / 10.0)
+}
+
+/// Raises every floor of `floors` (one per frame of `power`) to
+/// [`least_floor`].
+pub fn limit_dynamic_range(floors: &mut [Vec<f64>], power: &[Vec<f64>]) {
+    let least = least_floor(power);
+    floors.iter_mut().flatten().for_each(|x| *x = x.max(least));
+}
+
 /// The noise floor at bin `k` from the bins within ±`half` of it alone:
 /// their median divided by ln 2 (as [`floor`], for one place).
 pub fn local_floor(p: &[f64], k: usize, half: usize) -> f64 {

@@ -99,7 +99,19 @@ struct Trial {
     record: Record,
 }
 
+/// A pass-by of `name` at `speed` m/s and `offset` m with the campaign's
+/// noise of `seed` (10 dB in band).
 fn pass_by_trial(name: &str, speed: f64, offset: f64, seed: u64) -> Trial {
+    pass_by_record(name, speed, offset, Some(seed))
+}
+
+/// [`pass_by_trial`]'s record without noise.
+fn noise_free_trial(name: &str, speed: f64, offset: f64) -> Trial {
+    pass_by_record(name, speed, offset, None)
+}
+
+/// The trial's record, with the campaign's noise of `seed` when given.
+fn pass_by_record(name: &str, speed: f64, offset: f64, seed: Option<u64>) -> Trial {
     let (v, _) = load_vehicle(&vehicle_path(name)).unwrap();
     let (g, _) = load_ground("sand").unwrap();
     let v = v.with_speed(speed).unwrap();
@@ -115,7 +127,7 @@ fn pass_by_trial(name: &str, speed: f64, offset: f64, seed: u64) -> Trial {
         .ok()
         .map_or(1.0, |s| s.parse().unwrap());
     let n0 = noise_for_10_db(&record) * scale;
-    if n0 > 0.0 {
+    if let Some(seed) = seed.filter(|_| n0 > 0.0) {
         signal::add_noise(&mut record, n0, seed).unwrap();
     }
     Trial {
@@ -130,7 +142,10 @@ fn pass_by_trial(name: &str, speed: f64, offset: f64, seed: u64) -> Trial {
 /// Trial `k` of the campaign for `name`: speed and offset drawn
 /// from seed 15 000 + k (2-15 m/s, 5-50 m), noise seed k.
 fn campaign_trial(name: &str, k: u64) -> Trial {
-    let mut rng = ChaCha8Rng::seed_from_u64(15_000 + k);
+    // Development: CAMPAIGN_GEOMETRY=j keeps trial j's speed and offset
+    // (the noise stays trial k's), for the spread of one geometry.
+    let g: u64 = std::env::var("CAMPAIGN_GEOMETRY").map_or(k, |s| s.parse().unwrap());
+    let mut rng = ChaCha8Rng::seed_from_u64(15_000 + g);
     let speed: f64 = rng.gen_range(2.0..15.0);
     let offset: f64 = rng.gen_range(5.0..50.0);
     pass_by_trial(name, speed, offset, k)
@@ -470,6 +485,44 @@ fn noise_free_truck_pass_bys() {
         assert!(rel(f, track_hz) <= TRACK_TOL, "f_tr {f} against {track_hz}");
         assert!(rel(p.speed_m_s.value, speed) <= 0.10, "V {:?}", p.speed_m_s);
         assert!(rel(p.offset_m.value, offset) <= 0.60, "d {:?}", p.offset_m);
+    }
+}
+
+/// Noise-free pass-bys (what `seisig signal --offset D --from -X --to X`
+/// writes without `--noise`), where the whitening's floor is the record's
+/// own artefacts 85-300 dB under its line. Without the floor's dynamic
+/// range (`spectra::DYNAMIC_RANGE_DB`, 70 dB) the comb took these for
+/// the sub-harmonic f_tr/2 (measured 2026-12-24: a light tracked vehicle
+/// at 11.35 m/s, 48.8 m: f_tr 40.5 Hz for 81.05 Hz; the Leopard at
+/// 9.49 m/s, 24.2 m: f_tr −50%, "not identified"). Over 100 noise-free
+/// campaign geometries f_tr was right in 83 (light) and 75 (Leopard), and
+/// 100 and 100 with it. Asserted: f_tr within the 0.5%, V within
+/// its 2%, and the Leopard classified as itself.
+#[test]
+fn noise_free_passes_give_the_fundamental_not_its_half() {
+    let opts = options();
+    for (name, speed, offset) in [
+        ("light_tracked.toml", 11.347000243139712, 48.80552854556604),
+        ("leopard1", 9.49246318874829, 24.177218901654886),
+    ] {
+        let t = noise_free_trial(name, speed, offset);
+        let id = identify(&t.record, &opts).unwrap();
+        let rel = |a: f64, b: f64| (a / b - 1.0).abs();
+        let f = id.track_hz.as_ref().expect("f_tr").value;
+        assert!(
+            rel(f, t.track_hz) <= TRACK_TOL,
+            "{name}: f_tr {f} against {}",
+            t.track_hz
+        );
+        let p = id.pass_by.as_ref().expect("a pass-by");
+        assert!(
+            rel(p.speed_m_s.value, speed) <= SPEED_TOL,
+            "{name}: V {:?}",
+            p.speed_m_s
+        );
+        if name == "leopard1" {
+            assert_eq!(id.class.identified.as_deref(), Some(name), "{:?}", id.class);
+        }
     }
 }
 
