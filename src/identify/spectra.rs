@@ -105,7 +105,8 @@ pub fn floor(p: &[f64], pad: usize) -> Vec<f64> {
         .collect()
 }
 
-/// The dynamic range of a record, dB: no whitening floor is put lower
+/// The dynamic range of a record, dB: the comb's whitening floors, and
+/// those against which the strongest line is picked, are put no lower
 /// than this under the strongest bin of the record's frames. A recorder's
 /// own range is 100-140 dB (a 24-bit converter) and a field record's
 /// noise is far above it; a noise-free synthetic record's floor is its
@@ -113,7 +114,7 @@ pub fn floor(p: &[f64], pad: usize) -> Vec<f64> {
 /// line, against which the comb (step 2) read that leakage at f_tr/2 as
 /// a line and took the sub-harmonic (noise-free campaign geometries,
 /// 2026-12-24: f_tr right in 83 of 100 light tracked, 75 of 100 Leopard
-/// and 30 of 40 truck records; 100, 100 and 40 with this floor). A record
+/// and 30 of 40 truck records; 100, 98 and 40 with this floor). A record
 /// with noise keeps its floors: the campaign at 10 dB in band
 /// gave the same counts in every cell.
 pub const DYNAMIC_RANGE_DB: f64 = 70.0;

@@ -496,7 +496,7 @@ fn noise_free_truck_pass_bys() {
 /// at 11.35 m/s, 48.8 m: f_tr 40.5 Hz for 81.05 Hz; the Leopard at
 /// 9.49 m/s, 24.2 m: f_tr −50%, "not identified"). Over 100 noise-free
 /// campaign geometries f_tr was right in 83 (light) and 75 (Leopard), and
-/// 100 and 100 with it. Asserted: f_tr within the 0.5%, V within
+/// 100 and 98 with it. Asserted: f_tr within the 0.5%, V within
 /// its 2%, and the Leopard classified as itself.
 #[test]
 fn noise_free_passes_give_the_fundamental_not_its_half() {
