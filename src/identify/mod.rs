@@ -823,6 +823,38 @@ impl Tracked {
         })
     }
 
+    /// For a sweep fit whose closest approach slid outside the track
+    /// along the valley of equal slope (a far truck pass, 5 m/s at 47 m:
+    /// d 455 m, its arrival 7 s after the track's steepest point): the
+    /// bounded fit of least χ²_ν that brackets it, started where the
+    /// track's cubic ([`TrackCubic`]) falls through the track's mean
+    /// frequency (f = f₀ at the closest approach's arrival, to first order
+    /// in V/c_R) with d = f₀V²/(c_R |f′|) from the slope there, at ¼, ½ and
+    /// 1 of the bound. None when no start ends bracketed.
+    fn crossing_fit(&self, c: f64, v_max: f64) -> Option<Fit> {
+        let pts = &self.fit_points;
+        let cubic = TrackCubic::fit(pts)?;
+        let mean = pts.iter().map(|p| p.f_hz).sum::<f64>() / pts.len() as f64;
+        let (t, slope) = cubic.falls_through(mean)?;
+        [0.25, 0.5, 1.0]
+            .iter()
+            .filter_map(|k| {
+                let v = k * v_max;
+                let d = mean * v * v / (c * slope.abs());
+                let start = Curve {
+                    tau0_s: t - d / c,
+                    f0_hz: mean,
+                    speed_m_s: v,
+                    offset_m: d,
+                };
+                let g = doppler::fit_below(pts, start, c, v_max)?;
+                let kept: Vec<Point> = pts.iter().copied().filter(|p| g.keeps(p, c)).collect();
+                let g = doppler::fit_below(&kept, g.curve, c, v_max).unwrap_or(g);
+                self.brackets(&g, c).then_some(g)
+            })
+            .min_by(|a, b| a.reduced_chi2.total_cmp(&b.reduced_chi2))
+    }
+
     /// The mean of the track's frequencies (each point divided by its
     /// order; the points within 4σ of `fit`) and its standard error.
     /// Every axle's copy of the line is at f₀ at its own closest approach,
@@ -881,7 +913,12 @@ impl Tracked {
             .copied()
             .filter(|p| g.keeps(p, c))
             .collect();
-        let mut g = doppler::fit_below(&kept, g.curve, c, v_max).unwrap_or(g);
+        let g = doppler::fit_below(&kept, g.curve, c, v_max).unwrap_or(g);
+        let mut g = if self.brackets(&g, c) {
+            g
+        } else {
+            self.crossing_fit(c, v_max).unwrap_or(g)
+        };
         let (s, sigma) = doppler::sweep(&self.fit_points, &g, c);
         let mut swept = Tracked {
             fit: Some(g.clone()),
@@ -1015,39 +1052,14 @@ fn doppler_passes(
 /// approach, the residual is the wander. Unchanged with fewer than 8
 /// points.
 fn scatter_floored(points: &[Point]) -> Vec<Point> {
-    let n = points.len();
-    if n < 8 {
-        return points.to_vec();
-    }
-    let (t0, t1) = (points[0].t_s, points[n - 1].t_s);
-    let (mid, half) = (0.5 * (t0 + t1), (0.5 * (t1 - t0)).max(1e-9));
-    let basis = |t: f64| {
-        let u = (t - mid) / half;
-        [1.0, u, u * u, u * u * u]
-    };
-    let mut a = vec![vec![0.0; 4]; 4];
-    let mut b = vec![0.0; 4];
-    for p in points {
-        let x = basis(p.t_s);
-        for i in 0..4 {
-            b[i] += x[i] * p.f_hz;
-            for j in 0..4 {
-                a[i][j] += x[i] * x[j];
-            }
-        }
-    }
-    let Some(coef) = doppler::solve(a, b) else {
+    let Some(cubic) = TrackCubic::fit(points) else {
         return points.to_vec();
     };
     let ss: f64 = points
         .iter()
-        .map(|p| {
-            let x = basis(p.t_s);
-            p.f_hz - (0..4).map(|i| coef[i] * x[i]).sum::<f64>()
-        })
-        .map(|r| r * r)
+        .map(|p| (p.f_hz - cubic.at(p.t_s)).powi(2))
         .sum();
-    let s2 = ss / (n - 4) as f64;
+    let s2 = ss / (points.len() - 4) as f64;
     points
         .iter()
         .map(|p| Point {
@@ -1055,6 +1067,83 @@ fn scatter_floored(points: &[Point]) -> Vec<Point> {
             ..*p
         })
         .collect()
+}
+
+/// The least-squares cubic in t through a track's frequencies (in
+/// u = (t − mid)/half over the track's span): the sweep through the
+/// closest approach without the axles' wander.
+struct TrackCubic {
+    mid: f64,
+    half: f64,
+    coef: Vec<f64>,
+    span: (f64, f64),
+}
+
+impl TrackCubic {
+    /// None with fewer than 8 points or a singular system.
+    fn fit(points: &[Point]) -> Option<TrackCubic> {
+        let n = points.len();
+        if n < 8 {
+            return None;
+        }
+        let (t0, t1) = (points[0].t_s, points[n - 1].t_s);
+        let (mid, half) = (0.5 * (t0 + t1), (0.5 * (t1 - t0)).max(1e-9));
+        let mut a = vec![vec![0.0; 4]; 4];
+        let mut b = vec![0.0; 4];
+        for p in points {
+            let x = Self::basis((p.t_s - mid) / half);
+            for i in 0..4 {
+                b[i] += x[i] * p.f_hz;
+                for j in 0..4 {
+                    a[i][j] += x[i] * x[j];
+                }
+            }
+        }
+        let coef = doppler::solve(a, b)?;
+        Some(TrackCubic {
+            mid,
+            half,
+            coef,
+            span: (t0, t1),
+        })
+    }
+
+    fn basis(u: f64) -> [f64; 4] {
+        [1.0, u, u * u, u * u * u]
+    }
+
+    fn at(&self, t: f64) -> f64 {
+        let x = Self::basis((t - self.mid) / self.half);
+        (0..4).map(|i| self.coef[i] * x[i]).sum()
+    }
+
+    /// df/dt at `t`.
+    fn slope(&self, t: f64) -> f64 {
+        let u = (t - self.mid) / self.half;
+        (self.coef[1] + 2.0 * self.coef[2] * u + 3.0 * self.coef[3] * u * u) / self.half
+    }
+
+    /// The first time in the track's span where the cubic falls through
+    /// `f` (on a grid of 200 steps, refined by bisection), and the slope
+    /// there. None when it does not, or rises there.
+    fn falls_through(&self, f: f64) -> Option<(f64, f64)> {
+        let (t0, t1) = self.span;
+        let step = (t1 - t0) / 200.0;
+        let (mut a, mut b) = (0..200)
+            .map(|i| (t0 + i as f64 * step, t0 + (i + 1) as f64 * step))
+            .find(|&(a, b)| self.at(a) >= f && self.at(b) < f)?;
+        for _ in 0..50 {
+            let m = 0.5 * (a + b);
+            if self.at(m) >= f {
+                a = m;
+            } else {
+                b = m;
+            }
+        }
+        let t = 0.5 * (a + b);
+        let slope = self.slope(t);
+        (slope < 0.0).then_some((t, slope))
+    }
 }
 
 /// `fit`, or when its V exceeds [`MAX_MACH`] c_R (beyond what the track
@@ -1434,6 +1523,43 @@ mod tests {
         for p in scatter_floored(&pts(0.0)) {
             assert!((p.sigma_hz / sigma - 1.0).abs() < 1e-9, "{}", p.sigma_hz);
         }
+    }
+
+    /// [`TrackCubic`] through the points of an exact cubic,
+    /// f = 264 − 4 (t − 6) + 0.3 (t − 6)³ on 4-8 s, which falls through
+    /// 264 Hz at t = 6 s with slope −4 Hz/s (closed form): the fit
+    /// reproduces it to 1e-9, the crossing within 1e-9 s, the slope within
+    /// 1e-9 Hz/s; a frequency the track never reaches has no crossing, and
+    /// a rising track none either.
+    #[test]
+    fn track_cubic_falls_through_its_mean_where_the_closed_form_does() {
+        let pts = |sign: f64| -> Vec<Point> {
+            (0..41)
+                .map(|i| {
+                    let t = 4.0 + 0.1 * i as f64;
+                    Point {
+                        t_s: t,
+                        f_hz: 264.0 + sign * (-4.0 * (t - 6.0) + 0.3 * (t - 6.0).powi(3)),
+                        sigma_hz: 0.1,
+                        half_s: 0.0,
+                        order: 1,
+                    }
+                })
+                .collect()
+        };
+        let falling = pts(1.0);
+        let cubic = TrackCubic::fit(&falling).unwrap();
+        for p in &falling {
+            assert!((cubic.at(p.t_s) - p.f_hz).abs() < 1e-9);
+        }
+        let (t, slope) = cubic.falls_through(264.0).unwrap();
+        assert!((t - 6.0).abs() < 1e-9, "{t}");
+        assert!((slope + 4.0).abs() < 1e-9, "{slope}");
+        assert!(cubic.falls_through(300.0).is_none());
+        assert!(TrackCubic::fit(&pts(-1.0))
+            .unwrap()
+            .falls_through(264.0)
+            .is_none());
     }
 
     /// [`within_mach`] on a close pass whose track shows the sweep through

@@ -1234,6 +1234,33 @@ fn layout_fit_recovers_an_uneven_three_axle_vehicle() {
     }
 }
 
+/// Step 4c's sweep test on the campaign's truck trial 29 (seed 15 029:
+/// 5.00 m/s at 47.4 m, noise seed 29, 10 dB in-band SNR). Its 110 Hz
+/// tread line is heard only near the closest approach; the floored pass's
+/// sweep across the track is significant (S 5.0 Hz, S/σ_S 35), but its
+/// bounded fit slid along the valley of equal slope to d = 455 m, which
+/// put the closest approach's arrival 7 s after the truth, outside the
+/// track: not bracketed, "not identified" (2026-12-23). Restarted where
+/// the track's cubic falls through the track's mean frequency
+/// (`Tracked::crossing_fit`), with d from the slope there, the fit
+/// brackets the closest approach. Asserted: a pass-by, V within 2%, d
+/// within 10%, f_tr within 0.5% (measured V −1.36%, σ_V 0.83%, d −2.9%,
+/// f_tr −0.004%).
+#[test]
+fn crossing_start_finds_a_far_truck_pass_whose_fit_slid_off_the_track() {
+    let t = campaign_trial("truck6x6.toml", 29);
+    let (speed, offset) = (t.speed, t.offset);
+    assert!((speed - 5.0).abs() < 5e-3 && (offset - 47.4).abs() < 5e-2);
+    let id = identify(&t.record, &options()).unwrap();
+    println!("{:?} {:?}", id.pass_by, id.track_hz);
+    let [v, a, f, d] = criteria(&t, &id);
+    assert!(
+        v && a && f && d,
+        "V, a, f_tr, d within the bars: {:?}",
+        [v, a, f, d]
+    );
+}
+
 /// Step 4's third fit on the campaign's Fuchs trial 1 (seed 15 001:
 /// 6.61 m/s at 9.37 m, noise seed 1, 10 dB in-band SNR). The 264 Hz
 /// tread line is heard for some 4 s about the closest approach, where the
