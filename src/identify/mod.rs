@@ -1080,7 +1080,9 @@ struct TrackCubic {
 }
 
 impl TrackCubic {
-    /// None with fewer than 8 points or a singular system.
+    /// The cubic through `points`, in time order (as `harmonic_points`
+    /// sorts them): the first and last set the span. None with fewer than
+    /// 8 points or a singular system.
     fn fit(points: &[Point]) -> Option<TrackCubic> {
         let n = points.len();
         if n < 8 {
@@ -1299,7 +1301,6 @@ fn comb_stage(
     }
     // Step 2: the comb hypotheses, against floors of the record's dynamic
     // range (a noise-free record's own artefacts are not its noise).
-    let mut floors = floors;
     spectra::limit_dynamic_range(&mut floors, &fr.power);
     let own = strength(&fr, &floors, &loo, tol(g_star));
     let comb = |ns: usize| -> (f64, Vec<Harmonic>) {
