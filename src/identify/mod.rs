@@ -825,7 +825,7 @@ impl Tracked {
 
     /// For a sweep fit whose closest approach slid outside the track
     /// along the valley of equal slope (a far truck pass, 5 m/s at 47 m:
-    /// d 455 m, its arrival 7 s after the track's steepest point): the
+    /// d 455 m, its arrival 7 s after the true one, past the track): the
     /// bounded fit of least χ²_ν that brackets it, started where the
     /// track's cubic ([`TrackCubic`]) falls through the track's mean
     /// frequency (f = f₀ at the closest approach's arrival, to first order
