@@ -847,9 +847,7 @@ impl Tracked {
                     speed_m_s: v,
                     offset_m: d,
                 };
-                let g = doppler::fit_below(pts, start, c, v_max)?;
-                let kept: Vec<Point> = pts.iter().copied().filter(|p| g.keeps(p, c)).collect();
-                let g = doppler::fit_below(&kept, g.curve, c, v_max).unwrap_or(g);
+                let g = fit_below_kept(pts, start, c, v_max)?;
                 self.brackets(&g, c).then_some(g)
             })
             .min_by(|a, b| a.reduced_chi2.total_cmp(&b.reduced_chi2))
@@ -906,14 +904,7 @@ impl Tracked {
             offset_m: f.curve.offset_m * (f.curve.speed_m_s.min(v_max) / f.curve.speed_m_s).powi(2),
             ..f.curve
         };
-        let g = doppler::fit_below(&self.fit_points, start, c, v_max)?;
-        let kept: Vec<Point> = self
-            .fit_points
-            .iter()
-            .copied()
-            .filter(|p| g.keeps(p, c))
-            .collect();
-        let g = doppler::fit_below(&kept, g.curve, c, v_max).unwrap_or(g);
+        let g = fit_below_kept(&self.fit_points, start, c, v_max)?;
         let mut g = if self.brackets(&g, c) {
             g
         } else {
@@ -1146,6 +1137,15 @@ impl TrackCubic {
         let slope = self.slope(t);
         (slope < 0.0).then_some((t, slope))
     }
+}
+
+/// The one-axle fit from `start` with V held below `v_max`
+/// ([`doppler::fit_below`]), refitted once on the points within 4σ of it
+/// (the first fit when the refit fails).
+fn fit_below_kept(points: &[Point], start: Curve, c: f64, v_max: f64) -> Option<Fit> {
+    let g = doppler::fit_below(points, start, c, v_max)?;
+    let kept: Vec<Point> = points.iter().copied().filter(|p| g.keeps(p, c)).collect();
+    Some(doppler::fit_below(&kept, g.curve, c, v_max).unwrap_or(g))
 }
 
 /// `fit`, or when its V exceeds [`MAX_MACH`] c_R (beyond what the track
