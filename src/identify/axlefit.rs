@@ -55,8 +55,10 @@
 //! ∂D_n/∂g = n − 1), kept when its BIC (k = 5 + two per gain) is below the
 //! free layout's. Each harmonic's window is its tracked span widened by
 //! [`WINDOW_EXTENSION`] times its length each side (at most
-//! [`WINDOW_EXTENSION_MAX_S`]). The σ are the curvature's, q (σ²/2)(Re JᴴJ)^{−1} with σ² from the
-//! residual, as in [`super::coherent`]. With the environment variable
+//! [`WINDOW_EXTENSION_MAX_S`]). The σ are the least-squares estimator's
+//! covariance N⁻¹ M N⁻¹ (N = Re JᴴJ, M = Σ_b (q_b σ_b²/2) N_b: each band's
+//! noise variance σ_b² from its residual and its samples' correlation q_b,
+//! [`covariance_sigma`]). With the environment variable
 //! `AXLEFIT_DEBUG` set, each stage's layout, S and time go to stderr
 //! (development only).
 
@@ -783,6 +785,64 @@ fn window_energy(bands: &[Baseband], stride: usize) -> f64 {
         .sum()
 }
 
+/// The σ of (τ₀, f₀, V, d) at the fit `last`: the least-squares
+/// estimator's covariance N⁻¹ M N⁻¹, N = Re JᴴJ over every band and
+/// M = Σ_b (q_b σ_b²/2) N_b, N_b the band's own (`band_eval` of that band
+/// alone), σ_b² = S_b/(n_b − q_b (k/B + 2)/2) its noise variance from its
+/// residual (n_b samples, k parameters, B bands, one complex gain each)
+/// and q_b its samples' correlation ([`Baseband::correlation`]): the
+/// bands differ in width, so in noise per sample and in correlation.
+/// (Until 2026-12-24 one q = OVERSAMPLE/STRIDE for all, which is the
+/// least a band's can be: σ up to √2 too small.) None when the samples
+/// do not exceed the parameters or N is singular.
+fn covariance_sigma(
+    bands: &[Baseband],
+    last: &Eval,
+    band_eval: impl Fn(&[Baseband]) -> Eval,
+) -> Option<[f64; 4]> {
+    let np = last.gradient.len();
+    let per_band = (np as f64 / bands.len() as f64 + 2.0) / 2.0;
+    let mut m = vec![vec![0.0; np]; np];
+    for b in 0..bands.len() {
+        let e = band_eval(&bands[b..=b]);
+        let q = bands[b].correlation(STRIDE);
+        let dof = e.samples as f64 - q * per_band;
+        if dof < q {
+            continue;
+        }
+        let var = q * e.residual / dof;
+        for (mr, er) in m.iter_mut().zip(&e.normal) {
+            for (x, y) in mr.iter_mut().zip(er) {
+                *x += 0.5 * var * y;
+            }
+        }
+    }
+    // As many independent samples as parameters at least (at the least
+    // correlation a band can have).
+    let q_min = OVERSAMPLE as f64 / STRIDE as f64;
+    if (last.samples as f64) < q_min * (1.0 + per_band * bands.len() as f64) {
+        return None;
+    }
+    let mut sigma = [0.0; 4];
+    for (k, s) in sigma.iter_mut().enumerate() {
+        let mut e = vec![0.0; np];
+        e[k] = 1.0;
+        let x = solve(last.normal.clone(), e)?;
+        let mx: Vec<f64> = m
+            .iter()
+            .map(|r| r.iter().zip(&x).map(|(a, b)| a * b).sum())
+            .collect();
+        *s = x
+            .iter()
+            .zip(&mx)
+            .map(|(a, b)| a * b)
+            .sum::<f64>()
+            .max(0.0)
+            .sqrt();
+    }
+    Some(sigma)
+}
+
 /// BIC of a residual `s` of `samples` complex samples taken every
 /// `stride` of the baseband, `k` parameters: n = 2 samples stride/q
 /// independent real samples (the bands are oversampled q = [`OVERSAMPLE`]
@@ -1021,25 +1081,14 @@ pub fn fit(
             if score < free {
                 p = even_params(&q, n);
                 last = e;
-                even = Some(q[4].abs());
+                even = Some((q, n));
             }
         }
     }
-    let np = last.gradient.len();
-    // Samples every STRIDE: the noise is correlated over q of them.
-    let q = OVERSAMPLE as f64 / STRIDE as f64;
-    let dof = last.samples as f64 - q * (np as f64 + 2.0 * bands.len() as f64) / 2.0;
-    if dof < q {
-        return None;
-    }
-    let var = q * last.residual / dof;
-    let mut sigma = [0.0; 4];
-    for (k, s) in sigma.iter_mut().enumerate() {
-        let mut e = vec![0.0; np];
-        e[k] = 1.0;
-        let col = solve(last.normal.clone(), e)?;
-        *s = (0.5 * var * col[k]).max(0.0).sqrt();
-    }
+    let sigma = covariance_sigma(&bands, &last, |b| match &even {
+        Some((q, n)) => evaluate_even(b, q, *n, c, gamma),
+        None => evaluate(b, &p, c, gamma),
+    })?;
     // Re-referenced to the first axle.
     let mut d: Vec<f64> = std::iter::once(0.0).chain(p[4..].iter().copied()).collect();
     d.sort_by(f64::total_cmp);
@@ -1051,8 +1100,13 @@ pub fn fit(
         sigma,
         delays_s: d.iter().map(|x| x - front).collect(),
         residual: last.residual / strided_total,
-        bic: bic(last.residual, last.samples, STRIDE, np + 2 * bands.len()),
-        even_spacing_s: even,
+        bic: bic(
+            last.residual,
+            last.samples,
+            STRIDE,
+            last.gradient.len() + 2 * bands.len(),
+        ),
+        even_spacing_s: even.map(|(q, _)| q[4].abs()),
         orders: bands.iter().map(|b| b.order).collect(),
     })
 }
@@ -1138,6 +1192,59 @@ mod tests {
         assert!(q.residual < 1e-10, "{q:?}");
         // Uneven: the free layout is kept, not the even model.
         assert_eq!(q.even_spacing_s, None, "{q:?}");
+    }
+
+    /// Monte Carlo: the reported σ of V and d are the estimator's spread.
+    /// The three uneven axles' record of the model (harmonics 1 and 2 at
+    /// 8 m/s, 12 m) with 24 seeds of white noise (σ 0.2 of the record's
+    /// rms: about 17 dB in band), each fitted from the truth's curve with
+    /// no layout. The sample standard deviation of V and d over the seeds
+    /// is within 0.8-1.2 of the median reported σ (24 seeds: a standard
+    /// deviation's own standard error is 15%). Measured: V 1.035, d 1.053;
+    /// with the one q = OVERSAMPLE/STRIDE of before (σ too small), about
+    /// 1.2-1.3 (1.21 and 1.24 over 40 seeds).
+    #[test]
+    fn reported_sigma_is_the_spread_over_noise_seeds() {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, Normal};
+        let c = 137.0;
+        let gamma = 0.05;
+        let truth = Curve {
+            tau0_s: 150.0 / 8.0,
+            f0_hz: 40.0,
+            speed_m_s: 8.0,
+            offset_m: 12.0,
+        };
+        let clean = axles(&truth, c, gamma, &[0.0, 0.9 / 8.0, 2.3 / 8.0]);
+        let rms = clean.mean_square().sqrt();
+        let spans = [(1, 10.0, 27.5), (2, 10.0, 27.5)];
+        let (mut v, mut d, mut sv, mut sd) = (vec![], vec![], vec![], vec![]);
+        for seed in 0..24 {
+            let mut r = clean.clone();
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let noise = Normal::new(0.0, 0.2 * rms).unwrap();
+            r.samples
+                .iter_mut()
+                .for_each(|x| *x += noise.sample(&mut rng));
+            let q = fit(&r, &[truth], c, gamma, &spans).expect("a fit");
+            v.push(q.curve.speed_m_s);
+            d.push(q.curve.offset_m);
+            sv.push(q.sigma[2]);
+            sd.push(q.sigma[3]);
+        }
+        let spread = |x: &[f64]| {
+            let m = x.iter().sum::<f64>() / x.len() as f64;
+            (x.iter().map(|y| (y - m).powi(2)).sum::<f64>() / (x.len() - 1) as f64).sqrt()
+        };
+        let median = |x: &mut Vec<f64>| {
+            x.sort_by(f64::total_cmp);
+            0.5 * (x[x.len() / 2 - 1] + x[x.len() / 2])
+        };
+        let ratio_v = spread(&v) / median(&mut sv);
+        let ratio_d = spread(&d) / median(&mut sd);
+        eprintln!("spread/sigma: V {ratio_v:.3} d {ratio_d:.3}");
+        assert!((0.8..1.2).contains(&ratio_v), "V: {ratio_v}");
+        assert!((0.8..1.2).contains(&ratio_d), "d: {ratio_d}");
     }
 
     /// Closed form: seven evenly spaced road wheels (a Leopard 1's 0.665 m

@@ -100,6 +100,19 @@ pub struct Baseband {
     pub lo: usize,
     /// End of the fitted samples.
     pub hi: usize,
+    /// The record's DFT bins the band holds: its noise is white over
+    /// them, so the samples are correlated over y.len()/bins of them.
+    pub bins: usize,
+}
+
+impl Baseband {
+    /// Samples taken every `stride` that make one independent complex
+    /// sample of the band's noise: len/(stride × bins). The length is
+    /// [`OVERSAMPLE`] times the band's bins rounded up to a power of two,
+    /// so this is OVERSAMPLE/stride to 2 OVERSAMPLE/stride.
+    pub fn correlation(&self, stride: usize) -> f64 {
+        self.y.len() as f64 / (stride * self.bins.max(1)) as f64
+    }
 }
 
 /// The bands of harmonics `orders` about m f₀ of `curve`: ±(1.4 m f₀
@@ -133,12 +146,14 @@ pub fn basebands(r: &Record, curve: &Curve, c: f64, spans: &[(usize, f64, f64)])
         // The band's bins only; the rest of the buffer is the zero padding
         // of the oversampling.
         let reach = (half / df).ceil() as isize;
+        let mut bins = 0;
         for q in -reach..=reach {
             let k = kc + q;
             if k <= 0 || k as usize >= spec.len() {
                 continue;
             }
             buf[q.rem_euclid(len as isize) as usize] = spec[k as usize] * (2.0 / n as f64);
+            bins += 1;
         }
         fft::complex_inverse(len).process(&mut buf);
         let dt = n as f64 / fs / len as f64;
@@ -151,6 +166,7 @@ pub fn basebands(r: &Record, curve: &Curve, c: f64, spans: &[(usize, f64, f64)])
             y: buf,
             lo: at(t_lo),
             hi: at(t_hi),
+            bins,
         });
     }
     out
