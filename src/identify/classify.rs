@@ -88,19 +88,20 @@ impl Calibration {
 /// for each of leopard1, fuchs and the three test vehicles outside the
 /// library (tests/data/vehicles/), 300 records (every fourth stationary,
 /// 10 s; the others pass-bys at 2-15 m/s, 5-50 m), noise at 10 dB in-band
-/// SNR on sand, of which 203 were ranked; run 2026-12-23 21:20 UTC with
-/// the default path of that evening (step 4e's even model and extended
-/// window, step 4f on): Brier 0.017 (the previous constants, fitted at
-/// 17:25 on the path before, scored 0.037 on the same trials, 0.109 on
-/// their own). δ came out positive: a small σ_a/a is now less, not more,
-/// evidence that the member is right (the wrong members' fits end on
-/// their own confident minima). Weighted so that library and other
-/// vehicles each total half: [`LIBRARY_PRIOR`].
+/// SNR on sand, of which 237 were ranked; refitted 2026-12-24 05:28 UTC
+/// after step 4e's σ became the least-squares covariance with each band's
+/// own noise correlation (σ_a up to √2 larger, so the pitch term's input
+/// moved): Brier 0.0133 (the constants before, fitted 2026-12-23 21:20 on
+/// 203 records, scored 0.0142 on the path before this change and 0.0184
+/// after it). δ is positive: a small σ_a/a is less, not more, evidence
+/// that the member is right (the wrong members' fits end on their own
+/// confident minima). Weighted so that library and other vehicles each
+/// total half: [`LIBRARY_PRIOR`].
 pub const CALIBRATION: Calibration = Calibration {
-    intercept: 3.5744,
-    slope: 0.3644,
-    stationary: -10.5372,
-    pitch: 0.6394,
+    intercept: 2.8531,
+    slope: 0.4754,
+    stationary: -10.5240,
+    pitch: 0.5552,
 };
 
 /// The prior probability, built into [`CALIBRATION`], that a ranked
