@@ -108,8 +108,9 @@ pub struct Baseband {
 impl Baseband {
     /// Samples taken every `stride` that make one independent complex
     /// sample of the band's noise: len/(stride × bins). The length is
-    /// [`OVERSAMPLE`] times the band's bins rounded up to a power of two,
-    /// so this is OVERSAMPLE/stride to 2 OVERSAMPLE/stride.
+    /// [`OVERSAMPLE`] times the band's width in bins rounded up to a power
+    /// of two, so this is about OVERSAMPLE/stride to 2 OVERSAMPLE/stride.
+    /// (Steps 4d and 4f still take OVERSAMPLE for every band.)
     pub fn correlation(&self, stride: usize) -> f64 {
         self.y.len() as f64 / (stride * self.bins.max(1)) as f64
     }
