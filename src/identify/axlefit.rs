@@ -1151,6 +1151,19 @@ mod tests {
         }
     }
 
+    /// The three uneven axles of the closed-form tests: the curve (8 m/s
+    /// at 12 m, 40 Hz), c_R, γ and the delays of axles 0, 0.9 and 2.3 m
+    /// behind the first.
+    fn three_uneven_axles() -> (Curve, f64, f64, [f64; 3]) {
+        let truth = Curve {
+            tau0_s: 150.0 / 8.0,
+            f0_hz: 40.0,
+            speed_m_s: 8.0,
+            offset_m: 12.0,
+        };
+        (truth, 137.0, 0.05, [0.0, 0.9 / 8.0, 2.3 / 8.0])
+    }
+
     /// Closed form: three uneven axles (0, 0.9 and 2.3 m behind the first
     /// at 8 m/s: delays 0, 0.1125 and 0.2875 s), a record of the model
     /// itself. Started with V +0.3%, d +3% and f₀ +2e-5 and no layout, the
@@ -1162,15 +1175,7 @@ mod tests {
     /// 0.11223 and 0.28722 s (its tabulated S 4e-3 of ‖y‖²).
     #[test]
     fn three_uneven_axles_closed_form() {
-        let c = 137.0;
-        let gamma = 0.05;
-        let truth = Curve {
-            tau0_s: 150.0 / 8.0,
-            f0_hz: 40.0,
-            speed_m_s: 8.0,
-            offset_m: 12.0,
-        };
-        let delays = [0.0, 0.9 / 8.0, 2.3 / 8.0];
+        let (truth, c, gamma, delays) = three_uneven_axles();
         let r = axles(&truth, c, gamma, &delays);
         let spans = [(1, 0.0, 1e9), (2, 0.0, 1e9)];
         let start = Curve {
@@ -1207,15 +1212,8 @@ mod tests {
     fn reported_sigma_is_the_spread_over_noise_seeds() {
         use rand::SeedableRng;
         use rand_distr::{Distribution, Normal};
-        let c = 137.0;
-        let gamma = 0.05;
-        let truth = Curve {
-            tau0_s: 150.0 / 8.0,
-            f0_hz: 40.0,
-            speed_m_s: 8.0,
-            offset_m: 12.0,
-        };
-        let clean = axles(&truth, c, gamma, &[0.0, 0.9 / 8.0, 2.3 / 8.0]);
+        let (truth, c, gamma, delays) = three_uneven_axles();
+        let clean = axles(&truth, c, gamma, &delays);
         let rms = clean.mean_square().sqrt();
         let spans = [(1, 10.0, 27.5), (2, 10.0, 27.5)];
         let (mut v, mut d, mut sv, mut sd) = (vec![], vec![], vec![], vec![]);
