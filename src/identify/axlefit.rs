@@ -53,7 +53,13 @@
 //! search S refined with one spacing g as the layout's only unknown
 //! (θ = τ₀, f₀, V, d, g; the normal matrix through the chain rule
 //! ∂D_n/∂g = n − 1), kept when its BIC (k = 5 + two per gain) is below the
-//! free layout's. Each harmonic's window is its tracked span widened by
+//! free layout's. When the free layout is kept, the whole search (greedy,
+//! refinement, even starts, hops) is run again from the two rungs of a
+//! ladder about its curve, V × (1 ∓ [`LADDER_STEP`]) with d scaled by the
+//! square of the same factor (the valley of equal slope f₀V²/(c_R d)),
+//! and the result of least BIC kept: from a curve 2% off in V the search
+//! places axles at whole periods of f₀ (the heavy tracked vehicle's
+//! fastest passes). Each harmonic's window is its tracked span widened by
 //! [`WINDOW_EXTENSION`] times its length each side (at most
 //! [`WINDOW_EXTENSION_MAX_S`]). The σ are the least-squares estimator's
 //! covariance N⁻¹ M N⁻¹ (N = Re JᴴJ, M = Σ_b (q_b σ_b²/2) N_b: each band's
@@ -684,6 +690,17 @@ const HOP_STEPS: usize = 3;
 /// Rounds of alias hopping after the first refinement, at most.
 const ROUNDS: usize = 2;
 
+/// Relative step of the ladder along the valley of equal slope.
+///
+/// A free layout's fit is searched again from its curve at V × (1 ± this)
+/// with d × (1 ± this)², so that f₀V²/(c_R d), the slope of the Doppler
+/// curve at the closest approach, is held. From a curve whose V is off by
+/// 2% the layout search ends with axles off by whole periods of f₀ (the
+/// heavy tracked vehicle's fastest pass, noise-free: V +2.36%); from the
+/// rung on the truth's side it reaches the truth's basin (V −0.17%;
+/// docs/identify.md, "The ladder of starts").
+pub const LADDER_STEP: f64 = 0.025;
+
 /// One rescan of every axle's delay from `from` on over the whole span,
 /// the others held.
 fn rescan(tables: &[Tables], delays: &mut [f64], cv: &Curve, f_top: f64, from: usize) {
@@ -852,6 +869,213 @@ fn bic(s: f64, samples: usize, stride: usize, k: usize) -> f64 {
     n * (s.max(1e-300) / n).ln() + k as f64 * n.ln()
 }
 
+/// The two rungs of the ladder along the valley of equal slope about
+/// `cv` ([`LADDER_STEP`]): V × (1 ∓ s), d scaled by the square of the
+/// same factor.
+fn rungs(cv: &Curve) -> [Curve; 2] {
+    [1.0 - LADDER_STEP, 1.0 + LADDER_STEP].map(|k| Curve {
+        speed_m_s: cv.speed_m_s * k,
+        offset_m: cv.offset_m * k * k,
+        ..*cv
+    })
+}
+
+/// What the layout search of [`fit`] works on: the bands, c_R, γ, and the
+/// bands' energy (all samples, every STRIDE-th), sample count and top
+/// frequency.
+#[derive(Clone, Copy)]
+struct Search<'a> {
+    bands: &'a [Baseband],
+    c: f64,
+    gamma: f64,
+    total: f64,
+    samples: usize,
+    strided_total: f64,
+    f_top: f64,
+}
+
+impl Search<'_> {
+    /// The free layout from `starts`: from each (first axle pinned at the
+    /// curve's τ₀ or not) the greedy search, descent and alias rescans,
+    /// the one of least BIC; then the even starts and the alias hops.
+    fn free_layout(&self, starts: &[Curve]) -> Option<(Vec<f64>, Eval)> {
+        let Search {
+            bands,
+            c,
+            gamma,
+            total,
+            samples,
+            strided_total,
+            f_top,
+        } = *self;
+        let jobs: Vec<(&Curve, bool)> = starts
+            .iter()
+            .flat_map(|cv| [(cv, true), (cv, false)])
+            .collect();
+        let (mut p, mut last, _) = jobs
+            .par_iter()
+            .filter_map(|&(cv, pinned)| {
+                let clock = std::time::Instant::now();
+                let dmax = SPAN_M / cv.speed_m_s.max(0.1);
+                let tables: Vec<Tables> = bands
+                    .iter()
+                    .map(|b| Tables::new(b, cv, c, gamma, dmax))
+                    .collect();
+                if debug() {
+                    eprintln!(
+                        "tables {:?} samples {samples} bands {:?}",
+                        clock.elapsed(),
+                        bands
+                            .iter()
+                            .map(|b| (b.order, b.hi - b.lo, b.dt_s))
+                            .collect::<Vec<_>>()
+                    );
+                }
+                let layouts = greedy(&tables, cv, f_top, pinned);
+                if debug() {
+                    eprintln!("greedy {:?}", clock.elapsed());
+                }
+                if debug() {
+                    for (n, (d, e)) in layouts.iter().enumerate() {
+                        eprintln!(
+                            "greedy N {}: S {:.3e} delays {:?}",
+                            n + 1,
+                            1.0 - e / total,
+                            d
+                        );
+                    }
+                }
+                let (delays, _) = layouts
+                    .iter()
+                    .enumerate()
+                    .min_by(|a, b| {
+                        let k = |n: usize| 4 + n + 2 * bands.len();
+                        bic(total - a.1 .1, samples, 1, k(a.0)).total_cmp(&bic(
+                            total - b.1 .1,
+                            samples,
+                            1,
+                            k(b.0),
+                        ))
+                    })
+                    .map(|(_, l)| l.clone())?;
+                let p = rereferenced(&[cv.tau0_s, cv.f0_hz, cv.speed_m_s, cv.offset_m], &delays);
+                let (mut p, mut last) = descend(bands, p, c, gamma, STEPS);
+                if debug() {
+                    eprintln!("descend {:?}", clock.elapsed());
+                }
+                // Alias hopping: the delays rescanned over the whole span about
+                // the refined curve (each with the others held), and refined
+                // again while that lowers S.
+                for _ in 0..ROUNDS {
+                    let cv = params_curve(&p);
+                    let dmax = SPAN_M / cv.speed_m_s.max(0.1);
+                    let tables: Vec<Tables> = bands
+                        .iter()
+                        .map(|b| Tables::new(b, &cv, c, gamma, dmax))
+                        .collect();
+                    let mut delays: Vec<f64> =
+                        std::iter::once(0.0).chain(p[4..].iter().copied()).collect();
+                    let before = delays.clone();
+                    // The reference is a fitted axle now: held.
+                    rescan(&tables, &mut delays, &cv, f_top, 1);
+                    if debug() {
+                        eprintln!(
+                            "round: S {:.3e} delays {:?} -> {:?}",
+                            last.residual / strided_total,
+                            before,
+                            delays
+                        );
+                    }
+                    if delays == before {
+                        break;
+                    }
+                    let q = rereferenced(&p[..4], &delays);
+                    let (q, next) = descend(bands, q, c, gamma, STEPS);
+                    if next.residual >= last.residual {
+                        break;
+                    }
+                    (p, last) = (q, next);
+                }
+                if debug() {
+                    eprintln!("rounds {:?}", clock.elapsed());
+                }
+                let k = p.len() + 2 * bands.len();
+                let score = bic(last.residual, last.samples, STRIDE, k);
+                Some((p, last, score))
+            })
+            .min_by(|a, b| a.2.total_cmp(&b.2))?;
+        let clock = std::time::Instant::now();
+        // Evenly spaced road wheels as further starts (the fitted front and
+        // rear axles, each ± one alias, N − 1 equal gaps between): kept when
+        // the refined fit's BIC is lower.
+        if let Some(delays) = even_start(bands, &p, c, gamma, total, samples) {
+            let q = rereferenced(&p[..4], &delays);
+            let (q, next) = descend(bands, q, c, gamma, STEPS);
+            let k = |p: &[f64]| p.len() + 2 * bands.len();
+            let (old, new) = (
+                bic(last.residual, last.samples, STRIDE, k(&p)),
+                bic(next.residual, next.samples, STRIDE, k(&q)),
+            );
+            if debug() {
+                eprintln!(
+                    "even: S {:.3e} -> {:.3e}, BIC {old:.1} -> {new:.1}, {} axles {:?}",
+                    last.residual / strided_total,
+                    next.residual / strided_total,
+                    q.len() - 3,
+                    clock.elapsed()
+                );
+            }
+            if new < old - EVEN_MARGIN {
+                (p, last) = (q, next);
+            }
+        }
+        // Alias hops of one axle by ±1/f₀ (the reference's: τ₀ moved
+        // and every other delay the other way), each followed by a few
+        // steps; the best kept when it lowers S, then refined.
+        for _ in 0..HOPS {
+            let per = 1.0 / p[1];
+            let axles = p.len() - 3;
+            let cands: Vec<(usize, f64)> = (0..axles)
+                .flat_map(|i| [-1.0, 1.0].map(|k| (i, k * per)))
+                .collect();
+            let best = cands
+                .par_iter()
+                .map(|&(i, dk)| {
+                    let mut q = p.clone();
+                    if i == 0 {
+                        q[0] += dk;
+                        q[4..].iter_mut().for_each(|x| *x -= dk);
+                    } else {
+                        q[3 + i] += dk;
+                    }
+                    descend(bands, q, c, gamma, HOP_STEPS)
+                })
+                .min_by(|a, b| a.1.residual.total_cmp(&b.1.residual));
+            let Some((q, next)) = best else { break };
+            if debug() {
+                eprintln!(
+                    "hop: S {:.3e} -> {:.3e}",
+                    last.residual / strided_total,
+                    next.residual / strided_total
+                );
+            }
+            if next.residual >= last.residual * (1.0 - 1e-6) {
+                break;
+            }
+            (p, last) = descend(bands, q, c, gamma, STEPS);
+        }
+        if debug() {
+            eprintln!(
+                "final: S {:.3e} p {:?} {:?}",
+                last.residual / strided_total,
+                p,
+                clock.elapsed()
+            );
+        }
+        Some((p, last))
+    }
+}
+
 /// The layout fit from each of `starts` (the bands taken about the first),
 /// the one of least BIC. None when no band is kept or no covariance.
 pub fn fit(
@@ -881,170 +1105,16 @@ pub fn fit(
     let samples: usize = bands.iter().map(|b| b.hi - b.lo).sum();
     let strided_total = window_energy(&bands, STRIDE);
     let f_top = bands.iter().map(|b| b.order).max()? as f64 * first.f0_hz;
-    let jobs: Vec<(&Curve, bool)> = starts
-        .iter()
-        .flat_map(|cv| [(cv, true), (cv, false)])
-        .collect();
-    let (mut p, mut last, _) = jobs
-        .par_iter()
-        .filter_map(|&(cv, pinned)| {
-            let clock = std::time::Instant::now();
-            let dmax = SPAN_M / cv.speed_m_s.max(0.1);
-            let tables: Vec<Tables> = bands
-                .iter()
-                .map(|b| Tables::new(b, cv, c, gamma, dmax))
-                .collect();
-            if debug() {
-                eprintln!(
-                    "tables {:?} samples {samples} bands {:?}",
-                    clock.elapsed(),
-                    bands
-                        .iter()
-                        .map(|b| (b.order, b.hi - b.lo, b.dt_s))
-                        .collect::<Vec<_>>()
-                );
-            }
-            let layouts = greedy(&tables, cv, f_top, pinned);
-            if debug() {
-                eprintln!("greedy {:?}", clock.elapsed());
-            }
-            if debug() {
-                for (n, (d, e)) in layouts.iter().enumerate() {
-                    eprintln!(
-                        "greedy N {}: S {:.3e} delays {:?}",
-                        n + 1,
-                        1.0 - e / total,
-                        d
-                    );
-                }
-            }
-            let (delays, _) = layouts
-                .iter()
-                .enumerate()
-                .min_by(|a, b| {
-                    let k = |n: usize| 4 + n + 2 * bands.len();
-                    bic(total - a.1 .1, samples, 1, k(a.0)).total_cmp(&bic(
-                        total - b.1 .1,
-                        samples,
-                        1,
-                        k(b.0),
-                    ))
-                })
-                .map(|(_, l)| l.clone())?;
-            let p = rereferenced(&[cv.tau0_s, cv.f0_hz, cv.speed_m_s, cv.offset_m], &delays);
-            let (mut p, mut last) = descend(&bands, p, c, gamma, STEPS);
-            if debug() {
-                eprintln!("descend {:?}", clock.elapsed());
-            }
-            // Alias hopping: the delays rescanned over the whole span about
-            // the refined curve (each with the others held), and refined
-            // again while that lowers S.
-            for _ in 0..ROUNDS {
-                let cv = params_curve(&p);
-                let dmax = SPAN_M / cv.speed_m_s.max(0.1);
-                let tables: Vec<Tables> = bands
-                    .iter()
-                    .map(|b| Tables::new(b, &cv, c, gamma, dmax))
-                    .collect();
-                let mut delays: Vec<f64> =
-                    std::iter::once(0.0).chain(p[4..].iter().copied()).collect();
-                let before = delays.clone();
-                // The reference is a fitted axle now: held.
-                rescan(&tables, &mut delays, &cv, f_top, 1);
-                if debug() {
-                    eprintln!(
-                        "round: S {:.3e} delays {:?} -> {:?}",
-                        last.residual / strided_total,
-                        before,
-                        delays
-                    );
-                }
-                if delays == before {
-                    break;
-                }
-                let q = rereferenced(&p[..4], &delays);
-                let (q, next) = descend(&bands, q, c, gamma, STEPS);
-                if next.residual >= last.residual {
-                    break;
-                }
-                (p, last) = (q, next);
-            }
-            if debug() {
-                eprintln!("rounds {:?}", clock.elapsed());
-            }
-            let k = p.len() + 2 * bands.len();
-            let score = bic(last.residual, last.samples, STRIDE, k);
-            Some((p, last, score))
-        })
-        .min_by(|a, b| a.2.total_cmp(&b.2))?;
-    let clock = std::time::Instant::now();
-    // Evenly spaced road wheels as further starts (the fitted front and
-    // rear axles, each ± one alias, N − 1 equal gaps between): kept when
-    // the refined fit's BIC is lower.
-    if let Some(delays) = even_start(&bands, &p, c, gamma, total, samples) {
-        let q = rereferenced(&p[..4], &delays);
-        let (q, next) = descend(&bands, q, c, gamma, STEPS);
-        let k = |p: &[f64]| p.len() + 2 * bands.len();
-        let (old, new) = (
-            bic(last.residual, last.samples, STRIDE, k(&p)),
-            bic(next.residual, next.samples, STRIDE, k(&q)),
-        );
-        if debug() {
-            eprintln!(
-                "even: S {:.3e} -> {:.3e}, BIC {old:.1} -> {new:.1}, {} axles {:?}",
-                last.residual / strided_total,
-                next.residual / strided_total,
-                q.len() - 3,
-                clock.elapsed()
-            );
-        }
-        if new < old - EVEN_MARGIN {
-            (p, last) = (q, next);
-        }
-    }
-    // Alias hops of one axle by ±1/f₀ (the reference's: τ₀ moved
-    // and every other delay the other way), each followed by a few
-    // steps; the best kept when it lowers S, then refined.
-    for _ in 0..HOPS {
-        let per = 1.0 / p[1];
-        let axles = p.len() - 3;
-        let cands: Vec<(usize, f64)> = (0..axles)
-            .flat_map(|i| [-1.0, 1.0].map(|k| (i, k * per)))
-            .collect();
-        let best = cands
-            .par_iter()
-            .map(|&(i, dk)| {
-                let mut q = p.clone();
-                if i == 0 {
-                    q[0] += dk;
-                    q[4..].iter_mut().for_each(|x| *x -= dk);
-                } else {
-                    q[3 + i] += dk;
-                }
-                descend(&bands, q, c, gamma, HOP_STEPS)
-            })
-            .min_by(|a, b| a.1.residual.total_cmp(&b.1.residual));
-        let Some((q, next)) = best else { break };
-        if debug() {
-            eprintln!(
-                "hop: S {:.3e} -> {:.3e}",
-                last.residual / strided_total,
-                next.residual / strided_total
-            );
-        }
-        if next.residual >= last.residual * (1.0 - 1e-6) {
-            break;
-        }
-        (p, last) = descend(&bands, q, c, gamma, STEPS);
-    }
-    if debug() {
-        eprintln!(
-            "final: S {:.3e} p {:?} {:?}",
-            last.residual / strided_total,
-            p,
-            clock.elapsed()
-        );
-    }
+    let search = Search {
+        bands: &bands,
+        c,
+        gamma,
+        total,
+        samples,
+        strided_total,
+        f_top,
+    };
+    let (mut p, mut last) = search.free_layout(starts)?;
     // Evenly spaced road wheels as a model of their own (θ = τ₀, f₀, V,
     // d and one spacing g): the best few layouts of the search refined
     // with the spacing as the only unknown of the layout, kept when their
@@ -1082,6 +1152,31 @@ pub fn fit(
                 p = even_params(&q, n);
                 last = e;
                 even = Some((q, n));
+            }
+        }
+    }
+    // The ladder: a free layout (the even model did not win) searched
+    // again from the two rungs about its curve, kept when its BIC is
+    // lower (the even model's, above the first free layout's, is then
+    // above it too).
+    if even.is_none() {
+        if let Some((q, next)) = search.free_layout(&rungs(&params_curve(&p))) {
+            let k = |p: &[f64]| p.len() + 2 * bands.len();
+            let (old, new) = (
+                bic(last.residual, last.samples, STRIDE, k(&p)),
+                bic(next.residual, next.samples, STRIDE, k(&q)),
+            );
+            if debug() {
+                eprintln!(
+                    "ladder: S {:.3e} -> {:.3e}, BIC {old:.1} -> {new:.1}, V {} -> {}",
+                    last.residual / strided_total,
+                    next.residual / strided_total,
+                    p[2],
+                    q[2]
+                );
+            }
+            if new < old {
+                (p, last) = (q, next);
             }
         }
     }

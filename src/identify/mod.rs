@@ -545,11 +545,12 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
         let swept = sweep.map(|(s, ss)| format!("{widened}; a pass-by from the sweep across the track, {s:.3} +- {ss:.3} Hz (V within the tracked band, V <= {MAX_MACH} c_R): V and d are correlated along the valley of equal slope f0 V^2/(c_R d), see their sigma"));
         let layout_method = layout_fit.as_ref().map(|q| {
             format!(
-                "record-level fit with the axle layout as unknowns: variable-projection least squares of the record's harmonics {:?} at baseband as N delayed copies of the first axle's signal, one complex gain per harmonic ({} axles{} at {:?} m behind the first, N by BIC), started from the segment-gain refinement",
+                "record-level fit with the axle layout as unknowns: variable-projection least squares of the record's harmonics {:?} at baseband as N delayed copies of the first axle's signal, one complex gain per harmonic ({} axles{} at {:?} m behind the first, N by BIC), started from the segment-gain refinement and the track's fit (a free layout searched again from V x (1 -+ {:.3}) along the valley of equal slope)",
                 q.orders,
                 q.delays_s.len(),
                 if q.even_spacing_s.is_some() { ", evenly spaced" } else { "" },
-                q.positions_m().iter().map(|x| (x * 100.0).round() / 100.0).collect::<Vec<_>>()
+                q.positions_m().iter().map(|x| (x * 100.0).round() / 100.0).collect::<Vec<_>>(),
+                axlefit::LADDER_STEP
             )
         });
         let wheeled_method = wheeled_fit.as_ref().map(|q| {

@@ -526,6 +526,29 @@ fn noise_free_passes_give_the_fundamental_not_its_half() {
     }
 }
 
+/// The heavy tracked vehicle's fastest pass (campaign trial 0: 14.31 m/s
+/// at 29.9 m, seven uneven axles), noise-free. Step 4e's layout search
+/// from the track's curve ends in a minimum with four axles off by whole
+/// periods of f₀ and V +2.36% (measured 2026-12-24 without the ladder of
+/// `axlefit::LADDER_STEP`); searched again from V × (1 ∓ 2.5%) along the
+/// valley of equal slope it reaches the truth's basin: V −0.17%, d −0.1%.
+/// Asserted: V and a within 0.7% (a third of the 2%), d within 2%.
+#[test]
+fn heavy_fast_pass_leaves_the_alias_minimum() {
+    let (speed, offset) = (14.312169558916773, 29.875002042970813);
+    let t = noise_free_trial("heavy_tracked.toml", speed, offset);
+    let id = identify(&t.record, &options()).unwrap();
+    let p = id.pass_by.as_ref().expect("a pass-by");
+    let rel = |a: f64, b: f64| (a / b - 1.0).abs();
+    assert!(
+        rel(p.speed_m_s.value, speed) <= 0.007,
+        "V {:?}",
+        p.speed_m_s
+    );
+    assert!(rel(p.pitch_m.value, t.pitch) <= 0.007, "a {:?}", p.pitch_m);
+    assert!(rel(p.offset_m.value, offset) <= 0.02, "d {:?}", p.offset_m);
+}
+
 /// The campaign: 100 seeded trials per test vehicle, each
 /// criterion in at least 95. Not met today (docs/identify.md records the
 /// last run); ignored in the default suite, run with
