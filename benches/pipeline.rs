@@ -294,10 +294,17 @@ fn detect_map_100_speeds_200_ranges(bencher: divan::Bencher) {
 /// `pass_by_60_s` with seeded white noise (1e-14 (m/s)²/Hz), ranked
 /// against the built-in library (issue 15: under 1 s); `path`: the
 /// default steps 4-4c ("track"), with the record-level refinement of step
-/// 4d ("coherent"), or with step 4e's layout fit ("layout").
-#[divan::bench(sample_count = 5, args = ["track", "coherent", "layout"])]
+/// 4d ("coherent"), or with step 4e's layout fit ("layout"); or the
+/// default path on the same pass by the heavy tracked test vehicle
+/// (tests/data/vehicles, seven unevenly spaced axles, 4 m/s: step 4e's
+/// free layout, searched again from the ladder's two rungs) ("heavy").
+#[divan::bench(sample_count = 5, args = ["track", "coherent", "layout", "heavy"])]
 fn identify_60_s_at_2_khz(bencher: divan::Bencher, path: &str) {
-    let (sc, _) = paper_scenario("leopard1").unwrap();
+    let vehicle = match path {
+        "heavy" => "tests/data/vehicles/heavy_tracked.toml",
+        _ => "leopard1",
+    };
+    let (sc, _) = paper_scenario(vehicle).unwrap();
     let pass = seisig::signal::PassBy::new(20.0, -117.0, 117.0).unwrap();
     let mut r = seisig::signal::pass_by(&sc, &pass, 2000.0).unwrap();
     r.samples.truncate(120_000);
@@ -310,9 +317,9 @@ fn identify_60_s_at_2_khz(bencher: divan::Bencher, path: &str) {
             .map(|n| (n.to_string(), seisig::load_vehicle(n).unwrap().0))
             .collect(),
         coherent: path == "coherent",
-        layout: path == "layout",
+        layout: matches!(path, "layout" | "heavy"),
         // The default path (`seisig identify`): steps 4e and 4f.
-        wheeled: path == "layout",
+        wheeled: matches!(path, "layout" | "heavy"),
     };
     bencher.bench(|| {
         seisig::identify::identify(divan::black_box(&r), &opts)

@@ -54,7 +54,8 @@
 //! (θ = τ₀, f₀, V, d, g; the normal matrix through the chain rule
 //! ∂D_n/∂g = n − 1), kept when its BIC (k = 5 + two per gain) is below the
 //! free layout's. When the free layout is kept, the whole search (greedy,
-//! refinement, even starts, hops) is run again from the two rungs of a
+//! refinement, even starts, hops; the first axle pinned or not as in the
+//! winning start) is run again from the two rungs of a
 //! ladder about its curve, V × (1 ∓ [`LADDER_STEP`]) with d scaled by the
 //! square of the same factor (the valley of equal slope f₀V²/(c_R d)),
 //! and the result of least BIC kept: from a curve 2% off in V the search
@@ -209,6 +210,33 @@ fn params_curve(p: &[f64]) -> Curve {
 
 /// S(θ) with θ = (τ₀, f₀, V, d, D_2 …), one gain per band.
 fn evaluate(bands: &[Baseband], p: &[f64], c: f64, gamma: f64) -> Eval {
+    let np = p.len();
+    let empty = || Eval {
+        residual: 0.0,
+        normal: vec![vec![0.0; np]; np],
+        gradient: vec![0.0; np],
+        samples: 0,
+    };
+    // The bands in parallel (the sequential stages of the fit: polishing,
+    // the hops' refinements, the even model), summed.
+    bands
+        .par_iter()
+        .map(|bb| evaluate_band(bb, p, c, gamma))
+        .reduce(empty, |mut e, f| {
+            e.residual += f.residual;
+            e.samples += f.samples;
+            for k in 0..np {
+                e.gradient[k] += f.gradient[k];
+                for l in 0..np {
+                    e.normal[k][l] += f.normal[k][l];
+                }
+            }
+            e
+        })
+}
+
+/// [`evaluate`]'s terms of one band.
+fn evaluate_band(bb: &Baseband, p: &[f64], c: f64, gamma: f64) -> Eval {
     let cv = params_curve(p);
     let np = p.len();
     let delays: Vec<f64> = std::iter::once(0.0).chain(p[4..].iter().copied()).collect();
@@ -220,57 +248,55 @@ fn evaluate(bands: &[Baseband], p: &[f64], c: f64, gamma: f64) -> Eval {
     };
     let zero = Complex64::new(0.0, 0.0);
     let mut dw = vec![zero; np];
-    for bb in bands {
-        let a0 = ln_a0(bb, &cv, c, gamma);
-        let (mut a, mut b, mut yy) = (0.0, zero, 0.0);
-        let mut cvec = vec![zero; np];
-        let mut evec = vec![zero; np];
-        let mut g = vec![vec![zero; np]; np];
-        for j in (bb.lo..bb.hi).step_by(STRIDE) {
-            let y = bb.y[j];
-            yy += y.norm_sqr();
-            let t = bb.start_s + j as f64 * bb.dt_s;
-            let mut w = zero;
-            dw.iter_mut().for_each(|x| *x = zero);
-            for (n, dn) in delays.iter().enumerate() {
-                let Some((u, dphi)) = first_axle(bb, &cv, c, gamma, t - dn, t, a0) else {
-                    continue;
-                };
-                let iu = Complex64::new(0.0, 1.0) * u;
-                w += u;
-                for k in 0..4 {
-                    dw[k] += iu * dphi[k];
-                }
-                if n > 0 {
-                    dw[3 + n] += iu * dphi[4];
-                }
+    let a0 = ln_a0(bb, &cv, c, gamma);
+    let (mut a, mut b, mut yy) = (0.0, zero, 0.0);
+    let mut cvec = vec![zero; np];
+    let mut evec = vec![zero; np];
+    let mut g = vec![vec![zero; np]; np];
+    for j in (bb.lo..bb.hi).step_by(STRIDE) {
+        let y = bb.y[j];
+        yy += y.norm_sqr();
+        let t = bb.start_s + j as f64 * bb.dt_s;
+        let mut w = zero;
+        dw.iter_mut().for_each(|x| *x = zero);
+        for (n, dn) in delays.iter().enumerate() {
+            let Some((u, dphi)) = first_axle(bb, &cv, c, gamma, t - dn, t, a0) else {
+                continue;
+            };
+            let iu = Complex64::new(0.0, 1.0) * u;
+            w += u;
+            for k in 0..4 {
+                dw[k] += iu * dphi[k];
             }
-            e.samples += 1;
-            a += w.norm_sqr();
-            b += w.conj() * y;
-            for k in 0..np {
-                cvec[k] += w.conj() * dw[k];
-                evec[k] += dw[k].conj() * y;
-                for l in k..np {
-                    g[k][l] += dw[k].conj() * dw[l];
-                }
+            if n > 0 {
+                dw[3 + n] += iu * dphi[4];
             }
         }
-        e.residual += yy;
-        if a <= 0.0 {
-            continue;
-        }
-        e.residual -= b.norm_sqr() / a;
-        let gain = b / a;
-        let g2 = gain.norm_sqr();
+        e.samples += 1;
+        a += w.norm_sqr();
+        b += w.conj() * y;
         for k in 0..np {
-            e.gradient[k] += (-gain.conj() * (evec[k] - gain * cvec[k].conj())).re;
+            cvec[k] += w.conj() * dw[k];
+            evec[k] += dw[k].conj() * y;
             for l in k..np {
-                let h = g2 * (g[k][l] - cvec[k].conj() * cvec[l] / a).re;
-                e.normal[k][l] += h;
-                if l != k {
-                    e.normal[l][k] += h;
-                }
+                g[k][l] += dw[k].conj() * dw[l];
+            }
+        }
+    }
+    e.residual += yy;
+    if a <= 0.0 {
+        return e;
+    }
+    e.residual -= b.norm_sqr() / a;
+    let gain = b / a;
+    let g2 = gain.norm_sqr();
+    for k in 0..np {
+        e.gradient[k] += (-gain.conj() * (evec[k] - gain * cvec[k].conj())).re;
+        for l in k..np {
+            let h = g2 * (g[k][l] - cvec[k].conj() * cvec[l] / a).re;
+            e.normal[k][l] += h;
+            if l != k {
+                e.normal[l][k] += h;
             }
         }
     }
@@ -719,14 +745,10 @@ fn rescan(tables: &[Tables], delays: &mut [f64], cv: &Curve, f_top: f64, from: u
     }
 }
 
-/// The evenly spaced layout (N = 2 … [`MAX_AXLES`] axles, N − 1 equal
-/// gaps) of least search BIC about the fit `p`: its front and rear axles
-/// at the fitted front and rear, each also moved by ±1/f₀ (the alias that
-/// keeps every harmonic's phase), S from the search's tables about `p`'s
-/// curve. Delays about `p`'s τ₀, front first.
 /// Evenly spaced layouts about the fit `p` (N = 2 … [`MAX_AXLES`] axles
-/// between its front and rear axles, each also moved by ±1/f₀), with the
-/// search's S of each.
+/// between its front and rear axles, each also moved by ±1/f₀, the alias
+/// that keeps every harmonic's phase), with the search's S of each from
+/// tables about `p`'s curve. Delays about `p`'s τ₀, front first.
 fn even_layouts(
     bands: &[Baseband],
     p: &[f64],
@@ -898,7 +920,7 @@ impl Search<'_> {
     /// The free layout from `starts`: from each (first axle pinned at the
     /// curve's τ₀ or not) the greedy search, descent and alias rescans,
     /// the one of least BIC; then the even starts and the alias hops.
-    fn free_layout(&self, starts: &[Curve]) -> Option<(Vec<f64>, Eval)> {
+    fn free_layout(&self, starts: &[Curve], pinned: &[bool]) -> Option<(Vec<f64>, Eval, bool)> {
         let Search {
             bands,
             c,
@@ -908,19 +930,26 @@ impl Search<'_> {
             strided_total,
             f_top,
         } = *self;
-        let jobs: Vec<(&Curve, bool)> = starts
-            .iter()
-            .flat_map(|cv| [(cv, true), (cv, false)])
-            .collect();
-        let (mut p, mut last, _) = jobs
+        // The search's tables about each start, shared by its pinned and
+        // free searches.
+        let clock = std::time::Instant::now();
+        let tables: Vec<Vec<Tables>> = starts
             .par_iter()
-            .filter_map(|&(cv, pinned)| {
-                let clock = std::time::Instant::now();
+            .map(|cv| {
                 let dmax = SPAN_M / cv.speed_m_s.max(0.1);
-                let tables: Vec<Tables> = bands
+                bands
                     .iter()
                     .map(|b| Tables::new(b, cv, c, gamma, dmax))
-                    .collect();
+                    .collect()
+            })
+            .collect();
+        let jobs: Vec<(usize, bool)> = (0..starts.len())
+            .flat_map(|i| pinned.iter().map(move |&f| (i, f)))
+            .collect();
+        let (p, last, _, winner) = jobs
+            .par_iter()
+            .filter_map(|&(i, pinned)| {
+                let (cv, tables) = (&starts[i], &tables[i]);
                 if debug() {
                     eprintln!(
                         "tables {:?} samples {samples} bands {:?}",
@@ -931,7 +960,7 @@ impl Search<'_> {
                             .collect::<Vec<_>>()
                     );
                 }
-                let layouts = greedy(&tables, cv, f_top, pinned);
+                let layouts = greedy(tables, cv, f_top, pinned);
                 if debug() {
                     eprintln!("greedy {:?}", clock.elapsed());
                 }
@@ -1001,9 +1030,25 @@ impl Search<'_> {
                 }
                 let k = p.len() + 2 * bands.len();
                 let score = bic(last.residual, last.samples, STRIDE, k);
-                Some((p, last, score))
+                Some((p, last, score, pinned))
             })
             .min_by(|a, b| a.2.total_cmp(&b.2))?;
+        let (p, last) = self.polish(p, last);
+        Some((p, last, winner))
+    }
+
+    /// A free layout's fit `p` polished: the even starts, kept when their
+    /// refined BIC is lower, then the alias hops.
+    fn polish(&self, mut p: Vec<f64>, mut last: Eval) -> (Vec<f64>, Eval) {
+        let Search {
+            bands,
+            c,
+            gamma,
+            total,
+            samples,
+            strided_total,
+            ..
+        } = *self;
         let clock = std::time::Instant::now();
         // Evenly spaced road wheels as further starts (the fitted front and
         // rear axles, each ± one alias, N − 1 equal gaps between): kept when
@@ -1072,7 +1117,7 @@ impl Search<'_> {
                 clock.elapsed()
             );
         }
-        Some((p, last))
+        (p, last)
     }
 }
 
@@ -1114,7 +1159,14 @@ pub fn fit(
         strided_total,
         f_top,
     };
-    let (mut p, mut last) = search.free_layout(starts)?;
+    let clock = std::time::Instant::now();
+    let (mut p, mut last, pinned) = search.free_layout(starts, &[true, false])?;
+    if debug() {
+        eprintln!(
+            "free layout {:?}, first axle pinned: {pinned}",
+            clock.elapsed()
+        );
+    }
     // Evenly spaced road wheels as a model of their own (θ = τ₀, f₀, V,
     // d and one spacing g): the best few layouts of the search refined
     // with the spacing as the only unknown of the layout, kept when their
@@ -1156,11 +1208,11 @@ pub fn fit(
         }
     }
     // The ladder: a free layout (the even model did not win) searched
-    // again from the two rungs about its curve, kept when its BIC is
-    // lower (the even model's, above the first free layout's, is then
-    // above it too).
+    // again from the two rungs about its curve (first axle pinned or not
+    // as in the winning search), kept when its BIC is lower (the even
+    // model's, above the first free layout's, is then above it too).
     if even.is_none() {
-        if let Some((q, next)) = search.free_layout(&rungs(&params_curve(&p))) {
+        if let Some((q, next, _)) = search.free_layout(&rungs(&params_curve(&p)), &[pinned]) {
             let k = |p: &[f64]| p.len() + 2 * bands.len();
             let (old, new) = (
                 bic(last.residual, last.samples, STRIDE, k(&p)),
