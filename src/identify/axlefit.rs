@@ -211,28 +211,34 @@ fn params_curve(p: &[f64]) -> Curve {
 /// S(θ) with θ = (τ₀, f₀, V, d, D_2 …), one gain per band.
 fn evaluate(bands: &[Baseband], p: &[f64], c: f64, gamma: f64) -> Eval {
     let np = p.len();
-    let empty = || Eval {
+    // The bands in parallel (the sequential stages of the fit: polishing,
+    // the hops' refinements, the even model), summed in the bands' order
+    // (a fixed order of the sums: the same record gives the same bits).
+    let terms: Vec<Eval> = bands
+        .par_iter()
+        .map(|bb| evaluate_band(bb, p, c, gamma))
+        .collect();
+    terms.into_iter().fold(zero_eval(np), |mut e, f| {
+        e.residual += f.residual;
+        e.samples += f.samples;
+        for k in 0..np {
+            e.gradient[k] += f.gradient[k];
+            for l in 0..np {
+                e.normal[k][l] += f.normal[k][l];
+            }
+        }
+        e
+    })
+}
+
+/// S = 0 and no Gauss-Newton terms for `np` parameters: the start of a sum.
+fn zero_eval(np: usize) -> Eval {
+    Eval {
         residual: 0.0,
         normal: vec![vec![0.0; np]; np],
         gradient: vec![0.0; np],
         samples: 0,
-    };
-    // The bands in parallel (the sequential stages of the fit: polishing,
-    // the hops' refinements, the even model), summed.
-    bands
-        .par_iter()
-        .map(|bb| evaluate_band(bb, p, c, gamma))
-        .reduce(empty, |mut e, f| {
-            e.residual += f.residual;
-            e.samples += f.samples;
-            for k in 0..np {
-                e.gradient[k] += f.gradient[k];
-                for l in 0..np {
-                    e.normal[k][l] += f.normal[k][l];
-                }
-            }
-            e
-        })
+    }
 }
 
 /// [`evaluate`]'s terms of one band.
@@ -240,12 +246,7 @@ fn evaluate_band(bb: &Baseband, p: &[f64], c: f64, gamma: f64) -> Eval {
     let cv = params_curve(p);
     let np = p.len();
     let delays: Vec<f64> = std::iter::once(0.0).chain(p[4..].iter().copied()).collect();
-    let mut e = Eval {
-        residual: 0.0,
-        normal: vec![vec![0.0; np]; np],
-        gradient: vec![0.0; np],
-        samples: 0,
-    };
+    let mut e = zero_eval(np);
     let zero = Complex64::new(0.0, 0.0);
     let mut dw = vec![zero; np];
     let a0 = ln_a0(bb, &cv, c, gamma);
