@@ -760,10 +760,7 @@ fn even_layouts(
     let cv = params_curve(p);
     let dmax = SPAN_M / cv.speed_m_s.max(0.1);
     let gap = MIN_GAP_M / cv.speed_m_s.max(0.1);
-    let tables: Vec<Tables> = bands
-        .iter()
-        .map(|b| Tables::new(b, &cv, c, gamma, dmax))
-        .collect();
+    let tables = tables_about(bands, &cv, c, gamma);
     let fitted = std::iter::once(0.0).chain(p[4..].iter().copied());
     let front = fitted.clone().fold(f64::INFINITY, f64::min);
     let rear = fitted.fold(f64::NEG_INFINITY, f64::max);
@@ -892,6 +889,22 @@ fn bic(s: f64, samples: usize, stride: usize, k: usize) -> f64 {
     n * (s.max(1e-300) / n).ln() + k as f64 * n.ln()
 }
 
+/// BIC of a fit's evaluation `e` with `np` parameters θ and one complex
+/// gain per band of `bands` (every STRIDE-th sample).
+fn fit_bic(e: &Eval, np: usize, bands: usize) -> f64 {
+    bic(e.residual, e.samples, STRIDE, np + 2 * bands)
+}
+
+/// The search's tables of every band about the curve `cv`, delays within
+/// ±[`SPAN_M`]/V.
+fn tables_about(bands: &[Baseband], cv: &Curve, c: f64, gamma: f64) -> Vec<Tables> {
+    let dmax = SPAN_M / cv.speed_m_s.max(0.1);
+    bands
+        .iter()
+        .map(|b| Tables::new(b, cv, c, gamma, dmax))
+        .collect()
+}
+
 /// The two rungs of the ladder along the valley of equal slope about
 /// `cv` ([`LADDER_STEP`]): V × (1 ∓ s), d scaled by the square of the
 /// same factor.
@@ -936,13 +949,7 @@ impl Search<'_> {
         let clock = std::time::Instant::now();
         let tables: Vec<Vec<Tables>> = starts
             .par_iter()
-            .map(|cv| {
-                let dmax = SPAN_M / cv.speed_m_s.max(0.1);
-                bands
-                    .iter()
-                    .map(|b| Tables::new(b, cv, c, gamma, dmax))
-                    .collect()
-            })
+            .map(|cv| tables_about(bands, cv, c, gamma))
             .collect();
         let jobs: Vec<(usize, bool)> = (0..starts.len())
             .flat_map(|i| pinned.iter().map(move |&f| (i, f)))
@@ -998,11 +1005,7 @@ impl Search<'_> {
                 // again while that lowers S.
                 for _ in 0..ROUNDS {
                     let cv = params_curve(&p);
-                    let dmax = SPAN_M / cv.speed_m_s.max(0.1);
-                    let tables: Vec<Tables> = bands
-                        .iter()
-                        .map(|b| Tables::new(b, &cv, c, gamma, dmax))
-                        .collect();
+                    let tables = tables_about(bands, &cv, c, gamma);
                     let mut delays: Vec<f64> =
                         std::iter::once(0.0).chain(p[4..].iter().copied()).collect();
                     let before = delays.clone();
@@ -1029,8 +1032,7 @@ impl Search<'_> {
                 if debug() {
                     eprintln!("rounds {:?}", clock.elapsed());
                 }
-                let k = p.len() + 2 * bands.len();
-                let score = bic(last.residual, last.samples, STRIDE, k);
+                let score = fit_bic(&last, p.len(), bands.len());
                 Some((p, last, score, pinned))
             })
             .min_by(|a, b| a.2.total_cmp(&b.2))?;
@@ -1057,10 +1059,9 @@ impl Search<'_> {
         if let Some(delays) = even_start(bands, &p, c, gamma, total, samples) {
             let q = rereferenced(&p[..4], &delays);
             let (q, next) = descend(bands, q, c, gamma, STEPS);
-            let k = |p: &[f64]| p.len() + 2 * bands.len();
             let (old, new) = (
-                bic(last.residual, last.samples, STRIDE, k(&p)),
-                bic(next.residual, next.samples, STRIDE, k(&q)),
+                fit_bic(&last, p.len(), bands.len()),
+                fit_bic(&next, q.len(), bands.len()),
             );
             if debug() {
                 eprintln!(
@@ -1174,12 +1175,7 @@ pub fn fit(
     // BIC (five parameters and the gains) is below the free layout's.
     let mut even = None;
     {
-        let free = bic(
-            last.residual,
-            last.samples,
-            STRIDE,
-            p.len() + 2 * bands.len(),
-        );
+        let free = fit_bic(&last, p.len(), bands.len());
         let mut layouts = even_layouts(&bands, &p, c, gamma, total);
         layouts.sort_by(|a, b| a.1.total_cmp(&b.1));
         let best = layouts
@@ -1214,10 +1210,9 @@ pub fn fit(
     // model's, above the first free layout's, is then above it too).
     if even.is_none() {
         if let Some((q, next, _)) = search.free_layout(&rungs(&params_curve(&p)), &[pinned]) {
-            let k = |p: &[f64]| p.len() + 2 * bands.len();
             let (old, new) = (
-                bic(last.residual, last.samples, STRIDE, k(&p)),
-                bic(next.residual, next.samples, STRIDE, k(&q)),
+                fit_bic(&last, p.len(), bands.len()),
+                fit_bic(&next, q.len(), bands.len()),
             );
             if debug() {
                 eprintln!(
@@ -1248,12 +1243,7 @@ pub fn fit(
         sigma,
         delays_s: d.iter().map(|x| x - front).collect(),
         residual: last.residual / strided_total,
-        bic: bic(
-            last.residual,
-            last.samples,
-            STRIDE,
-            last.gradient.len() + 2 * bands.len(),
-        ),
+        bic: fit_bic(&last, last.gradient.len(), bands.len()),
         even_spacing_s: even.map(|(q, _)| q[4].abs()),
         orders: bands.iter().map(|b| b.order).collect(),
     })
