@@ -426,18 +426,23 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
     let pass1 = |order: usize, t: f64| order as f64 * interp(&g_track, t);
     let first_pass = harmonic_points(r, &present, &pass1, &first);
     let mut tracked = doppler_passes(r, &present, &first_pass, t_max, opts, Pass::Plain);
+    // A provisional sweep (no fit of the points brackets its closest
+    // approach) neither ends the passes nor replaces another sweep.
     for pass in [Pass::Widened, Pass::Floored] {
-        if tracked.is_pass_by(c) || tracked.sweep.is_some() {
+        if tracked.is_pass_by(c) || (tracked.sweep.is_some() && !tracked.provisional) {
             break;
         }
         let next = doppler_passes(r, &present, &first_pass, t_max, opts, pass);
         if next.is_pass_by(c) {
             tracked = next;
         } else if let Some(swept) = next.swept(c) {
-            tracked = swept;
+            if !swept.provisional || tracked.sweep.is_none() {
+                tracked = swept;
+            }
         }
     }
     let is_pass_by = tracked.is_pass_by(c) || tracked.sweep.is_some();
+    let provisional = tracked.provisional && !tracked.is_pass_by(c);
     let Tracked {
         points,
         amps,
@@ -456,94 +461,100 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
     let track_out: Vec<(f64, f64, usize)> =
         points.iter().map(|(p, n)| (p.t_s, p.f_hz, *n)).collect();
 
-    let (track_hz, pass_by, note, curve, t_obs) = if is_pass_by {
-        let mut f = fit.expect("a pass-by has a fit");
-        // Step 4d: the curve refined on the record's samples, kept when it
-        // explains more of the record than the track's fit did.
-        let refined = opts
-            .coherent
-            .then(|| coherent::refine(r, &f.curve, c, opts.site.loss_factor(), &spans(&points)))
-            .flatten()
-            .filter(|q| {
-                q.gain > 1.0
-                    && q.curve.speed_m_s >= MIN_SPEED.max(5.0 * q.sigma[2])
-                    && q.curve.speed_m_s <= MAX_MACH * c
-                    && q.sigma.iter().all(|s| s.is_finite())
-            });
-        if let Some(q) = &refined {
-            f.curve = q.curve;
-            f.sigma = q.sigma;
-        }
-        // Step 4e: the layout as unknowns, one gain per harmonic, started
-        // from step 4d's refinement (its first continuation level) and
-        // from the track's fit. Only for a track pitch (a ≥
-        // `classify::TRACKED_PITCH_M`): under a fine tyre tread E/a is
-        // about 70 and the aliases of every axle are too dense (measured on
-        // the campaign: the wheeled vehicles lost V, d and classifications).
-        // Step 4f: a wheeled vehicle's bursts, each with its own gains
-        // (the tread's pitch, or a pass-by that only step 4c found).
-        let wheeled_fit = (opts.wheeled
-            && (f.curve.speed_m_s / f.curve.f0_hz < classify::TRACKED_PITCH_M
-                || wander_s > 0.0
-                || sweep.is_some()))
-        .then(|| wheeled::fit(r, &f.curve, c, opts.site.loss_factor(), &spans(&points)))
-        .flatten()
-        .filter(|q| {
-            q.curve.speed_m_s >= MIN_SPEED.max(5.0 * q.sigma[2])
-                && q.curve.speed_m_s <= MAX_MACH * c
-                && q.sigma.iter().all(|s| s.is_finite())
-        });
-        if let Some(q) = &wheeled_fit {
-            f.curve = q.curve;
-            f.sigma = q.sigma;
-        }
-        let tracked_pitch = f.curve.speed_m_s / f.curve.f0_hz >= classify::TRACKED_PITCH_M;
-        let layout_fit = (opts.layout && tracked_pitch)
-            .then(|| {
-                let gamma = opts.site.loss_factor();
-                let sp = spans(&points);
-                let mut starts = vec![];
-                if let Some(q) = refined
-                    .clone()
-                    .or_else(|| coherent::refine(r, &f.curve, c, gamma, &sp))
-                {
-                    starts.push(q.curve);
-                }
-                starts.push(f.curve);
-                axlefit::fit(r, &starts, c, gamma, &sp)
-            })
+    let from_pass_by = if is_pass_by {
+        'pass_by: {
+            let mut f = fit.expect("a pass-by has a fit");
+            // Step 4d: the curve refined on the record's samples, kept when it
+            // explains more of the record than the track's fit did.
+            let refined = opts
+                .coherent
+                .then(|| coherent::refine(r, &f.curve, c, opts.site.loss_factor(), &spans(&points)))
+                .flatten()
+                .filter(|q| {
+                    q.gain > 1.0
+                        && q.curve.speed_m_s >= MIN_SPEED.max(5.0 * q.sigma[2])
+                        && q.curve.speed_m_s <= MAX_MACH * c
+                        && q.sigma.iter().all(|s| s.is_finite())
+                });
+            if let Some(q) = &refined {
+                f.curve = q.curve;
+                f.sigma = q.sigma;
+            }
+            // Step 4e: the layout as unknowns, one gain per harmonic, started
+            // from step 4d's refinement (its first continuation level) and
+            // from the track's fit. Only for a track pitch (a ≥
+            // `classify::TRACKED_PITCH_M`): under a fine tyre tread E/a is
+            // about 70 and the aliases of every axle are too dense (measured on
+            // the campaign: the wheeled vehicles lost V, d and classifications).
+            // Step 4f: a wheeled vehicle's bursts, each with its own gains
+            // (the tread's pitch, or a pass-by that only step 4c found).
+            let wheeled_fit = (opts.wheeled
+                && (f.curve.speed_m_s / f.curve.f0_hz < classify::TRACKED_PITCH_M
+                    || wander_s > 0.0
+                    || sweep.is_some()))
+            .then(|| wheeled::fit(r, &f.curve, c, opts.site.loss_factor(), &spans(&points)))
             .flatten()
             .filter(|q| {
                 q.curve.speed_m_s >= MIN_SPEED.max(5.0 * q.sigma[2])
                     && q.curve.speed_m_s <= MAX_MACH * c
                     && q.sigma.iter().all(|s| s.is_finite())
             });
-        if let Some(q) = &layout_fit {
-            f.curve = q.curve;
-            f.sigma = q.sigma;
-        }
-        let cv = f.curve;
-        let m = cv.speed_m_s / c;
-        let (sf, sv) = (f.sigma[1], f.sigma[2]);
-        let fa = cv.f0_hz / (1.0 - m);
-        let fr_ = cv.f0_hz / (1.0 + m);
-        let dfa = ((sf / (1.0 - m)).powi(2)
-            + (cv.f0_hz * sv / (c * (1.0 - m) * (1.0 - m))).powi(2))
-        .sqrt();
-        let dfr = ((sf / (1.0 + m)).powi(2)
-            + (cv.f0_hz * sv / (c * (1.0 + m) * (1.0 + m))).powi(2))
-        .sqrt();
-        let a = cv.speed_m_s / cv.f0_hz;
-        let da = a * ((sv / cv.speed_m_s).powi(2) + (sf / cv.f0_hz).powi(2)).sqrt();
-        let widened = format!("least-squares fit of the Doppler curve f(t) = f0/(1 + (V/c_R) x/rho) (emission-time geometry) to the tracks of every present harmonic, each point's variance widened by (k df/dt)^2 for the axles' wander, k = {wander_s:.3} s");
-        let coherent_method = refined.as_ref().map(|q| {
+            if let Some(q) = &wheeled_fit {
+                f.curve = q.curve;
+                f.sigma = q.sigma;
+            }
+            let tracked_pitch = f.curve.speed_m_s / f.curve.f0_hz >= classify::TRACKED_PITCH_M;
+            let layout_fit = (opts.layout && tracked_pitch)
+                .then(|| {
+                    let gamma = opts.site.loss_factor();
+                    let sp = spans(&points);
+                    let mut starts = vec![];
+                    if let Some(q) = refined
+                        .clone()
+                        .or_else(|| coherent::refine(r, &f.curve, c, gamma, &sp))
+                    {
+                        starts.push(q.curve);
+                    }
+                    starts.push(f.curve);
+                    axlefit::fit(r, &starts, c, gamma, &sp)
+                })
+                .flatten()
+                .filter(|q| {
+                    q.curve.speed_m_s >= MIN_SPEED.max(5.0 * q.sigma[2])
+                        && q.curve.speed_m_s <= MAX_MACH * c
+                        && q.sigma.iter().all(|s| s.is_finite())
+                });
+            if let Some(q) = &layout_fit {
+                f.curve = q.curve;
+                f.sigma = q.sigma;
+            }
+            // A provisional sweep is a pass-by only if a record-level fit of
+            // the axles (step 4e or 4f) found one.
+            if provisional && wheeled_fit.is_none() && layout_fit.is_none() {
+                break 'pass_by None;
+            }
+            let cv = f.curve;
+            let m = cv.speed_m_s / c;
+            let (sf, sv) = (f.sigma[1], f.sigma[2]);
+            let fa = cv.f0_hz / (1.0 - m);
+            let fr_ = cv.f0_hz / (1.0 + m);
+            let dfa = ((sf / (1.0 - m)).powi(2)
+                + (cv.f0_hz * sv / (c * (1.0 - m) * (1.0 - m))).powi(2))
+            .sqrt();
+            let dfr = ((sf / (1.0 + m)).powi(2)
+                + (cv.f0_hz * sv / (c * (1.0 + m) * (1.0 + m))).powi(2))
+            .sqrt();
+            let a = cv.speed_m_s / cv.f0_hz;
+            let da = a * ((sv / cv.speed_m_s).powi(2) + (sf / cv.f0_hz).powi(2)).sqrt();
+            let widened = format!("least-squares fit of the Doppler curve f(t) = f0/(1 + (V/c_R) x/rho) (emission-time geometry) to the tracks of every present harmonic, each point's variance widened by (k df/dt)^2 for the axles' wander, k = {wander_s:.3} s");
+            let coherent_method = refined.as_ref().map(|q| {
             format!(
                 "record-level (phase-coherent) refinement of the Doppler curve: variable-projection least squares of the record's harmonics {:?} at baseband, one complex gain per segment of constant axle interference ({} segments), started from the track's fit",
                 q.orders, q.segments
             )
         });
-        let swept = sweep.map(|(s, ss)| format!("{widened}; a pass-by from the sweep across the track, {s:.3} +- {ss:.3} Hz (V within the tracked band, V <= {MAX_MACH} c_R): V and d are correlated along the valley of equal slope f0 V^2/(c_R d), see their sigma"));
-        let layout_method = layout_fit.as_ref().map(|q| {
+            let swept = sweep.map(|(s, ss)| format!("{widened}; a pass-by from the sweep across the track, {s:.3} +- {ss:.3} Hz (V within the tracked band, V <= {MAX_MACH} c_R): V and d are correlated along the valley of equal slope f0 V^2/(c_R d), see their sigma"));
+            let layout_method = layout_fit.as_ref().map(|q| {
             format!(
                 "record-level fit with the axle layout as unknowns: variable-projection least squares of the record's harmonics {:?} at baseband as N delayed copies of the first axle's signal, one complex gain per harmonic ({} axles{} at {:?} m behind the first, N by BIC), started from the segment-gain refinement and the track's fit (a free layout searched again from V x (1 -+ {:.3}) along the valley of equal slope)",
                 q.orders,
@@ -553,7 +564,7 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
                 axlefit::LADDER_STEP
             )
         });
-        let wheeled_method = wheeled_fit.as_ref().map(|q| {
+            let wheeled_method = wheeled_fit.as_ref().map(|q| {
             format!(
                 "record-level fit of a wheeled vehicle's bursts: variable-projection least squares of the record's harmonics {:?} at baseband as N delayed copies of the first axle's signal, each axle its own complex gain per harmonic ({} axles at {:?} m behind the first, N by BIC), V laid on a ladder along the valley of equal slope from the track's fit",
                 q.orders,
@@ -561,22 +572,22 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
                 q.positions_m().iter().map(|x| (x * 100.0).round() / 100.0).collect::<Vec<_>>()
             )
         });
-        let method = if let Some(m) = &layout_method {
-            m.as_str()
-        } else if let Some(m) = &wheeled_method {
-            m.as_str()
-        } else if let Some(m) = &coherent_method {
-            m.as_str()
-        } else if let Some(m) = &swept {
-            m.as_str()
-        } else if layout_est.is_some() {
-            "least-squares fit of the axle sum's Doppler curve (each axle the first delayed by E_1n/V, with its own retarded time and distance; the frames' spectral centroid) to the tracks of every present harmonic"
-        } else if wander_s > 0.0 {
-            widened.as_str()
-        } else {
-            "least-squares fit of the Doppler curve f(t) = f0/(1 + (V/c_R) x/rho) (emission-time geometry) to the tracks of every present harmonic"
-        };
-        let pb = PassByEstimate {
+            let method = if let Some(m) = &layout_method {
+                m.as_str()
+            } else if let Some(m) = &wheeled_method {
+                m.as_str()
+            } else if let Some(m) = &coherent_method {
+                m.as_str()
+            } else if let Some(m) = &swept {
+                m.as_str()
+            } else if layout_est.is_some() {
+                "least-squares fit of the axle sum's Doppler curve (each axle the first delayed by E_1n/V, with its own retarded time and distance; the frames' spectral centroid) to the tracks of every present harmonic"
+            } else if wander_s > 0.0 {
+                widened.as_str()
+            } else {
+                "least-squares fit of the Doppler curve f(t) = f0/(1 + (V/c_R) x/rho) (emission-time geometry) to the tracks of every present harmonic"
+            };
+            let pb = PassByEstimate {
             closest_approach_s: Estimate::new(cv.tau0_s, f.sigma[0], method),
             arrival_s: cv.arrival_s(c),
             approach_hz: Estimate::new(fa, dfa, "f0/(1 - V/c_R) from the fitted curve"),
@@ -588,14 +599,25 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
             points: f.points,
             axle_layout: layout_est.clone(),
         };
-        (
+            Some((
             Estimate::new(cv.f0_hz, sf, "rest frequency f0 of the fitted Doppler curve (the received frequency at the closest approach)"),
             Some(pb),
             None,
             Some(cv),
             Some(cv.arrival_s(c)),
-        )
+        ))
+        }
     } else {
+        None
+    };
+    let (track_hz, pass_by, note, curve, t_obs) = if let Some(found) = from_pass_by {
+        found
+    } else {
+        if present.len() < 2 {
+            return Ok(empty(format!(
+                "not identified: one line at {g_star:.3} Hz with no harmonics, its sweep fitted by no pass-by of the axles: a sine, not a track comb"
+            )));
+        }
         let est = stationary_track(r, &g_track, &present)?;
         (
             est,
@@ -795,6 +817,10 @@ struct Tracked {
     /// The sweep S and its σ ([`doppler::sweep`]) when the pass-by was
     /// declared from it ([`Tracked::swept`]).
     sweep: Option<(f64, f64)>,
+    /// The sweep is significant but no fit of the points brackets its
+    /// closest approach: the fit is [`Tracked::crossing_curve`], a start
+    /// for the record-level fits, which must then find the pass-by.
+    provisional: bool,
 }
 
 impl Tracked {
@@ -833,25 +859,32 @@ impl Tracked {
     /// in V/c_R) with d = f₀V²/(c_R |f′|) from the slope there, at ¼, ½ and
     /// 1 of the bound. None when no start ends bracketed.
     fn crossing_fit(&self, c: f64, v_max: f64) -> Option<Fit> {
+        [0.25, 0.5, 1.0]
+            .iter()
+            .filter_map(|k| {
+                let start = self.crossing_curve(c, k * v_max)?;
+                let g = fit_below_kept(&self.fit_points, start, c, v_max)?;
+                self.brackets(&g, c).then_some(g)
+            })
+            .min_by(|a, b| a.reduced_chi2.total_cmp(&b.reduced_chi2))
+    }
+
+    /// The curve at speed `v` whose closest approach arrives where the
+    /// track's cubic ([`TrackCubic`]) falls through the track's mean
+    /// frequency, f₀ that mean and d = f₀V²/(c_R |f′|) from the cubic's
+    /// slope there. None when the cubic does not fall through it.
+    fn crossing_curve(&self, c: f64, v: f64) -> Option<Curve> {
         let pts = &self.fit_points;
         let cubic = TrackCubic::fit(pts)?;
         let mean = pts.iter().map(|p| p.f_hz).sum::<f64>() / pts.len() as f64;
         let (t, slope) = cubic.falls_through(mean)?;
-        [0.25, 0.5, 1.0]
-            .iter()
-            .filter_map(|k| {
-                let v = k * v_max;
-                let d = mean * v * v / (c * slope.abs());
-                let start = Curve {
-                    tau0_s: t - d / c,
-                    f0_hz: mean,
-                    speed_m_s: v,
-                    offset_m: d,
-                };
-                let g = fit_below_kept(pts, start, c, v_max)?;
-                self.brackets(&g, c).then_some(g)
-            })
-            .min_by(|a, b| a.reduced_chi2.total_cmp(&b.reduced_chi2))
+        let d = mean * v * v / (c * slope.abs());
+        Some(Curve {
+            tau0_s: t - d / c,
+            f0_hz: mean,
+            speed_m_s: v,
+            offset_m: d,
+        })
     }
 
     /// The mean of the track's frequencies (each point divided by its
@@ -896,6 +929,13 @@ impl Tracked {
     /// where the track fixes the sweep and f₀ but not V and d apart (the
     /// valley of equal slope f₀V²/(c_R d)): the pass-by and f_tr are
     /// reported, V and d with the fit's (large) σ.
+    ///
+    /// When no fit brackets it (a wheeled vehicle's far pass, whose track
+    /// is the centroid of three axles' lines and bends away from any one
+    /// axle's curve: fitted, its closest approach slides before the
+    /// track), a significant sweep is returned as provisional, its curve
+    /// [`Tracked::crossing_curve`] at ½ [`MAX_MACH`] c_R: a start for the
+    /// record-level fits (steps 4e, 4f), which must then find the pass-by.
     fn swept(&self, c: f64) -> Option<Tracked> {
         let f = self.fit.as_ref()?;
         let v_max = MAX_MACH * c;
@@ -905,25 +945,42 @@ impl Tracked {
             offset_m: f.curve.offset_m * (f.curve.speed_m_s.min(v_max) / f.curve.speed_m_s).powi(2),
             ..f.curve
         };
-        let g = fit_below_kept(&self.fit_points, start, c, v_max)?;
-        let mut g = if self.brackets(&g, c) {
-            g
-        } else {
-            self.crossing_fit(c, v_max).unwrap_or(g)
+        let first = fit_below_kept(&self.fit_points, start, c, v_max);
+        let bracketing = first
+            .clone()
+            .filter(|g| self.brackets(g, c))
+            .or_else(|| self.crossing_fit(c, v_max));
+        let (mut g, bracketed) = match bracketing {
+            Some(g) => (g, true),
+            None => {
+                let crossing = self.crossing_curve(c, 0.5 * v_max);
+                let g = crossing
+                    .and_then(|s| fit_below_kept(&self.fit_points, s, c, v_max))
+                    .or(first)?;
+                (g, false)
+            }
         };
         let (s, sigma) = doppler::sweep(&self.fit_points, &g, c);
+        let significant = s >= 5.0 * sigma
+            && s >= 2.0 * g.curve.f0_hz * MIN_SPEED / c
+            && g.curve.speed_m_s >= MIN_SPEED;
+        if !significant {
+            return None;
+        }
+        if !bracketed {
+            g.curve = self.crossing_curve(c, 0.5 * v_max)?;
+            return Some(Tracked {
+                fit: Some(g),
+                sweep: Some((s, sigma)),
+                provisional: true,
+                ..self.clone()
+            });
+        }
         let mut swept = Tracked {
             fit: Some(g.clone()),
             sweep: Some((s, sigma)),
             ..self.clone()
         };
-        let ok = s >= 5.0 * sigma
-            && s >= 2.0 * g.curve.f0_hz * MIN_SPEED / c
-            && g.curve.speed_m_s >= MIN_SPEED
-            && swept.brackets(&g, c);
-        if !ok {
-            return None;
-        }
         if let Some((f0, sf)) = self.track_mean(&g, c) {
             (g.curve.f0_hz, g.sigma[1]) = (f0, sf);
             swept.fit = Some(g);
@@ -1031,6 +1088,7 @@ fn doppler_passes(
         layout: layout_est,
         wander_s,
         sweep: None,
+        provisional: false,
     }
 }
 
@@ -1474,6 +1532,7 @@ mod tests {
             layout: None,
             wander_s: 0.0,
             sweep: None,
+            provisional: false,
         };
         // Every point is kept: the 4σ test is against the fit with χ²_ν.
         let (mean, sigma) = tracked.track_mean(&one, c).unwrap();
@@ -1562,6 +1621,61 @@ mod tests {
             .unwrap()
             .falls_through(264.0)
             .is_none());
+    }
+
+    /// [`Tracked::crossing_curve`] on the exact one-axle track of a far
+    /// pass heard only within x/d = ±0.63 of its closest approach (the
+    /// truck's campaign geometry 18: 8.3 m/s at 43.1 m, f₀ 184.4 Hz,
+    /// c_R 137.1 m/s, ±3.3 s about the arrival, uniform in t): the
+    /// track's mean is f₀ to first order in M = V/c_R (f − f₀ is odd about
+    /// the arrival to that order; measured +5.8e-4, against M² = 3.7e-3),
+    /// the cubic falls through it at the arrival less that offset over the
+    /// slope (measured −0.045 s, 0.107 Hz over 2.15 Hz/s) and, at the true
+    /// V, d = f₀V²/(c_R |f′|) is the truth's within the cubic's truncation
+    /// of −u/√(1 + u²) (measured +1.0%). Asserted: f₀ within 1e-3, the
+    /// arrival within 0.1 s, d within 3%, and V as given.
+    #[test]
+    fn crossing_curve_of_a_far_pass_is_its_closest_approach() {
+        let c = 137.1;
+        let truth = Curve {
+            tau0_s: 15.58,
+            f0_hz: 184.4,
+            speed_m_s: 8.3,
+            offset_m: 43.1,
+        };
+        let t0 = truth.arrival_s(c);
+        let fit_points: Vec<Point> = (0..=132)
+            .map(|i| {
+                let t = t0 - 3.3 + 0.05 * i as f64;
+                Point {
+                    t_s: t,
+                    f_hz: truth.frequency(t, c),
+                    sigma_hz: 0.1,
+                    half_s: 0.0,
+                    order: 1,
+                }
+            })
+            .collect();
+        let tracked = Tracked {
+            points: vec![],
+            amps: vec![],
+            fit: None,
+            fit_points,
+            layout: None,
+            wander_s: 0.0,
+            sweep: None,
+            provisional: false,
+        };
+        let cv = tracked.crossing_curve(c, truth.speed_m_s).unwrap();
+        let (df, dt, dd) = (
+            cv.f0_hz / truth.f0_hz - 1.0,
+            cv.arrival_s(c) - t0,
+            cv.offset_m / truth.offset_m - 1.0,
+        );
+        assert!(df.abs() < 1e-3, "f0 {df:+.2e}");
+        assert!(dt.abs() < 0.1, "arrival {dt:+.3} s");
+        assert!(dd.abs() < 0.03, "d {dd:+.3}");
+        assert_eq!(cv.speed_m_s, truth.speed_m_s);
     }
 
     /// [`within_mach`] on a close pass whose track shows the sweep through

@@ -549,6 +549,39 @@ fn heavy_fast_pass_leaves_the_alias_minimum() {
     assert!(rel(p.offset_m.value, offset) <= 0.02, "d {:?}", p.offset_m);
 }
 
+/// The truck's far pass (campaign geometry 18: 8.30 m/s at 43.1 m) with
+/// noise seeds 1, 3 and 4. Its tread line is heard for 7 s about the
+/// closest approach and its track is the three axles' centroid, which no
+/// one-axle curve fits with its closest approach inside the track: before
+/// the provisional sweep (`Tracked::swept`) all three were refused as "a
+/// sine, not a track comb" (18 of 40 seeds at this geometry, measured
+/// 2026-12-24). Started from the track's crossing, step 4f finds them:
+/// V −0.8%, +0.5%, −1.0% (σ_V 0.9%). Asserted: V within the issue's 2%,
+/// d within 10%.
+#[test]
+fn truck_far_pass_is_found_from_its_sweep() {
+    let (speed, offset) = (8.300269891356928, 43.07890452585981);
+    for seed in [1, 3, 4] {
+        let t = pass_by_trial("truck6x6.toml", speed, offset, seed);
+        let id = identify(&t.record, &options()).unwrap();
+        let p = id
+            .pass_by
+            .as_ref()
+            .unwrap_or_else(|| panic!("seed {seed}: {}", id.verdict));
+        let rel = |a: f64, b: f64| (a / b - 1.0).abs();
+        assert!(
+            rel(p.speed_m_s.value, speed) <= SPEED_TOL,
+            "seed {seed}: V {:?}",
+            p.speed_m_s
+        );
+        assert!(
+            rel(p.offset_m.value, offset) <= OFFSET_TOL,
+            "seed {seed}: d {:?}",
+            p.offset_m
+        );
+    }
+}
+
 /// The issue's campaign: 100 seeded trials per test vehicle, each
 /// criterion in at least 95. Not met today (docs/identify.md records the
 /// last run); ignored in the default suite, run with
@@ -614,6 +647,11 @@ fn campaign_report() {
         }
         if only.is_some() {
             println!("trial {k}: V {speed} d {offset}");
+        }
+        // CAMPAIGN_WRITE=DIR: each trial's record as DIR/trial-k.csv.
+        if let Ok(dir) = std::env::var("CAMPAIGN_WRITE") {
+            let path = std::path::Path::new(&dir).join(format!("trial-{k}.csv"));
+            std::fs::write(path, seisig::output::record::record_csv(&t.record)).unwrap();
         }
         let start = std::time::Instant::now();
         let id = identify(&t.record, &opts).unwrap();
