@@ -1003,6 +1003,19 @@ enum Pass {
     Floored,
 }
 
+impl Pass {
+    /// Whether the points' σ are widened for the axles' wander.
+    fn widens(self) -> bool {
+        self != Pass::Plain
+    }
+
+    /// Whether V is held below [`MAX_MACH`] c_R (and the seeding points'
+    /// σ floored at their scatter).
+    fn bounded(self) -> bool {
+        self == Pass::Floored
+    }
+}
+
 /// Steps 3-4: the tracks of the `present` harmonics, first along the
 /// strongest line's track (`first_pass`: its points and line amplitudes,
 /// frames from its steepest sweep), then along the first fit's curve with frames matched to its
@@ -1020,9 +1033,13 @@ fn doppler_passes(
     pass: Pass,
 ) -> Tracked {
     let c = opts.rayleigh_speed_m_s;
-    let floored = pass == Pass::Floored;
-    let widen = pass != Pass::Plain;
-    let prepare = |p: Vec<Point>| if floored { scatter_floored(&p) } else { p };
+    let prepare = |p: Vec<Point>| {
+        if pass.bounded() {
+            scatter_floored(&p)
+        } else {
+            p
+        }
+    };
     let (mut points, mut amps) = first_pass.clone();
     let pts: Vec<Point> = points.iter().map(|p| p.0).collect();
     // The first fit only seeds the second pass: on at most FIRST_FIT_POINTS
@@ -1030,7 +1047,7 @@ fn doppler_passes(
     let step = pts.len().div_ceil(FIRST_FIT_POINTS).max(1);
     let thin = prepare(pts.iter().copied().step_by(step).collect());
     let mut fit = doppler::start(&thin, c)
-        .and_then(|s| robust_fit(&thin, s, c, widen, floored))
+        .and_then(|s| robust_fit(&thin, s, c, pass))
         .map(|x| x.0);
     let mut fit_points: Vec<Point> = vec![];
     let mut wander_s = 0.0;
@@ -1043,7 +1060,7 @@ fn doppler_passes(
         let pred = move |order: usize, t: f64| order as f64 * cv.frequency(t, c);
         let (p, a) = harmonic_points(r, present, &pred, &sweep);
         let pts: Vec<Point> = p.iter().map(|q| q.0).collect();
-        if let Some((next, fitted, k)) = robust_fit(&pts, cv, c, widen, floored) {
+        if let Some((next, fitted, k)) = robust_fit(&pts, cv, c, pass) {
             (points, amps, fit, fit_points, wander_s) = (p, a, Some(next), fitted, k);
         }
     }
@@ -1260,21 +1277,22 @@ fn robust_axles(points: &[Point], start: Curve, c: f64, pos: &[f64]) -> Option<F
 }
 
 /// The one-axle fit from `start`, refitted once without the points
-/// beyond 4σ. With `widen`, the points' σ are first widened for the
+/// beyond 4σ. When `pass` widens, the points' σ are first widened for the
 /// axles' wander ([`doppler::widen`], [`WANDER_PASSES`] times, each from
-/// the last fit). Returns the fit, the points it was fitted to (all of
-/// them, widened or not) and the wander k, s.
+/// the last fit); when it is bounded, V is held below [`MAX_MACH`] c_R.
+/// Returns the fit, the points it was fitted to (all of them, widened or
+/// not) and the wander k, s.
 fn robust_fit(
     points: &[Point],
     start: Curve,
     c: f64,
-    widen: bool,
-    bounded: bool,
+    pass: Pass,
 ) -> Option<(Fit, Vec<Point>, f64)> {
+    let bounded = pass.bounded();
     let mut f = doppler::fit(points, start, c)?;
     let mut pts = points.to_vec();
     let mut wander = 0.0;
-    for _ in 0..if widen { WANDER_PASSES } else { 0 } {
+    for _ in 0..if pass.widens() { WANDER_PASSES } else { 0 } {
         let (w, k) = doppler::widen(points, &f, c);
         if k == 0.0 {
             break;
