@@ -210,13 +210,18 @@ fn params_curve(p: &[f64]) -> Curve {
 
 /// S(θ) with θ = (τ₀, f₀, V, d, D_2 …), one gain per band.
 fn evaluate(bands: &[Baseband], p: &[f64], c: f64, gamma: f64) -> Eval {
+    evaluate_strided(bands, p, c, gamma, STRIDE)
+}
+
+/// [`evaluate`] on every `stride`-th sample.
+fn evaluate_strided(bands: &[Baseband], p: &[f64], c: f64, gamma: f64, stride: usize) -> Eval {
     let np = p.len();
     // The bands in parallel (the sequential stages of the fit: polishing,
     // the hops' refinements, the even model), summed in the bands' order
     // (a fixed order of the sums: the same record gives the same bits).
     let terms: Vec<Eval> = bands
         .par_iter()
-        .map(|bb| evaluate_band(bb, p, c, gamma))
+        .map(|bb| evaluate_band(bb, p, c, gamma, stride))
         .collect();
     terms.into_iter().fold(zero_eval(np), |mut e, f| {
         e.residual += f.residual;
@@ -242,7 +247,7 @@ fn zero_eval(np: usize) -> Eval {
 }
 
 /// [`evaluate`]'s terms of one band.
-fn evaluate_band(bb: &Baseband, p: &[f64], c: f64, gamma: f64) -> Eval {
+fn evaluate_band(bb: &Baseband, p: &[f64], c: f64, gamma: f64, stride: usize) -> Eval {
     let cv = params_curve(p);
     let np = p.len();
     let delays: Vec<f64> = std::iter::once(0.0).chain(p[4..].iter().copied()).collect();
@@ -254,7 +259,7 @@ fn evaluate_band(bb: &Baseband, p: &[f64], c: f64, gamma: f64) -> Eval {
     let mut cvec = vec![zero; np];
     let mut evec = vec![zero; np];
     let mut g = vec![vec![zero; np]; np];
-    for j in (bb.lo..bb.hi).step_by(STRIDE) {
+    for j in (bb.lo..bb.hi).step_by(stride) {
         let y = bb.y[j];
         yy += y.norm_sqr();
         let t = bb.start_s + j as f64 * bb.dt_s;
@@ -714,6 +719,11 @@ const EVEN_REFINED: usize = 3;
 pub const HOPS: usize = 10;
 const HOP_STEPS: usize = 3;
 
+/// The hops' candidates are descended and ranked on every HOP_STRIDE-th
+/// sample (the bands' Nyquist rate, [`OVERSAMPLE`]: half the samples of
+/// the fit's [`STRIDE`]); the best is then refined on the fit's samples.
+const HOP_STRIDE: usize = 4;
+
 /// Rounds of alias hopping after the first refinement, at most.
 const ROUNDS: usize = 2;
 
@@ -1081,6 +1091,7 @@ impl Search<'_> {
         // steps; the best kept when it lowers S, then refined.
         for _ in 0..HOPS {
             let per = 1.0 / p[1];
+            let coarse = evaluate_strided(bands, &p, c, gamma, HOP_STRIDE).residual;
             let axles = p.len() - 3;
             let cands: Vec<(usize, f64)> = (0..axles)
                 .flat_map(|i| [-1.0, 1.0].map(|k| (i, k * per)))
@@ -1095,10 +1106,16 @@ impl Search<'_> {
                     } else {
                         q[3 + i] += dk;
                     }
-                    descend(bands, q, c, gamma, HOP_STEPS)
+                    descend_equilibrated(q, c, HOP_STEPS, |x| {
+                        evaluate_strided(bands, x, c, gamma, HOP_STRIDE)
+                    })
                 })
                 .min_by(|a, b| a.1.residual.total_cmp(&b.1.residual));
-            let Some((q, next)) = best else { break };
+            let Some((q, landed)) = best else { break };
+            if landed.residual >= coarse * (1.0 - 1e-6) {
+                break;
+            }
+            let (q, next) = descend(bands, q, c, gamma, STEPS);
             if debug() {
                 eprintln!(
                     "hop: S {:.3e} -> {:.3e}",
@@ -1109,7 +1126,7 @@ impl Search<'_> {
             if next.residual >= last.residual * (1.0 - 1e-6) {
                 break;
             }
-            (p, last) = descend(bands, q, c, gamma, STEPS);
+            (p, last) = (q, next);
         }
         if debug() {
             eprintln!(
