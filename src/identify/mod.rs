@@ -442,174 +442,24 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
         }
     }
     let is_pass_by = tracked.is_pass_by(c) || tracked.sweep.is_some();
-    let provisional = tracked.provisional && !tracked.is_pass_by(c);
-    let Tracked {
-        points,
-        amps,
-        fit,
-        layout: layout_est,
-        wander_s,
-        sweep,
-        ..
-    } = tracked;
     if present.len() < 2 && !is_pass_by {
         return Ok(empty(format!(
             "not identified: one line at {:.3} Hz with no harmonics and no Doppler shift: a sine, not a track comb",
             g_star
         )));
     }
-    let track_out: Vec<(f64, f64, usize)> =
-        points.iter().map(|(p, n)| (p.t_s, p.f_hz, *n)).collect();
-
+    let track_out: Vec<(f64, f64, usize)> = tracked
+        .points
+        .iter()
+        .map(|(p, n)| (p.t_s, p.f_hz, *n))
+        .collect();
     let from_pass_by = if is_pass_by {
-        'pass_by: {
-            let mut f = fit.expect("a pass-by has a fit");
-            // Step 4d: the curve refined on the record's samples, kept when it
-            // explains more of the record than the track's fit did.
-            let refined = opts
-                .coherent
-                .then(|| coherent::refine(r, &f.curve, c, opts.site.loss_factor(), &spans(&points)))
-                .flatten()
-                .filter(|q| {
-                    q.gain > 1.0
-                        && q.curve.speed_m_s >= MIN_SPEED.max(5.0 * q.sigma[2])
-                        && q.curve.speed_m_s <= MAX_MACH * c
-                        && q.sigma.iter().all(|s| s.is_finite())
-                });
-            if let Some(q) = &refined {
-                f.curve = q.curve;
-                f.sigma = q.sigma;
-            }
-            // Step 4e: the layout as unknowns, one gain per harmonic, started
-            // from step 4d's refinement (its first continuation level) and
-            // from the track's fit. Only for a track pitch (a ≥
-            // `classify::TRACKED_PITCH_M`): under a fine tyre tread E/a is
-            // about 70 and the aliases of every axle are too dense (measured on
-            // the campaign: the wheeled vehicles lost V, d and classifications).
-            // Step 4f: a wheeled vehicle's bursts, each with its own gains
-            // (the tread's pitch, or a pass-by that only step 4c found).
-            let wheeled_fit = (opts.wheeled
-                && (f.curve.speed_m_s / f.curve.f0_hz < classify::TRACKED_PITCH_M
-                    || wander_s > 0.0
-                    || sweep.is_some()))
-            .then(|| wheeled::fit(r, &f.curve, c, opts.site.loss_factor(), &spans(&points)))
-            .flatten()
-            .filter(|q| {
-                q.curve.speed_m_s >= MIN_SPEED.max(5.0 * q.sigma[2])
-                    && q.curve.speed_m_s <= MAX_MACH * c
-                    && q.sigma.iter().all(|s| s.is_finite())
-            });
-            if let Some(q) = &wheeled_fit {
-                f.curve = q.curve;
-                f.sigma = q.sigma;
-            }
-            let tracked_pitch = f.curve.speed_m_s / f.curve.f0_hz >= classify::TRACKED_PITCH_M;
-            let layout_fit = (opts.layout && tracked_pitch)
-                .then(|| {
-                    let gamma = opts.site.loss_factor();
-                    let sp = spans(&points);
-                    let mut starts = vec![];
-                    if let Some(q) = refined
-                        .clone()
-                        .or_else(|| coherent::refine(r, &f.curve, c, gamma, &sp))
-                    {
-                        starts.push(q.curve);
-                    }
-                    starts.push(f.curve);
-                    axlefit::fit(r, &starts, c, gamma, &sp)
-                })
-                .flatten()
-                .filter(|q| {
-                    q.curve.speed_m_s >= MIN_SPEED.max(5.0 * q.sigma[2])
-                        && q.curve.speed_m_s <= MAX_MACH * c
-                        && q.sigma.iter().all(|s| s.is_finite())
-                });
-            if let Some(q) = &layout_fit {
-                f.curve = q.curve;
-                f.sigma = q.sigma;
-            }
-            // A provisional sweep is a pass-by only if a record-level fit of
-            // the axles (step 4e or 4f) found one.
-            if provisional && wheeled_fit.is_none() && layout_fit.is_none() {
-                break 'pass_by None;
-            }
-            let cv = f.curve;
-            let m = cv.speed_m_s / c;
-            let (sf, sv) = (f.sigma[1], f.sigma[2]);
-            let fa = cv.f0_hz / (1.0 - m);
-            let fr_ = cv.f0_hz / (1.0 + m);
-            let dfa = ((sf / (1.0 - m)).powi(2)
-                + (cv.f0_hz * sv / (c * (1.0 - m) * (1.0 - m))).powi(2))
-            .sqrt();
-            let dfr = ((sf / (1.0 + m)).powi(2)
-                + (cv.f0_hz * sv / (c * (1.0 + m) * (1.0 + m))).powi(2))
-            .sqrt();
-            let a = cv.speed_m_s / cv.f0_hz;
-            let da = a * ((sv / cv.speed_m_s).powi(2) + (sf / cv.f0_hz).powi(2)).sqrt();
-            let widened = format!("least-squares fit of the Doppler curve f(t) = f0/(1 + (V/c_R) x/rho) (emission-time geometry) to the tracks of every present harmonic, each point's variance widened by (k df/dt)^2 for the axles' wander, k = {wander_s:.3} s");
-            let coherent_method = refined.as_ref().map(|q| {
-            format!(
-                "record-level (phase-coherent) refinement of the Doppler curve: variable-projection least squares of the record's harmonics {:?} at baseband, one complex gain per segment of constant axle interference ({} segments), started from the track's fit",
-                q.orders, q.segments
-            )
-        });
-            let swept = sweep.map(|(s, ss)| format!("{widened}; a pass-by from the sweep across the track, {s:.3} +- {ss:.3} Hz (V within the tracked band, V <= {MAX_MACH} c_R): V and d are correlated along the valley of equal slope f0 V^2/(c_R d), see their sigma"));
-            let layout_method = layout_fit.as_ref().map(|q| {
-            format!(
-                "record-level fit with the axle layout as unknowns: variable-projection least squares of the record's harmonics {:?} at baseband as N delayed copies of the first axle's signal, one complex gain per harmonic ({} axles{} at {:?} m behind the first, N by BIC), started from the segment-gain refinement and the track's fit (a free layout searched again from V x (1 -+ {:.3}) along the valley of equal slope)",
-                q.orders,
-                q.delays_s.len(),
-                if q.even_spacing_s.is_some() { ", evenly spaced" } else { "" },
-                q.positions_m().iter().map(|x| (x * 100.0).round() / 100.0).collect::<Vec<_>>(),
-                axlefit::LADDER_STEP
-            )
-        });
-            let wheeled_method = wheeled_fit.as_ref().map(|q| {
-            format!(
-                "record-level fit of a wheeled vehicle's bursts: variable-projection least squares of the record's harmonics {:?} at baseband as N delayed copies of the first axle's signal, each axle its own complex gain per harmonic ({} axles at {:?} m behind the first, N by BIC), V laid on a ladder along the valley of equal slope from the track's fit",
-                q.orders,
-                q.delays_s.len(),
-                q.positions_m().iter().map(|x| (x * 100.0).round() / 100.0).collect::<Vec<_>>()
-            )
-        });
-            let method = if let Some(m) = &layout_method {
-                m.as_str()
-            } else if let Some(m) = &wheeled_method {
-                m.as_str()
-            } else if let Some(m) = &coherent_method {
-                m.as_str()
-            } else if let Some(m) = &swept {
-                m.as_str()
-            } else if layout_est.is_some() {
-                "least-squares fit of the axle sum's Doppler curve (each axle the first delayed by E_1n/V, with its own retarded time and distance; the frames' spectral centroid) to the tracks of every present harmonic"
-            } else if wander_s > 0.0 {
-                widened.as_str()
-            } else {
-                "least-squares fit of the Doppler curve f(t) = f0/(1 + (V/c_R) x/rho) (emission-time geometry) to the tracks of every present harmonic"
-            };
-            let pb = PassByEstimate {
-            closest_approach_s: Estimate::new(cv.tau0_s, f.sigma[0], method),
-            arrival_s: cv.arrival_s(c),
-            approach_hz: Estimate::new(fa, dfa, "f0/(1 - V/c_R) from the fitted curve"),
-            recede_hz: Estimate::new(fr_, dfr, "f0/(1 + V/c_R) from the fitted curve"),
-            speed_m_s: Estimate::new(cv.speed_m_s, sv, "V = c_R (f_a - f_r)/(f_a + f_r), the amplitude of the fitted Doppler curve"),
-            pitch_m: Estimate::new(a, da, "a = V/f_tr"),
-            offset_m: Estimate::new(cv.offset_m, f.sigma[3], "the rate of the Doppler shift through the closest approach, df/dt = -f0 V^2/(c_R d), as the width of the fitted curve"),
-            reduced_chi2: f.reduced_chi2,
-            points: f.points,
-            axle_layout: layout_est.clone(),
-        };
-            Some((
-            Estimate::new(cv.f0_hz, sf, "rest frequency f0 of the fitted Doppler curve (the received frequency at the closest approach)"),
-            Some(pb),
-            None,
-            Some(cv),
-            Some(cv.arrival_s(c)),
-        ))
-        }
+        pass_by_estimates(r, &tracked, opts)
+            .map(|(est, pb, cv)| (est, Some(pb), None, Some(cv), Some(cv.arrival_s(c))))
     } else {
         None
     };
+    let Tracked { amps, .. } = tracked;
     let (track_hz, pass_by, note, curve, t_obs) = if let Some(found) = from_pass_by {
         found
     } else {
@@ -1274,6 +1124,167 @@ fn robust_axles(points: &[Point], start: Curve, c: f64, pos: &[f64]) -> Option<F
         .min_by(|a, b| a.reduced_chi2.total_cmp(&b.reduced_chi2))?;
     let kept: Vec<Point> = points.iter().copied().filter(|p| f.keeps(p, c)).collect();
     doppler::fit_axles(&kept, f.curve, c, &f.positions_m, true).or(Some(f))
+}
+
+/// Steps 4d-4f on a pass-by (`tracked`'s fit: steps 4-4c): the curve
+/// refined on the record's samples (step 4d, with `opts.coherent`), the
+/// wheeled bursts (4f) and the layout fit (4e), and the estimates of the
+/// one kept: f_tr (the curve's f₀), the pass-by and the curve. None for a
+/// provisional sweep (`Tracked::swept`) that neither step 4e nor 4f fits.
+fn pass_by_estimates(
+    r: &Record,
+    tracked: &Tracked,
+    opts: &Options,
+) -> Option<(Estimate, PassByEstimate, Curve)> {
+    let c = opts.rayleigh_speed_m_s;
+    let provisional = tracked.provisional && !tracked.is_pass_by(c);
+    let Tracked {
+        points,
+        wander_s,
+        sweep,
+        layout: layout_est,
+        ..
+    } = tracked;
+    let (wander_s, sweep) = (*wander_s, *sweep);
+    let mut f = tracked.fit.clone().expect("a pass-by has a fit");
+    // Step 4d: the curve refined on the record's samples, kept when it
+    // explains more of the record than the track's fit did.
+    let refined = opts
+        .coherent
+        .then(|| coherent::refine(r, &f.curve, c, opts.site.loss_factor(), &spans(points)))
+        .flatten()
+        .filter(|q| {
+            q.gain > 1.0
+                && q.curve.speed_m_s >= MIN_SPEED.max(5.0 * q.sigma[2])
+                && q.curve.speed_m_s <= MAX_MACH * c
+                && q.sigma.iter().all(|s| s.is_finite())
+        });
+    if let Some(q) = &refined {
+        f.curve = q.curve;
+        f.sigma = q.sigma;
+    }
+    // Step 4e: the layout as unknowns, one gain per harmonic, started
+    // from step 4d's refinement (its first continuation level) and
+    // from the track's fit. Only for a track pitch (a ≥
+    // `classify::TRACKED_PITCH_M`): under a fine tyre tread E/a is
+    // about 70 and the aliases of every axle are too dense (measured on
+    // the campaign: the wheeled vehicles lost V, d and classifications).
+    // Step 4f: a wheeled vehicle's bursts, each with its own gains
+    // (the tread's pitch, or a pass-by that only step 4c found).
+    let wheeled_fit = (opts.wheeled
+        && (f.curve.speed_m_s / f.curve.f0_hz < classify::TRACKED_PITCH_M
+            || wander_s > 0.0
+            || sweep.is_some()))
+    .then(|| wheeled::fit(r, &f.curve, c, opts.site.loss_factor(), &spans(points)))
+    .flatten()
+    .filter(|q| {
+        q.curve.speed_m_s >= MIN_SPEED.max(5.0 * q.sigma[2])
+            && q.curve.speed_m_s <= MAX_MACH * c
+            && q.sigma.iter().all(|s| s.is_finite())
+    });
+    if let Some(q) = &wheeled_fit {
+        f.curve = q.curve;
+        f.sigma = q.sigma;
+    }
+    let tracked_pitch = f.curve.speed_m_s / f.curve.f0_hz >= classify::TRACKED_PITCH_M;
+    let layout_fit = (opts.layout && tracked_pitch)
+        .then(|| {
+            let gamma = opts.site.loss_factor();
+            let sp = spans(points);
+            let mut starts = vec![];
+            if let Some(q) = refined
+                .clone()
+                .or_else(|| coherent::refine(r, &f.curve, c, gamma, &sp))
+            {
+                starts.push(q.curve);
+            }
+            starts.push(f.curve);
+            axlefit::fit(r, &starts, c, gamma, &sp)
+        })
+        .flatten()
+        .filter(|q| {
+            q.curve.speed_m_s >= MIN_SPEED.max(5.0 * q.sigma[2])
+                && q.curve.speed_m_s <= MAX_MACH * c
+                && q.sigma.iter().all(|s| s.is_finite())
+        });
+    if let Some(q) = &layout_fit {
+        f.curve = q.curve;
+        f.sigma = q.sigma;
+    }
+    // A provisional sweep is a pass-by only if a record-level fit of
+    // the axles (step 4e or 4f) found one.
+    if provisional && wheeled_fit.is_none() && layout_fit.is_none() {
+        return None;
+    }
+    let cv = f.curve;
+    let m = cv.speed_m_s / c;
+    let (sf, sv) = (f.sigma[1], f.sigma[2]);
+    let fa = cv.f0_hz / (1.0 - m);
+    let fr_ = cv.f0_hz / (1.0 + m);
+    let dfa =
+        ((sf / (1.0 - m)).powi(2) + (cv.f0_hz * sv / (c * (1.0 - m) * (1.0 - m))).powi(2)).sqrt();
+    let dfr =
+        ((sf / (1.0 + m)).powi(2) + (cv.f0_hz * sv / (c * (1.0 + m) * (1.0 + m))).powi(2)).sqrt();
+    let a = cv.speed_m_s / cv.f0_hz;
+    let da = a * ((sv / cv.speed_m_s).powi(2) + (sf / cv.f0_hz).powi(2)).sqrt();
+    let widened = format!("least-squares fit of the Doppler curve f(t) = f0/(1 + (V/c_R) x/rho) (emission-time geometry) to the tracks of every present harmonic, each point's variance widened by (k df/dt)^2 for the axles' wander, k = {wander_s:.3} s");
+    let coherent_method = refined.as_ref().map(|q| {
+            format!(
+                "record-level (phase-coherent) refinement of the Doppler curve: variable-projection least squares of the record's harmonics {:?} at baseband, one complex gain per segment of constant axle interference ({} segments), started from the track's fit",
+                q.orders, q.segments
+            )
+        });
+    let swept = sweep.map(|(s, ss)| format!("{widened}; a pass-by from the sweep across the track, {s:.3} +- {ss:.3} Hz (V within the tracked band, V <= {MAX_MACH} c_R): V and d are correlated along the valley of equal slope f0 V^2/(c_R d), see their sigma"));
+    let layout_method = layout_fit.as_ref().map(|q| {
+            format!(
+                "record-level fit with the axle layout as unknowns: variable-projection least squares of the record's harmonics {:?} at baseband as N delayed copies of the first axle's signal, one complex gain per harmonic ({} axles{} at {:?} m behind the first, N by BIC), started from the segment-gain refinement and the track's fit (a free layout searched again from V x (1 -+ {:.3}) along the valley of equal slope)",
+                q.orders,
+                q.delays_s.len(),
+                if q.even_spacing_s.is_some() { ", evenly spaced" } else { "" },
+                q.positions_m().iter().map(|x| (x * 100.0).round() / 100.0).collect::<Vec<_>>(),
+                axlefit::LADDER_STEP
+            )
+        });
+    let wheeled_method = wheeled_fit.as_ref().map(|q| {
+            format!(
+                "record-level fit of a wheeled vehicle's bursts: variable-projection least squares of the record's harmonics {:?} at baseband as N delayed copies of the first axle's signal, each axle its own complex gain per harmonic ({} axles at {:?} m behind the first, N by BIC), V laid on a ladder along the valley of equal slope from the track's fit",
+                q.orders,
+                q.delays_s.len(),
+                q.positions_m().iter().map(|x| (x * 100.0).round() / 100.0).collect::<Vec<_>>()
+            )
+        });
+    let method = if let Some(m) = &layout_method {
+        m.as_str()
+    } else if let Some(m) = &wheeled_method {
+        m.as_str()
+    } else if let Some(m) = &coherent_method {
+        m.as_str()
+    } else if let Some(m) = &swept {
+        m.as_str()
+    } else if layout_est.is_some() {
+        "least-squares fit of the axle sum's Doppler curve (each axle the first delayed by E_1n/V, with its own retarded time and distance; the frames' spectral centroid) to the tracks of every present harmonic"
+    } else if wander_s > 0.0 {
+        widened.as_str()
+    } else {
+        "least-squares fit of the Doppler curve f(t) = f0/(1 + (V/c_R) x/rho) (emission-time geometry) to the tracks of every present harmonic"
+    };
+    let pb = PassByEstimate {
+            closest_approach_s: Estimate::new(cv.tau0_s, f.sigma[0], method),
+            arrival_s: cv.arrival_s(c),
+            approach_hz: Estimate::new(fa, dfa, "f0/(1 - V/c_R) from the fitted curve"),
+            recede_hz: Estimate::new(fr_, dfr, "f0/(1 + V/c_R) from the fitted curve"),
+            speed_m_s: Estimate::new(cv.speed_m_s, sv, "V = c_R (f_a - f_r)/(f_a + f_r), the amplitude of the fitted Doppler curve"),
+            pitch_m: Estimate::new(a, da, "a = V/f_tr"),
+            offset_m: Estimate::new(cv.offset_m, f.sigma[3], "the rate of the Doppler shift through the closest approach, df/dt = -f0 V^2/(c_R d), as the width of the fitted curve"),
+            reduced_chi2: f.reduced_chi2,
+            points: f.points,
+            axle_layout: layout_est.clone(),
+        };
+    Some((
+        Estimate::new(cv.f0_hz, sf, "rest frequency f0 of the fitted Doppler curve (the received frequency at the closest approach)"),
+        pb,
+        cv,
+    ))
 }
 
 /// The one-axle fit from `start`, refitted once without the points
