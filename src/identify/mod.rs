@@ -104,6 +104,15 @@ pub const MIN_TRACK_FRAMES: usize = 6;
 /// A track point needs this much power over the floor in its frame.
 pub const POINT_SNR: f64 = 10.0;
 
+/// Step 4f's residual, as a share of its bands' energy, above which the
+/// record's line is not a pass-by's (when step 4e did not fit it): the
+/// campaign's wheeled pass-bys at 10 dB in-band SNR leave at most 0.091
+/// (197 of 198 fitted; the other, a truck at 9.1 m fitted 36% slow,
+/// 0.457), the truck's at 5 dB 0.12 and at 0 dB 0.21 (30 trials each);
+/// constant-amplitude chirps 0.29-1.0, most 0.68-0.78 (measured
+/// 2026-12-24, docs/identify.md, "Chirps").
+pub const MAX_BURST_RESIDUAL: f64 = 0.3;
+
 /// A pass-by's speed must be at least this (and 5σ), m/s.
 pub const MIN_SPEED: f64 = 0.2;
 
@@ -454,8 +463,13 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
         .map(|(p, n)| (p.t_s, p.f_hz, *n))
         .collect();
     let from_pass_by = if is_pass_by {
-        pass_by_estimates(r, &tracked, opts)
-            .map(|(est, pb, cv)| (est, Some(pb), None, Some(cv), Some(cv.arrival_s(c))))
+        match pass_by_estimates(r, &tracked, opts) {
+            PassByOutcome::Found(est, pb, cv) => {
+                Some((est, Some(*pb), None, Some(cv), Some(cv.arrival_s(c))))
+            }
+            PassByOutcome::Unfitted => None,
+            PassByOutcome::Refused(why) => return Ok(empty(why)),
+        }
     } else {
         None
     };
@@ -1129,13 +1143,8 @@ fn robust_axles(points: &[Point], start: Curve, c: f64, pos: &[f64]) -> Option<F
 /// Steps 4d-4f on a pass-by (`tracked`'s fit: steps 4-4c): the curve
 /// refined on the record's samples (step 4d, with `opts.coherent`), the
 /// wheeled bursts (4f) and the layout fit (4e), and the estimates of the
-/// one kept: f_tr (the curve's f₀), the pass-by and the curve. None for a
-/// provisional sweep (`Tracked::swept`) that neither step 4e nor 4f fits.
-fn pass_by_estimates(
-    r: &Record,
-    tracked: &Tracked,
-    opts: &Options,
-) -> Option<(Estimate, PassByEstimate, Curve)> {
+/// one kept: f_tr (the curve's f₀), the pass-by and the curve.
+fn pass_by_estimates(r: &Record, tracked: &Tracked, opts: &Options) -> PassByOutcome {
     let c = opts.rayleigh_speed_m_s;
     let provisional = tracked.provisional && !tracked.is_pass_by(c);
     let Tracked {
@@ -1171,13 +1180,17 @@ fn pass_by_estimates(
     // the campaign: the wheeled vehicles lost V, d and classifications).
     // Step 4f: a wheeled vehicle's bursts, each with its own gains
     // (the tread's pitch, or a pass-by that only step 4c found).
-    let wheeled_fit = (opts.wheeled
+    let wheeled_raw = (opts.wheeled
         && (f.curve.speed_m_s / f.curve.f0_hz < classify::TRACKED_PITCH_M
             || wander_s > 0.0
             || sweep.is_some()))
     .then(|| wheeled::fit(r, &f.curve, c, opts.site.loss_factor(), &spans(points)))
-    .flatten()
-    .filter(|q| {
+    .flatten();
+    let misfit = wheeled_raw
+        .as_ref()
+        .map(|q| q.residual)
+        .filter(|s| *s > MAX_BURST_RESIDUAL);
+    let wheeled_fit = wheeled_raw.filter(|q| {
         q.curve.speed_m_s >= MIN_SPEED.max(5.0 * q.sigma[2])
             && q.curve.speed_m_s <= MAX_MACH * c
             && q.sigma.iter().all(|s| s.is_finite())
@@ -1211,10 +1224,22 @@ fn pass_by_estimates(
         f.curve = q.curve;
         f.sigma = q.sigma;
     }
+    // A line whose bursts no pass-by's envelope explains (step 4f leaves
+    // most of its band's energy, and step 4e did not fit it) is not a
+    // vehicle: a constant-amplitude chirp, whose sweep the track's fit
+    // takes for a far pass.
+    if let (Some(s), None) = (misfit, &layout_fit) {
+        return PassByOutcome::Refused(format!(
+            "not identified: the line at {:.3} Hz sweeps, but no pass-by's amplitude explains it (the wheeled vehicles' burst fit leaves {:.0}% of its band's energy, at most {:.0}% allowed): not a vehicle",
+            f.curve.f0_hz,
+            100.0 * s,
+            100.0 * MAX_BURST_RESIDUAL
+        ));
+    }
     // A provisional sweep is a pass-by only if a record-level fit of
     // the axles (step 4e or 4f) found one.
     if provisional && wheeled_fit.is_none() && layout_fit.is_none() {
-        return None;
+        return PassByOutcome::Unfitted;
     }
     let cv = f.curve;
     let m = cv.speed_m_s / c;
@@ -1280,11 +1305,22 @@ fn pass_by_estimates(
             points: f.points,
             axle_layout: layout_est.clone(),
         };
-    Some((
+    PassByOutcome::Found(
         Estimate::new(cv.f0_hz, sf, "rest frequency f0 of the fitted Doppler curve (the received frequency at the closest approach)"),
-        pb,
+        Box::new(pb),
         cv,
-    ))
+    )
+}
+
+/// What [`pass_by_estimates`] makes of a pass-by.
+enum PassByOutcome {
+    /// f_tr, the pass-by and its curve.
+    Found(Estimate, Box<PassByEstimate>, Curve),
+    /// A provisional sweep (`Tracked::swept`) that neither step 4e nor 4f
+    /// fits: the record goes on as one without a pass-by.
+    Unfitted,
+    /// Not a vehicle: the verdict.
+    Refused(String),
 }
 
 /// The one-axle fit from `start`, refitted once without the points

@@ -549,6 +549,62 @@ fn heavy_fast_pass_leaves_the_alias_minimum() {
     assert!(rel(p.offset_m.value, offset) <= 0.02, "d {:?}", p.offset_m);
 }
 
+/// Linear chirps are not vehicles: six seeded constant-amplitude chirps,
+/// 30 s at 1 kHz, from 120-300 Hz down by 5-25 Hz (the sweep of a wheeled
+/// vehicle's tread line through a far pass), white noise at 10 dB in-band
+/// SNR (band: the start frequency, as for the sines above). The track's
+/// fit takes such a sweep for a far, fast pass; step 4f's bursts, whose
+/// envelope is the ground's (ρ^{−1/2} e^{−γωρ/(βc_R)}), leave 0.68-0.77 of
+/// a chirp's band energy (against at most 0.091 on the campaign's wheeled
+/// pass-bys, and 0.21 at 0 dB), and `MAX_BURST_RESIDUAL` refuses them.
+/// Before it (measured 2026-12-24 with the gate lifted) all six were
+/// pass-bys, and two were identified: as the Leopard (84%) and the Fuchs
+/// (96%). One is still identified as the Fuchs (96%): the slowest sweep,
+/// 245.5 Hz down by 6.6 Hz, fitted as a pass at 225 m whose envelope is
+/// nearly flat over the record (S 0.287). Asserted: at least 5 of 6.
+#[test]
+fn chirps_are_not_identified() {
+    let opts = options();
+    let fs = 1000.0;
+    let n = (30.0 * fs) as usize;
+    let verdicts: Vec<(bool, String)> = (0..6u64)
+        .into_par_iter()
+        .map(|k| {
+            let mut rng = ChaCha8Rng::seed_from_u64(1600 + k);
+            let f0: f64 = rng.gen_range(120.0..300.0);
+            let sweep: f64 = rng.gen_range(5.0..25.0);
+            let phase: f64 = rng.gen_range(0.0..std::f64::consts::TAU);
+            let rate = sweep / 30.0;
+            let mut r = Record {
+                sample_rate_hz: fs,
+                start_s: 0.0,
+                samples: (0..n)
+                    .map(|j| {
+                        let t = j as f64 / fs;
+                        1e-9 * (std::f64::consts::TAU * (f0 * t - 0.5 * rate * t * t) + phase).sin()
+                    })
+                    .collect(),
+                unit: signal::Unit::VelocityMS,
+            };
+            // Mean square 5e-19 over N₀ f₀ = 10.
+            signal::add_noise(&mut r, 5e-19 / (10.0 * f0), k).unwrap();
+            let id = identify(&r, &opts).unwrap();
+            let refused = !id.detected
+                && id.class.identified.is_none()
+                && id.verdict.starts_with("not identified");
+            (
+                refused,
+                format!("{f0:.1} Hz -{sweep:.1} Hz: {}", id.verdict),
+            )
+        })
+        .collect();
+    for (_, v) in &verdicts {
+        println!("{v}");
+    }
+    let count = verdicts.iter().filter(|v| v.0).count();
+    assert!(count >= 5, "{count} of 6 chirps refused");
+}
+
 /// The truck's far pass (campaign geometry 18: 8.30 m/s at 43.1 m) with
 /// noise seeds 1, 3 and 4. Its tread line is heard for 7 s about the
 /// closest approach and its track is the three axles' centroid, which no
