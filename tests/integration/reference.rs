@@ -84,7 +84,23 @@ impl Held {
     pub fn spawn(dir: &std::path::Path, args: &[&str]) -> Held {
         let flag_dir = tempfile::tempdir().unwrap();
         let flag = flag_dir.path().join("held");
-        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_seisig"))
+        let mut command = std::process::Command::new(env!("CARGO_BIN_EXE_seisig"));
+        // The run starts with the default dispositions of the signals the
+        // tests send: a test binary started as a background job of a
+        // non-interactive shell inherits SIGINT ignored, which seisig
+        // rightly keeps ignored (`output::cleanup::install`), and the
+        // SIGINT case would wait for ever.
+        // SAFETY: `signal` is async-signal-safe, as between fork and exec.
+        unsafe {
+            use std::os::unix::process::CommandExt;
+            command.pre_exec(|| {
+                for sig in [libc::SIGINT, libc::SIGTERM, libc::SIGHUP] {
+                    libc::signal(sig, libc::SIG_DFL);
+                }
+                Ok(())
+            });
+        }
+        let mut child = command
             .current_dir(dir)
             .args(args)
             .env("SEISIG_TEST_HOLD", &flag)
