@@ -1088,7 +1088,8 @@ impl Search<'_> {
         }
         // Alias hops of one axle by ±1/f₀ (the reference's: τ₀ moved
         // and every other delay the other way), each followed by a few
-        // steps; the best kept when it lowers S, then refined.
+        // steps on the HOP_STRIDE samples; the best, when it lowers S
+        // there, refined on the fit's samples and kept when it lowers S.
         for _ in 0..HOPS {
             let per = 1.0 / p[1];
             let coarse = evaluate_strided(bands, &p, c, gamma, HOP_STRIDE).residual;
