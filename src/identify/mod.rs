@@ -1162,12 +1162,7 @@ fn pass_by_estimates(r: &Record, tracked: &Tracked, opts: &Options) -> PassByOut
         .coherent
         .then(|| coherent::refine(r, &f.curve, c, opts.site.loss_factor(), &spans(points)))
         .flatten()
-        .filter(|q| {
-            q.gain > 1.0
-                && q.curve.speed_m_s >= MIN_SPEED.max(5.0 * q.sigma[2])
-                && q.curve.speed_m_s <= MAX_MACH * c
-                && q.sigma.iter().all(|s| s.is_finite())
-        });
+        .filter(|q| q.gain > 1.0 && credible(&q.curve, &q.sigma, c));
     if let Some(q) = &refined {
         f.curve = q.curve;
         f.sigma = q.sigma;
@@ -1190,11 +1185,7 @@ fn pass_by_estimates(r: &Record, tracked: &Tracked, opts: &Options) -> PassByOut
         .as_ref()
         .map(|q| q.residual)
         .filter(|s| *s > MAX_BURST_RESIDUAL);
-    let wheeled_fit = wheeled_raw.filter(|q| {
-        q.curve.speed_m_s >= MIN_SPEED.max(5.0 * q.sigma[2])
-            && q.curve.speed_m_s <= MAX_MACH * c
-            && q.sigma.iter().all(|s| s.is_finite())
-    });
+    let wheeled_fit = wheeled_raw.filter(|q| credible(&q.curve, &q.sigma, c));
     if let Some(q) = &wheeled_fit {
         f.curve = q.curve;
         f.sigma = q.sigma;
@@ -1215,11 +1206,7 @@ fn pass_by_estimates(r: &Record, tracked: &Tracked, opts: &Options) -> PassByOut
             axlefit::fit(r, &starts, c, gamma, &sp)
         })
         .flatten()
-        .filter(|q| {
-            q.curve.speed_m_s >= MIN_SPEED.max(5.0 * q.sigma[2])
-                && q.curve.speed_m_s <= MAX_MACH * c
-                && q.sigma.iter().all(|s| s.is_finite())
-        });
+        .filter(|q| credible(&q.curve, &q.sigma, c));
     if let Some(q) = &layout_fit {
         f.curve = q.curve;
         f.sigma = q.sigma;
@@ -1310,6 +1297,14 @@ fn pass_by_estimates(r: &Record, tracked: &Tracked, opts: &Options) -> PassByOut
         Box::new(pb),
         cv,
     )
+}
+
+/// A record-level fit's curve is kept when V ≥ max([`MIN_SPEED`], 5σ_V),
+/// V ≤ [`MAX_MACH`] c_R and every σ is finite.
+fn credible(curve: &Curve, sigma: &[f64; 4], c: f64) -> bool {
+    curve.speed_m_s >= MIN_SPEED.max(5.0 * sigma[2])
+        && curve.speed_m_s <= MAX_MACH * c
+        && sigma.iter().all(|s| s.is_finite())
 }
 
 /// What [`pass_by_estimates`] makes of a pass-by.
