@@ -10,7 +10,7 @@ use clap::Args;
 use super::files::input_paths;
 use super::Outcome;
 use seisig::config::{load_ground, load_vehicle, Source, BUILTIN_VEHICLES};
-use seisig::identify::{identify, Identification, Options};
+use seisig::identify::{classify, identify, Identification, Options};
 use seisig::model::check::{require, Bound};
 use seisig::output::atomic;
 use seisig::output::guard::{self, Output};
@@ -145,7 +145,20 @@ pub fn summary(id: &Identification, record: &str) -> String {
             pm(&p.pitch_m, 4),
             pm(&p.offset_m, 1)
         ));
-        if let Some(l) = &p.axle_layout {
+        if let Some(a) = &p.axles {
+            let at: Vec<String> = a.positions_m.iter().map(|x| format!("{x:.2}")).collect();
+            t.push_str(&format!(
+                "  axles: {} at {} m behind the first{} (the record-level fit, {})\n",
+                a.positions_m.len(),
+                at.join(", "),
+                if a.evenly_spaced {
+                    ", evenly spaced"
+                } else {
+                    ""
+                },
+                a.method.split(':').next().unwrap_or("")
+            ));
+        } else if let Some(l) = &p.axle_layout {
             t.push_str(&format!(
                 "  axles: {} about {} m apart (from the harmonics' modulation; modulo the pitch, see docs/identify.md)\n",
                 l.axles,
@@ -166,13 +179,19 @@ pub fn summary(id: &Identification, record: &str) -> String {
         t.push_str("  library (best first):\n");
         for c in &id.class.candidates {
             if c.misfit.is_finite() {
+                // The class fit keeps ρ in [0, 10 km]: at a bound the
+                // lines' decay across the harmonics did not fix it.
+                let range = if c.range_m <= 0.0 || c.range_m >= classify::MAX_RANGE_M {
+                    format!("{:.0} m (at the fit's bound)", c.range_m)
+                } else {
+                    format!("{:.1} m", c.range_m)
+                };
                 t.push_str(&format!(
-                    "    {:<16} chi2 {:>9}  raw p {:.3}  at {:.2} m/s, range {:.1} m\n",
+                    "    {:<16} chi2 {:>9}  raw p {:.3}  at {:.2} m/s, range {range}\n",
                     c.name,
                     significant(c.misfit),
                     c.raw_posterior,
                     c.speed_m_s,
-                    c.range_m
                 ));
             } else {
                 t.push_str(&format!(
@@ -270,13 +289,20 @@ pub fn run(args: &IdentifyArgs) -> Result<Outcome> {
     super::finish(&text, None)
 }
 
-/// The spectrogram with the fitted harmonics n f(t) and the closest
-/// approach's arrival marked.
+/// The spectrogram with the fitted harmonics n f(t) and the arrival of
+/// the closest approach's waves (τ₀ + d/c_R, where f(t) = f_tr) marked.
 fn png(r: &seisig::signal::Record, id: &Identification) -> Result<Vec<u8>> {
     let f_tr = id.track_hz.as_ref().map_or(0.0, |e| e.value);
     let fmax = super::signal::spectrogram_fmax(r, f_tr);
     let mut map = super::signal::spectrogram_map(r, &id.verdict, fmax, "");
-    map.title = "Identification: spectrogram with the fitted track lines".into();
+    // A pass-by's lines are n f(t), at n f_tr only where the closest
+    // approach's waves arrive; a stationary record's are n f_tr.
+    map.title = match (&id.curve, id.harmonics.iter().any(|h| h.present)) {
+        (Some(_), _) => "Identification: spectrogram with the fitted Doppler lines n f(t)",
+        (None, true) => "Identification: spectrogram with the fitted track lines n f_tr",
+        (None, false) => "Identification: spectrogram (no track lines fitted)",
+    }
+    .into();
     let (t0, t1) = (
         r.start_s,
         r.start_s + r.samples.len() as f64 / r.sample_rate_hz,
@@ -295,10 +321,11 @@ fn png(r: &seisig::signal::Record, id: &Identification) -> Result<Vec<u8>> {
             .collect();
         if !points.is_empty() {
             map.overlays.push(Overlay {
-                label: if h.order == 1 {
-                    "f_tr".into()
-                } else {
-                    format!("{} f_tr", h.order)
+                label: match (id.curve.is_some(), h.order) {
+                    (true, 1) => "f(t)".into(),
+                    (true, n) => format!("{n} f(t)"),
+                    (false, 1) => "f_tr".into(),
+                    (false, n) => format!("{n} f_tr"),
                 },
                 points,
             });
@@ -306,7 +333,7 @@ fn png(r: &seisig::signal::Record, id: &Identification) -> Result<Vec<u8>> {
     }
     if let Some(p) = &id.pass_by {
         map.overlays.push(Overlay {
-            label: "closest approach".into(),
+            label: "closest approach's waves arrive (f = f_tr)".into(),
             points: vec![(p.arrival_s, 0.0), (p.arrival_s, 0.93 * fmax)],
         });
     }

@@ -132,6 +132,9 @@ pub const TRACKED_PITCH_M: f64 = 0.08;
 /// vehicle's walking pace).
 pub const MIN_SPEED_M_S: f64 = 1.0;
 
+/// The class fit's range ρ is kept in [0, this], m.
+pub const MAX_RANGE_M: f64 = 1e4;
+
 /// Reference range of the library's spectra, m.
 const RHO_REF: f64 = 10.0;
 
@@ -261,7 +264,7 @@ pub fn rank(
         // Slope −ρ; ρ kept in [0, 10 km]. One line: the range is
         // undetermined and held at ρ_ref (the pass-by's offset if known).
         let rho = if sxx > 0.0 {
-            (-sxy / sxx).clamp(0.0, 1e4)
+            (-sxy / sxx).clamp(0.0, MAX_RANGE_M)
         } else {
             pass_by.map_or(RHO_REF, |p| p.offset_m.value)
         };

@@ -222,6 +222,20 @@ pub struct PassByEstimate {
     pub points: usize,
     /// The axle layout, when the harmonics' modulation shows one.
     pub axle_layout: Option<AxleLayout>,
+    /// The axles of the record-level fit (step 4e or 4f), when one was kept.
+    pub axles: Option<FittedAxles>,
+}
+
+/// The axles a record-level fit (step 4e or 4f) found: its delays
+/// D_n = E_1n/V at the fitted speed.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct FittedAxles {
+    /// Every axle's distance behind the first (the first 0), m.
+    pub positions_m: Vec<f64>,
+    /// One spacing was fitted for all (a track's road wheels).
+    pub evenly_spaced: bool,
+    /// Which fit.
+    pub method: String,
 }
 
 /// An estimated axle layout: N evenly spaced axles.
@@ -266,6 +280,47 @@ pub struct Identification {
 fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
+}
+
+/// The rise of a line's track that no pass-by makes: the weighted
+/// least-squares line through the points (f / n against t), its rise
+/// over their span when it is at least 5σ and at least the fall of a pass
+/// at [`MIN_SPEED`] (2 f V/c_R). A vehicle's lines only fall
+/// (f = f₀/(1 − (V/c_R) x/ρ), x/ρ from +1 to −1). Returns (rise Hz,
+/// span s).
+fn rising(points: &[(doppler::Point, usize)], c: f64) -> Option<(f64, f64)> {
+    if points.len() < MIN_TRACK_FRAMES {
+        return None;
+    }
+    let w = |p: &doppler::Point| p.sigma_hz.max(1e-12).powi(-2);
+    let sw: f64 = points.iter().map(|(p, _)| w(p)).sum();
+    let mt = points.iter().map(|(p, _)| w(p) * p.t_s).sum::<f64>() / sw;
+    let mf = points.iter().map(|(p, _)| w(p) * p.f_hz).sum::<f64>() / sw;
+    let stt: f64 = points
+        .iter()
+        .map(|(p, _)| w(p) * (p.t_s - mt).powi(2))
+        .sum();
+    if stt <= 0.0 {
+        return None;
+    }
+    let slope = points
+        .iter()
+        .map(|(p, _)| w(p) * (p.t_s - mt) * (p.f_hz - mf))
+        .sum::<f64>()
+        / stt;
+    let span = points[points.len() - 1].0.t_s - points[0].0.t_s;
+    let rise = slope * span;
+    // The points' scatter about the line sets σ (the σ_hz weights are
+    // relative): σ_slope² = χ²_ν / Σw(t − t̄)².
+    let nu = (points.len() - 2) as f64;
+    let chi2 = points
+        .iter()
+        .map(|(p, _)| w(p) * (p.f_hz - mf - slope * (p.t_s - mt)).powi(2))
+        .sum::<f64>()
+        / nu;
+    // Frames overlap by 3/4: about every second one is independent.
+    let sigma = span * (2.0 * chi2.max(1.0) / stt).sqrt();
+    (rise >= 5.0 * sigma && rise >= 2.0 * mf * MIN_SPEED / c).then_some((rise, span))
 }
 
 /// Linear interpolation of a track (sorted by time), held at its ends.
@@ -452,9 +507,14 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
     }
     let is_pass_by = tracked.is_pass_by(c) || tracked.sweep.is_some();
     if present.len() < 2 && !is_pass_by {
+        let why = match rising(&tracked.points, c) {
+            Some((rise, span)) => format!(
+                "rising by {rise:.2} Hz over {span:.1} s; a pass-by's lines fall (higher approaching than receding): a chirp, not a vehicle"
+            ),
+            None => "and no Doppler shift: a sine, not a track comb".into(),
+        };
         return Ok(empty(format!(
-            "not identified: one line at {:.3} Hz with no harmonics and no Doppler shift: a sine, not a track comb",
-            g_star
+            "not identified: one line at {g_star:.3} Hz with no harmonics {why}"
         )));
     }
     let track_out: Vec<(f64, f64, usize)> = tracked
@@ -542,7 +602,10 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
             100.0 * class.confidence,
             100.0 * classify::IDENTIFY_MIN
         ),
-        (None, None) => format!("not identified: {what}; no library vehicle fits"),
+        (None, None) => match pass_by {
+            Some(_) => "not identified: no library vehicle fits the pass-by measured below (a vehicle outside the library: its speed, pitch and offset stand)".into(),
+            None => "not identified: no library vehicle fits the stationary track comb measured below (its f_tr stands)".into(),
+        },
     };
     Ok(Identification {
         detected: true,
@@ -1265,6 +1328,19 @@ fn pass_by_estimates(r: &Record, tracked: &Tracked, opts: &Options) -> PassByOut
                 q.positions_m().iter().map(|x| (x * 100.0).round() / 100.0).collect::<Vec<_>>()
             )
         });
+    let axles = match (&layout_fit, &wheeled_fit) {
+        (Some(q), _) => Some(FittedAxles {
+            positions_m: q.positions_m(),
+            evenly_spaced: q.even_spacing_s.is_some(),
+            method: "step 4e: the record's harmonics as delayed copies of the first axle's signal, one gain per harmonic, N by BIC".into(),
+        }),
+        (None, Some(q)) => Some(FittedAxles {
+            positions_m: q.positions_m(),
+            evenly_spaced: false,
+            method: "step 4f: the record's harmonics as delayed copies of the first axle's signal, each axle its own gains (a wheeled vehicle's bursts), N by BIC".into(),
+        }),
+        (None, None) => None,
+    };
     let method = if let Some(m) = &layout_method {
         m.as_str()
     } else if let Some(m) = &wheeled_method {
@@ -1291,6 +1367,7 @@ fn pass_by_estimates(r: &Record, tracked: &Tracked, opts: &Options) -> PassByOut
             reduced_chi2: f.reduced_chi2,
             points: f.points,
             axle_layout: layout_est.clone(),
+            axles,
         };
     PassByOutcome::Found(
         Estimate::new(cv.f0_hz, sf, "rest frequency f0 of the fitted Doppler curve (the received frequency at the closest approach)"),

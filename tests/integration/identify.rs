@@ -96,6 +96,8 @@ struct Trial {
     offset: f64,
     track_hz: f64,
     pitch: f64,
+    /// E_1n, m.
+    positions_m: Vec<f64>,
     record: Record,
 }
 
@@ -116,6 +118,7 @@ fn pass_by_record(name: &str, speed: f64, offset: f64, seed: Option<u64>) -> Tri
     let (g, _) = load_ground("sand").unwrap();
     let v = v.with_speed(speed).unwrap();
     let (track_hz, pitch) = (v.track_hz(), v.profile().pitch_m());
+    let positions_m = v.axles().positions_m().to_vec();
     let fs = ((6.0 * track_hz).max(250.0) / 50.0).ceil() * 50.0;
     let x = (3.0 * offset).max(40.0);
     let sc = Scenario::new(v, g.site.clone(), offset)
@@ -135,6 +138,7 @@ fn pass_by_record(name: &str, speed: f64, offset: f64, seed: Option<u64>) -> Tri
         offset,
         track_hz,
         pitch,
+        positions_m,
         record,
     }
 }
@@ -565,29 +569,10 @@ fn heavy_fast_pass_leaves_the_alias_minimum() {
 #[test]
 fn chirps_are_not_identified() {
     let opts = options();
-    let fs = 1000.0;
-    let n = (30.0 * fs) as usize;
     let verdicts: Vec<(bool, String)> = (0..6u64)
         .into_par_iter()
         .map(|k| {
-            let mut rng = ChaCha8Rng::seed_from_u64(1600 + k);
-            let f0: f64 = rng.gen_range(120.0..300.0);
-            let sweep: f64 = rng.gen_range(5.0..25.0);
-            let phase: f64 = rng.gen_range(0.0..std::f64::consts::TAU);
-            let rate = sweep / 30.0;
-            let mut r = Record {
-                sample_rate_hz: fs,
-                start_s: 0.0,
-                samples: (0..n)
-                    .map(|j| {
-                        let t = j as f64 / fs;
-                        1e-9 * (std::f64::consts::TAU * (f0 * t - 0.5 * rate * t * t) + phase).sin()
-                    })
-                    .collect(),
-                unit: signal::Unit::VelocityMS,
-            };
-            // Mean square 5e-19 over N₀ f₀ = 10.
-            signal::add_noise(&mut r, 5e-19 / (10.0 * f0), k).unwrap();
+            let (r, f0, sweep) = chirp(k, -1.0);
             let id = identify(&r, &opts).unwrap();
             let refused = !id.detected
                 && id.class.identified.is_none()
@@ -603,6 +588,57 @@ fn chirps_are_not_identified() {
     }
     let count = verdicts.iter().filter(|v| v.0).count();
     assert!(count >= 5, "{count} of 6 chirps refused");
+}
+
+/// Seeded chirp `k` of [`chirps_are_not_identified`], its frequency
+/// moving by `sign` × its sweep over the 30 s: (record, f₀ Hz, sweep Hz).
+fn chirp(k: u64, sign: f64) -> (Record, f64, f64) {
+    let fs = 1000.0;
+    let n = (30.0 * fs) as usize;
+    let mut rng = ChaCha8Rng::seed_from_u64(1600 + k);
+    let f0: f64 = rng.gen_range(120.0..300.0);
+    let sweep: f64 = rng.gen_range(5.0..25.0);
+    let phase: f64 = rng.gen_range(0.0..std::f64::consts::TAU);
+    let rate = sign * sweep / 30.0;
+    let mut r = Record {
+        sample_rate_hz: fs,
+        start_s: 0.0,
+        samples: (0..n)
+            .map(|j| {
+                let t = j as f64 / fs;
+                1e-9 * (std::f64::consts::TAU * (f0 * t + 0.5 * rate * t * t) + phase).sin()
+            })
+            .collect(),
+        unit: signal::Unit::VelocityMS,
+    };
+    // Mean square 5e-19 over N₀ f₀ = 10.
+    signal::add_noise(&mut r, 5e-19 / (10.0 * f0), k).unwrap();
+    (r, f0, sweep)
+}
+
+/// A rising line is no pass-by (a vehicle's lines only fall, from
+/// f₀/(1 − V/c_R) to f₀/(1 + V/c_R)), and the refusal says so rather than
+/// "no Doppler shift": the six chirps above, rising. Before the message
+/// (`rising` in identify/mod.rs) all six were "one line … with no
+/// harmonics and no Doppler shift: a sine" (measured 2026-12-24).
+#[test]
+fn rising_lines_are_refused_as_rising() {
+    let opts = options();
+    for k in 0..6u64 {
+        let (r, f0, sweep) = chirp(k, 1.0);
+        let id = identify(&r, &opts).unwrap();
+        println!("{f0:.1} Hz +{sweep:.1} Hz: {}", id.verdict);
+        assert!(
+            !id.detected && id.class.identified.is_none(),
+            "{}",
+            id.verdict
+        );
+        assert!(
+            id.verdict.contains("rising by") && id.verdict.contains("a chirp, not a vehicle"),
+            "{f0:.1} Hz +{sweep:.1} Hz: {}",
+            id.verdict
+        );
+    }
 }
 
 /// The truck's far pass (campaign geometry 18: 8.30 m/s at 43.1 m) with
@@ -636,6 +672,32 @@ fn truck_far_pass_is_found_from_its_sweep() {
             p.offset_m
         );
     }
+}
+
+/// The axles of step 4f's fit on the 6x6 truck (tests/data/vehicles:
+/// 0, 3.30, 4.75 m), the campaign's first 8 trials: the count and every
+/// position within 5% of the vehicle's length in at least 7. Measured
+/// 2026-12-24 on the first 30: 29 (the other, trial 4, has a phantom
+/// fourth axle at 14.1 m); the Fuchs 29 of 30. The tracked vehicles'
+/// layouts from step 4e are aliases far more often (docs/identify.md).
+#[test]
+fn wheeled_axles_are_fitted() {
+    let right: Vec<String> = (0..8u64)
+        .into_par_iter()
+        .filter_map(|k| {
+            let t = campaign_trial("truck6x6.toml", k);
+            let id = identify(&t.record, &options()).unwrap();
+            let a = id.pass_by.as_ref()?.axles.as_ref()?;
+            let length = t.positions_m[t.positions_m.len() - 1];
+            let ok = a.positions_m.len() == t.positions_m.len()
+                && a.positions_m
+                    .iter()
+                    .zip(&t.positions_m)
+                    .all(|(x, y)| (x - y).abs() <= 0.05 * length);
+            ok.then(|| format!("{k}: {:.2?}", a.positions_m))
+        })
+        .collect();
+    assert!(right.len() >= 7, "{} of 8 right: {right:?}", right.len());
 }
 
 /// The issue's campaign: 100 seeded trials per test vehicle, each
@@ -732,15 +794,15 @@ fn campaign_report() {
             ),
             _ => println!("{k:3} V {speed:5.2} d {offset:5.1}: no pass-by: {}", id.verdict),
         }
-        // CAMPAIGN_LAYOUT=1: the fitted axles (steps 4e, 4f), from the method.
-        if let (Ok(_), Some(p)) = (std::env::var("CAMPAIGN_LAYOUT"), &id.pass_by) {
-            let m = &p.closest_approach_s.method;
-            if let Some(i) = m.find(" axles at [") {
-                println!(
-                    "    layout: {}",
-                    &m[i - 1..i + m[i..].find(']').unwrap_or(0) + 1]
-                );
-            }
+        // CAMPAIGN_LAYOUT=1: the fitted axles (steps 4e, 4f).
+        if let (Ok(_), Some(a)) = (
+            std::env::var("CAMPAIGN_LAYOUT"),
+            id.pass_by.as_ref().and_then(|p| p.axles.as_ref()),
+        ) {
+            println!(
+                "    layout: {:.2?} (truth {:.2?})",
+                a.positions_m, t.positions_m
+            );
         }
     }
     println!(
