@@ -194,6 +194,96 @@ fn first_axle(
     Some((Complex64::from_polar(amp, phase), dphi))
 }
 
+/// [`first_axle`] with its per-curve constants computed once: the fast
+/// path of [`band_sums`]' inner loop (one square root for the emission
+/// time and one for the amplitude, three divisions; `first_axle`, its
+/// oracle in the tests, takes four and nine). From the closed-form
+/// emission delay s = τ − τ₀ (`signal::pass_by::emission_delay`) with
+/// R = (c²V²t² + (c² − V²)d²)^{1/2}, the distance is ρ = c(t − s) =
+/// c(R − V²t)/(c² − V²) (no cancellation for V < c), and
+/// ρ^{−1/2}β^{−5/2} = β^{−2}(ρβ)^{−1/2}.
+struct AxleModel {
+    tau0: f64,
+    v: f64,
+    d: f64,
+    inv_c: f64,
+    inv_v: f64,
+    c2: f64,
+    c2v2: f64,
+    d2: f64,
+    gap: f64,
+    c_over_gap: f64,
+    inv_gap: f64,
+    w: f64,
+    gamma_w: f64,
+    m_tau: f64,
+    fc_tau: f64,
+    start: f64,
+    ln_a0: f64,
+}
+
+impl AxleModel {
+    fn new(bb: &Baseband, cv: &Curve, c: f64, gamma: f64) -> AxleModel {
+        let (v, d) = (cv.speed_m_s, cv.offset_m);
+        let m = bb.order as f64;
+        let w = TAU * m * cv.f0_hz;
+        let gap = c * c - v * v;
+        AxleModel {
+            tau0: cv.tau0_s,
+            v,
+            d,
+            inv_c: 1.0 / c,
+            inv_v: 1.0 / v,
+            c2: c * c,
+            c2v2: c * c * v * v,
+            d2: d * d,
+            gap,
+            c_over_gap: c / gap,
+            inv_gap: 1.0 / gap,
+            w,
+            gamma_w: gamma * w,
+            m_tau: TAU * m,
+            fc_tau: TAU * bb.fc_hz,
+            start: bb.start_s,
+            ln_a0: ln_a0(bb, cv, c, gamma),
+        }
+    }
+
+    /// [`first_axle`]'s value and derivatives (None where it does; a curve
+    /// with V ≥ c_R is left to it).
+    #[inline]
+    fn at(&self, t_model: f64, t_demod: f64) -> Option<(Complex64, [f64; 5])> {
+        let t = t_model - self.tau0;
+        let root = (self.c2v2 * t * t + self.gap * self.d2).sqrt();
+        let s = if t <= 0.0 {
+            (self.c2 * t - root) * self.inv_gap
+        } else {
+            (self.c2 * t * t - self.d2) / (self.c2 * t + root)
+        };
+        let x = self.v * s;
+        let rho = self.c_over_gap * (root - self.v * self.v * t);
+        let inv_rho = 1.0 / rho;
+        let beta = 1.0 + self.v * x * self.inv_c * inv_rho;
+        let inv_beta = 1.0 / beta;
+        let loss = -self.gamma_w * rho * inv_beta * self.inv_c - self.ln_a0;
+        let amp = loss.exp() * inv_beta * inv_beta * (inv_rho * inv_beta).sqrt();
+        if amp.is_nan() || amp < NEGLIGIBLE {
+            return None;
+        }
+        let phase = self.w * s - self.fc_tau * (t_demod - self.start);
+        let k = -self.inv_c * inv_beta;
+        let wk = self.w * k;
+        let dphi = [
+            self.w * (k * (-self.v * x * inv_rho) - 1.0),
+            self.m_tau * s,
+            wk * (x * x * self.inv_v * inv_rho),
+            wk * (self.d * inv_rho),
+            -self.w * inv_beta,
+        ];
+        Some((Complex64::from_polar(amp, phase), dphi))
+    }
+}
+
 fn ln_a0(bb: &Baseband, cv: &Curve, c: f64, gamma: f64) -> f64 {
     let w = TAU * bb.order as f64 * cv.f0_hz;
     -0.5 * cv.offset_m.ln() - gamma * w * cv.offset_m / c
@@ -216,24 +306,54 @@ fn evaluate(bands: &[Baseband], p: &[f64], c: f64, gamma: f64) -> Eval {
 /// [`evaluate`] on every `stride`-th sample.
 fn evaluate_strided(bands: &[Baseband], p: &[f64], c: f64, gamma: f64, stride: usize) -> Eval {
     let np = p.len();
-    // The bands in parallel (the sequential stages of the fit: polishing,
-    // the hops' refinements, the even model), summed in the bands' order
-    // (a fixed order of the sums: the same record gives the same bits).
-    let terms: Vec<Eval> = bands
-        .par_iter()
-        .map(|bb| evaluate_band(bb, p, c, gamma, stride))
+    // Each band's samples in chunks of CHUNK (a multiple of the stride),
+    // all in parallel: three bands do not keep two cores busy (measured
+    // on the heavy record: 1.3 cores). The chunks' sums are added in
+    // their order and the bands' terms in theirs (a fixed order of the
+    // sums: the same record gives the same bits).
+    const CHUNK: usize = 1024;
+    let jobs: Vec<(usize, usize, usize)> = bands
+        .iter()
+        .enumerate()
+        .flat_map(|(i, bb)| {
+            (bb.lo..bb.hi)
+                .step_by(CHUNK * stride)
+                .map(move |j| (i, j, (j + CHUNK * stride).min(bb.hi)))
+        })
         .collect();
-    terms.into_iter().fold(zero_eval(np), |mut e, f| {
-        e.residual += f.residual;
-        e.samples += f.samples;
+    let sums: Vec<(usize, BandSums)> = jobs
+        .par_iter()
+        .map(|&(i, j0, j1)| (i, band_sums(&bands[i], p, c, gamma, j0..j1, stride)))
+        .collect();
+    let mut total = zero_eval(np);
+    let mut add = |f: Eval| {
+        total.residual += f.residual;
+        total.samples += f.samples;
         for k in 0..np {
-            e.gradient[k] += f.gradient[k];
+            total.gradient[k] += f.gradient[k];
             for l in 0..np {
-                e.normal[k][l] += f.normal[k][l];
+                total.normal[k][l] += f.normal[k][l];
             }
         }
-        e
-    })
+    };
+    let mut band: Option<(usize, BandSums)> = None;
+    for (i, s) in sums {
+        band = match band {
+            Some((b, mut acc)) if b == i => {
+                acc.add(&s);
+                Some((b, acc))
+            }
+            Some((_, acc)) => {
+                add(acc.eval());
+                Some((i, s))
+            }
+            None => Some((i, s)),
+        };
+    }
+    if let Some((_, acc)) = band {
+        add(acc.eval());
+    }
+    total
 }
 
 /// S = 0 and no Gauss-Newton terms for `np` parameters: the start of a sum.
@@ -246,27 +366,101 @@ fn zero_eval(np: usize) -> Eval {
     }
 }
 
-/// [`evaluate`]'s terms of one band.
-fn evaluate_band(bb: &Baseband, p: &[f64], c: f64, gamma: f64, stride: usize) -> Eval {
+/// One band's sums over some of its samples, from which its gain is
+/// projected out ([`BandSums::eval`]): with w the model (gain 1), y the
+/// samples and J = ∂w/∂θ, a = Σ|w|², b = Σ w̄y, Σ|y|², c = Jᴴw (as Σ w̄J),
+/// e = Jᴴy and Re JᴴJ (its upper triangle; only its real part enters).
+struct BandSums {
+    a: f64,
+    b: Complex64,
+    yy: f64,
+    cvec: Vec<Complex64>,
+    evec: Vec<Complex64>,
+    g: Vec<Vec<f64>>,
+    samples: usize,
+}
+
+impl BandSums {
+    fn add(&mut self, o: &BandSums) {
+        self.a += o.a;
+        self.b += o.b;
+        self.yy += o.yy;
+        self.samples += o.samples;
+        for k in 0..self.cvec.len() {
+            self.cvec[k] += o.cvec[k];
+            self.evec[k] += o.evec[k];
+            for l in k..self.cvec.len() {
+                self.g[k][l] += o.g[k][l];
+            }
+        }
+    }
+
+    /// S and its Gauss-Newton terms with the band's gain b/a projected
+    /// out (variable projection).
+    fn eval(&self) -> Eval {
+        let np = self.cvec.len();
+        let mut e = zero_eval(np);
+        e.samples = self.samples;
+        e.residual = self.yy;
+        let a = self.a;
+        if a <= 0.0 {
+            return e;
+        }
+        let (cvec, evec) = (&self.cvec, &self.evec);
+        e.residual -= self.b.norm_sqr() / a;
+        let gain = self.b / a;
+        let g2 = gain.norm_sqr();
+        for k in 0..np {
+            e.gradient[k] += (-gain.conj() * (evec[k] - gain * cvec[k].conj())).re;
+            for l in k..np {
+                let h = g2 * (self.g[k][l] - (cvec[k].conj() * cvec[l] / a).re);
+                e.normal[k][l] += h;
+                if l != k {
+                    e.normal[l][k] += h;
+                }
+            }
+        }
+        e
+    }
+}
+
+/// [`BandSums`] of one band over its samples `range` (every `stride`-th).
+fn band_sums(
+    bb: &Baseband,
+    p: &[f64],
+    c: f64,
+    gamma: f64,
+    range: std::ops::Range<usize>,
+    stride: usize,
+) -> BandSums {
     let cv = params_curve(p);
     let np = p.len();
     let delays: Vec<f64> = std::iter::once(0.0).chain(p[4..].iter().copied()).collect();
-    let mut e = zero_eval(np);
     let zero = Complex64::new(0.0, 0.0);
     let mut dw = vec![zero; np];
     let a0 = ln_a0(bb, &cv, c, gamma);
-    let (mut a, mut b, mut yy) = (0.0, zero, 0.0);
-    let mut cvec = vec![zero; np];
-    let mut evec = vec![zero; np];
-    let mut g = vec![vec![zero; np]; np];
-    for j in (bb.lo..bb.hi).step_by(stride) {
+    let fast = (cv.speed_m_s < c).then(|| AxleModel::new(bb, &cv, c, gamma));
+    let mut s = BandSums {
+        a: 0.0,
+        b: zero,
+        yy: 0.0,
+        cvec: vec![zero; np],
+        evec: vec![zero; np],
+        g: vec![vec![0.0; np]; np],
+        samples: 0,
+    };
+    for j in range.step_by(stride) {
         let y = bb.y[j];
-        yy += y.norm_sqr();
+        s.yy += y.norm_sqr();
         let t = bb.start_s + j as f64 * bb.dt_s;
         let mut w = zero;
         dw.iter_mut().for_each(|x| *x = zero);
         for (n, dn) in delays.iter().enumerate() {
-            let Some((u, dphi)) = first_axle(bb, &cv, c, gamma, t - dn, t, a0) else {
+            let at = match &fast {
+                Some(f) => f.at(t - dn, t),
+                None => first_axle(bb, &cv, c, gamma, t - dn, t, a0),
+            };
+            let Some((u, dphi)) = at else {
                 continue;
             };
             let iu = Complex64::new(0.0, 1.0) * u;
@@ -278,35 +472,18 @@ fn evaluate_band(bb: &Baseband, p: &[f64], c: f64, gamma: f64, stride: usize) ->
                 dw[3 + n] += iu * dphi[4];
             }
         }
-        e.samples += 1;
-        a += w.norm_sqr();
-        b += w.conj() * y;
+        s.samples += 1;
+        s.a += w.norm_sqr();
+        s.b += w.conj() * y;
         for k in 0..np {
-            cvec[k] += w.conj() * dw[k];
-            evec[k] += dw[k].conj() * y;
+            s.cvec[k] += w.conj() * dw[k];
+            s.evec[k] += dw[k].conj() * y;
             for l in k..np {
-                g[k][l] += dw[k].conj() * dw[l];
+                s.g[k][l] += dw[k].re * dw[l].re + dw[k].im * dw[l].im;
             }
         }
     }
-    e.residual += yy;
-    if a <= 0.0 {
-        return e;
-    }
-    e.residual -= b.norm_sqr() / a;
-    let gain = b / a;
-    let g2 = gain.norm_sqr();
-    for k in 0..np {
-        e.gradient[k] += (-gain.conj() * (evec[k] - gain * cvec[k].conj())).re;
-        for l in k..np {
-            let h = g2 * (g[k][l] - cvec[k].conj() * cvec[l] / a).re;
-            e.normal[k][l] += h;
-            if l != k {
-                e.normal[l][k] += h;
-            }
-        }
-    }
-    e
+    s
 }
 
 /// Levenberg-Marquardt on the exact S from `p`.
@@ -1318,6 +1495,61 @@ mod tests {
             offset_m: 12.0,
         };
         (truth, 137.0, 0.05, [0.0, 0.9 / 8.0, 2.3 / 8.0])
+    }
+
+    /// The fast path against its oracle: [`AxleModel::at`] and
+    /// [`first_axle`] (the geometry of `Curve::geometry`) on passes at
+    /// 0.5-30 m/s and 1-200 m, harmonics 1-8, every 0.37 s from 80 s
+    /// before the closest approach to 80 s after, with the demodulation at
+    /// another time. Value and derivatives agree to 1e-9 of their size
+    /// (measured: 3e-11 at worst, 2026-12-24), and both are None together.
+    #[test]
+    fn axle_model_is_first_axle() {
+        let (c, gamma) = (137.0, 0.05);
+        let mut worst: f64 = 0.0;
+        for &(v, d) in &[
+            (0.5, 1.0),
+            (3.9, 11.8),
+            (8.0, 40.0),
+            (15.0, 5.0),
+            (30.0, 200.0),
+        ] {
+            for order in [1, 2, 8] {
+                let cv = Curve {
+                    tau0_s: 90.0,
+                    f0_hz: 23.0,
+                    speed_m_s: v,
+                    offset_m: d,
+                };
+                let bb = Baseband {
+                    order,
+                    fc_hz: 23.0 * order as f64 + 0.4,
+                    start_s: 3.0,
+                    dt_s: 0.01,
+                    y: vec![],
+                    lo: 0,
+                    hi: 0,
+                    bins: 1,
+                };
+                let fast = AxleModel::new(&bb, &cv, c, gamma);
+                let a0 = ln_a0(&bb, &cv, c, gamma);
+                for k in 0..=432 {
+                    let t = 10.0 + 0.37 * k as f64;
+                    let slow = first_axle(&bb, &cv, c, gamma, t, t + 0.2, a0);
+                    match (fast.at(t, t + 0.2), slow) {
+                        (None, None) => {}
+                        (Some((u, du)), Some((w, dw))) => {
+                            worst = worst.max((u - w).norm() / w.norm());
+                            for (x, y) in du.iter().zip(dw) {
+                                worst = worst.max((x - y).abs() / y.abs().max(1e-300));
+                            }
+                        }
+                        (f, s) => panic!("V {v} d {d} n {order} t {t}: {f:?} against {s:?}"),
+                    }
+                }
+            }
+        }
+        assert!(worst < 1e-9, "worst relative difference {worst:e}");
     }
 
     /// Closed form: three uneven axles (0, 0.9 and 2.3 m behind the first
