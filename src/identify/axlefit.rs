@@ -589,6 +589,74 @@ where
         + p3 * (0.5 * s3 - 0.5 * s2)
 }
 
+/// L(x) = Σ_{m < b.len()} conj(F[p − x + 2m]) b_m for every x in `xs`
+/// (F zero outside its indices; p − x ≥ 0 over `xs`), by FFT: F's even
+/// and odd samples S are each correlated with b, C_S(q) = Σ_m
+/// conj(S[q + m]) b_m = conj(IFFT(FFT S · conj FFT b)[q])/N for N ≥
+/// len S + len b (no wrap), and L(x) = C_S((p − x) div 2) with S the
+/// parity of p − x. [`lagged_sums_direct`] is its oracle.
+fn lagged_sums(
+    f: &[Complex64],
+    p: isize,
+    b: &[Complex64],
+    xs: std::ops::RangeInclusive<isize>,
+) -> Vec<Complex64> {
+    let zero = Complex64::new(0.0, 0.0);
+    let half = f.len().div_ceil(2);
+    let size = (half + b.len()).next_power_of_two();
+    let spectrum = |mut v: Vec<Complex64>| {
+        v.resize(size, zero);
+        crate::model::fft::complex_forward(size).process(&mut v);
+        v
+    };
+    let sb = spectrum(b.to_vec());
+    let correlations: Vec<Vec<Complex64>> = (0..2)
+        .map(|parity| {
+            let s: Vec<Complex64> = f.iter().skip(parity).step_by(2).copied().collect();
+            let mut z: Vec<Complex64> = spectrum(s)
+                .iter()
+                .zip(&sb)
+                .map(|(a, c)| a * c.conj())
+                .collect();
+            crate::model::fft::complex_inverse(size).process(&mut z);
+            z.iter().map(|v| v.conj() / size as f64).collect()
+        })
+        .collect();
+    xs.map(|x| {
+        let i0 = p - x;
+        debug_assert!(i0 >= 0);
+        let q = (i0 / 2) as usize;
+        correlations[(i0 % 2) as usize]
+            .get(q)
+            .copied()
+            .unwrap_or(zero)
+    })
+    .collect()
+}
+
+/// [`lagged_sums`] summed term by term: the slow, obvious oracle.
+#[cfg(test)]
+fn lagged_sums_direct(
+    f: &[Complex64],
+    p: isize,
+    b: &[Complex64],
+    xs: std::ops::RangeInclusive<isize>,
+) -> Vec<Complex64> {
+    let get = |i: isize| {
+        usize::try_from(i)
+            .ok()
+            .and_then(|i| f.get(i).copied())
+            .unwrap_or_default()
+    };
+    xs.map(|x| {
+        b.iter()
+            .enumerate()
+            .map(|(m, bm)| get(p - x + 2 * m as isize).conj() * bm)
+            .sum()
+    })
+    .collect()
+}
+
 impl Tables {
     fn new(bb: &Baseband, cv: &Curve, c: f64, gamma: f64, dmax: f64) -> Self {
         let h = 0.5 * bb.dt_s;
@@ -608,17 +676,21 @@ impl Tables {
             .collect();
         // Sample j of the fit sits at fine index 2 kc + 2 (j − lo); D = k h
         // at index 2 kc + 2 (j − lo) − k.
-        let at = |j: usize, k: isize| {
-            let i = (2 * kc + 2 * (j - bb.lo)) as isize - k;
-            fine[i as usize]
-        };
-        let corr: Vec<Complex64> = (-(kc as isize)..=kc as isize)
-            .into_par_iter()
-            .map(|k| (bb.lo..bb.hi).map(|j| at(j, k).conj() * bb.y[j]).sum())
-            .collect();
-        let energy: Vec<f64> = (-(kc as isize)..=kc as isize)
-            .into_par_iter()
-            .map(|k| (bb.lo..bb.hi).map(|j| at(j, k).norm_sqr()).sum())
+        let (kci, nji) = (kc as isize, nj as isize);
+        // corr(k) = Σ_j conj(ũ(t_j − k h)) y_j: the lagged sums about
+        // p = 2 kc (fine index of sample lo).
+        let corr = lagged_sums(&fine, 2 * kci, &bb.y[bb.lo..bb.hi], -kci..=kci);
+        // energy(k) = Σ_j |ũ(t_j − k h)|²: window sums of each parity's
+        // running sum of |ũ|².
+        let mut running = vec![0.0; nf + 2];
+        for (i, u) in fine.iter().enumerate() {
+            running[i + 2] = running[i] + u.norm_sqr();
+        }
+        let energy: Vec<f64> = (-kci..=kci)
+            .map(|k| {
+                let first = (2 * kci - k) as usize;
+                (running[first + 2 * nj] - running[first]).max(0.0)
+            })
             .collect();
         // G(k_b, x) for each x by a sliding sum over k_b (same parity:
         // k_b + 2 moves the window by one sample; the two parities each
@@ -631,7 +703,6 @@ impl Tables {
                 Complex64::new(0.0, 0.0)
             }
         };
-        let (kci, nji) = (kc as isize, nj as isize);
         // The exact table's rows when it stays within GRAM_ENTRIES; else
         // the one row D_b = 0 (the shift-invariant R(D_a − D_b)).
         let rows = if (2 * kc + 1) * (4 * kc + 1) <= GRAM_ENTRIES {
@@ -642,23 +713,29 @@ impl Tables {
         if rows == 1 && debug() {
             eprintln!("gram: kc {kc}, one row");
         }
+        // Each start's full sums over the window, every x at once.
+        let window = |p: isize| -> Vec<Complex64> {
+            let b: Vec<Complex64> = (0..nji).map(|m| get(p + 2 * m)).collect();
+            lagged_sums(&fine, p, &b, -2 * kci..=2 * kci)
+        };
+        let firsts: Vec<Vec<Complex64>> = if rows == 1 {
+            vec![window(2 * kci)]
+        } else {
+            vec![window(3 * kci), window(3 * kci - 1)]
+        };
         let cols: Vec<Vec<Complex64>> = (-2 * kci..=2 * kci)
             .into_par_iter()
             .map(|x| {
+                let xi = (x + 2 * kci) as usize;
                 let mut col = vec![Complex64::new(0.0, 0.0); rows];
                 if rows == 1 {
-                    let p = 2 * kci;
-                    col[0] = (0..nji)
-                        .map(|m| get(p - x + 2 * m).conj() * get(p + 2 * m))
-                        .sum();
+                    col[0] = firsts[0][xi];
                     return col;
                 }
-                for start in [-kci, -kci + 1] {
+                for (s, start) in [-kci, -kci + 1].into_iter().enumerate() {
                     // p = 2 kc − k_b: the window's first fine index.
                     let mut p = 2 * kci - start;
-                    let mut acc: Complex64 = (0..nji)
-                        .map(|m| get(p - x + 2 * m).conj() * get(p + 2 * m))
-                        .sum();
+                    let mut acc = firsts[s][xi];
                     let mut kb = start;
                     while kb <= kci {
                         col[(kb + kci) as usize] = acc;
@@ -1495,6 +1572,35 @@ mod tests {
             offset_m: 12.0,
         };
         (truth, 137.0, 0.05, [0.0, 0.9 / 8.0, 2.3 / 8.0])
+    }
+
+    /// The FFT's lagged sums against the direct sums: a seeded complex
+    /// sequence of 517 samples, windows of 1, 64 and 200 at p = 2-300,
+    /// lags to ±150 (some windows run past F's end, some lags reach
+    /// index 0). Agreement to 1e-12 of ‖F‖ ‖b‖.
+    #[test]
+    fn lagged_sums_are_the_direct_sums() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut draw = |n: usize| -> Vec<Complex64> {
+            (0..n)
+                .map(|_| Complex64::new(rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0)))
+                .collect()
+        };
+        let f = draw(517);
+        let norm = |v: &[Complex64]| v.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
+        for (n, p, lag) in [(1, 2, 2), (64, 150, 150), (200, 300, 150), (200, 151, 150)] {
+            let b = draw(n);
+            let fast = lagged_sums(&f, p, &b, -lag..=lag.min(p));
+            let slow = lagged_sums_direct(&f, p, &b, -lag..=lag.min(p));
+            let scale = norm(&f) * norm(&b);
+            for (x, (u, v)) in fast.iter().zip(&slow).enumerate() {
+                assert!(
+                    (u - v).norm() <= 1e-12 * scale,
+                    "n {n} p {p} lag {x}: {u} against {v}"
+                );
+            }
+        }
     }
 
     /// The fast path against its oracle: [`AxleModel::at`] and

@@ -30,6 +30,12 @@ pub fn inverse(n: usize) -> Arc<dyn ComplexToReal<f64>> {
     PLANNER.with(|p| p.borrow_mut().plan_fft_inverse(n))
 }
 
+/// This thread's forward complex FFT of length n (planned on first use;
+/// X_k = Σ_j x_j e^{−2πijk/N}).
+pub fn complex_forward(n: usize) -> Arc<dyn Fft<f64>> {
+    COMPLEX.with(|p| p.borrow_mut().plan_fft_forward(n))
+}
+
 /// This thread's inverse complex FFT of length n (planned on first use;
 /// unnormalised, x_j = Σ_k X_k e^{2πijk/N}).
 pub fn complex_inverse(n: usize) -> Arc<dyn Fft<f64>> {
