@@ -848,19 +848,13 @@ fn projected(tables: &[Tables], delays: &[f64]) -> f64 {
         .sum()
 }
 
-/// The best delay for one more (or a moved) axle: the scan of `others`
-/// plus one axle over ±dmax at `step`, at least `gap` from the others.
-fn best_delay(
-    tables: &[Tables],
-    others: &[f64],
-    dmax: f64,
-    step: f64,
-    gap: f64,
-) -> Option<(f64, f64)> {
-    let n = (2.0 * dmax / step).ceil() as usize;
-    // Per band: b and a of the others, and e^{−2πi f_c o} of each other o.
-    type Base = (Complex64, f64, Vec<(Complex64, Vec<Complex64>)>);
-    let base: Vec<Base> = tables
+/// Per band: b and a of a layout's `others`, and each other's
+/// e^{−2πi f_c o} and Gram row ([`Tables::gram_row`]).
+type ScanBase = (Complex64, f64, Vec<(Complex64, Vec<Complex64>)>);
+
+/// [`ScanBase`] of `others` in every band.
+fn scan_base(tables: &[Tables], others: &[f64]) -> Vec<ScanBase> {
+    tables
         .iter()
         .map(|t| {
             let b: Complex64 = others.iter().map(|&d| t.corr(d)).sum();
@@ -876,54 +870,155 @@ fn best_delay(
                 .collect();
             (b, a, rot)
         })
-        .collect();
-    let score = |d: f64| -> f64 {
-        if others.iter().any(|o| (d - o).abs() < gap) {
-            return f64::NEG_INFINITY;
-        }
-        tables
+        .collect()
+}
+
+/// The projected energy of `others` plus one axle at `d` (−∞ within
+/// `gap` of another): the score [`Scan::best`] maximises, the slow,
+/// obvious form of its grid.
+fn scan_score(tables: &[Tables], base: &[ScanBase], others: &[f64], gap: f64, d: f64) -> f64 {
+    if others.iter().any(|o| (d - o).abs() < gap) {
+        return f64::NEG_INFINITY;
+    }
+    tables
+        .iter()
+        .zip(base)
+        .map(|(t, (b, a, rot))| {
+            let e = Complex64::from_polar(1.0, TAU * t.fc * d);
+            let b = b + cubic(&t.corr, d / t.h + t.kc as f64) * e;
+            let mut a = a + t.energy(d);
+            for (&o, (r, row)) in others.iter().zip(rot) {
+                a += 2.0 * (cubic(row, (d - o) / t.h + 2.0 * t.kc as f64) * e * r).re;
+            }
+            if a > 0.0 {
+                b.norm_sqr() / a
+            } else {
+                0.0
+            }
+        })
+        .sum()
+}
+
+/// The scan of one more (or a moved) axle's delay over ±dmax at `step`,
+/// at least `gap` from the others ([`Scan::best`]). Its grid d_i = −dmax
+/// + i step takes, per band, what [`scan_score`] computes from d_i alone
+/// (e^{2πi f_c d_i}, the correlation's and the energy's terms) once, and
+/// each other axle's Gram term at every d_i once per delay: the greedy
+/// search's rescans hold all axles but one, so most recur. The same sums
+/// in the same order as `scan_score`: the same bits.
+struct Scan<'a> {
+    tables: &'a [Tables],
+    dmax: f64,
+    step: f64,
+    gap: f64,
+    n: usize,
+    /// Per band, at each d_i: e^{2πi f_c d_i}, the correlation's term
+    /// and the energy.
+    fixed: Vec<Vec<(Complex64, Complex64, f64)>>,
+    /// Per other axle (its delay's bits), per band, at each d_i:
+    /// 2 Re(G(o, d_i − o) e^{2πi f_c d_i} e^{−2πi f_c o}).
+    terms: std::collections::HashMap<u64, Vec<Vec<f64>>>,
+}
+
+impl<'a> Scan<'a> {
+    fn new(tables: &'a [Tables], dmax: f64, step: f64, gap: f64) -> Self {
+        let n = (2.0 * dmax / step).ceil() as usize;
+        let fixed = tables
             .iter()
-            .zip(&base)
-            .map(|(t, (b, a, rot))| {
-                let e = Complex64::from_polar(1.0, TAU * t.fc * d);
-                let b = b + cubic(&t.corr, d / t.h + t.kc as f64) * e;
-                let mut a = a + t.energy(d);
-                for (&o, (r, row)) in others.iter().zip(rot) {
-                    let x = (d - o) / t.h + 2.0 * t.kc as f64;
-                    a += 2.0 * (cubic(row, x) * e * r).re;
-                }
-                if a > 0.0 {
-                    b.norm_sqr() / a
-                } else {
-                    0.0
-                }
+            .map(|t| {
+                (0..=n)
+                    .into_par_iter()
+                    .map(|i| {
+                        let d = -dmax + i as f64 * step;
+                        let e = Complex64::from_polar(1.0, TAU * t.fc * d);
+                        (e, cubic(&t.corr, d / t.h + t.kc as f64) * e, t.energy(d))
+                    })
+                    .collect()
             })
-            .sum()
-    };
-    let (d, _) = (0..=n)
-        .into_par_iter()
-        .map(|i| {
-            let d = -dmax + i as f64 * step;
-            (d, score(d))
-        })
-        .max_by(|a, b| a.1.total_cmp(&b.1))?;
-    // Refined on a grid eight times finer about the best.
-    (-8..=8)
-        .map(|k| {
-            let x = d + k as f64 * step / 8.0;
-            (x, score(x))
-        })
-        .filter(|x| x.1.is_finite())
-        .max_by(|a, b| a.1.total_cmp(&b.1))
+            .collect();
+        Scan {
+            tables,
+            dmax,
+            step,
+            gap,
+            n,
+            fixed,
+            terms: std::collections::HashMap::new(),
+        }
+    }
+
+    /// The best delay (and its score) for one more axle with `others`
+    /// held: the grid's maximum, refined on a grid eight times finer
+    /// about it.
+    fn best(&mut self, others: &[f64]) -> Option<(f64, f64)> {
+        let base = scan_base(self.tables, others);
+        let (dmax, step, n) = (self.dmax, self.step, self.n);
+        for (k, &o) in others.iter().enumerate() {
+            if self.terms.contains_key(&o.to_bits()) {
+                continue;
+            }
+            let per_band = self
+                .tables
+                .iter()
+                .zip(&base)
+                .zip(&self.fixed)
+                .map(|((t, (_, _, rot)), fixed)| {
+                    let (r, row) = &rot[k];
+                    (0..=n)
+                        .into_par_iter()
+                        .map(|i| {
+                            let d = -dmax + i as f64 * step;
+                            let x = (d - o) / t.h + 2.0 * t.kc as f64;
+                            2.0 * (cubic(row, x) * fixed[i].0 * r).re
+                        })
+                        .collect()
+                })
+                .collect();
+            self.terms.insert(o.to_bits(), per_band);
+        }
+        let terms: Vec<&Vec<Vec<f64>>> = others.iter().map(|o| &self.terms[&o.to_bits()]).collect();
+        let (fixed, gap) = (&self.fixed, self.gap);
+        let (d, _) = (0..=n)
+            .into_par_iter()
+            .map(|i| {
+                let d = -dmax + i as f64 * step;
+                if others.iter().any(|o| (d - o).abs() < gap) {
+                    return (d, f64::NEG_INFINITY);
+                }
+                let score = base
+                    .iter()
+                    .enumerate()
+                    .map(|(band, (b, a, _))| {
+                        let (_, bc, energy) = fixed[band][i];
+                        let b = b + bc;
+                        let mut a = a + energy;
+                        for t in &terms {
+                            a += t[band][i];
+                        }
+                        if a > 0.0 {
+                            b.norm_sqr() / a
+                        } else {
+                            0.0
+                        }
+                    })
+                    .sum();
+                (d, score)
+            })
+            .max_by(|a, b| a.1.total_cmp(&b.1))?;
+        (-8..=8)
+            .map(|k| {
+                let x = d + k as f64 * step / 8.0;
+                (x, scan_score(self.tables, &base, others, gap, x))
+            })
+            .filter(|x| x.1.is_finite())
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+    }
 }
 
 /// The greedy layouts of 1 … [`MAX_AXLES`] axles about `cv` (delays,
 /// the reference axle at 0) and each one's projected energy.
 fn greedy(tables: &[Tables], cv: &Curve, f_top: f64, pinned: bool) -> Vec<(Vec<f64>, f64)> {
-    let v = cv.speed_m_s.max(0.1);
-    let dmax = SPAN_M / v;
-    let gap = MIN_GAP_M / v;
-    let step = SCAN_STEP / f_top;
+    let mut scan = scan_about(tables, cv, f_top);
     // Pinned: the first axle at the start's τ₀. Free: the start's τ₀ need
     // not be an axle's (the segment-gain fit settles on the vehicle's
     // middle), and the first axle is searched too.
@@ -935,12 +1030,12 @@ fn greedy(tables: &[Tables], cv: &Curve, f_top: f64, pinned: bool) -> Vec<(Vec<f
         vec![]
     };
     while delays.len() < MAX_AXLES {
-        let Some((d, _)) = best_delay(tables, &delays, dmax, step, gap) else {
+        let Some((d, _)) = scan.best(&delays) else {
             break;
         };
         delays.push(d);
         // One rescan of every axle (but a pinned one), the others held.
-        rescan(tables, &mut delays, cv, f_top, from);
+        rescan(&mut scan, &mut delays, from);
         out.push((delays.clone(), projected(tables, &delays)));
     }
     out
@@ -992,11 +1087,17 @@ const ROUNDS: usize = 2;
 /// docs/identify.md, "The ladder of starts").
 pub const LADDER_STEP: f64 = 0.025;
 
+/// The scan of [`greedy`] and [`rescan`] about `cv`: delays within
+/// ±[`SPAN_M`]/V, [`MIN_GAP_M`]/V apart, at a step of [`SCAN_STEP`] of
+/// the top band's period.
+fn scan_about<'a>(tables: &'a [Tables], cv: &Curve, f_top: f64) -> Scan<'a> {
+    let v = cv.speed_m_s.max(0.1);
+    Scan::new(tables, SPAN_M / v, SCAN_STEP / f_top, MIN_GAP_M / v)
+}
+
 /// One rescan of every axle's delay from `from` on over the whole span,
 /// the others held.
-fn rescan(tables: &[Tables], delays: &mut [f64], cv: &Curve, f_top: f64, from: usize) {
-    let v = cv.speed_m_s.max(0.1);
-    let (dmax, gap, step) = (SPAN_M / v, MIN_GAP_M / v, SCAN_STEP / f_top);
+fn rescan(scan: &mut Scan, delays: &mut [f64], from: usize) {
     for i in from..delays.len() {
         let others: Vec<f64> = delays
             .iter()
@@ -1004,7 +1105,7 @@ fn rescan(tables: &[Tables], delays: &mut [f64], cv: &Curve, f_top: f64, from: u
             .filter(|(k, _)| *k != i)
             .map(|(_, d)| *d)
             .collect();
-        if let Some((d, _)) = best_delay(tables, &others, dmax, step, gap) {
+        if let Some((d, _)) = scan.best(&others) {
             delays[i] = d;
         }
     }
@@ -1274,7 +1375,7 @@ impl Search<'_> {
                         std::iter::once(0.0).chain(p[4..].iter().copied()).collect();
                     let before = delays.clone();
                     // The reference is a fitted axle now: held.
-                    rescan(&tables, &mut delays, &cv, f_top, 1);
+                    rescan(&mut scan_about(&tables, &cv, f_top), &mut delays, 1);
                     if debug() {
                         eprintln!(
                             "round: S {:.3e} delays {:?} -> {:?}",
