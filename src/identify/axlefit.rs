@@ -1881,6 +1881,44 @@ mod tests {
         assert!(q.residual < 1e-10, "{q:?}");
     }
 
+    /// The delay scan's grid with its cached terms ([`Scan::best`])
+    /// against [`scan_score`] at every grid delay and the same
+    /// refinement: the same delay and score, bit for bit, for one held
+    /// axle and for two (the second call takes the first's cached term).
+    #[test]
+    fn scan_is_its_direct_score() {
+        let (truth, c, gamma, delays) = three_uneven_axles();
+        let r = axles(&truth, c, gamma, &delays);
+        let (t0, t1) = (truth.tau0_s - 2.0, truth.tau0_s + 2.0);
+        let bands = basebands(&r, &truth, c, &[(1, t0, t1), (2, t0, t1)]);
+        let tables = tables_about(&bands, &truth, c, gamma);
+        let f_top = 2.0 * truth.f0_hz;
+        let mut scan = scan_about(&tables, &truth, f_top);
+        for others in [vec![0.0], vec![0.0, delays[2]]] {
+            let got = scan.best(&others).expect("a delay");
+            let base = scan_base(&tables, &others);
+            let grid = (0..=scan.n)
+                .map(|i| {
+                    let d = -scan.dmax + i as f64 * scan.step;
+                    (d, scan_score(&tables, &base, &others, scan.gap, d))
+                })
+                .max_by(|a, b| a.1.total_cmp(&b.1))
+                .unwrap();
+            let want = (-8..=8)
+                .map(|k| {
+                    let x = grid.0 + k as f64 * scan.step / 8.0;
+                    (x, scan_score(&tables, &base, &others, scan.gap, x))
+                })
+                .filter(|x| x.1.is_finite())
+                .max_by(|a, b| a.1.total_cmp(&b.1))
+                .unwrap();
+            assert_eq!(got, want, "others {others:?}");
+        }
+        // The missing axle is found: 0.9 m behind the first at 8 m/s.
+        let last = scan.best(&[0.0, delays[2]]).unwrap();
+        assert!((last.0 - delays[1]).abs() < 0.01, "{last:?}");
+    }
+
     /// The search's S of a layout against the exact S of [`evaluate`]
     /// (the fit's own objective, the oracle) on a window cut where the
     /// signal is strong (±2 s about the closest approach of the record of
