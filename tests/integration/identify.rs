@@ -414,15 +414,14 @@ fn leopard_pass_by_is_identified() {
 
 /// The default suite's short campaign (12 seeded trials per tracked test
 /// vehicle, the first 12 of `issue_15_full_campaign`): the rates the issue
-/// asks of 100 trials are not met (docs/identify.md), so this pins what
-/// the method does today, a floor one trial under the counts measured on
-/// these seeds: V within 2% in at least 4 of 12 and the offset within 10%
-/// in at least 6 (the 100-trial rates are 45-48% and 69-71%: 12 trials
-/// at p = 0.45 give at least 4 with probability 0.87, at p = 0.7 at
-/// least 6 with 0.96); f_tr within 0.5% in at least 8 and a pass-by in
-/// at least 10 (measured: 10-11 and 11-12).
-/// (The one-axle Doppler fit this replaced met V in 3 and d in 5 of 12 on
-/// the light vehicle's seeds.)
+/// asks of 100 trials are not all met (docs/identify.md), so this pins
+/// what the method does today, a floor one or two trials under the counts
+/// measured on these seeds (2026-12-24: light V 9, d 11, f_tr 11, found
+/// 12; heavy V 10, d 12, f_tr 12, found 12; the 100-trial rates are V 85,
+/// d 99, f_tr 99-100, found 100): V within 2% in at least 8 of 12, the
+/// offset within 10% in at least 10, f_tr within 0.5% in at least 10 and
+/// a pass-by in at least 11. (The one-axle Doppler fit of the first
+/// version met V in 3 and d in 5 of 12 on the light vehicle's seeds.)
 #[test]
 fn tracked_test_vehicles_short_campaign() {
     for name in ["light_tracked.toml", "heavy_tracked.toml"] {
@@ -431,10 +430,10 @@ fn tracked_test_vehicles_short_campaign() {
             "{name}: V {} a {} f {} d {} found {found} of 12",
             met[0], met[1], met[2], met[3]
         );
-        assert!(met[0] >= 4, "{name}: V within 2% in {} of 12", met[0]);
-        assert!(met[3] >= 6, "{name}: d within 10% in {} of 12", met[3]);
-        assert!(met[2] >= 8, "{name}: f_tr within 0.5% in {} of 12", met[2]);
-        assert!(found >= 10, "{name}: pass-by found in {found} of 12");
+        assert!(met[0] >= 8, "{name}: V within 2% in {} of 12", met[0]);
+        assert!(met[3] >= 10, "{name}: d within 10% in {} of 12", met[3]);
+        assert!(met[2] >= 10, "{name}: f_tr within 0.5% in {} of 12", met[2]);
+        assert!(found >= 11, "{name}: pass-by found in {found} of 12");
     }
 }
 
