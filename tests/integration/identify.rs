@@ -779,11 +779,12 @@ fn campaign_report() {
         let rel = |x: f64, y: f64| 100.0 * (x / y - 1.0);
         match (&id.pass_by, &id.track_hz) {
             (Some(p), Some(f)) => println!(
-                "{k:3} V {speed:5.2} d {offset:5.1}: dV {:+6.2}% (s {:.2}%) da {:+6.2}% df {:+6.3}% dd {:+6.1}% chi2 {:.1} n {} {:?} {:?} {:.0?}",
+                "{k:3} V {speed:5.2} d {offset:5.1}: dV {:+6.2}% (s {:.2}%) da {:+6.2}% df {:+6.3}% (s {:.3}%) dd {:+6.1}% chi2 {:.1} n {} {:?} {:?} {:.0?}",
                 rel(p.speed_m_s.value, t.speed),
                 100.0 * p.speed_m_s.uncertainty / t.speed,
                 rel(p.pitch_m.value, t.pitch),
                 rel(f.value, t.track_hz),
+                100.0 * f.uncertainty / t.track_hz,
                 rel(p.offset_m.value, t.offset),
                 p.reduced_chi2,
                 p.points,
