@@ -900,8 +900,8 @@ fn scan_score(tables: &[Tables], base: &[ScanBase], others: &[f64], gap: f64, d:
 }
 
 /// The scan of one more (or a moved) axle's delay over ±dmax at `step`,
-/// at least `gap` from the others ([`Scan::best`]). Its grid d_i = −dmax
-/// + i step takes, per band, what [`scan_score`] computes from d_i alone
+/// at least `gap` from the others ([`Scan::best`]). Its grid
+/// d_i = i step − dmax takes, per band, what [`scan_score`] computes from d_i alone
 /// (e^{2πi f_c d_i}, the correlation's and the energy's terms) once, and
 /// each other axle's Gram term at every d_i once per delay: the greedy
 /// search's rescans hold all axles but one, so most recur. The same sums
