@@ -148,7 +148,7 @@ pub fn summary(id: &Identification, record: &str) -> String {
         if let Some(a) = &p.axles {
             let at: Vec<String> = a.positions_m.iter().map(|x| format!("{x:.2}")).collect();
             t.push_str(&format!(
-                "  axles: {} at {} m behind the first{} (the record-level fit, {})\n",
+                "  axles: {} at {} m behind the first{} (the record-level fit, step {}{})\n",
                 a.positions_m.len(),
                 at.join(", "),
                 if a.evenly_spaced {
@@ -156,7 +156,14 @@ pub fn summary(id: &Identification, record: &str) -> String {
                 } else {
                     ""
                 },
-                a.method.split(':').next().unwrap_or("")
+                a.step,
+                // Measured on the campaign: a tracked vehicle's layout is
+                // an alias of its road wheels in half the trials or more.
+                if a.step == "4e" {
+                    "; a track's road wheels are often fitted as an alias, see docs/identify.md"
+                } else {
+                    ""
+                }
             ));
         } else if let Some(l) = &p.axle_layout {
             t.push_str(&format!(

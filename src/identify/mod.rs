@@ -234,6 +234,10 @@ pub struct FittedAxles {
     pub positions_m: Vec<f64>,
     /// One spacing was fitted for all (a track's road wheels).
     pub evenly_spaced: bool,
+    /// The step of docs/identify.md that fitted them: "4e" (a track's
+    /// pitch: one gain per harmonic) or "4f" (a tyre tread: each axle its
+    /// own gains).
+    pub step: String,
     /// Which fit.
     pub method: String,
 }
@@ -1332,11 +1336,13 @@ fn pass_by_estimates(r: &Record, tracked: &Tracked, opts: &Options) -> PassByOut
         (Some(q), _) => Some(FittedAxles {
             positions_m: q.positions_m(),
             evenly_spaced: q.even_spacing_s.is_some(),
+            step: "4e".into(),
             method: "step 4e: the record's harmonics as delayed copies of the first axle's signal, one gain per harmonic, N by BIC".into(),
         }),
         (None, Some(q)) => Some(FittedAxles {
             positions_m: q.positions_m(),
             evenly_spaced: false,
+            step: "4f".into(),
             method: "step 4f: the record's harmonics as delayed copies of the first axle's signal, each axle its own gains (a wheeled vehicle's bursts), N by BIC".into(),
         }),
         (None, None) => None,
@@ -1533,7 +1539,12 @@ fn comb_stage(
         .into_iter()
         .map(|ns| (ns, comb(ns)))
         .filter(|(ns, (_, lines))| {
-            g_star / *ns as f64 >= f_lo && lines.iter().any(|h| h.order == *ns)
+            // The strongest line as order ns > 1 only with its
+            // fundamental present: lines at g and 2g alone are f_tr = g,
+            // not the even orders of g/2 (the heavy test vehicle at 9 m/s,
+            // 18 m: 3 of 20 records reported at half f_tr before).
+            let fundamental = *ns == 1 || lines.iter().any(|h| h.order == 1 && h.present);
+            g_star / *ns as f64 >= f_lo && lines.iter().any(|h| h.order == *ns) && fundamental
         })
         .max_by(|a, b| a.1 .0.total_cmp(&b.1 .0))
     else {

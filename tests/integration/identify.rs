@@ -673,6 +673,39 @@ fn truck_far_pass_is_found_from_its_sweep() {
     }
 }
 
+/// The strongest line is the fundamental when the line at half its
+/// frequency is absent: the heavy test vehicle at 9 m/s, 18 m (f_tr =
+/// 47.37 Hz, a = 0.19 m), `seisig signal … --noise 1e-16 --seed 109`, as
+/// an independent new-user check made it. Its comb was scored best as the
+/// even orders 2 and 4 of 23.68 Hz (order 1 absent at −21.7 dB) and
+/// reported f_tr = 23.683 Hz, a = 0.381 m; so were 2 more of that check's
+/// 20 heavy records (2026-12-24). Asserted: f_tr within 0.5% and the
+/// pitch within 2%.
+#[test]
+fn half_the_track_line_is_not_the_fundamental() {
+    let dir = tempfile::tempdir().unwrap();
+    seisig(dir.path())
+        .args(["signal", "--vehicle", &vehicle_path("heavy_tracked.toml")])
+        .args([
+            "--offset", "18", "--from", "-120", "--to", "120", "--speed", "9",
+        ])
+        .args(["--noise", "1e-16", "--seed", "109", "--csv", "h.csv"])
+        .assert()
+        .success();
+    let out = seisig(dir.path())
+        .args(["identify", "h.csv", "--json", "h.json"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}");
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("h.json")).unwrap()).unwrap();
+    let f = json["track_hz"]["value"].as_f64().unwrap();
+    let a = json["pass_by"]["pitch_m"]["value"].as_f64().unwrap();
+    assert!((f / (9.0 / 0.19) - 1.0).abs() <= TRACK_TOL, "{text}");
+    assert!((a / 0.19 - 1.0).abs() <= SPEED_TOL, "{text}");
+}
+
 /// The axles of step 4f's fit on the 6x6 truck (tests/data/vehicles:
 /// 0, 3.30, 4.75 m), the campaign's first 8 trials: the count and every
 /// position within 5% of the vehicle's length in at least 7. Measured
