@@ -107,7 +107,15 @@ fn significant(x: f64) -> String {
 /// The readable summary.
 pub fn summary(id: &Identification, record: &str) -> String {
     let mut t = format!("seisig identify: {record}\n  {}\n", id.verdict);
+    // At least `digits` decimals, and as many as show σ to two
+    // significant digits (a noise-free record's σ is not "± 0.00").
     let pm = |e: &seisig::identify::Estimate, digits: usize| {
+        let s = e.uncertainty;
+        let digits = if s > 0.0 && s.is_finite() {
+            digits.max((1.0 - s.log10().floor()).clamp(0.0, 9.0) as usize)
+        } else {
+            digits
+        };
         format!("{:.*} ± {:.*}", digits, e.value, digits, e.uncertainty)
     };
     if let Some(f) = &id.track_hz {
@@ -178,8 +186,8 @@ pub fn summary(id: &Identification, record: &str) -> String {
     }
     if !id.class.candidates.is_empty() {
         t.push_str(&format!(
-            "  confidence: {:.0}% calibrated (raw posterior {:.3}, raw score {:.2}; docs/identify.md)\n",
-            100.0 * id.class.confidence,
+            "  confidence: {} calibrated (raw posterior {:.3}, raw score {:.2}; docs/identify.md)\n",
+            seisig::identify::percent(id.class.confidence),
             id.class.raw_posterior,
             id.class.raw_score
         ));

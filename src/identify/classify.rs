@@ -325,7 +325,7 @@ pub fn rank(
         .filter(|b| b.misfit <= REJECT_CHI2 && confidence >= IDENTIFY_MIN)
         .cloned();
     let (kind, kind_method) = match (&chosen, pass_by) {
-        (Some(b), _) => (Some(b.kind), format!("the identified member's ({})", b.name)),
+        (Some(b), _) => (Some(b.kind), format!("that of the identified member, {}", b.name)),
         (None, Some(p)) => (
             Some(if p.pitch_m.value >= TRACKED_PITCH_M {
                 VehicleKind::Tracked

@@ -280,6 +280,18 @@ pub struct Identification {
     pub curve: Option<Curve>,
 }
 
+/// A probability as a percentage for the reader: whole percent, but one
+/// decimal (rounded down) between 99% and 100%, so that 0.995 is not
+/// "100%".
+pub fn percent(p: f64) -> String {
+    let x = 100.0 * p;
+    if x > 99.0 && x < 100.0 {
+        format!("{:.1}%", (10.0 * x).floor() / 10.0)
+    } else {
+        format!("{x:.0}%")
+    }
+}
+
 /// Median of a slice (not empty).
 fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -290,9 +302,9 @@ fn median(v: &mut [f64]) -> f64 {
 /// least-squares line through the points (f / n against t), its rise
 /// over their span when it is at least 5σ and at least the fall of a pass
 /// at [`MIN_SPEED`] (2 f V/c_R). A vehicle's lines only fall
-/// (f = f₀/(1 − (V/c_R) x/ρ), x/ρ from +1 to −1). Returns (rise Hz,
-/// span s).
-fn rising(points: &[(doppler::Point, usize)], c: f64) -> Option<(f64, f64)> {
+/// (f = f₀/(1 − (V/c_R) x/ρ), x/ρ from +1 to −1). Returns the line's
+/// frequency at the first and last points (Hz) and their span (s).
+fn rising(points: &[(doppler::Point, usize)], c: f64) -> Option<(f64, f64, f64)> {
     if points.len() < MIN_TRACK_FRAMES {
         return None;
     }
@@ -324,7 +336,8 @@ fn rising(points: &[(doppler::Point, usize)], c: f64) -> Option<(f64, f64)> {
         / nu;
     // Frames overlap by 3/4: about every second one is independent.
     let sigma = span * (2.0 * chi2.max(1.0) / stt).sqrt();
-    (rise >= 5.0 * sigma && rise >= 2.0 * mf * MIN_SPEED / c).then_some((rise, span))
+    let from = mf + slope * (points[0].0.t_s - mt);
+    (rise >= 5.0 * sigma && rise >= 2.0 * mf * MIN_SPEED / c).then_some((from, from + rise, span))
 }
 
 /// Linear interpolation of a track (sorted by time), held at its ends.
@@ -511,15 +524,14 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
     }
     let is_pass_by = tracked.is_pass_by(c) || tracked.sweep.is_some();
     if present.len() < 2 && !is_pass_by {
-        let why = match rising(&tracked.points, c) {
-            Some((rise, span)) => format!(
-                "rising by {rise:.2} Hz over {span:.1} s; a pass-by's lines fall (higher approaching than receding): a chirp, not a vehicle"
+        return Ok(empty(match rising(&tracked.points, c) {
+            Some((from, to, span)) => format!(
+                "not identified: one line with no harmonics, rising from {from:.2} to {to:.2} Hz over {span:.1} s; a pass-by's lines fall (higher approaching than receding): a chirp, not a vehicle"
             ),
-            None => "and no Doppler shift: a sine, not a track comb".into(),
-        };
-        return Ok(empty(format!(
-            "not identified: one line at {g_star:.3} Hz with no harmonics {why}"
-        )));
+            None => format!(
+                "not identified: one line at {g_star:.3} Hz with no harmonics and no Doppler shift: a sine, not a track comb"
+            ),
+        }));
     }
     let track_out: Vec<(f64, f64, usize)> = tracked
         .points
@@ -597,8 +609,8 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
     };
     let verdict = match (&class.identified, best) {
         (Some(name), _) => format!(
-            "identified: {name} ({:.0}% calibrated confidence)",
-            100.0 * class.confidence
+            "identified: {name} ({} calibrated confidence)",
+            percent(class.confidence)
         ),
         (None, Some(b)) => format!(
             "not identified: {what}; the best fit, {}, has a calibrated confidence of {:.0}%, below {:.0}%",
@@ -1284,7 +1296,7 @@ fn pass_by_estimates(r: &Record, tracked: &Tracked, opts: &Options) -> PassByOut
     // takes for a far pass.
     if let (Some(s), None) = (misfit, &layout_fit) {
         return PassByOutcome::Refused(format!(
-            "not identified: the line at {:.3} Hz sweeps, but no pass-by's amplitude explains it (the wheeled vehicles' burst fit leaves {:.0}% of its band's energy, at most {:.0}% allowed): not a vehicle",
+            "not identified: the line at {:.3} Hz sweeps, but no pass-by's amplitude explains it (the wheeled vehicles' burst fit leaves {:.0}% of its band's energy, at most {:.0}% allowed): a chirp, or a pass-by that fit could not follow",
             f.curve.f0_hz,
             100.0 * s,
             100.0 * MAX_BURST_RESIDUAL
@@ -1467,8 +1479,9 @@ fn comb_stage(
     };
     if track.len() < MIN_TRACK_FRAMES {
         return Err(format!(
-            "not identified: the strongest line ({g_star:.2} Hz) holds in {} frames of {:.2} s, fewer than {MIN_TRACK_FRAMES}",
+            "not identified: the strongest line ({g_star:.2} Hz) holds in {} frame{} of {:.2} s, fewer than {MIN_TRACK_FRAMES}",
             track.len(),
+            if track.len() == 1 { "" } else { "s" },
             fr.len as f64 / fs
         ));
     }

@@ -633,7 +633,7 @@ fn rising_lines_are_refused_as_rising() {
             id.verdict
         );
         assert!(
-            id.verdict.contains("rising by") && id.verdict.contains("a chirp, not a vehicle"),
+            id.verdict.contains("rising from") && id.verdict.contains("a chirp, not a vehicle"),
             "{f0:.1} Hz +{sweep:.1} Hz: {}",
             id.verdict
         );
