@@ -1260,9 +1260,12 @@ fn pass_by_estimates(r: &Record, tracked: &Tracked, opts: &Options) -> PassByOut
             || sweep.is_some()))
     .then(|| wheeled::fit(r, &f.curve, c, opts.site.loss_factor(), &spans(points)))
     .flatten();
+    // The signal's share left unexplained where the bands' noise is
+    // known (the share of all the energy otherwise: at low SNR the noise
+    // alone is most of it).
     let misfit = wheeled_raw
         .as_ref()
-        .map(|q| q.residual)
+        .map(|q| q.unexplained.unwrap_or(q.residual))
         .filter(|s| *s > MAX_BURST_RESIDUAL);
     let wheeled_fit = wheeled_raw.filter(|q| credible(&q.curve, &q.sigma, c));
     if let Some(q) = &wheeled_fit {
@@ -1296,7 +1299,7 @@ fn pass_by_estimates(r: &Record, tracked: &Tracked, opts: &Options) -> PassByOut
     // takes for a far pass.
     if let (Some(s), None) = (misfit, &layout_fit) {
         return PassByOutcome::Refused(format!(
-            "not identified: the line at {:.3} Hz sweeps, but no pass-by's amplitude explains it (the wheeled vehicles' burst fit leaves {:.0}% of its band's energy, at most {:.0}% allowed): a chirp, or a pass-by that fit could not follow",
+            "not identified: the line at {:.3} Hz sweeps, but no pass-by's amplitude explains it (the wheeled vehicles' burst fit leaves {:.0}% of its band's signal unexplained, at most {:.0}% allowed): a chirp, or a pass-by that fit could not follow",
             f.curve.f0_hz,
             100.0 * s,
             100.0 * MAX_BURST_RESIDUAL

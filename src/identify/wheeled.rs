@@ -134,6 +134,11 @@ pub struct WheeledFit {
     pub delays_s: Vec<f64>,
     /// S over Σ‖y‖² (the fitted samples).
     pub residual: f64,
+    /// The signal's share left unexplained: (S − N)/(Σ‖y‖² − N), N the
+    /// noise's energy in the fitted samples from the bands' samples
+    /// outside them (None when fewer than [`NOISE_SAMPLES`] lie outside,
+    /// or N is not below Σ‖y‖²).
+    pub unexplained: Option<f64>,
     /// Harmonics used.
     pub orders: Vec<usize>,
 }
@@ -666,6 +671,7 @@ pub fn fit(
                 .sum::<f64>()
         })
         .sum();
+    let noise = noise_energy(&bands);
     let mut rungs = Vec::new();
     let mut v = V_LOW;
     while v <= v_high {
@@ -874,8 +880,37 @@ pub fn fit(
         sigma,
         delays_s: d.iter().map(|x| x - front).collect(),
         residual: last.residual / total,
+        unexplained: noise
+            .filter(|n| *n < total)
+            .map(|n| ((last.residual - n) / (total - n)).max(0.0)),
         orders: bands.iter().map(|b| b.order).collect(),
     })
+}
+
+/// Samples outside the fitted ones that a band's noise estimate needs.
+pub const NOISE_SAMPLES: usize = 64;
+
+/// The noise's energy in the bands' fitted samples (every STRIDE-th of
+/// [lo, hi)), from the mean |y|² of their samples outside them (where the
+/// track did not find the line: noise, and what is left of the line far
+/// from the closest approach, so an upper bound). None when a band has
+/// fewer than [`NOISE_SAMPLES`] outside.
+fn noise_energy(bands: &[Baseband]) -> Option<f64> {
+    bands
+        .iter()
+        .map(|b| {
+            let outside: Vec<f64> = b.y[..b.lo]
+                .iter()
+                .chain(&b.y[b.hi..])
+                .step_by(STRIDE)
+                .map(|y| y.norm_sqr())
+                .collect();
+            (outside.len() >= NOISE_SAMPLES).then(|| {
+                let mean = outside.iter().sum::<f64>() / outside.len() as f64;
+                mean * (b.lo..b.hi).step_by(STRIDE).len() as f64
+            })
+        })
+        .sum()
 }
 
 /// The curvature's σ of (τ₀, f₀, V, d) at a minimum: q (σ²/2)(Re JᴴJ)⁻¹,

@@ -706,6 +706,49 @@ fn half_the_track_line_is_not_the_fundamental() {
     assert!((a / 0.19 - 1.0).abs() <= SPEED_TOL, "{text}");
 }
 
+/// A faint pass-by is not taken for a chirp: the Fuchs (3.9 m/s, its
+/// tread line at 156 Hz) 20 m away, `seisig signal --vehicle fuchs
+/// --offset 20 --from -60 --to 60 --sample-rate 1000 --noise 1e-14 --seed
+/// 1`, its line about 10 dB over the noise for 8 s. Step 4f's burst fit
+/// leaves 51% of the bands' energy, most of it the noise's; against all
+/// the energy (before, 2026-12-24) the record was refused as "not a
+/// vehicle". The gate now takes the signal's share left unexplained, the
+/// noise's energy estimated from the bands' samples outside the track.
+/// Asserted: identified as the Fuchs, V and d within 2σ of the truth.
+#[test]
+fn a_faint_wheeled_pass_is_not_a_chirp() {
+    let dir = tempfile::tempdir().unwrap();
+    seisig(dir.path())
+        .args([
+            "signal",
+            "--vehicle",
+            "fuchs",
+            "--offset",
+            "20",
+            "--from",
+            "-60",
+        ])
+        .args(["--to", "60", "--sample-rate", "1000", "--noise", "1e-14"])
+        .args(["--seed", "1", "--csv", "f.csv"])
+        .assert()
+        .success();
+    let out = seisig(dir.path())
+        .args(["identify", "f.csv", "--json", "f.json"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}");
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("f.json")).unwrap()).unwrap();
+    assert_eq!(json["class"]["identified"], "fuchs", "{text}");
+    let within = |key: &str, truth: f64| {
+        let e = &json["pass_by"][key];
+        (e["value"].as_f64().unwrap() - truth).abs() <= 2.0 * e["uncertainty"].as_f64().unwrap()
+    };
+    assert!(within("speed_m_s", 3.9), "{text}");
+    assert!(within("offset_m", 20.0), "{text}");
+}
+
 /// The axles of step 4f's fit on the 6x6 truck (tests/data/vehicles:
 /// 0, 3.30, 4.75 m), the campaign's first 8 trials: the count and every
 /// position within 5% of the vehicle's length in at least 7. Measured
