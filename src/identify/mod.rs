@@ -528,9 +528,17 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
             Some((from, to, span)) => format!(
                 "not identified: one line with no harmonics, rising from {from:.2} to {to:.2} Hz over {span:.1} s; a pass-by's lines fall (higher approaching than receding): a chirp, not a vehicle"
             ),
-            None => format!(
-                "not identified: one line at {g_star:.3} Hz with no harmonics and no Doppler shift: a sine, not a track comb"
-            ),
+            None => {
+                // How long the line was heard: a short one (a far wheeled
+                // pass) may hide a sweep that a longer record would show.
+                let heard = match (tracked.points.first(), tracked.points.last()) {
+                    (Some(a), Some(b)) => format!(" over the {:.1} s it is heard", b.0.t_s - a.0.t_s),
+                    _ => String::new(),
+                };
+                format!(
+                    "not identified: one line at {g_star:.3} Hz with no harmonics and no Doppler shift{heard}: a sine, not a track comb"
+                )
+            }
         }));
     }
     let track_out: Vec<(f64, f64, usize)> = tracked
