@@ -15,7 +15,7 @@ use seisig::identify::{identify, Identification, Options};
 use seisig::signal::{self, PassBy, Record, Taper};
 use seisig::{load_ground, load_vehicle, RayleighSpeed, Scenario};
 
-use crate::reference::seisig;
+use crate::reference::{run_ok, seisig};
 
 const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/vehicles");
 
@@ -673,6 +673,18 @@ fn truck_far_pass_is_found_from_its_sweep() {
     }
 }
 
+/// `seisig signal` with `signal` (writing `s.csv`) then `seisig identify
+/// s.csv --json s.json` in `dir`: the summary and the JSON.
+fn signal_and_identify(dir: &std::path::Path, signal: &[&str]) -> (String, serde_json::Value) {
+    let mut args = vec!["signal"];
+    args.extend_from_slice(signal);
+    args.extend_from_slice(&["--csv", "s.csv"]);
+    run_ok(dir, &args);
+    let text = run_ok(dir, &["identify", "s.csv", "--json", "s.json"]);
+    let json = serde_json::from_slice(&std::fs::read(dir.join("s.json")).unwrap()).unwrap();
+    (text, json)
+}
+
 /// The strongest line is the fundamental when the line at half its
 /// frequency is absent: the heavy test vehicle at 9 m/s, 18 m (f_tr =
 /// 47.37 Hz, a = 0.19 m), `seisig signal … --noise 1e-16 --seed 109`, as
@@ -684,22 +696,26 @@ fn truck_far_pass_is_found_from_its_sweep() {
 #[test]
 fn half_the_track_line_is_not_the_fundamental() {
     let dir = tempfile::tempdir().unwrap();
-    seisig(dir.path())
-        .args(["signal", "--vehicle", &vehicle_path("heavy_tracked.toml")])
-        .args([
-            "--offset", "18", "--from", "-120", "--to", "120", "--speed", "9",
-        ])
-        .args(["--noise", "1e-16", "--seed", "109", "--csv", "h.csv"])
-        .assert()
-        .success();
-    let out = seisig(dir.path())
-        .args(["identify", "h.csv", "--json", "h.json"])
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{text}");
-    let json: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.path().join("h.json")).unwrap()).unwrap();
+    let vehicle = vehicle_path("heavy_tracked.toml");
+    let (text, json) = signal_and_identify(
+        dir.path(),
+        &[
+            "--vehicle",
+            &vehicle,
+            "--offset",
+            "18",
+            "--from",
+            "-120",
+            "--to",
+            "120",
+            "--speed",
+            "9",
+            "--noise",
+            "1e-16",
+            "--seed",
+            "109",
+        ],
+    );
     let f = json["track_hz"]["value"].as_f64().unwrap();
     let a = json["pass_by"]["pitch_m"]["value"].as_f64().unwrap();
     assert!((f / (9.0 / 0.19) - 1.0).abs() <= TRACK_TOL, "{text}");
@@ -718,28 +734,25 @@ fn half_the_track_line_is_not_the_fundamental() {
 #[test]
 fn a_faint_wheeled_pass_is_not_a_chirp() {
     let dir = tempfile::tempdir().unwrap();
-    seisig(dir.path())
-        .args([
-            "signal",
+    let (text, json) = signal_and_identify(
+        dir.path(),
+        &[
             "--vehicle",
             "fuchs",
             "--offset",
             "20",
             "--from",
             "-60",
-        ])
-        .args(["--to", "60", "--sample-rate", "1000", "--noise", "1e-14"])
-        .args(["--seed", "1", "--csv", "f.csv"])
-        .assert()
-        .success();
-    let out = seisig(dir.path())
-        .args(["identify", "f.csv", "--json", "f.json"])
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{text}");
-    let json: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.path().join("f.json")).unwrap()).unwrap();
+            "--to",
+            "60",
+            "--sample-rate",
+            "1000",
+            "--noise",
+            "1e-14",
+            "--seed",
+            "1",
+        ],
+    );
     assert_eq!(json["class"]["identified"], "fuchs", "{text}");
     let within = |key: &str, truth: f64| {
         let e = &json["pass_by"][key];
