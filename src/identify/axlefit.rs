@@ -65,7 +65,7 @@
 //! [`WINDOW_EXTENSION_MAX_S`]). The σ are the least-squares estimator's
 //! covariance N⁻¹ M N⁻¹ (N = Re JᴴJ, M = Σ_b (q_b σ_b²/2) N_b: each band's
 //! noise variance σ_b² from its residual and its samples' correlation q_b,
-//! `covariance_sigma`). With the environment variable
+//! [`covariance_sigma`]). With the environment variable
 //! `AXLEFIT_DEBUG` set, each stage's layout, S and time go to stderr
 //! (development only).
 
@@ -74,8 +74,8 @@ use std::f64::consts::TAU;
 use num_complex::Complex64;
 use rayon::prelude::*;
 
-use super::coherent::{basebands, Baseband, OVERSAMPLE};
-use super::doppler::{descend_equilibrated, solve, Curve, Eval, NEGLIGIBLE};
+use super::coherent::{basebands, covariance_sigma, Baseband, OVERSAMPLE};
+use super::doppler::{descend_equilibrated, Curve, Eval, NEGLIGIBLE};
 use crate::signal::Record;
 
 /// Most axles tried.
@@ -1187,64 +1187,6 @@ fn window_energy(bands: &[Baseband], stride: usize) -> f64 {
         .sum()
 }
 
-/// The σ of (τ₀, f₀, V, d) at the fit `last`: the least-squares
-/// estimator's covariance N⁻¹ M N⁻¹, N = Re JᴴJ over every band and
-/// M = Σ_b (q_b σ_b²/2) N_b, N_b the band's own (`band_eval` of that band
-/// alone), σ_b² = S_b/(n_b − q_b (k/B + 2)/2) its noise variance from its
-/// residual (n_b samples, k parameters, B bands, one complex gain each)
-/// and q_b its samples' correlation ([`Baseband::correlation`]): the
-/// bands differ in width, so in noise per sample and in correlation.
-/// (Until 2026-12-24 one q = OVERSAMPLE/STRIDE for all, which is the
-/// least a band's can be: σ up to √2 too small.) None when the samples
-/// do not exceed the parameters or N is singular.
-fn covariance_sigma(
-    bands: &[Baseband],
-    last: &Eval,
-    band_eval: impl Fn(&[Baseband]) -> Eval,
-) -> Option<[f64; 4]> {
-    let np = last.gradient.len();
-    let per_band = (np as f64 / bands.len() as f64 + 2.0) / 2.0;
-    let mut m = vec![vec![0.0; np]; np];
-    for b in 0..bands.len() {
-        let e = band_eval(&bands[b..=b]);
-        let q = bands[b].correlation(STRIDE);
-        let dof = e.samples as f64 - q * per_band;
-        if dof < q {
-            continue;
-        }
-        let var = q * e.residual / dof;
-        for (mr, er) in m.iter_mut().zip(&e.normal) {
-            for (x, y) in mr.iter_mut().zip(er) {
-                *x += 0.5 * var * y;
-            }
-        }
-    }
-    // As many independent samples as parameters at least (at the least
-    // correlation a band can have).
-    let q_min = OVERSAMPLE as f64 / STRIDE as f64;
-    if (last.samples as f64) < q_min * (1.0 + per_band * bands.len() as f64) {
-        return None;
-    }
-    let mut sigma = [0.0; 4];
-    for (k, s) in sigma.iter_mut().enumerate() {
-        let mut e = vec![0.0; np];
-        e[k] = 1.0;
-        let x = solve(last.normal.clone(), e)?;
-        let mx: Vec<f64> = m
-            .iter()
-            .map(|r| r.iter().zip(&x).map(|(a, b)| a * b).sum())
-            .collect();
-        *s = x
-            .iter()
-            .zip(&mx)
-            .map(|(a, b)| a * b)
-            .sum::<f64>()
-            .max(0.0)
-            .sqrt();
-    }
-    Some(sigma)
-}
-
 /// BIC of a residual `s` of `samples` complex samples taken every
 /// `stride` of the baseband, `k` parameters: n = 2 samples stride/q
 /// independent real samples (the bands are oversampled q = [`OVERSAMPLE`]
@@ -1601,7 +1543,7 @@ pub fn fit(
             }
         }
     }
-    let sigma = covariance_sigma(&bands, &last, |b| match &even {
+    let sigma = covariance_sigma(&bands, &last, STRIDE, 2, |b| match &even {
         Some((q, n)) => evaluate_even(b, q, *n, c, gamma),
         None => evaluate(b, &p, c, gamma),
     })?;

@@ -58,7 +58,7 @@ use std::f64::consts::TAU;
 
 use num_complex::Complex64;
 
-use super::doppler::{descend_equilibrated, solve, Curve, GaussNewton, NEGLIGIBLE};
+use super::doppler::{self, descend_equilibrated, solve, Curve, GaussNewton, NEGLIGIBLE};
 use crate::model::fft;
 use crate::signal::{real_dft, Record};
 
@@ -110,10 +110,72 @@ impl Baseband {
     /// sample of the band's noise: len/(stride × bins). The length is
     /// [`OVERSAMPLE`] times the band's width in bins rounded up to a power
     /// of two, so this is about OVERSAMPLE/stride to 2 OVERSAMPLE/stride.
-    /// (Steps 4d and 4f still take OVERSAMPLE for every band.)
+    /// (Step 4d still takes OVERSAMPLE for every band.)
     pub fn correlation(&self, stride: usize) -> f64 {
         self.y.len() as f64 / (stride * self.bins.max(1)) as f64
     }
+}
+
+/// The σ of (τ₀, f₀, V, d) at the fit `last` of steps 4e and 4f: the
+/// least-squares estimator's covariance N⁻¹ M N⁻¹, N = Re JᴴJ over every
+/// band and M = Σ_b (q_b σ_b²/2) N_b, N_b the band's own (`band_eval` of
+/// that band alone), σ_b² = S_b/(n_b − q_b (k/B + 2G)/2) its noise
+/// variance from its residual (n_b samples taken every `stride`, k
+/// parameters θ, B bands, G complex gains each: one for step 4e, one an
+/// axle for 4f) and q_b its samples' correlation
+/// ([`Baseband::correlation`]): the bands differ in width, so in noise
+/// per sample and in correlation. (Until 2026-12-24 one q =
+/// OVERSAMPLE/stride for all, which is the least a band's can be: σ up to
+/// √2 too small.) None when the samples do not exceed the parameters or N
+/// is singular.
+pub(super) fn covariance_sigma(
+    bands: &[Baseband],
+    last: &doppler::Eval,
+    stride: usize,
+    gains: usize,
+    band_eval: impl Fn(&[Baseband]) -> doppler::Eval,
+) -> Option<[f64; 4]> {
+    let np = last.gradient.len();
+    let per_band = (np as f64 / bands.len() as f64 + 2.0 * gains as f64) / 2.0;
+    let mut m = vec![vec![0.0; np]; np];
+    for b in 0..bands.len() {
+        let e = band_eval(&bands[b..=b]);
+        let q = bands[b].correlation(stride);
+        let dof = e.samples as f64 - q * per_band;
+        if dof < q {
+            continue;
+        }
+        let var = q * e.residual / dof;
+        for (mr, er) in m.iter_mut().zip(&e.normal) {
+            for (x, y) in mr.iter_mut().zip(er) {
+                *x += 0.5 * var * y;
+            }
+        }
+    }
+    // As many independent samples as parameters at least (at the least
+    // correlation a band can have).
+    let q_min = OVERSAMPLE as f64 / stride as f64;
+    if (last.samples as f64) < q_min * (1.0 + per_band * bands.len() as f64) {
+        return None;
+    }
+    let mut sigma = [0.0; 4];
+    for (k, s) in sigma.iter_mut().enumerate() {
+        let mut e = vec![0.0; np];
+        e[k] = 1.0;
+        let x = solve(last.normal.clone(), e)?;
+        let mx: Vec<f64> = m
+            .iter()
+            .map(|r| r.iter().zip(&x).map(|(a, b)| a * b).sum())
+            .collect();
+        *s = x
+            .iter()
+            .zip(&mx)
+            .map(|(a, b)| a * b)
+            .sum::<f64>()
+            .max(0.0)
+            .sqrt();
+    }
+    Some(sigma)
 }
 
 /// The bands of harmonics `orders` about m f₀ of `curve`: ±(1.4 m f₀

@@ -58,8 +58,9 @@
 //! is laid again from each converged minimum's delays and arrival (the
 //! relay), then from the best one (at most [`RELAYS`] times, while the
 //! least BIC falls); then each axle is dropped in turn while the BIC falls (the
-//! greedy N is fixed through the descents). The σ are the curvature's,
-//! q (σ²/2)(Re JᴴJ)^{−1}, σ² from the residual (as [`super::axlefit`]),
+//! greedy N is fixed through the descents). The σ are the least-squares
+//! estimator's covariance, each band's noise from its residual and its
+//! samples' correlation ([`covariance_sigma`], as [`super::axlefit`]'s),
 //! widened by the other converged minima ([`mixture_sigma`]).
 
 use std::f64::consts::TAU;
@@ -67,8 +68,8 @@ use std::f64::consts::TAU;
 use num_complex::Complex64;
 use rayon::prelude::*;
 
-use super::coherent::{basebands, Baseband, OVERSAMPLE};
-use super::doppler::{descend_equilibrated, solve, Curve, Eval, NEGLIGIBLE};
+use super::coherent::{basebands, covariance_sigma, Baseband, OVERSAMPLE};
+use super::doppler::{descend_equilibrated, Curve, Eval, NEGLIGIBLE};
 use crate::model::fft;
 use crate::signal::Record;
 
@@ -843,14 +844,17 @@ pub fn fit(
         let mut theta = [p[0], p[1], p[2], p[3]];
         // τ₀ of the front axle, as reported.
         theta[0] += p[4..].iter().fold(0.0f64, |m, x| m.min(*x));
-        Some((theta, curvature_sigma(p, e, nb)?, bic_of(p, e)))
+        let sigma = covariance_sigma(&bands, e, STRIDE, p.len() - 3, |b| {
+            evaluate(b, p, c, gamma, STRIDE)
+        })?;
+        Some((theta, sigma, bic_of(p, e)))
     };
     let own = nm(p, last)?;
     let others: Vec<_> = minima.iter().filter_map(|m| nm(&m.0, &m.1)).collect();
     let sigma = mixture_sigma(&own, &others);
     if debug() {
         eprintln!(
-            "final: V {:.4} d {:.3} f0 {:.4} tau0 {:.4} delays {:?} S {:.5} BIC {:.1} sigma {:?} (curvature {:?})",
+            "final: V {:.4} d {:.3} f0 {:.4} tau0 {:.4} delays {:?} S {:.5} BIC {:.1} sigma {:?} (its own minimum's {:?})",
             p[2],
             p[3],
             p[1],
@@ -911,28 +915,6 @@ fn noise_energy(bands: &[Baseband]) -> Option<f64> {
             })
         })
         .sum()
-}
-
-/// The curvature's σ of (τ₀, f₀, V, d) at a minimum: q (σ²/2)(Re JᴴJ)⁻¹,
-/// σ² from the residual over its degrees of freedom (as
-/// [`super::axlefit`]); None when the normal matrix is singular or too
-/// few samples.
-fn curvature_sigma(p: &[f64], e: &Eval, bands: usize) -> Option<[f64; 4]> {
-    let np = p.len();
-    let q = OVERSAMPLE as f64 / STRIDE as f64;
-    let dof = e.samples as f64 - q * params(np - 3, bands) as f64 / 2.0;
-    if dof < q {
-        return None;
-    }
-    let var = q * e.residual / dof;
-    let mut sigma = [0.0; 4];
-    for (k, s) in sigma.iter_mut().enumerate() {
-        let mut u = vec![0.0; np];
-        u[k] = 1.0;
-        let col = solve(e.normal.clone(), u)?;
-        *s = (0.5 * var * col[k]).max(0.0).sqrt();
-    }
-    Some(sigma)
 }
 
 /// σ of the reported minimum θ̂ when the ladder found others: each
@@ -1082,5 +1064,60 @@ mod tests {
         assert!(rel(q.curve.offset_m, truth.offset_m) < 1e-6, "{q:?}");
         assert!(rel(q.curve.f0_hz, truth.f0_hz) < 1e-8, "{q:?}");
         assert!(q.residual < 1e-8, "{q:?}");
+    }
+    /// The reported σ is the spread over noise seeds: the closed form's
+    /// three bursts (truck-like, 9 m/s at 12 m) with white noise of 0.3
+    /// of the record's rms, 24 seeds, each fit started at the truth. The
+    /// sample spread of V and d over the median σ is within 0.75-1.3
+    /// (24 seeds: the spread's own σ is 15%).
+    #[test]
+    fn reported_sigma_is_the_spread_over_noise_seeds() {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, Normal};
+        let (c, gamma) = (137.0, 0.05);
+        let truth = Curve {
+            tau0_s: 60.0 / 9.0,
+            f0_hz: 200.0,
+            speed_m_s: 9.0,
+            offset_m: 12.0,
+        };
+        let delays = [0.0, 3.3 / 9.0, 4.75 / 9.0];
+        let gains = [
+            Complex64::new(1.0, 0.0),
+            Complex64::from_polar(0.6, 2.0),
+            Complex64::from_polar(0.8, -1.0),
+        ];
+        let clean = bursts(&truth, c, gamma, &delays, &gains);
+        let rms = clean.mean_square().sqrt();
+        let a = truth.arrival_s(c);
+        let spans = [(1, a - 1.5, a + 2.0)];
+        let fits: Vec<WheeledFit> = (0..24u64)
+            .into_par_iter()
+            .map(|seed| {
+                let mut r = clean.clone();
+                let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+                let noise = Normal::new(0.0, 0.3 * rms).unwrap();
+                r.samples
+                    .iter_mut()
+                    .for_each(|x| *x += noise.sample(&mut rng));
+                fit(&r, &truth, c, gamma, &spans).expect("a fit")
+            })
+            .collect();
+        let ratio = |k: usize| {
+            let x: Vec<f64> = fits
+                .iter()
+                .map(|f| [0.0, f.curve.f0_hz, f.curve.speed_m_s, f.curve.offset_m][k])
+                .collect();
+            let m = x.iter().sum::<f64>() / x.len() as f64;
+            let spread =
+                (x.iter().map(|y| (y - m).powi(2)).sum::<f64>() / (x.len() - 1) as f64).sqrt();
+            let mut s: Vec<f64> = fits.iter().map(|f| f.sigma[k]).collect();
+            s.sort_by(f64::total_cmp);
+            spread / (0.5 * (s[11] + s[12]))
+        };
+        let (rv, rd) = (ratio(2), ratio(3));
+        eprintln!("spread/sigma: f0 {:.3} V {rv:.3} d {rd:.3}", ratio(1));
+        assert!((0.75..1.3).contains(&rv), "V: {rv}");
+        assert!((0.75..1.3).contains(&rd), "d: {rd}");
     }
 }
