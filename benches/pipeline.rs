@@ -297,11 +297,16 @@ fn detect_map_100_speeds_200_ranges(bencher: divan::Bencher) {
 /// 4d ("coherent"), or with step 4e's layout fit ("layout"); or the
 /// default path on the same pass by the heavy tracked test vehicle
 /// (tests/data/vehicles, seven unevenly spaced axles, 4 m/s: step 4e's
-/// free layout, searched again from the ladder's two rungs) ("heavy").
-#[divan::bench(sample_count = 5, args = ["track", "coherent", "layout", "heavy"])]
+/// free layout, searched again from the ladder's two rungs) ("heavy"),
+/// or by the Fuchs (its tyre tread: step 4f's burst fit) ("fuchs").
+#[divan::bench(
+    sample_count = 5,
+    args = ["track", "coherent", "layout", "heavy", "fuchs"]
+)]
 fn identify_60_s_at_2_khz(bencher: divan::Bencher, path: &str) {
     let vehicle = match path {
         "heavy" => "tests/data/vehicles/heavy_tracked.toml",
+        "fuchs" => "fuchs",
         _ => "leopard1",
     };
     let (sc, _) = paper_scenario(vehicle).unwrap();
@@ -317,9 +322,9 @@ fn identify_60_s_at_2_khz(bencher: divan::Bencher, path: &str) {
             .map(|n| (n.to_string(), seisig::load_vehicle(n).unwrap().0))
             .collect(),
         coherent: path == "coherent",
-        layout: matches!(path, "layout" | "heavy"),
+        layout: matches!(path, "layout" | "heavy" | "fuchs"),
         // The default path (`seisig identify`): steps 4e and 4f.
-        wheeled: matches!(path, "layout" | "heavy"),
+        wheeled: matches!(path, "layout" | "heavy" | "fuchs"),
     };
     bencher.bench(|| {
         seisig::identify::identify(divan::black_box(&r), &opts)
