@@ -1266,7 +1266,16 @@ fn pass_by_estimates(r: &Record, tracked: &Tracked, opts: &Options) -> PassByOut
         && (f.curve.speed_m_s / f.curve.f0_hz < classify::TRACKED_PITCH_M
             || wander_s > 0.0
             || sweep.is_some()))
-    .then(|| wheeled::fit(r, &f.curve, c, opts.site.loss_factor(), &spans(points)))
+    .then(|| {
+        wheeled::fit(
+            r,
+            &f.curve,
+            f.reduced_chi2,
+            c,
+            opts.site.loss_factor(),
+            &spans(points),
+        )
+    })
     .flatten();
     // The signal's share left unexplained where the bands' noise is
     // known (the share of all the energy otherwise: at low SNR the noise

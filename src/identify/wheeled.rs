@@ -47,7 +47,8 @@
 //! 2.6 times slower). The start is the
 //! track's curve (steps 4-4c), whose slope is right and whose V and d are
 //! not: V is laid on a ladder along the valley of equal slope (d ∝ V²,
-//! [`LADDER_RATIO`] from [`V_LOW`] to 0.15 c_R); at each rung the axles
+//! [`LADDER_RATIO`] from [`V_LOW`] to 0.15 c_R; off it too when the
+//! track's fit is poor, [`OFF_VALLEY`]); at each rung the axles
 //! are placed greedily (N = 1 … [`MAX_AXLES`], each at the shift of the
 //! baseband's step that most raises the projected energy, at least
 //! [`MIN_GAP_M`]/V from the others; N by BIC, Schwarz 1978), then refined
@@ -95,6 +96,20 @@ pub const V_LOW: f64 = 1.5;
 
 /// Ratio of the ladder's rungs.
 pub const LADDER_RATIO: f64 = 1.06;
+
+/// The ladder's offsets at each rung's V, as multiples of the offset that
+/// the track's slope f₀V²/(c_R d) gives, when the track's fit is poor
+/// (reduced χ² over [`TRACK_MISFIT`]): a close, slow pass whose axles'
+/// long, overlapping bursts bias the track's slope (the truck at 3.1 m/s,
+/// 11.7 m, campaign trial 68: χ²_ν 51, its slope's d 35% high at the true
+/// V) is off the valley. Otherwise the valley alone (the first).
+pub const OFF_VALLEY: [f64; 3] = [1.0, 0.7, 1.0 / 0.7];
+
+/// The track fit's reduced χ² above which its slope is not trusted
+/// ([`OFF_VALLEY`]): 17 of the truck's 100 campaign tracks and 8 of the
+/// Fuchs's (close or slow passes, high SNR, the axles' interference the
+/// misfit).
+pub const TRACK_MISFIT: f64 = 10.0;
 
 /// Rungs refined to convergence: the best, each more than
 /// [`DISTINCT_V`] in ln V from every better one.
@@ -643,11 +658,12 @@ fn debug() -> bool {
 }
 
 /// The fit from `start` (the track's curve: its f₀ and slope are used, its
-/// V and d only as the valley's direction). None when no band is kept or
-/// no covariance.
+/// V and d only as the valley's direction; `track_chi2` its fit's reduced
+/// χ², [`TRACK_MISFIT`]). None when no band is kept or no covariance.
 pub fn fit(
     r: &Record,
     start: &Curve,
+    track_chi2: f64,
     c: f64,
     gamma: f64,
     spans: &[(usize, f64, f64)],
@@ -682,38 +698,49 @@ pub fn fit(
     let nb = bands.len();
     let slope = start.f0_hz * start.speed_m_s.powi(2) / (c * start.offset_m);
     let arrival = start.arrival_s(c);
+    let n_all: usize = bands.iter().map(|b| b.hi - b.lo).sum();
+    let offsets = if track_chi2 > TRACK_MISFIT {
+        &OFF_VALLEY[..]
+    } else {
+        &OFF_VALLEY[..1]
+    };
     let tried: Vec<(Vec<f64>, f64, usize)> = rungs
         .par_iter()
         .filter_map(|&v| {
-            // Along the valley: the slope and the closest approach's
-            // arrival τ₀ + d/c_R held (both are what the track fixes).
-            let d = start.f0_hz * v * v / (c * slope);
-            let cv = Curve {
-                tau0_s: arrival - d / c,
-                speed_m_s: v,
-                offset_m: d,
-                ..*start
-            };
-            let layouts = greedy(&bands, &cv, c, gamma);
-            if debug() {
-                let tot: f64 = bands
-                    .iter()
-                    .map(|b| b.y[b.lo..b.hi].iter().map(|y| y.norm_sqr()).sum::<f64>())
-                    .sum();
-                for (d, s) in &layouts {
-                    eprintln!("greedy V {v:.2}: S {:.4} delays {d:?}", s / tot);
-                }
-            }
-            // N by the greedy residual's BIC (every sample: n = 2 samples/q).
-            let n_all: usize = bands.iter().map(|b| b.hi - b.lo).sum();
-            let delays = layouts
+            // About the valley: the closest approach's arrival τ₀ + d/c_R
+            // held (what the track fixes), d at the track's slope (and
+            // either side of it, `offsets`); the greedy layout of least
+            // BIC (N with it, every sample: n = 2 samples/q) descended.
+            let (cv, delays, _) = offsets
                 .iter()
-                .min_by(|a, b| {
-                    let k = |d: &Vec<f64>| params(d.len(), nb);
-                    bic_n(a.1, n_all, k(&a.0)).total_cmp(&bic_n(b.1, n_all, k(&b.0)))
-                })?
-                .0
-                .clone();
+                .filter_map(|k| {
+                    let d = k * start.f0_hz * v * v / (c * slope);
+                    let cv = Curve {
+                        tau0_s: arrival - d / c,
+                        speed_m_s: v,
+                        offset_m: d,
+                        ..*start
+                    };
+                    let layouts = greedy(&bands, &cv, c, gamma);
+                    if debug() {
+                        for (d, s) in &layouts {
+                            eprintln!(
+                                "greedy V {v:.2} d {:.2}: S {:.4} delays {d:?}",
+                                cv.offset_m,
+                                s / total
+                            );
+                        }
+                    }
+                    layouts
+                        .into_iter()
+                        .map(|(d, s)| {
+                            let b = bic_n(s, n_all, params(d.len(), nb));
+                            (d, b)
+                        })
+                        .min_by(|a, b| a.1.total_cmp(&b.1))
+                        .map(|(d, b)| (cv, d, b))
+                })
+                .min_by(|a, b| a.2.total_cmp(&b.2))?;
             let p = rereferenced(&cv, &delays);
             let (p, e) = descend_equilibrated(p, c, RUNG_STEPS, |q| {
                 evaluate(&bands, q, c, gamma, RUNG_STRIDE)
@@ -1054,7 +1081,7 @@ mod tests {
         };
         let a = truth.arrival_s(c);
         let spans = [(1, a - 1.5, a + 2.0)];
-        let q = fit(&r, &start, c, gamma, &spans).expect("a fit");
+        let q = fit(&r, &start, 1.0, c, gamma, &spans).expect("a fit");
         let rel = |a: f64, b: f64| (a / b - 1.0).abs();
         assert_eq!(q.delays_s.len(), 3, "{q:?}");
         for (d, t) in q.delays_s.iter().zip(delays) {
@@ -1100,7 +1127,7 @@ mod tests {
                 r.samples
                     .iter_mut()
                     .for_each(|x| *x += noise.sample(&mut rng));
-                fit(&r, &truth, c, gamma, &spans).expect("a fit")
+                fit(&r, &truth, 1.0, c, gamma, &spans).expect("a fit")
             })
             .collect();
         let ratio = |k: usize| {

@@ -673,6 +673,36 @@ fn truck_far_pass_is_found_from_its_sweep() {
     }
 }
 
+/// A slow, close truck pass whose track's slope is off: campaign trial 68
+/// (3.13 m/s at 11.7 m, the tread line at 69.5 Hz). Its three axles'
+/// bursts are long and overlap, the track's fit has χ²_ν 51 and its slope
+/// puts d 35% high at the true V; step 4f's ladder along that valley
+/// ended at V +19%, d +89% with a phantom fourth axle (2026-12-24; a
+/// start at the truth converges to S 0.017 of the bands' energy against
+/// that minimum's 0.091). With the offsets either side of the valley
+/// (`wheeled::OFF_VALLEY`, when χ²_ν > `wheeled::TRACK_MISFIT`):
+/// V +0.11%, d +0.4%. Asserted: V within the 2%, d within 10%,
+/// three axles.
+#[test]
+fn slow_close_truck_pass_off_its_tracks_valley() {
+    let t = campaign_trial("truck6x6.toml", 68);
+    let id = identify(&t.record, &options()).unwrap();
+    let p = id.pass_by.as_ref().expect("a pass-by");
+    let rel = |a: f64, b: f64| (a / b - 1.0).abs();
+    assert!(
+        rel(p.speed_m_s.value, t.speed) <= SPEED_TOL,
+        "V {:?}",
+        p.speed_m_s
+    );
+    assert!(
+        rel(p.offset_m.value, t.offset) <= OFFSET_TOL,
+        "d {:?}",
+        p.offset_m
+    );
+    let axles = p.axles.as_ref().expect("the fit's axles");
+    assert_eq!(axles.positions_m.len(), 3, "{:?}", axles.positions_m);
+}
+
 /// `seisig signal` with `signal` (writing `s.csv`) then `seisig identify
 /// s.csv --json s.json` in `dir`: the summary and the JSON.
 fn signal_and_identify(dir: &std::path::Path, signal: &[&str]) -> (String, serde_json::Value) {
