@@ -65,7 +65,7 @@
 //! [`WINDOW_EXTENSION_MAX_S`]). The σ are the least-squares estimator's
 //! covariance N⁻¹ M N⁻¹ (N = Re JᴴJ, M = Σ_b (q_b σ_b²/2) N_b: each band's
 //! noise variance σ_b² from its residual and its samples' correlation q_b,
-//! [`covariance_sigma`]). With the environment variable
+//! `coherent::covariance_sigma`). With the environment variable
 //! `AXLEFIT_DEBUG` set, each stage's layout, S and time go to stderr
 //! (development only).
 

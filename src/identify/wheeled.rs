@@ -61,7 +61,7 @@
 //! least BIC falls); then each axle is dropped in turn while the BIC falls (the
 //! greedy N is fixed through the descents). The σ are the least-squares
 //! estimator's covariance, each band's noise from its residual and its
-//! samples' correlation ([`covariance_sigma`], as [`super::axlefit`]'s),
+//! samples' correlation (`coherent::covariance_sigma`, as [`super::axlefit`]'s),
 //! widened by the other converged minima ([`mixture_sigma`]).
 
 use std::f64::consts::TAU;
