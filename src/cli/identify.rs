@@ -308,7 +308,11 @@ pub fn run(args: &IdentifyArgs) -> Result<Outcome> {
 /// the closest approach's waves (τ₀ + d/c_R, where f(t) = f_tr) marked.
 fn png(r: &seisig::signal::Record, id: &Identification) -> Result<Vec<u8>> {
     let f_tr = id.track_hz.as_ref().map_or(0.0, |e| e.value);
-    let fmax = super::signal::spectrogram_fmax(r, f_tr);
+    // The axis holds the strongest line that a refusal names too.
+    let line = id.strongest_line_hz.unwrap_or(0.0);
+    let fmax = super::signal::spectrogram_fmax(r, f_tr)
+        .max(1.2 * line)
+        .min(0.5 * r.sample_rate_hz);
     let mut map = super::signal::spectrogram_map(r, &id.verdict, fmax, "");
     // A pass-by's lines are n f(t), at n f_tr only where the closest
     // approach's waves arrive; a stationary record's are n f_tr.
@@ -343,6 +347,28 @@ fn png(r: &seisig::signal::Record, id: &Identification) -> Result<Vec<u8>> {
                     (false, n) => format!("{n} f_tr"),
                 },
                 points,
+            });
+        }
+    }
+    // A refused record: the line that the verdict speaks of, its track
+    // where one was followed, else the strongest line's frequency.
+    if !id.detected {
+        let followed: Vec<(f64, f64)> = id
+            .track
+            .iter()
+            .map(|&(t, f, n)| (t, n as f64 * f))
+            .collect();
+        if followed.len() >= 2 {
+            map.overlays.push(Overlay {
+                label: "the line's track".into(),
+                points: followed,
+            });
+        } else if let Some(g) = id.strongest_line_hz {
+            map.overlays.push(Overlay {
+                label: format!("the strongest line, {g:.2} Hz"),
+                points: (0..=200)
+                    .map(|k| (t0 + (t1 - t0) * k as f64 / 200.0, g))
+                    .collect(),
             });
         }
     }

@@ -266,6 +266,10 @@ pub struct Identification {
     pub harmonics: Vec<Harmonic>,
     /// The Rayleigh wave speed used, m/s.
     pub rayleigh_speed_m_s: f64,
+    /// The strongest line's frequency g*, Hz (step 1: the record's
+    /// strongest spectral peak, followed through the frames), when there
+    /// is one: what a refusal names ("the strongest line (… Hz) …").
+    pub strongest_line_hz: Option<f64>,
     /// The Doppler analysis, for a pass-by.
     pub pass_by: Option<PassByEstimate>,
     /// For a record without a pass-by: why V and a are not given.
@@ -448,18 +452,20 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
     let c = opts.rayleigh_speed_m_s;
     let f_top = 0.45 * fs;
     let f_lo = MIN_TRACK_HZ.max(4.0 / duration);
-    let empty = |verdict: String| Identification {
-        detected: false,
-        verdict,
-        track_hz: None,
-        harmonics: vec![],
-        rayleigh_speed_m_s: c,
-        pass_by: None,
-        stationary_note: None,
-        class: Class::none("no track comb in the record"),
-        track: vec![],
-        curve: None,
-    };
+    let empty =
+        |verdict: String, line: Option<f64>, track: Vec<(f64, f64, usize)>| Identification {
+            detected: false,
+            verdict,
+            track_hz: None,
+            harmonics: vec![],
+            rayleigh_speed_m_s: c,
+            strongest_line_hz: line,
+            pass_by: None,
+            stationary_note: None,
+            class: Class::none("no track comb in the record"),
+            track,
+            curve: None,
+        };
     // Step 1-2 in frames of 0.5 s; a record with one line then gets a
     // second look in frames of 4 s (a quarter of a shorter record), where
     // a stationary record's weaker harmonics rise 9 dB.
@@ -470,7 +476,7 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
             (Ok(long), Ok(short)) if long.present.len() > short.present.len() => long,
             (_, Ok(short)) => short,
             (Ok(long), Err(_)) if long.present.len() >= 2 => long,
-            (_, Err(why)) => return Ok(empty(why)),
+            (_, Err((why, line))) => return Ok(empty(why, line, vec![])),
         },
     };
     let Stage {
@@ -522,9 +528,14 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
             }
         }
     }
+    let track_out: Vec<(f64, f64, usize)> = tracked
+        .points
+        .iter()
+        .map(|(p, n)| (p.t_s, p.f_hz, *n))
+        .collect();
     let is_pass_by = tracked.is_pass_by(c) || tracked.sweep.is_some();
     if present.len() < 2 && !is_pass_by {
-        return Ok(empty(match rising(&tracked.points, c) {
+        let why = match rising(&tracked.points, c) {
             Some((from, to, span)) => format!(
                 "not identified: one line with no harmonics, rising from {from:.2} to {to:.2} Hz over {span:.1} s; a pass-by's lines fall (higher approaching than receding): a chirp, not a vehicle"
             ),
@@ -539,20 +550,16 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
                     "not identified: one line at {g_star:.3} Hz with no harmonics and no Doppler shift{heard}: a sine, not a track comb"
                 )
             }
-        }));
+        };
+        return Ok(empty(why, Some(g_star), track_out));
     }
-    let track_out: Vec<(f64, f64, usize)> = tracked
-        .points
-        .iter()
-        .map(|(p, n)| (p.t_s, p.f_hz, *n))
-        .collect();
     let from_pass_by = if is_pass_by {
         match pass_by_estimates(r, &tracked, opts) {
             PassByOutcome::Found(est, pb, cv) => {
                 Some((est, Some(*pb), None, Some(cv), Some(cv.arrival_s(c))))
             }
             PassByOutcome::Unfitted => None,
-            PassByOutcome::Refused(why) => return Ok(empty(why)),
+            PassByOutcome::Refused(why) => return Ok(empty(why, Some(g_star), track_out)),
         }
     } else {
         None
@@ -562,9 +569,13 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
         found
     } else {
         if present.len() < 2 {
-            return Ok(empty(format!(
-                "not identified: one line at {g_star:.3} Hz with no harmonics, its sweep fitted by no pass-by of the axles: a sine, not a track comb"
-            )));
+            return Ok(empty(
+                format!(
+                    "not identified: one line at {g_star:.3} Hz with no harmonics, its sweep fitted by no pass-by of the axles: a sine, not a track comb"
+                ),
+                Some(g_star),
+                track_out,
+            ));
         }
         let est = stationary_track(r, &g_track, &present)?;
         (
@@ -637,6 +648,7 @@ pub fn identify(r: &Record, opts: &Options) -> Result<Identification> {
         track_hz: Some(track_hz),
         harmonics,
         rayleigh_speed_m_s: c,
+        strongest_line_hz: Some(g_star),
         pass_by,
         stationary_note: note,
         class,
@@ -1477,15 +1489,18 @@ fn comb_stage(
     seconds: f64,
     f_lo: f64,
     f_top: f64,
-) -> std::result::Result<Stage, String> {
+) -> std::result::Result<Stage, (String, Option<f64>)> {
     let fs = r.sample_rate_hz;
     let duration = r.samples.len() as f64 / fs;
-    // Step 1: frames of 0.5 s (a quarter of a shorter record), hop 1/4.
+    // Step 1: frames of 0.5 s (a quarter of a shorter record), hop 1/4,
+    // the line searched below f_hi (its approach stays under f_top).
+    let f_hi = f_top / (1.0 + MAX_MACH);
+    let band = format!("{f_lo:.0}-{f_hi:.0} Hz");
     let stage1 = |seconds: f64| {
         let len = ((seconds.min(duration / 4.0)) * fs).round() as usize;
         let fr = spectra::frames(&r.samples, fs, r.start_s, len, (len / 4).max(1), 2);
         let floors: Vec<Vec<f64>> = fr.power.iter().map(|p| spectra::floor(p, 2)).collect();
-        let found = strongest_track(&fr, &floors, f_lo, f_top / (1.0 + MAX_MACH));
+        let found = strongest_track(&fr, &floors, f_lo, f_hi);
         (fr, floors, found)
     };
     let (mut fr, mut floors, mut found) = stage1(seconds);
@@ -1495,14 +1510,20 @@ fn comb_stage(
         (fr, floors, found) = stage1((seconds * (FAST_HZ / g).sqrt()).max(0.1));
     }
     let Some((g_star, track)) = found else {
-        return Err("not identified: no spectral line in the band".into());
+        return Err((
+            format!("not identified: no spectral line in the band {band}"),
+            None,
+        ));
     };
     if track.len() < MIN_TRACK_FRAMES {
-        return Err(format!(
-            "not identified: the strongest line ({g_star:.2} Hz) holds in {} frame{} of {:.2} s, fewer than {MIN_TRACK_FRAMES}",
+        return Err((
+            format!(
+            "not identified: the strongest line of the band {band} ({g_star:.2} Hz) holds in {} frame{} of {:.2} s, fewer than {MIN_TRACK_FRAMES}",
             track.len(),
             if track.len() == 1 { "" } else { "s" },
             fr.len as f64 / fs
+        ),
+            Some(g_star),
         ));
     }
     // Frames of the track, and g(t) there (for the strongest line itself,
@@ -1528,10 +1549,13 @@ fn comb_stage(
     let tol = |f: f64| (2.0 * fr.df).max(0.01 * f);
     let own = strength(&fr, &floors, &loo, tol(g_star));
     if own < DETECT_MIN {
-        return Err(format!(
-            "not identified: the strongest line ({g_star:.2} Hz) does not persist: {:.1} dB over the noise along its track, below {:.1} dB",
+        return Err((
+            format!(
+            "not identified: the strongest line of the band {band} ({g_star:.2} Hz) does not persist: {:.1} dB over the noise along its track, below {:.1} dB",
             10.0 * own.log10(),
             10.0 * DETECT_MIN.log10()
+        ),
+            Some(g_star),
         ));
     }
     // Step 2: the comb hypotheses, against floors of the record's dynamic
@@ -1581,8 +1605,11 @@ fn comb_stage(
         })
         .max_by(|a, b| a.1 .0.total_cmp(&b.1 .0))
     else {
-        return Err(format!(
-            "not identified: the strongest line ({g_star:.2} Hz) is at the edge of the band"
+        return Err((
+            format!(
+                "not identified: the strongest line of the band {band} ({g_star:.2} Hz) is at the edge of the band"
+            ),
+            Some(g_star),
         ));
     };
     // The comb ends at its last present line (a weaker line above is lost

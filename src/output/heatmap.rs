@@ -6,7 +6,7 @@ use plotters::element::BitMapElement;
 use plotters::prelude::*;
 use rayon::prelude::*;
 
-use super::plot::{axis_range, fitted_size, FAMILY};
+use super::plot::{axis_range, draw_subtitle, fitted_size, FAMILY};
 use crate::{Error, Result};
 
 /// A line drawn over the map, with a label at its upper end.
@@ -247,11 +247,7 @@ fn draw(
         (w as i32 / 2, 14),
     )
     .map_err(err)?;
-    let sub = TextStyle::from((FAMILY, fitted_size(root, &map.subtitle, 21, w)).into_font())
-        .pos(centred)
-        .color(&RGBColor(60, 60, 60));
-    root.draw_text(&map.subtitle, &sub, (w as i32 / 2, 54))
-        .map_err(err)?;
+    draw_subtitle(root, &map.subtitle, w).map_err(err)?;
     let (_, body) = root.split_vertically(88);
     let (main, bar) = body.split_horizontally(w - 170);
 

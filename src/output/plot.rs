@@ -328,13 +328,9 @@ fn draw<DB: DrawingBackend>(fig: &Figure, root: &DrawingArea<DB, Shift>) -> Resu
     let centred = Pos::new(HPos::Center, VPos::Top);
     let title_style =
         TextStyle::from((FAMILY, fitted_size(root, &fig.title, 30, w)).into_font()).pos(centred);
-    let sub_style = TextStyle::from((FAMILY, fitted_size(root, &fig.subtitle, 21, w)).into_font())
-        .pos(centred)
-        .color(&RGBColor(60, 60, 60));
     root.draw_text(&fig.title, &title_style, (w as i32 / 2, 14))
         .map_err(plot_err)?;
-    root.draw_text(&fig.subtitle, &sub_style, (w as i32 / 2, 54))
-        .map_err(plot_err)?;
+    draw_subtitle(root, &fig.subtitle, w).map_err(plot_err)?;
     let (_, body) = root.split_vertically(TITLE_BLOCK);
     let n = fig.panels.len().max(1);
     let areas = body.split_evenly((n, 1));
@@ -631,6 +627,48 @@ pub fn fitted_size<DB: DrawingBackend>(
         s -= 1;
     }
     s
+}
+
+/// Draw a figure's subtitle under its title (centred at x = width/2):
+/// one line at 21 px, shrunk to no less than 16 px to fit; a longer one
+/// (an identification's verdict runs to 250 characters) in two lines,
+/// broken at the space that balances them, at the largest size up to 17
+/// px at which both fit (11 px at least). Both fit within the title block.
+pub fn draw_subtitle<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    text: &str,
+    width: u32,
+) -> std::result::Result<(), String> {
+    let room = width as i32 - 32;
+    let fits = |t: &str, s: i32| text_width(root, t, s) <= room;
+    let lines: (i32, Vec<&str>) = match (16..=21).rev().find(|&s| fits(text, s)) {
+        Some(s) => (s, vec![text]),
+        None => {
+            let half = text.len() / 2;
+            let cut = text
+                .match_indices(' ')
+                .map(|(i, _)| i)
+                .min_by_key(|&i| i.abs_diff(half))
+                .unwrap_or(text.len());
+            let (a, b) = text.split_at(cut);
+            let (a, b) = (a.trim_end(), b.trim_start());
+            let s = (11..=17)
+                .rev()
+                .find(|&s| fits(a, s) && fits(b, s))
+                .unwrap_or(11);
+            (s, vec![a, b])
+        }
+    };
+    let (size, rows) = lines;
+    let style = TextStyle::from((FAMILY, size).into_font())
+        .pos(Pos::new(HPos::Center, VPos::Top))
+        .color(&RGBColor(60, 60, 60));
+    let top = if rows.len() == 1 { 54 } else { 50 };
+    for (k, row) in rows.iter().enumerate() {
+        root.draw_text(row, &style, (width as i32 / 2, top + k as i32 * (size + 3)))
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(())
 }
 
 /// Width in pixels of `text` at `size`, from the embedded font's metrics

@@ -223,13 +223,17 @@ fn campaign(name: &str, trials: u64) -> ([usize; 4], usize, usize) {
 /// Pure noise and a sine that is not a track comb: "not identified".
 /// Seeded: 100 records of white noise (20 s at 500 Hz) and 100 sines at
 /// random frequencies 5-200 Hz with noise at 10 dB in-band SNR (band: the
-/// sine's frequency). The issue asks for 99%; all 200 are refused.
+/// sine's frequency). The issue asks for 99%; all 200 are refused. The
+/// refusal names the sine (`strongest_line_hz`, what the PNG marks and
+/// its frequency axis holds) within 1% or half a bin: all 98 in the band
+/// searched (measured 2026-12-24; the other two, above 0.45 fs/1.15, are
+/// refused as "at the edge of the band 2-196 Hz").
 #[test]
 fn noise_and_sines_are_not_identified() {
     let opts = options();
     let fs = 500.0;
     let n = (20.0 * fs) as usize;
-    let refused: Vec<bool> = (0..200u64)
+    let refused: Vec<(bool, bool)> = (0..200u64)
         .into_par_iter()
         .map(|k| {
             let mut rng = ChaCha8Rng::seed_from_u64(1500 + k);
@@ -239,10 +243,12 @@ fn noise_and_sines_are_not_identified() {
                 samples: vec![0.0; n],
                 unit: signal::Unit::VelocityMS,
             };
+            let mut sine = None;
             let level = if k < 100 {
                 1e-12
             } else {
                 let f: f64 = rng.gen_range(5.0..200.0);
+                sine = Some(f);
                 let phase: f64 = rng.gen_range(0.0..std::f64::consts::TAU);
                 for (j, x) in r.samples.iter_mut().enumerate() {
                     *x = 1e-5 * (std::f64::consts::TAU * f * j as f64 / fs + phase).sin();
@@ -252,14 +258,29 @@ fn noise_and_sines_are_not_identified() {
             };
             signal::add_noise(&mut r, level, k).unwrap();
             let id = identify(&r, &opts).unwrap();
-            !id.detected
-                && id.class.identified.is_none()
-                && id.verdict.starts_with("not identified")
+            // In the band searched (its approach under 0.45 fs: f below
+            // 0.45 fs/1.15), named within 1% or half a bin (0.5 Hz: 0.5 s
+            // frames, twice zero-padded).
+            let in_band = sine.filter(|f| *f < 0.45 * fs / 1.15);
+            let named = match (in_band, id.strongest_line_hz) {
+                (Some(f), Some(g)) => (g - f).abs() <= (0.01 * f).max(0.5),
+                (Some(_), None) => false,
+                (None, _) => true,
+            };
+
+            (
+                !id.detected
+                    && id.class.identified.is_none()
+                    && id.verdict.starts_with("not identified"),
+                named,
+            )
         })
         .collect();
-    let count = refused.iter().filter(|x| **x).count();
-    println!("{count} of 200 refused");
+    let count = refused.iter().filter(|x| x.0).count();
+    let named = refused.iter().filter(|x| x.1).count();
+    println!("{count} of 200 refused; {named} of 200 named or not in the band");
     assert!(count >= 198, "{count} of 200 refused");
+    assert!(named >= 199, "{named} of 200 named or not in the band");
 }
 
 /// A stationary record (no Doppler) gives f_tr and says V and a cannot be
