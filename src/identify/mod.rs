@@ -1274,21 +1274,19 @@ fn pass_by_estimates(r: &Record, tracked: &Tracked, opts: &Options) -> PassByOut
     // the campaign: the wheeled vehicles lost V, d and classifications).
     // Step 4f: a wheeled vehicle's bursts, each with its own gains
     // (the tread's pitch, or a pass-by that only step 4c found).
-    let wheeled_raw = (opts.wheeled
-        && (f.curve.speed_m_s / f.curve.f0_hz < classify::TRACKED_PITCH_M
-            || wander_s > 0.0
-            || sweep.is_some()))
-    .then(|| {
-        wheeled::fit(
-            r,
-            &f.curve,
-            f.reduced_chi2,
-            c,
-            opts.site.loss_factor(),
-            &spans(points),
-        )
-    })
-    .flatten();
+    let tread = f.curve.speed_m_s / f.curve.f0_hz < classify::TRACKED_PITCH_M;
+    let wheeled_raw = (opts.wheeled && (tread || wander_s > 0.0 || sweep.is_some()))
+        .then(|| {
+            wheeled::fit(
+                r,
+                &f.curve,
+                tread && f.reduced_chi2 > wheeled::TRACK_MISFIT,
+                c,
+                opts.site.loss_factor(),
+                &spans(points),
+            )
+        })
+        .flatten();
     // The signal's share left unexplained where the bands' noise is
     // known (the share of all the energy otherwise: at low SNR the noise
     // alone is most of it).

@@ -98,17 +98,21 @@ pub const V_LOW: f64 = 1.5;
 pub const LADDER_RATIO: f64 = 1.06;
 
 /// The ladder's offsets at each rung's V, as multiples of the offset that
-/// the track's slope f₀V²/(c_R d) gives, when the track's fit is poor
-/// (reduced χ² over [`TRACK_MISFIT`]): a close, slow pass whose axles'
-/// long, overlapping bursts bias the track's slope (the truck at 3.1 m/s,
-/// 11.7 m, campaign trial 68: χ²_ν 51, its slope's d 35% high at the true
-/// V) is off the valley. Otherwise the valley alone (the first).
+/// the track's slope f₀V²/(c_R d) gives, when a tyre tread's track fit is
+/// poor (reduced χ² over [`TRACK_MISFIT`], the caller's test): a close,
+/// slow pass whose axles' long, overlapping bursts bias the track's slope
+/// (the truck at 3.1 m/s, 11.7 m, campaign trial 68: χ²_ν 51, its slope's
+/// d 35% high at the true V) is off the valley. Otherwise the valley alone
+/// (the first).
 pub const OFF_VALLEY: [f64; 3] = [1.0, 0.7, 1.0 / 0.7];
 
-/// The track fit's reduced χ² above which its slope is not trusted
-/// ([`OFF_VALLEY`]): 17 of the truck's 100 campaign tracks and 8 of the
-/// Fuchs's (close or slow passes, high SNR, the axles' interference the
-/// misfit).
+/// The track fit's reduced χ² above which a tyre tread's slope is not
+/// trusted ([`OFF_VALLEY`]): 17 of the truck's 100 campaign tracks and 8
+/// of the Fuchs's (close or slow passes, high SNR, the axles'
+/// interference the misfit). Not for a track's pitch, where step 4f is
+/// the fallback of 4e: on the heavy tracked vehicle's slow far passes
+/// (χ²_ν 24) the ladder off the valley found a spurious fast pass-by
+/// (trial 84: V +664%, kept over 4e's +0.2%).
 pub const TRACK_MISFIT: f64 = 10.0;
 
 /// Rungs refined to convergence: the best, each more than
@@ -658,12 +662,13 @@ fn debug() -> bool {
 }
 
 /// The fit from `start` (the track's curve: its f₀ and slope are used, its
-/// V and d only as the valley's direction; `track_chi2` its fit's reduced
-/// χ², [`TRACK_MISFIT`]). None when no band is kept or no covariance.
+/// V and d only as the valley's direction; with `off_valley`, its slope is
+/// not trusted: [`OFF_VALLEY`]). None when no band is kept or no
+/// covariance.
 pub fn fit(
     r: &Record,
     start: &Curve,
-    track_chi2: f64,
+    off_valley: bool,
     c: f64,
     gamma: f64,
     spans: &[(usize, f64, f64)],
@@ -699,7 +704,7 @@ pub fn fit(
     let slope = start.f0_hz * start.speed_m_s.powi(2) / (c * start.offset_m);
     let arrival = start.arrival_s(c);
     let n_all: usize = bands.iter().map(|b| b.hi - b.lo).sum();
-    let offsets = if track_chi2 > TRACK_MISFIT {
+    let offsets = if off_valley {
         &OFF_VALLEY[..]
     } else {
         &OFF_VALLEY[..1]
@@ -1081,7 +1086,7 @@ mod tests {
         };
         let a = truth.arrival_s(c);
         let spans = [(1, a - 1.5, a + 2.0)];
-        let q = fit(&r, &start, 1.0, c, gamma, &spans).expect("a fit");
+        let q = fit(&r, &start, false, c, gamma, &spans).expect("a fit");
         let rel = |a: f64, b: f64| (a / b - 1.0).abs();
         assert_eq!(q.delays_s.len(), 3, "{q:?}");
         for (d, t) in q.delays_s.iter().zip(delays) {
@@ -1127,7 +1132,7 @@ mod tests {
                 r.samples
                     .iter_mut()
                     .for_each(|x| *x += noise.sample(&mut rng));
-                fit(&r, &truth, 1.0, c, gamma, &spans).expect("a fit")
+                fit(&r, &truth, false, c, gamma, &spans).expect("a fit")
             })
             .collect();
         let ratio = |k: usize| {

@@ -724,6 +724,30 @@ fn slow_close_truck_pass_off_its_tracks_valley() {
     assert_eq!(axles.positions_m.len(), 3, "{:?}", axles.positions_m);
 }
 
+/// The ladder off the valley is for a tyre tread only: the heavy tracked
+/// vehicle's slow far pass of campaign trial 84 (2.02 m/s at 27.2 m, its
+/// track's χ²_ν 24), where step 4f is step 4e's fallback, went with it to
+/// a spurious fast pass-by (V +664%, d −82%) that was kept over 4e's
+/// (measured 2026-12-24). Asserted: V within the 2%, d within
+/// 10%.
+#[test]
+fn slow_far_tracked_pass_keeps_its_layout_fit() {
+    let t = campaign_trial("heavy_tracked.toml", 84);
+    let id = identify(&t.record, &options()).unwrap();
+    let p = id.pass_by.as_ref().expect("a pass-by");
+    let rel = |a: f64, b: f64| (a / b - 1.0).abs();
+    assert!(
+        rel(p.speed_m_s.value, t.speed) <= SPEED_TOL,
+        "V {:?}",
+        p.speed_m_s
+    );
+    assert!(
+        rel(p.offset_m.value, t.offset) <= OFFSET_TOL,
+        "d {:?}",
+        p.offset_m
+    );
+}
+
 /// `seisig signal` with `signal` (writing `s.csv`) then `seisig identify
 /// s.csv --json s.json` in `dir`: the summary and the JSON.
 fn signal_and_identify(dir: &std::path::Path, signal: &[&str]) -> (String, serde_json::Value) {
