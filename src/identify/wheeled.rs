@@ -1052,6 +1052,24 @@ mod tests {
         }
     }
 
+    /// The truck-like case of the closed form below: c_R, γ, the curve,
+    /// the three axles' delays (0, 3.3 and 4.75 m at 9 m/s) and each
+    /// axle's own amplitude and phase.
+    fn truck_like() -> (f64, f64, Curve, [f64; 3], [Complex64; 3]) {
+        let truth = Curve {
+            tau0_s: 60.0 / 9.0,
+            f0_hz: 200.0,
+            speed_m_s: 9.0,
+            offset_m: 12.0,
+        };
+        let gains = [
+            Complex64::new(1.0, 0.0),
+            Complex64::from_polar(0.6, 2.0),
+            Complex64::from_polar(0.8, -1.0),
+        ];
+        (137.0, 0.05, truth, [0.0, 3.3 / 9.0, 4.75 / 9.0], gains)
+    }
+
     /// Closed form: a truck-like record of the model itself (three axles
     /// 0, 3.3 and 4.75 m behind the first at 9 m/s, 12 m off, a 200 Hz
     /// tread line, each axle's burst with its own amplitude and phase,
@@ -1063,20 +1081,7 @@ mod tests {
     /// extraction's leakage).
     #[test]
     fn three_bursts_with_their_own_gains_closed_form() {
-        let c = 137.0;
-        let gamma = 0.05;
-        let truth = Curve {
-            tau0_s: 60.0 / 9.0,
-            f0_hz: 200.0,
-            speed_m_s: 9.0,
-            offset_m: 12.0,
-        };
-        let delays = [0.0, 3.3 / 9.0, 4.75 / 9.0];
-        let gains = [
-            Complex64::new(1.0, 0.0),
-            Complex64::from_polar(0.6, 2.0),
-            Complex64::from_polar(0.8, -1.0),
-        ];
+        let (c, gamma, truth, delays, gains) = truck_like();
         let r = bursts(&truth, c, gamma, &delays, &gains);
         let k = 1.35;
         let start = Curve {
@@ -1106,19 +1111,7 @@ mod tests {
     fn reported_sigma_is_the_spread_over_noise_seeds() {
         use rand::SeedableRng;
         use rand_distr::{Distribution, Normal};
-        let (c, gamma) = (137.0, 0.05);
-        let truth = Curve {
-            tau0_s: 60.0 / 9.0,
-            f0_hz: 200.0,
-            speed_m_s: 9.0,
-            offset_m: 12.0,
-        };
-        let delays = [0.0, 3.3 / 9.0, 4.75 / 9.0];
-        let gains = [
-            Complex64::new(1.0, 0.0),
-            Complex64::from_polar(0.6, 2.0),
-            Complex64::from_polar(0.8, -1.0),
-        ];
+        let (c, gamma, truth, delays, gains) = truck_like();
         let clean = bursts(&truth, c, gamma, &delays, &gains);
         let rms = clean.mean_square().sqrt();
         let a = truth.arrival_s(c);

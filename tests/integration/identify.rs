@@ -706,20 +706,7 @@ fn truck_far_pass_is_found_from_its_sweep() {
 /// three axles.
 #[test]
 fn slow_close_truck_pass_off_its_tracks_valley() {
-    let t = campaign_trial("truck6x6.toml", 68);
-    let id = identify(&t.record, &options()).unwrap();
-    let p = id.pass_by.as_ref().expect("a pass-by");
-    let rel = |a: f64, b: f64| (a / b - 1.0).abs();
-    assert!(
-        rel(p.speed_m_s.value, t.speed) <= SPEED_TOL,
-        "V {:?}",
-        p.speed_m_s
-    );
-    assert!(
-        rel(p.offset_m.value, t.offset) <= OFFSET_TOL,
-        "d {:?}",
-        p.offset_m
-    );
+    let p = campaign_pass_within_bars("truck6x6.toml", 68);
     let axles = p.axles.as_ref().expect("the fit's axles");
     assert_eq!(axles.positions_m.len(), 3, "{:?}", axles.positions_m);
 }
@@ -732,9 +719,15 @@ fn slow_close_truck_pass_off_its_tracks_valley() {
 /// 10%.
 #[test]
 fn slow_far_tracked_pass_keeps_its_layout_fit() {
-    let t = campaign_trial("heavy_tracked.toml", 84);
+    campaign_pass_within_bars("heavy_tracked.toml", 84);
+}
+
+/// Campaign trial `k` of `name` identified: its pass-by, asserted to have
+/// V within the 2% and d within 10%.
+fn campaign_pass_within_bars(name: &str, k: u64) -> seisig::identify::PassByEstimate {
+    let t = campaign_trial(name, k);
     let id = identify(&t.record, &options()).unwrap();
-    let p = id.pass_by.as_ref().expect("a pass-by");
+    let p = id.pass_by.expect("a pass-by");
     let rel = |a: f64, b: f64| (a / b - 1.0).abs();
     assert!(
         rel(p.speed_m_s.value, t.speed) <= SPEED_TOL,
@@ -746,6 +739,7 @@ fn slow_far_tracked_pass_keeps_its_layout_fit() {
         "d {:?}",
         p.offset_m
     );
+    p
 }
 
 /// `seisig signal` with `signal` (writing `s.csv`) then `seisig identify
