@@ -1438,6 +1438,20 @@ impl Search<'_> {
     }
 }
 
+/// Each harmonic's tracked span widened by [`WINDOW_EXTENSION`] times its
+/// length on either side, at most [`WINDOW_EXTENSION_MAX_S`], within the
+/// record (step 4e's windows, and step 4f's final descent).
+pub fn widened(r: &Record, spans: &[(usize, f64, f64)]) -> Vec<(usize, f64, f64)> {
+    let end = r.start_s + r.samples.len() as f64 / r.sample_rate_hz;
+    spans
+        .iter()
+        .map(|&(m, lo, hi)| {
+            let w = (WINDOW_EXTENSION * (hi - lo)).min(WINDOW_EXTENSION_MAX_S);
+            (m, (lo - w).max(r.start_s), (hi + w).min(end))
+        })
+        .collect()
+}
+
 /// The layout fit from each of `starts` (the bands taken about the first),
 /// the one of least BIC. None when no band is kept or no covariance.
 pub fn fit(
@@ -1448,15 +1462,7 @@ pub fn fit(
     spans: &[(usize, f64, f64)],
 ) -> Option<LayoutFit> {
     let first = starts.first()?;
-    let end = r.start_s + r.samples.len() as f64 / r.sample_rate_hz;
-    let spans: Vec<(usize, f64, f64)> = spans
-        .iter()
-        .map(|&(m, lo, hi)| {
-            let w = (WINDOW_EXTENSION * (hi - lo)).min(WINDOW_EXTENSION_MAX_S);
-            (m, (lo - w).max(r.start_s), (hi + w).min(end))
-        })
-        .collect();
-    let bands = basebands(r, first, c, &spans);
+    let bands = basebands(r, first, c, &widened(r, spans));
     if bands.is_empty() {
         return None;
     }

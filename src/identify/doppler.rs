@@ -347,6 +347,7 @@ pub(super) trait GaussNewton {
 
 /// One evaluation of a record-level fit with any number of parameters
 /// (steps 4e and 4f): S, Re JᴴJ, Re Jᴴr and the samples used.
+#[derive(Clone)]
 pub(super) struct Eval {
     pub(super) residual: f64,
     pub(super) normal: Vec<Vec<f64>>,

@@ -1280,7 +1280,10 @@ fn pass_by_estimates(r: &Record, tracked: &Tracked, opts: &Options) -> PassByOut
             wheeled::fit(
                 r,
                 &f.curve,
-                tread && f.reduced_chi2 > wheeled::TRACK_MISFIT,
+                wheeled::Reach {
+                    off_valley: tread && f.reduced_chi2 > wheeled::TRACK_MISFIT,
+                    widened: tread,
+                },
                 c,
                 opts.site.loss_factor(),
                 &spans(points),

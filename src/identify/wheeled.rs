@@ -59,10 +59,21 @@
 //! is laid again from each converged minimum's delays and arrival (the
 //! relay), then from the best one (at most [`RELAYS`] times, while the
 //! least BIC falls); then each axle is dropped in turn while the BIC falls (the
-//! greedy N is fixed through the descents). The σ are the least-squares
-//! estimator's covariance, each band's noise from its residual and its
-//! samples' correlation (`coherent::covariance_sigma`, as [`super::axlefit`]'s),
-//! widened by the other converged minima ([`mixture_sigma`]).
+//! greedy N is fixed through the descents). The search is on the tracked
+//! spans; the minimum it finds is then descended once more ([`FINAL_STEPS`]
+//! at most) on step 4e's widened windows (`axlefit::widened`), whose
+//! samples beside the track, below its threshold, still hold the bursts'
+//! tails. Measured (100 campaign trials, V within 2%): truck 87 → 89, its
+//! fast far passes (trial 0, 14.3 m/s at 29.9 m: V −2.71% → −0.61%),
+//! Fuchs 87 → 87. The whole search on the widened windows gave the truck
+//! 92 but refused three close Fuchs passes: their noise-only samples hid
+//! the true basin from the ladder (trial 53: minima at V 10-16 m/s
+//! against the true 7.9). The σ are the least-squares estimator's
+//! covariance on the widened windows, each band's noise from its residual
+//! and its samples' correlation (`coherent::covariance_sigma`, as
+//! [`super::axlefit`]'s), widened by the other converged minima
+//! ([`mixture_sigma`], the weights from every minimum's BIC on the tracked
+//! spans). The share left unexplained is taken on the tracked spans.
 
 use std::f64::consts::TAU;
 
@@ -126,9 +137,11 @@ pub const DISTINCT_V: f64 = 0.1;
 /// and arrival, until its best minimum no longer changes.
 pub const RELAYS: usize = 3;
 
-/// Levenberg-Marquardt steps on each rung, and in the final refinement.
+/// Levenberg-Marquardt steps on each rung.
 const RUNG_STEPS: usize = 6;
-const FINAL_STEPS: usize = 40;
+/// Levenberg-Marquardt steps of the final refinements and of the descent
+/// on the widened windows.
+pub const FINAL_STEPS: usize = 40;
 
 /// The fit takes every STRIDE-th baseband sample (oversampled
 /// [`OVERSAMPLE`] times: every second still holds the band).
@@ -661,14 +674,29 @@ fn debug() -> bool {
     std::env::var("WHEELED_DEBUG").is_ok()
 }
 
+/// How far step 4f's search reaches beyond the track (the caller's
+/// policy: both for a tyre tread only).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Reach {
+    /// The track's slope is not trusted: each rung also off the valley
+    /// ([`OFF_VALLEY`]).
+    pub off_valley: bool,
+    /// The search's minimum descended once more on the widened windows
+    /// (`axlefit::widened`). Not for a track's pitch, where step 4f is
+    /// only 4e's fallback and its bursts a poor model of a track's road
+    /// wheels: on the Leopard (100 campaign trials) it took V within 2%
+    /// 75 → 74 and the classifications 99 → 97 (trial 7, 13.9 m/s at
+    /// 18.2 m: V −0.44% → −22%).
+    pub widened: bool,
+}
+
 /// The fit from `start` (the track's curve: its f₀ and slope are used, its
-/// V and d only as the valley's direction; with `off_valley`, its slope is
-/// not trusted: [`OFF_VALLEY`]). None when no band is kept or no
-/// covariance.
+/// V and d only as the valley's direction), as far as `reach`. None when
+/// no band is kept or no covariance.
 pub fn fit(
     r: &Record,
     start: &Curve,
-    off_valley: bool,
+    reach: Reach,
     c: f64,
     gamma: f64,
     spans: &[(usize, f64, f64)],
@@ -704,7 +732,7 @@ pub fn fit(
     let slope = start.f0_hz * start.speed_m_s.powi(2) / (c * start.offset_m);
     let arrival = start.arrival_s(c);
     let n_all: usize = bands.iter().map(|b| b.hi - b.lo).sum();
-    let offsets = if off_valley {
+    let offsets = if reach.off_valley {
         &OFF_VALLEY[..]
     } else {
         &OFF_VALLEY[..1]
@@ -871,19 +899,54 @@ pub fn fit(
         }
         p = next;
     }
-    let (p, last) = minima.iter().find(|m| m.0 == p)?;
-    let nm = |p: &[f64], e: &Eval| -> Option<([f64; 4], [f64; 4], f64)> {
-        let mut theta = [p[0], p[1], p[2], p[3]];
-        // τ₀ of the front axle, as reported.
-        theta[0] += p[4..].iter().fold(0.0f64, |m, x| m.min(*x));
-        let sigma = covariance_sigma(&bands, e, STRIDE, p.len() - 3, |b| {
-            evaluate(b, p, c, gamma, STRIDE)
-        })?;
-        Some((theta, sigma, bic_of(p, e)))
+    let (found, at_found) = minima.iter().find(|m| m.0 == p)?;
+    // The final descent on the widened windows (step 4e's,
+    // `axlefit::widened`): the search, on the tracked spans, has placed
+    // the bursts; the samples beside them, whose frames were below the
+    // track's threshold, then sharpen V and d. (The search itself on the
+    // widened windows loses close passes: their noise-only samples hide
+    // the true basin from the ladder: Fuchs campaign trial 53.)
+    let wide_bands = if reach.widened {
+        basebands(r, &wide, c, &super::axlefit::widened(r, spans))
+    } else {
+        Vec::new()
     };
-    let own = nm(p, last)?;
-    let others: Vec<_> = minima.iter().filter_map(|m| nm(&m.0, &m.1)).collect();
+    let same = reach.widened
+        && wide_bands.len() == nb
+        && wide_bands
+            .iter()
+            .zip(&bands)
+            .all(|(w, b)| w.order == b.order);
+    let (p, last, fitted) = if same {
+        let (q, e) = descend_equilibrated(found.clone(), c, FINAL_STEPS, |q| {
+            evaluate(&wide_bands, q, c, gamma, STRIDE)
+        });
+        (q, e, &wide_bands[..])
+    } else {
+        (found.clone(), (*at_found).clone(), &bands[..])
+    };
+    let nm =
+        |p: &[f64], e: &Eval, bands: &[Baseband], b: f64| -> Option<([f64; 4], [f64; 4], f64)> {
+            let mut theta = [p[0], p[1], p[2], p[3]];
+            // τ₀ of the front axle, as reported.
+            theta[0] += p[4..].iter().fold(0.0f64, |m, x| m.min(*x));
+            let sigma = covariance_sigma(bands, e, STRIDE, p.len() - 3, |b| {
+                evaluate(b, p, c, gamma, STRIDE)
+            })?;
+            Some((theta, sigma, b))
+        };
+    // The reported minimum's σ from the widened windows; the weights of
+    // the mixture from the BICs on the tracked spans, where every minimum
+    // was found (its own the one it was descended from).
+    let own = nm(&p, &last, fitted, bic_of(found, at_found))?;
+    let others: Vec<_> = minima
+        .iter()
+        .filter_map(|m| nm(&m.0, &m.1, &bands, bic_of(&m.0, &m.1)))
+        .collect();
     let sigma = mixture_sigma(&own, &others);
+    // The share left unexplained on the tracked spans (where the noise
+    // estimate's samples are outside), of the reported minimum.
+    let residual = residual_only(&bands, &p, c, gamma);
     if debug() {
         eprintln!(
             "final: V {:.4} d {:.3} f0 {:.4} tau0 {:.4} delays {:?} S {:.5} BIC {:.1} sigma {:?} (its own minimum's {:?})",
@@ -892,7 +955,7 @@ pub fn fit(
             p[1],
             p[0],
             &p[4..],
-            last.residual / total,
+            residual / total,
             own.2,
             sigma,
             own.1
@@ -909,16 +972,16 @@ pub fn fit(
     let mut d: Vec<f64> = std::iter::once(0.0).chain(p[4..].iter().copied()).collect();
     d.sort_by(f64::total_cmp);
     let front = d[0];
-    let mut curve = to_curve(p);
+    let mut curve = to_curve(&p);
     curve.tau0_s += front;
     Some(WheeledFit {
         curve,
         sigma,
         delays_s: d.iter().map(|x| x - front).collect(),
-        residual: last.residual / total,
+        residual: residual / total,
         unexplained: noise
             .filter(|n| *n < total)
-            .map(|n| ((last.residual - n) / (total - n)).max(0.0)),
+            .map(|n| ((residual - n) / (total - n)).max(0.0)),
         orders: bands.iter().map(|b| b.order).collect(),
     })
 }
@@ -1052,6 +1115,12 @@ mod tests {
         }
     }
 
+    /// A tyre tread's reach whose track fits well (the caller's policy).
+    const TREAD: Reach = Reach {
+        off_valley: false,
+        widened: true,
+    };
+
     /// The truck-like case of the closed form below: c_R, γ, the curve,
     /// the three axles' delays (0, 3.3 and 4.75 m at 9 m/s) and each
     /// axle's own amplitude and phase.
@@ -1091,7 +1160,7 @@ mod tests {
         };
         let a = truth.arrival_s(c);
         let spans = [(1, a - 1.5, a + 2.0)];
-        let q = fit(&r, &start, false, c, gamma, &spans).expect("a fit");
+        let q = fit(&r, &start, TREAD, c, gamma, &spans).expect("a fit");
         let rel = |a: f64, b: f64| (a / b - 1.0).abs();
         assert_eq!(q.delays_s.len(), 3, "{q:?}");
         for (d, t) in q.delays_s.iter().zip(delays) {
@@ -1125,7 +1194,7 @@ mod tests {
                 r.samples
                     .iter_mut()
                     .for_each(|x| *x += noise.sample(&mut rng));
-                fit(&r, &truth, false, c, gamma, &spans).expect("a fit")
+                fit(&r, &truth, TREAD, c, gamma, &spans).expect("a fit")
             })
             .collect();
         let ratio = |k: usize| {

@@ -711,6 +711,19 @@ fn slow_close_truck_pass_off_its_tracks_valley() {
     assert_eq!(axles.positions_m.len(), 3, "{:?}", axles.positions_m);
 }
 
+/// Fast, far truck passes whose bursts reach beyond their tracked spans:
+/// campaign trials 0 (14.3 m/s at 29.9 m) and 20 (14.7 m/s at 32.7 m).
+/// Fitted on the tracked spans alone, step 4f gave V −2.71% and −2.23%
+/// (d −5.4%, −4.4%); with its final descent on the widened windows
+/// (`axlefit::widened`), −0.61% and −0.43% (measured 2026-12-24).
+/// Asserted: V within the 2%, d within 10%.
+#[test]
+fn fast_far_truck_passes_from_the_samples_beside_their_tracks() {
+    for k in [0, 20] {
+        campaign_pass_within_bars("truck6x6.toml", k);
+    }
+}
+
 /// The ladder off the valley is for a tyre tread only: the heavy tracked
 /// vehicle's slow far pass of campaign trial 84 (2.02 m/s at 27.2 m, its
 /// track's χ²_ν 24), where step 4f is step 4e's fallback, went with it to
