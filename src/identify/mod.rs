@@ -1275,27 +1275,42 @@ fn pass_by_estimates(r: &Record, tracked: &Tracked, opts: &Options) -> PassByOut
     // Step 4f: a wheeled vehicle's bursts, each with its own gains
     // (the tread's pitch, or a pass-by that only step 4c found).
     let tread = f.curve.speed_m_s / f.curve.f0_hz < classify::TRACKED_PITCH_M;
-    let wheeled_raw = (opts.wheeled && (tread || wander_s > 0.0 || sweep.is_some()))
-        .then(|| {
-            wheeled::fit(
-                r,
-                &f.curve,
-                wheeled::Reach {
-                    off_valley: tread && f.reduced_chi2 > wheeled::TRACK_MISFIT,
-                    widened: tread,
-                },
-                c,
-                opts.site.loss_factor(),
-                &spans(points),
-            )
-        })
-        .flatten();
+    let off_valley = tread && f.reduced_chi2 > wheeled::TRACK_MISFIT;
+    let wheeled_at = |off_valley: bool| {
+        wheeled::fit(
+            r,
+            &f.curve,
+            wheeled::Reach {
+                off_valley,
+                widened: tread,
+            },
+            c,
+            opts.site.loss_factor(),
+            &spans(points),
+        )
+    };
     // The signal's share left unexplained where the bands' noise is
     // known (the share of all the energy otherwise: at low SNR the noise
     // alone is most of it).
+    let unexplained = |q: &wheeled::WheeledFit| q.unexplained.unwrap_or(q.residual);
+    let wheeled_raw = (opts.wheeled && (tread || wander_s > 0.0 || sweep.is_some()))
+        .then(|| wheeled_at(off_valley))
+        .flatten()
+        .map(|q| {
+            // A tyre tread's fit that would be refused is tried again off
+            // the valley (`wheeled::OFF_VALLEY`: the track's slope not
+            // trusted), the retry kept when it explains more.
+            if !tread || off_valley || unexplained(&q) <= MAX_BURST_RESIDUAL {
+                return q;
+            }
+            match wheeled_at(true) {
+                Some(p) if unexplained(&p) < unexplained(&q) => p,
+                _ => q,
+            }
+        });
     let misfit = wheeled_raw
         .as_ref()
-        .map(|q| q.unexplained.unwrap_or(q.residual))
+        .map(unexplained)
         .filter(|s| *s > MAX_BURST_RESIDUAL);
     let wheeled_fit = wheeled_raw.filter(|q| credible(&q.curve, &q.sigma, c));
     if let Some(q) = &wheeled_fit {

@@ -724,6 +724,21 @@ fn fast_far_truck_passes_from_the_samples_beside_their_tracks() {
     }
 }
 
+/// A fast, close truck pass that the ladder along its track's valley
+/// could not explain: campaign trial 98 (12.9 m/s at 9.1 m, the tread
+/// line at 286 Hz, tracked for 2 s; the track's χ²_ν under
+/// `wheeled::TRACK_MISFIT`). The ladder's rung at the true V descended
+/// to d 12.7 m (39% high), every minimum along the valley left 45% of
+/// the band's signal
+/// unexplained, and the record was refused as "a chirp, or a pass-by that
+/// fit could not follow" (2026-12-24). A refused fit is now tried again
+/// off the valley: V +0.58%, d +1.4%. Asserted: V within the issue's 2%,
+/// d within 10%.
+#[test]
+fn fast_close_truck_pass_refused_on_its_tracks_valley() {
+    campaign_pass_within_bars("truck6x6.toml", 98);
+}
+
 /// The ladder off the valley is for a tyre tread only: the heavy tracked
 /// vehicle's slow far pass of campaign trial 84 (2.02 m/s at 27.2 m, its
 /// track's χ²_ν 24), where step 4f is step 4e's fallback, went with it to
