@@ -62,6 +62,41 @@ impl PassBy {
 /// line at 30 m on sand is then interpolated within 0.05 dB (0.48 dB
 /// linearly; 1.35 dB linearly at the former 5%).
 const RANGE_RATIO: f64 = 1.03;
+
+/// The cubic's relative error allowed at the closest approach, where the
+/// signal is strongest (`range_ratio`).
+const LADDER_ERROR: f64 = 1e-3;
+
+/// The ladder's ratio for a pass-by: [`RANGE_RATIO`], or finer where the
+/// loss changes faster from one distance to the next than it allows. The
+/// cubic's error in a step is below 0.0234 x⁴ of the value, x = κρ ln r,
+/// κ = γω/c_R (`ladder_weights`), and relative to the closest approach's
+/// signal (at ρ = d, an amplitude ∝ e^{−κd}) the largest of
+/// 0.0234 (κρ ln r)⁴ e^{−κ(ρ−d)} over ρ ≥ d is at ρ = max(d, 4/κ). So
+/// ln r = (ε/0.0234)^{1/4}/max(κd, 4), ε = [`LADDER_ERROR`], at the
+/// highest frequency whose received amplitude at d, |F(ω)| ω^{3/2}
+/// e^{−κd}, is at least ε of the strongest bin's. Measured (2026-12-24):
+/// the Fuchs's far fast passes (campaign trials 19 and 38, a 419-472 Hz
+/// tread line at 40-43 m on sand, κd ≈ 40) were synthesised with a
+/// ripple of the envelope that no pass-by explains (x ≈ 1.2 at 1.03: the
+/// error bound 5%; the envelope measured 0.936-0.994 of the rule's at
+/// 11.8 m/s, 40 m, 0.998-1.0004 with this ratio, 1.011: integration test
+/// `far_fast_tread_pass_by_envelope_follows_the_loss`); the identifier
+/// fitted them noise-free 1.7% and 1.2% slow, 0.01% with it.
+fn range_ratio(force: &[Complex64], df: f64, loss: f64, c_r: f64, offset: f64) -> f64 {
+    let received = |k: usize| {
+        let w = TAU * k as f64 * df;
+        force[k].norm() * w * w.sqrt() * (-loss * w * offset / c_r).exp()
+    };
+    let peak = (0..force.len()).map(received).fold(0.0f64, f64::max);
+    let top = (0..force.len())
+        .rev()
+        .find(|&k| received(k) >= LADDER_ERROR * peak)
+        .unwrap_or(0);
+    let kd = loss * TAU * top as f64 * df * offset / c_r;
+    let ln_r = (LADDER_ERROR / 0.0234).powf(0.25) / kd.max(4.0);
+    ln_r.min(RANGE_RATIO.ln()).exp()
+}
 /// Time padded on both sides of the drive for the filters' tails, s.
 const PAD_S: f64 = 1.0;
 
@@ -196,7 +231,7 @@ impl Arrivals {
                  to the farthest point x {} samples at {OVERSAMPLE} x sample_rate_hz), more than {MAX_PASS_BY_VALUES:.0e}: \
                  shorten the drive, raise offset_m or lower sample_rate_hz",
                 ladder.len(),
-                100.0 * (RANGE_RATIO - 1.0),
+                100.0 * (ladder[1] / ladder[0] - 1.0),
                 2 * n_bins
             )));
         }
@@ -705,16 +740,17 @@ fn received(
     // One distance more on either side than the span needs: the
     // four-point interpolation between them (`ladder_weights`) takes
     // the neighbours of the interval too.
-    let rho_min = pass.offset_m / (1.0 + mach) / RANGE_RATIO;
+    let ratio = range_ratio(&force, df, sc.ground().loss_factor(), c_r, pass.offset_m);
+    let rho_min = pass.offset_m / (1.0 + mach) / ratio;
     let rho_max = rho_max / (1.0 - mach);
-    let steps = ((rho_max / rho_min).ln() / RANGE_RATIO.ln()).ceil() as usize + 2;
+    let steps = ((rho_max / rho_min).ln() / ratio.ln()).ceil() as usize + 2;
     let ladder: Vec<f64> = (0..=steps)
-        .map(|m| rho_min * RANGE_RATIO.powi(m as i32))
+        .map(|m| rho_min * ratio.powi(m as i32))
         .collect();
     let n_out = (out_s * fs_out).ceil() as usize + 1;
     let n_int = (n_out - 1) * OVERSAMPLE + 1 + 2 * margin;
     let mut samples = vec![0.0; n_int];
-    let ln_ratio = RANGE_RATIO.ln();
+    let ln_ratio = ratio.ln();
     let arrivals = Arrivals::new(sc, ladder.clone(), force.len(), df)?;
     for (g, &s) in arrivals.slowness.iter().enumerate().take(arrivals_kept) {
         let filtered: Vec<Vec<f64>> = (0..ladder.len())

@@ -355,6 +355,83 @@ fn pass_by_moving_source_matches_the_retarded_time_superposition() {
     }
 }
 
+/// A far, fast pass of a fine tyre tread on the paper's sand, where the
+/// loss changes fastest with distance: the Fuchs with one axle at 11.8
+/// m/s, 40 m from the path. Its 472 Hz tread line loses γωρ/c_R ≈ 43
+/// nepers at the closest approach, 1.3 over each 3% of distance, where
+/// the superposition above (its window's edges leak the unattenuated low
+/// frequencies) cannot be the oracle. The oracle is the moving-source rule
+/// itself evaluated at every sample, without the record's ladder of
+/// distances: the line's amplitude 2|F₁| |K| ω^{3/2} ρ^{−1/2} β^{−5/2}
+/// e^{−γωρ/(βc_R)} (PHYSICS.md's moving source, checked against the
+/// superposition above at low loss), ρ and β = 1 + V x/(ρ c_R) at the
+/// emission time of each sample, its rms A/√2 over bursts of 0.1 s
+/// (47 periods) about x = −10 … 8 m (the second harmonic is e^{−43}
+/// weaker). With the distances 3% apart, as before 2026-12-24, the
+/// interpolated loss rippled the envelope (measured: 0.936-0.994 of the
+/// rule's; 0.9982-1.0004 now) and the identifier fitted the campaign's noise-free
+/// Fuchs trials 19 and 38 1.7% and 1.2% slow (0.01% now); the ladder's
+/// ratio now follows the loss (`range_ratio`, src/signal/pass_by.rs).
+/// Bar: 0.5%.
+#[test]
+fn far_fast_tread_pass_by_envelope_follows_the_loss() {
+    use crate::exact::{axle_force_per_input, green};
+    use seisig::model::Axles;
+    use seisig::signal::PassBy;
+    let (offset, from, to, fs) = (40.0, -60.0, 60.0, 4000.0);
+    let mut sc = paper_exact("fuchs");
+    sc.vehicle = sc
+        .vehicle
+        .with_speed(11.8)
+        .unwrap()
+        .with_axles(Axles::from_spacings(&[]).unwrap());
+    let v = sc.vehicle.speed_m_s();
+    let record = signal::pass_by(&sc, &PassBy::new(offset, from, to).unwrap(), fs).unwrap();
+    let mut lossless = sc.clone();
+    lossless.site = lossless.site.with_loss_factor(0.0).unwrap();
+    let c_r = crate::exact::speeds(&sc).2;
+    let gamma = sc.ground().loss_factor();
+    let w = TAU * sc.vehicle.track_hz();
+    let k = green(&lossless, 1.0, 1.0).norm();
+    let f1 = (sc.vehicle.profile().height_m() * 0.25 * axle_force_per_input(&sc, w)).norm();
+    let amplitude = |t: f64| {
+        // Emission time: t = τ + ρ(τ)/c_R, the axle at x = from + V τ.
+        let mut tau = t - offset / c_r;
+        for _ in 0..60 {
+            tau = t - (from + v * tau).hypot(offset) / c_r;
+        }
+        let x = from + v * tau;
+        let rho = x.hypot(offset);
+        let beta = 1.0 + v * x / (rho * c_r);
+        2.0 * f1 * k * w * w.sqrt() * (-gamma * w * rho / (beta * c_r)).exp()
+            / (rho.sqrt() * beta * beta * beta.sqrt())
+    };
+    let mut worst: f64 = 0.0;
+    for x in [-10.0, -6.0, -3.0, -1.0, 0.0, 2.0, 5.0, 8.0] {
+        let t_c = (x - from) / v + f64::hypot(x, offset) / c_r;
+        let j0 = (t_c * fs) as usize;
+        let n = (0.1 * fs) as usize;
+        let got = (record.samples[j0..j0 + n]
+            .iter()
+            .map(|a| a * a)
+            .sum::<f64>()
+            / n as f64)
+            .sqrt();
+        let want = ((j0..j0 + n)
+            .map(|j| amplitude(j as f64 / fs).powi(2) / 2.0)
+            .sum::<f64>()
+            / n as f64)
+            .sqrt();
+        let ratio = got / want;
+        eprintln!("x {x} m: rms {got:.4e} against {want:.4e}, ratio {ratio:.5}");
+        worst = worst.max((ratio - 1.0).abs());
+    }
+    assert!(
+        worst < 0.005,
+        "the envelope is off by {worst:.4} of the moving-source rule's"
+    );
+}
+
 /// The full wave field's pass-by carries the moving-source factor in every
 /// arrival (each part of the half space's field is ω^{3/2} Φ(ωρ), so its
 /// response at the received frequency ω/β is β^{−3/2} that at ω at ρ/β):
