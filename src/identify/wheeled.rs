@@ -59,7 +59,8 @@
 //! is laid again from each converged minimum's delays and arrival (the
 //! relay), then from the best one (at most [`RELAYS`] times, while the
 //! least BIC falls); then each axle is dropped in turn while the BIC falls (the
-//! greedy N is fixed through the descents). The search is on the tracked
+//! greedy N is fixed through the descents), and of two axles closer than
+//! [`MIN_GAP_M`] one is dropped (whichever leaves the lower BIC). The search is on the tracked
 //! spans; the minimum it finds is then descended once more ([`FINAL_STEPS`]
 //! at most) on step 4e's widened windows (`axlefit::widened`), whose
 //! samples beside the track, below its threshold, still hold the bursts'
@@ -661,6 +662,16 @@ fn greedy(bands: &[Baseband], cv: &Curve, c: f64, gamma: f64) -> Vec<(Vec<f64>, 
     out
 }
 
+/// Whether every two of θ's axles (τ₀, f₀, V, d, D_2 … D_N) are at least
+/// [`MIN_GAP_M`] apart.
+fn apart(p: &[f64]) -> bool {
+    let gap = MIN_GAP_M / p[2].abs().max(f64::MIN_POSITIVE);
+    let d: Vec<f64> = std::iter::once(0.0).chain(p[4..].iter().copied()).collect();
+    d.iter()
+        .enumerate()
+        .all(|(i, a)| d[i + 1..].iter().all(|b| (a - b).abs() >= gap))
+}
+
 /// θ of a curve and delays about its τ₀: the first delay made the
 /// reference (τ₀ + D_1, the others less D_1).
 fn rereferenced(cv: &Curve, delays: &[f64]) -> Vec<f64> {
@@ -877,6 +888,14 @@ pub fn fit(
             break;
         }
     }
+    // θ without its axle j (the first's removal makes the next the
+    // reference), the rest descended to convergence.
+    let without = |p: &[f64], j: usize| {
+        let mut delays: Vec<f64> = std::iter::once(0.0).chain(p[4..].iter().copied()).collect();
+        delays.remove(j);
+        let q = rereferenced(&to_curve(p), &delays);
+        descend_equilibrated(q, c, FINAL_STEPS, |x| evaluate(&bands, x, c, gamma, STRIDE))
+    };
     // N again: the ladder's N is the greedy search's, fixed in the
     // descents; each axle of the best minimum is dropped in turn (the
     // first's removal makes the next the reference) and the rest
@@ -884,13 +903,7 @@ pub fn fit(
     while p.len() > 4 {
         let dropped: Vec<(Vec<f64>, Eval)> = (0..p.len() - 3)
             .into_par_iter()
-            .map(|j| {
-                let mut delays: Vec<f64> =
-                    std::iter::once(0.0).chain(p[4..].iter().copied()).collect();
-                delays.remove(j);
-                let q = rereferenced(&to_curve(&p), &delays);
-                descend_equilibrated(q, c, FINAL_STEPS, |x| evaluate(&bands, x, c, gamma, STRIDE))
-            })
+            .map(|j| without(&p, j))
             .collect();
         minima.extend(dropped);
         let next = best_of(&minima)?;
@@ -898,6 +911,27 @@ pub fn fit(
             break;
         }
         p = next;
+    }
+    // Axles closer than MIN_GAP_M (the descents do not hold the greedy
+    // placement's gap: two bursts 0.2-0.4 m apart model one burst's
+    // shape, not two axles): each of the closest pair dropped in turn and
+    // the rest descended, the one of least BIC kept, while any are.
+    while !apart(&p) {
+        let d: Vec<f64> = std::iter::once(0.0).chain(p[4..].iter().copied()).collect();
+        let mut pair = (0, 1, f64::INFINITY);
+        for i in 0..d.len() {
+            for j in i + 1..d.len() {
+                if (d[i] - d[j]).abs() < pair.2 {
+                    pair = (i, j, (d[i] - d[j]).abs());
+                }
+            }
+        }
+        let dropped: Vec<(Vec<f64>, Eval)> = [pair.0, pair.1]
+            .into_par_iter()
+            .map(|j| without(&p, j))
+            .collect();
+        p = best_of(&dropped)?;
+        minima.extend(dropped);
     }
     let (found, at_found) = minima.iter().find(|m| m.0 == p)?;
     // The final descent on the widened windows (step 4e's,
@@ -941,6 +975,7 @@ pub fn fit(
     let own = nm(&p, &last, fitted, bic_of(found, at_found))?;
     let others: Vec<_> = minima
         .iter()
+        .filter(|m| apart(&m.0) || !apart(found))
         .filter_map(|m| nm(&m.0, &m.1, &bands, bic_of(&m.0, &m.1)))
         .collect();
     let sigma = mixture_sigma(&own, &others);

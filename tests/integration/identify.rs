@@ -739,6 +739,24 @@ fn fast_close_truck_pass_refused_on_its_tracks_valley() {
     campaign_pass_within_bars("truck6x6.toml", 98);
 }
 
+/// No two axles closer than a tyre's width: the Fuchs's campaign trial 33
+/// (7.43 m/s at 20.8 m) was fitted with four axles, [0, 0.19, 1.74,
+/// 3.79] m, two bursts 0.19 m apart modelling one burst's shape (the
+/// descents do not hold the greedy placement's `wheeled::MIN_GAP_M` =
+/// 0.9 m; measured 2026-12-24). Each of a pair closer than that is now
+/// dropped in turn and the rest descended: [0, 1.74, 3.78] m, V −0.40%.
+/// Asserted: V within 2%, d within 10%, three axles, each spacing within
+/// 2% of the Fuchs's 1.75 and 2.05 m.
+#[test]
+fn fuchs_axles_are_a_tyre_width_apart() {
+    let p = campaign_pass_within_bars("fuchs", 33);
+    let x = &p.axles.as_ref().expect("the fit's axles").positions_m;
+    assert_eq!(x.len(), 3, "{x:?}");
+    for (got, want) in x.windows(2).map(|w| w[1] - w[0]).zip([1.75, 2.05]) {
+        assert!((got / want - 1.0).abs() <= 0.02, "{x:?}");
+    }
+}
+
 /// The ladder off the valley is for a tyre tread only: the heavy tracked
 /// vehicle's slow far pass of campaign trial 84 (2.02 m/s at 27.2 m, its
 /// track's χ²_ν 24), where step 4f is step 4e's fallback, went with it to
