@@ -89,14 +89,26 @@ fn range_ratio(force: &[Complex64], df: f64, loss: f64, c_r: f64, offset: f64) -
         force[k].norm() * w * w.sqrt() * (-loss * w * offset / c_r).exp()
     };
     let peak = (0..force.len()).map(received).fold(0.0f64, f64::max);
+    if peak.is_nan() || peak <= 0.0 {
+        return RANGE_RATIO;
+    }
     let top = (0..force.len())
         .rev()
         .find(|&k| received(k) >= LADDER_ERROR * peak)
         .unwrap_or(0);
     let kd = loss * TAU * top as f64 * df * offset / c_r;
     let ln_r = (LADDER_ERROR / 0.0234).powf(0.25) / kd.max(4.0);
-    ln_r.min(RANGE_RATIO.ln()).exp()
+    ln_r.clamp(FINEST_RATIO.ln(), RANGE_RATIO.ln()).exp()
 }
+
+/// The finest ladder, 6 times as many distances as [`RANGE_RATIO`]'s (and
+/// as much memory for the filtered signals): the bound of `range_ratio`
+/// is met up to κd = 91, where the closest approach's signal is e^{−91}
+/// of the lossless one's (beyond it, the error allowed grows as
+/// (κd/91)⁴). The ladder is uniform in ln ρ, so its fine steps reach the
+/// farthest distance too, where only the first few metres beyond d need
+/// them: a ladder fine near d only would cost a few more distances.
+const FINEST_RATIO: f64 = 1.005;
 /// Time padded on both sides of the drive for the filters' tails, s.
 const PAD_S: f64 = 1.0;
 

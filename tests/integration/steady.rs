@@ -430,6 +430,13 @@ fn far_fast_tread_pass_by_envelope_follows_the_loss() {
         worst < 0.005,
         "the envelope is off by {worst:.4} of the moving-source rule's"
     );
+    // At ten times sand's loss (κd ≈ 430) the ladder stops at its finest
+    // ratio: the record is still made, finite, and as long.
+    let mut lossy = sc.clone();
+    lossy.site = lossy.site.with_loss_factor(0.5).unwrap();
+    let far = signal::pass_by(&lossy, &PassBy::new(offset, from, to).unwrap(), fs).unwrap();
+    assert_eq!(far.samples.len(), record.samples.len());
+    assert!(far.samples.iter().all(|x| x.is_finite()));
 }
 
 /// The full wave field's pass-by carries the moving-source factor in every
