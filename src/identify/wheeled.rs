@@ -64,7 +64,8 @@
 //! spans; the minimum it finds is then descended once more ([`FINAL_STEPS`]
 //! at most) on step 4e's widened windows (`axlefit::widened`), whose
 //! samples beside the track, below its threshold, still hold the bursts'
-//! tails. Measured (100 campaign trials, V within 2%): truck 87 → 89, its
+//! tails. Measured (100 campaign trials, V within 2%, on the records
+//! before `signal`'s ladder followed the loss): truck 87 → 89, its
 //! fast far passes (trial 0, 14.3 m/s at 29.9 m: V −2.71% → −0.61%),
 //! Fuchs 87 → 87. The whole search on the widened windows gave the truck
 //! 92 but refused three close Fuchs passes: their noise-only samples hid
@@ -980,7 +981,10 @@ pub fn fit(
         .collect();
     let sigma = mixture_sigma(&own, &others);
     // The share left unexplained on the tracked spans (where the noise
-    // estimate's samples are outside), of the reported minimum.
+    // estimate's samples are outside), of the reported minimum. (The
+    // widened descent, local and started from a minimum apart, is not
+    // checked for MIN_GAP_M again; in the Fuchs's and truck's 100
+    // campaign fits none ended closer.)
     let residual = residual_only(&bands, &p, c, gamma);
     if debug() {
         eprintln!(
