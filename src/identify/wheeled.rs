@@ -663,14 +663,21 @@ fn greedy(bands: &[Baseband], cv: &Curve, c: f64, gamma: f64) -> Vec<(Vec<f64>, 
     out
 }
 
-/// Whether every two of θ's axles (τ₀, f₀, V, d, D_2 … D_N) are at least
-/// [`MIN_GAP_M`] apart.
+/// The closest two of θ's axles (τ₀, f₀, V, d, D_2 … D_N; axle 0 the
+/// reference): their indices and how far apart they are, s. None for one
+/// axle.
+fn closest_pair(p: &[f64]) -> Option<(usize, usize, f64)> {
+    let d: Vec<f64> = std::iter::once(0.0).chain(p[4..].iter().copied()).collect();
+    (0..d.len())
+        .flat_map(|i| (i + 1..d.len()).map(move |j| (i, j)))
+        .map(|(i, j)| (i, j, (d[i] - d[j]).abs()))
+        .min_by(|a, b| a.2.total_cmp(&b.2))
+}
+
+/// Whether every two of θ's axles are at least [`MIN_GAP_M`] apart.
 fn apart(p: &[f64]) -> bool {
     let gap = MIN_GAP_M / p[2].abs().max(f64::MIN_POSITIVE);
-    let d: Vec<f64> = std::iter::once(0.0).chain(p[4..].iter().copied()).collect();
-    d.iter()
-        .enumerate()
-        .all(|(i, a)| d[i + 1..].iter().all(|b| (a - b).abs() >= gap))
+    closest_pair(p).is_none_or(|(_, _, dt)| dt >= gap)
 }
 
 /// θ of a curve and delays about its τ₀: the first delay made the
@@ -918,19 +925,9 @@ pub fn fit(
     // shape, not two axles): each of the closest pair dropped in turn and
     // the rest descended, the one of least BIC kept, while any are.
     while !apart(&p) {
-        let d: Vec<f64> = std::iter::once(0.0).chain(p[4..].iter().copied()).collect();
-        let mut pair = (0, 1, f64::INFINITY);
-        for i in 0..d.len() {
-            for j in i + 1..d.len() {
-                if (d[i] - d[j]).abs() < pair.2 {
-                    pair = (i, j, (d[i] - d[j]).abs());
-                }
-            }
-        }
-        let dropped: Vec<(Vec<f64>, Eval)> = [pair.0, pair.1]
-            .into_par_iter()
-            .map(|j| without(&p, j))
-            .collect();
+        let (i, j, _) = closest_pair(&p)?;
+        let dropped: Vec<(Vec<f64>, Eval)> =
+            [i, j].into_par_iter().map(|j| without(&p, j)).collect();
         p = best_of(&dropped)?;
         minima.extend(dropped);
     }
