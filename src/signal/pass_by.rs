@@ -88,8 +88,9 @@ fn range_ratio(force: &[Complex64], df: f64, loss: f64, c_r: f64, offset: f64) -
         let w = TAU * k as f64 * df;
         force[k].norm() * w * w.sqrt() * (-loss * w * offset / c_r).exp()
     };
+    // f64::max passes over NaN bins: an all-NaN force gives a peak of 0.
     let peak = (0..force.len()).map(received).fold(0.0f64, f64::max);
-    if peak.is_nan() || peak <= 0.0 {
+    if peak <= 0.0 {
         return RANGE_RATIO;
     }
     let top = (0..force.len())
@@ -817,6 +818,64 @@ mod tests {
     use super::*;
     use crate::config::load_ground;
     use crate::model::Ground;
+
+    /// `range_ratio` against its closed form. One line at bin k (all other
+    /// bins zero) is its own strongest and highest bin, so the ratio is
+    /// exp((ε/0.0234)^{1/4}/max(κd, 4)), κ = γω_k/c_R, clamped to
+    /// [`FINEST_RATIO`, `RANGE_RATIO`]: lossless or near (κd < 15) gives
+    /// the coarse 3%; κd = 40 gives exp(0.4547/40) = 1.01143; κd = 200
+    /// gives the floor. A second line 1e-4 of the first, above it, is below
+    /// ε of the peak and does not count; at 1e-1 of it, it does. No signal
+    /// at all (every bin zero or NaN) gives the coarse ratio, and a NaN bin
+    /// beside a line is passed over: never a NaN ratio.
+    #[test]
+    fn range_ratio_follows_the_highest_received_line() {
+        let (df, c_r, d) = (0.5, 137.0, 40.0);
+        let n = 2000;
+        let at = |lines: &[(usize, f64)]| {
+            let mut f = vec![Complex64::new(0.0, 0.0); n];
+            for &(k, a) in lines {
+                f[k] = Complex64::new(a, 0.0);
+            }
+            f
+        };
+        let k = 900; // 450 Hz
+        let kappa_d = |loss: f64, k: usize| loss * TAU * k as f64 * df * d / c_r;
+        let expect = |kd: f64| {
+            ((LADDER_ERROR / 0.0234).powf(0.25) / kd.max(4.0))
+                .exp()
+                .clamp(FINEST_RATIO, RANGE_RATIO)
+        };
+        assert!(((LADDER_ERROR / 0.0234).powf(0.25) - 0.4547).abs() < 1e-4);
+        // Lossless: the coarse ratio.
+        assert_eq!(range_ratio(&at(&[(k, 1.0)]), df, 0.0, c_r, d), RANGE_RATIO);
+        for kd in [10.0, 40.0, 80.0, 200.0] {
+            let loss = kd / kappa_d(1.0, k);
+            let r = range_ratio(&at(&[(k, 1.0)]), df, loss, c_r, d);
+            assert!((r - expect(kd)).abs() < 1e-12, "κd {kd}: {r}");
+        }
+        assert!((expect(40.0) - 1.01143).abs() < 1e-5);
+        assert_eq!(expect(10.0), RANGE_RATIO);
+        assert_eq!(expect(200.0), FINEST_RATIO);
+        // A line above the first: it sets the ratio only when received at
+        // ε of the peak or more. Its received amplitude relative to the
+        // first is a (ω₂/ω₁)^{3/2} e^{−κ₂d + κ₁d}; at loss giving κ₁d = 20
+        // and k₂ = 1.1 k₁ that is a × 1.154 × e^{−2}.
+        let loss = 20.0 / kappa_d(1.0, k);
+        let k2 = 990;
+        let weak = range_ratio(&at(&[(k, 1.0), (k2, 1e-4)]), df, loss, c_r, d);
+        assert!((weak - expect(20.0)).abs() < 1e-12, "{weak}");
+        let strong = range_ratio(&at(&[(k, 1.0), (k2, 1e-1)]), df, loss, c_r, d);
+        assert!((strong - expect(22.0)).abs() < 1e-12, "{strong}");
+        // No signal.
+        assert_eq!(range_ratio(&at(&[]), df, 0.05, c_r, d), RANGE_RATIO);
+        let nan = vec![Complex64::new(f64::NAN, 0.0); n];
+        assert_eq!(range_ratio(&nan, df, 0.05, c_r, d), RANGE_RATIO);
+        let mut beside = at(&[(k, 1.0)]);
+        beside[10] = Complex64::new(f64::NAN, 0.0);
+        let r = range_ratio(&beside, df, loss, c_r, d);
+        assert!((r - expect(20.0)).abs() < 1e-12, "{r}");
+    }
 
     /// The ladder's interpolation against the closed form it interpolates:
     /// Eq 11's reduced response varies with ρ as e^{−γωρ/c_R}. On a ladder

@@ -57,8 +57,8 @@ sys.path.insert(0, HERE)
 import crbcore as cc  # noqa: E402
 
 cc.VEHICLES.setdefault("fuchs", os.path.join(cc.REPO, "vehicles", "fuchs.toml"))
-ROWS = os.path.join(HERE, "crb_gain_rows.jsonl")
-CSV = os.path.join(HERE, "crb_gain_trials.csv")
+ROWS = os.environ.get("CRB_GAIN_ROWS", os.path.join(HERE, "crb_gain_rows.jsonl"))
+CSV = os.environ.get("CRB_GAIN_CSV", os.path.join(HERE, "crb_gain_trials.csv"))
 C_SAND = math.sqrt(2.0 - 2.0 / math.sqrt(3.0)) * math.sqrt(4.0e7 / 1800.0)   # exact c_R, nu = 0.25
 ORDERS = [1, 2, 4]
 MULT = 4.0
