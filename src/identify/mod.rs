@@ -113,6 +113,15 @@ pub const POINT_SNR: f64 = 10.0;
 /// 2026-12-24, docs/identify.md, "Chirps").
 pub const MAX_BURST_RESIDUAL: f64 = 0.3;
 
+/// A tyre tread's step-4f fit that leaves more than this share is searched
+/// again off the track's valley (`wheeled::OFF_VALLEY`), the retry kept
+/// when it explains more: above the 0.091 that every well-fitted campaign
+/// pass-by at 10 dB leaves, below [`MAX_BURST_RESIDUAL`]. Fuchs campaign
+/// trial 77 (7.7 m/s at 16.9 m, the track's slope giving d 28% high) was
+/// fitted with S 0.28 on the valley and V +11%; off it, V −1.4% and d
+/// −2.8% (2026-12-24, eighth session).
+pub const RETRY_BURST_RESIDUAL: f64 = 0.15;
+
 /// A pass-by's speed must be at least this (and 5σ), m/s.
 pub const MIN_SPEED: f64 = 0.2;
 
@@ -1297,10 +1306,10 @@ fn pass_by_estimates(r: &Record, tracked: &Tracked, opts: &Options) -> PassByOut
         .then(|| wheeled_at(off_valley))
         .flatten()
         .map(|q| {
-            // A tyre tread's fit that would be refused is tried again off
-            // the valley (`wheeled::OFF_VALLEY`: the track's slope not
-            // trusted), the retry kept when it explains more.
-            if !tread || off_valley || unexplained(&q) <= MAX_BURST_RESIDUAL {
+            // A tyre tread's fit that leaves much unexplained is tried
+            // again off the valley (`wheeled::OFF_VALLEY`: the track's
+            // slope not trusted), the retry kept when it explains more.
+            if !tread || off_valley || unexplained(&q) <= RETRY_BURST_RESIDUAL {
                 return q;
             }
             match wheeled_at(true) {

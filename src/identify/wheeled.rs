@@ -41,15 +41,14 @@
 //! 413): the gains are the least-squares solution for given θ = (τ₀, f₀,
 //! V, d, D_2 … D_N), and the projected residual S(θ) = Σ_m ‖y_m − U_m g_m‖²
 //! is minimised by Levenberg-Marquardt (`doppler::descend_equilibrated`),
-//! its Jacobian Kaufman's (BIT 15 (1975) 49) in closed form, the phase
-//! derivatives as [`super::axlefit`]'s (the first version's forward
-//! differences of the projected residual gave the same campaign counts,
-//! 2.6 times slower). The start is the
-//! track's curve (steps 4-4c), whose slope is right and whose V and d are
-//! not: V is laid on a ladder along the valley of equal slope (d ∝ V²,
-//! [`LADDER_RATIO`] from [`V_LOW`] to 0.15 c_R; off it too when the
-//! track's fit is poor, [`OFF_VALLEY`]); at each rung the axles
-//! are placed greedily (N = 1 … [`MAX_AXLES`], each at the shift of the
+//! its Jacobian Kaufman's (BIT 15 (1975) 49) in closed form, amplitude
+//! and phase (`axle_d`; the phase's as [`super::axlefit`]'s; the first
+//! version's forward differences of the projected residual gave the same
+//! campaign counts, 2.6 times slower). The start is the track's curve
+//! (steps 4-4c), whose slope is right and whose V and d are not: V is
+//! laid on a ladder along the valley of equal slope (d ∝ V², [`LADDER_RATIO`]
+//! from [`V_LOW`] to 0.15 c_R; off it too when the track's fit is poor,
+//! [`OFF_VALLEY`]); at each rung the axles are placed greedily (N = 1 … [`MAX_AXLES`], each at the shift of the
 //! baseband's step that most raises the projected energy, at least
 //! [`MIN_GAP_M`]/V from the others; N by BIC, Schwarz 1978), then refined
 //! by a few steps; the best distinct rungs (least BIC, more than
@@ -261,9 +260,28 @@ fn solve_complex(mut a: Vec<Vec<Complex64>>, mut b: Vec<Complex64>) -> Option<Ve
     Some(x)
 }
 
-/// The first axle's baseband signal at `t − delay` with its phase's
-/// derivatives in (τ₀, f₀, V, d) and in the delay (−ω/β), as
-/// `axlefit`'s; None where negligible.
+/// The first axle's baseband signal at `t − delay` with the derivatives
+/// of its logarithm, ∂ln A/∂θ + i ∂φ/∂θ, in (τ₀, f₀, V, d) and in the
+/// delay, None where negligible. The phase's are `axlefit`'s; the
+/// amplitude's, of ln A = −γωρ/(βc_R) − ½ ln ρ − (5/2) ln β, follow from
+/// the emission geometry t = τ + ρ/c_R, x = V(τ − τ₀), ρ² = x² + d²,
+/// β = 1 + Vx/(c_R ρ):
+///
+/// ```text
+/// β dτ = dt − (u/c)(τ − τ₀) dV + (uV/c) dτ₀ − (d/(ρc)) dd,   u = x/ρ
+/// dx = (τ − τ₀) dV + V (dτ − dτ₀),   dρ = u dx + (d/ρ) dd
+/// du = (dx − u dρ)/ρ,   dβ = (u dV + V du)/c
+/// ```
+///
+/// (the delay enters as dt = −dD). Far, on a lossy ground, the loss's
+/// e-folds κρ/β (κ = γω/c_R) change with V and d as fast as the chirp's
+/// phase. The descent stops where the gradient it is given vanishes, so
+/// without these terms it stopped short of S's minimum (by 0.70 σ_V in
+/// `far_fast_fit_is_the_minimum_of_its_residual`). Measured on the Fuchs
+/// campaign (2026-12-24, eighth session): V within 2% in 82 → 90 of 100
+/// trials (91 with `super::RETRY_BURST_RESIDUAL`; the truck 92 → 94 with
+/// both). (The closest approach's normalisation
+/// ln_a0 is a constant of the band, absorbed by the gains.)
 #[inline]
 fn axle_d(
     bb: &Baseband,
@@ -273,7 +291,7 @@ fn axle_d(
     t: f64,
     delay: f64,
     ln_a0: f64,
-) -> Option<(Complex64, [f64; 5])> {
+) -> Option<(Complex64, [Complex64; 5])> {
     let (tau0, v, d) = (cv.tau0_s, cv.speed_m_s, cv.offset_m);
     let m = bb.order as f64;
     let w = TAU * m * cv.f0_hz;
@@ -283,28 +301,43 @@ fn axle_d(
     if !amp.is_finite() || amp < NEGLIGIBLE {
         return None;
     }
-    let k = -1.0 / (c * beta);
-    let dphi = [
-        w * (k * (-v * x / rho) - 1.0),
-        TAU * m * (tau - tau0),
-        w * k * (x * x / (v * rho)),
-        w * k * (d / rho),
-        -w / beta,
+    let u = x / rho;
+    let since = tau - tau0;
+    // Each parameter as (dτ₀, dω, dV, dd, dt) per unit of it.
+    let units: [[f64; 5]; 5] = [
+        [1.0, 0.0, 0.0, 0.0, 0.0],
+        [0.0, TAU * m, 0.0, 0.0, 0.0],
+        [0.0, 0.0, 1.0, 0.0, 0.0],
+        [0.0, 0.0, 0.0, 1.0, 0.0],
+        [0.0, 0.0, 0.0, 0.0, -1.0],
     ];
+    let dlog = units.map(|[dtau0, dw, dv, dd, dt]| {
+        let dtau = (dt - u / c * since * dv + u * v / c * dtau0 - d / (rho * c) * dd) / beta;
+        let dx = since * dv + v * (dtau - dtau0);
+        let drho = u * dx + d / rho * dd;
+        let du = (dx - u * drho) / rho;
+        let dbeta = (u * dv + v * du) / c;
+        let dln_amp = -gamma / c
+            * (dw * rho / beta + w * drho / beta - w * rho * dbeta / (beta * beta))
+            - 0.5 * drho / rho
+            - 2.5 * dbeta / beta;
+        let dphase = dw * since + w * (dtau - dtau0);
+        Complex64::new(dln_amp, dphase)
+    });
     let phase = w * (tau - tau0) - TAU * bb.fc_hz * (t - bb.start_s);
-    Some((Complex64::from_polar(amp, phase), dphi))
+    Some((Complex64::from_polar(amp, phase), dlog))
 }
 
-/// One axle's sample and its phase derivatives ([`axle_d`]).
-type Column = (Complex64, [f64; 5]);
+/// One axle's sample and its logarithm's derivatives ([`axle_d`]).
+type Column = (Complex64, [Complex64; 5]);
 
 /// S(θ), θ = (τ₀, f₀, V, d, D_2 …), over every `stride`-th sample, with
 /// Kaufman's Jacobian for several linear parameters (Kaufman, BIT 15
 /// (1975) 49): with the gains g = G⁻¹Uᴴy (G = UᴴU) and v_k = ∂(U g)/∂θ_k
 /// at fixed g, J_k = −P⊥ v_k, P⊥ = 1 − U G⁻¹ Uᴴ; since r = y − U g is
 /// orthogonal to U, Jᴴ_k r = −v_kᴴ r and Re Jᴴ_k J_l = Re(v_kᴴ v_l −
-/// (Uᴴ v_k)ᴴ G⁻¹ (Uᴴ v_l)). The phase derivatives are in closed form,
-/// the amplitude law's neglected (as [`super::coherent`]'s).
+/// (Uᴴ v_k)ᴴ G⁻¹ (Uᴴ v_l)). The derivatives of amplitude and phase are
+/// in closed form ([`axle_d`]).
 #[allow(clippy::needless_range_loop)]
 fn evaluate(bands: &[Baseband], p: &[f64], c: f64, gamma: f64, stride: usize) -> Eval {
     let cv = to_curve(p);
@@ -321,7 +354,7 @@ fn evaluate(bands: &[Baseband], p: &[f64], c: f64, gamma: f64, stride: usize) ->
     for bb in bands {
         let a0 = ln_a0(bb, &cv, c, gamma);
         let idx: Vec<usize> = (bb.lo..bb.hi).step_by(stride).collect();
-        // Columns and phase derivatives, sample by sample.
+        // Columns and their logarithms' derivatives, sample by sample.
         let cols: Vec<Vec<Option<Column>>> = idx
             .iter()
             .map(|&j| {
@@ -365,17 +398,16 @@ fn evaluate(bands: &[Baseband], p: &[f64], c: f64, gamma: f64, stride: usize) ->
             let mut fit = zero;
             v.iter_mut().for_each(|x| *x = zero);
             for n in 0..na {
-                let Some((un, dphi)) = cols[s][n] else {
+                let Some((un, dlog)) = cols[s][n] else {
                     continue;
                 };
                 let gu = gains[n] * un;
                 fit += gu;
-                let igu = Complex64::new(0.0, 1.0) * gu;
                 for k in 0..4 {
-                    v[k] += igu * dphi[k];
+                    v[k] += gu * dlog[k];
                 }
                 if n > 0 {
-                    v[3 + n] += igu * dphi[4];
+                    v[3 + n] += gu * dlog[4];
                 }
             }
             let r = bb.y[j] - fit;
@@ -1119,11 +1151,71 @@ mod tests {
         }
     }
 
+    /// [`axle_d`]'s derivatives against central differences of ln of
+    /// [`axle`] (the model's value, an independent path): amplitude
+    /// (real part) and unwrapped phase (imaginary) in τ₀, f₀, V, d and the
+    /// delay, on a far fast pass on sand (the Fuchs's tread line, 14 m/s
+    /// at 45 m, κd ≈ 59, where the amplitude's derivative in V is as large
+    /// as the phase's) and a near slow one, at samples across the burst.
+    /// Within 1e-5 of each derivative's scale.
+    #[test]
+    fn axle_derivatives_match_differences_of_the_model() {
+        let c = 137.0;
+        let gamma = 0.05;
+        let bb = Baseband {
+            order: 1,
+            fc_hz: 560.0,
+            start_s: 0.0,
+            dt_s: 1e-3,
+            y: Vec::new(),
+            lo: 0,
+            hi: 0,
+            bins: 1,
+        };
+        for (v, d, f0) in [(14.2, 45.2, 569.0), (3.5, 9.0, 140.0)] {
+            let p = [10.0, f0, v, d, 0.3];
+            let a0 = ln_a0(&bb, &to_curve(&p), c, gamma);
+            for dt in [-0.8, -0.3, 0.0, 0.2, 0.7] {
+                let t = 10.0 + d / c + dt;
+                let ln_at = |q: &[f64; 5]| {
+                    let z = axle(&bb, &to_curve(q), c, gamma, t, q[4], a0);
+                    Complex64::new(z.norm().ln(), z.arg())
+                };
+                let Some((_, dlog)) = axle_d(&bb, &to_curve(&p), c, gamma, t, p[4], a0) else {
+                    panic!("negligible at {dt}");
+                };
+                for k in 0..5 {
+                    let h = 1e-6 * p[k].abs().max(1.0);
+                    let (mut up, mut down) = (p, p);
+                    up[k] += h;
+                    down[k] -= h;
+                    let (a, b) = (ln_at(&up), ln_at(&down));
+                    // The phase's difference unwrapped.
+                    let dphi =
+                        (a.im - b.im + std::f64::consts::PI).rem_euclid(TAU) - std::f64::consts::PI;
+                    let fd = Complex64::new((a.re - b.re) / (2.0 * h), dphi / (2.0 * h));
+                    let scale = dlog[k].norm().max(1.0);
+                    assert!(
+                        (fd - dlog[k]).norm() < 1e-5 * scale,
+                        "V {v} d {d} t {dt} θ_{k}: {:?} against differences {fd:?}",
+                        dlog[k]
+                    );
+                }
+            }
+        }
+    }
+
     /// A record made from the module's formula itself: axles at `delays`,
     /// each with its own complex amplitude of harmonic 1 (`gains`), the
-    /// loss law of γ, 1 kHz, a drive of ±60 m.
-    fn bursts(curve: &Curve, c: f64, gamma: f64, delays: &[f64], gains: &[Complex64]) -> Record {
-        let fs = 1000.0;
+    /// loss law of γ, at `fs`, a drive of ±60 m.
+    fn bursts(
+        curve: &Curve,
+        c: f64,
+        gamma: f64,
+        delays: &[f64],
+        gains: &[Complex64],
+        fs: f64,
+    ) -> Record {
         let n = (2.0 * 60.0 / curve.speed_m_s * fs) as usize;
         let first = |t: f64, g: Complex64| -> f64 {
             let tau = curve.emission_time(t, c);
@@ -1187,7 +1279,7 @@ mod tests {
     #[test]
     fn three_bursts_with_their_own_gains_closed_form() {
         let (c, gamma, truth, delays, gains) = truck_like();
-        let r = bursts(&truth, c, gamma, &delays, &gains);
+        let r = bursts(&truth, c, gamma, &delays, &gains, 1000.0);
         let k = 1.35;
         let start = Curve {
             speed_m_s: truth.speed_m_s * k,
@@ -1217,7 +1309,7 @@ mod tests {
         use rand::SeedableRng;
         use rand_distr::{Distribution, Normal};
         let (c, gamma, truth, delays, gains) = truck_like();
-        let clean = bursts(&truth, c, gamma, &delays, &gains);
+        let clean = bursts(&truth, c, gamma, &delays, &gains, 1000.0);
         let rms = clean.mean_square().sqrt();
         let a = truth.arrival_s(c);
         let spans = [(1, a - 1.5, a + 2.0)];
@@ -1249,5 +1341,104 @@ mod tests {
         eprintln!("spread/sigma: f0 {:.3} V {rv:.3} d {rd:.3}", ratio(1));
         assert!((0.75..1.3).contains(&rv), "V: {rv}");
         assert!((0.75..1.3).contains(&rd), "d: {rd}");
+    }
+
+    /// The fit is the least-squares minimum of S, not only a stationary
+    /// point of its phase's part: a Fuchs-like far fast pass made from the
+    /// formula (axles 0, 1.75 and 3.8 m behind the first at 14.2 m/s, 45 m
+    /// off, a 569 Hz tread line on sand: κd ≈ 59, where the loss's
+    /// e-folds carry as much of V as the chirp's phase) with white noise
+    /// of 0.3 of the record's rms, three seeds, started at the truth. At
+    /// the reported θ the Newton step of S, −(2N)⁻¹∇S with ∇S by central
+    /// differences of S itself (an independent path: `residual_only`, no
+    /// Jacobian) and N the Gauss-Newton matrix, is below 5% of σ in V and
+    /// d (measured: 3e-5 σ). With the amplitude's derivatives left out of
+    /// the Jacobian, as before 2026-12-24, the descent stopped where the
+    /// phase's part of ∇S vanishes: on seed 0, 0.70 σ_V from S's minimum
+    /// (V 13.89 m/s against the minimum's 14.07).
+    #[test]
+    fn far_fast_fit_is_the_minimum_of_its_residual() {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, Normal};
+        let (c, gamma) = (137.0, 0.05);
+        let truth = Curve {
+            tau0_s: 60.0 / 14.2,
+            f0_hz: 569.0,
+            speed_m_s: 14.2,
+            offset_m: 45.0,
+        };
+        let delays = [0.0, 1.75 / 14.2, 3.8 / 14.2];
+        let gains = [
+            Complex64::new(1.0, 0.0),
+            Complex64::from_polar(0.7, 1.0),
+            Complex64::from_polar(0.9, -2.0),
+        ];
+        let clean = bursts(&truth, c, gamma, &delays, &gains, 2000.0);
+        let rms = clean.mean_square().sqrt();
+        let a = truth.arrival_s(c);
+        let spans = [(1, a - 0.8, a + 1.2)];
+        for seed in 0..3u64 {
+            let mut r = clean.clone();
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let noise = Normal::new(0.0, 0.3 * rms).unwrap();
+            r.samples
+                .iter_mut()
+                .for_each(|x| *x += noise.sample(&mut rng));
+            let q = fit(&r, &truth, TREAD, c, gamma, &spans).expect("a fit");
+            assert_eq!(q.delays_s.len(), 3, "{q:?}");
+            // The final descent's bands, as `fit` makes them.
+            let wide = Curve {
+                speed_m_s: truth.speed_m_s.max(super::super::MAX_MACH * c),
+                ..truth
+            };
+            let bands = basebands(&r, &wide, c, &super::super::axlefit::widened(&r, &spans));
+            let p: Vec<f64> = [
+                q.curve.tau0_s,
+                q.curve.f0_hz,
+                q.curve.speed_m_s,
+                q.curve.offset_m,
+            ]
+            .into_iter()
+            .chain(q.delays_s[1..].iter().copied())
+            .collect();
+            let n = p.len();
+            let normal = evaluate(&bands, &p, c, gamma, STRIDE).normal;
+            let scale: Vec<f64> = (0..n).map(|k| normal[k][k].sqrt().recip()).collect();
+            // Steps of 1e-4 σ (the delays': of σ_τ₀).
+            let grad: Vec<f64> = (0..n)
+                .map(|k| {
+                    let h = 1e-4 * q.sigma[if k < 4 { k } else { 0 }];
+                    let (mut up, mut down) = (p.clone(), p.clone());
+                    up[k] += h;
+                    down[k] -= h;
+                    (residual_only(&bands, &up, c, gamma) - residual_only(&bands, &down, c, gamma))
+                        / (2.0 * h)
+                })
+                .collect();
+            // The Newton step −(2N)⁻¹∇S, in the equilibrated variables.
+            let a: Vec<Vec<Complex64>> = (0..n)
+                .map(|i| {
+                    (0..n)
+                        .map(|j| Complex64::new(2.0 * normal[i][j] * scale[i] * scale[j], 0.0))
+                        .collect()
+                })
+                .collect();
+            let b: Vec<Complex64> = (0..n)
+                .map(|i| Complex64::new(-grad[i] * scale[i], 0.0))
+                .collect();
+            let step: Vec<f64> = solve_complex(a, b)
+                .expect("a step")
+                .iter()
+                .zip(&scale)
+                .map(|(x, s)| x.re * s)
+                .collect();
+            for (k, name) in [(2, "V"), (3, "d")] {
+                let ratio = step[k].abs() / q.sigma[k];
+                assert!(
+                    ratio < 0.05,
+                    "seed {seed}: the Newton step of S in {name} is {ratio:.3} σ ({q:?})"
+                );
+            }
+        }
     }
 }

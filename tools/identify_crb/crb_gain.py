@@ -61,7 +61,7 @@ ROWS = os.environ.get("CRB_GAIN_ROWS", os.path.join(HERE, "crb_gain_rows.jsonl")
 CSV = os.environ.get("CRB_GAIN_CSV", os.path.join(HERE, "crb_gain_trials.csv"))
 C_SAND = math.sqrt(2.0 - 2.0 / math.sqrt(3.0)) * math.sqrt(4.0e7 / 1800.0)   # exact c_R, nu = 0.25
 ORDERS = [1, 2, 4]
-MULT = 4.0
+MULT = float(os.environ.get("CRB_MULT", "4.0"))
 H = 4e-6       # ln V, ln a, ln d steps (crbcore's)
 H_S = 4e-5     # ln(layout scale) step (crb_rate.py's)
 SETS = ["S", "SP", "GK", "GS", "G"]
