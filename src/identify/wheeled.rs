@@ -48,10 +48,10 @@
 //! (steps 4-4c), whose slope is right and whose V and d are not: V is
 //! laid on a ladder along the valley of equal slope (d ∝ V², [`LADDER_RATIO`]
 //! from [`V_LOW`] to 0.15 c_R; off it too when the track's fit is poor,
-//! [`OFF_VALLEY`]); at each rung the axles are placed greedily (N = 1 … [`MAX_AXLES`], each at the shift of the
-//! baseband's step that most raises the projected energy, at least
-//! [`MIN_GAP_M`]/V from the others; N by BIC, Schwarz 1978), then refined
-//! by a few steps; the best distinct rungs (least BIC, more than
+//! [`OFF_VALLEY`]); at each rung the axles are placed greedily (N = 1 …
+//! [`MAX_AXLES`], each at the shift of the baseband's step that most
+//! raises the projected energy, at least [`MIN_GAP_M`]/V from the others;
+//! N by BIC, Schwarz 1978), then refined by a few steps; the best distinct rungs (least BIC, more than
 //! [`DISTINCT_V`] apart in ln V) are refined to convergence. The greedy
 //! layouts at the rungs are often wrong where a minimum's delays in
 //! seconds are right (the bursts fix their times, not V), so the ladder
