@@ -51,30 +51,30 @@
 //! [`OFF_VALLEY`]); at each rung the axles are placed greedily (N = 1 …
 //! [`MAX_AXLES`], each at the shift of the baseband's step that most
 //! raises the projected energy, at least [`MIN_GAP_M`]/V from the others;
-//! N by BIC, Schwarz 1978), then refined by a few steps; the best distinct rungs (least BIC, more than
-//! [`DISTINCT_V`] apart in ln V) are refined to convergence. The greedy
-//! layouts at the rungs are often wrong where a minimum's delays in
-//! seconds are right (the bursts fix their times, not V), so the ladder
-//! is laid again from each converged minimum's delays and arrival (the
-//! relay), then from the best one (at most [`RELAYS`] times, while the
+//! N by BIC, Schwarz 1978), then refined by a few steps; the best distinct
+//! rungs (least BIC, more than [`DISTINCT_V`] apart in ln V) are refined to
+//! convergence. The greedy layouts at the rungs are often wrong where a
+//! minimum's delays in seconds are right (the bursts fix their times, not V),
+//! so the ladder is laid again from each converged minimum's delays and arrival
+//! (the relay), then from the best one (at most [`RELAYS`] times, while the
 //! least BIC falls); then each axle is dropped in turn while the BIC falls (the
 //! greedy N is fixed through the descents), and of two axles closer than
-//! [`MIN_GAP_M`] one is dropped (whichever leaves the lower BIC). The search is on the tracked
-//! spans; the minimum it finds is then descended once more ([`FINAL_STEPS`]
-//! at most) on step 4e's widened windows (`axlefit::widened`), whose
-//! samples beside the track, below its threshold, still hold the bursts'
-//! tails. Measured (100 campaign trials, V within 2%, on the records
-//! before `signal`'s ladder followed the loss): truck 87 → 89, its
-//! fast far passes (trial 0, 14.3 m/s at 29.9 m: V −2.71% → −0.61%),
-//! Fuchs 87 → 87. The whole search on the widened windows gave the truck
-//! 92 but refused three close Fuchs passes: their noise-only samples hid
-//! the true basin from the ladder (trial 53: minima at V 10-16 m/s
-//! against the true 7.9). The σ are the least-squares estimator's
-//! covariance on the widened windows, each band's noise from its residual
-//! and its samples' correlation (`coherent::covariance_sigma`, as
-//! [`super::axlefit`]'s), widened by the other converged minima
-//! ([`mixture_sigma`], the weights from every minimum's BIC on the tracked
-//! spans). The share left unexplained is taken on the tracked spans.
+//! [`MIN_GAP_M`] one is dropped (whichever leaves the lower BIC). The search is
+//! on the tracked spans; the minimum it finds is then descended once more
+//! ([`FINAL_STEPS`] at most) on step 4e's widened windows (`axlefit::widened`),
+//! whose samples beside the track, below its threshold, still hold the bursts'
+//! tails. Measured (100 campaign trials, V within 2%, on the records before
+//! `signal`'s ladder followed the loss): truck 87 → 89, its fast far passes
+//! (trial 0, 14.3 m/s at 29.9 m: V −2.71% → −0.61%), Fuchs 87 → 87. The whole
+//! search on the widened windows gave the truck 92 but refused three close
+//! Fuchs passes: their noise-only samples hid the true basin from the ladder
+//! (trial 53: minima at V 10-16 m/s against the true 7.9). The σ are the
+//! least-squares estimator's covariance on the widened windows, each band's
+//! noise from its residual and its samples' correlation
+//! (`coherent::covariance_sigma`, as [`super::axlefit`]'s), widened by the
+//! other converged minima ([`mixture_sigma`], the weights from every minimum's
+//! BIC on the tracked spans). The share left unexplained is taken on the
+//! tracked spans.
 
 use std::f64::consts::TAU;
 
