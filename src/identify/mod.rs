@@ -1292,6 +1292,7 @@ fn pass_by_estimates(r: &Record, tracked: &Tracked, opts: &Options) -> PassByOut
             wheeled::Reach {
                 off_valley,
                 widened: tread,
+                min_gap: tread,
             },
             c,
             opts.site.loss_factor(),

@@ -739,6 +739,13 @@ pub struct Reach {
     /// 75 → 74 and the classifications 99 → 97 (trial 7, 13.9 m/s at
     /// 18.2 m: V −0.44% → −22%).
     pub widened: bool,
+    /// No two axles closer than [`MIN_GAP_M`] after the descents (a tyre
+    /// tread's: there two bursts 0.2-0.4 m apart model one burst's
+    /// shape). Not for a track's road wheels, 0.6-0.8 m apart on the light
+    /// test vehicle: with it (and the amplitude's derivatives), its
+    /// campaign trial 6 (14.7 m/s at 9.7 m) was cut to one axle at V −75%
+    /// (−2.2% without).
+    pub min_gap: bool,
 }
 
 /// The fit from `start` (the track's curve: its f₀ and slope are used, its
@@ -956,7 +963,7 @@ pub fn fit(
     // placement's gap: two bursts 0.2-0.4 m apart model one burst's
     // shape, not two axles): each of the closest pair dropped in turn and
     // the rest descended, the one of least BIC kept, while any are.
-    while !apart(&p) {
+    while reach.min_gap && !apart(&p) {
         let (i, j, _) = closest_pair(&p)?;
         let dropped: Vec<(Vec<f64>, Eval)> =
             [i, j].into_par_iter().map(|j| without(&p, j)).collect();
@@ -1005,7 +1012,7 @@ pub fn fit(
     let own = nm(&p, &last, fitted, bic_of(found, at_found))?;
     let others: Vec<_> = minima
         .iter()
-        .filter(|m| apart(&m.0) || !apart(found))
+        .filter(|m| !reach.min_gap || apart(&m.0) || !apart(found))
         .filter_map(|m| nm(&m.0, &m.1, &bands, bic_of(&m.0, &m.1)))
         .collect();
     let sigma = mixture_sigma(&own, &others);
@@ -1247,6 +1254,7 @@ mod tests {
     const TREAD: Reach = Reach {
         off_valley: false,
         widened: true,
+        min_gap: true,
     };
 
     /// The truck-like case of the closed form below: c_R, γ, the curve,
