@@ -1291,8 +1291,7 @@ fn pass_by_estimates(r: &Record, tracked: &Tracked, opts: &Options) -> PassByOut
             &f.curve,
             wheeled::Reach {
                 off_valley,
-                widened: tread,
-                min_gap: tread,
+                tyres: tread,
             },
             c,
             opts.site.loss_factor(),

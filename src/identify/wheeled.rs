@@ -339,7 +339,8 @@ type Column = (Complex64, [Complex64; 5]);
 /// (Uᴴ v_k)ᴴ G⁻¹ (Uᴴ v_l)). The derivatives of amplitude and phase are
 /// in closed form ([`axle_d`]).
 #[allow(clippy::needless_range_loop)]
-fn evaluate(bands: &[Baseband], p: &[f64], c: f64, gamma: f64, stride: usize) -> Eval {
+fn evaluate(bands: &[Baseband], p: &[f64], c: f64, law: Law, stride: usize) -> Eval {
+    let gamma = law.gamma;
     let cv = to_curve(p);
     let np = p.len();
     let delays: Vec<f64> = std::iter::once(0.0).chain(p[4..].iter().copied()).collect();
@@ -361,7 +362,14 @@ fn evaluate(bands: &[Baseband], p: &[f64], c: f64, gamma: f64, stride: usize) ->
                 let t = bb.start_s + j as f64 * bb.dt_s;
                 delays
                     .iter()
-                    .map(|&dn| axle_d(bb, &cv, c, gamma, t, dn, a0))
+                    .map(|&dn| {
+                        axle_d(bb, &cv, c, gamma, t, dn, a0).map(|(u, mut dlog)| {
+                            if !law.amplitude {
+                                dlog.iter_mut().for_each(|z| z.re = 0.0);
+                            }
+                            (u, dlog)
+                        })
+                    })
                     .collect()
             })
             .collect();
@@ -449,8 +457,8 @@ fn evaluate(bands: &[Baseband], p: &[f64], c: f64, gamma: f64, stride: usize) ->
 }
 
 /// S alone at θ over every [`STRIDE`]-th sample.
-fn residual_only(bands: &[Baseband], p: &[f64], c: f64, gamma: f64) -> f64 {
-    evaluate(bands, p, c, gamma, STRIDE).residual
+fn residual_only(bands: &[Baseband], p: &[f64], c: f64, law: Law) -> f64 {
+    evaluate(bands, p, c, law, STRIDE).residual
 }
 
 /// BIC of S over `samples` strided complex samples with `k` real
@@ -725,27 +733,38 @@ fn debug() -> bool {
     std::env::var("WHEELED_DEBUG").is_ok()
 }
 
-/// How far step 4f's search reaches beyond the track (the caller's
-/// policy: both for a tyre tread only).
+/// How far step 4f's search reaches beyond the track, and what it takes
+/// the bursts to be (the caller's policy).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Reach {
     /// The track's slope is not trusted: each rung also off the valley
     /// ([`OFF_VALLEY`]).
     pub off_valley: bool,
-    /// The search's minimum descended once more on the widened windows
-    /// (`axlefit::widened`). Not for a track's pitch, where step 4f is
-    /// only 4e's fallback and its bursts a poor model of a track's road
-    /// wheels: on the Leopard (100 campaign trials) it took V within 2%
-    /// 75 → 74 and the classifications 99 → 97 (trial 7, 13.9 m/s at
-    /// 18.2 m: V −0.44% → −22%).
-    pub widened: bool,
-    /// No two axles closer than [`MIN_GAP_M`] after the descents (a tyre
-    /// tread's: there two bursts 0.2-0.4 m apart model one burst's
-    /// shape). Not for a track's road wheels, 0.6-0.8 m apart on the light
-    /// test vehicle: with it (and the amplitude's derivatives), its
-    /// campaign trial 6 (14.7 m/s at 9.7 m) was cut to one axle at V −75%
-    /// (−2.2% without).
-    pub min_gap: bool,
+    /// The line is a tyre tread's, each burst an axle's with the model's
+    /// amplitude law. Then (1) the search's minimum is descended once more
+    /// on the widened windows (`axlefit::widened`); (2) no two axles stay
+    /// closer than [`MIN_GAP_M`] after the descents (two bursts 0.2-0.4 m
+    /// apart model one burst's shape); (3) the Jacobian takes the
+    /// amplitude's derivatives as well as the phase's ([`axle_d`]). Not
+    /// for a track's pitch, where step 4f is only 4e's fallback and its
+    /// bursts a poor model of a track's road wheels (their amplitudes do
+    /// not follow one axle's law, and they are 0.6-0.8 m apart on the
+    /// light test vehicle). Measured on the tracked campaign trials: (1)
+    /// took the Leopard's V within 2% 75 → 74 and its classifications
+    /// 99 → 97 (trial 7, 13.9 m/s at 18.2 m: V −0.44% → −22%); (2) cut
+    /// the light vehicle's trial 6 (14.7 m/s at 9.7 m) to one axle at V
+    /// −75% (−2.2% without); (3) took the Leopard's trial 81 (12.1 m/s at
+    /// 15.8 m) from V +0.9% to −8.7%.
+    pub tyres: bool,
+}
+
+/// The model's amplitude law in the Jacobian or not ([`Reach::tyres`]).
+#[derive(Debug, Clone, Copy)]
+struct Law {
+    /// The ground's loss factor γ.
+    gamma: f64,
+    /// The Jacobian takes the amplitude's derivatives.
+    amplitude: bool,
 }
 
 /// The fit from `start` (the track's curve: its f₀ and slope are used, its
@@ -759,6 +778,10 @@ pub fn fit(
     gamma: f64,
     spans: &[(usize, f64, f64)],
 ) -> Option<WheeledFit> {
+    let law = Law {
+        gamma,
+        amplitude: reach.tyres,
+    };
     let v_high = super::MAX_MACH * c;
     // The bands must hold the sweep of the fastest rung.
     let wide = Curve {
@@ -834,7 +857,7 @@ pub fn fit(
                 .min_by(|a, b| a.2.total_cmp(&b.2))?;
             let p = rereferenced(&cv, &delays);
             let (p, e) = descend_equilibrated(p, c, RUNG_STEPS, |q| {
-                evaluate(&bands, q, c, gamma, RUNG_STRIDE)
+                evaluate(&bands, q, c, law, RUNG_STRIDE)
             });
             let best = Some((
                 p,
@@ -854,7 +877,7 @@ pub fn fit(
                         b.0[1],
                         b.0.len() - 3,
                         b.1,
-                        residual_only(&bands, &b.0, c, gamma) / total
+                        residual_only(&bands, &b.0, c, law) / total
                     );
                 }
             }
@@ -883,7 +906,7 @@ pub fn fit(
             .par_iter()
             .map(|&&i| {
                 descend_equilibrated(tried[i].0.clone(), c, FINAL_STEPS, |q| {
-                    evaluate(&bands, q, c, gamma, STRIDE)
+                    evaluate(&bands, q, c, law, STRIDE)
                 })
             })
             .collect()
@@ -906,7 +929,7 @@ pub fn fit(
                 let mut q = vec![a - d / c, f0, v, d];
                 q.extend(&p[4..]);
                 let (q, e) = descend_equilibrated(q, c, RUNG_STEPS, |x| {
-                    evaluate(&bands, x, c, gamma, RUNG_STRIDE)
+                    evaluate(&bands, x, c, law, RUNG_STRIDE)
                 });
                 let b = bic_n(e.residual, e.samples * RUNG_STRIDE, params(q.len() - 3, nb));
                 if debug() {
@@ -941,7 +964,7 @@ pub fn fit(
         let mut delays: Vec<f64> = std::iter::once(0.0).chain(p[4..].iter().copied()).collect();
         delays.remove(j);
         let q = rereferenced(&to_curve(p), &delays);
-        descend_equilibrated(q, c, FINAL_STEPS, |x| evaluate(&bands, x, c, gamma, STRIDE))
+        descend_equilibrated(q, c, FINAL_STEPS, |x| evaluate(&bands, x, c, law, STRIDE))
     };
     // N again: the ladder's N is the greedy search's, fixed in the
     // descents; each axle of the best minimum is dropped in turn (the
@@ -963,7 +986,7 @@ pub fn fit(
     // placement's gap: two bursts 0.2-0.4 m apart model one burst's
     // shape, not two axles): each of the closest pair dropped in turn and
     // the rest descended, the one of least BIC kept, while any are.
-    while reach.min_gap && !apart(&p) {
+    while reach.tyres && !apart(&p) {
         let (i, j, _) = closest_pair(&p)?;
         let dropped: Vec<(Vec<f64>, Eval)> =
             [i, j].into_par_iter().map(|j| without(&p, j)).collect();
@@ -977,12 +1000,12 @@ pub fn fit(
     // track's threshold, then sharpen V and d. (The search itself on the
     // widened windows loses close passes: their noise-only samples hide
     // the true basin from the ladder: Fuchs campaign trial 53.)
-    let wide_bands = if reach.widened {
+    let wide_bands = if reach.tyres {
         basebands(r, &wide, c, &super::axlefit::widened(r, spans))
     } else {
         Vec::new()
     };
-    let same = reach.widened
+    let same = reach.tyres
         && wide_bands.len() == nb
         && wide_bands
             .iter()
@@ -990,7 +1013,7 @@ pub fn fit(
             .all(|(w, b)| w.order == b.order);
     let (p, last, fitted) = if same {
         let (q, e) = descend_equilibrated(found.clone(), c, FINAL_STEPS, |q| {
-            evaluate(&wide_bands, q, c, gamma, STRIDE)
+            evaluate(&wide_bands, q, c, law, STRIDE)
         });
         (q, e, &wide_bands[..])
     } else {
@@ -1002,7 +1025,7 @@ pub fn fit(
             // τ₀ of the front axle, as reported.
             theta[0] += p[4..].iter().fold(0.0f64, |m, x| m.min(*x));
             let sigma = covariance_sigma(bands, e, STRIDE, p.len() - 3, |b| {
-                evaluate(b, p, c, gamma, STRIDE)
+                evaluate(b, p, c, law, STRIDE)
             })?;
             Some((theta, sigma, b))
         };
@@ -1012,7 +1035,7 @@ pub fn fit(
     let own = nm(&p, &last, fitted, bic_of(found, at_found))?;
     let others: Vec<_> = minima
         .iter()
-        .filter(|m| !reach.min_gap || apart(&m.0) || !apart(found))
+        .filter(|m| !reach.tyres || apart(&m.0) || !apart(found))
         .filter_map(|m| nm(&m.0, &m.1, &bands, bic_of(&m.0, &m.1)))
         .collect();
     let sigma = mixture_sigma(&own, &others);
@@ -1021,7 +1044,7 @@ pub fn fit(
     // widened descent, local and started from a minimum apart, is not
     // checked for MIN_GAP_M again; in the Fuchs's and truck's 100
     // campaign fits none ended closer.)
-    let residual = residual_only(&bands, &p, c, gamma);
+    let residual = residual_only(&bands, &p, c, law);
     if debug() {
         eprintln!(
             "final: V {:.4} d {:.3} f0 {:.4} tau0 {:.4} delays {:?} S {:.5} BIC {:.1} sigma {:?} (its own minimum's {:?})",
@@ -1253,8 +1276,7 @@ mod tests {
     /// A tyre tread's reach whose track fits well (the caller's policy).
     const TREAD: Reach = Reach {
         off_valley: false,
-        widened: true,
-        min_gap: true,
+        tyres: true,
     };
 
     /// The truck-like case of the closed form below: c_R, γ, the curve,
@@ -1410,7 +1432,11 @@ mod tests {
             .chain(q.delays_s[1..].iter().copied())
             .collect();
             let n = p.len();
-            let normal = evaluate(&bands, &p, c, gamma, STRIDE).normal;
+            let law = Law {
+                gamma,
+                amplitude: true,
+            };
+            let normal = evaluate(&bands, &p, c, law, STRIDE).normal;
             let scale: Vec<f64> = (0..n).map(|k| normal[k][k].sqrt().recip()).collect();
             // Steps of 1e-4 σ (the delays': of σ_τ₀).
             let grad: Vec<f64> = (0..n)
@@ -1419,7 +1445,7 @@ mod tests {
                     let (mut up, mut down) = (p.clone(), p.clone());
                     up[k] += h;
                     down[k] -= h;
-                    (residual_only(&bands, &up, c, gamma) - residual_only(&bands, &down, c, gamma))
+                    (residual_only(&bands, &up, c, law) - residual_only(&bands, &down, c, law))
                         / (2.0 * h)
                 })
                 .collect();
