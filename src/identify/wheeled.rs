@@ -280,7 +280,8 @@ fn solve_complex(mut a: Vec<Vec<Complex64>>, mut b: Vec<Complex64>) -> Option<Ve
 /// `far_fast_fit_is_the_minimum_of_its_residual`). Measured on the Fuchs
 /// campaign (2026-12-24, eighth session): V within 2% in 82 → 90 of 100
 /// trials (91 with `super::RETRY_BURST_RESIDUAL`; the truck 92 → 94 with
-/// both). (The closest approach's normalisation
+/// both). For a tyre tread only ([`Reach::tyres`]; [`evaluate`] zeroes
+/// the amplitude's part otherwise). (The closest approach's normalisation
 /// ln_a0 is a constant of the band, absorbed by the gains.)
 #[inline]
 fn axle_d(
