@@ -304,27 +304,28 @@ fn axle_d(
     }
     let u = x / rho;
     let since = tau - tau0;
-    // Each parameter as (dτ₀, dω, dV, dd, dt) per unit of it.
-    let units: [[f64; 5]; 5] = [
-        [1.0, 0.0, 0.0, 0.0, 0.0],
-        [0.0, TAU * m, 0.0, 0.0, 0.0],
-        [0.0, 0.0, 1.0, 0.0, 0.0],
-        [0.0, 0.0, 0.0, 1.0, 0.0],
-        [0.0, 0.0, 0.0, 0.0, -1.0],
-    ];
-    let dlog = units.map(|[dtau0, dw, dv, dd, dt]| {
-        let dtau = (dt - u / c * since * dv + u * v / c * dtau0 - d / (rho * c) * dd) / beta;
+    let inv_b = 1.0 / beta;
+    // d ln A = a_rho dρ + a_beta dβ (+ the f₀ term, through ω).
+    let a_rho = -gamma * w * inv_b / c - 0.5 / rho;
+    let a_beta = (gamma * w * rho * inv_b / c - 2.5) * inv_b;
+    // For a parameter moving τ by dtau (and τ₀ by dtau0, V by dv, d by
+    // dd): x, then ρ, u and β, then ln A and φ.
+    let along = |dtau: f64, dtau0: f64, dv: f64, dd: f64| {
         let dx = since * dv + v * (dtau - dtau0);
         let drho = u * dx + d / rho * dd;
         let du = (dx - u * drho) / rho;
         let dbeta = (u * dv + v * du) / c;
-        let dln_amp = -gamma / c
-            * (dw * rho / beta + w * drho / beta - w * rho * dbeta / (beta * beta))
-            - 0.5 * drho / rho
-            - 2.5 * dbeta / beta;
-        let dphase = dw * since + w * (dtau - dtau0);
-        Complex64::new(dln_amp, dphase)
-    });
+        Complex64::new(a_rho * drho + a_beta * dbeta, w * (dtau - dtau0))
+    };
+    let k = u / c * inv_b;
+    let dw = TAU * m;
+    let dlog = [
+        along(k * v, 1.0, 0.0, 0.0),
+        Complex64::new(-gamma * dw * rho * inv_b / c, dw * since),
+        along(-k * since, 0.0, 1.0, 0.0),
+        along(-d / (rho * c) * inv_b, 0.0, 0.0, 1.0),
+        along(-inv_b, 0.0, 0.0, 0.0),
+    ];
     let phase = w * (tau - tau0) - TAU * bb.fc_hz * (t - bb.start_s);
     Some((Complex64::from_polar(amp, phase), dlog))
 }
