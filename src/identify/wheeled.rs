@@ -747,7 +747,7 @@ pub struct Reach {
     /// on the widened windows (`axlefit::widened`); (2) no two axles stay
     /// closer than [`MIN_GAP_M`] after the descents (two bursts 0.2-0.4 m
     /// apart model one burst's shape); (3) the Jacobian takes the
-    /// amplitude's derivatives as well as the phase's ([`axle_d`]). Not
+    /// amplitude's derivatives as well as the phase's (`axle_d`). Not
     /// for a track's pitch, where step 4f is only 4e's fallback and its
     /// bursts a poor model of a track's road wheels (their amplitudes do
     /// not follow one axle's law, and they are 0.6-0.8 m apart on the
