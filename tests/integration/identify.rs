@@ -739,6 +739,24 @@ fn fast_close_truck_pass_refused_on_its_tracks_valley() {
     campaign_pass_within_bars("truck6x6.toml", 98);
 }
 
+/// The wheeled fit at least-squares' minimum, and a poor fit searched
+/// again off the valley (2026-12-24, eighth session):
+/// - Fuchs campaign trials 20 and 47 (14.7 m/s at 32.7 m, 11.2 m/s at
+///   41.0 m), where step 4f's descent, its Jacobian without the
+///   amplitude's derivatives, stopped short of S's minimum: V +3.33% and
+///   −2.80% then, −0.06% and −0.02% now;
+/// - trial 77 (7.7 m/s at 16.9 m, the track's slope giving d 28% high),
+///   fitted on the valley with S 0.28 and V +11% once the descents took
+///   other paths, searched again off it since it leaves more than
+///   `RETRY_BURST_RESIDUAL`: V −1.4%.
+/// Asserted: V within the 2%, d within 10%.
+#[test]
+fn fuchs_far_and_off_valley_passes_at_their_minimum() {
+    for k in [20, 47, 77] {
+        campaign_pass_within_bars("fuchs", k);
+    }
+}
+
 /// No two axles closer than a tyre's width: the Fuchs's campaign trial 33
 /// (7.43 m/s at 20.8 m) was fitted with four axles, [0, 0.19, 1.74,
 /// 3.79] m, two bursts 0.19 m apart modelling one burst's shape (the
