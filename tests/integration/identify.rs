@@ -749,6 +749,7 @@ fn fast_close_truck_pass_refused_on_its_tracks_valley() {
 ///   fitted on the valley with S 0.28 and V +11% once the descents took
 ///   other paths, searched again off it since it leaves more than
 ///   `RETRY_BURST_RESIDUAL`: V −1.4%.
+///
 /// Asserted: V within the 2%, d within 10%.
 #[test]
 fn fuchs_far_and_off_valley_passes_at_their_minimum() {
