@@ -1275,6 +1275,20 @@ mod tests {
         }
     }
 
+    /// `clean` with white Gaussian noise of standard deviation `sd`
+    /// (ChaCha8, `seed`).
+    fn with_noise(clean: &Record, sd: f64, seed: u64) -> Record {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, Normal};
+        let mut r = clean.clone();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let noise = Normal::new(0.0, sd).unwrap();
+        r.samples
+            .iter_mut()
+            .for_each(|x| *x += noise.sample(&mut rng));
+        r
+    }
+
     /// A tyre tread's reach whose track fits well (the caller's policy).
     const TREAD: Reach = Reach {
         off_valley: false,
@@ -1338,8 +1352,6 @@ mod tests {
     /// (24 seeds: the spread's own σ is 15%).
     #[test]
     fn reported_sigma_is_the_spread_over_noise_seeds() {
-        use rand::SeedableRng;
-        use rand_distr::{Distribution, Normal};
         let (c, gamma, truth, delays, gains) = truck_like();
         let clean = bursts(&truth, c, gamma, &delays, &gains, 1000.0);
         let rms = clean.mean_square().sqrt();
@@ -1348,12 +1360,7 @@ mod tests {
         let fits: Vec<WheeledFit> = (0..24u64)
             .into_par_iter()
             .map(|seed| {
-                let mut r = clean.clone();
-                let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-                let noise = Normal::new(0.0, 0.3 * rms).unwrap();
-                r.samples
-                    .iter_mut()
-                    .for_each(|x| *x += noise.sample(&mut rng));
+                let r = with_noise(&clean, 0.3 * rms, seed);
                 fit(&r, &truth, TREAD, c, gamma, &spans).expect("a fit")
             })
             .collect();
@@ -1390,8 +1397,6 @@ mod tests {
     /// (V 13.89 m/s against the minimum's 14.07).
     #[test]
     fn far_fast_fit_is_the_minimum_of_its_residual() {
-        use rand::SeedableRng;
-        use rand_distr::{Distribution, Normal};
         let (c, gamma) = (137.0, 0.05);
         let truth = Curve {
             tau0_s: 60.0 / 14.2,
@@ -1410,12 +1415,7 @@ mod tests {
         let a = truth.arrival_s(c);
         let spans = [(1, a - 0.8, a + 1.2)];
         for seed in 0..3u64 {
-            let mut r = clean.clone();
-            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-            let noise = Normal::new(0.0, 0.3 * rms).unwrap();
-            r.samples
-                .iter_mut()
-                .for_each(|x| *x += noise.sample(&mut rng));
+            let r = with_noise(&clean, 0.3 * rms, seed);
             let q = fit(&r, &truth, TREAD, c, gamma, &spans).expect("a fit");
             assert_eq!(q.delays_s.len(), 3, "{q:?}");
             // The final descent's bands, as `fit` makes them.
